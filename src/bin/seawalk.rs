@@ -1,0 +1,11 @@
+//! The `seawalk` command line: see `seawalk --help`.
+use clap::Parser;
+
+fn main() {
+    let cli = seawalk::cli::Cli::parse();
+    if let Err(e) = seawalk::cli::run(cli) {
+        // One clear line, exit code 2: bad input never ends in a panic.
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}

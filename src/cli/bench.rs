@@ -1,0 +1,35 @@
+//! `seawalk bench ...`: each benchmark prints a ratio against a named
+//! baseline measured in the same run.
+use super::CliError;
+use clap::{Args, Subcommand};
+
+/// Benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum BenchCmd {
+    /// M + h + both foot Jacobians, ours against Pinocchio (C++).
+    Model(BenchOpts),
+    /// Hock-Schittkowski set, our SQP against Ipopt.
+    Nlp(BenchOpts),
+    /// Real-time factor of a 10 s closed-loop standing simulation.
+    Sim(BenchOpts),
+    /// One full control tick: median/p99 and allocations.
+    Control(BenchOpts),
+}
+
+/// Options common to all benchmarks.
+#[derive(Debug, Args)]
+pub struct BenchOpts {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run a benchmark.
+pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
+    match cmd {
+        BenchCmd::Model(o) => super::model::bench(o),
+        BenchCmd::Nlp(o) => super::nlp::bench(o),
+        BenchCmd::Sim(o) => super::sim::bench(o),
+        BenchCmd::Control(o) => super::control::bench(o),
+    }
+}

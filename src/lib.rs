@@ -1,0 +1,16 @@
+//! seawalk: optimal and robust walking for series-elastic (SEA) bipeds.
+//!
+//! The crate follows the data flow of `DESIGN.md`: generated kernels
+//! (`seawalk-generated`, produced by `python3 -m codegen` from the URDF) are
+//! wrapped by [`model`]; [`sqp`] is a general nonlinear programming solver;
+//! [`control`] is the balancing controller and SEA motor control; [`sim`]
+//! is the closed-loop simulator. Each stage uses the one above it only
+//! through its small typed API.
+#![deny(missing_docs)]
+
+pub mod cli;
+pub mod control;
+pub mod model;
+pub mod sim;
+pub mod sqp;
+pub mod util;

@@ -1,0 +1,1 @@
+//! sqp (in progress).
