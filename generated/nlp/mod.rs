@@ -1,0 +1,1 @@
+//! Registry of generated NLPs (written by `python3 -m codegen nlp`).
