@@ -1,1 +1,15 @@
-//! sim (in progress).
+//! Closed-loop simulator: rigid bodies, SEA motors, compliant contacts,
+//! terrain (steps, slopes, see-saw), pushes, sensor noise and model
+//! mismatch. See `docs/sim.md` for the models and measured checks.
+//!
+//! Layers, bottom up: [`body`] (the [`body::Multibody`] trait every body
+//! implements), [`contact`] (the point contact law), [`terrain`],
+//! [`engine`] (the stiff-stable fixed-step integrator over any set of
+//! bodies), concrete bodies ([`rigid_box`], [`seesaw`]).
+pub mod body;
+pub mod contact;
+pub mod dense;
+pub mod engine;
+pub mod rigid_box;
+pub mod seesaw;
+pub mod terrain;
