@@ -1,5 +1,6 @@
 //! Analytic checks of the contact model and integrator with rigid boxes and
 //! the see-saw: the same code path the robot uses.
+#![allow(clippy::needless_range_loop)] // small dense algebra reads best indexed
 use seawalk::sim::body::Multibody;
 use seawalk::sim::contact::ContactParams;
 use seawalk::sim::engine::{Engine, EngineSettings, StepStatus};

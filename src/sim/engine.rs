@@ -300,7 +300,7 @@ impl Engine {
                 if seg.points < 2 {
                     return Err(bad("needs at least 2 points"));
                 }
-                if !(seg.u1 > seg.u0) {
+                if seg.u1.partial_cmp(&seg.u0) != Some(std::cmp::Ordering::Greater) {
                     return Err(bad("needs u1 > u0"));
                 }
                 if seg.frame >= body.n_frames() {
@@ -566,10 +566,10 @@ impl Core {
                 body.add_stiff_terms(qb, vb, lk, ld);
                 for i in 0..nb {
                     let mut kvi = 0.0;
-                    for j in 0..nb {
+                    for (j, vj) in vb.iter().enumerate() {
                         let ij = i * nb + j;
                         self.a[(o + i) * n + o + j] = lm[ij] + dt * ld[ij] + dt * dt * lk[ij];
-                        kvi += lk[ij] * vb[j];
+                        kvi += lk[ij] * vj;
                     }
                     self.kv[o + i] = kvi;
                 }
@@ -579,11 +579,11 @@ impl Core {
                 body.frame(fi, qb, &mut fc.pose, &mut fc.jac);
                 fc.cols.clear();
                 let mut vel = Vector3::zeros();
-                for j in 0..nb {
+                for (j, vj) in vb.iter().enumerate() {
                     let (j0, j1, j2) = (fc.jac[j], fc.jac[nb + j], fc.jac[2 * nb + j]);
                     if j0 != 0.0 || j1 != 0.0 || j2 != 0.0 {
                         fc.cols.push(j);
-                        vel += Vector3::new(j0, j1, j2) * vb[j];
+                        vel += Vector3::new(j0, j1, j2) * *vj;
                     }
                 }
                 fc.vel = vel;
@@ -646,7 +646,7 @@ impl Core {
                     let o_s = Vector2::new(fs.pose.x, fs.pose.y);
                     let loc = unrotate(fs.pose.z, pt - o_s);
                     let inside = loc.x >= s.u0 && loc.x <= s.u1 && loc.y < 0.0 && loc.y > -s.depth;
-                    let better = hit.is_none_or(|h: (usize, f64, _, _, _, _)| -loc.y < h.1);
+                    let better = hit.map_or(true, |h: (usize, f64, _, _, _, _)| -loc.y < h.1);
                     if inside && better {
                         let drs = drotate(fs.pose.z, loc.x, 0.0);
                         let cpt = o_s + rotate(fs.pose.z, loc.x, 0.0);
