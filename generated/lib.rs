@@ -4,4 +4,5 @@
 //! problem files under `codegen/` (`python3 -m codegen nlp ...`).
 #![allow(non_snake_case, clippy::all, missing_docs, unused)]
 
+pub mod model;
 pub mod nlp;

@@ -1,18 +1,212 @@
-//! `seawalk model check|eval`.
+//! `seawalk model check|eval|info` and `seawalk bench model`.
 use super::bench::BenchOpts;
 use super::CliError;
-use clap::Subcommand;
+use crate::model::{stamp, Foot, Mat3x9, Model, ModelError, SeaParams, Vec9, JOINT_NAMES};
+use crate::util::Rng;
+use clap::{Args, Subcommand};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// Model commands.
 #[derive(Debug, Subcommand)]
 pub enum ModelCmd {
-    /// Fail if generated/ does not match urdf/.
-    Check,
+    /// Fail (exit 2) if generated/ does not match the URDF, or the SEA file is invalid.
+    Check(CheckArgs),
+    /// Evaluate the kernels at random or given states; JSON to stdout.
+    Eval(EvalArgs),
+    /// Mass, CoM height, hip inertia and kernel sizes of the bundled robot.
+    Info,
+}
+
+/// Arguments of `model check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// URDF the kernels must come from.
+    #[arg(long, default_value = "urdf/c_runner.urdf")]
+    pub urdf: PathBuf,
+    /// SEA data to validate.
+    #[arg(long, default_value = "urdf/c_runner.toml")]
+    pub sea: PathBuf,
+}
+
+/// Arguments of `model eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Number of random states (joints within limits).
+    #[arg(long, conflicts_with = "state")]
+    pub random: Option<usize>,
+    /// RNG seed for --random.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// JSON file `{"samples": [{"y": [9], "yd": [9], "ydd": [9]}, ...]}` (yd, ydd default 0).
+    #[arg(long)]
+    pub state: Option<PathBuf>,
+}
+
+#[derive(Deserialize)]
+struct StateFile {
+    samples: Vec<StateIn>,
+}
+
+#[derive(Deserialize)]
+struct StateIn {
+    y: Vec<f64>,
+    #[serde(default)]
+    yd: Option<Vec<f64>>,
+    #[serde(default)]
+    ydd: Option<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Sample {
+    y: Vec<f64>,
+    yd: Vec<f64>,
+    ydd: Vec<f64>,
+    M: Vec<Vec<f64>>,
+    h: Vec<f64>,
+    g: Vec<f64>,
+    O: Vec<f64>,
+    com: Vec<f64>,
+    J_com: Vec<Vec<f64>>,
+    J_l: Vec<Vec<f64>>,
+    J_r: Vec<Vec<f64>>,
+    sole_l: Vec<f64>,
+    sole_r: Vec<f64>,
+}
+
+fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+}
+
+fn sample(model: &Model, y: Vec9, yd: Vec9, ydd: Vec9) -> Sample {
+    let j: [Mat3x9; 2] = [
+        model.sole_jacobian(Foot::Left, &y),
+        model.sole_jacobian(Foot::Right, &y),
+    ];
+    Sample {
+        y: y.as_slice().to_vec(),
+        yd: yd.as_slice().to_vec(),
+        ydd: ydd.as_slice().to_vec(),
+        M: rows(&model.mass_matrix(&y)),
+        h: model.bias(&y, &yd).as_slice().to_vec(),
+        g: model.gravity(&y).as_slice().to_vec(),
+        O: model.inverse_dynamics(&y, &yd, &ydd).as_slice().to_vec(),
+        com: model.com(&y).as_slice().to_vec(),
+        J_com: rows(&model.com_jacobian(&y)),
+        J_l: rows(&j[0]),
+        J_r: rows(&j[1]),
+        sole_l: model.sole_pose(Foot::Left, &y).as_slice().to_vec(),
+        sole_r: model.sole_pose(Foot::Right, &y).as_slice().to_vec(),
+    }
+}
+
+/// A random state: base within +-1 m / +-1 rad, joints within their limits.
+pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec9, Vec9, Vec9) {
+    let (lo, hi) = model.joint_limits();
+    let mut y = Vec9::zeros();
+    for i in 0..3 {
+        y[i] = rng.range(-1.0, 1.0);
+    }
+    for i in 0..6 {
+        y[3 + i] = rng.range(lo[i], hi[i]);
+    }
+    let yd = Vec9::from_fn(|_, _| rng.range(-2.0, 2.0));
+    let ydd = Vec9::from_fn(|_, _| rng.range(-5.0, 5.0));
+    (y, yd, ydd)
+}
+
+fn vec9(v: &[f64], file: &Path, field: String) -> Result<Vec9, ModelError> {
+    let bad = |reason: String| ModelError::State {
+        file: file.display().to_string(),
+        field: field.clone(),
+        reason,
+    };
+    if v.len() != 9 {
+        return Err(bad(format!("needs 9 numbers, got {}", v.len())));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(bad("not finite".into()));
+    }
+    Ok(Vec9::from_column_slice(v))
+}
+
+fn read_states(path: &Path) -> Result<Vec<(Vec9, Vec9, Vec9)>, ModelError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        file: file.clone(),
+        reason: e.to_string(),
+    })?;
+    let sf: StateFile = serde_json::from_str(&text).map_err(|e| ModelError::State {
+        file: file.clone(),
+        field: "json".into(),
+        reason: e.to_string(),
+    })?;
+    sf.samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let zero = vec![0.0; 9];
+            Ok((
+                vec9(&s.y, path, format!("samples[{i}].y"))?,
+                vec9(s.yd.as_ref().unwrap_or(&zero), path, format!("samples[{i}].yd"))?,
+                vec9(s.ydd.as_ref().unwrap_or(&zero), path, format!("samples[{i}].ydd"))?,
+            ))
+        })
+        .collect()
 }
 
 /// Run a model command.
-pub fn run(_cmd: ModelCmd) -> Result<(), CliError> {
-    Err("model: not built yet".into())
+pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
+    match cmd {
+        ModelCmd::Check(a) => {
+            stamp::check(&a.urdf)?;
+            SeaParams::from_toml_file(&a.sea)?;
+            println!(
+                "ok: generated/model matches {} (sha256 {}, {}); {} valid",
+                a.urdf.display(),
+                stamp::generated_sha256(),
+                stamp::generator_version(),
+                a.sea.display()
+            );
+            Ok(())
+        }
+        ModelCmd::Eval(a) => {
+            let model = Model::bundled();
+            let states = match (&a.state, a.random) {
+                (Some(p), _) => read_states(p)?,
+                (None, Some(n)) => {
+                    let mut rng = Rng::new(a.seed);
+                    (0..n).map(|_| random_state(&model, &mut rng)).collect()
+                }
+                (None, None) => return Err("model eval: give --random N or --state FILE".into()),
+            };
+            let samples: Vec<Sample> = states
+                .into_iter()
+                .map(|(y, yd, ydd)| sample(&model, y, yd, ydd))
+                .collect();
+            println!("{}", serde_json::json!({ "samples": samples }));
+            Ok(())
+        }
+        ModelCmd::Info => {
+            let m = Model::bundled();
+            let y = m.nominal_posture();
+            let mm = m.mass_matrix(&y);
+            println!("robot: {} kg, CoM height {:.3} m in the nominal posture", m.total_mass(), m.com(&y)[1]);
+            println!("hip link-side inertia (nominal posture): {:.3} kg m^2", mm[(3, 3)]);
+            println!("joints: {}", JOINT_NAMES.join(", "));
+            let f = m.foot();
+            println!("foot: heel {:.3} m, toe {:.3} m from the sole frame", f.heel, f.toe);
+            println!("kernels (CasADi instructions after CSE):");
+            let mut total = 0;
+            for (n, c) in seawalk_generated::model::KERNEL_INSTRUCTIONS {
+                println!("  {n:32} {c:7}");
+                total += c;
+            }
+            println!("  {:32} {total:7}", "total");
+            Ok(())
+        }
+    }
 }
 
 /// `seawalk bench model`.

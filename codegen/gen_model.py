@@ -1,0 +1,94 @@
+"""`python3 -m codegen model`: URDF -> generated/model/*.rs."""
+
+import argparse
+import os
+import sys
+import time
+
+from . import GENERATOR_VERSION
+from .emit_rust import emit_function, prepare
+from .errors import CodegenError
+from .kernels import build_specs
+from .model import GRAVITY
+from .stamp import REGEN_MODEL, header
+from .urdf import JOINT_ORDER, SOLE_FRAMES, foot_extent, read_urdf
+
+
+def _arr(vals, fmt=repr):
+    return "[" + ", ".join(fmt(v) for v in vals) + "]"
+
+
+def _f(v):
+    from .emit_rust import literal
+
+    return literal(v).replace("_f64", "").replace("(", "").replace(")", "")
+
+
+def _consts(robot, mdl, counts):
+    lim = lambda attr: _arr([getattr(robot.joint(j), attr) for j in JOINT_ORDER], _f)
+    masses = [robot.links[b].inertial.mass for b in mdl.bodies]
+    ext = [foot_extent(robot, s) for s in SOLE_FRAMES]
+    src = [
+        f'/// SHA-256 of the URDF these kernels were generated from.\npub const URDF_SHA256: &str = "{robot.sha256}";',
+        f'/// Version of the generator that wrote these kernels.\npub const GENERATOR_VERSION: &str = "{GENERATOR_VERSION}";',
+        f'/// The command that regenerates this module.\npub const REGENERATE: &str = "{REGEN_MODEL}";',
+        f'/// Robot name from the URDF.\npub const ROBOT_NAME: &str = "{robot.name}";',
+        "/// Configuration size (x, z, phi + 6 joints).\npub const NQ: usize = 9;",
+        f"/// Number of bodies (links with mass).\npub const N_BODIES: usize = {len(mdl.bodies)};",
+        f"/// Bodies, in the order of `link_poses` and of the `scale` inputs.\npub const BODY_NAMES: [&str; {len(mdl.bodies)}] = {_arr(mdl.bodies, lambda s: chr(34) + s + chr(34))};",
+        f"/// Body masses [kg].\npub const BODY_MASSES: [f64; {len(mdl.bodies)}] = {_arr(masses, _f)};",
+        f"/// Total mass [kg].\npub const TOTAL_MASS: f64 = {_f(sum(masses))};",
+        f"/// Gravity used by the kernels [m/s^2], along -z.\npub const GRAVITY: f64 = {_f(GRAVITY)};",
+        f"/// Joint names, in the order of q.\npub const JOINT_NAMES: [&str; 6] = {_arr(JOINT_ORDER, lambda s: chr(34) + s + chr(34))};",
+        f"/// Lower joint limits [rad].\npub const JOINT_LOWER: [f64; 6] = {lim('lower')};",
+        f"/// Upper joint limits [rad].\npub const JOINT_UPPER: [f64; 6] = {lim('upper')};",
+        f"/// Link-side torque limits from the URDF [Nm].\npub const JOINT_EFFORT: [f64; 6] = {lim('effort')};",
+        f"/// Joint speed limits from the URDF [rad/s].\npub const JOINT_VELOCITY: [f64; 6] = {lim('velocity')};",
+        f"/// (heel, toe) of the [left, right] foot along its sole x axis [m].\npub const FOOT_EXTENT: [[f64; 2]; 2] = [{_arr(ext[0], _f)}, {_arr(ext[1], _f)}];",
+        "/// CasADi instruction count of every kernel (after CSE).\npub const KERNEL_INSTRUCTIONS: &[(&str, usize)] = &["
+        + "".join(f'\n    ("{n}", {c}),' for n, c in counts)
+        + "\n];",
+    ]
+    return "\n".join(src) + "\n"
+
+
+def generate(urdf_path, out_dir, verbose=True):
+    robot = read_urdf(urdf_path)
+    t0 = time.time()
+    mdl, specs = build_specs(robot)
+    groups = {}
+    counts = []
+    for s in specs:
+        fn = prepare(s.name, [v for _, v in s.inputs], [v for _, v in s.outputs])
+        src = emit_function(fn, s.name, s.doc, in_names=[n for n, _ in s.inputs], out_names=[n for n, _ in s.outputs])
+        groups.setdefault(s.group, []).append(src)
+        counts.append((s.name, fn.n_instructions()))
+        if verbose:
+            print(f"  {s.name:32s} {fn.n_instructions():7d} instructions", file=sys.stderr)
+    mdir = os.path.join(out_dir, "model")
+    os.makedirs(mdir, exist_ok=True)
+    hdr = header(f"the URDF '{os.path.basename(urdf_path)}'", robot.sha256, REGEN_MODEL)
+    files = {}
+    for g, srcs in groups.items():
+        files[f"{g}.rs"] = hdr + f"//! {g} kernels of the planar model.\n\n" + "\n".join(srcs)
+    mods = "".join(f"pub mod {g};\npub use {g}::*;\n" for g in groups)
+    files["mod.rs"] = hdr + "//! Planar model kernels (see codegen/kernels.py for the list).\n\n" + mods + "\n" + _consts(robot, mdl, counts)
+    for name, text in files.items():
+        path = os.path.join(mdir, name)
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    if verbose:
+        total = sum(c for _, c in counts)
+        print(f"wrote {len(files)} files to {mdir} ({total} instructions, {time.time() - t0:.1f} s)", file=sys.stderr)
+    return counts
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="python3 -m codegen model", description="URDF -> Rust model kernels")
+    ap.add_argument("--urdf", required=True)
+    ap.add_argument("--out", required=True, help="directory that receives model/*.rs")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args(argv)
+    generate(a.urdf, a.out, verbose=not a.quiet)

@@ -1,0 +1,50 @@
+//! Errors of the model layer.
+use thiserror::Error;
+
+/// What can go wrong when building or checking a model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelError {
+    /// Bad SEA data: file, field and reason.
+    #[error("{file}: {field}: {reason}")]
+    Sea {
+        /// Source file.
+        file: String,
+        /// Offending field, e.g. `K[1][1]`.
+        field: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// K is not invertible.
+    #[error("joint stiffness K is singular")]
+    SingularStiffness,
+    /// generated/ does not match urdf/.
+    #[error("generated/model is stale: it was generated from a URDF with SHA-256 {generated}, but {urdf} has {actual}; regenerate with `{command}` and commit")]
+    Stale {
+        /// URDF path checked.
+        urdf: String,
+        /// Hash stamped into the generated code.
+        generated: String,
+        /// Hash of the URDF on disk.
+        actual: String,
+        /// Regeneration command.
+        command: String,
+    },
+    /// A file could not be read.
+    #[error("{file}: {reason}")]
+    Io {
+        /// File.
+        file: String,
+        /// Reason.
+        reason: String,
+    },
+    /// A state given to a CLI/eval call is malformed.
+    #[error("{file}: {field}: {reason}")]
+    State {
+        /// Source file.
+        file: String,
+        /// Field.
+        field: String,
+        /// Reason.
+        reason: String,
+    },
+}
