@@ -4,5 +4,7 @@
 //! problem files under `codegen/` (`python3 -m codegen nlp ...`).
 #![allow(non_snake_case, clippy::all, missing_docs, unused)]
 
+#[rustfmt::skip]
 pub mod model;
+#[rustfmt::skip]
 pub mod nlp;

@@ -76,7 +76,9 @@ struct Sample {
 }
 
 fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
-    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 fn sample(model: &Model, y: Vec9, yd: Vec9, ydd: Vec9) -> Sample {
@@ -149,8 +151,16 @@ fn read_states(path: &Path) -> Result<Vec<(Vec9, Vec9, Vec9)>, ModelError> {
             let zero = vec![0.0; 9];
             Ok((
                 vec9(&s.y, path, format!("samples[{i}].y"))?,
-                vec9(s.yd.as_ref().unwrap_or(&zero), path, format!("samples[{i}].yd"))?,
-                vec9(s.ydd.as_ref().unwrap_or(&zero), path, format!("samples[{i}].ydd"))?,
+                vec9(
+                    s.yd.as_ref().unwrap_or(&zero),
+                    path,
+                    format!("samples[{i}].yd"),
+                )?,
+                vec9(
+                    s.ydd.as_ref().unwrap_or(&zero),
+                    path,
+                    format!("samples[{i}].ydd"),
+                )?,
             ))
         })
         .collect()
@@ -192,11 +202,21 @@ pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
             let m = Model::bundled();
             let y = m.nominal_posture();
             let mm = m.mass_matrix(&y);
-            println!("robot: {} kg, CoM height {:.3} m in the nominal posture", m.total_mass(), m.com(&y)[1]);
-            println!("hip link-side inertia (nominal posture): {:.3} kg m^2", mm[(3, 3)]);
+            println!(
+                "robot: {} kg, CoM height {:.3} m in the nominal posture",
+                m.total_mass(),
+                m.com(&y)[1]
+            );
+            println!(
+                "hip link-side inertia (nominal posture): {:.3} kg m^2",
+                mm[(3, 3)]
+            );
             println!("joints: {}", JOINT_NAMES.join(", "));
             let f = m.foot();
-            println!("foot: heel {:.3} m, toe {:.3} m from the sole frame", f.heel, f.toe);
+            println!(
+                "foot: heel {:.3} m, toe {:.3} m from the sole frame",
+                f.heel, f.toe
+            );
             println!("kernels (CasADi instructions after CSE):");
             let mut total = 0;
             for (n, c) in seawalk_generated::model::KERNEL_INSTRUCTIONS {

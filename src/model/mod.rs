@@ -311,7 +311,10 @@ mod tests {
         let y = m.nominal_posture();
         for f in Foot::ALL {
             let s = m.sole_pose(f, &y);
-            assert!(s[1].abs() < 1e-12 && s[2].abs() < 1e-12 && s[0].abs() < 1e-12, "{s:?}");
+            assert!(
+                s[1].abs() < 1e-12 && s[2].abs() < 1e-12 && s[0].abs() < 1e-12,
+                "{s:?}"
+            );
         }
         let c = m.com(&y);
         assert!((c[1] - 0.94).abs() < 0.01, "CoM height {}", c[1]);

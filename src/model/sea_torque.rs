@@ -92,7 +92,12 @@ impl Model {
         if !(x0.iter().chain(x1.iter()).chain(x2.iter())).all(|v| v.is_finite()) {
             return None;
         }
-        let split = |x: &Vec9| (x.fixed_rows::<6>(0).into_owned(), x.fixed_rows::<3>(6).into_owned());
+        let split = |x: &Vec9| {
+            (
+                x.fixed_rows::<6>(0).into_owned(),
+                x.fixed_rows::<3>(6).into_owned(),
+            )
+        };
         let (t0, w0) = split(&x0);
         let (t1, w1) = split(&x1);
         let (t2, w2) = split(&x2);
