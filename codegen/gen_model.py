@@ -70,8 +70,10 @@ def generate(urdf_path, out_dir, verbose=True):
     hdr = header(f"the URDF '{os.path.basename(urdf_path)}'", robot.sha256, REGEN_MODEL)
     files = {}
     for g, srcs in groups.items():
-        files[f"{g}.rs"] = hdr + f"//! {g} kernels of the planar model.\n\n" + "\n".join(srcs)
-    mods = "".join(f"pub mod {g};\npub use {g}::*;\n" for g in groups)
+        files[f"{g}.rs"] = hdr + f"// {g} kernels of the planar model (included by mod.rs).\n\n" + "\n".join(srcs)
+    # include! keeps rustfmt (which overflows its stack on 35k-statement
+    # functions) out of the kernel files; mod.rs itself stays small.
+    mods = "".join(f"/// {g} kernels.\npub mod {g} {{\n    include!(\"{g}.rs\");\n}}\npub use {g}::*;\n" for g in groups)
     files["mod.rs"] = hdr + "//! Planar model kernels (see codegen/kernels.py for the list).\n\n" + mods + "\n" + _consts(robot, mdl, counts)
     for name, text in files.items():
         path = os.path.join(mdir, name)

@@ -3,13 +3,25 @@
 // Regenerate with: python3 -m codegen model --urdf urdf/c_runner.urdf --out generated/
 //! Planar model kernels (see codegen/kernels.py for the list).
 
-pub mod dynamics;
+/// dynamics kernels.
+pub mod dynamics {
+    include!("dynamics.rs");
+}
 pub use dynamics::*;
-pub mod kinematics;
+/// kinematics kernels.
+pub mod kinematics {
+    include!("kinematics.rs");
+}
 pub use kinematics::*;
-pub mod jacobians;
+/// jacobians kernels.
+pub mod jacobians {
+    include!("jacobians.rs");
+}
 pub use jacobians::*;
-pub mod fused;
+/// fused kernels.
+pub mod fused {
+    include!("fused.rs");
+}
 pub use fused::*;
 
 /// SHA-256 of the URDF these kernels were generated from.
