@@ -6,10 +6,12 @@
 //! implements), [`contact`] (the point contact law), [`terrain`],
 //! [`engine`] (the stiff-stable fixed-step integrator over any set of
 //! bodies), concrete bodies ([`rigid_box`], [`seesaw`]).
+pub mod actuator;
 pub mod body;
 pub mod contact;
 pub mod dense;
 pub mod engine;
 pub mod rigid_box;
+pub mod robot;
 pub mod seesaw;
 pub mod terrain;

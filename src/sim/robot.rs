@@ -1,0 +1,225 @@
+//! The simulated SEA biped as a [`Multibody`]: link side (2), springs (3),
+//! motor side (4) with friction and saturation, in one set of 15
+//! coordinates `q = [y (9), θ (6)]`, `v = [ẏ, θ̇]`.
+//!
+//! ```text
+//! M(y) ÿ = -h(y, ẏ) + [0; τ] + J_pushᵀ F_push + Σ J_iᵀ W_i
+//! B θ̈    = sat(τ_m) - τ - friction(θ̇),    τ = K (θ - q) + D (θ̇ - q̇)
+//! ```
+//!
+//! `M` and `h` may come from mass-scaled links (model mismatch: the plant
+//! differs from the controller's model). The SEA spring, the parallel damper
+//! and the motor friction are handed to the integrator as stiff terms.
+use super::actuator::ActuatorParams;
+use super::body::{Energy, Multibody, Segment};
+use crate::model::{Foot, Mat3x9, Model, Vec6, Vec9, N_LINKS};
+use nalgebra::{Vector2, Vector3};
+use std::cell::Cell;
+
+/// Coordinates of the robot body.
+pub const NDOF: usize = 15;
+
+/// The robot body: model, actuator data and the current inputs.
+#[derive(Debug, Clone)]
+pub struct RobotBody {
+    model: Model,
+    act: ActuatorParams,
+    scale: Option<[f64; N_LINKS]>,
+    segs: [Segment; 2],
+    tau_m_cmd: Vec6,
+    push: Vector2<f64>,
+    push_offset: f64,
+    // Sole Jacobians of the last `dynamics` call, reused by `frame`.
+    cache: Cell<Option<(Vec9, [Mat3x9; 2])>>,
+}
+
+/// Link side of a robot state.
+#[inline]
+pub fn split(q: &[f64]) -> (Vec9, Vec6) {
+    (
+        Vec9::from_column_slice(&q[..9]),
+        Vec6::from_column_slice(&q[9..15]),
+    )
+}
+
+impl RobotBody {
+    /// A robot with `points` contact points per foot; `scale` scales every
+    /// link's mass and inertia of the plant (None: exact model).
+    pub fn new(
+        model: Model,
+        act: ActuatorParams,
+        scale: Option<[f64; N_LINKS]>,
+        points: usize,
+    ) -> RobotBody {
+        let seg = |frame, f: Foot| {
+            let g = model.foot_of(f);
+            Segment {
+                frame,
+                u0: g.heel,
+                u1: g.toe,
+                w: 0.0,
+                points,
+            }
+        };
+        let segs = [seg(0, Foot::Left), seg(1, Foot::Right)];
+        RobotBody {
+            model,
+            act,
+            scale,
+            segs,
+            tau_m_cmd: Vec6::zeros(),
+            push: Vector2::zeros(),
+            push_offset: 0.0,
+            cache: Cell::new(None),
+        }
+    }
+    /// The plant's model (unscaled kinematics).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Actuator data.
+    pub fn actuator(&self) -> &ActuatorParams {
+        &self.act
+    }
+    /// Sets the commanded motor torques (held until the next call).
+    pub fn set_motor_command(&mut self, tau_m: Vec6) {
+        self.tau_m_cmd = tau_m;
+    }
+    /// Sets the push force `(f_x, f_z)` [N] at the trunk, `offset` [m] above
+    /// the hip axis along the trunk.
+    pub fn set_push(&mut self, force: Vector2<f64>, offset: f64) {
+        self.push = force;
+        self.push_offset = offset;
+    }
+    /// Link torque `τ = K (θ - q) + D (θ̇ - q̇)` [N m].
+    pub fn link_torque(&self, q: &[f64], v: &[f64]) -> Vec6 {
+        let (y, th) = split(q);
+        let (yd, thd) = split(v);
+        let qj = y.fixed_rows::<6>(3);
+        let qdj = yd.fixed_rows::<6>(3);
+        self.model.sea().K * (th - qj) + self.act.damper * (thd - qdj)
+    }
+    /// Motor torque the driver applies (after saturation) [N m].
+    pub fn applied_motor_torque(&self, v: &[f64]) -> Vec6 {
+        Vec6::from_fn(|i, _| self.act.saturate(self.tau_m_cmd[i], v[9 + i]).0)
+    }
+    /// Power dissipated by motor friction and the parallel damper [W].
+    pub fn dissipation(&self, v: &[f64]) -> f64 {
+        let (yd, thd) = split(v);
+        let rel = thd - yd.fixed_rows::<6>(3);
+        let damper = rel.dot(&(self.act.damper * rel));
+        let fric: f64 = (0..6).map(|i| thd[i] * self.act.friction(thd[i]).0).sum();
+        damper + fric
+    }
+
+    fn mh(&self, y: &Vec9, yd: &Vec9) -> (nalgebra::SMatrix<f64, 9, 9>, Vec9) {
+        match &self.scale {
+            None => {
+                let (m, h, j) = self.model.mass_bias_sole_jacobians(y, yd);
+                self.cache.set(Some((*y, j)));
+                (m, h)
+            }
+            Some(s) => (
+                self.model.mass_matrix_scaled(y, s),
+                self.model.bias_scaled(y, yd, s),
+            ),
+        }
+    }
+}
+
+impl Multibody for RobotBody {
+    fn ndof(&self) -> usize {
+        NDOF
+    }
+    fn n_frames(&self) -> usize {
+        2
+    }
+    fn dynamics(&self, q: &[f64], v: &[f64], m: &mut [f64], f: &mut [f64]) {
+        let (y, th) = split(q);
+        let (yd, thd) = split(v);
+        let (mm, h) = self.mh(&y, &yd);
+        for i in 0..9 {
+            for j in 0..9 {
+                m[i * NDOF + j] = mm[(i, j)];
+            }
+            f[i] = -h[i];
+        }
+        let b = &self.model.sea().B;
+        for i in 0..6 {
+            for j in 0..6 {
+                m[(9 + i) * NDOF + 9 + j] = b[(i, j)];
+            }
+        }
+        let tau = self.model.sea().K * (th - y.fixed_rows::<6>(3))
+            + self.act.damper * (thd - yd.fixed_rows::<6>(3));
+        for i in 0..6 {
+            f[3 + i] += tau[i];
+            let tm = self.act.saturate(self.tau_m_cmd[i], thd[i]).0;
+            f[9 + i] = tm - tau[i] - self.act.friction(thd[i]).0;
+        }
+        // Push at a point `offset` up the trunk axis: p = (x + d sin φ, z + d cos φ).
+        let (s, c) = y[2].sin_cos();
+        let d = self.push_offset;
+        f[0] += self.push.x;
+        f[1] += self.push.y;
+        f[2] += d * (self.push.x * c - self.push.y * s);
+    }
+    fn add_stiff_terms(&self, _q: &[f64], v: &[f64], k: &mut [f64], d: &mut [f64]) {
+        let kk = &self.model.sea().K;
+        let dd = &self.act.damper;
+        for i in 0..6 {
+            for j in 0..6 {
+                // [q_j, θ] blocks [[K, -K], [-K, K]], same for D.
+                let (qi, qj, ti, tj) = (3 + i, 3 + j, 9 + i, 9 + j);
+                for (mat, src) in [(&mut *k, kk), (&mut *d, dd)] {
+                    let x = src[(i, j)];
+                    mat[qi * NDOF + qj] += x;
+                    mat[ti * NDOF + tj] += x;
+                    mat[qi * NDOF + tj] -= x;
+                    mat[ti * NDOF + qj] -= x;
+                }
+            }
+            let thd = v[9 + i];
+            let slope = self.act.friction(thd).1 + self.act.saturate(self.tau_m_cmd[i], thd).1;
+            d[(9 + i) * NDOF + 9 + i] += slope;
+        }
+    }
+    fn frame(&self, id: usize, q: &[f64], pose: &mut Vector3<f64>, jac: &mut [f64]) {
+        let (y, _) = split(q);
+        let foot = if id == 0 { Foot::Left } else { Foot::Right };
+        let j = match self.cache.get() {
+            Some((yc, j)) if yc == y => j[id.min(1)],
+            _ => self.model.sole_jacobian(foot, &y),
+        };
+        *pose = self.model.sole_pose(foot, &y);
+        for r in 0..3 {
+            for c in 0..9 {
+                jac[r * NDOF + c] = j[(r, c)];
+            }
+            for c in 9..NDOF {
+                jac[r * NDOF + c] = 0.0;
+            }
+        }
+    }
+    fn segments(&self) -> &[Segment] {
+        &self.segs
+    }
+    fn energy(&self, q: &[f64], v: &[f64]) -> Energy {
+        let (y, th) = split(q);
+        let (yd, thd) = split(v);
+        let (mm, _) = self.mh(&y, &yd);
+        let sea = self.model.sea();
+        let stretch = th - y.fixed_rows::<6>(3);
+        // Gravity potential from the CoM: exact for a uniform mass scale.
+        let s = self
+            .scale
+            .map(|s| s.iter().sum::<f64>() / N_LINKS as f64)
+            .unwrap_or(1.0);
+        let g = self.model.gravity_accel();
+        Energy {
+            kinetic: 0.5 * yd.dot(&(mm * yd)) + 0.5 * thd.dot(&(sea.B * thd)),
+            gravity: s * self.model.total_mass() * g * self.model.com(&y).y,
+            elastic: 0.5 * stretch.dot(&(sea.K * stretch)),
+        }
+    }
+}
