@@ -213,7 +213,7 @@ pub struct Engine {
     core: Core,
     q: Vec<f64>,
     v: Vec<f64>,
-    t: f64,
+    steps: u64,
     rk: Rk4Ws,
 }
 
@@ -365,7 +365,7 @@ impl Engine {
             core,
             q: q0.to_vec(),
             v: v0.to_vec(),
-            t: 0.0,
+            steps: 0,
             rk: Rk4Ws {
                 q: z(),
                 v: z(),
@@ -381,7 +381,8 @@ impl Engine {
     }
     /// Simulated time [s].
     pub fn time(&self) -> f64 {
-        self.t
+        // Counted, not accumulated: no round-off drift over long runs.
+        self.steps as f64 * self.settings.dt
     }
     /// Global coordinates.
     pub fn q(&self) -> &[f64] {
@@ -465,7 +466,7 @@ impl Engine {
             Integrator::Rk4 => self.rk4(bodies, dt),
         };
         if status.is_ok() {
-            self.t += dt;
+            self.steps += 1;
         }
         status
     }

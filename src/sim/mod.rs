@@ -7,11 +7,19 @@
 //! [`engine`] (the stiff-stable fixed-step integrator over any set of
 //! bodies), concrete bodies ([`rigid_box`], [`seesaw`]).
 pub mod actuator;
+pub mod anim;
 pub mod body;
 pub mod contact;
+pub mod controller;
 pub mod dense;
 pub mod engine;
+pub mod output;
+pub mod plot;
+pub mod record;
 pub mod rigid_box;
 pub mod robot;
+pub mod scene;
 pub mod seesaw;
+pub mod sensor;
+pub mod simulation;
 pub mod terrain;

@@ -1,0 +1,205 @@
+//! The controller interface the simulator calls at every control tick
+//! (1 kHz by default; the motor torque is held between ticks), and the two
+//! built-in controllers: `passive` (zero torque) and `stand` (joint PD with
+//! static gravity feed-forward). The balancing controller of `src/control`
+//! implements the same trait.
+use crate::model::{Foot, Mat6, Model, Vec6, Vec9};
+use nalgebra::{SMatrix, SVector};
+
+/// What a controller sees at a tick: the robot's sensors after noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensed {
+    /// Simulated time [s].
+    pub t: f64,
+    /// Configuration `y` (base estimate and link encoders).
+    pub y: Vec9,
+    /// Velocity `ẏ`.
+    pub yd: Vec9,
+    /// Motor positions `θ` (motor encoders) [rad].
+    pub theta: Vec6,
+    /// Motor velocities `θ̇` [rad/s].
+    pub thetad: Vec6,
+    /// Link torques `τ` (spring deflection) [N m].
+    pub tau: Vec6,
+}
+
+/// A robot controller: sensed state in, motor torque command `τ_m` out.
+///
+/// `tick` is called once per control period and must not allocate; the
+/// returned torques are held (zero-order hold) until the next tick, then
+/// saturated by the simulated drives.
+pub trait Controller {
+    /// Short name for logs and summaries.
+    fn name(&self) -> &str;
+    /// Motor torque command [N m] for the sensed state.
+    fn tick(&mut self, sensed: &Sensed) -> Vec6;
+}
+
+/// Zero motor torque: the robot is held only by its springs and motor
+/// inertia, and falls.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Passive;
+
+impl Controller for Passive {
+    fn name(&self) -> &str {
+        "passive"
+    }
+    fn tick(&mut self, _sensed: &Sensed) -> Vec6 {
+        Vec6::zeros()
+    }
+}
+
+/// Gains of [`Stand`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandGains {
+    /// Link-side joint stiffness `K_q` [N m/rad]. Default 800: both ankles
+    /// together (1600) well above the robot's gravitational toppling
+    /// stiffness `m g h ≈ 620 N m/rad`, which the springs in series with a
+    /// motor PD alone (below K ≈ 420 N m/rad per ankle) do not beat by a
+    /// safe margin: a pure motor PD lets the robot topple slowly.
+    pub kp: f64,
+    /// Link-side joint damping `D_q` [N m s/rad]. Default 40.
+    pub kd: f64,
+    /// Motor position gain `K_θ` of the inner loop [N m/rad]. Default 8000:
+    /// inner-loop bandwidth `√((K_θ + K)/B) ≈ 72 rad/s`, four times the
+    /// trunk's outer-loop mode; a slower inner loop (4000) destabilises it.
+    pub motor_kp: f64,
+    /// Motor velocity gain `D_θ` of the inner loop [N m s/rad]. Default 200
+    /// (inner loop damping ratio about 0.85).
+    pub motor_kd: f64,
+}
+
+impl Default for StandGains {
+    fn default() -> Self {
+        StandGains {
+            kp: 800.0,
+            kd: 40.0,
+            motor_kp: 8000.0,
+            motor_kd: 200.0,
+        }
+    }
+}
+
+/// Joint PD on the link side around a reference posture, with the static
+/// double-support torques as feed-forward, realised through the SEA by a
+/// motor position loop (the desired torque becomes a motor position with
+/// (31)):
+///
+/// ```text
+/// τ_d = τ_ref + K_q (q_ref - q) - D_q q̇
+/// θ_d = q + K⁻¹ τ_d                                   (31)
+/// τ_m = τ_d + K_θ (θ_d - θ) - D_θ (θ̇ - q̇)
+/// ```
+///
+/// `τ_ref` balances gravity at the reference with the minimum-norm split
+/// of the support wrench between the two soles, so the posture is an
+/// equilibrium and the feet carry no internal squeeze.
+#[derive(Debug, Clone)]
+pub struct Stand {
+    gains: StandGains,
+    k_inv: Mat6,
+    q_ref: Vec6,
+    tau_ref: Vec6,
+}
+
+impl Stand {
+    /// A stand controller holding `y_ref` (both soles on the ground).
+    pub fn new(model: &Model, y_ref: &Vec9, gains: StandGains) -> Stand {
+        Stand {
+            gains,
+            k_inv: *model.k_inv(),
+            q_ref: y_ref.fixed_rows::<6>(3).into(),
+            tau_ref: static_torques(model, y_ref),
+        }
+    }
+    /// The feed-forward link torques [N m].
+    pub fn tau_ref(&self) -> &Vec6 {
+        &self.tau_ref
+    }
+}
+
+/// Link torques holding `y` still in double support: `g(y) = [0; τ] +
+/// J_lᵀ W_l + J_rᵀ W_r` with the minimum-norm wrenches for the base rows.
+pub fn static_torques(model: &Model, y: &Vec9) -> Vec6 {
+    let g = model.gravity(y);
+    let jl = model.sole_jacobian(Foot::Left, y);
+    let jr = model.sole_jacobian(Foot::Right, y);
+    // A (3x6) maps [W_l; W_r] to the base rows of Σ Jᵀ W.
+    let mut a = SMatrix::<f64, 3, 6>::zeros();
+    for r in 0..3 {
+        for c in 0..3 {
+            a[(r, c)] = jl[(c, r)];
+            a[(r, 3 + c)] = jr[(c, r)];
+        }
+    }
+    let gb = nalgebra::Vector3::new(g[0], g[1], g[2]);
+    let aat = a * a.transpose();
+    let w: SVector<f64, 6> = match aat.try_inverse() {
+        Some(inv) => a.transpose() * (inv * gb),
+        None => SVector::zeros(),
+    };
+    let mut tau = Vec6::zeros();
+    for i in 0..6 {
+        let mut s = g[3 + i];
+        for r in 0..3 {
+            s -= jl[(r, 3 + i)] * w[r] + jr[(r, 3 + i)] * w[3 + r];
+        }
+        tau[i] = s;
+    }
+    tau
+}
+
+impl Controller for Stand {
+    fn name(&self) -> &str {
+        "stand"
+    }
+    fn tick(&mut self, s: &Sensed) -> Vec6 {
+        let g = &self.gains;
+        let q: Vec6 = s.y.fixed_rows::<6>(3).into();
+        let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
+        let tau_d = self.tau_ref + (self.q_ref - q) * g.kp - qd * g.kd;
+        let theta_d = self.q_ref + self.k_inv * tau_d;
+        tau_d + (theta_d - s.theta) * g.motor_kp - s.thetad * g.motor_kd
+    }
+}
+
+/// The diagonal matrix with `x` on its diagonal (for damper specs).
+pub fn diag6(x: f64) -> Mat6 {
+    Mat6::identity() * x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn static_torques_balance_gravity_with_feet_wrenches() {
+        let model = Model::bundled();
+        let y = model.nominal_posture();
+        let tau = static_torques(&model, &y);
+        // Recover the wrenches and check the full equation (2) at rest.
+        let g = model.gravity(&y);
+        let jl = model.sole_jacobian(Foot::Left, &y);
+        let jr = model.sole_jacobian(Foot::Right, &y);
+        // Base rows fix the total support: f_z sums to m g.
+        let st = Stand::new(&model, &y, StandGains::default());
+        assert_eq!(st.tau_ref(), &tau);
+        let mut a = SMatrix::<f64, 9, 6>::zeros();
+        for r in 0..9 {
+            for c in 0..3 {
+                a[(r, c)] = jl[(c, r)];
+                a[(r, 3 + c)] = jr[(c, r)];
+            }
+        }
+        let mut rhs = g;
+        for i in 0..6 {
+            rhs[3 + i] -= tau[i];
+        }
+        // rhs must lie in the range of A (least squares residual ~ 0).
+        let w = a.svd(true, true).solve(&rhs, 1e-12).unwrap();
+        assert!((a * w - rhs).norm() < 1e-8 * g.norm());
+        let fz = w[1] + w[4];
+        let mg = model.total_mass() * model.gravity_accel();
+        assert!((fz - mg).abs() < 1e-6 * mg, "fz {fz} vs m g {mg}");
+    }
+}

@@ -1,0 +1,119 @@
+//! Closed-loop checks of the robot in the simulator: standing holds its
+//! pose, a passive robot falls with a clear status, model mismatch, pushes
+//! and saturation.
+use seawalk::model::Model;
+use seawalk::sim::scene::Scene;
+use seawalk::sim::simulation::{Outcome, Simulation};
+
+fn run(text: &str) -> (Simulation, Outcome) {
+    let model = Model::bundled();
+    let scene = Scene::from_toml(text, "test.toml", &model).unwrap();
+    let mut sim = Simulation::new(&scene, model).unwrap();
+    let out = sim.run();
+    (sim, out)
+}
+
+/// Row index of time `t` in the log (1 kHz rows).
+fn at(sim: &Simulation, t: f64) -> usize {
+    let ts = sim.log.column("t");
+    ts.iter().position(|&x| x >= t - 1e-9).unwrap()
+}
+
+#[test]
+fn standing_under_joint_pd_holds_its_pose_for_10_s() {
+    let (sim, out) = run(r#"
+[sim]
+duration_s = 10.0
+[controller]
+kind = "stand"
+"#);
+    assert_eq!(out.status, "completed", "{}", out.reason);
+    // After the first second (the springs start relaxed, theta = q, and
+    // load up), the hip and both soles stay put.
+    let (i1, i10) = (at(&sim, 1.0), sim.log.rows() - 1);
+    let r1 = sim.log.row(i1);
+    let r10 = sim.log.row(i10);
+    let dx = r10[1] - r1[1];
+    let dz = r10[2] - r1[2];
+    let dphi = r10[3] - r1[3];
+    eprintln!(
+        "standing 1 s -> 10 s: hip dx {:.3e} m, dz {:.3e} m, dphi {:.3e} rad; foot slip from t=0 {:.3e} m",
+        dx, dz, dphi, out.max_foot_slip_m
+    );
+    assert!(dx.abs() < 1e-3 && dz.abs() < 1e-3, "drift {dx} {dz}");
+    assert!(dphi.abs() < 1e-3);
+    assert!(
+        out.max_foot_slip_m < 1e-3,
+        "feet slipped {}",
+        out.max_foot_slip_m
+    );
+    // The feet carry the weight.
+    let w = r10[44] + r10[47];
+    let mg = 67.0 * 9.81;
+    assert!((w - mg).abs() < 0.01 * mg, "support {w} vs m g {mg}");
+}
+
+#[test]
+fn passive_robot_falls_with_status_fell() {
+    let (sim, out) = run(r#"
+[sim]
+duration_s = 5.0
+[controller]
+kind = "passive"
+"#);
+    assert_eq!(out.status, "fell");
+    assert!(out.fell);
+    assert!(out.duration_s < 5.0, "the run stops at the fall");
+    assert!(
+        out.reason.contains("trunk") || out.reason.contains("knee"),
+        "{}",
+        out.reason
+    );
+    for i in 0..sim.log.rows() {
+        assert!(sim.log.row(i).iter().all(|x| x.is_finite()), "row {i}");
+    }
+}
+
+#[test]
+fn heavier_plant_than_model_still_stands_and_loads_the_feet_more() {
+    let (sim, out) = run(r#"
+[sim]
+duration_s = 3.0
+[robot]
+mass_scale = [1.1]
+[controller]
+kind = "stand"
+"#);
+    assert_eq!(out.status, "completed", "{}", out.reason);
+    let r = sim.log.row(sim.log.rows() - 1);
+    let w = r[44] + r[47];
+    let mg = 1.1 * 67.0 * 9.81;
+    assert!((w - mg).abs() < 0.01 * mg, "support {w} vs 1.1 m g {mg}");
+}
+
+#[test]
+fn a_push_moves_the_trunk_forward_and_motor_torques_stay_saturated() {
+    let (sim, out) = run(r#"
+[sim]
+duration_s = 2.0
+[controller]
+kind = "stand"
+[[push]]
+start_s = 1.0
+duration_s = 0.1
+force_n = 150.0
+"#);
+    let before = sim.log.row(at(&sim, 1.0))[1];
+    let during = sim.log.row(at(&sim, 1.1))[1];
+    assert!(
+        during > before + 1e-3,
+        "pushed forward: {before} -> {during}"
+    );
+    let px = sim.extra.column("push_x");
+    assert!(px.iter().any(|&f| f == 150.0));
+    for i in 0..sim.log.rows() {
+        let r = sim.log.row(i);
+        assert!(r[37..43].iter().all(|t| t.abs() <= 400.0 + 1e-9));
+    }
+    assert_ne!(out.status, "diverged");
+}
