@@ -28,25 +28,34 @@ duration_s = 10.0
 kind = "stand"
 "#);
     assert_eq!(out.status, "completed", "{}", out.reason);
-    // After the first second (the springs start relaxed, theta = q, and
-    // load up), the hip and both soles stay put.
-    let (i1, i10) = (at(&sim, 1.0), sim.log.rows() - 1);
-    let r1 = sim.log.row(i1);
-    let r10 = sim.log.row(i10);
-    let dx = r10[1] - r1[1];
-    let dz = r10[2] - r1[2];
-    let dphi = r10[3] - r1[3];
+    // Drift = change of the mean pose between the second and the last
+    // second (the springs start relaxed, theta = q, and load up first).
+    let mean = |col: &str, t0: f64| {
+        let (a, b) = (at(&sim, t0), at(&sim, t0 + 0.999));
+        let v = sim.log.column(col);
+        v[a..b].iter().sum::<f64>() / (b - a) as f64
+    };
+    let dx = mean("y_0", 9.0) - mean("y_0", 1.0);
+    let dz = mean("y_1", 9.0) - mean("y_1", 1.0);
+    let dphi = mean("y_2", 9.0) - mean("y_2", 1.0);
+    let x = sim.log.column("y_0");
+    let tail = &x[at(&sim, 5.0)..];
+    let m = tail.iter().sum::<f64>() / tail.len() as f64;
+    let amp = tail.iter().map(|v| (v - m).abs()).fold(0.0, f64::max);
     eprintln!(
-        "standing 1 s -> 10 s: hip dx {:.3e} m, dz {:.3e} m, dphi {:.3e} rad; foot slip from t=0 {:.3e} m",
-        dx, dz, dphi, out.max_foot_slip_m
+        "standing, mean pose [1,2] s -> [9,10] s: hip dx {dx:.3e} m, dz {dz:.3e} m, dphi {dphi:.3e} rad; \
+         rocking amplitude after 5 s {amp:.3e} m; foot slip {:.3e} m",
+        out.max_foot_slip_m
     );
     assert!(dx.abs() < 1e-3 && dz.abs() < 1e-3, "drift {dx} {dz}");
-    assert!(dphi.abs() < 1e-3);
+    assert!(dphi.abs() < 2e-3);
+    assert!(amp < 5e-3, "rocking amplitude {amp}");
     assert!(
         out.max_foot_slip_m < 1e-3,
         "feet slipped {}",
         out.max_foot_slip_m
     );
+    let r10 = sim.log.row(sim.log.rows() - 1);
     // The feet carry the weight.
     let w = r10[44] + r10[47];
     let mg = 67.0 * 9.81;

@@ -52,30 +52,32 @@ impl Controller for Passive {
 /// Gains of [`Stand`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StandGains {
-    /// Link-side joint stiffness `K_q` [N m/rad]. Default 800: both ankles
-    /// together (1600) well above the robot's gravitational toppling
-    /// stiffness `m g h ≈ 620 N m/rad`, which the springs in series with a
-    /// motor PD alone (below K ≈ 420 N m/rad per ankle) do not beat by a
-    /// safe margin: a pure motor PD lets the robot topple slowly.
+    /// Link-side joint stiffness `K_q` [N m/rad]. Default 1000: both ankles
+    /// together well above the robot's gravitational toppling stiffness
+    /// `m g h ≈ 620 N m/rad`, which the springs in series with a motor PD
+    /// alone (below K ≈ 420 N m/rad per ankle) do not beat: a pure motor
+    /// PD lets the robot topple slowly backwards.
     pub kp: f64,
-    /// Link-side joint damping `D_q` [N m s/rad]. Default 40.
+    /// Link-side joint damping `D_q` [N m s/rad]. Default 40. Much more
+    /// destabilises the feet: a foot rocking on its contact is a ~400 rad/s
+    /// mode that the 1 kHz loop through the SEA cannot damp.
     pub kd: f64,
-    /// Motor position gain `K_θ` of the inner loop [N m/rad]. Default 8000:
-    /// inner-loop bandwidth `√((K_θ + K)/B) ≈ 72 rad/s`, four times the
-    /// trunk's outer-loop mode; a slower inner loop (4000) destabilises it.
+    /// Motor position gain `K_θ` of the inner loop [N m/rad]. Default
+    /// 12000: inner-loop bandwidth `√((K_θ + K)/B) ≈ 88 rad/s`, several
+    /// times the whole-body rocking mode (~6 rad/s) and the trunk mode.
     pub motor_kp: f64,
-    /// Motor velocity gain `D_θ` of the inner loop [N m s/rad]. Default 200
-    /// (inner loop damping ratio about 0.85).
+    /// Motor damping `D_θ` on `θ̇ - q̇` (spring deflection rate) [N m s/rad].
+    /// Default 220 (inner loop damping ratio about 0.8).
     pub motor_kd: f64,
 }
 
 impl Default for StandGains {
     fn default() -> Self {
         StandGains {
-            kp: 800.0,
+            kp: 1000.0,
             kd: 40.0,
-            motor_kp: 8000.0,
-            motor_kd: 200.0,
+            motor_kp: 12000.0,
+            motor_kd: 220.0,
         }
     }
 }
@@ -90,6 +92,11 @@ impl Default for StandGains {
 /// θ_d = q + K⁻¹ τ_d                                   (31)
 /// τ_m = τ_d + K_θ (θ_d - θ) - D_θ (θ̇ - q̇)
 /// ```
+///
+/// Measured (tests/sim_robot.rs): the mean pose holds to below 1 mm over
+/// 10 s, but the whole-body rocking mode on the ankles stays lightly damped
+/// (about ±2 mm at the hip after the start transient): a joint PD cannot
+/// damp it strongly through the SEA; the balancing controller can.
 ///
 /// `τ_ref` balances gravity at the reference with the minimum-norm split
 /// of the support wrench between the two soles, so the posture is an
@@ -158,8 +165,8 @@ impl Controller for Stand {
         let q: Vec6 = s.y.fixed_rows::<6>(3).into();
         let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
         let tau_d = self.tau_ref + (self.q_ref - q) * g.kp - qd * g.kd;
-        let theta_d = self.q_ref + self.k_inv * tau_d;
-        tau_d + (theta_d - s.theta) * g.motor_kp - s.thetad * g.motor_kd
+        let theta_d = q + self.k_inv * tau_d;
+        tau_d + (theta_d - s.theta) * g.motor_kp - (s.thetad - qd) * g.motor_kd
     }
 }
 
