@@ -119,7 +119,7 @@ force_n = 150.0
         "pushed forward: {before} -> {during}"
     );
     let px = sim.extra.column("push_x");
-    assert!(px.iter().any(|&f| f == 150.0));
+    assert!(px.contains(&150.0));
     for i in 0..sim.log.rows() {
         let r = sim.log.row(i);
         assert!(r[37..43].iter().all(|t| t.abs() <= 400.0 + 1e-9));

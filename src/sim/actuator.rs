@@ -1,6 +1,6 @@
 //! The motor side of the SEA (3)-(4) as the plant sees it: motor friction,
 //! torque and speed saturation, and the optional link-side damper in
-//! parallel with the spring (the paper's future-work remedy, its ref. [19]).
+//! parallel with the spring (the paper's future-work remedy, its ref. \[19\]).
 //!
 //! Per joint `i`, with `τ = K (θ - q) + D (θ̇ - q̇)` the link torque:
 //!
@@ -8,8 +8,8 @@
 //! B θ̈ = sat(τ_m,cmd, θ̇) - τ - b θ̇ - τ_c tanh(θ̇ / ε)
 //! ```
 //!
-//! `b` viscous [N m s/rad], `τ_c` Coulomb [N m] regularised over `ε`
-//! [rad/s] (dissipative for every `θ̇`: `θ̇ tanh(θ̇/ε) ≥ 0`). The driver
+//! `b` viscous \[N m s/rad\], `τ_c` Coulomb \[N m\] regularised over `ε`
+//! \[rad/s\] (dissipative for every `θ̇`: `θ̇ tanh(θ̇/ε) ≥ 0`). The driver
 //! clips the commanded torque to `±τ_m,max`; at the speed limit the bound
 //! in the direction of motion falls linearly from `τ_m,max` at `θ̇_max` to
 //! `-τ_m,max` (braking) at `θ̇_max + 2 w`, so the speed settles within `w`
@@ -19,22 +19,22 @@ use super::super::model::{Mat6, SeaParams};
 /// Actuator parameters of the simulated robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActuatorParams {
-    /// Motor-side viscous friction `b` [N m s/rad]. Default from the model.
+    /// Motor-side viscous friction `b` \[N m s/rad\]. Default from the model.
     pub viscous: f64,
-    /// Motor-side Coulomb friction `τ_c` [N m]. Default from the model.
+    /// Motor-side Coulomb friction `τ_c` \[N m\]. Default from the model.
     pub coulomb: f64,
-    /// Coulomb regularisation speed `ε` [rad/s]. Default 0.01.
+    /// Coulomb regularisation speed `ε` \[rad/s\]. Default 0.01.
     pub coulomb_speed: f64,
-    /// Link-side damper `D` in parallel with the spring [N m s/rad].
+    /// Link-side damper `D` in parallel with the spring \[N m s/rad\].
     /// Default zero (the paper's robot has none).
     pub damper: Mat6,
     /// Apply torque and speed saturation. Default true.
     pub saturate: bool,
-    /// Motor torque limit [N m]. Default 400 (model).
+    /// Motor torque limit \[N m\]. Default 400 (model).
     pub tau_m_max: f64,
-    /// Motor speed limit [rad/s]. Default 5.2 (model).
+    /// Motor speed limit \[rad/s\]. Default 5.2 (model).
     pub thetad_max: f64,
-    /// Width `w` of the speed-limit band [rad/s]. Default 5 % of the limit.
+    /// Width `w` of the speed-limit band \[rad/s\]. Default 5 % of the limit.
     pub speed_band: f64,
 }
 
@@ -80,7 +80,7 @@ impl ActuatorParams {
         Ok(())
     }
 
-    /// Friction torque opposing the motor [N m] and its slope `∂/∂θ̇`.
+    /// Friction torque opposing the motor \[N m\] and its slope `∂/∂θ̇`.
     #[inline]
     pub fn friction(&self, thetad: f64) -> (f64, f64) {
         let x = thetad / self.coulomb_speed;

@@ -32,7 +32,7 @@ pub fn unrotate(phi: f64, d: Vector2<f64>) -> Vector2<f64> {
 }
 
 /// A contact segment carried by a body: points along the local `x` axis of
-/// one of its frames, from `u0` to `u1` [m], at local height `w` [m]. The
+/// one of its frames, from `u0` to `u1` \[m\], at local height `w` \[m\]. The
 /// points are the nodes of a trapezoidal rule over the segment, so their
 /// weights sum to its length and a per-length contact stiffness models a
 /// distributed patch (a foot sole, a box face).
@@ -40,18 +40,18 @@ pub fn unrotate(phi: f64, d: Vector2<f64>) -> Vector2<f64> {
 pub struct Segment {
     /// Index of the body frame the segment is fixed to.
     pub frame: usize,
-    /// Start of the segment along the frame `x` axis [m] (the heel).
+    /// Start of the segment along the frame `x` axis \[m\] (the heel).
     pub u0: f64,
-    /// End of the segment along the frame `x` axis [m] (the toe), `> u0`.
+    /// End of the segment along the frame `x` axis \[m\] (the toe), `> u0`.
     pub u1: f64,
-    /// Offset along the frame `z` axis [m].
+    /// Offset along the frame `z` axis \[m\].
     pub w: f64,
     /// Number of quadrature points, at least 2.
     pub points: usize,
 }
 
 impl Segment {
-    /// Local `x` coordinate [m] and quadrature weight [m] of point `i`.
+    /// Local `x` coordinate \[m\] and quadrature weight \[m\] of point `i`.
     #[inline]
     pub fn node(&self, i: usize) -> (f64, f64) {
         let h = (self.u1 - self.u0) / (self.points - 1) as f64;
@@ -66,32 +66,32 @@ impl Segment {
 
 /// A one-sided moving surface other bodies' segments can touch: the local
 /// `x` axis of a frame between `u0` and `u1`, solid on the local `-z` side
-/// down to `depth` [m] (the plank's top and end faces).
+/// down to `depth` \[m\] (the plank's top and end faces).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
     /// Index of the body frame the surface lies in.
     pub frame: usize,
-    /// Start along the frame `x` axis [m].
+    /// Start along the frame `x` axis \[m\].
     pub u0: f64,
-    /// End along the frame `x` axis [m].
+    /// End along the frame `x` axis \[m\].
     pub u1: f64,
-    /// Depth [m] of the solid behind the surface; deeper points are ignored.
+    /// Depth \[m\] of the solid behind the surface; deeper points are ignored.
     pub depth: f64,
 }
 
-/// Mechanical energy of a body [J], split as the energy checks need it.
+/// Mechanical energy of a body \[J\], split as the energy checks need it.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Energy {
-    /// Kinetic energy of every moving mass (links and motor rotors) [J].
+    /// Kinetic energy of every moving mass (links and motor rotors) \[J\].
     pub kinetic: f64,
-    /// Gravitational potential energy, zero at `z = 0` [J].
+    /// Gravitational potential energy, zero at `z = 0` \[J\].
     pub gravity: f64,
-    /// Elastic energy stored in internal springs (SEA springs) [J].
+    /// Elastic energy stored in internal springs (SEA springs) \[J\].
     pub elastic: f64,
 }
 
 impl Energy {
-    /// Total mechanical energy [J].
+    /// Total mechanical energy \[J\].
     pub fn total(&self) -> f64 {
         self.kinetic + self.gravity + self.elastic
     }

@@ -1,9 +1,9 @@
 //! The contact law at one quadrature point of a segment.
 //!
 //! Normal: Hunt–Crossley, `f_n = max(0, k w δⁿ (1 + c δ̇))` with
-//! penetration `δ` [m], its rate `δ̇` [m/s], the point's quadrature weight
-//! `w` [m] (so `k` is a stiffness per unit length of sole, a distributed
-//! patch), exponent `n ≥ 1` and damping `c` [s/m]. The force is zero at
+//! penetration `δ` \[m\], its rate `δ̇` \[m/s\], the point's quadrature weight
+//! `w` \[m\] (so `k` is a stiffness per unit length of sole, a distributed
+//! patch), exponent `n ≥ 1` and damping `c` \[s/m\]. The force is zero at
 //! first touch (no impact spike) and is clipped at zero when the surfaces
 //! separate fast, so the ground never pulls (no sticking).
 //!
@@ -26,14 +26,14 @@ pub struct ContactParams {
     pub stiffness: f64,
     /// Hunt–Crossley exponent `n` (1 linear, 1.5 Hertz). Default 1.
     pub exponent: f64,
-    /// Hunt–Crossley damping `c` [s/m]. Default 3: impacts at 0.3 m/s lose
+    /// Hunt–Crossley damping `c` \[s/m\]. Default 3: impacts at 0.3 m/s lose
     /// most of their energy, rest is reached within ~0.1 s.
     pub damping: f64,
     /// Coulomb friction coefficient `μ`. Default 0.8 (rubber sole).
     pub friction: f64,
-    /// Stick spring `k_t` per unit length [N/m per m]. Default 2e6.
+    /// Stick spring `k_t` per unit length \[N/m per m\]. Default 2e6.
     pub stick_stiffness: f64,
-    /// Stick damper `d_t` per unit length [N s/m per m]. Default 4e3.
+    /// Stick damper `d_t` per unit length \[N s/m per m\]. Default 4e3.
     pub stick_damping: f64,
 }
 
@@ -109,9 +109,9 @@ impl ContactParams {
         )
     }
 
-    /// Normal force [N] and its partial derivatives `∂f/∂δ` [N/m],
-    /// `∂f/∂δ̇` [N s/m] at penetration `depth` > 0, rate `rate` and weight
-    /// `weight` [m].
+    /// Normal force \[N\] and its partial derivatives `∂f/∂δ` \[N/m\],
+    /// `∂f/∂δ̇` \[N s/m\] at penetration `depth` > 0, rate `rate` and weight
+    /// `weight` \[m\].
     #[inline]
     pub fn normal(&self, depth: f64, rate: f64, weight: f64) -> (f64, f64, f64) {
         let kw = self.stiffness * weight;
@@ -130,8 +130,8 @@ impl ContactParams {
         (f, dfdd, dfdr)
     }
 
-    /// Friction force [N] along the tangent for spring stretch `stretch`
-    /// [m], slip rate `rate` [m/s], normal force `f_n` and weight `weight`;
+    /// Friction force \[N\] along the tangent for spring stretch `stretch`
+    /// \[m\], slip rate `rate` \[m/s\], normal force `f_n` and weight `weight`;
     /// with the stick stiffness and damping to linearise (zero in slip).
     #[inline]
     pub fn friction(&self, stretch: f64, rate: f64, f_n: f64, weight: f64) -> (f64, f64, f64) {
@@ -146,7 +146,7 @@ impl ContactParams {
         }
     }
 
-    /// Largest stretch [m] the stick spring may hold under normal force
+    /// Largest stretch \[m\] the stick spring may hold under normal force
     /// `f_n`: the anchor is dragged to keep `|s|` at or below it.
     #[inline]
     pub fn max_stretch(&self, f_n: f64, weight: f64) -> f64 {

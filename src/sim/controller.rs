@@ -9,17 +9,17 @@ use nalgebra::{SMatrix, SVector};
 /// What a controller sees at a tick: the robot's sensors after noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sensed {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// Configuration `y` (base estimate and link encoders).
     pub y: Vec9,
     /// Velocity `ẏ`.
     pub yd: Vec9,
-    /// Motor positions `θ` (motor encoders) [rad].
+    /// Motor positions `θ` (motor encoders) \[rad\].
     pub theta: Vec6,
-    /// Motor velocities `θ̇` [rad/s].
+    /// Motor velocities `θ̇` \[rad/s\].
     pub thetad: Vec6,
-    /// Link torques `τ` (spring deflection) [N m].
+    /// Link torques `τ` (spring deflection) \[N m\].
     pub tau: Vec6,
 }
 
@@ -31,7 +31,7 @@ pub struct Sensed {
 pub trait Controller {
     /// Short name for logs and summaries.
     fn name(&self) -> &str;
-    /// Motor torque command [N m] for the sensed state.
+    /// Motor torque command \[N m\] for the sensed state.
     fn tick(&mut self, sensed: &Sensed) -> Vec6;
 }
 
@@ -52,21 +52,21 @@ impl Controller for Passive {
 /// Gains of [`Stand`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StandGains {
-    /// Link-side joint stiffness `K_q` [N m/rad]. Default 1000: both ankles
+    /// Link-side joint stiffness `K_q` \[N m/rad\]. Default 1000: both ankles
     /// together well above the robot's gravitational toppling stiffness
     /// `m g h ≈ 620 N m/rad`, which the springs in series with a motor PD
     /// alone (below K ≈ 420 N m/rad per ankle) do not beat: a pure motor
     /// PD lets the robot topple slowly backwards.
     pub kp: f64,
-    /// Link-side joint damping `D_q` [N m s/rad]. Default 40. Much more
+    /// Link-side joint damping `D_q` \[N m s/rad\]. Default 40. Much more
     /// destabilises the feet: a foot rocking on its contact is a ~400 rad/s
     /// mode that the 1 kHz loop through the SEA cannot damp.
     pub kd: f64,
-    /// Motor position gain `K_θ` of the inner loop [N m/rad]. Default
+    /// Motor position gain `K_θ` of the inner loop \[N m/rad\]. Default
     /// 12000: inner-loop bandwidth `√((K_θ + K)/B) ≈ 88 rad/s`, several
     /// times the whole-body rocking mode (~6 rad/s) and the trunk mode.
     pub motor_kp: f64,
-    /// Motor damping `D_θ` on `θ̇ - q̇` (spring deflection rate) [N m s/rad].
+    /// Motor damping `D_θ` on `θ̇ - q̇` (spring deflection rate) \[N m s/rad\].
     /// Default 220 (inner loop damping ratio about 0.8).
     pub motor_kd: f64,
 }
@@ -119,13 +119,13 @@ impl Stand {
             tau_ref: static_torques(model, y_ref),
         }
     }
-    /// The feed-forward link torques [N m].
+    /// The feed-forward link torques \[N m\].
     pub fn tau_ref(&self) -> &Vec6 {
         &self.tau_ref
     }
 }
 
-/// Link torques holding `y` still in double support: `g(y) = [0; τ] +
+/// Link torques holding `y` still in double support: `g(y) = \[0; τ\] +
 /// J_lᵀ W_l + J_rᵀ W_r` with the minimum-norm wrenches for the base rows.
 pub fn static_torques(model: &Model, y: &Vec9) -> Vec6 {
     let g = model.gravity(y);

@@ -12,37 +12,38 @@
 /// pivot, which for the simulator means a singular mass matrix or a state
 /// that has become non-finite.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
-    debug_assert!(a.len() >= n * n);
+    assert!(a.len() >= n * n);
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
+        let row_j = &mut a[j * n..(j + 1) * n];
+        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
         if !(d > 0.0 && d.is_finite()) {
             return Err(j);
         }
         let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
+        row_j[j] = d;
+        let inv = 1.0 / d;
+        // Rows below j: a[i][j] = (a[i][j] - L_i · L_j) / d.
+        let (upper, lower) = a.split_at_mut((j + 1) * n);
+        let lj = &upper[j * n..j * n + j];
+        for row_i in lower.chunks_exact_mut(n) {
+            row_i[j] = (row_i[j] - dot(&row_i[..j], lj)) * inv;
         }
     }
     Ok(())
 }
 
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// Solve `L Lᵀ x = b` in place (`b` becomes `x`) with the factor from
 /// [`cholesky_in_place`].
 pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    assert!(l.len() >= n * n && b.len() >= n);
     for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
+        let row = &l[i * n..i * n + i + 1];
+        b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];

@@ -22,7 +22,7 @@ use super::body::{drotate, rotate, unrotate, Energy, Multibody, Segment, Surface
 use super::contact::{ContactParamError, ContactParams};
 use super::dense::{cholesky_in_place, cholesky_solve};
 use super::terrain::Terrain;
-use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use thiserror::Error;
 
 /// Time-stepping scheme.
@@ -39,12 +39,12 @@ pub enum Integrator {
 /// Integrator settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineSettings {
-    /// Fixed step [s]. Default 0.5 ms; the contact defaults are stable up to
+    /// Fixed step \[s\]. Default 0.5 ms; the contact defaults are stable up to
     /// about 2 ms, accuracy of impacts degrades above 0.5 ms.
     pub dt: f64,
     /// Scheme. Default [`Integrator::SemiImplicitEuler`].
     pub integrator: Integrator,
-    /// Penetration [m] beyond which a run is reported as diverged (a body
+    /// Penetration \[m\] beyond which a run is reported as diverged (a body
     /// tunnelled through the ground). Default 0.05.
     pub max_penetration: f64,
 }
@@ -166,7 +166,7 @@ struct FrameCache {
 /// Contact summary of the last force evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactStats {
-    /// Deepest penetration [m].
+    /// Deepest penetration \[m\].
     pub max_depth: f64,
     /// Number of quadrature points in contact.
     pub points_in_contact: usize,
@@ -379,7 +379,7 @@ impl Engine {
     pub fn settings(&self) -> &EngineSettings {
         &self.settings
     }
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         // Counted, not accumulated: no round-off drift over long runs.
         self.steps as f64 * self.settings.dt
@@ -410,7 +410,7 @@ impl Engine {
     pub fn contact(&self) -> &ContactParams {
         &self.core.contact
     }
-    /// Contact wrench `[f_x, f_z, tau_y]` (world-aligned, about the frame
+    /// Contact wrench `\[f_x, f_z, tau_y\]` (world-aligned, about the frame
     /// origin, acting on the body) on segment `seg` of body `body` from the
     /// last force evaluation (the start of the last step).
     pub fn segment_wrench(&self, body: usize, seg: usize) -> Vector3<f64> {
@@ -540,11 +540,14 @@ impl Core {
         update: bool,
     ) {
         let n = self.n;
-        self.m.fill(0.0);
+        // With `lin` the step matrix is assembled directly into `a`; `m` is
+        // only needed by the explicit scheme.
         self.f.fill(0.0);
         if lin.is_some() {
             self.a.fill(0.0);
             self.kv.fill(0.0);
+        } else {
+            self.m.fill(0.0);
         }
         for (b, body) in bodies.iter().enumerate() {
             let (o, nb) = (self.offsets[b], self.ndofs[b]);
@@ -554,10 +557,12 @@ impl Core {
             lm.fill(0.0);
             lf.fill(0.0);
             body.dynamics(qb, vb, lm, lf);
-            for i in 0..nb {
-                self.f[o + i] = lf[i];
-                self.m[(o + i) * n + o..(o + i) * n + o + nb]
-                    .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
+            self.f[o..o + nb].copy_from_slice(lf);
+            if lin.is_none() {
+                for i in 0..nb {
+                    self.m[(o + i) * n + o..(o + i) * n + o + nb]
+                        .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
+                }
             }
             if let Some(dt) = lin {
                 let lk = &mut self.lk[..nb * nb];
@@ -620,10 +625,13 @@ impl Core {
         let mut kbb = kab;
         let mut cbb = kab;
         let mut touched = [false; MAX_SURFACES + 1];
+        let (sa, ca) = pose_a.z.sin_cos();
+        let w = pair.seg.w;
         for i in 0..pair.seg.points {
             let (u, wgt) = pair.seg.node(i);
-            let pt = o_a + rotate(pose_a.z, u, pair.seg.w);
-            let dr = drotate(pose_a.z, u, pair.seg.w);
+            // rotate / drotate of (u, w) with the frame's sin and cos.
+            let pt = o_a + Vector2::new(u * ca + w * sa, -u * sa + w * ca);
+            let dr = Vector2::new(-u * sa + w * ca, -u * ca - w * sa);
             let pdot = Vector2::new(vel_a.x + dr.x * vel_a.z, vel_a.y + dr.y * vel_a.z);
             // (surface slot, depth, outward normal, closest point, its
             // velocity, its moment-arm derivative on the surface body)
@@ -710,19 +718,17 @@ impl Core {
                 gb[k] += Vector3::new(force.x, force.y, drs.dot(&force));
             }
             if let Some(dt) = lin {
-                let nn = nrm * nrm.transpose();
-                let tt = tan * tan.transpose();
-                let kp = nn * kn + tt * kt;
-                let cp = nn * (dt * dn + dt * dt * kn) + tt * (dt * dt_t + dt * dt * kt);
-                let aa = Matrix2x3::new(1.0, 0.0, dr.x, 0.0, 1.0, dr.y);
-                kaa += aa.transpose() * kp * aa;
-                caa += aa.transpose() * cp * aa;
+                // Point tangents K_p = k_n n nᵀ + k_t t tᵀ and
+                // C_p = dt D_p + dt² K_p, mapped to the frame by Aᵀ (.) A.
+                let kp = sym2(&nrm, kn, &tan, kt);
+                let cp = sym2(&nrm, dt * dn + dt * dt * kn, &tan, dt * dt_t + dt * dt * kt);
+                add_ata(&mut kaa, &kp, &dr, &dr);
+                add_ata(&mut caa, &cp, &dr, &dr);
                 if nsurf > 0 {
-                    let ab = Matrix2x3::new(1.0, 0.0, drs.x, 0.0, 1.0, drs.y);
-                    kab[k] += aa.transpose() * kp * ab;
-                    cab[k] += aa.transpose() * cp * ab;
-                    kbb[k] += ab.transpose() * kp * ab;
-                    cbb[k] += ab.transpose() * cp * ab;
+                    add_ata(&mut kab[k], &kp, &dr, &drs);
+                    add_ata(&mut cab[k], &cp, &dr, &drs);
+                    add_ata(&mut kbb[k], &kp, &drs, &drs);
+                    add_ata(&mut cbb[k], &cp, &drs, &drs);
                 }
             }
         }
@@ -755,7 +761,7 @@ impl Core {
         }
     }
 
-    /// `f[body of frame] += sign Jᵀ g`.
+    /// `f\[body of frame\] += sign Jᵀ g`.
     fn add_force(&mut self, frame: usize, g: &Vector3<f64>, sign: f64) {
         let fc = &self.frames[frame];
         let (o, nb) = (self.offsets[fc.body], self.ndofs[fc.body]);
@@ -773,7 +779,7 @@ impl Core {
         }
     }
 
-    /// `a[rows of fr, cols of fc] += sign J_frᵀ c J_fc`.
+    /// `a\[rows of fr, cols of fc\] += sign J_frᵀ c J_fc`.
     fn add_block(&mut self, fr: usize, fc: usize, c: &Matrix3<f64>, sign: f64) {
         let n = self.n;
         let (r, k) = (&self.frames[fr], &self.frames[fc]);
@@ -789,4 +795,32 @@ impl Core {
             }
         }
     }
+}
+
+/// `a n nᵀ + b t tᵀ` as `\[xx, xz, zz\]`.
+#[inline]
+fn sym2(n: &Vector2<f64>, a: f64, t: &Vector2<f64>, b: f64) -> [f64; 3] {
+    [
+        a * n.x * n.x + b * t.x * t.x,
+        a * n.x * n.y + b * t.x * t.y,
+        a * n.y * n.y + b * t.y * t.y,
+    ]
+}
+
+/// `m += A_lᵀ K A_r` with `A = \[I₂ | d\]` (2×3) and symmetric 2×2 `K`.
+#[inline]
+fn add_ata(m: &mut Matrix3<f64>, k: &[f64; 3], dl: &Vector2<f64>, dr: &Vector2<f64>) {
+    let (kxx, kxz, kzz) = (k[0], k[1], k[2]);
+    // K d_r and d_lᵀ K.
+    let kr = (kxx * dr.x + kxz * dr.y, kxz * dr.x + kzz * dr.y);
+    let lk = (kxx * dl.x + kxz * dl.y, kxz * dl.x + kzz * dl.y);
+    m[(0, 0)] += kxx;
+    m[(0, 1)] += kxz;
+    m[(1, 0)] += kxz;
+    m[(1, 1)] += kzz;
+    m[(0, 2)] += kr.0;
+    m[(1, 2)] += kr.1;
+    m[(2, 0)] += lk.0;
+    m[(2, 1)] += lk.1;
+    m[(2, 2)] += dl.x * kr.0 + dl.y * kr.1;
 }

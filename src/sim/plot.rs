@@ -3,6 +3,9 @@
 use super::simulation::Simulation;
 use plotters::prelude::*;
 
+/// Named columns of the log.
+type Series = Vec<(String, Vec<f64>)>;
+
 const COLORS: [RGBColor; 6] = [
     RGBColor(21, 101, 192),
     RGBColor(46, 125, 50),
@@ -21,14 +24,14 @@ pub fn summary_svg(sim: &Simulation) -> Result<String, String> {
         let root = SVGBackend::with_string(&mut out, (1000, 900)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((4, 1));
-        let series = |names: Vec<String>| -> Vec<(String, Vec<f64>)> {
+        let series = |names: Vec<String>| -> Series {
             names
                 .into_iter()
                 .map(|n| (n.clone(), log.column(&n)))
                 .collect()
         };
         let idx = |p: &str, n: usize| (0..n).map(|i| format!("{p}_{i}")).collect::<Vec<_>>();
-        let groups: [(&str, Vec<(String, Vec<f64>)>); 4] = [
+        let groups: [(&str, Series); 4] = [
             (
                 "base: z [m], phi [rad]",
                 series(vec!["y_1".into(), "y_2".into()]),

@@ -4,7 +4,7 @@
 use super::body::{drotate, rotate, Energy, Multibody, Segment};
 use nalgebra::Vector3;
 
-/// Uniform box of `mass` [kg], `width` × `height` [m]; coordinates
+/// Uniform box of `mass` \[kg\], `width` × `height` \[m\]; coordinates
 /// `q = (x, z, phi)` of its centre; one contact segment on its bottom face
 /// (frame 0).
 #[derive(Debug, Clone)]
@@ -18,7 +18,7 @@ pub struct RigidBox {
 
 impl RigidBox {
     /// A box with `points` contact points on its bottom face, under gravity
-    /// `gravity` [m/s²] along `-z`.
+    /// `gravity` \[m/s²\] along `-z`.
     pub fn new(mass: f64, width: f64, height: f64, points: usize, gravity: f64) -> RigidBox {
         RigidBox {
             mass,
@@ -34,19 +34,19 @@ impl RigidBox {
             }],
         }
     }
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub fn mass(&self) -> f64 {
         self.mass
     }
-    /// Rotational inertia about the centre [kg m²].
+    /// Rotational inertia about the centre \[kg m²\].
     pub fn inertia(&self) -> f64 {
         self.mass * (self.width * self.width + self.height * self.height) / 12.0
     }
-    /// Height [m].
+    /// Height \[m\].
     pub fn height(&self) -> f64 {
         self.height
     }
-    /// Width [m].
+    /// Width \[m\].
     pub fn width(&self) -> f64 {
         self.width
     }

@@ -1,6 +1,6 @@
 //! The simulated SEA biped as a [`Multibody`]: link side (2), springs (3),
 //! motor side (4) with friction and saturation, in one set of 15
-//! coordinates `q = [y (9), θ (6)]`, `v = [ẏ, θ̇]`.
+//! coordinates `q = \[y (9), θ (6)\]`, `v = \[ẏ, θ̇\]`.
 //!
 //! ```text
 //! M(y) ÿ = -h(y, ẏ) + [0; τ] + J_pushᵀ F_push + Σ J_iᵀ W_i
@@ -85,13 +85,13 @@ impl RobotBody {
     pub fn set_motor_command(&mut self, tau_m: Vec6) {
         self.tau_m_cmd = tau_m;
     }
-    /// Sets the push force `(f_x, f_z)` [N] at the trunk, `offset` [m] above
+    /// Sets the push force `(f_x, f_z)` \[N\] at the trunk, `offset` \[m\] above
     /// the hip axis along the trunk.
     pub fn set_push(&mut self, force: Vector2<f64>, offset: f64) {
         self.push = force;
         self.push_offset = offset;
     }
-    /// Link torque `τ = K (θ - q) + D (θ̇ - q̇)` [N m].
+    /// Link torque `τ = K (θ - q) + D (θ̇ - q̇)` \[N m\].
     pub fn link_torque(&self, q: &[f64], v: &[f64]) -> Vec6 {
         let (y, th) = split(q);
         let (yd, thd) = split(v);
@@ -99,11 +99,11 @@ impl RobotBody {
         let qdj = yd.fixed_rows::<6>(3);
         self.model.sea().K * (th - qj) + self.act.damper * (thd - qdj)
     }
-    /// Motor torque the driver applies (after saturation) [N m].
+    /// Motor torque the driver applies (after saturation) \[N m\].
     pub fn applied_motor_torque(&self, v: &[f64]) -> Vec6 {
         Vec6::from_fn(|i, _| self.act.saturate(self.tau_m_cmd[i], v[9 + i]).0)
     }
-    /// Power dissipated by motor friction and the parallel damper [W].
+    /// Power dissipated by motor friction and the parallel damper \[W\].
     pub fn dissipation(&self, v: &[f64]) -> f64 {
         let (yd, thd) = split(v);
         let rel = thd - yd.fixed_rows::<6>(3);

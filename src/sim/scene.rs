@@ -168,16 +168,16 @@ struct RawLog {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Push {
-    /// Start time [s].
+    /// Start time \[s\].
     pub start_s: f64,
-    /// Duration [s].
+    /// Duration \[s\].
     pub duration_s: f64,
-    /// Horizontal force [N] (positive forward).
+    /// Horizontal force \[N\] (positive forward).
     pub force_n: f64,
-    /// Vertical force [N].
+    /// Vertical force \[N\].
     #[serde(default)]
     pub force_z_n: f64,
-    /// Point of application above the hip axis along the trunk [m].
+    /// Point of application above the hip axis along the trunk \[m\].
     #[serde(default)]
     pub offset_m: f64,
 }
@@ -194,12 +194,12 @@ pub enum ControllerSpec {
 /// When a run counts as fallen.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FallSpec {
-    /// Hip axis height above the ground below it [m] under which the robot
+    /// Hip axis height above the ground below it \[m\] under which the robot
     /// has fallen. Default 0.45.
     pub min_trunk_height: f64,
-    /// Trunk pitch magnitude [rad] beyond which it has fallen. Default 1.0.
+    /// Trunk pitch magnitude \[rad\] beyond which it has fallen. Default 1.0.
     pub max_trunk_pitch: f64,
-    /// A knee closer than this to the ground [m] is a knee contact.
+    /// A knee closer than this to the ground \[m\] is a knee contact.
     /// Default 0.02.
     pub knee_clearance: f64,
     /// End the run at the fall. Default true.
@@ -222,15 +222,15 @@ pub struct LogSpec {
 /// Simulation timing.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SimSpec {
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration_s: f64,
-    /// Integrator step [s]. Default 0.5 ms.
+    /// Integrator step \[s\]. Default 0.5 ms.
     pub dt_s: f64,
-    /// Controller period [s], a whole multiple of `dt_s`. Default 1 ms.
+    /// Controller period \[s\], a whole multiple of `dt_s`. Default 1 ms.
     pub control_dt_s: f64,
     /// Integrator. Default semi-implicit Euler.
     pub integrator: Integrator,
-    /// Penetration [m] counted as divergence. Default 0.05.
+    /// Penetration \[m\] counted as divergence. Default 0.05.
     pub max_penetration: f64,
 }
 
@@ -289,7 +289,7 @@ impl Scene {
         let raw: RawScene = toml::from_str(text).map_err(|e| {
             let line = e
                 .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
                 .unwrap_or(0);
             SceneError::Parse {
                 file: file.to_string(),

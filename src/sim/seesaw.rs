@@ -9,27 +9,27 @@ use super::body::{drotate, rotate, Energy, Multibody, Segment, Surface};
 use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_2;
 
-/// Geometry and inertia of a see-saw (scene `[[seesaw]]`).
+/// Geometry and inertia of a see-saw (scene `[\[seesaw\]]`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SeesawSpec {
-    /// Pivot position `(x, z)` [m], fixed in the world.
+    /// Pivot position `(x, z)` \[m\], fixed in the world.
     pub pivot: [f64; 2],
-    /// Plank length behind the pivot [m].
+    /// Plank length behind the pivot \[m\].
     pub back: f64,
-    /// Plank length in front of the pivot [m].
+    /// Plank length in front of the pivot \[m\].
     pub front: f64,
-    /// Plank thickness [m].
+    /// Plank thickness \[m\].
     pub thickness: f64,
-    /// Height of the top face above the pivot [m] (`thickness / 2` puts the
+    /// Height of the top face above the pivot \[m\] (`thickness / 2` puts the
     /// pivot on the plank's mid-line).
     pub top: f64,
-    /// Plank mass [kg].
+    /// Plank mass \[kg\].
     pub mass: f64,
-    /// Initial angle [rad].
+    /// Initial angle \[rad\].
     #[serde(default)]
     pub angle: f64,
-    /// Viscous pivot friction [N m s/rad].
+    /// Viscous pivot friction \[N m s/rad\].
     #[serde(default)]
     pub damping: f64,
 }
@@ -128,15 +128,15 @@ impl Seesaw {
     pub fn spec(&self) -> &SeesawSpec {
         &self.spec
     }
-    /// Rotational inertia about the pivot [kg m²].
+    /// Rotational inertia about the pivot \[kg m²\].
     pub fn inertia(&self) -> f64 {
         self.inertia
     }
-    /// Centre of mass in the plank frame (pivot origin) [m].
+    /// Centre of mass in the plank frame (pivot origin) \[m\].
     pub fn com_local(&self) -> [f64; 2] {
         self.com
     }
-    /// Gravity torque about the pivot at angle `psi` [N m] (positive tips
+    /// Gravity torque about the pivot at angle `psi` \[N m\] (positive tips
     /// the front down).
     pub fn gravity_torque(&self, psi: f64) -> f64 {
         let (s, c) = psi.sin_cos();

@@ -1,10 +1,10 @@
 //! Sensor noise: white Gaussian noise on the base state estimate and on
 //! the joint and motor encoders, drawn from the deterministic
-//! [`Rng`](crate::util::Rng) so a scene replays exactly.
+//! [`Rng`] so a scene replays exactly.
 use super::controller::Sensed;
 use crate::util::Rng;
 
-/// Standard deviations of the sensor noise (scene `[noise]`), all zero by
+/// Standard deviations of the sensor noise (scene `\[noise\]`), all zero by
 /// default.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
@@ -12,31 +12,31 @@ pub struct NoiseSpec {
     /// Seed of the noise generator.
     #[serde(default)]
     pub seed: u64,
-    /// Base position `x, z` [m].
+    /// Base position `x, z` \[m\].
     #[serde(default)]
     pub base_pos: f64,
-    /// Base pitch `phi` [rad].
+    /// Base pitch `phi` \[rad\].
     #[serde(default)]
     pub base_angle: f64,
-    /// Base linear velocity [m/s].
+    /// Base linear velocity \[m/s\].
     #[serde(default)]
     pub base_vel: f64,
-    /// Base pitch rate [rad/s].
+    /// Base pitch rate \[rad/s\].
     #[serde(default)]
     pub base_rate: f64,
-    /// Link-side joint encoders `q` [rad].
+    /// Link-side joint encoders `q` \[rad\].
     #[serde(default)]
     pub joint_pos: f64,
-    /// Joint velocities `q̇` [rad/s].
+    /// Joint velocities `q̇` \[rad/s\].
     #[serde(default)]
     pub joint_vel: f64,
-    /// Motor encoders `θ` [rad].
+    /// Motor encoders `θ` \[rad\].
     #[serde(default)]
     pub motor_pos: f64,
-    /// Motor velocities `θ̇` [rad/s].
+    /// Motor velocities `θ̇` \[rad/s\].
     #[serde(default)]
     pub motor_vel: f64,
-    /// Link torque sensing [N m].
+    /// Link torque sensing \[N m\].
     #[serde(default)]
     pub torque: f64,
 }

@@ -82,9 +82,9 @@ pub struct Outcome {
     pub fell: bool,
     /// Why it fell or diverged.
     pub reason: String,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub duration_s: f64,
-    /// Time asked for [s].
+    /// Time asked for \[s\].
     pub requested_duration_s: f64,
     /// Integrator steps taken.
     pub steps: usize,
@@ -92,21 +92,21 @@ pub struct Outcome {
     pub ticks: usize,
     /// Controller name.
     pub controller: String,
-    /// Deepest contact penetration seen [m].
+    /// Deepest contact penetration seen \[m\].
     pub max_penetration_m: f64,
-    /// Lowest hip height above the ground seen [m].
+    /// Lowest hip height above the ground seen \[m\].
     pub min_hip_height_m: f64,
-    /// Hip displacement from the start to the end `(x, z)` [m].
+    /// Hip displacement from the start to the end `(x, z)` \[m\].
     pub hip_displacement_m: [f64; 2],
-    /// Largest horizontal sole displacement of either foot from its start [m].
+    /// Largest horizontal sole displacement of either foot from its start \[m\].
     pub max_foot_slip_m: f64,
-    /// Mechanical motor work `∫ θ̇ᵀ τ_m dt` [J].
+    /// Mechanical motor work `∫ θ̇ᵀ τ_m dt` \[J\].
     pub motor_work_j: f64,
-    /// Positive link-side work `∫ Σ max(q̇_i τ_i, 0) dt` [J].
+    /// Positive link-side work `∫ Σ max(q̇_i τ_i, 0) dt` \[J\].
     pub link_positive_work_j: f64,
-    /// Total mechanical energy at the start and end [J].
+    /// Total mechanical energy at the start and end \[J\].
     pub energy_j: [f64; 2],
-    /// Final see-saw angles [rad].
+    /// Final see-saw angles \[rad\].
     pub seesaw_angles_rad: Vec<f64>,
     /// Final configuration `y`.
     pub final_y: Vec<f64>,
@@ -115,11 +115,11 @@ pub struct Outcome {
 /// One animation frame: time, link frames, see-saw angles.
 #[derive(Debug, Clone, Copy)]
 pub struct Frame {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// `(x, z, phi)` of every link frame.
     pub links: [Vector3<f64>; N_LINKS],
-    /// Heel and toe of both soles `[lx0, lz0, lx1, lz1, rx0, rz0, rx1, rz1]`.
+    /// Heel and toe of both soles `\[lx0, lz0, lx1, lz1, rx0, rz0, rx1, rz1\]`.
     pub soles: [f64; 8],
     /// See-saw angles.
     pub seesaw: [f64; MAX_SEESAWS],

@@ -25,9 +25,9 @@ pub enum TerrainError {
     NotMonotone {
         /// Index of the offending point.
         index: usize,
-        /// Its `x` [m].
+        /// Its `x` \[m\].
         x: f64,
-        /// The previous point's `x` [m].
+        /// The previous point's `x` \[m\].
         prev: f64,
     },
 }
@@ -35,20 +35,20 @@ pub enum TerrainError {
 /// Where a point is inside the terrain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TerrainContact {
-    /// Penetration depth [m], `> 0`.
+    /// Penetration depth \[m\], `> 0`.
     pub depth: f64,
     /// Outward unit normal of the surface at the closest point.
     pub normal: Vector2<f64>,
-    /// Closest point on the surface (world `(x, z)`) [m].
+    /// Closest point on the surface (world `(x, z)`) \[m\].
     pub point: Vector2<f64>,
 }
 
 /// The static terrain.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Terrain {
-    /// The plane `z = height` [m].
+    /// The plane `z = height` \[m\].
     Flat {
-        /// Ground height [m].
+        /// Ground height \[m\].
         height: f64,
     },
     /// A piecewise-linear profile, flat beyond its end points.
@@ -70,7 +70,7 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// Checks and stores the points `[x, z]` [m].
+    /// Checks and stores the points `\[x, z\]` \[m\].
     pub fn new(points: &[[f64; 2]]) -> Result<Profile, TerrainError> {
         if points.len() < 2 {
             return Err(TerrainError::TooFewPoints(points.len()));
@@ -93,12 +93,12 @@ impl Profile {
         })
     }
 
-    /// The points `[x, z]` [m].
+    /// The points `\[x, z\]` \[m\].
     pub fn points(&self) -> impl Iterator<Item = [f64; 2]> + '_ {
         self.xs.iter().zip(&self.zs).map(|(&x, &z)| [x, z])
     }
 
-    /// Height [m] at `x` (right-continuous at vertical steps).
+    /// Height \[m\] at `x` (right-continuous at vertical steps).
     pub fn height(&self, x: f64) -> f64 {
         let n = self.xs.len();
         if x < self.xs[0] {
@@ -187,7 +187,7 @@ fn consider_segment(
 }
 
 impl Terrain {
-    /// Ground height [m] under `x`.
+    /// Ground height \[m\] under `x`.
     pub fn height(&self, x: f64) -> f64 {
         match self {
             Terrain::Flat { height } => *height,
