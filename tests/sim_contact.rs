@@ -42,6 +42,7 @@ fn dropped_box_rests_at_the_stiffness_penetration() {
         // m g = k L δⁿ over the whole face.
         let expect = (10.0 * G / (stiffness * 0.4)).powf(1.0 / exponent);
         let depth = -(e.q()[1] - 0.1);
+        eprintln!("box drop k={stiffness:e} n={exponent}: rest depth {depth:.4e} m, analytic {expect:.4e} m");
         assert!(
             (depth - expect).abs() < 0.01 * expect,
             "k={stiffness} n={exponent}: depth {depth} expected {expect}"
@@ -123,6 +124,7 @@ fn box_below_the_friction_angle_stays() {
     let alpha = 20f64.to_radians();
     let track = slide(alpha, 0.5, 2.0);
     let moved = track.last().unwrap().1.abs();
+    eprintln!("slope 20 deg mu=0.5: moved {moved:.3e} m in 2 s");
     assert!(moved < 1e-4, "moved {moved} m on a 20° slope with mu 0.5");
 }
 
@@ -146,6 +148,7 @@ fn box_above_the_friction_angle_slides_with_the_coulomb_acceleration() {
         }
         let a = solve3(ata, atb)[2];
         let expect = G * (alpha.sin() - mu * alpha.cos());
+        eprintln!("slope 20 deg mu={mu}: a = {a:.4} m/s^2, g(sin - mu cos) = {expect:.4} m/s^2");
         assert!(
             (a - expect).abs() < 0.02 * expect,
             "mu={mu}: a = {a}, g(sin - mu cos) = {expect}"
@@ -250,6 +253,7 @@ fn loaded_plank(d: f64) -> (f64, f64) {
 fn loaded_seesaw_tips_toward_the_load_with_the_analytic_acceleration() {
     for d in [0.3, -0.2] {
         let (measured, analytic) = loaded_plank(d);
+        eprintln!("see-saw load at d={d}: psi_dd {measured:.4} rad/s^2, analytic (rigid) {analytic:.4}");
         assert_eq!(measured.signum(), d.signum(), "tips toward the load");
         assert!(
             (measured - analytic).abs() < 0.02 * analytic.abs(),
