@@ -115,11 +115,13 @@ pub trait Multibody {
     /// `f = -h(q, v) + (internal, actuator and applied forces)` into `f`,
     /// everything except contacts, so that `M v̇ = f + Σ Jᵀ F_contact`.
     fn dynamics(&self, q: &[f64], v: &[f64], m: &mut [f64], f: &mut [f64]);
-    /// Adds the stiffness `-∂f/∂q` into `k` and damping `-∂f/∂v` into `d` of
-    /// the internal forces that are stiff enough to need implicit treatment
-    /// (springs, dampers, friction). Only symmetric positive semi-definite
-    /// parts may be added: they go straight into the step matrix.
-    fn add_stiff_terms(&self, _q: &[f64], _v: &[f64], _k: &mut [f64], _d: &mut [f64]) {}
+    /// Implicit treatment of the internal forces stiff enough to need it
+    /// (springs, dampers, friction): with `K = -∂f/∂q` and `D = -∂f/∂v` of
+    /// those forces, adds `dt D + dt² K` into `a` (which holds `M` on entry:
+    /// the body's block of the step matrix) and `K v` into `kv`. Only
+    /// symmetric positive semi-definite `K`, `D` are allowed, so the step
+    /// matrix stays positive definite.
+    fn add_stiff_terms(&self, _q: &[f64], _v: &[f64], _dt: f64, _a: &mut [f64], _kv: &mut [f64]) {}
     /// Pose `(x, z, phi)` of frame `id` and its `3 × ndof` Jacobian.
     fn frame(&self, id: usize, q: &[f64], pose: &mut Vector3<f64>, jac: &mut [f64]);
     /// Contact segments of this body.

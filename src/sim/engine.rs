@@ -193,8 +193,7 @@ struct Core {
     kv: Vec<f64>,
     lm: Vec<f64>,
     lf: Vec<f64>,
-    lk: Vec<f64>,
-    ld: Vec<f64>,
+    lkv: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -356,8 +355,7 @@ impl Engine {
             kv: vec![0.0; n],
             lm: vec![0.0; nmax * nmax],
             lf: vec![0.0; nmax],
-            lk: vec![0.0; nmax * nmax],
-            ld: vec![0.0; nmax * nmax],
+            lkv: vec![0.0; nmax],
         };
         let z = || vec![0.0; n];
         Ok(Engine {
@@ -565,20 +563,14 @@ impl Core {
                 }
             }
             if let Some(dt) = lin {
-                let lk = &mut self.lk[..nb * nb];
-                let ld = &mut self.ld[..nb * nb];
-                lk.fill(0.0);
-                ld.fill(0.0);
-                body.add_stiff_terms(qb, vb, lk, ld);
+                let lkv = &mut self.lkv[..nb];
+                lkv.fill(0.0);
+                body.add_stiff_terms(qb, vb, dt, lm, lkv);
                 for i in 0..nb {
-                    let mut kvi = 0.0;
-                    for (j, vj) in vb.iter().enumerate() {
-                        let ij = i * nb + j;
-                        self.a[(o + i) * n + o + j] = lm[ij] + dt * ld[ij] + dt * dt * lk[ij];
-                        kvi += lk[ij] * vj;
-                    }
-                    self.kv[o + i] = kvi;
+                    self.a[(o + i) * n + o..(o + i) * n + o + nb]
+                        .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
                 }
+                self.kv[o..o + nb].copy_from_slice(lkv);
             }
             for fi in 0..body.n_frames() {
                 let fc = &mut self.frames[self.frame_first[b] + fi];

@@ -24,6 +24,7 @@ pub const NDOF: usize = 15;
 pub struct RobotBody {
     model: Model,
     act: ActuatorParams,
+    has_damper: bool,
     scale: Option<[f64; N_LINKS]>,
     segs: [Segment; 2],
     tau_m_cmd: Vec6,
@@ -64,6 +65,7 @@ impl RobotBody {
         let segs = [seg(0, Foot::Left), seg(1, Foot::Right)];
         RobotBody {
             model,
+            has_damper: act.damper.iter().any(|x| *x != 0.0),
             act,
             scale,
             segs,
@@ -150,8 +152,10 @@ impl Multibody for RobotBody {
                 m[(9 + i) * NDOF + 9 + j] = b[(i, j)];
             }
         }
-        let tau = self.model.sea().K * (th - y.fixed_rows::<6>(3))
-            + self.act.damper * (thd - yd.fixed_rows::<6>(3));
+        let mut tau = self.model.sea().K * (th - y.fixed_rows::<6>(3));
+        if self.has_damper {
+            tau += self.act.damper * (thd - yd.fixed_rows::<6>(3));
+        }
         for i in 0..6 {
             f[3 + i] += tau[i];
             let tm = self.act.saturate(self.tau_m_cmd[i], thd[i]).0;
@@ -164,24 +168,32 @@ impl Multibody for RobotBody {
         f[1] += self.push.y;
         f[2] += d * (self.push.x * c - self.push.y * s);
     }
-    fn add_stiff_terms(&self, _q: &[f64], v: &[f64], k: &mut [f64], d: &mut [f64]) {
+    fn add_stiff_terms(&self, _q: &[f64], v: &[f64], dt: f64, a: &mut [f64], kv: &mut [f64]) {
         let kk = &self.model.sea().K;
         let dd = &self.act.damper;
+        let (dt2, damped) = (dt * dt, self.has_damper);
         for i in 0..6 {
+            let (qi, ti) = (3 + i, 9 + i);
+            let mut kvi = 0.0;
             for j in 0..6 {
                 // [q_j, θ] blocks [[K, -K], [-K, K]], same for D.
-                let (qi, qj, ti, tj) = (3 + i, 3 + j, 9 + i, 9 + j);
-                for (mat, src) in [(&mut *k, kk), (&mut *d, dd)] {
-                    let x = src[(i, j)];
-                    mat[qi * NDOF + qj] += x;
-                    mat[ti * NDOF + tj] += x;
-                    mat[qi * NDOF + tj] -= x;
-                    mat[ti * NDOF + qj] -= x;
-                }
+                let (qj, tj) = (3 + j, 9 + j);
+                let x = if damped {
+                    dt * dd[(i, j)] + dt2 * kk[(i, j)]
+                } else {
+                    dt2 * kk[(i, j)]
+                };
+                a[qi * NDOF + qj] += x;
+                a[ti * NDOF + tj] += x;
+                a[qi * NDOF + tj] -= x;
+                a[ti * NDOF + qj] -= x;
+                kvi += kk[(i, j)] * (v[qj] - v[tj]);
             }
-            let thd = v[9 + i];
+            kv[qi] += kvi;
+            kv[ti] -= kvi;
+            let thd = v[ti];
             let slope = self.act.friction(thd).1 + self.act.saturate(self.tau_m_cmd[i], thd).1;
-            d[(9 + i) * NDOF + 9 + i] += slope;
+            a[ti * NDOF + ti] += dt * slope;
         }
     }
     fn frame(&self, id: usize, q: &[f64], pose: &mut Vector3<f64>, jac: &mut [f64]) {

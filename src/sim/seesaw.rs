@@ -181,8 +181,8 @@ impl Multibody for Seesaw {
         m[0] = self.inertia;
         f[0] = self.gravity_torque(q[0]) - self.spec.damping * v[0];
     }
-    fn add_stiff_terms(&self, _q: &[f64], _v: &[f64], _k: &mut [f64], d: &mut [f64]) {
-        d[0] += self.spec.damping;
+    fn add_stiff_terms(&self, _q: &[f64], _v: &[f64], dt: f64, a: &mut [f64], _kv: &mut [f64]) {
+        a[0] += dt * self.spec.damping;
     }
     fn frame(&self, id: usize, q: &[f64], pose: &mut Vector3<f64>, jac: &mut [f64]) {
         let (u, w, dphi) = self.frame_local(id.min(FRONT));
