@@ -54,6 +54,61 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
+/// Envelope (profile) variant of [`cholesky_in_place`]: skips the leading
+/// zeros of every row of the lower triangle, which the factor inherits.
+/// `first[i]` receives the first structurally non-zero column of row `i`
+/// (the SEA motor rows of the robot start at their joint's column, so a
+/// third of the work disappears). Same result and errors as the dense one.
+pub fn envelope_cholesky(a: &mut [f64], n: usize, first: &mut [usize]) -> Result<(), usize> {
+    assert!(a.len() >= n * n && first.len() >= n);
+    for i in 0..n {
+        let row = &a[i * n..i * n + i + 1];
+        first[i] = row.iter().position(|x| *x != 0.0).unwrap_or(i);
+    }
+    for i in 0..n {
+        let fi = first[i];
+        for j in fi..=i {
+            let lo = fi.max(first[j]);
+            let (head, tail) = a.split_at_mut(i * n);
+            let row_i = &mut tail[..n];
+            let s = if j == i {
+                row_i[i] - dot(&row_i[lo..i], &row_i[lo..i])
+            } else {
+                let row_j = &head[j * n..j * n + n];
+                (row_i[j] - dot(&row_i[lo..j], &row_j[lo..j])) / row_j[j]
+            };
+            if j == i {
+                if !(s > 0.0 && s.is_finite()) {
+                    return Err(i);
+                }
+                row_i[i] = s.sqrt();
+            } else {
+                row_i[j] = s;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solve with the factor of [`envelope_cholesky`] and its `first`.
+pub fn envelope_solve(l: &[f64], n: usize, first: &[usize], b: &mut [f64]) {
+    assert!(l.len() >= n * n && b.len() >= n && first.len() >= n);
+    for i in 0..n {
+        let f = first[i];
+        let row = &l[i * n..i * n + i + 1];
+        b[i] = (b[i] - dot(&row[f..i], &b[f..i])) / row[i];
+    }
+    for i in (0..n).rev() {
+        b[i] /= l[i * n + i];
+        let bi = b[i];
+        // Column i of Lᵀ x: subtract L_ik x_i from the rows above.
+        let f = first[i];
+        for k in f..i {
+            b[k] -= l[i * n + k] * bi;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -86,6 +141,40 @@ mod tests {
                 assert!((b[i] - x_true[i]).abs() < 1e-10, "n={n} i={i}");
             }
         }
+    }
+
+    #[test]
+    fn envelope_cholesky_matches_the_dense_one_on_banded_systems() {
+        let mut rng = Rng::new(5);
+        let n = 15;
+        // SPD with a profile: row i couples only to columns >= i - 4.
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                if i - j <= 4 && (i + j) % 3 != 1 {
+                    let x = rng.range(-1.0, 1.0);
+                    a[i * n + j] = x;
+                    a[j * n + i] = x;
+                }
+            }
+            a[i * n + i] = 6.0;
+        }
+        let b0: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+        let (mut l1, mut l2) = (a.clone(), a.clone());
+        let mut first = vec![0; n];
+        cholesky_in_place(&mut l1, n).unwrap();
+        envelope_cholesky(&mut l2, n, &mut first).unwrap();
+        let (mut x1, mut x2) = (b0.clone(), b0.clone());
+        cholesky_solve(&l1, n, &mut x1);
+        envelope_solve(&l2, n, &first, &mut x2);
+        for i in 0..n {
+            assert!((x1[i] - x2[i]).abs() < 1e-12);
+            let ax: f64 = (0..n).map(|j| a[i * n + j] * x2[j]).sum();
+            assert!((ax - b0[i]).abs() < 1e-12);
+        }
+        assert!(first[n - 1] > 0, "the profile was used");
+        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
+        assert_eq!(envelope_cholesky(&mut bad, 2, &mut first), Err(1));
     }
 
     #[test]

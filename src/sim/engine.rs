@@ -20,7 +20,7 @@
 //! stiff-stable and needs small steps with contacts.
 use super::body::{drotate, rotate, unrotate, Energy, Multibody, Segment, Surface};
 use super::contact::{ContactParamError, ContactParams};
-use super::dense::{cholesky_in_place, cholesky_solve};
+use super::dense::{cholesky_in_place, cholesky_solve, envelope_cholesky, envelope_solve};
 use super::terrain::Terrain;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use thiserror::Error;
@@ -194,6 +194,7 @@ struct Core {
     lm: Vec<f64>,
     lf: Vec<f64>,
     lkv: Vec<f64>,
+    first: Vec<usize>,
 }
 
 #[derive(Debug, Clone)]
@@ -356,6 +357,7 @@ impl Engine {
             lm: vec![0.0; nmax * nmax],
             lf: vec![0.0; nmax],
             lkv: vec![0.0; nmax],
+            first: vec![0; n],
         };
         let z = || vec![0.0; n];
         Ok(Engine {
@@ -445,13 +447,13 @@ impl Engine {
             Integrator::SemiImplicitEuler => {
                 let c = &mut self.core;
                 c.eval(bodies, &self.q, &self.v, Some(dt), true);
-                if let Err(index) = cholesky_in_place(&mut c.a, n) {
+                if let Err(index) = envelope_cholesky(&mut c.a, n, &mut c.first) {
                     return StepStatus::Singular { index };
                 }
                 for i in 0..n {
                     c.f[i] = dt * (c.f[i] - dt * c.kv[i]);
                 }
-                cholesky_solve(&c.a, n, &mut c.f);
+                envelope_solve(&c.a, n, &c.first, &mut c.f);
                 if c.f.iter().any(|x| !x.is_finite()) {
                     return StepStatus::NonFinite;
                 }
