@@ -253,7 +253,9 @@ fn loaded_plank(d: f64) -> (f64, f64) {
 fn loaded_seesaw_tips_toward_the_load_with_the_analytic_acceleration() {
     for d in [0.3, -0.2] {
         let (measured, analytic) = loaded_plank(d);
-        eprintln!("see-saw load at d={d}: psi_dd {measured:.4} rad/s^2, analytic (rigid) {analytic:.4}");
+        eprintln!(
+            "see-saw load at d={d}: psi_dd {measured:.4} rad/s^2, analytic (rigid) {analytic:.4}"
+        );
         assert_eq!(measured.signum(), d.signum(), "tips toward the load");
         assert!(
             (measured - analytic).abs() < 0.02 * analytic.abs(),

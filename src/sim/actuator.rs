@@ -5,11 +5,12 @@
 //! Per joint `i`, with `τ = K (θ - q) + D (θ̇ - q̇)` the link torque:
 //!
 //! ```text
-//! B θ̈ = sat(τ_m,cmd, θ̇) - τ - b θ̇ - τ_c tanh(θ̇ / ε)
+//! B θ̈ = sat(τ_m,cmd, θ̇) - τ - b θ̇ - τ_c σ(θ̇ / ε),   σ(x) = x / √(1 + x²)
 //! ```
 //!
 //! `b` viscous \[N m s/rad\], `τ_c` Coulomb \[N m\] regularised over `ε`
-//! \[rad/s\] (dissipative for every `θ̇`: `θ̇ tanh(θ̇/ε) ≥ 0`). The driver
+//! \[rad/s\] by the smooth sign `σ` (dissipative for every `θ̇`:
+//! `θ̇ σ(θ̇/ε) ≥ 0`; algebraic, cheaper than `tanh` in the hot loop). The driver
 //! clips the commanded torque to `±τ_m,max`; at the speed limit the bound
 //! in the direction of motion falls linearly from `τ_m,max` at `θ̇_max` to
 //! `-τ_m,max` (braking) at `θ̇_max + 2 w`, so the speed settles within `w`
@@ -84,9 +85,9 @@ impl ActuatorParams {
     #[inline]
     pub fn friction(&self, thetad: f64) -> (f64, f64) {
         let x = thetad / self.coulomb_speed;
-        let th = x.tanh();
-        let f = self.viscous * thetad + self.coulomb * th;
-        let slope = self.viscous + self.coulomb / self.coulomb_speed * (1.0 - th * th);
+        let r = 1.0 / (1.0 + x * x).sqrt();
+        let f = self.viscous * thetad + self.coulomb * x * r;
+        let slope = self.viscous + self.coulomb / self.coulomb_speed * r * r * r;
         (f, slope)
     }
 
