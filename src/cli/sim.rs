@@ -6,6 +6,7 @@ use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
 use clap::Args;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -29,12 +30,15 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let outcome = sim.run();
     let wall = start.elapsed().as_secs_f64();
     let files = write_outputs(&sim, &outcome, wall, &a.out)?;
+    // A closed pipe (`| head`) must not turn into a panic: ignore write errors.
+    let mut so = std::io::stdout().lock();
     let extra = if outcome.reason.is_empty() {
         String::new()
     } else {
         format!(" ({})", outcome.reason)
     };
-    println!(
+    let _ = writeln!(
+        so,
         "{}: {}{} after {:.3} s of {:.3} s simulated in {:.3} s wall ({:.0}x real time)",
         scene.file,
         outcome.status,
@@ -45,7 +49,7 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
         outcome.duration_s / wall.max(1e-12)
     );
     for f in files {
-        println!("  wrote {}", f.display());
+        let _ = writeln!(so, "  wrote {}", f.display());
     }
     Ok(())
 }

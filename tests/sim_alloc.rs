@@ -1,0 +1,52 @@
+//! The simulation loop allocates nothing after setup: the number of heap
+//! allocations of a run does not grow with its length.
+use seawalk::model::Model;
+use seawalk::sim::scene::Scene;
+use seawalk::sim::simulation::Simulation;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_of_run(seconds: f64) -> usize {
+    let model = Model::bundled();
+    let text = format!(
+        "[sim]\nduration_s = {seconds}\n[controller]\nkind = \"stand\"\n\
+         [[seesaw]]\npivot = [2.0, 0.08]\nback = 0.5\nfront = 0.5\nthickness = 0.04\ntop = 0.02\nmass = 5.0\n\
+         [[push]]\nstart_s = 0.05\nduration_s = 0.05\nforce_n = 50.0\n\
+         [noise]\njoint_pos = 0.001\n"
+    );
+    let scene = Scene::from_toml(&text, "alloc.toml", &model).unwrap();
+    let mut sim = Simulation::new(&scene, model).unwrap();
+    let before = ALLOCS.load(Ordering::Relaxed);
+    let out = sim.run();
+    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    assert_eq!(out.status, "completed");
+    n
+}
+
+#[test]
+fn run_allocations_do_not_grow_with_duration() {
+    let short = allocations_of_run(0.1);
+    let long = allocations_of_run(1.0);
+    eprintln!("allocations during run: 0.1 s -> {short}, 1.0 s -> {long}");
+    assert_eq!(short, long, "the step loop allocates");
+}
