@@ -8,6 +8,7 @@
 //! bodies), concrete bodies ([`rigid_box`], [`seesaw`]).
 pub mod actuator;
 pub mod anim;
+mod assembly;
 pub mod body;
 pub mod contact;
 pub mod controller;

@@ -101,8 +101,8 @@ impl Profile {
     /// Height \[m\] at `x` (right-continuous at vertical steps).
     pub fn height(&self, x: f64) -> f64 {
         let n = self.xs.len();
-        // (`!(x >= ..)` also catches NaN, so the search below cannot underflow.)
-        if !(x >= self.xs[0]) {
+        // NaN goes here too, so the search below cannot underflow.
+        if x.is_nan() || x < self.xs[0] {
             return self.zs[0];
         }
         if x >= self.xs[n - 1] {

@@ -1,0 +1,412 @@
+//! One force evaluation of the [`Engine`](super::engine::Engine): body
+//! dynamics, frame caches, and the contact forces with their per-frame
+//! tangents assembled into the step matrix `M + dt D + dt² K`.
+use super::body::{drotate, rotate, unrotate, Multibody, Segment, Surface};
+use super::contact::ContactParams;
+use super::dense::{cholesky_in_place, cholesky_solve};
+use super::terrain::Terrain;
+use nalgebra::{Matrix3, Vector2, Vector3};
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Target {
+    Terrain,
+    /// The surfaces of another body: global frame ids and the surfaces.
+    Body {
+        n: usize,
+        frames: [usize; MAX_SURFACES],
+        surfaces: [Option<Surface>; MAX_SURFACES],
+    },
+}
+
+/// Most surfaces one body may expose (the plank has 3).
+pub const MAX_SURFACES: usize = 4;
+
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Pair {
+    pub(super) frame: usize,
+    pub(super) seg: Segment,
+    pub(super) seg_index: usize,
+    pub(super) target: Target,
+    pub(super) first_point: usize,
+}
+
+/// Friction anchor of one point against one target, in the target's
+/// coordinates (world for terrain, surface-local for a moving surface).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Anchor {
+    pub(super) active: bool,
+    pub(super) surface: usize,
+    pub(super) a: Vector2<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub(super) struct FrameCache {
+    pub(super) body: usize,
+    pub(super) pose: Vector3<f64>,
+    pub(super) vel: Vector3<f64>,
+    pub(super) jac: Vec<f64>,
+    pub(super) cols: Vec<usize>,
+}
+
+/// Contact summary of the last force evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactStats {
+    /// Deepest penetration \[m\].
+    pub max_depth: f64,
+    /// Number of quadrature points in contact.
+    pub points_in_contact: usize,
+}
+
+/// Everything one force evaluation needs: geometry caches and matrices.
+#[derive(Debug, Clone)]
+pub(super) struct Core {
+    pub(super) contact: ContactParams,
+    pub(super) terrain: Terrain,
+    pub(super) n: usize,
+    pub(super) offsets: Vec<usize>,
+    pub(super) ndofs: Vec<usize>,
+    pub(super) frame_first: Vec<usize>,
+    pub(super) seg_first: Vec<usize>,
+    pub(super) frames: Vec<FrameCache>,
+    pub(super) pairs: Vec<Pair>,
+    pub(super) anchors: Vec<Anchor>,
+    pub(super) seg_wrench: Vec<Vector3<f64>>,
+    pub(super) stats: ContactStats,
+    pub(super) m: Vec<f64>,
+    pub(super) f: Vec<f64>,
+    pub(super) a: Vec<f64>,
+    pub(super) kv: Vec<f64>,
+    pub(super) lm: Vec<f64>,
+    pub(super) lf: Vec<f64>,
+    pub(super) lkv: Vec<f64>,
+    pub(super) first: Vec<usize>,
+}
+
+impl Core {
+    /// `out = M⁻¹ (f + contact)` at `(q, v)`.
+    pub(super) fn accel(
+        &mut self,
+        bodies: &[&dyn Multibody],
+        q: &[f64],
+        v: &[f64],
+        update: bool,
+        out: &mut [f64],
+    ) -> Result<(), usize> {
+        let n = self.n;
+        self.eval(bodies, q, v, None, update);
+        self.a.copy_from_slice(&self.m);
+        cholesky_in_place(&mut self.a, n)?;
+        out.copy_from_slice(&self.f);
+        cholesky_solve(&self.a, n, out);
+        Ok(())
+    }
+
+    /// Fill `m`, `f` (with contacts) and, with `lin = Some(dt)`, the step
+    /// matrix `a = M + dt D + dt² K` and `kv = K v`.
+    pub(super) fn eval(
+        &mut self,
+        bodies: &[&dyn Multibody],
+        q: &[f64],
+        v: &[f64],
+        lin: Option<f64>,
+        update: bool,
+    ) {
+        let n = self.n;
+        // With `lin` the step matrix is assembled directly into `a`; `m` is
+        // only needed by the explicit scheme.
+        self.f.fill(0.0);
+        if lin.is_some() {
+            self.a.fill(0.0);
+            self.kv.fill(0.0);
+        } else {
+            self.m.fill(0.0);
+        }
+        for (b, body) in bodies.iter().enumerate() {
+            let (o, nb) = (self.offsets[b], self.ndofs[b]);
+            let (qb, vb) = (&q[o..o + nb], &v[o..o + nb]);
+            let lm = &mut self.lm[..nb * nb];
+            let lf = &mut self.lf[..nb];
+            lm.fill(0.0);
+            lf.fill(0.0);
+            body.dynamics(qb, vb, lm, lf);
+            self.f[o..o + nb].copy_from_slice(lf);
+            if lin.is_none() {
+                for i in 0..nb {
+                    self.m[(o + i) * n + o..(o + i) * n + o + nb]
+                        .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
+                }
+            }
+            if let Some(dt) = lin {
+                let lkv = &mut self.lkv[..nb];
+                lkv.fill(0.0);
+                body.add_stiff_terms(qb, vb, dt, lm, lkv);
+                for i in 0..nb {
+                    self.a[(o + i) * n + o..(o + i) * n + o + nb]
+                        .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
+                }
+                self.kv[o..o + nb].copy_from_slice(lkv);
+            }
+            for fi in 0..body.n_frames() {
+                let fc = &mut self.frames[self.frame_first[b] + fi];
+                body.frame(fi, qb, &mut fc.pose, &mut fc.jac);
+                fc.cols.clear();
+                let mut vel = Vector3::zeros();
+                for (j, vj) in vb.iter().enumerate() {
+                    let (j0, j1, j2) = (fc.jac[j], fc.jac[nb + j], fc.jac[2 * nb + j]);
+                    if j0 != 0.0 || j1 != 0.0 || j2 != 0.0 {
+                        fc.cols.push(j);
+                        vel += Vector3::new(j0, j1, j2) * *vj;
+                    }
+                }
+                fc.vel = vel;
+            }
+        }
+        for w in self.seg_wrench.iter_mut() {
+            *w = Vector3::zeros();
+        }
+        self.stats = ContactStats::default();
+        for p in 0..self.pairs.len() {
+            self.eval_pair(p, lin, update);
+        }
+    }
+
+    pub(super) fn eval_pair(&mut self, p: usize, lin: Option<f64>, update: bool) {
+        let pair = self.pairs[p];
+        let (pose_a, vel_a) = (self.frames[pair.frame].pose, self.frames[pair.frame].vel);
+        let o_a = Vector2::new(pose_a.x, pose_a.y);
+        let (nsurf, sframes, surfs) = match pair.target {
+            Target::Terrain => (0, [0; MAX_SURFACES], [None; MAX_SURFACES]),
+            Target::Body {
+                n,
+                frames,
+                surfaces,
+            } => (n, frames, surfaces),
+        };
+        let c = self.contact;
+        let mut ga = Vector3::zeros();
+        let mut gb = [Vector3::zeros(); MAX_SURFACES];
+        let (mut kaa, mut caa) = (Matrix3::zeros(), Matrix3::zeros());
+        let mut kab = [Matrix3::zeros(); MAX_SURFACES];
+        let mut cab = kab;
+        let mut kbb = kab;
+        let mut cbb = kab;
+        let mut touched = [false; MAX_SURFACES + 1];
+        let (sa, ca) = pose_a.z.sin_cos();
+        let w = pair.seg.w;
+        for i in 0..pair.seg.points {
+            let (u, wgt) = pair.seg.node(i);
+            // rotate / drotate of (u, w) with the frame's sin and cos.
+            let pt = o_a + Vector2::new(u * ca + w * sa, -u * sa + w * ca);
+            let dr = Vector2::new(-u * sa + w * ca, -u * ca - w * sa);
+            let pdot = Vector2::new(vel_a.x + dr.x * vel_a.z, vel_a.y + dr.y * vel_a.z);
+            // (surface slot, depth, outward normal, closest point, its
+            // velocity, its moment-arm derivative on the surface body)
+            let mut hit = None;
+            if nsurf == 0 {
+                hit = self.terrain.query(pt).map(|h| {
+                    (
+                        0,
+                        h.depth,
+                        h.normal,
+                        h.point,
+                        Vector2::zeros(),
+                        Vector2::zeros(),
+                    )
+                });
+            } else {
+                // A point inside the plank belongs to its nearest face.
+                for k in 0..nsurf {
+                    let Some(s) = surfs[k] else { continue };
+                    let fs = &self.frames[sframes[k]];
+                    let o_s = Vector2::new(fs.pose.x, fs.pose.y);
+                    let loc = unrotate(fs.pose.z, pt - o_s);
+                    let inside = loc.x >= s.u0 && loc.x <= s.u1 && loc.y < 0.0 && loc.y > -s.depth;
+                    let better = hit.map_or(true, |h: (usize, f64, _, _, _, _)| -loc.y < h.1);
+                    if inside && better {
+                        let drs = drotate(fs.pose.z, loc.x, 0.0);
+                        let cpt = o_s + rotate(fs.pose.z, loc.x, 0.0);
+                        let v = fs.vel;
+                        let cdot = Vector2::new(v.x + drs.x * v.z, v.y + drs.y * v.z);
+                        hit = Some((k, -loc.y, rotate(fs.pose.z, 0.0, 1.0), cpt, cdot, drs));
+                    }
+                }
+            }
+            let anchor = &mut self.anchors[pair.first_point + i];
+            let Some((k, depth, nrm, cpt, cdot, drs)) = hit else {
+                if update {
+                    anchor.active = false;
+                }
+                continue;
+            };
+            touched[k] = true;
+            self.stats.points_in_contact += 1;
+            self.stats.max_depth = self.stats.max_depth.max(depth);
+            let tan = Vector2::new(nrm.y, -nrm.x);
+            let vrel = pdot - cdot;
+            let rate = -vrel.dot(&nrm);
+            let vt = vrel.dot(&tan);
+            // Anchor coordinates: world for terrain, surface-local otherwise.
+            let sp = (nsurf > 0).then(|| self.frames[sframes[k]].pose);
+            let to_world = |a: Vector2<f64>| match sp {
+                None => a,
+                Some(f) => Vector2::new(f.x, f.y) + rotate(f.z, a.x, a.y),
+            };
+            let to_local = |a: Vector2<f64>| match sp {
+                None => a,
+                Some(f) => unrotate(f.z, a - Vector2::new(f.x, f.y)),
+            };
+            let (f_n, kn, dn) = c.normal(depth, rate, wgt);
+            let mut stretch = 0.0;
+            if anchor.active && anchor.surface == k {
+                stretch = (pt - to_world(anchor.a)).dot(&tan);
+            } else if update {
+                *anchor = Anchor {
+                    active: true,
+                    surface: k,
+                    a: to_local(cpt),
+                };
+            }
+            if update {
+                let smax = c.max_stretch(f_n, wgt);
+                if stretch.abs() > smax {
+                    let s_new = smax * stretch.signum();
+                    let aw = to_world(anchor.a) + tan * (stretch - s_new);
+                    anchor.a = to_local(aw);
+                    stretch = s_new;
+                }
+            }
+            let (f_t, kt, dt_t) = c.friction(stretch, vt, f_n, wgt);
+            let force = nrm * f_n + tan * f_t;
+            let wa = Vector3::new(force.x, force.y, dr.dot(&force));
+            ga += wa;
+            self.seg_wrench[pair.seg_index] += wa;
+            if nsurf > 0 {
+                gb[k] += Vector3::new(force.x, force.y, drs.dot(&force));
+            }
+            if let Some(dt) = lin {
+                // Point tangents K_p = k_n n nᵀ + k_t t tᵀ and
+                // C_p = dt D_p + dt² K_p, mapped to the frame by Aᵀ (.) A.
+                let kp = sym2(&nrm, kn, &tan, kt);
+                let cp = sym2(&nrm, dt * dn + dt * dt * kn, &tan, dt * dt_t + dt * dt * kt);
+                add_ata(&mut kaa, &kp, &dr, &dr);
+                add_ata(&mut caa, &cp, &dr, &dr);
+                if nsurf > 0 {
+                    add_ata(&mut kab[k], &kp, &dr, &drs);
+                    add_ata(&mut cab[k], &cp, &dr, &drs);
+                    add_ata(&mut kbb[k], &kp, &drs, &drs);
+                    add_ata(&mut cbb[k], &cp, &drs, &drs);
+                }
+            }
+        }
+        if !touched.iter().any(|&t| t) {
+            return;
+        }
+        let fa = pair.frame;
+        self.add_force(fa, &ga, 1.0);
+        if lin.is_some() {
+            let mut ya = kaa * vel_a;
+            self.add_block(fa, fa, &caa, 1.0);
+            for k in 0..nsurf {
+                if !touched[k] {
+                    continue;
+                }
+                let fb = sframes[k];
+                let vb = self.frames[fb].vel;
+                ya -= kab[k] * vb;
+                self.add_kv(fb, &(kbb[k] * vb - kab[k].transpose() * vel_a));
+                self.add_block(fa, fb, &cab[k], -1.0);
+                self.add_block(fb, fa, &cab[k].transpose(), -1.0);
+                self.add_block(fb, fb, &cbb[k], 1.0);
+            }
+            self.add_kv(fa, &ya);
+        }
+        for k in 0..nsurf {
+            if touched[k] {
+                self.add_force(sframes[k], &gb[k], -1.0);
+            }
+        }
+    }
+
+    /// `f\[body of frame\] += sign Jᵀ g`.
+    pub(super) fn add_force(&mut self, frame: usize, g: &Vector3<f64>, sign: f64) {
+        let fc = &self.frames[frame];
+        let (o, nb) = (self.offsets[fc.body], self.ndofs[fc.body]);
+        for &j in &fc.cols {
+            self.f[o + j] +=
+                sign * (fc.jac[j] * g.x + fc.jac[nb + j] * g.y + fc.jac[2 * nb + j] * g.z);
+        }
+    }
+
+    pub(super) fn add_kv(&mut self, frame: usize, g: &Vector3<f64>) {
+        let fc = &self.frames[frame];
+        let (o, nb) = (self.offsets[fc.body], self.ndofs[fc.body]);
+        for &j in &fc.cols {
+            self.kv[o + j] += fc.jac[j] * g.x + fc.jac[nb + j] * g.y + fc.jac[2 * nb + j] * g.z;
+        }
+    }
+
+    /// `a\[rows of fr, cols of fc\] += sign J_frᵀ c J_fc`.
+    pub(super) fn add_block(&mut self, fr: usize, fc: usize, c: &Matrix3<f64>, sign: f64) {
+        let n = self.n;
+        let (r, k) = (&self.frames[fr], &self.frames[fc]);
+        let (or, nr) = (self.offsets[r.body], self.ndofs[r.body]);
+        let (ok, nk) = (self.offsets[k.body], self.ndofs[k.body]);
+        for &j in &k.cols {
+            // t = c * J_fc[:, j]
+            let jc = Vector3::new(k.jac[j], k.jac[nk + j], k.jac[2 * nk + j]);
+            let t = c * jc * sign;
+            for &i in &r.cols {
+                self.a[(or + i) * n + ok + j] +=
+                    r.jac[i] * t.x + r.jac[nr + i] * t.y + r.jac[2 * nr + i] * t.z;
+            }
+        }
+    }
+}
+
+/// `a n nᵀ + b t tᵀ` as `\[xx, xz, zz\]`.
+#[inline]
+pub(super) fn sym2(n: &Vector2<f64>, a: f64, t: &Vector2<f64>, b: f64) -> [f64; 3] {
+    [
+        a * n.x * n.x + b * t.x * t.x,
+        a * n.x * n.y + b * t.x * t.y,
+        a * n.y * n.y + b * t.y * t.y,
+    ]
+}
+
+/// `m += A_lᵀ K A_r` with `A = \[I₂ | d\]` (2×3) and symmetric 2×2 `K`.
+#[inline]
+pub(super) fn add_ata(m: &mut Matrix3<f64>, k: &[f64; 3], dl: &Vector2<f64>, dr: &Vector2<f64>) {
+    let (kxx, kxz, kzz) = (k[0], k[1], k[2]);
+    // K d_r and d_lᵀ K.
+    let kr = (kxx * dr.x + kxz * dr.y, kxz * dr.x + kzz * dr.y);
+    let lk = (kxx * dl.x + kxz * dl.y, kxz * dl.x + kzz * dl.y);
+    m[(0, 0)] += kxx;
+    m[(0, 1)] += kxz;
+    m[(1, 0)] += kxz;
+    m[(1, 1)] += kzz;
+    m[(0, 2)] += kr.0;
+    m[(1, 2)] += kr.1;
+    m[(2, 0)] += lk.0;
+    m[(2, 1)] += lk.1;
+    m[(2, 2)] += dl.x * kr.0 + dl.y * kr.1;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Matrix2x3};
+
+    #[test]
+    fn hand_written_tangent_mapping_matches_the_matrix_product() {
+        let n = Vector2::new(0.6, 0.8);
+        let t = Vector2::new(0.8, -0.6);
+        let (dl, dr) = (Vector2::new(0.1, -0.3), Vector2::new(-0.2, 0.05));
+        let k = sym2(&n, 3.0, &t, 2.0);
+        let kp = n * n.transpose() * 3.0 + t * t.transpose() * 2.0;
+        assert!((Matrix2::new(k[0], k[1], k[1], k[2]) - kp).amax() < 1e-15);
+        let al = Matrix2x3::new(1.0, 0.0, dl.x, 0.0, 1.0, dl.y);
+        let ar = Matrix2x3::new(1.0, 0.0, dr.x, 0.0, 1.0, dr.y);
+        let mut m = Matrix3::zeros();
+        add_ata(&mut m, &k, &dl, &dr);
+        assert!((m - al.transpose() * kp * ar).amax() < 1e-14);
+    }
+}
