@@ -184,16 +184,21 @@ impl Core {
         let c = self.contact;
         let mut ga = Vector3::zeros();
         let mut gb = [Vector3::zeros(); MAX_SURFACES];
-        let (mut kaa, mut caa) = (Matrix3::zeros(), Matrix3::zeros());
-        let mut kab = [Matrix3::zeros(); MAX_SURFACES];
-        let mut cab = kab;
-        let mut kbb = kab;
-        let mut cbb = kab;
+        // C = dt D + dt² K per frame pair; K v per frame as 3-vectors
+        // (`Aᵀ K_p v_rel` per point: cheaper than accumulating K itself).
+        let mut caa = Matrix3::zeros();
+        let mut cab = [Matrix3::zeros(); MAX_SURFACES];
+        let mut cbb = cab;
+        let mut ya = Vector3::zeros();
+        let mut yb = [Vector3::zeros(); MAX_SURFACES];
         let mut touched = [false; MAX_SURFACES + 1];
         let (sa, ca) = pose_a.z.sin_cos();
         let w = pair.seg.w;
-        for i in 0..pair.seg.points {
-            let (u, wgt) = pair.seg.node(i);
+        let (u0, h, npts) = (pair.seg.u0, pair.seg.spacing(), pair.seg.points);
+        for i in 0..npts {
+            // Trapezoid node i (as `Segment::node`, spacing hoisted).
+            let u = u0 + h * i as f64;
+            let wgt = if i == 0 || i + 1 == npts { 0.5 * h } else { h };
             // rotate / drotate of (u, w) with the frame's sin and cos.
             let pt = o_a + Vector2::new(u * ca + w * sa, -u * sa + w * ca);
             let dr = Vector2::new(-u * sa + w * ca, -u * ca - w * sa);
@@ -287,12 +292,15 @@ impl Core {
                 // C_p = dt D_p + dt² K_p, mapped to the frame by Aᵀ (.) A.
                 let kp = sym2(&nrm, kn, &tan, kt);
                 let cp = sym2(&nrm, dt * dn + dt * dt * kn, &tan, dt * dt_t + dt * dt * kt);
-                add_ata(&mut kaa, &kp, &dr, &dr);
+                let kv = Vector2::new(
+                    kp[0] * vrel.x + kp[1] * vrel.y,
+                    kp[1] * vrel.x + kp[2] * vrel.y,
+                );
+                ya += Vector3::new(kv.x, kv.y, dr.dot(&kv));
                 add_ata(&mut caa, &cp, &dr, &dr);
                 if nsurf > 0 {
-                    add_ata(&mut kab[k], &kp, &dr, &drs);
+                    yb[k] -= Vector3::new(kv.x, kv.y, drs.dot(&kv));
                     add_ata(&mut cab[k], &cp, &dr, &drs);
-                    add_ata(&mut kbb[k], &kp, &drs, &drs);
                     add_ata(&mut cbb[k], &cp, &drs, &drs);
                 }
             }
@@ -303,16 +311,13 @@ impl Core {
         let fa = pair.frame;
         self.add_force(fa, &ga, 1.0);
         if lin.is_some() {
-            let mut ya = kaa * vel_a;
             self.add_block(fa, fa, &caa, 1.0);
             for k in 0..nsurf {
                 if !touched[k] {
                     continue;
                 }
                 let fb = sframes[k];
-                let vb = self.frames[fb].vel;
-                ya -= kab[k] * vb;
-                self.add_kv(fb, &(kbb[k] * vb - kab[k].transpose() * vel_a));
+                self.add_kv(fb, &yb[k]);
                 self.add_block(fa, fb, &cab[k], -1.0);
                 self.add_block(fb, fa, &cab[k].transpose(), -1.0);
                 self.add_block(fb, fb, &cbb[k], 1.0);

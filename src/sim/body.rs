@@ -51,10 +51,16 @@ pub struct Segment {
 }
 
 impl Segment {
+    /// Distance between neighbouring points \[m\].
+    #[inline]
+    pub fn spacing(&self) -> f64 {
+        (self.u1 - self.u0) / (self.points - 1) as f64
+    }
+
     /// Local `x` coordinate \[m\] and quadrature weight \[m\] of point `i`.
     #[inline]
     pub fn node(&self, i: usize) -> (f64, f64) {
-        let h = (self.u1 - self.u0) / (self.points - 1) as f64;
+        let h = self.spacing();
         let wgt = if i == 0 || i + 1 == self.points {
             0.5 * h
         } else {
