@@ -438,7 +438,11 @@ impl Simulation {
                 let (y, _) = split(self.engine.body_q(0));
                 let links = self.model.link_poses(&y);
                 min_hip = min_hip.min(links[0].y - self.ground_height(links[0].x));
-                let sx = sole_x(&self.model, &y);
+                // Sole poses from the engine's frame cache (start of the step).
+                let sx = [
+                    self.engine.frame_pose(0, 0).x,
+                    self.engine.frame_pose(0, 1).x,
+                ];
                 slip = slip
                     .max((sx[0] - soles0[0]).abs())
                     .max((sx[1] - soles0[1]).abs());
