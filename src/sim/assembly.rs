@@ -79,6 +79,7 @@ pub(super) struct Core {
     pub(super) lf: Vec<f64>,
     pub(super) lkv: Vec<f64>,
     pub(super) first: Vec<usize>,
+    pub(super) inv: Vec<f64>,
 }
 
 impl Core {

@@ -56,55 +56,55 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
 
 /// Envelope (profile) variant of [`cholesky_in_place`]: skips the leading
 /// zeros of every row of the lower triangle, which the factor inherits.
-/// `first[i]` receives the first structurally non-zero column of row `i`
-/// (the SEA motor rows of the robot start at their joint's column, so a
-/// third of the work disappears). Same result and errors as the dense one.
-pub fn envelope_cholesky(a: &mut [f64], n: usize, first: &mut [usize]) -> Result<(), usize> {
-    assert!(a.len() >= n * n && first.len() >= n);
+/// `first[i]` receives the first structurally non-zero column of row `i`,
+/// `inv[i]` the reciprocal of the pivot `L_ii` (multiplications instead of
+/// divisions in the solve). Same result and errors as the dense one.
+pub fn envelope_cholesky(
+    a: &mut [f64],
+    n: usize,
+    first: &mut [usize],
+    inv: &mut [f64],
+) -> Result<(), usize> {
+    assert!(a.len() >= n * n && first.len() >= n && inv.len() >= n);
     for i in 0..n {
         let row = &a[i * n..i * n + i + 1];
         first[i] = row.iter().position(|x| *x != 0.0).unwrap_or(i);
     }
     for i in 0..n {
         let fi = first[i];
-        for j in fi..=i {
+        let (head, tail) = a.split_at_mut(i * n);
+        let row_i = &mut tail[..n];
+        for j in fi..i {
             let lo = fi.max(first[j]);
-            let (head, tail) = a.split_at_mut(i * n);
-            let row_i = &mut tail[..n];
-            let s = if j == i {
-                row_i[i] - dot(&row_i[lo..i], &row_i[lo..i])
-            } else {
-                let row_j = &head[j * n..j * n + n];
-                (row_i[j] - dot(&row_i[lo..j], &row_j[lo..j])) / row_j[j]
-            };
-            if j == i {
-                if !(s > 0.0 && s.is_finite()) {
-                    return Err(i);
-                }
-                row_i[i] = s.sqrt();
-            } else {
-                row_i[j] = s;
-            }
+            let row_j = &head[j * n..j * n + j];
+            row_i[j] = (row_i[j] - dot(&row_i[lo..j], &row_j[lo..j])) * inv[j];
         }
+        let d = row_i[i] - dot(&row_i[fi..i], &row_i[fi..i]);
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(i);
+        }
+        let d = d.sqrt();
+        row_i[i] = d;
+        inv[i] = 1.0 / d;
     }
     Ok(())
 }
 
-/// Solve with the factor of [`envelope_cholesky`] and its `first`.
-pub fn envelope_solve(l: &[f64], n: usize, first: &[usize], b: &mut [f64]) {
-    assert!(l.len() >= n * n && b.len() >= n && first.len() >= n);
+/// Solve with the factor of [`envelope_cholesky`] and its `first`, `inv`.
+pub fn envelope_solve(l: &[f64], n: usize, first: &[usize], inv: &[f64], b: &mut [f64]) {
+    assert!(l.len() >= n * n && b.len() >= n && first.len() >= n && inv.len() >= n);
     for i in 0..n {
         let f = first[i];
-        let row = &l[i * n..i * n + i + 1];
-        b[i] = (b[i] - dot(&row[f..i], &b[f..i])) / row[i];
+        let row = &l[i * n + f..i * n + i];
+        b[i] = (b[i] - dot(row, &b[f..i])) * inv[i];
     }
     for i in (0..n).rev() {
-        b[i] /= l[i * n + i];
+        b[i] *= inv[i];
         let bi = b[i];
         // Column i of Lᵀ x: subtract L_ik x_i from the rows above.
         let f = first[i];
-        for k in f..i {
-            b[k] -= l[i * n + k] * bi;
+        for (bk, lik) in b[f..i].iter_mut().zip(&l[i * n + f..i * n + i]) {
+            *bk -= lik * bi;
         }
     }
 }
@@ -162,11 +162,12 @@ mod tests {
         let b0: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
         let (mut l1, mut l2) = (a.clone(), a.clone());
         let mut first = vec![0; n];
+        let mut inv = vec![0.0; n];
         cholesky_in_place(&mut l1, n).unwrap();
-        envelope_cholesky(&mut l2, n, &mut first).unwrap();
+        envelope_cholesky(&mut l2, n, &mut first, &mut inv).unwrap();
         let (mut x1, mut x2) = (b0.clone(), b0.clone());
         cholesky_solve(&l1, n, &mut x1);
-        envelope_solve(&l2, n, &first, &mut x2);
+        envelope_solve(&l2, n, &first, &inv, &mut x2);
         for i in 0..n {
             assert!((x1[i] - x2[i]).abs() < 1e-12);
             let ax: f64 = (0..n).map(|j| a[i * n + j] * x2[j]).sum();
@@ -174,7 +175,7 @@ mod tests {
         }
         assert!(first[n - 1] > 0, "the profile was used");
         let mut bad = vec![1.0, 2.0, 2.0, 1.0];
-        assert_eq!(envelope_cholesky(&mut bad, 2, &mut first), Err(1));
+        assert_eq!(envelope_cholesky(&mut bad, 2, &mut first, &mut inv), Err(1));
     }
 
     #[test]

@@ -285,6 +285,7 @@ impl Engine {
             lf: vec![0.0; nmax],
             lkv: vec![0.0; nmax],
             first: vec![0; n],
+            inv: vec![0.0; n],
         };
         let z = || vec![0.0; n];
         Ok(Engine {
@@ -374,13 +375,23 @@ impl Engine {
             Integrator::SemiImplicitEuler => {
                 let c = &mut self.core;
                 c.eval(bodies, &self.q, &self.v, Some(dt), true);
-                if let Err(index) = envelope_cholesky(&mut c.a, n, &mut c.first) {
-                    return StepStatus::Singular { index };
+                // Factor in reversed coordinate order (reversing a row-major
+                // matrix is reversing its storage): bodies list their
+                // loosely coupled internal coordinates last (the robot's
+                // motors), so they are eliminated first and the envelope
+                // Cholesky does almost no work on them.
+                c.a.reverse();
+                if let Err(index) = envelope_cholesky(&mut c.a, n, &mut c.first, &mut c.inv) {
+                    return StepStatus::Singular {
+                        index: n - 1 - index,
+                    };
                 }
                 for i in 0..n {
                     c.f[i] = dt * (c.f[i] - dt * c.kv[i]);
                 }
-                envelope_solve(&c.a, n, &c.first, &mut c.f);
+                c.f.reverse();
+                envelope_solve(&c.a, n, &c.first, &c.inv, &mut c.f);
+                c.f.reverse();
                 if c.f.iter().any(|x| !x.is_finite()) {
                     return StepStatus::NonFinite;
                 }

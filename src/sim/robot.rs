@@ -162,11 +162,13 @@ impl Multibody for RobotBody {
             f[9 + i] = tm - tau[i] - self.act.friction(thd[i]).0;
         }
         // Push at a point `offset` up the trunk axis: p = (x + d sin φ, z + d cos φ).
-        let (s, c) = y[2].sin_cos();
-        let d = self.push_offset;
-        f[0] += self.push.x;
-        f[1] += self.push.y;
-        f[2] += d * (self.push.x * c - self.push.y * s);
+        if self.push != Vector2::zeros() {
+            let (s, c) = y[2].sin_cos();
+            let d = self.push_offset;
+            f[0] += self.push.x;
+            f[1] += self.push.y;
+            f[2] += d * (self.push.x * c - self.push.y * s);
+        }
     }
     fn add_stiff_terms(&self, _q: &[f64], v: &[f64], dt: f64, a: &mut [f64], kv: &mut [f64]) {
         let kk = &self.model.sea().K;
