@@ -294,3 +294,37 @@ fn tipped_plank_comes_to_rest_on_the_ground() {
     );
     assert!(e.v()[0].abs() < 1e-4);
 }
+
+#[test]
+fn box_sliding_into_a_step_riser_is_stopped_not_lifted() {
+    // 50 mm vertical step at x = 0.5; the box slides towards it at 1 m/s.
+    let terrain = Terrain::Profile(
+        Profile::new(&[[-5.0, 0.0], [0.5, 0.0], [0.5, 0.05], [5.0, 0.05]]).unwrap(),
+    );
+    let contact = ContactParams {
+        friction: 0.1,
+        ..Default::default()
+    };
+    let bx = RigidBox::new(10.0, 0.2, 0.1, 5, G);
+    let bodies: [&dyn Multibody; 1] = [&bx];
+    let d0 = 10.0 * G / (contact.stiffness * 0.2);
+    let mut e = Engine::new(
+        &bodies,
+        &[0.0, 0.05 - d0, 0.0],
+        &[1.0, 0.0, 0.0],
+        terrain,
+        contact,
+        EngineSettings::default(),
+    )
+    .unwrap();
+    run(&mut e, &bodies, 1.5);
+    let front = e.q()[0] + 0.1;
+    eprintln!(
+        "box at the riser: front corner x = {front:.5} m, z = {:.5} m",
+        e.q()[1] - 0.05
+    );
+    assert!(front < 0.5 + 1e-3, "passed the riser: {front}");
+    assert!(front > 0.45, "reached the riser: {front}");
+    assert!(e.q()[1] < 0.05, "not lifted onto the step");
+    assert!(e.v()[0] <= 1e-3, "stopped or bounced back");
+}

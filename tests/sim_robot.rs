@@ -126,3 +126,27 @@ force_n = 150.0
     }
     assert_ne!(out.status, "diverged");
 }
+
+#[test]
+fn robot_standing_on_a_seesaw_tips_it_onto_the_ground() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/seesaw_tip.toml"
+    ))
+    .unwrap()
+    .replace("duration_s = 3.0", "duration_s = 0.6");
+    let (sim, out) = run(&text);
+    // Front-bottom corner (0.6, -0.02) from the pivot at z = 0.08 lands:
+    // 0.08 - 0.6 sin psi - 0.02 cos psi = 0.
+    let psi = out.seesaw_angles_rad[0];
+    let g = 0.08 - 0.6 * psi.sin() - 0.02 * psi.cos();
+    eprintln!(
+        "see-saw under the robot: psi = {psi:.4} rad, corner height {g:.2e} m, status {}",
+        out.status
+    );
+    assert!(psi > 0.05, "tipped forward: {psi}");
+    assert!(g.abs() < 2e-3, "front end rests on the ground: {g}");
+    // The plank carries the robot: the soles see about its weight.
+    let r = sim.log.row(sim.log.rows() - 1);
+    assert!(r[44] + r[47] > 0.5 * 67.0 * 9.81);
+}
