@@ -133,3 +133,31 @@ fn motor_friction_makes_energy_decrease_monotonically() {
     // Energy balance: what was lost went into friction.
     assert!((lost - dissipated).abs() < 1e-3 * lost);
 }
+
+#[test]
+fn parallel_link_damper_dissipates_exactly_its_power() {
+    let model = Model::bundled();
+    let act = ActuatorParams {
+        damper: seawalk::model::Mat6::identity() * 5.0,
+        ..frictionless(&model)
+    };
+    let body = RobotBody::new(model.clone(), act, None, 4);
+    let mut e = engine(&body, 1e-4, Integrator::Rk4);
+    let bodies: [&dyn Multibody; 1] = [&body];
+    let e0 = e.energy(&bodies).total();
+    let (mut prev, mut dissipated) = (e0, 0.0);
+    let mut p_prev = body.dissipation(e.v());
+    for _ in 0..5_000 {
+        assert_eq!(e.step(&bodies), StepStatus::Ok);
+        let en = e.energy(&bodies).total();
+        assert!(en <= prev + 1e-9 * e0.abs(), "energy rose: {prev} -> {en}");
+        prev = en;
+        let p = body.dissipation(e.v());
+        dissipated += 0.5 * (p + p_prev) * e.settings().dt;
+        p_prev = p;
+    }
+    let lost = e0 - prev;
+    eprintln!("damper 0.5 s: lost {lost:.4} J, damper power integral {dissipated:.4} J");
+    assert!(lost > 0.1);
+    assert!((lost - dissipated).abs() < 1e-3 * lost);
+}
