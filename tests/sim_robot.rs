@@ -56,6 +56,18 @@ kind = "stand"
         out.max_foot_slip_m
     );
     let r10 = sim.log.row(sim.log.rows() - 1);
+    // Centre of pressure p = -tau_y / f_z (sole frame at x = 0) sits under
+    // the CoM in static balance: checks the wrench sign convention.
+    let last = at(&sim, 9.0);
+    let avg = |c: &str| {
+        let v = sim.extra.column(c);
+        v[last..].iter().sum::<f64>() / (v.len() - last) as f64
+    };
+    let (cop_l, cop_r, com_x) = (avg("cop_l"), avg("cop_r"), avg("com_x"));
+    let sole_x = sim.engine().frame_pose(0, 0).x;
+    eprintln!("CoP left {cop_l:.4} m, right {cop_r:.4} m, CoM {com_x:.4} m, sole {sole_x:.4} m");
+    assert!((cop_l - (com_x - sole_x)).abs() < 5e-3);
+    assert!((cop_r - (com_x - sole_x)).abs() < 5e-3);
     // The feet carry the weight.
     let w = r10[44] + r10[47];
     let mg = 67.0 * 9.81;
