@@ -13,3 +13,6 @@ pub mod qp;
 pub mod sea;
 
 pub use error::ControlError;
+pub mod damping;
+pub mod design;
+pub mod stiffness;
