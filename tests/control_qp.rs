@@ -1,5 +1,6 @@
 //! The dense active-set QP against clarabel on thousands of random instances,
 //! plus KKT checks that do not rely on any other solver.
+#![allow(clippy::needless_range_loop)]
 use clarabel::solver::SolverStatus;
 use seawalk::control::qp::{solve_clarabel, DenseQp, QpProblem, QpSettings, QpStatus};
 use seawalk::util::Rng;

@@ -36,7 +36,7 @@ pub fn modes(k: &Matrix3<f64>, m: &Matrix3<f64>) -> Result<Modes, ControlError> 
     let a = (a + a.transpose()) * 0.5;
     let eig = SymmetricEigen::new(a);
     let min = eig.eigenvalues.min();
-    if !(min > 1e-12 * eig.eigenvalues.abs().max().max(f64::MIN_POSITIVE)) {
+    if min.is_nan() || min <= 1e-12 * eig.eigenvalues.abs().max().max(f64::MIN_POSITIVE) {
         return Err(ControlError::NotPositiveDefinite {
             what: "stiffness K (damping design)",
             min_eigenvalue: min,
@@ -84,7 +84,7 @@ pub fn spd_cholesky_l(what: &'static str, m: &Matrix3<f64>) -> Result<Matrix3<f6
     }
     let s = (m + m.transpose()) * 0.5;
     let min = s.symmetric_eigenvalues().min();
-    if !(min > 1e-12 * scale) {
+    if min.is_nan() || min <= 1e-12 * scale {
         return Err(ControlError::NotPositiveDefinite {
             what,
             min_eigenvalue: min,

@@ -15,4 +15,6 @@ pub mod sea;
 pub use error::ControlError;
 pub mod damping;
 pub mod design;
+pub mod distribution;
+pub mod fit;
 pub mod stiffness;

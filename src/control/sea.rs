@@ -213,7 +213,7 @@ pub fn spd_inverse(what: &'static str, m: &Matrix6<f64>) -> Result<Matrix6<f64>,
     let scale = m.abs().max().max(f64::MIN_POSITIVE);
     let sym = (m + m.transpose()) * 0.5;
     let min_eig = sym.symmetric_eigenvalues().min();
-    if asym > 1e-9 * scale || !(min_eig > 1e-12 * scale) {
+    if asym > 1e-9 * scale || (min_eig.is_nan() || min_eig <= 1e-12 * scale) {
         return Err(ControlError::NotPositiveDefinite {
             what,
             min_eigenvalue: min_eig,

@@ -48,7 +48,7 @@ pub fn invert_compliance(
     let s = (c + c.transpose()) * 0.5;
     let ev = s.symmetric_eigenvalues();
     let (mn, mx) = (ev.min(), ev.abs().max());
-    if !(mn > 1e-12 * mx) {
+    if mn.is_nan() || mn <= 1e-12 * mx {
         return Err(ControlError::Singular {
             what,
             rcond: if mx > 0.0 { mn / mx } else { 0.0 },

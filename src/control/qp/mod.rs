@@ -16,6 +16,8 @@
 //! ## Memory allocation
 //! None. Every buffer is a fixed-size array inside [`QpProblem`] and
 //! [`DenseQp`]; sizes are const generics chosen by the caller.
+// Index loops mirror the matrix formulas; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
 mod reference;
 mod solver;
 

@@ -1,4 +1,6 @@
 //! Goldfarb-Idnani dual active-set iterations on fixed-size arrays.
+// Index loops mirror the matrix formulas; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
 use super::{QpError, QpProblem, QpSettings, QpStatus};
 
 /// Dense dual active-set QP solver with workspace for `N` variables and `M`
