@@ -17,4 +17,5 @@ pub mod damping;
 pub mod design;
 pub mod distribution;
 pub mod fit;
+pub mod intrinsic;
 pub mod stiffness;
