@@ -32,6 +32,7 @@ fn foot(g: Matrix3<f64>, w_des: Vector3<f64>, weight: f64) -> FootInput {
         w_des,
         heel: HEEL,
         toe: TOE,
+        fz_cap: f64::INFINITY,
     }
 }
 

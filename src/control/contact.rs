@@ -86,7 +86,21 @@ pub fn foot_rows(
     toe: f64,
     s: f64,
 ) -> ([[f64; 3]; CONTACT_ROWS], [f64; CONTACT_ROWS]) {
+    foot_rows_capped(lim, heel, toe, s, lim.fz_max)
+}
+
+/// [`foot_rows`] with the normal-force bound `min(fz_cap, f_z,max)` [N]
+/// before weight scaling (the controller caps a foot by the load it must
+/// carry, so a ramp unloads it over most of the ramp time).
+pub fn foot_rows_capped(
+    lim: &ContactLimits,
+    heel: f64,
+    toe: f64,
+    s: f64,
+    fz_cap: f64,
+) -> ([[f64; 3]; CONTACT_ROWS], [f64; CONTACT_ROWS]) {
     let (pmin, pmax) = lim.cop_bounds(heel, toe);
+    let upper = fz_cap.min(lim.fz_max).max(lim.fz_min);
     let s = s.clamp(0.0, 1.0);
     (
         [
@@ -97,7 +111,7 @@ pub fn foot_rows(
             [0.0, -pmin, -1.0],
             [0.0, -1.0, 0.0],
         ],
-        [s * lim.fz_min, 0.0, 0.0, 0.0, 0.0, -s * lim.fz_max],
+        [s * lim.fz_min, 0.0, 0.0, 0.0, 0.0, -s * upper],
     )
 }
 

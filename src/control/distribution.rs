@@ -18,7 +18,7 @@
 //! admissible one and the status says so. No path returns NaN.
 // Index loops mirror the matrix formulas; iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
-use super::contact::{foot_rows, ContactLimits, CONTACT_ROWS};
+use super::contact::{foot_rows_capped, ContactLimits, CONTACT_ROWS};
 use super::error::{check_range, ControlError};
 use super::qp::{DenseQp, QpProblem, QpSettings, QpStatus};
 use nalgebra::{Matrix3, Vector3};
@@ -79,6 +79,9 @@ pub struct FootInput {
     pub heel: f64,
     /// Toe end [m].
     pub toe: f64,
+    /// Normal-force bound before weight scaling [N] (`f64::INFINITY`: the
+    /// contact limits' `fz_max`).
+    pub fz_cap: f64,
 }
 
 /// How the distribution ended.
@@ -236,12 +239,8 @@ impl ForceDistribution {
             }
         }
         for (k, &i) in act.iter().enumerate() {
-            let (g, h) = foot_rows(
-                &self.settings.limits,
-                feet[i].heel,
-                feet[i].toe,
-                feet[i].weight,
-            );
+            let f = &feet[i];
+            let (g, h) = foot_rows_capped(&self.settings.limits, f.heel, f.toe, f.weight, f.fz_cap);
             for r in 0..CONTACT_ROWS {
                 let row = n_eq + CONTACT_ROWS * k + r;
                 for c in 0..3 {

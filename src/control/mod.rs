@@ -13,6 +13,7 @@ pub mod qp;
 pub mod sea;
 
 pub use error::ControlError;
+pub mod balance;
 pub mod damping;
 pub mod design;
 pub mod distribution;

@@ -82,15 +82,12 @@ pub fn cartesian_mass(j: &Mat3x6, m: &Mat9, t: &Mat9x6) -> Result<Matrix3<f64>, 
     invert_compliance("task mobility J M^-1 J^T", &(j * x))
 }
 
-/// Exact closed-chain CoM stiffness with both soles fixed: the right sole's
-/// constraint `J_R T_L qd = 0` and the task `J_CoM,L qd = v_x` fix `qd`
-/// uniquely (`qd = G v_x`), so the spring energy gives `G^T K G`. (26) is
-/// the parallel-spring approximation of this.
-pub fn closed_chain_stiffness(
+/// `G` (6x3) with `qd = G v_x` when the other sole is fixed too:
+/// `[J_other T; J_CoM T] qd = [0; v_x]`.
+fn closed_chain_map(
     j_com_l: &Mat3x6,
     j_other_l: &Mat3x6,
-    k: &Matrix6<f64>,
-) -> Result<Matrix3<f64>, ControlError> {
+) -> Result<SMatrix<f64, 6, 3>, ControlError> {
     let mut a = Matrix6::zeros();
     a.fixed_view_mut::<3, 6>(0, 0).copy_from(j_other_l);
     a.fixed_view_mut::<3, 6>(3, 0).copy_from(j_com_l);
@@ -98,7 +95,32 @@ pub fn closed_chain_stiffness(
         what: "double-support closed chain",
         rcond: 0.0,
     })?;
-    let g: SMatrix<f64, 6, 3> = a_inv.fixed_view::<6, 3>(0, 3).into_owned();
+    Ok(a_inv.fixed_view::<6, 3>(0, 3).into_owned())
+}
+
+/// Exact closed-chain CoM stiffness with both soles fixed: the other sole's
+/// constraint `J_o T qd = 0` and the task `J_CoM T qd = v_x` fix `qd`
+/// uniquely (`qd = G v_x`), so the spring energy gives `G^T K G`. (26) is
+/// the parallel-spring approximation of this.
+pub fn closed_chain_stiffness(
+    j_com_l: &Mat3x6,
+    j_other_l: &Mat3x6,
+    k: &Matrix6<f64>,
+) -> Result<Matrix3<f64>, ControlError> {
+    let g = closed_chain_map(j_com_l, j_other_l)?;
     let kc = g.transpose() * k * g;
     Ok((kc + kc.transpose()) * 0.5)
+}
+
+/// CoM Cartesian mass with both soles fixed: `G^T (T^T M T) G`, the
+/// kinetic-energy metric of the 3-dof closed chain (29 in double support).
+pub fn closed_chain_mass(
+    j_com: &Mat3x6,
+    j_other: &Mat3x6,
+    m: &Mat9,
+    t: &Mat9x6,
+) -> Result<Matrix3<f64>, ControlError> {
+    let g = closed_chain_map(j_com, j_other)?;
+    let mc = g.transpose() * (t.transpose() * m * t) * g;
+    Ok((mc + mc.transpose()) * 0.5)
 }

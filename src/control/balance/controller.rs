@@ -1,0 +1,302 @@
+//! One control tick: impedance (18), force distribution (20)-(21), torque
+//! mapping (22), SEA cascade (30)-(31).
+//!
+//! Formulation in the model's base coordinates `y = [x, z, phi, q]`. The
+//! desired closed loop is the robot driven by the feedforward
+//! `F_ff = M(y) ydd_d + h(y, yd)` plus the virtual wrenches `W_x` on the task
+//! `[x_com, z_com, phi]` and `W_int` on each swing sole:
+//!
+//! ```text
+//! [0; tau] + sum_bal J_i^T W_i = F_ff + J_X^T W_x + sum_int J_i^T W_int,i =: F
+//! ```
+//!
+//! The three base rows contain no `tau` (they are the unactuated rows of
+//! (19)); multiplied by `J_X,b^-T` they become (21) in CoM/trunk
+//! coordinates: `sum_i G_i W_i = b` with `G_i = J_X,b^-T J_i,b^T`,
+//! `b = J_X,b^-T F_b` (= `W_x` + gravity + feedforward + swing terms).
+//! The joint rows give (22): `tau = F_q - sum_bal J_i,q^T W_i`.
+//!
+//! The feedforward evaluates `C(y, yd) yd` rather than PD+'s
+//! `C(y, yd) yd_d`: the model exposes `h = C yd + g` only; the difference is
+//! `C dyd`, second order in the tracking error.
+use super::io::{ControlOutput, DesiredSample, OutputFlags, SensedState};
+use super::ramp::ContactRamp;
+use super::settings::{BalanceSettings, TaskStiffness};
+use crate::control::damping::damping_design;
+use crate::control::distribution::{DistributionStatus, FootInput, ForceDistribution};
+use crate::control::error::ControlError;
+use crate::control::intrinsic::{task_jacobian, task_position};
+use crate::control::sea::{SeaController, SeaGains, SeaInput, SeaLimits};
+use crate::control::stiffness::{
+    cartesian_mass, closed_chain_mass, projected_stiffness, stance_map, Mat3x6,
+};
+use crate::model::{Foot, Mat6, Model, Vec6, Vec9};
+use nalgebra::{Matrix3, Vector3};
+
+/// The balancing controller with all its workspace.
+#[derive(Debug, Clone)]
+pub struct BalanceController {
+    model: Model,
+    settings: BalanceSettings,
+    k_inv: Mat6,
+    tau_max: f64,
+    ramp: ContactRamp,
+    dist: ForceDistribution,
+    sea: SeaController,
+    k_com: Matrix3<f64>,
+    d_com: Matrix3<f64>,
+    k_sf: Matrix3<f64>,
+    d_sf: Matrix3<f64>,
+    tau_prev: Vec6,
+    taud: Vec6,
+    taudd: Vec6,
+    ticks: u64,
+}
+
+impl BalanceController {
+    /// A controller for `model` (its K, B, motor gains and limits).
+    pub fn new(model: &Model, settings: BalanceSettings) -> Result<Self, ControlError> {
+        settings.validate()?;
+        let sp = model.sea();
+        let k_inv = crate::control::sea::spd_inverse("joint stiffness K", &sp.K)?;
+        let sea = SeaController::new(
+            &sp.K,
+            &sp.B,
+            SeaGains {
+                kp: sp.kp,
+                kvi: sp.kvi,
+                kvp: sp.kvp,
+            },
+            SeaLimits {
+                tau_m_max: sp.tau_m_max,
+                thetad_max: sp.thetad_max,
+            },
+            settings.dt,
+        )?;
+        let kf = Matrix3::from_diagonal(&settings.fallback_stiffness);
+        let df = Matrix3::from_diagonal(&settings.fallback_damping);
+        Ok(BalanceController {
+            model: model.clone(),
+            settings,
+            k_inv,
+            tau_max: sp.tau_max,
+            ramp: ContactRamp::new(settings.ramp_time, settings.dt),
+            dist: ForceDistribution::new(settings.distribution)?,
+            sea,
+            k_com: kf,
+            d_com: df,
+            k_sf: kf,
+            d_sf: df,
+            tau_prev: Vec6::zeros(),
+            taud: Vec6::zeros(),
+            taudd: Vec6::zeros(),
+            ticks: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &BalanceSettings {
+        &self.settings
+    }
+
+    /// Forget ramps, filters and the SEA integrator (e.g. after a pause).
+    pub fn reset(&mut self) {
+        self.ramp.reset();
+        self.sea.reset();
+        self.ticks = 0;
+        self.taud = Vec6::zeros();
+        self.taudd = Vec6::zeros();
+    }
+
+    /// One tick. Allocation-free. Non-finite input returns a typed error and
+    /// leaves the controller state unchanged; otherwise the output is always
+    /// finite (see [`OutputFlags`] and [`DistributionStatus`] for fallbacks).
+    pub fn tick(
+        &mut self,
+        s: &SensedState,
+        d: &DesiredSample,
+    ) -> Result<ControlOutput, ControlError> {
+        s.check()?;
+        d.check()?;
+        let mut flags = OutputFlags::default();
+        let w = self.ramp.update(d.contact);
+
+        // Kinematics and dynamics at the sensed state.
+        let (m, h, js) = self.model.mass_bias_sole_jacobians(&s.y, &s.yd);
+        let jx = task_jacobian(&self.model, &s.y);
+        let jx_d = task_jacobian(&self.model, &d.y);
+        let dx = task_position(&self.model, &d.y) - task_position(&self.model, &s.y);
+        let dv = jx_d * d.yd - jx * s.yd;
+
+        // Primary stance foot: the most loaded one.
+        let primary = if w[0] >= w[1] { 0 } else { 1 };
+        let any_contact = w[primary] > 0.0;
+        let mut t_primary = None;
+        if any_contact {
+            match self.intrinsic_com(&js, &jx, &m, &w, primary) {
+                Ok(t) => t_primary = Some(t),
+                Err(_) => flags.stiffness_held = true,
+            }
+        }
+        let w_x = self.k_com * dx + self.d_com * dv;
+
+        // Swing soles (interaction mode, weight 1 - s).
+        let mut w_int = [Vector3::zeros(); 2];
+        for (i, foot) in Foot::ALL.into_iter().enumerate() {
+            let a = 1.0 - w[i];
+            if a <= 0.0 {
+                continue;
+            }
+            if let Some(t) = t_primary.as_ref().filter(|_| i != primary) {
+                if self.swing_impedance(&js[i], t, &m).is_err() {
+                    flags.stiffness_held = true;
+                }
+            }
+            let e = self.model.sole_pose(foot, &d.y) - self.model.sole_pose(foot, &s.y);
+            let ev = self.model.sole_jacobian(foot, &d.y) * d.yd - js[i] * s.yd;
+            w_int[i] = (self.k_sf * e + self.d_sf * ev) * a;
+        }
+
+        // Generalized force the closed loop asks for.
+        let mut f: Vec9 = m * d.ydd + h + jx.transpose() * w_x;
+        for (j, w_i) in js.iter().zip(w_int.iter()) {
+            f += j.transpose() * w_i;
+        }
+
+        // (21) in CoM/trunk coordinates.
+        let a_inv_t = jx
+            .fixed_view::<3, 3>(0, 0)
+            .into_owned()
+            .try_inverse()
+            .map(|a| a.transpose())
+            .unwrap_or_else(Matrix3::identity);
+        let b = a_inv_t * f.fixed_rows::<3>(0);
+        // Each foot may carry at most 1.25 times the vertical load (row 2 of
+        // (21) is exactly the sum of normal forces), scaled by its weight:
+        // a foot being released unloads over most of its ramp.
+        let fz_cap = 1.25 * b[1];
+        let feet: [FootInput; 2] = std::array::from_fn(|i| {
+            let g = self.model.foot_of(Foot::ALL[i]);
+            FootInput {
+                weight: w[i],
+                g: a_inv_t * js[i].fixed_view::<3, 3>(0, 0).transpose(),
+                w_des: d.wrench[i],
+                heel: g.heel,
+                toe: g.toe,
+                fz_cap,
+            }
+        });
+        let dist = self.dist.solve(&feet, &b);
+
+        // (22).
+        let mut tau: Vec6 = f.fixed_rows::<6>(3).into_owned();
+        for (j, w_i) in js.iter().zip(dist.w.iter()) {
+            tau -= j.fixed_view::<3, 6>(0, 3).transpose() * w_i;
+        }
+        for t in tau.iter_mut() {
+            if t.abs() > self.tau_max {
+                *t = t.clamp(-self.tau_max, self.tau_max);
+                flags.torque_clamped = true;
+            }
+        }
+
+        // Filtered derivatives of tau_d for the SEA feedforward.
+        let fc = self.settings.torque_derivative_cutoff_hz;
+        if fc > 0.0 && self.ticks > 0 {
+            let dt = self.settings.dt;
+            let al = (-std::f64::consts::TAU * fc * dt).exp();
+            let v = (tau - self.tau_prev) / dt;
+            let v_new = self.taud * al + v * (1.0 - al);
+            self.taudd = self.taudd * al + (v_new - self.taud) / dt * (1.0 - al);
+            self.taud = v_new;
+        }
+        let sea_out = self.sea.step(&SeaInput {
+            tau_d: tau,
+            taud_d: self.taud,
+            taudd_d: self.taudd,
+            q: s.y.fixed_rows::<6>(3).into_owned(),
+            qd: s.yd.fixed_rows::<6>(3).into_owned(),
+            qdd: d.ydd.fixed_rows::<6>(3).into_owned(),
+            theta: s.theta,
+            thetad: s.thetad,
+        })?;
+        flags.sea_saturated = sea_out.saturated;
+        self.tau_prev = tau;
+        self.ticks += 1;
+
+        Ok(ControlOutput {
+            tau_d: tau,
+            tau_m: sea_out.tau_m,
+            theta_d: sea_out.theta_d,
+            w_bal: dist.w,
+            w_int,
+            w_x,
+            contact_weight: w,
+            k_com: self.k_com,
+            d_com: self.d_com,
+            distribution: if any_contact {
+                dist.status
+            } else {
+                DistributionStatus::NoContact
+            },
+            residual_21: dist.residual,
+            flags,
+        })
+    }
+
+    /// Update `K_CoM` ((25), weighted DSP sum (26)) and `D_CoM` (29 +
+    /// damping design); returns the stance map of the primary foot.
+    fn intrinsic_com(
+        &mut self,
+        js: &[crate::model::Mat3x9; 2],
+        jx: &crate::control::stiffness::Mat3x9,
+        m: &crate::model::Mat9,
+        w: &[f64; 2],
+        primary: usize,
+    ) -> Result<crate::control::stiffness::Mat9x6, ControlError> {
+        let t = stance_map(&js[primary])?;
+        let jc: Mat3x6 = jx * t;
+        let k = match self.settings.com_stiffness {
+            TaskStiffness::Fixed(k) => k,
+            TaskStiffness::Intrinsic => {
+                let mut k = projected_stiffness(&jc, &self.k_inv)? * w[primary];
+                if w[1 - primary] > 0.0 {
+                    let o = 1 - primary;
+                    let jo = jx * stance_map(&js[o])?;
+                    k += projected_stiffness(&jo, &self.k_inv)? * w[o];
+                }
+                k
+            }
+        };
+        // Cartesian mass (29); in double support blended towards the exact
+        // closed-chain mass by the other foot's weight (continuous in ramps).
+        let mut mc = cartesian_mass(&jc, m, &t)?;
+        let o = 1 - primary;
+        if w[o] > 0.0 {
+            let m2 = closed_chain_mass(&jc, &(js[o] * t), m, &t)?;
+            mc = mc * (1.0 - w[o]) + m2 * w[o];
+        }
+        let dm = damping_design(&k, &mc, self.settings.xi)?;
+        self.k_com = k;
+        self.d_com = dm;
+        Ok(t)
+    }
+
+    /// Update `K_SF` (28) and `D_SF` relative to the primary stance foot.
+    fn swing_impedance(
+        &mut self,
+        j_sw: &crate::model::Mat3x9,
+        t: &crate::control::stiffness::Mat9x6,
+        m: &crate::model::Mat9,
+    ) -> Result<(), ControlError> {
+        let jc: Mat3x6 = j_sw * t;
+        let k = match self.settings.swing_stiffness {
+            TaskStiffness::Fixed(k) => k,
+            TaskStiffness::Intrinsic => projected_stiffness(&jc, &self.k_inv)?,
+        };
+        let mc = cartesian_mass(&jc, m, t)?;
+        self.d_sf = damping_design(&k, &mc, self.settings.xi)?;
+        self.k_sf = k;
+        Ok(())
+    }
+}
