@@ -25,9 +25,14 @@ pub struct FitResult {
     pub at_bound: Vec<usize>,
 }
 
-/// Minimise `1/2 |r(p)|^2` in the box. `rj(p, r, J)` fills the residual and
-/// its Jacobian (row-major, `r.len() x p.len()`) and returns false when `p`
-/// is not admissible (e.g. a stiffness that is not positive definite).
+/// One smooth inequality `c(p) >= 0` with its gradient (e.g. a minimum
+/// eigenvalue), linearised in every step.
+pub type Constraint<'a> = &'a dyn Fn(&[f64]) -> (f64, [f64; MAX_PARAMS]);
+
+/// Minimise `1/2 |r(p)|^2` in the box (and `con(p) >= 0` if given).
+/// `rj(p, r, J)` fills the residual and its Jacobian (row-major,
+/// `r.len() x p.len()`) and returns false when `p` is not admissible (e.g.
+/// a stiffness that is not positive definite).
 pub fn bounded_lsq<F>(
     mut rj: F,
     p0: &[f64],
@@ -35,6 +40,7 @@ pub fn bounded_lsq<F>(
     hi: &[f64],
     n_res: usize,
     max_iter: usize,
+    con: Option<Constraint<'_>>,
 ) -> Result<FitResult, ControlError>
 where
     F: FnMut(&[f64], &mut [f64], &mut [f64]) -> bool,
@@ -70,8 +76,10 @@ where
     }
     let cost_of = |r: &[f64]| 0.5 * r.iter().map(|v| v * v).sum::<f64>();
     let mut cost = cost_of(&r);
-    let mut qp = DenseQp::<MAX_PARAMS, { 2 * MAX_PARAMS }>::new(QpSettings::default())?;
-    let mut prob = QpProblem::<MAX_PARAMS, { 2 * MAX_PARAMS }>::new(np, 0, 2 * np)?;
+    let n_in = 2 * np + usize::from(con.is_some());
+    let mut qp = DenseQp::<MAX_PARAMS, { 2 * MAX_PARAMS + 1 }>::new(QpSettings::default())?;
+    let mut prob = QpProblem::<MAX_PARAMS, { 2 * MAX_PARAMS + 1 }>::new(np, 0, n_in)?;
+    let feasible = |p: &[f64]| con.is_none_or(|c| c(p).0 >= -1e-9);
     let mut mu = 1e-3;
     let (mut rt, mut jt) = (r.clone(), jac.clone());
     let mut iterations = 0;
@@ -86,13 +94,13 @@ where
                 jtj[a][bb] = (0..n_res).map(|k| jac[k * np + a] * jac[k * np + bb]).sum();
             }
         }
-        if proj_grad(&p, &grad, lo, hi) <= 1e-10 * (1.0 + cost) {
+        if con.is_none() && proj_grad(&p, &grad, lo, hi) <= 1e-10 * (1.0 + cost) {
             break;
         }
         let scale: f64 = (0..np).map(|a| jtj[a][a]).fold(0.0, f64::max).max(1e-300);
         let mut accepted = false;
         for _ in 0..30 {
-            let _ = prob.resize(np, 0, 2 * np);
+            let _ = prob.resize(np, 0, n_in);
             for a in 0..np {
                 for bb in 0..np {
                     prob.h[a][bb] = jtj[a][bb];
@@ -104,14 +112,39 @@ where
                 prob.a[2 * a + 1][a] = -1.0;
                 prob.b[2 * a + 1] = p[a] - hi[a];
             }
+            if let Some(c) = &con {
+                // Linearised c(p) + grad c . dp >= 0.
+                let (cv, cg) = c(&p);
+                for a in 0..np {
+                    prob.a[2 * np][a] = cg[a];
+                }
+                prob.b[2 * np] = -cv;
+            }
             if qp.solve(&prob) != QpStatus::Solved {
                 mu *= 10.0;
                 continue;
             }
-            let pt: Vec<f64> = (0..np)
+            let mut pt: Vec<f64> = (0..np)
                 .map(|a| (p[a] + qp.x()[a]).clamp(lo[a], hi[a]))
                 .collect();
-            if rj(&pt, &mut rt, &mut jt) && cost_of(&rt) < cost {
+            if let Some(c) = &con {
+                // The constraint may curve away from its linearisation:
+                // Newton steps back onto c = 0 along its gradient.
+                for _ in 0..3 {
+                    let (cv, cg) = c(&pt);
+                    if cv >= 0.0 {
+                        break;
+                    }
+                    let g2: f64 = (0..np).map(|a| cg[a] * cg[a]).sum();
+                    if g2 <= 0.0 {
+                        break;
+                    }
+                    for a in 0..np {
+                        pt[a] = (pt[a] - 1.000001 * cv / g2 * cg[a]).clamp(lo[a], hi[a]);
+                    }
+                }
+            }
+            if feasible(&pt) && rj(&pt, &mut rt, &mut jt) && cost_of(&rt) < cost {
                 let step: f64 = (0..np).map(|a| (pt[a] - p[a]).abs()).fold(0.0, f64::max);
                 p = pt;
                 std::mem::swap(&mut r, &mut rt);
@@ -171,7 +204,7 @@ mod tests {
             j.copy_from_slice(&[-1.0, 0.0, -20.0 * p[0], 10.0]);
             true
         };
-        let f = bounded_lsq(rj, &[-1.2, 1.0], &[-2.0, -2.0], &[0.5, 2.0], 2, 200).unwrap();
+        let f = bounded_lsq(rj, &[-1.2, 1.0], &[-2.0, -2.0], &[0.5, 2.0], 2, 200, None).unwrap();
         assert!(
             (f.p[0] - 0.5).abs() < 1e-9 && (f.p[1] - 0.25).abs() < 1e-9,
             "{:?}",
@@ -179,12 +212,35 @@ mod tests {
         );
         assert_eq!(f.at_bound, vec![0]);
         // Unbounded: the global optimum (1, 1).
-        let f = bounded_lsq(rj, &[-1.2, 1.0], &[-2.0, -2.0], &[2.0, 2.0], 2, 200).unwrap();
+        let f = bounded_lsq(rj, &[-1.2, 1.0], &[-2.0, -2.0], &[2.0, 2.0], 2, 200, None).unwrap();
         assert!(
             (f.p[0] - 1.0).abs() < 1e-8 && (f.p[1] - 1.0).abs() < 1e-8,
             "{:?}",
             f.p
         );
-        assert!(bounded_lsq(rj, &[0.0], &[0.0, 0.0], &[1.0, 1.0], 2, 10).is_err());
+        // With the cut a + b <= 1 the optimum lies on the line.
+        let cut = |p: &[f64]| {
+            let mut g = [0.0; MAX_PARAMS];
+            g[0] = -1.0;
+            g[1] = -1.0;
+            (1.0 - p[0] - p[1], g)
+        };
+        let f = bounded_lsq(
+            rj,
+            &[-1.2, 1.0],
+            &[-2.0, -2.0],
+            &[2.0, 2.0],
+            2,
+            500,
+            Some(&cut),
+        )
+        .unwrap();
+        assert!((f.p[0] + f.p[1] - 1.0).abs() < 1e-7, "{:?}", f.p);
+        // Stationary on the line: the gradient is parallel to (1, 1).
+        let (a, b) = (f.p[0], f.p[1]);
+        let ga = -2.0 * (1.0 - a) - 400.0 * a * (b - a * a);
+        let gb = 200.0 * (b - a * a);
+        assert!((ga - gb).abs() < 1e-5 * (1.0 + ga.abs()), "{ga} {gb}");
+        assert!(bounded_lsq(rj, &[0.0], &[0.0, 0.0], &[1.0, 1.0], 2, 10, None).is_err());
     }
 }

@@ -20,3 +20,4 @@ pub mod distribution;
 pub mod fit;
 pub mod intrinsic;
 pub mod stiffness;
+pub mod stiffness_fit;
