@@ -79,7 +79,7 @@ where
     let n_in = 2 * np + usize::from(con.is_some());
     let mut qp = DenseQp::<MAX_PARAMS, { 2 * MAX_PARAMS + 1 }>::new(QpSettings::default())?;
     let mut prob = QpProblem::<MAX_PARAMS, { 2 * MAX_PARAMS + 1 }>::new(np, 0, n_in)?;
-    let feasible = |p: &[f64]| con.is_none_or(|c| c(p).0 >= -1e-9);
+    let feasible = |p: &[f64]| con.map_or(true, |c| c(p).0 >= -1e-9);
     let mut mu = 1e-3;
     let (mut rt, mut jt) = (r.clone(), jac.clone());
     let mut iterations = 0;
@@ -115,9 +115,7 @@ where
             if let Some(c) = &con {
                 // Linearised c(p) + grad c . dp >= 0.
                 let (cv, cg) = c(&p);
-                for a in 0..np {
-                    prob.a[2 * np][a] = cg[a];
-                }
+                prob.a[2 * np][..np].copy_from_slice(&cg[..np]);
                 prob.b[2 * np] = -cv;
             }
             if qp.solve(&prob) != QpStatus::Solved {
