@@ -1,6 +1,11 @@
 //! The `seawalk` command line: see `seawalk --help`.
 use clap::Parser;
 
+// Counts heap allocations so `seawalk bench control` can report them per tick.
+#[global_allocator]
+static ALLOC: seawalk::control::alloc_counter::CountingAlloc =
+    seawalk::control::alloc_counter::CountingAlloc;
+
 fn main() {
     let cli = seawalk::cli::Cli::parse();
     if let Err(e) = seawalk::cli::run(cli) {

@@ -1,12 +1,15 @@
-//! `seawalk stiffness` (owned by the control work).
+//! `seawalk stiffness` and `seawalk bench control` (the control work).
 use super::bench::BenchOpts;
 use super::CliError;
+use crate::control::bench;
+use crate::control::report::{stiffness_report, StiffnessReport, POSTURES};
+use crate::model::Model;
 use clap::Args;
 
 /// Arguments of `seawalk stiffness`.
 #[derive(Debug, Args)]
 pub struct StiffnessArgs {
-    /// Named posture.
+    /// Named posture: nominal, crouched (knees 0.9 rad) or extended (0.3 rad).
     #[arg(long, default_value = "nominal")]
     pub posture: String,
     /// Print one JSON object.
@@ -15,11 +18,163 @@ pub struct StiffnessArgs {
 }
 
 /// Run `seawalk stiffness`.
-pub fn run(_a: StiffnessArgs) -> Result<(), CliError> {
-    Err("stiffness: not built yet".into())
+pub fn run(a: StiffnessArgs) -> Result<(), CliError> {
+    if !POSTURES.contains(&a.posture.as_str()) {
+        return Err(format!(
+            "stiffness: --posture {:?} is not one of {}",
+            a.posture,
+            POSTURES.join(", ")
+        )
+        .into());
+    }
+    let model = Model::bundled();
+    let r = stiffness_report(&model, &a.posture).map_err(|e| format!("stiffness: {e}"))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print_report(&r);
+    }
+    Ok(())
+}
+
+fn side_by_side(title: &str, ours: &[Vec<f64>], paper: &[Vec<f64>]) {
+    println!("{title}");
+    println!("  {:<36} {}", "ours", "paper");
+    for (a, b) in ours.iter().zip(paper) {
+        let f = |r: &[f64]| r.iter().map(|v| format!("{v:>10.0}")).collect::<String>();
+        println!("  {:<36} {}", f(a), f(b));
+    }
+}
+
+fn matrix(title: &str, m: &[Vec<f64>]) {
+    println!("{title}");
+    for r in m {
+        println!(
+            "  {}",
+            r.iter().map(|v| format!("{v:>10.1}")).collect::<String>()
+        );
+    }
+}
+
+fn print_report(r: &StiffnessReport) {
+    let y: Vec<String> = r.y.iter().map(|v| format!("{v:.3}")).collect();
+    println!(
+        "posture {} (stance {}): y = [{}]",
+        r.posture,
+        r.stance,
+        y.join(", ")
+    );
+    let kd: Vec<String> = (0..6).map(|i| format!("{:.0}", r.k_joint[i][i])).collect();
+    println!("joint stiffness diag K = [{}] Nm/rad", kd.join(", "));
+    println!();
+    side_by_side(
+        "K_CoM, SSP (25) [N/m, N/rad; rows x, z, phi]",
+        &r.k_com_ssp,
+        &r.k_com_ssp_paper,
+    );
+    matrix("K_CoM, DSP (26) = K_L + K_R", &r.k_com_dsp_sum);
+    matrix(
+        "K_CoM, DSP exact closed chain (both soles fixed)",
+        &r.k_com_dsp_closed_chain,
+    );
+    matrix("K_SF, swing sole w.r.t. stance sole (28)", &r.k_swing);
+    matrix("M_cart, CoM (29) [kg, kg m, kg m^2]", &r.m_cart_com);
+    matrix("D_CoM for xi = 0.3 (generalized eigenvalues)", &r.d_com);
+    println!();
+    println!(
+        "(33)-(34): h = {:.3} m, s_rem = {:.3} m, F_x,max = {:.1} N, W_max(K_x,opt) = {:.3} J",
+        r.com_height, r.s_rem, r.f_x_max, r.w_max
+    );
+    println!(
+        "K_x,opt = m g / h = {:.1} N/m (numeric maximum of (34): {:.1}; paper about {:.0})",
+        r.k_x_opt, r.k_x_opt_numeric, r.k_x_opt_paper
+    );
+    println!();
+    side_by_side(
+        "K_opt per leg (36) [Nm/rad; hip, knee, ankle]",
+        &r.k_opt,
+        &r.k_opt_paper,
+    );
+    matrix("K_CoM,var fitted (35)", &r.k_com_var);
+    side_by_side(
+        "K_CoM,opt,SSP (37)",
+        &r.k_com_opt_ssp,
+        &r.k_com_opt_ssp_paper,
+    );
+    println!(
+        "fit over {} postures: rms |K_CoM - K_CoM,var|_F = {:.0}; parameters at a bound: {:?}; \
+         min eigenvalue of K_opt {:.1} (floor {:.0})",
+        r.fit_postures,
+        r.fit_rms_frobenius,
+        r.fit_at_bound,
+        r.fit_min_eigenvalue[1],
+        r.fit_min_eigenvalue[0]
+    );
+    println!();
+    println!("Why ours differs from the paper:");
+    println!(
+        "- Geometry and posture: our URDF is not C-Runner's (link lengths, masses, the \
+         knee bend of the posture). (25) maps joint springs through the constrained CoM \
+         Jacobian, so K_zz grows roughly with 1/sin^2 of the knee angle and the x-z \
+         coupling changes sign with where the CoM sits relative to the ankle."
+    );
+    println!(
+        "- (25) has no gravity (geometric) stiffness and no contact compliance; the \
+         paper notes (b) that contact stiffness lowers K_CoM on the real robot."
+    );
+    println!(
+        "- (36): the paper's bounds are garbled; we use 200..800 on the diagonal, \
+         |K12|, |K23| <= 1000, and require eigenvalues >= the floor (otherwise the fit \
+         drives K_opt to singular). Our posture set is synthetic (no primitives yet); \
+         K11 = K22 = 200 on their lower bound, as in the paper."
+    );
+    println!(
+        "- (26) treats the legs as parallel springs; the exact closed chain is stiffer \
+         because the CoM depends on both legs' joints."
+    );
 }
 
 /// `seawalk bench control`.
-pub fn bench(_o: BenchOpts) -> Result<(), CliError> {
-    Err("bench control: not built yet".into())
+pub fn bench(o: BenchOpts) -> Result<(), CliError> {
+    let b = bench::run(20_000).map_err(|e| format!("bench control: {e}"))?;
+    if o.json {
+        println!("{}", serde_json::to_string_pretty(&b)?);
+        return Ok(());
+    }
+    println!(
+        "control tick ({} ticks, walking-like contact schedule):",
+        b.ticks
+    );
+    println!(
+        "  median {:.2} us, p99 {:.2} us (goal <= {:.0} us median: {})",
+        b.tick_median_us,
+        b.tick_p99_us,
+        b.goal_us,
+        if b.tick_median_us <= b.goal_us {
+            "met"
+        } else {
+            "missed"
+        }
+    );
+    match b.allocations_per_tick {
+        Some(a) => println!("  heap allocations per tick: {a}"),
+        None => {
+            println!("  heap allocations per tick: not measured (counting allocator not installed)")
+        }
+    }
+    println!("force-distribution QP alone (double support, 6 variables, 15 rows):");
+    println!(
+        "  dense active set (ours)  {:>9.2} us",
+        b.qp_active_set_median_us
+    );
+    println!(
+        "  clarabel (setup+solve)   {:>9.2} us   ({:.1}x ours)",
+        b.qp_clarabel_median_us, b.clarabel_over_active_set
+    );
+    println!(
+        "  dense KKT, equalities only (lower bound) {:>6.2} us",
+        b.qp_dense_kkt_median_us
+    );
+    println!("  max |x_ours - x_clarabel| = {:.2e}", b.qp_max_abs_diff);
+    Ok(())
 }

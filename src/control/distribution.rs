@@ -23,8 +23,10 @@ use super::error::{check_range, ControlError};
 use super::qp::{DenseQp, QpProblem, QpSettings, QpStatus};
 use nalgebra::{Matrix3, Vector3};
 
-const NV: usize = 6;
-const NC: usize = 3 + 2 * CONTACT_ROWS;
+/// QP variables: two feet.
+pub const NV: usize = 6;
+/// QP rows: (21) plus the contact rows of two feet.
+pub const NC: usize = 3 + 2 * CONTACT_ROWS;
 
 /// Settings of the force distribution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -135,6 +137,12 @@ impl ForceDistribution {
     /// The settings.
     pub fn settings(&self) -> &DistributionSettings {
         &self.settings
+    }
+
+    /// The QP of the last solve (the soft one if the fallback ran), for
+    /// benchmarks and inspection.
+    pub fn last_problem(&self) -> &QpProblem<NV, NC> {
+        &self.prob
     }
 
     /// Solve for the foot wrenches. Allocation-free; never NaN.

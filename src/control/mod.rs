@@ -13,11 +13,14 @@ pub mod qp;
 pub mod sea;
 
 pub use error::ControlError;
+pub mod alloc_counter;
 pub mod balance;
+pub mod bench;
 pub mod damping;
 pub mod design;
 pub mod distribution;
 pub mod fit;
 pub mod intrinsic;
+pub mod report;
 pub mod stiffness;
 pub mod stiffness_fit;

@@ -99,6 +99,11 @@ impl BalanceController {
         &self.settings
     }
 
+    /// The force-distribution workspace (its last QP).
+    pub fn distribution(&self) -> &ForceDistribution {
+        &self.dist
+    }
+
     /// Forget ramps, filters and the SEA integrator (e.g. after a pause).
     pub fn reset(&mut self) {
         self.ramp.reset();
