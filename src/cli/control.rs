@@ -39,7 +39,7 @@ pub fn run(a: StiffnessArgs) -> Result<(), CliError> {
 
 fn side_by_side(title: &str, ours: &[Vec<f64>], paper: &[Vec<f64>]) {
     println!("{title}");
-    println!("  {:<36} {}", "ours", "paper");
+    println!("  {:<36} paper", "ours");
     for (a, b) in ours.iter().zip(paper) {
         let f = |r: &[f64]| r.iter().map(|v| format!("{v:>10.0}")).collect::<String>();
         println!("  {:<36} {}", f(a), f(b));
