@@ -50,18 +50,25 @@ pub struct StiffnessReport {
     #[serde(rename = "K_joint")]
     pub k_joint: Vec<Vec<f64>>,
     /// (25) in SSP [N/m, N/rad, Nm/rad].
+    #[serde(rename = "K_com_ssp")]
     pub k_com_ssp: Vec<Vec<f64>>,
     /// Paper's (32).
+    #[serde(rename = "K_com_ssp_paper")]
     pub k_com_ssp_paper: Vec<Vec<f64>>,
     /// (26) sum in DSP.
+    #[serde(rename = "K_com_dsp_sum")]
     pub k_com_dsp_sum: Vec<Vec<f64>>,
     /// Exact closed-chain DSP stiffness.
+    #[serde(rename = "K_com_dsp_closed_chain")]
     pub k_com_dsp_closed_chain: Vec<Vec<f64>>,
     /// (28): swing sole relative to the stance sole.
+    #[serde(rename = "K_swing")]
     pub k_swing: Vec<Vec<f64>>,
     /// (29): CoM Cartesian mass in SSP.
+    #[serde(rename = "M_cart_com")]
     pub m_cart_com: Vec<Vec<f64>>,
     /// CoM damping for `xi = 0.3` (generalized eigenvalues).
+    #[serde(rename = "D_com")]
     pub d_com: Vec<Vec<f64>>,
     /// CoM height above the stance sole [m].
     pub com_height: f64,
@@ -87,10 +94,13 @@ pub struct StiffnessReport {
     #[serde(rename = "K_opt_paper")]
     pub k_opt_paper: Vec<Vec<f64>>,
     /// Fitted `K_CoM,var` (35).
+    #[serde(rename = "K_com_var")]
     pub k_com_var: Vec<Vec<f64>>,
     /// (25) of `K_opt` at this posture: `K_CoM,opt,SSP`.
+    #[serde(rename = "K_com_opt_ssp")]
     pub k_com_opt_ssp: Vec<Vec<f64>>,
     /// Paper's (37) `K_CoM,opt,SSP`.
+    #[serde(rename = "K_com_opt_ssp_paper")]
     pub k_com_opt_ssp_paper: Vec<Vec<f64>>,
     /// Postures in the fit.
     pub fit_postures: usize,
