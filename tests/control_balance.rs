@@ -459,3 +459,89 @@ fn standing_robot_returns_to_its_posture() {
     println!("closed-loop damping ratio from the log decrement: {xi:.3} (designed 0.3)");
     assert!((xi - 0.3).abs() < 0.02, "{xi}");
 }
+
+#[test]
+fn standing_with_sea_motors_in_the_loop() {
+    // Same push, but the link torque now comes from the springs (3), driven
+    // by the motor model (4) under the cascade (30)-(31) with friction.
+    let model = Model::bundled();
+    let sp = model.sea().clone();
+    let (s0, d) = standing(&model);
+    let soles = [
+        model.sole_pose(Foot::Left, &s0.y),
+        model.sole_pose(Foot::Right, &s0.y),
+    ];
+    let mut c = BalanceController::new(&model, BalanceSettings::default()).unwrap();
+    let (mut y, mut yd) = (s0.y, Vec9::zeros());
+    let first = c.clone().tick(&s0, &d).unwrap();
+    // Springs preloaded with the static torques.
+    let mut theta = y.fixed_rows::<6>(3).into_owned() + model.k_inv() * first.tau_d;
+    let mut thetad = Vec6::zeros();
+    let x0 = seawalk::control::intrinsic::task_position(&model, &y);
+    let (mut peak, mut last): (f64, f64) = (0.0, 0.0);
+    let (mut e2, mut n) = (0.0, 0.0);
+    let (sub, dt) = (4, 1e-3);
+    for k in 0..4000 {
+        if k == 200 {
+            // Push: 0.1 m/s of forward CoM velocity along the welded chain.
+            let jx = task_jacobian(&model, &y);
+            let mut a = DMatrix::<f64>::zeros(7, 9);
+            for (kk, foot) in Foot::ALL.into_iter().enumerate() {
+                let j = model.sole_jacobian(foot, &y);
+                for r in 0..3 {
+                    for cc in 0..9 {
+                        a[(3 * kk + r, cc)] = j[(r, cc)];
+                    }
+                }
+            }
+            for cc in 0..9 {
+                a[(6, cc)] = jx[(0, cc)];
+            }
+            let mut rhs = DVector::<f64>::zeros(7);
+            rhs[6] = 0.1;
+            let v = a.svd(true, true).solve(&rhs, 1e-12).unwrap();
+            for i in 0..9 {
+                yd[i] += v[i];
+            }
+        }
+        let s = SensedState {
+            y,
+            yd,
+            theta,
+            thetad,
+        };
+        let o = c.tick(&s, &d).unwrap();
+        for _ in 0..sub {
+            let q = y.fixed_rows::<6>(3).into_owned();
+            let tau = sp.K * (theta - q);
+            let h = dt / sub as f64;
+            for i in 0..6 {
+                let fr =
+                    sp.motor_viscous * thetad[i] + sp.motor_coulomb * (thetad[i] / 0.01).tanh();
+                thetad[i] += h * (o.tau_m[i] - tau[i] - fr) / sp.B[(i, i)];
+                theta[i] += h * thetad[i];
+            }
+            step_welded(&model, &mut y, &mut yd, &tau, &soles, h);
+        }
+        let tau = sp.K * (theta - y.fixed_rows::<6>(3));
+        if k > 200 {
+            e2 += (tau - o.tau_d).norm_squared();
+            n += 1.0;
+        }
+        let e = seawalk::control::intrinsic::task_position(&model, &y) - x0;
+        peak = peak.max(e[0].abs());
+        last = e[0].abs();
+        assert!(o.tau_m.amax() <= sp.tau_m_max + 1e-9);
+    }
+    let rms = (e2 / n).sqrt();
+    println!(
+        "SEA in the loop: peak CoM excursion {:.1} mm, after 3.8 s {:.3} mm, rms |tau - tau_d| {rms:.2} Nm",
+        peak * 1e3,
+        last * 1e3
+    );
+    assert!(
+        peak > 1e-3 && last < 0.05 * peak,
+        "peak {peak}, last {last}"
+    );
+    assert!(rms < 5.0, "{rms}");
+}
