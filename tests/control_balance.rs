@@ -273,6 +273,7 @@ fn never_nan_on_wild_states() {
     let model = Model::bundled();
     let mut rng = Rng::new(4);
     let mut c = BalanceController::new(&model, BalanceSettings::default()).unwrap();
+    let mut soft = 0;
     for case in 0..500 {
         let (mut s, mut d) = perturbed(&model, &mut rng, 0.3);
         if case % 7 == 0 {
@@ -293,7 +294,12 @@ fn never_nan_on_wild_states() {
         assert!(all.copied().all(f64::is_finite), "case {case}: {o:?}");
         assert!(o.tau_d.amax() <= model.sea().tau_max + 1e-9);
         assert!(o.tau_m.amax() <= model.sea().tau_m_max + 1e-9);
+        soft += usize::from(matches!(o.distribution, DistributionStatus::Soft { .. }));
     }
+    assert!(
+        soft > 10,
+        "the soft fallback should be exercised ({soft} times)"
+    );
 }
 
 #[test]

@@ -25,11 +25,21 @@ fn fd_jac(f: &dyn Fn(&Vec9) -> Vector3<f64>, y: &Vec9) -> DMatrix<f64> {
     j
 }
 
-/// Restoring wrench holding the task at `x0 + dx` with the given soles
+/// Restoring wrench holding the CoM task at `x0 + dx` with the given soles
 /// fixed, springs relaxed at `y0`.
 fn restoring_wrench(model: &Model, y0: &Vec9, soles: &[Foot], dx: &Vector3<f64>) -> Vector3<f64> {
+    restoring_wrench_of(model, &|y: &Vec9| task_position(model, y), y0, soles, dx)
+}
+
+/// The same for any task position function.
+fn restoring_wrench_of(
+    model: &Model,
+    task: &dyn Fn(&Vec9) -> Vector3<f64>,
+    y0: &Vec9,
+    soles: &[Foot],
+    dx: &Vector3<f64>,
+) -> Vector3<f64> {
     let k = model.sea().K;
-    let task = |y: &Vec9| task_position(model, y);
     let x0 = task(y0);
     let s0: Vec<Vector3<f64>> = soles.iter().map(|&f| model.sole_pose(f, y0)).collect();
     let nc = 3 * soles.len();
@@ -38,7 +48,7 @@ fn restoring_wrench(model: &Model, y0: &Vec9, soles: &[Foot], dx: &Vector3<f64>)
     let mut lam = DVector::<f64>::zeros(nc);
     let mut w = Vector3::zeros();
     for _ in 0..60 {
-        let jx = fd_jac(&task, &y);
+        let jx = fd_jac(task, &y);
         let js: Vec<DMatrix<f64>> = soles
             .iter()
             .map(|&f| fd_jac(&|v: &Vec9| model.sole_pose(f, v), &y))
@@ -167,6 +177,28 @@ fn k_com_matches_static_finite_differences_in_single_support() {
                 kfd
             );
         }
+    }
+}
+
+#[test]
+fn swing_sole_stiffness_matches_static_finite_differences() {
+    // (28): the swing sole displaced with the stance sole fixed.
+    let model = Model::bundled();
+    for (i, y) in postures(&model, 2).iter().enumerate() {
+        let s = stance_stiffness(&model, y, Foot::Left, model.k_inv()).unwrap();
+        let task = |v: &Vec9| model.sole_pose(Foot::Right, v);
+        let h = 2e-5;
+        let mut kfd = Matrix3::zeros();
+        for c in 0..3 {
+            let mut e = Vector3::zeros();
+            e[c] = h;
+            let d = (restoring_wrench_of(&model, &task, y, &[Foot::Left], &e)
+                - restoring_wrench_of(&model, &task, y, &[Foot::Left], &-e))
+                / (2.0 * h);
+            kfd.set_column(c, &d);
+        }
+        let e = rel(&kfd, &s.k_swing);
+        assert!(e < 1e-3, "posture {i}: {e}\n{}\n{kfd}", s.k_swing);
     }
 }
 
