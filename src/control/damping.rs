@@ -73,27 +73,23 @@ pub fn damping_design(
     Ok((d + d.transpose()) * 0.5)
 }
 
-/// Lower Cholesky factor of a symmetric positive definite 3x3 matrix.
+/// Lower Cholesky factor of a symmetric positive definite 3x3 matrix;
+/// rejects it when `1 / (tr M tr M^-1)` (within a factor 9 of the
+/// reciprocal condition number) is below 1e-13.
 pub fn spd_cholesky_l(what: &'static str, m: &Matrix3<f64>) -> Result<Matrix3<f64>, ControlError> {
     let scale = m.abs().max().max(f64::MIN_POSITIVE);
-    if (m - m.transpose()).abs().max() > 1e-9 * scale {
-        return Err(ControlError::NotPositiveDefinite {
-            what,
-            min_eigenvalue: f64::NAN,
-        });
-    }
     let s = (m + m.transpose()) * 0.5;
-    let min = s.symmetric_eigenvalues().min();
-    if min.is_nan() || min <= 1e-12 * scale {
-        return Err(ControlError::NotPositiveDefinite {
-            what,
-            min_eigenvalue: min,
-        });
+    let fail = || ControlError::NotPositiveDefinite {
+        what,
+        min_eigenvalue: s.symmetric_eigenvalues().min(),
+    };
+    if (m - m.transpose()).abs().max() > 1e-9 * scale {
+        return Err(fail());
     }
-    s.cholesky()
-        .map(|c| c.l())
-        .ok_or(ControlError::NotPositiveDefinite {
-            what,
-            min_eigenvalue: min,
-        })
+    let ch = s.cholesky().ok_or_else(fail)?;
+    let rcond = 1.0 / (s.trace() * ch.inverse().trace());
+    if rcond.is_nan() || rcond <= 1e-13 {
+        return Err(fail());
+    }
+    Ok(ch.l())
 }

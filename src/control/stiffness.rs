@@ -41,26 +41,26 @@ pub fn stance_map(j_sole: &Mat3x9) -> Result<Mat9x6, ControlError> {
 
 /// Inverse of an SPD 3x3 "compliance" `C`, i.e. a stiffness or mass; typed
 /// error when `C` is singular (a task direction the joints cannot move).
+/// Conditioning is estimated as `1 / (tr C tr C^-1)`, within a factor 9 of
+/// the true reciprocal condition number, with no eigen-decomposition.
 pub fn invert_compliance(
     what: &'static str,
     c: &Matrix3<f64>,
 ) -> Result<Matrix3<f64>, ControlError> {
     let s = (c + c.transpose()) * 0.5;
-    let ev = s.symmetric_eigenvalues();
-    let (mn, mx) = (ev.min(), ev.abs().max());
-    if mn.is_nan() || mn <= 1e-12 * mx {
+    let Some(ch) = s.cholesky() else {
+        let ev = s.symmetric_eigenvalues();
+        let mx = ev.abs().max();
         return Err(ControlError::Singular {
             what,
-            rcond: if mx > 0.0 { mn / mx } else { 0.0 },
+            rcond: if mx > 0.0 { ev.min() / mx } else { 0.0 },
         });
+    };
+    let inv = ch.inverse();
+    let rcond = 1.0 / (s.trace() * inv.trace());
+    if rcond.is_nan() || rcond <= 1e-13 {
+        return Err(ControlError::Singular { what, rcond });
     }
-    let inv = s
-        .cholesky()
-        .ok_or(ControlError::Singular {
-            what,
-            rcond: mn / mx,
-        })?
-        .inverse();
     Ok((inv + inv.transpose()) * 0.5)
 }
 
@@ -74,10 +74,12 @@ pub fn projected_stiffness(j: &Mat3x6, k_inv: &Matrix6<f64>) -> Result<Matrix3<f
 pub fn cartesian_mass(j: &Mat3x6, m: &Mat9, t: &Mat9x6) -> Result<Matrix3<f64>, ControlError> {
     let m_red: Matrix6<f64> = t.transpose() * m * t;
     let m_red = (m_red + m_red.transpose()) * 0.5;
-    let chol = m_red.cholesky().ok_or(ControlError::NotPositiveDefinite {
-        what: "constrained mass T^T M T",
-        min_eigenvalue: m_red.symmetric_eigenvalues().min(),
-    })?;
+    let chol = m_red
+        .cholesky()
+        .ok_or_else(|| ControlError::NotPositiveDefinite {
+            what: "constrained mass T^T M T",
+            min_eigenvalue: m_red.symmetric_eigenvalues().min(),
+        })?;
     let x = chol.solve(&j.transpose());
     invert_compliance("task mobility J M^-1 J^T", &(j * x))
 }

@@ -202,7 +202,7 @@ pub fn fit_stiffness(
     let k_joint = joint_stiffness(&res.p);
     let k_inv = k_joint
         .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite {
+        .ok_or_else(|| ControlError::NotPositiveDefinite {
             what: "fitted joint stiffness",
             min_eigenvalue: k_joint.symmetric_eigenvalues().min(),
         })?
