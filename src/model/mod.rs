@@ -12,6 +12,10 @@
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use seawalk_generated::model as k;
 
+/// The raw generated kernels (flat arrays, column-major), for callers that
+/// need the `*_jac` Jacobian kernels or their own buffers.
+pub use seawalk_generated::model as kernels;
+
 mod error;
 mod sea;
 mod sea_torque;
