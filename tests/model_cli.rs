@@ -1,0 +1,108 @@
+//! The model CLI: eval output shape, and bad SEA files / states get one
+//! clear line naming file and field, exit code 2, no panic.
+use std::process::Command;
+
+fn seawalk(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_seawalk"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn sea_toml() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/c_runner.toml")).unwrap()
+}
+
+fn assert_one_line_error(out: &std::process::Output, needles: &[&str]) {
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(lines[0].contains(n), "missing '{n}' in: {}", lines[0]);
+    }
+}
+
+#[test]
+fn model_check_passes_on_the_bundled_robot() {
+    let out = seawalk(&["model", "check"]);
+    assert!(out.status.success(), "{out:?}");
+}
+
+#[test]
+fn eval_prints_the_documented_json() {
+    let out = seawalk(&["model", "eval", "--random", "3", "--seed", "7"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v["samples"];
+    assert_eq!(s.as_array().unwrap().len(), 3);
+    let m = s[0]["M"].as_array().unwrap();
+    assert_eq!(m.len(), 9);
+    assert_eq!(m[0].as_array().unwrap().len(), 9);
+    assert_eq!(s[0]["J_l"].as_array().unwrap().len(), 3);
+    assert_eq!(s[0]["J_r"][0].as_array().unwrap().len(), 9);
+    for f in ["y", "yd", "ydd", "h", "g"] {
+        assert_eq!(s[0][f].as_array().unwrap().len(), 9, "{f}");
+    }
+    assert_eq!(s[0]["com"].as_array().unwrap().len(), 2);
+    assert_eq!(s[0]["sole_l"].as_array().unwrap().len(), 3);
+    // Same seed, same states.
+    let again = seawalk(&["model", "eval", "--random", "3", "--seed", "7"]);
+    assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn bad_sea_files_are_named_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: [(&str, String, &[&str]); 4] = [
+        (
+            "wrong_size.toml",
+            sea_toml().replacen("  [0.0,  0.0,  0.0,  0.0,  0.0,  1.62],\n", "", 1),
+            &["wrong_size.toml", "B", "6x6", "5 rows"],
+        ),
+        (
+            "negative.toml",
+            sea_toml().replacen("560.0", "-560.0", 1),
+            &["negative.toml", "K[1][1]", "positive"],
+        ),
+        (
+            "asym.toml",
+            sea_toml().replacen("[451.0,   0.0", "[451.0,  50.0", 1),
+            &["asym.toml", "K[1][0]", "symmetric"],
+        ),
+        (
+            "syntax.toml",
+            sea_toml().replacen("kp = 66.83", "kp = ", 1),
+            &["syntax.toml", "toml"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        assert_ne!(text, sea_toml(), "{name}: mutation did not apply");
+        let p = d.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = seawalk(&["model", "check", "--sea", p.to_str().unwrap()]);
+        assert_one_line_error(&out, needles);
+    }
+}
+
+#[test]
+fn bad_state_files_are_named_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("state.json");
+    std::fs::write(&p, r#"{"samples": [{"y": [0, 1, 2]}]}"#).unwrap();
+    let out = seawalk(&["model", "eval", "--state", p.to_str().unwrap()]);
+    assert_one_line_error(&out, &["state.json", "samples[0].y", "9 numbers"]);
+}
+
+#[test]
+fn stale_urdf_fails_the_check() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("c_runner.urdf");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/c_runner.urdf"))
+        .unwrap();
+    std::fs::write(&p, text.replace("10.5", "11.0")).unwrap();
+    let out = seawalk(&["model", "check", "--urdf", p.to_str().unwrap()]);
+    assert_one_line_error(&out, &["stale", "python3 -m codegen model"]);
+}
