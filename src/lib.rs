@@ -8,6 +8,7 @@
 //! through its small typed API.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod cli;
 pub mod control;
 pub mod model;

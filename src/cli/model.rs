@@ -230,6 +230,22 @@ pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
 }
 
 /// `seawalk bench model`.
-pub fn bench(_o: BenchOpts) -> Result<(), CliError> {
-    Err("bench model: not built yet".into())
+pub fn bench(o: BenchOpts) -> Result<(), CliError> {
+    let r = crate::bench::model::run(200_000)?;
+    if o.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "M + h + J_l + J_r per evaluation (median of 7 x {} evals, one thread)",
+            r.evals
+        );
+        println!("  ours (fused kernel)       {:9.1} ns", r.ours_ns);
+        println!("  ours (separate kernels)   {:9.1} ns", r.ours_separate_ns);
+        println!("  Pinocchio (C++)           {:9.1} ns", r.pinocchio_ns);
+        println!(
+            "  ratio ours / Pinocchio    {:9.3}   (goal <= 1.0, stretch <= 0.5)",
+            r.ratio_ours_over_pinocchio
+        );
+    }
+    Ok(())
 }
