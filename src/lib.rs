@@ -7,6 +7,8 @@
 //! is the closed-loop simulator. Each stage uses the one above it only
 //! through its small typed API.
 #![deny(missing_docs)]
+// Units are written in brackets (`[Nm]`, `[rad/s]`), which rustdoc would take for links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod bench;
 pub mod cli;
