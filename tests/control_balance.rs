@@ -466,10 +466,10 @@ fn standing_robot_returns_to_its_posture() {
     assert!((xi - 0.3).abs() < 0.02, "{xi}");
 }
 
-#[test]
-fn standing_with_sea_motors_in_the_loop() {
-    // Same push, but the link torque now comes from the springs (3), driven
-    // by the motor model (4) under the cascade (30)-(31) with friction.
+/// Same push as above, but the link torque comes from the springs (3),
+/// driven by the motor model (4) under the cascade (30)-(31) with friction.
+/// Returns (peak, final) CoM x excursion and rms |tau - tau_d| after the push.
+fn sea_loop(set: BalanceSettings, ticks: usize) -> (f64, f64, f64) {
     let model = Model::bundled();
     let sp = model.sea().clone();
     let (s0, d) = standing(&model);
@@ -477,7 +477,7 @@ fn standing_with_sea_motors_in_the_loop() {
         model.sole_pose(Foot::Left, &s0.y),
         model.sole_pose(Foot::Right, &s0.y),
     ];
-    let mut c = BalanceController::new(&model, BalanceSettings::default()).unwrap();
+    let mut c = BalanceController::new(&model, set).unwrap();
     let (mut y, mut yd) = (s0.y, Vec9::zeros());
     let first = c.clone().tick(&s0, &d).unwrap();
     // Springs preloaded with the static torques.
@@ -487,7 +487,7 @@ fn standing_with_sea_motors_in_the_loop() {
     let (mut peak, mut last): (f64, f64) = (0.0, 0.0);
     let (mut e2, mut n) = (0.0, 0.0);
     let (sub, dt) = (4, 1e-3);
-    for k in 0..4000 {
+    for k in 0..ticks {
         if k == 200 {
             // Push: 0.1 m/s of forward CoM velocity along the welded chain.
             let jx = task_jacobian(&model, &y);
@@ -539,9 +539,19 @@ fn standing_with_sea_motors_in_the_loop() {
         last = e[0].abs();
         assert!(o.tau_m.amax() <= sp.tau_m_max + 1e-9);
     }
-    let rms = (e2 / n).sqrt();
+    (peak, last, (e2 / n).sqrt())
+}
+
+#[test]
+fn standing_with_sea_motors_in_the_loop() {
+    let (peak, last, rms) = sea_loop(BalanceSettings::default(), 3000);
+    let no_ff = BalanceSettings {
+        torque_derivative_cutoff_hz: 0.0,
+        ..Default::default()
+    };
+    let (_, _, rms0) = sea_loop(no_ff, 3000);
     println!(
-        "SEA in the loop: peak CoM excursion {:.1} mm, after 3.8 s {:.3} mm, rms |tau - tau_d| {rms:.2} Nm",
+        "SEA in the loop: peak CoM excursion {:.1} mm, after 2.8 s {:.3} mm, rms |tau - tau_d| {rms:.2} Nm (without derivative feedforward {rms0:.2} Nm)",
         peak * 1e3,
         last * 1e3
     );
@@ -549,5 +559,5 @@ fn standing_with_sea_motors_in_the_loop() {
         peak > 1e-3 && last < 0.05 * peak,
         "peak {peak}, last {last}"
     );
-    assert!(rms < 5.0, "{rms}");
+    assert!(rms < 5.0 && rms < rms0, "{rms} vs {rms0}");
 }

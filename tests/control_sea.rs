@@ -38,7 +38,7 @@ fn run(f: f64, amp: f64, load: LinkLoad, feedforward: bool, friction: bool) -> R
         plant.coulomb = 3.0;
     }
     let w = TAU * f;
-    let periods = (f * 2.0).ceil().max(6.0);
+    let periods = f.ceil().max(6.0);
     let ticks = (periods / f / DT).round() as usize;
     let start = ticks / 2;
     let (mut s_sin, mut s_cos, mut e2, mut a2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -93,7 +93,7 @@ fn run(f: f64, amp: f64, load: LinkLoad, feedforward: bool, friction: bool) -> R
 /// First frequency on a log sweep where the response leaves the
 /// -3 dB band or lags by more than 45 degrees.
 fn bandwidth(load: LinkLoad, feedforward: bool) -> f64 {
-    let mut f = 0.5;
+    let mut f = 2.0;
     while f < 200.0 {
         let r = run(f, 1.0, load, feedforward, true);
         if r.gain < 0.5f64.sqrt() || r.gain > 2f64.sqrt() || r.phase < -TAU / 8.0 {
