@@ -1,26 +1,35 @@
 //! Balancing control (Sec. VI) and SEA motor control (Sec. VII).
 //!
-//! * [`qp`]: small allocation-free dense QP solver for the force
-//!   distribution (20)-(21), with a clarabel reference.
-//! * [`contact`]: the contact model (6) as linear rows, with separate
-//!   control and planning margins.
+//! * [`balance`]: the controller a simulator calls once per tick:
+//!   impedance (18), force distribution (20)-(21), torque mapping (22), SEA
+//!   cascade; smooth SSP/DSP ramps.
+//! * [`qp`]: small allocation-free dense QP solver (dual active set) with a
+//!   clarabel reference; [`distribution`]: the force-distribution QP with its
+//!   soft fallback; [`contact`]: the contact model (6) as linear rows, with
+//!   separate control and planning margins.
+//! * [`stiffness`]: constrained Jacobians and (25)-(29) as linear algebra;
+//!   [`intrinsic`]: the same from the model; [`damping`]: generalized
+//!   eigenvalue damping design.
+//! * [`design`]: `K_x,opt` (33)-(34); [`stiffness_fit`] with [`fit`]: the
+//!   constrained fits (35)-(36); [`report`]: `seawalk stiffness`.
 //! * [`sea`]: motor position cascade (30)-(31) with saturation;
 //!   [`motor_model`]: the motor-side model (4) for tests.
-pub mod contact;
-pub mod error;
-pub mod motor_model;
-pub mod qp;
-pub mod sea;
-
-pub use error::ControlError;
+//! * [`bench`] and [`alloc_counter`]: `seawalk bench control`.
 pub mod alloc_counter;
 pub mod balance;
 pub mod bench;
+pub mod contact;
 pub mod damping;
 pub mod design;
 pub mod distribution;
+pub mod error;
 pub mod fit;
 pub mod intrinsic;
+pub mod motor_model;
+pub mod qp;
 pub mod report;
+pub mod sea;
 pub mod stiffness;
 pub mod stiffness_fit;
+
+pub use error::ControlError;
