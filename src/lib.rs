@@ -7,7 +7,10 @@
 //! is the closed-loop simulator. Each stage uses the one above it only
 //! through its small typed API.
 #![deny(missing_docs)]
+// Units are written in brackets (`[Nm]`, `[rad/s]`), which rustdoc would take for links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod bench;
 pub mod cli;
 pub mod control;
 pub mod model;
