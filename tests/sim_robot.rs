@@ -162,3 +162,28 @@ fn robot_standing_on_a_seesaw_tips_it_onto_the_ground() {
     let r = sim.log.row(sim.log.rows() - 1);
     assert!(r[44] + r[47] > 0.5 * 67.0 * 9.81);
 }
+
+#[test]
+fn balancing_controller_holds_the_pose_through_the_controller_trait() {
+    let (sim, out) = run(r#"
+[sim]
+duration_s = 10.0
+[controller]
+kind = "balance"
+"#);
+    assert_eq!(out.status, "completed", "{}", out.reason);
+    assert_eq!(out.controller, "balance");
+    let x = sim.log.column("y_0");
+    let tail = &x[at(&sim, 5.0)..];
+    let m = tail.iter().sum::<f64>() / tail.len() as f64;
+    let amp = tail.iter().map(|v| (v - m).abs()).fold(0.0, f64::max);
+    let [dx, dz] = out.hip_displacement_m;
+    eprintln!(
+        "balance standing 10 s: hip displacement ({dx:.2e}, {dz:.2e}) m from t = 0, \
+         amplitude after 5 s {amp:.2e} m, foot slip {:.2e} m",
+        out.max_foot_slip_m
+    );
+    assert!(dx.abs() < 1e-3 && dz.abs() < 1e-3);
+    assert!(amp < 1e-4, "settled: {amp}");
+    assert!(out.max_foot_slip_m < 1e-3);
+}

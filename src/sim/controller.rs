@@ -4,7 +4,7 @@
 //! static gravity feed-forward). The balancing controller of `src/control`
 //! implements the same trait.
 use crate::model::{Foot, Mat6, Model, Vec6, Vec9};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, Vector3};
 
 /// What a controller sees at a tick: the robot's sensors after noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,9 +125,15 @@ impl Stand {
     }
 }
 
-/// Link torques holding `y` still in double support: `g(y) = \[0; τ\] +
+/// Link torques holding `y` still in double support: `g(y) = [0; τ] +
 /// J_lᵀ W_l + J_rᵀ W_r` with the minimum-norm wrenches for the base rows.
 pub fn static_torques(model: &Model, y: &Vec9) -> Vec6 {
+    static_balance(model, y).0
+}
+
+/// The static double-support balance at `y`: link torques and the
+/// minimum-norm sole wrenches `[f_x, f_z, tau_y]` (left, right).
+pub fn static_balance(model: &Model, y: &Vec9) -> (Vec6, [Vector3<f64>; 2]) {
     let g = model.gravity(y);
     let jl = model.sole_jacobian(Foot::Left, y);
     let jr = model.sole_jacobian(Foot::Right, y);
@@ -139,7 +145,7 @@ pub fn static_torques(model: &Model, y: &Vec9) -> Vec6 {
             a[(r, 3 + c)] = jr[(c, r)];
         }
     }
-    let gb = nalgebra::Vector3::new(g[0], g[1], g[2]);
+    let gb = Vector3::new(g[0], g[1], g[2]);
     let aat = a * a.transpose();
     let w: SVector<f64, 6> = match aat.try_inverse() {
         Some(inv) => a.transpose() * (inv * gb),
@@ -153,7 +159,13 @@ pub fn static_torques(model: &Model, y: &Vec9) -> Vec6 {
         }
         tau[i] = s;
     }
-    tau
+    (
+        tau,
+        [
+            Vector3::new(w[0], w[1], w[2]),
+            Vector3::new(w[3], w[4], w[5]),
+        ],
+    )
 }
 
 impl Controller for Stand {

@@ -9,6 +9,7 @@
 pub mod actuator;
 pub mod anim;
 mod assembly;
+pub mod balance_stand;
 pub mod body;
 pub mod contact;
 pub mod controller;

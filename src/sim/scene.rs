@@ -189,6 +189,8 @@ pub enum ControllerSpec {
     Passive,
     /// Joint PD at the initial posture with gravity feed-forward.
     Stand(StandGains),
+    /// The balancing controller of `src/control` holding the initial posture.
+    Balance,
 }
 
 /// When a run counts as fallen.
@@ -426,7 +428,7 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, SceneError> 
     let Some(c) = &raw.controller else {
         return Err(bad(
             "controller",
-            "missing table [controller] with kind = \"passive\" or \"stand\"",
+            "missing table [controller] with kind = \"passive\", \"stand\" or \"balance\"",
         ));
     };
     let controller = match c.kind.as_str() {
@@ -456,10 +458,21 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, SceneError> 
             }
             ControllerSpec::Stand(g)
         }
+        "balance" => {
+            if c.kp.is_some() || c.kd.is_some() || c.motor_kp.is_some() || c.motor_kd.is_some() {
+                return Err(bad(
+                    "controller",
+                    "the balance controller takes no gains here",
+                ));
+            }
+            ControllerSpec::Balance
+        }
         other => {
             return Err(bad(
                 "controller.kind",
-                &format!("unknown controller `{other}` (expected \"passive\" or \"stand\")"),
+                &format!(
+                    "unknown controller `{other}` (expected \"passive\", \"stand\" or \"balance\")"
+                ),
             ))
         }
     };

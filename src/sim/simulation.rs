@@ -1,6 +1,7 @@
 //! The closed loop: plant (robot + see-saws + terrain in the [`Engine`]),
 //! sensors with noise, the controller at its own rate with a zero-order
 //! hold, pushes, fall detection and recording.
+use super::balance_stand::BalanceStand;
 use super::body::Multibody;
 use super::controller::{Controller, Passive, Sensed, Stand};
 use super::engine::{Engine, EngineError, EngineSettings, StepStatus};
@@ -26,6 +27,14 @@ pub enum SimError {
         file: String,
         /// Why.
         source: EngineError,
+    },
+    /// The balancing controller could not be built.
+    #[error("{file}: controller: {reason}")]
+    Controller {
+        /// Scene file.
+        file: String,
+        /// Why.
+        reason: String,
     },
     /// Too many see-saws.
     #[error("{file}: seesaw: at most {MAX_SEESAWS} see-saws, got {got}")]
@@ -155,6 +164,12 @@ impl Simulation {
         let controller: Box<dyn Controller> = match scene.controller {
             ControllerSpec::Passive => Box::new(Passive),
             ControllerSpec::Stand(g) => Box::new(Stand::new(&model, &scene.y, g)),
+            ControllerSpec::Balance => Box::new(BalanceStand::new(&model, &scene.y).map_err(
+                |e| SimError::Controller {
+                    file: scene.file.clone(),
+                    reason: e.to_string(),
+                },
+            )?),
         };
         Simulation::with_controller(scene, model, controller)
     }

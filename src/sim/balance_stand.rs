@@ -1,0 +1,61 @@
+//! The balancing controller of `src/control` (18)-(22) with the SEA motor
+//! position control (30)-(31), driven through the simulator's
+//! [`Controller`] trait to hold a posture: the desired sample is constant
+//! (reference posture, zero velocity and acceleration, the static
+//! minimum-norm wrench split, both feet in balancing mode).
+use super::controller::{static_balance, Controller, Sensed};
+use crate::control::balance::{BalanceController, BalanceSettings, DesiredSample, SensedState};
+use crate::control::ControlError;
+use crate::model::{Model, Vec6, Vec9};
+
+/// Standing under the balancing controller (scene `kind = "balance"`).
+pub struct BalanceStand {
+    ctl: BalanceController,
+    desired: DesiredSample,
+    last: Vec6,
+    failures: usize,
+}
+
+impl BalanceStand {
+    /// A balancing controller holding `y_ref` with default settings.
+    pub fn new(model: &Model, y_ref: &Vec9) -> Result<BalanceStand, ControlError> {
+        let ctl = BalanceController::new(model, BalanceSettings::default())?;
+        let (_, wrench) = static_balance(model, y_ref);
+        Ok(BalanceStand {
+            ctl,
+            desired: DesiredSample {
+                y: *y_ref,
+                yd: Vec9::zeros(),
+                ydd: Vec9::zeros(),
+                wrench,
+                contact: [true, true],
+            },
+            last: Vec6::zeros(),
+            failures: 0,
+        })
+    }
+    /// Ticks the controller refused (non-finite input); the last command
+    /// was held for them.
+    pub fn failures(&self) -> usize {
+        self.failures
+    }
+}
+
+impl Controller for BalanceStand {
+    fn name(&self) -> &str {
+        "balance"
+    }
+    fn tick(&mut self, s: &Sensed) -> Vec6 {
+        let sensed = SensedState {
+            y: s.y,
+            yd: s.yd,
+            theta: s.theta,
+            thetad: s.thetad,
+        };
+        match self.ctl.tick(&sensed, &self.desired) {
+            Ok(out) => self.last = out.tau_m,
+            Err(_) => self.failures += 1,
+        }
+        self.last
+    }
+}
