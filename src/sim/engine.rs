@@ -13,7 +13,10 @@
 //! and damper rates far beyond `1/dt²` and `1/dt`, and symplectic Euler for
 //! everything not linearised. `K` and `D` are assembled per frame from the
 //! per-point contact tangents (`k_n n nᵀ + k_t t tᵀ`), so the step matrix
-//! stays symmetric positive definite and a Cholesky solves it.
+//! stays symmetric positive definite and a Cholesky solves it (an envelope
+//! Cholesky in reversed coordinate order: bodies list loosely coupled
+//! internal coordinates such as motor angles last, and those cost almost
+//! nothing to eliminate first).
 //!
 //! [`Integrator::Rk4`], classical explicit Runge–Kutta, is offered for
 //! accuracy checks on smooth problems (energy conservation); it is not

@@ -5,7 +5,13 @@
 //! Layers, bottom up: [`body`] (the [`body::Multibody`] trait every body
 //! implements), [`contact`] (the point contact law), [`terrain`],
 //! [`engine`] (the stiff-stable fixed-step integrator over any set of
-//! bodies), concrete bodies ([`rigid_box`], [`seesaw`]).
+//! bodies, with its force evaluation in a private `assembly` module),
+//! concrete bodies ([`rigid_box`], [`seesaw`], [`robot`] with
+//! [`actuator`]); then the closed loop: [`controller`] (the trait the
+//! simulator calls at 1 kHz, `passive`, `stand`), [`balance_stand`] (the
+//! balancing controller behind that trait), [`sensor`] noise, [`scene`]
+//! files, [`simulation`] (the run), [`record`], [`output`], [`anim`],
+//! [`plot`].
 pub mod actuator;
 pub mod anim;
 mod assembly;
