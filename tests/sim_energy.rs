@@ -161,3 +161,27 @@ fn parallel_link_damper_dissipates_exactly_its_power() {
     assert!(lost > 0.1);
     assert!((lost - dissipated).abs() < 1e-3 * lost);
 }
+
+#[test]
+fn drives_hold_the_motor_speed_limit_under_full_torque() {
+    let model = Model::bundled();
+    let act = ActuatorParams::from_sea(model.sea());
+    let (limit, band) = (act.thetad_max, act.speed_band);
+    let mut body = RobotBody::new(model.clone(), act, None, 4);
+    // Full torque on every motor, alternating sign: the motors run away
+    // from the links until the drives' speed limiter holds them.
+    body.set_motor_command(Vec6::from([1e3, -1e3, 1e3, -1e3, 1e3, -1e3]));
+    let mut e = engine(&body, 5e-4, Integrator::SemiImplicitEuler);
+    let bodies: [&dyn Multibody; 1] = [&body];
+    let mut top: f64 = 0.0;
+    for _ in 0..1000 {
+        assert_eq!(e.step(&bodies), StepStatus::Ok);
+        for i in 0..6 {
+            top = top.max(e.v()[9 + i].abs());
+        }
+        assert!(body.applied_motor_torque(e.v()).amax() <= 400.0);
+    }
+    eprintln!("full torque 0.5 s: max |thetad| = {top:.3} rad/s (limit {limit}, band {band:.2})");
+    assert!(top > limit - 0.1, "reached the limit");
+    assert!(top <= limit + 2.0 * band, "limiter held: {top}");
+}
