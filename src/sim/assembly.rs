@@ -124,27 +124,39 @@ impl Core {
         for (b, body) in bodies.iter().enumerate() {
             let (o, nb) = (self.offsets[b], self.ndofs[b]);
             let (qb, vb) = (&q[o..o + nb], &v[o..o + nb]);
-            let lm = &mut self.lm[..nb * nb];
-            let lf = &mut self.lf[..nb];
-            lm.fill(0.0);
-            lf.fill(0.0);
-            body.dynamics(qb, vb, lm, lf);
-            self.f[o..o + nb].copy_from_slice(lf);
-            if lin.is_none() {
+            if bodies.len() == 1 {
+                // A lone body's block is the whole matrix: no scratch copies.
+                let mat = if lin.is_some() {
+                    &mut self.a
+                } else {
+                    &mut self.m
+                };
+                body.dynamics(qb, vb, mat, &mut self.f);
+                if let Some(dt) = lin {
+                    body.add_stiff_terms(qb, vb, dt, &mut self.a, &mut self.kv);
+                }
+            } else {
+                let lm = &mut self.lm[..nb * nb];
+                let lf = &mut self.lf[..nb];
+                lm.fill(0.0);
+                lf.fill(0.0);
+                body.dynamics(qb, vb, lm, lf);
+                self.f[o..o + nb].copy_from_slice(lf);
+                if let Some(dt) = lin {
+                    let lkv = &mut self.lkv[..nb];
+                    lkv.fill(0.0);
+                    body.add_stiff_terms(qb, vb, dt, lm, lkv);
+                    self.kv[o..o + nb].copy_from_slice(lkv);
+                }
+                let dst = if lin.is_some() {
+                    &mut self.a
+                } else {
+                    &mut self.m
+                };
                 for i in 0..nb {
-                    self.m[(o + i) * n + o..(o + i) * n + o + nb]
+                    dst[(o + i) * n + o..(o + i) * n + o + nb]
                         .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
                 }
-            }
-            if let Some(dt) = lin {
-                let lkv = &mut self.lkv[..nb];
-                lkv.fill(0.0);
-                body.add_stiff_terms(qb, vb, dt, lm, lkv);
-                for i in 0..nb {
-                    self.a[(o + i) * n + o..(o + i) * n + o + nb]
-                        .copy_from_slice(&lm[i * nb..(i + 1) * nb]);
-                }
-                self.kv[o..o + nb].copy_from_slice(lkv);
             }
             for fi in 0..body.n_frames() {
                 let fc = &mut self.frames[self.frame_first[b] + fi];
