@@ -103,8 +103,28 @@ class PlanarModel:
     def gravity(self):
         return ca.gradient(self.potential(), self.y)
 
-    def coriolis_times_yd(self, M):
-        """C(y, yd) yd = Mdot yd - 1/2 d/dy (yd^T M yd)."""
+    def coriolis_times_yd(self, M=None):
+        """C(y, yd) yd = sum_b m_b Jc_b^T (Jd_c,b yd).
+
+        By d'Alembert, the Lagrangian's velocity terms are the generalized
+        forces of each body's velocity-product acceleration: its CoM
+        acceleration at ydd = 0, a_c = d/dt (Jc yd) = Jdc yd, and its angular
+        one, which is zero in the plane (w is a fixed sum of angle rates).
+        This is far cheaper than Mdot yd - 1/2 d/dy (yd^T M yd), which the
+        tests check it against.
+        """
+        y, yd = self.y, self.yd
+        out = ca.SX.zeros(NQ, 1)
+        for s, b in zip(self.scale, self.bodies):
+            i = self.robot.links[b].inertial
+            c = ca.vertcat(*self.body_com(b))
+            Jc = ca.jacobian(c, y)
+            ac = ca.jtimes(ca.mtimes(Jc, yd), y, yd)
+            out += s * i.mass * ca.mtimes(Jc.T, ac)
+        return out
+
+    def coriolis_times_yd_lagrange(self, M):
+        """Reference form: C yd = Mdot yd - 1/2 d/dy (yd^T M yd)."""
         y, yd = self.y, self.yd
         Mdot = ca.jtimes(M, y, yd)
         return ca.mtimes(Mdot, yd) - 0.5 * ca.gradient(ca.mtimes([yd.T, M, yd]), y)
