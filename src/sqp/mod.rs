@@ -1,1 +1,47 @@
-//! sqp (in progress).
+//! Ipopt-free SQP for `min f(x) s.t. gl <= g(x) <= gu, xl <= x <= xu`.
+//!
+//! Each iteration solves a convex QP with clarabel (one solver kept alive,
+//! data updated in place), with the exact Lagrangian Hessian convexified on
+//! the QP, Gauss-Newton, or damped BFGS; globalises with an l1 merit line
+//! search (adaptive penalty) plus a second-order correction; falls back to
+//! an elastic QP when the linearisation is inconsistent; stops on Ipopt's
+//! scaled KKT tests. See `docs/sqp.md`.
+//!
+//! ```
+//! use seawalk::sqp::{FnProblem, Solver, SqpSettings, SqpStatus, HessianMode};
+//! // min (x0 - 1)^2 + (x1 - 2)^2  s.t.  x0 + x1 = 1
+//! let p = FnProblem::new(2, 1)
+//!     .objective(|x| (x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2))
+//!     .gradient(|x, g| { g[0] = 2.0 * (x[0] - 1.0); g[1] = 2.0 * (x[1] - 2.0); })
+//!     .constraints(|x, g| g[0] = x[0] + x[1])
+//!     .jacobian(|_, j| { j[0] = 1.0; j[1] = 1.0; })
+//!     .constraint_bounds(vec![1.0], vec![1.0]);
+//! let mut s = Solver::new(p, SqpSettings::default().hessian(HessianMode::Bfgs)).unwrap();
+//! let r = s.solve();
+//! assert_eq!(r.status, SqpStatus::Solved);
+//! assert!((r.x[0] - 0.0).abs() < 1e-6 && (r.x[1] - 1.0).abs() < 1e-6);
+//! ```
+mod dense;
+mod error;
+mod fn_problem;
+mod generated;
+mod hessian;
+mod info;
+mod kkt;
+mod line_search;
+mod problem;
+mod qp;
+mod settings;
+mod solver;
+mod status;
+mod workspace;
+
+pub use error::{Callback, SqpError};
+pub use fn_problem::FnProblem;
+pub use generated::{find_generated, generated_problems, GeneratedProblem};
+pub use hessian::HessianWork;
+pub use info::{IterRecord, Kkt, SqpResult, Timings};
+pub use problem::Problem;
+pub use settings::{HessianMode, SqpSettings};
+pub use solver::Solver;
+pub use status::SqpStatus;

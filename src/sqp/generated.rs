@@ -1,0 +1,122 @@
+//! [`Problem`] for the NLPs generated under `generated/nlp` by
+//! `python3 -m codegen nlp` (the generated crate knows nothing of this
+//! trait: it exports plain kernels and an `NlpDescriptor`).
+use super::error::SqpError;
+use super::problem::Problem;
+use seawalk_generated::nlp::{NlpDescriptor, ALL};
+
+/// A generated NLP with its parameter values.
+#[derive(Clone)]
+pub struct GeneratedProblem {
+    desc: &'static NlpDescriptor,
+    p: Vec<f64>,
+    out1: [f64; 1],
+}
+
+impl std::fmt::Debug for GeneratedProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "GeneratedProblem({})", self.desc.name)
+    }
+}
+
+/// All generated problems, sorted by name.
+pub fn generated_problems() -> &'static [&'static NlpDescriptor] {
+    ALL
+}
+
+/// Look a generated problem up by name.
+pub fn find_generated(name: &str) -> Option<&'static NlpDescriptor> {
+    ALL.iter().copied().find(|d| d.name == name)
+}
+
+impl GeneratedProblem {
+    /// The problem with its default parameters.
+    pub fn new(desc: &'static NlpDescriptor) -> Self {
+        GeneratedProblem {
+            desc,
+            p: desc.p0.to_vec(),
+            out1: [0.0],
+        }
+    }
+    /// The problem with parameters `p` (length `desc.np`).
+    pub fn with_parameters(desc: &'static NlpDescriptor, p: &[f64]) -> Result<Self, SqpError> {
+        if p.len() != desc.np {
+            return Err(SqpError::DimensionMismatch {
+                problem: desc.name.to_string(),
+                what: "p",
+                expected: desc.np,
+                got: p.len(),
+            });
+        }
+        Ok(GeneratedProblem {
+            desc,
+            p: p.to_vec(),
+            out1: [0.0],
+        })
+    }
+    /// The descriptor (published optimum, dimensions).
+    pub fn descriptor(&self) -> &'static NlpDescriptor {
+        self.desc
+    }
+}
+
+impl Problem for GeneratedProblem {
+    fn n(&self) -> usize {
+        self.desc.n
+    }
+    fn m(&self) -> usize {
+        self.desc.m
+    }
+    fn bounds(&self, xl: &mut [f64], xu: &mut [f64], gl: &mut [f64], gu: &mut [f64]) {
+        xl.copy_from_slice(self.desc.lbx);
+        xu.copy_from_slice(self.desc.ubx);
+        gl.copy_from_slice(self.desc.lbg);
+        gu.copy_from_slice(self.desc.ubg);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.desc.x0);
+    }
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        (self.desc.f)(x, &self.p, &mut self.out1);
+        self.out1[0]
+    }
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+        (self.desc.grad)(x, &self.p, grad)
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) {
+        (self.desc.g)(x, &self.p, g)
+    }
+    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
+        (self.desc.jac)(x, &self.p, jac)
+    }
+    fn has_hessian(&self) -> bool {
+        true
+    }
+    fn hessian(&mut self, x: &[f64], sigma: f64, lambda: &[f64], h: &mut [f64]) {
+        (self.desc.hess)(x, &self.p, sigma, lambda, h)
+    }
+    fn name(&self) -> &str {
+        self.desc.name
+    }
+    fn validate(&self) -> Result<(), SqpError> {
+        let d = self.desc;
+        for (what, expected, got) in [
+            ("x0", d.n, d.x0.len()),
+            ("lbx", d.n, d.lbx.len()),
+            ("ubx", d.n, d.ubx.len()),
+            ("lbg", d.m, d.lbg.len()),
+            ("ubg", d.m, d.ubg.len()),
+            ("p", d.np, self.p.len()),
+        ] {
+            if expected != got {
+                return Err(SqpError::DimensionMismatch {
+                    problem: d.name.to_string(),
+                    what,
+                    expected,
+                    got,
+                });
+            }
+        }
+        Ok(())
+    }
+}

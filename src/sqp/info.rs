@@ -1,0 +1,91 @@
+//! What a solve returns: iterate, multipliers, KKT residuals, counters and
+//! timings. Preallocated in `Solver::new` and overwritten by each solve.
+use super::error::SqpError;
+use super::status::SqpStatus;
+
+/// First-order optimality residuals (unscaled, infinity norms).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Kkt {
+    /// Largest constraint or bound violation.
+    pub primal: f64,
+    /// `|grad f + J^T lambda_g + lambda_x|_inf`.
+    pub dual: f64,
+    /// Largest `|lambda_i| * slack_i` over inequalities and bounds.
+    pub compl: f64,
+    /// Ipopt's scaled overall error `max(primal, dual / s_d, compl / s_c)`.
+    pub scaled: f64,
+}
+
+/// Wall-clock split of a solve, seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// Whole `solve` call.
+    pub total_s: f64,
+    /// Inside clarabel (loading data and solving).
+    pub qp_s: f64,
+    /// Inside the problem's callbacks.
+    pub eval_s: f64,
+}
+
+/// One accepted step, recorded when `SqpSettings::record_history` is on.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct IterRecord {
+    /// Iteration number (0-based).
+    pub iter: usize,
+    /// Objective before the step.
+    pub f: f64,
+    /// l1 violation before the step.
+    pub viol: f64,
+    /// Penalty used by the line search.
+    pub penalty: f64,
+    /// Merit function before the step.
+    pub merit_before: f64,
+    /// Merit function at the accepted point (same penalty).
+    pub merit_after: f64,
+    /// Directional derivative of the merit function along the QP step.
+    pub slope: f64,
+    /// Step length.
+    pub alpha: f64,
+    /// The elastic QP gave the step.
+    pub elastic: bool,
+    /// The step is a second-order correction.
+    pub soc: bool,
+    /// Diagonal shift of the Hessian convexification.
+    pub delta: f64,
+}
+
+/// Result of [`Solver::solve`](super::Solver::solve).
+#[derive(Debug, Clone, Default)]
+pub struct SqpResult {
+    /// How the solve ended.
+    pub status: SqpStatus,
+    /// Final iterate (length n).
+    pub x: Vec<f64>,
+    /// Constraint multipliers, `L = f + lambda_g^T g + lambda_x^T x`
+    /// (positive at an active upper bound), length m.
+    pub lambda_g: Vec<f64>,
+    /// Bound multipliers, same sign convention, length n.
+    pub lambda_x: Vec<f64>,
+    /// Objective at `x`.
+    pub f: f64,
+    /// Constraint values at `x` (length m).
+    pub g: Vec<f64>,
+    /// KKT residuals at `(x, lambda)`.
+    pub kkt: Kkt,
+    /// SQP iterations (accepted steps).
+    pub iterations: usize,
+    /// Total clarabel interior-point iterations.
+    pub qp_iterations: u64,
+    /// Iterations that used the elastic QP.
+    pub elastic_iterations: usize,
+    /// Accepted second-order corrections.
+    pub soc_accepted: usize,
+    /// Final l1 penalty of the merit function.
+    pub penalty: f64,
+    /// Timings.
+    pub timings: Timings,
+    /// Accepted steps, if recorded (capacity reserved at setup).
+    pub history: Vec<IterRecord>,
+    /// The callback failure behind a `NumericalError` status, if any.
+    pub eval_error: Option<SqpError>,
+}

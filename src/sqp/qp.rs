@@ -1,0 +1,345 @@
+//! The QP subproblem, solved by clarabel:
+//!
+//! ```text
+//! min 0.5 d^T P d + q^T d
+//! s.t. gl <= c + J d <= gu   (rows only for finite sides; zero cone if gl = gu)
+//!      xl <= x + d <= xu     (nonnegative cone)
+//! ```
+//!
+//! and its elastic form, with slacks `p, n >= 0` per constraint and
+//! `gl <= c + J d + p - n <= gu`, objective `+ nu sum(p + n)`: always
+//! feasible, it minimises the l1 merit function's model.
+//!
+//! The sparsity pattern (dense `J`, upper-triangular dense `P`) is fixed at
+//! setup; each iteration only overwrites the values through clarabel's
+//! `update_P/q/A/b`, so one clarabel solver lives across all SQP iterations
+//! (presolve and zero-dropping are off to keep updates legal).
+use super::settings::SqpSettings;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// What a QP row constrains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowKind {
+    /// `c_i + J_i d = gl_i` (zero cone).
+    Eq,
+    /// `c_i + J_i d <= gu_i`.
+    GUpper,
+    /// `c_i + J_i d >= gl_i`.
+    GLower,
+    /// `x_j + d_j <= xu_j`.
+    XUpper,
+    /// `x_j + d_j >= xl_j`.
+    XLower,
+    /// Elastic slack `>= 0` (index of the slack variable).
+    Slack,
+}
+
+/// Source of one nonzero of `A`: an entry of `J` times a sign, or a constant.
+#[derive(Debug, Clone, Copy)]
+enum ASrc {
+    Jac(usize, f64),
+    Const(f64),
+}
+
+/// How clarabel's answer is usable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpOutcome {
+    /// Solved (or almost) to tolerance.
+    Solved,
+    /// Stopped early (iterations, lack of progress) with a finite iterate.
+    Inaccurate,
+    /// Primal infeasible: the linearisation is inconsistent.
+    Infeasible,
+    /// Dual infeasible (unbounded), numerical error or non-finite output.
+    Failed,
+}
+
+/// Problem bounds with infinite sides removed, shared by the QP forms.
+#[derive(Debug, Clone)]
+pub struct Bounds {
+    /// Variable lower bounds (`-inf` where absent).
+    pub xl: Vec<f64>,
+    /// Variable upper bounds (`+inf` where absent).
+    pub xu: Vec<f64>,
+    /// Constraint lower bounds (`-inf` where absent).
+    pub gl: Vec<f64>,
+    /// Constraint upper bounds (`+inf` where absent).
+    pub gu: Vec<f64>,
+}
+
+impl Bounds {
+    /// Whether constraint i is an equality.
+    pub fn is_eq(&self, i: usize) -> bool {
+        self.gl[i] == self.gu[i]
+    }
+    /// l1 violation of constraint i at value `c`.
+    pub fn viol(&self, i: usize, c: f64) -> f64 {
+        (self.gl[i] - c).max(c - self.gu[i]).max(0.0)
+    }
+}
+
+/// One QP form (normal or elastic) with its live clarabel solver.
+pub struct Qp {
+    n: usize,
+    m: usize,
+    /// Rows in clarabel order: (kind, constraint/variable/slack index).
+    pub rows: Vec<(RowKind, usize)>,
+    a_src: Vec<ASrc>,
+    a_nz: Vec<f64>,
+    p_nz: Vec<f64>,
+    q: Vec<f64>,
+    b: Vec<f64>,
+    elastic: bool,
+    solver: DefaultSolver<f64>,
+}
+
+impl std::fmt::Debug for Qp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Qp")
+            .field("n", &self.n)
+            .field("m", &self.m)
+            .field("rows", &self.rows.len())
+            .field("elastic", &self.elastic)
+            .finish()
+    }
+}
+
+impl Qp {
+    /// Build the pattern and a clarabel solver for n variables and the
+    /// bounds `bd`; `elastic` adds the slack pairs.
+    pub fn new(n: usize, bd: &Bounds, elastic: bool, set: &SqpSettings) -> Result<Self, String> {
+        let m = bd.gl.len();
+        let mut slack_of = vec![usize::MAX; m];
+        let mut nc = 0;
+        for (i, s) in slack_of.iter_mut().enumerate() {
+            if bd.gl[i].is_finite() || bd.gu[i].is_finite() {
+                if elastic {
+                    *s = nc;
+                }
+                nc += 1;
+            }
+        }
+        let nslack = if elastic { nc } else { 0 };
+        let nv = n + 2 * nslack;
+        let mut rows = Vec::new();
+        for i in 0..m {
+            if bd.is_eq(i) && bd.gl[i].is_finite() {
+                rows.push((RowKind::Eq, i));
+            }
+        }
+        let n_zero = rows.len();
+        for i in 0..m {
+            if !bd.is_eq(i) && bd.gu[i].is_finite() {
+                rows.push((RowKind::GUpper, i));
+            }
+            if !bd.is_eq(i) && bd.gl[i].is_finite() {
+                rows.push((RowKind::GLower, i));
+            }
+        }
+        for j in 0..n {
+            if bd.xu[j].is_finite() {
+                rows.push((RowKind::XUpper, j));
+            }
+            if bd.xl[j].is_finite() {
+                rows.push((RowKind::XLower, j));
+            }
+        }
+        for k in 0..2 * nslack {
+            rows.push((RowKind::Slack, k));
+        }
+        let nr = rows.len();
+        // A in CSC, column by column.
+        let mut colptr = vec![0usize; nv + 1];
+        let mut rowval = Vec::new();
+        let mut a_src = Vec::new();
+        for col in 0..nv {
+            for (r, &(kind, idx)) in rows.iter().enumerate() {
+                let src = if col < n {
+                    let j = col;
+                    match kind {
+                        RowKind::Eq | RowKind::GUpper => Some(ASrc::Jac(idx + j * m, 1.0)),
+                        RowKind::GLower => Some(ASrc::Jac(idx + j * m, -1.0)),
+                        RowKind::XUpper if idx == j => Some(ASrc::Const(1.0)),
+                        RowKind::XLower if idx == j => Some(ASrc::Const(-1.0)),
+                        _ => None,
+                    }
+                } else {
+                    let k = col - n; // slack variable index: p_c = c, n_c = nslack + c
+                    let c = k % nslack.max(1);
+                    let sign_p = if k < nslack { 1.0 } else { -1.0 };
+                    match kind {
+                        RowKind::Eq | RowKind::GUpper if slack_of[idx] == c => {
+                            Some(ASrc::Const(sign_p))
+                        }
+                        RowKind::GLower if slack_of[idx] == c => Some(ASrc::Const(-sign_p)),
+                        RowKind::Slack if idx == k => Some(ASrc::Const(-1.0)),
+                        _ => None,
+                    }
+                };
+                if let Some(s) = src {
+                    rowval.push(r);
+                    a_src.push(s);
+                }
+            }
+            colptr[col + 1] = rowval.len();
+        }
+        let a_nz: Vec<f64> = a_src
+            .iter()
+            .map(|s| match *s {
+                ASrc::Jac(_, sg) => sg,
+                ASrc::Const(v) => v,
+            })
+            .collect();
+        // P: upper triangle of the d block, identity values for setup.
+        let mut pcol = vec![0usize; nv + 1];
+        let mut prow = Vec::new();
+        let mut p_nz = Vec::new();
+        for j in 0..nv {
+            if j < n {
+                for i in 0..=j {
+                    prow.push(i);
+                    p_nz.push(if i == j { 1.0 } else { 0.0 });
+                }
+            }
+            pcol[j + 1] = prow.len();
+        }
+        let pm = CscMatrix::new(nv, nv, pcol, prow, p_nz.clone());
+        let am = CscMatrix::new(nr, nv, colptr, rowval, a_nz.clone());
+        let q = vec![0.0; nv];
+        let b = vec![0.0; nr];
+        let mut cones = Vec::new();
+        if n_zero > 0 {
+            cones.push(SupportedConeT::ZeroConeT(n_zero));
+        }
+        if nr > n_zero {
+            cones.push(SupportedConeT::NonnegativeConeT(nr - n_zero));
+        }
+        let cs = DefaultSettings::<f64> {
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            max_iter: set.qp_max_iter,
+            tol_feas: set.qp_tol,
+            tol_gap_abs: set.qp_tol,
+            tol_gap_rel: set.qp_tol,
+            tol_ktratio: 1e-7,
+            ..DefaultSettings::default()
+        };
+        let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
+        Ok(Qp {
+            n,
+            m,
+            rows,
+            a_src,
+            a_nz,
+            p_nz,
+            q,
+            b,
+            elastic,
+            solver,
+        })
+    }
+
+
+    /// Load the data: `p` (n x n column-major, upper triangle read), `q_d`
+    /// (length n), the Jacobian, the linearisation constants `c` (length m,
+    /// usually `g(x)`), the current `x`, and the elastic weight `nu`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn load(
+        &mut self,
+        p: &[f64],
+        q_d: &[f64],
+        jac: &[f64],
+        c: &[f64],
+        x: &[f64],
+        bd: &Bounds,
+        nu: f64,
+    ) -> Result<(), String> {
+        let n = self.n;
+        let mut k = 0;
+        for j in 0..n {
+            for i in 0..=j {
+                self.p_nz[k] = p[i + j * n];
+                k += 1;
+            }
+        }
+        for (v, s) in self.a_nz.iter_mut().zip(&self.a_src) {
+            *v = match *s {
+                ASrc::Jac(idx, sg) => sg * jac[idx],
+                ASrc::Const(v) => v,
+            };
+        }
+        self.q[..n].copy_from_slice(q_d);
+        for v in &mut self.q[n..] {
+            *v = nu;
+        }
+        self.fill_b(c, x, bd);
+        let s = &mut self.solver;
+        s.update_P(&self.p_nz).map_err(|e| e.to_string())?;
+        s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
+        s.update_q(&self.q).map_err(|e| e.to_string())?;
+        s.update_b(&self.b).map_err(|e| e.to_string())
+    }
+
+    /// Replace only the linearisation constants and `q_d` (second-order
+    /// correction).
+    pub fn reload_rhs(&mut self, q_d: &[f64], c: &[f64], x: &[f64], bd: &Bounds) -> Result<(), String> {
+        self.q[..self.n].copy_from_slice(q_d);
+        self.fill_b(c, x, bd);
+        self.solver.update_q(&self.q).map_err(|e| e.to_string())?;
+        self.solver.update_b(&self.b).map_err(|e| e.to_string())
+    }
+
+    fn fill_b(&mut self, c: &[f64], x: &[f64], bd: &Bounds) {
+        for (b, &(kind, i)) in self.b.iter_mut().zip(&self.rows) {
+            *b = match kind {
+                RowKind::Eq => bd.gl[i] - c[i],
+                RowKind::GUpper => bd.gu[i] - c[i],
+                RowKind::GLower => c[i] - bd.gl[i],
+                RowKind::XUpper => bd.xu[i] - x[i],
+                RowKind::XLower => x[i] - bd.xl[i],
+                RowKind::Slack => 0.0,
+            };
+        }
+    }
+
+    /// Solve; on a usable outcome write the step `d` (length n) and the
+    /// multipliers `lam_g` (length m) and `lam_x` (length n) in the
+    /// convention `grad f + J^T lam_g + lam_x + P d = 0`. Returns the
+    /// outcome and clarabel's iteration count.
+    pub fn solve(&mut self, d: &mut [f64], lam_g: &mut [f64], lam_x: &mut [f64]) -> (QpOutcome, u32) {
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        let outcome = match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return (QpOutcome::Infeasible, sol.iterations)
+            }
+            SolverStatus::MaxIterations
+            | SolverStatus::InsufficientProgress
+            | SolverStatus::MaxTime => QpOutcome::Inaccurate,
+            _ => return (QpOutcome::Failed, sol.iterations),
+        };
+        if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
+            return (QpOutcome::Failed, sol.iterations);
+        }
+        d.copy_from_slice(&sol.x[..self.n]);
+        lam_g.fill(0.0);
+        lam_x.fill(0.0);
+        for (&z, &(kind, i)) in sol.z.iter().zip(&self.rows) {
+            match kind {
+                RowKind::Eq | RowKind::GUpper => lam_g[i] += z,
+                RowKind::GLower => lam_g[i] -= z,
+                RowKind::XUpper => lam_x[i] += z,
+                RowKind::XLower => lam_x[i] -= z,
+                RowKind::Slack => {}
+            }
+        }
+        (outcome, sol.iterations)
+    }
+
+
+}
