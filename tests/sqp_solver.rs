@@ -107,10 +107,21 @@ fn hs071_exact_and_bfgs_reach_the_published_optimum() {
 
 #[test]
 fn rosenbrock_in_every_hessian_mode() {
-    for mode in [HessianMode::Exact, HessianMode::GaussNewton, HessianMode::Bfgs] {
-        let r = solve(rosenbrock(), SqpSettings::default().hessian(mode).max_iter(2000));
+    for mode in [
+        HessianMode::Exact,
+        HessianMode::GaussNewton,
+        HessianMode::Bfgs,
+    ] {
+        let r = solve(
+            rosenbrock(),
+            SqpSettings::default().hessian(mode).max_iter(2000),
+        );
         assert!(r.status.is_solved(), "{mode:?}: {:?}", r.status);
-        assert!((r.x[0] - 1.0).abs() < 1e-5 && (r.x[1] - 1.0).abs() < 1e-5, "{mode:?}: {:?}", r.x);
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-5 && (r.x[1] - 1.0).abs() < 1e-5,
+            "{mode:?}: {:?}",
+            r.x
+        );
     }
 }
 
@@ -120,7 +131,10 @@ fn accepted_steps_decrease_the_merit_function() {
     assert!(!r.history.is_empty());
     for h in &r.history {
         assert!(h.slope < 0.0 || h.slope.abs() < 1e-12, "{h:?}");
-        assert!(h.merit_after <= h.merit_before + 1e-12 * h.merit_before.abs(), "{h:?}");
+        assert!(
+            h.merit_after <= h.merit_before + 1e-12 * h.merit_before.abs(),
+            "{h:?}"
+        );
     }
 }
 
@@ -152,13 +166,27 @@ fn maratos() -> FnProblem {
 #[test]
 fn second_order_correction_cures_the_maratos_effect() {
     let mut solver = Solver::new(maratos(), SqpSettings::default()).unwrap();
-    solver.warm_start(&[0.3f64.cos(), 0.3f64.sin()], Some(&[-1.5]), None).unwrap();
+    solver
+        .warm_start(&[0.3f64.cos(), 0.3f64.sin()], Some(&[-1.5]), None)
+        .unwrap();
     let r = solver.solve().clone();
     assert_eq!(r.status, SqpStatus::Solved);
-    assert!((r.x[0] - 1.0).abs() < 1e-7 && r.x[1].abs() < 1e-7, "{:?}", r.x);
+    assert!(
+        (r.x[0] - 1.0).abs() < 1e-7 && r.x[1].abs() < 1e-7,
+        "{:?}",
+        r.x
+    );
     assert!(r.soc_accepted >= 1, "no SOC step accepted: {r:?}");
-    let r2 = solve(maratos(), SqpSettings::default().second_order_correction(false));
-    assert!(r2.iterations >= r.iterations, "without SOC {} < with {}", r2.iterations, r.iterations);
+    let r2 = solve(
+        maratos(),
+        SqpSettings::default().second_order_correction(false),
+    );
+    assert!(
+        r2.iterations >= r.iterations,
+        "without SOC {} < with {}",
+        r2.iterations,
+        r.iterations
+    );
 }
 
 #[test]
@@ -260,32 +288,77 @@ fn warm_start_from_the_solution_converges_at_once() {
     let mut solver = Solver::new(hs071(), SqpSettings::default()).unwrap();
     let r = solver.solve().clone();
     let cold = r.iterations;
-    solver.warm_start(&r.x, Some(&r.lambda_g), Some(&r.lambda_x)).unwrap();
+    solver
+        .warm_start(&r.x, Some(&r.lambda_g), Some(&r.lambda_x))
+        .unwrap();
     let r2 = solver.solve();
     assert_eq!(r2.status, SqpStatus::Solved);
-    assert!(r2.iterations <= 1 && cold > 3, "warm {} cold {}", r2.iterations, cold);
+    assert!(
+        r2.iterations <= 1 && cold > 3,
+        "warm {} cold {}",
+        r2.iterations,
+        cold
+    );
 }
 
 #[test]
 fn bad_input_gives_typed_errors() {
-    let e = Solver::new(FnProblem::new(0, 0), SqpSettings::default().hessian(HessianMode::Bfgs));
+    let e = Solver::new(
+        FnProblem::new(0, 0),
+        SqpSettings::default().hessian(HessianMode::Bfgs),
+    );
     assert!(matches!(e, Err(SqpError::EmptyProblem { .. })));
     let p = FnProblem::new(1, 1).constraint_bounds(vec![2.0], vec![1.0]);
     let e = Solver::new(p, SqpSettings::default().hessian(HessianMode::Bfgs));
-    assert!(matches!(e, Err(SqpError::InconsistentBounds { kind: "g", index: 0, .. })), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            Err(SqpError::InconsistentBounds {
+                kind: "g",
+                index: 0,
+                ..
+            })
+        ),
+        "{e:?}"
+    );
     let p = FnProblem::new(2, 0).start(vec![0.0]);
     let e = Solver::new(p, SqpSettings::default().hessian(HessianMode::Bfgs));
-    assert!(matches!(e, Err(SqpError::DimensionMismatch { what: "x0", expected: 2, got: 1, .. })));
-    let p = FnProblem::new(1, 0).objective(|x| x[0].ln()).start(vec![-1.0]);
+    assert!(matches!(
+        e,
+        Err(SqpError::DimensionMismatch {
+            what: "x0",
+            expected: 2,
+            got: 1,
+            ..
+        })
+    ));
+    let p = FnProblem::new(1, 0)
+        .objective(|x| x[0].ln())
+        .start(vec![-1.0]);
     let e = Solver::new(p, SqpSettings::default().hessian(HessianMode::Bfgs));
-    assert!(matches!(e, Err(SqpError::NonFinite { callback: Callback::Objective, .. })), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            Err(SqpError::NonFinite {
+                callback: Callback::Objective,
+                ..
+            })
+        ),
+        "{e:?}"
+    );
     let e = Solver::new(FnProblem::new(1, 0), SqpSettings::default());
     assert!(matches!(e, Err(SqpError::HessianUnavailable { .. })));
     let e = Solver::new(FnProblem::new(1, 0), SqpSettings::default().tol(-1.0));
-    assert!(matches!(e, Err(SqpError::InvalidSetting { field: "tol", .. })));
+    assert!(matches!(
+        e,
+        Err(SqpError::InvalidSetting { field: "tol", .. })
+    ));
     let mut s = Solver::new(hs071(), SqpSettings::default()).unwrap();
     let e = s.warm_start(&[1.0, 2.0], None, None);
-    assert!(matches!(e, Err(SqpError::DimensionMismatch { what: "x", .. })));
+    assert!(matches!(
+        e,
+        Err(SqpError::DimensionMismatch { what: "x", .. })
+    ));
     let e = s.warm_start(&[1.0, 2.0, f64::NAN, 1.0], None, None);
     assert!(matches!(e, Err(SqpError::NonFinite { .. })));
 }

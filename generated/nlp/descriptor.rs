@@ -13,6 +13,10 @@ pub struct NlpDescriptor {
     pub name: &'static str,
     /// One-line description.
     pub doc: &'static str,
+    /// Path of the definition file the module came from.
+    pub source: &'static str,
+    /// SHA-256 of the definition file (staleness check).
+    pub source_sha256: &'static str,
     /// Number of variables.
     pub n: usize,
     /// Number of constraints.
@@ -39,8 +43,8 @@ pub struct NlpDescriptor {
     pub grad: Kernel,
     /// Constraints (out: m).
     pub g: Kernel,
-    /// Jacobian (out: m x n).
+    /// Jacobian (out: m x n, column-major).
     pub jac: Kernel,
-    /// Lagrangian Hessian (out: n x n).
+    /// Lagrangian Hessian (out: n x n, column-major).
     pub hess: HessKernel,
 }

@@ -40,7 +40,9 @@ pub enum SqpError {
         problem: String,
     },
     /// A lower bound exceeds its upper bound (or a bound is NaN).
-    #[error("problem `{problem}`: {kind} bound {index} inconsistent: lower {lower} > upper {upper}")]
+    #[error(
+        "problem `{problem}`: {kind} bound {index} inconsistent: lower {lower} > upper {upper}"
+    )]
     InconsistentBounds {
         /// Problem name.
         problem: String,

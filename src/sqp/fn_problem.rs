@@ -29,7 +29,11 @@ pub struct FnProblem {
 
 impl std::fmt::Debug for FnProblem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "FnProblem({}, n = {}, m = {})", self.name, self.n, self.m)
+        write!(
+            f,
+            "FnProblem({}, n = {}, m = {})",
+            self.name, self.n, self.m
+        )
     }
 }
 

@@ -120,3 +120,27 @@ impl Problem for GeneratedProblem {
         Ok(())
     }
 }
+
+/// The strategy used for the test set: damped BFGS first (cheap, robust
+/// far from the solution), then, if that does not end solved, the exact
+/// Hessian from the standard start. Returns the result and the mode that
+/// produced it; errors only on an invalid problem.
+pub fn solve_generated(
+    desc: &'static NlpDescriptor,
+    settings: super::SqpSettings,
+) -> Result<(super::SqpResult, super::HessianMode), SqpError> {
+    use super::{HessianMode, Solver};
+    let mut s = Solver::new(
+        GeneratedProblem::new(desc),
+        settings.clone().hessian(HessianMode::Bfgs),
+    )?;
+    let r = s.solve();
+    if r.status.is_solved() {
+        return Ok((r.clone(), HessianMode::Bfgs));
+    }
+    let mut s = Solver::new(
+        GeneratedProblem::new(desc),
+        settings.hessian(HessianMode::Exact),
+    )?;
+    Ok((s.solve().clone(), HessianMode::Exact))
+}

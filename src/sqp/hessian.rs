@@ -37,6 +37,9 @@ pub struct HessianWork {
     pub delta: f64,
     delta_last: f64,
     bfgs_scaled: bool,
+    /// Extra diagonal shift imposed after a failed line search (a
+    /// trust-region-like shortening of the next step); 0 normally.
+    pub extra: f64,
 }
 
 impl HessianWork {
@@ -53,6 +56,7 @@ impl HessianWork {
             delta: 0.0,
             delta_last: 0.0,
             bfgs_scaled: false,
+            extra: 0.0,
         };
         w.bfgs_reset();
         w
@@ -107,8 +111,7 @@ impl HessianWork {
         }
         for j in 0..n {
             for i in 0..n {
-                self.h[i + j * n] +=
-                    self.r[i] * self.r[j] / sr - self.bs[i] * self.bs[j] / sbs;
+                self.h[i + j * n] += self.r[i] * self.r[j] / sr - self.bs[i] * self.bs[j] / sbs;
             }
         }
         dense::symmetrize(&mut self.h, n);
@@ -154,8 +157,15 @@ impl HessianWork {
                 self.p[j + j * n] += rho * w;
             }
         }
+        let scale = self.extra
+            * (1.0
+                + self
+                    .h
+                    .iter()
+                    .step_by(n + 1)
+                    .fold(0.0f64, |a, v| a.max(v.abs())));
         for i in 0..n {
-            self.p[i + i * n] += delta;
+            self.p[i + i * n] += delta + scale;
         }
     }
 

@@ -16,9 +16,7 @@
 //! (presolve and zero-dropping are off to keep updates legal).
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// What a QP row constrains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -243,7 +241,6 @@ impl Qp {
         })
     }
 
-
     /// Load the data: `p` (n x n column-major, upper triangle read), `q_d`
     /// (length n), the Jacobian, the linearisation constants `c` (length m,
     /// usually `g(x)`), the current `x`, and the elastic weight `nu`.
@@ -286,7 +283,13 @@ impl Qp {
 
     /// Replace only the linearisation constants and `q_d` (second-order
     /// correction).
-    pub fn reload_rhs(&mut self, q_d: &[f64], c: &[f64], x: &[f64], bd: &Bounds) -> Result<(), String> {
+    pub fn reload_rhs(
+        &mut self,
+        q_d: &[f64],
+        c: &[f64],
+        x: &[f64],
+        bd: &Bounds,
+    ) -> Result<(), String> {
         self.q[..self.n].copy_from_slice(q_d);
         self.fill_b(c, x, bd);
         self.solver.update_q(&self.q).map_err(|e| e.to_string())?;
@@ -310,7 +313,12 @@ impl Qp {
     /// multipliers `lam_g` (length m) and `lam_x` (length n) in the
     /// convention `grad f + J^T lam_g + lam_x + P d = 0`. Returns the
     /// outcome and clarabel's iteration count.
-    pub fn solve(&mut self, d: &mut [f64], lam_g: &mut [f64], lam_x: &mut [f64]) -> (QpOutcome, u32) {
+    pub fn solve(
+        &mut self,
+        d: &mut [f64],
+        lam_g: &mut [f64],
+        lam_x: &mut [f64],
+    ) -> (QpOutcome, u32) {
         self.solver.solve();
         let sol = &self.solver.solution;
         let outcome = match sol.status {
@@ -340,6 +348,4 @@ impl Qp {
         }
         (outcome, sol.iterations)
     }
-
-
 }

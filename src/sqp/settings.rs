@@ -129,7 +129,11 @@ impl SqpSettings {
             return bad("acceptable_tol", self.acceptable_tol, "must be >= tol");
         }
         if !pos(self.penalty_max) {
-            return bad("penalty_max", self.penalty_max, "must be finite and positive");
+            return bad(
+                "penalty_max",
+                self.penalty_max,
+                "must be finite and positive",
+            );
         }
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
             return bad("armijo", self.armijo, "must lie in (0, 0.5)");

@@ -134,11 +134,7 @@ impl<P: Problem> Solver<P> {
                 lambda_g: vec![0.0; m],
                 lambda_x: vec![0.0; n],
                 g: vec![0.0; m],
-                history: Vec::with_capacity(if record {
-                    max_iter + 1
-                } else {
-                    0
-                }),
+                history: Vec::with_capacity(if record { max_iter + 1 } else { 0 }),
                 ..SqpResult::default()
             },
             x0,
@@ -242,7 +238,8 @@ impl<P: Problem> Solver<P> {
         let ws = &mut self.ws;
         match self.settings.hessian {
             HessianMode::Exact => {
-                self.problem.hessian(&ws.x, 1.0, &ws.lam_g, &mut self.hess.h);
+                self.problem
+                    .hessian(&ws.x, 1.0, &ws.lam_g, &mut self.hess.h);
                 if let Some(i) = self.hess.h.iter().position(|v| !v.is_finite()) {
                     return Some(self.numerical_error(Callback::Hessian, i));
                 }
@@ -318,7 +315,11 @@ impl<P: Problem> Solver<P> {
         }
         for j in 0..n {
             if ws.wx[j] != 0.0 {
-                let b = if ws.lam_x[j] > 0.0 { bd.xu[j] } else { bd.xl[j] };
+                let b = if ws.lam_x[j] > 0.0 {
+                    bd.xu[j]
+                } else {
+                    bd.xl[j]
+                };
                 ws.q[j] -= rho * (b - ws.x[j]);
             }
         }
@@ -344,7 +345,8 @@ impl<P: Problem> Solver<P> {
         }
         let qp = self.qp_el.as_mut()?;
         let ws = &mut self.ws;
-        qp.load(&ws.eye, &ws.zero, &ws.jac, &ws.g, &ws.x, &self.bd, 1.0).ok()?;
+        qp.load(&ws.eye, &ws.zero, &ws.jac, &ws.g, &ws.x, &self.bd, 1.0)
+            .ok()?;
         let (o, it) = qp.solve(&mut ws.d_soc, &mut ws.slam_g, &mut ws.slam_x);
         self.result.qp_iterations += it as u64;
         if matches!(o, QpOutcome::Failed | QpOutcome::Infeasible) {
@@ -381,7 +383,9 @@ impl<P: Problem> Solver<P> {
         let ws = &mut self.ws;
         let d = if soc { &ws.d_soc } else { &ws.d };
         for j in 0..self.n {
-            ws.x_t[j] = (ws.x[j] + alpha * d[j]).max(self.bd.xl[j]).min(self.bd.xu[j]);
+            ws.x_t[j] = (ws.x[j] + alpha * d[j])
+                .max(self.bd.xl[j])
+                .min(self.bd.xu[j]);
         }
     }
 
@@ -416,6 +420,7 @@ impl<P: Problem> Solver<P> {
         if self.settings.hessian == HessianMode::Bfgs {
             self.hess.bfgs_reset();
         }
+        self.hess.extra = 0.0;
         let set = self.settings.clone();
         if set.verbose {
             self.print_header();
@@ -461,7 +466,10 @@ impl<P: Problem> Solver<P> {
             }
             self.result.timings.eval_s += te.elapsed().as_secs_f64();
             self.active_and_q();
-            if !self.hess.convexify(&self.ws.jac, m, &self.ws.wg, &self.ws.wx) {
+            if !self
+                .hess
+                .convexify(&self.ws.jac, m, &self.ws.wg, &self.ws.wx)
+            {
                 break SqpStatus::NumericalError;
             }
             self.fill_q();
@@ -563,7 +571,11 @@ impl<P: Problem> Solver<P> {
             let dpd = dense::quad(&self.hess.p, n, &ws.d);
             if !elastic {
                 let lam_inf = dense::norm_inf(&ws.qlam_g);
-                nu = update_penalty(nu, penalty_needed(lam_inf, gd, dpd, viol - viol_lin), set.penalty_max);
+                nu = update_penalty(
+                    nu,
+                    penalty_needed(lam_inf, gd, dpd, viol - viol_lin),
+                    set.penalty_max,
+                );
             }
             let dnorm = dense::norm_inf(&self.ws.d);
             let xnorm = dense::norm_inf(&self.ws.x);
@@ -615,6 +627,15 @@ impl<P: Problem> Solver<P> {
                     // Restoration with the largest penalty made no progress.
                     break SqpStatus::LocallyInfeasible;
                 }
+                if self.hess.extra < 1e6 && dnorm > 0.0 {
+                    // Shorter, more gradient-like step from the same point.
+                    self.hess.extra = if self.hess.extra == 0.0 {
+                        1e-2
+                    } else {
+                        10.0 * self.hess.extra
+                    };
+                    continue;
+                }
                 if !elastic && set.elastic_mode && dnorm > 0.0 {
                     force_elastic = true;
                     iter += 1;
@@ -626,6 +647,7 @@ impl<P: Problem> Solver<P> {
                     SqpStatus::LineSearchFailure
                 };
             };
+            self.hess.extra = 0.0;
             if soc {
                 self.result.soc_accepted += 1;
                 alpha = 1.0;

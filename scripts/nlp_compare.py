@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Solve the NLP test set (codegen/hs/*.py) with Ipopt, CasADi's bundled
+`nlpsol('ipopt')`, and optionally with seawalk's SQP (`seawalk nlp solve
+NAME --json`), and write a side-by-side table as JSON.
+
+    python3 scripts/nlp_compare.py --seawalk target/release/seawalk
+    python3 scripts/nlp_compare.py --ipopt-only --stdout     # used by `seawalk bench nlp`
+
+Ipopt's time is the median wall time of `repeat` calls of the solver object
+(construction excluded), with printing off. A result counts as a success
+when the solver reports success and the objective matches the published
+optimum to 1e-6 relative (absolute near zero).
+"""
+import argparse
+import glob
+import json
+import math
+import os
+import runpy
+import statistics
+import subprocess
+import sys
+import time
+
+import casadi as ca
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def matches(f, f_opt, tol=1e-6):
+    if f is None or f_opt is None or not math.isfinite(f):
+        return False
+    return abs(f - f_opt) <= tol * max(1.0, abs(f_opt))
+
+
+def dm(v, n):
+    d = ca.DM(v)
+    vals = [float(d[i]) for i in range(d.numel())]
+    return vals * n if len(vals) == 1 and n != 1 else vals
+
+
+def ipopt_solve(path, repeat):
+    ns = runpy.run_path(path)
+    x = ns["x"]
+    n = x.numel()
+    g = ns.get("g", ca.SX(0, 1))
+    m = ca.SX(g).numel()
+    nlp = {"x": x, "f": ns["f"], "g": g}
+    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+    solver = ca.nlpsol("s", "ipopt", nlp, opts)
+    args = {"x0": dm(ns["x0"], n), "lbx": dm(ns["lbx"], n), "ubx": dm(ns["ubx"], n)}
+    if m:
+        args["lbg"] = dm(ns.get("lbg", 0), m)
+        args["ubg"] = dm(ns.get("ubg", 0), m)
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        sol = solver(**args)
+        times.append(time.perf_counter() - t)
+    st = solver.stats()
+    f = float(sol["f"])
+    return {
+        "status": st["return_status"],
+        "success": bool(st["success"]),
+        "f": f,
+        "iterations": int(st["iter_count"]),
+        "solve_time_s": statistics.median(times),
+        "f_opt": ns.get("f_opt"),
+    }
+
+
+def seawalk_solve(exe, name):
+    out = subprocess.run([exe, "nlp", "solve", name, "--json"], capture_output=True, text=True)
+    if out.returncode != 0:
+        return {"status": "error", "error": out.stderr.strip()}
+    return json.loads(out.stdout)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problems", default=os.path.join(ROOT, "codegen", "hs", "*.py"))
+    ap.add_argument("--seawalk", help="path of the seawalk binary to compare")
+    ap.add_argument("--ipopt-only", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5, help="timed Ipopt runs per problem")
+    ap.add_argument("--out", default=os.path.join(ROOT, "target", "nlp-compare.json"))
+    ap.add_argument("--stdout", action="store_true", help="print the JSON instead of writing it")
+    a = ap.parse_args(argv)
+    rows = []
+    for path in sorted(glob.glob(a.problems)):
+        name = os.path.splitext(os.path.basename(path))[0]
+        row = {"name": name}
+        ip = ipopt_solve(path, a.repeat)
+        row["f_opt"] = ip.pop("f_opt")
+        ip["matches_f_opt"] = matches(ip["f"], row["f_opt"])
+        row["ipopt"] = ip
+        if a.seawalk and not a.ipopt_only:
+            sw = seawalk_solve(a.seawalk, name)
+            sw["matches_f_opt"] = matches(sw.get("f"), row["f_opt"])
+            row["seawalk"] = sw
+            t_i, t_s = ip["solve_time_s"], sw.get("solve_time_s")
+            row["time_ratio"] = (t_s / t_i) if t_s and t_i else None
+        rows.append(row)
+        if not a.stdout:
+            line = f"{name:8} ipopt {ip['status'][:16]:16} f={ip['f']:.10g} it={ip['iterations']:3d} {1e3*ip['solve_time_s']:.2f} ms"
+            if "seawalk" in row:
+                sw = row["seawalk"]
+                line += f" | seawalk {sw.get('status', '?')[:16]:16} f={sw.get('f', float('nan')):.10g} it={sw.get('iterations', -1):3d}"
+            print(line)
+    summary = {"problems": len(rows)}
+    for solver in ("ipopt", "seawalk"):
+        ok = [r for r in rows if solver in r and r[solver].get("matches_f_opt")]
+        if any(solver in r for r in rows):
+            summary[f"{solver}_success"] = len(ok)
+    ratios = [r["time_ratio"] for r in rows if r.get("time_ratio")]
+    if ratios:
+        summary["median_time_ratio"] = statistics.median(ratios)
+    doc = {"summary": summary, "problems": rows}
+    text = json.dumps(doc, indent=1)
+    if a.stdout:
+        print(text)
+    else:
+        os.makedirs(os.path.dirname(a.out), exist_ok=True)
+        tmp = a.out + ".tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, a.out)
+        print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+//! The Hock-Schittkowski set generated under `generated/nlp`: every problem
+//! from its standard start, against its published optimum; plus staleness
+//! of the generated modules and finite-difference checks of their kernels.
+use seawalk::sqp::{generated_problems, solve_generated, GeneratedProblem, Problem, SqpSettings};
+use sha2::{Digest, Sha256};
+
+fn matches(f: f64, f_opt: f64) -> bool {
+    f.is_finite() && (f - f_opt).abs() <= 1e-6 * f_opt.abs().max(1.0)
+}
+
+/// Known misses, with the reason (see docs/sqp.md).
+const KNOWN: &[(&str, &str)] = &[
+    (
+        "hs013",
+        "degenerate: no constraint qualification at the optimum, multipliers unbounded",
+    ),
+    (
+        "hs016",
+        "converges to the local minimum f = 3.98 (Ipopt too)",
+    ),
+    (
+        "hs055",
+        "the standard start is a local minimum (f = 20/3) of this nonconvex segment",
+    ),
+    (
+        "hs106",
+        "badly scaled: f within 5e-9 of the optimum, KKT test not met (no problem scaling yet)",
+    ),
+];
+
+#[test]
+fn hock_schittkowski_success_rate_at_least_95_percent() {
+    let all = generated_problems();
+    assert!(all.len() >= 60, "only {} problems generated", all.len());
+    let mut failures = Vec::new();
+    for d in all {
+        let f_opt = d
+            .f_opt
+            .expect("every HS problem carries its published optimum");
+        let (r, mode) = solve_generated(d, SqpSettings::default()).expect("valid problem");
+        if !(r.status.is_solved() && matches(r.f, f_opt)) {
+            failures.push(format!(
+                "{} ({mode:?}): {} f = {} (published {})",
+                d.name, r.status, r.f, f_opt
+            ));
+        }
+    }
+    let ok = all.len() - failures.len();
+    let rate = ok as f64 / all.len() as f64;
+    println!("HS success {ok}/{} = {:.1}%", all.len(), 100.0 * rate);
+    for f in &failures {
+        println!("  miss: {f}");
+    }
+    assert!(rate >= 0.95, "success {ok}/{}: {failures:#?}", all.len());
+    for f in &failures {
+        let name = f.split(' ').next().unwrap_or("");
+        assert!(
+            KNOWN.iter().any(|(k, _)| *k == name),
+            "unexpected miss: {f}"
+        );
+    }
+}
+
+#[test]
+fn generated_modules_are_not_stale() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    for d in generated_problems() {
+        let path = std::path::Path::new(root).join(d.source);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", d.source));
+        let sha: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(
+            sha, d.source_sha256,
+            "generated/nlp/{}.rs is stale: run `python3 -m codegen nlp codegen/hs/*.py --out generated/nlp` and commit",
+            d.name
+        );
+    }
+}
+
+#[test]
+fn generated_derivatives_match_finite_differences() {
+    for d in generated_problems() {
+        let mut p = GeneratedProblem::new(d);
+        let (n, m) = (p.n(), p.m());
+        let mut x = vec![0.0; n];
+        p.initial_point(&mut x);
+        // Move inside the bounds, away from them, where the kernels are smooth.
+        for j in 0..n {
+            let (l, u) = (d.lbx[j], d.ubx[j]);
+            if l.is_finite() && u.is_finite() {
+                x[j] = x[j].clamp(l + 0.1 * (u - l), u - 0.1 * (u - l));
+            } else if l.is_finite() {
+                x[j] = x[j].max(l + 0.1 * (1.0 + l.abs()));
+            } else if u.is_finite() {
+                x[j] = x[j].min(u - 0.1 * (1.0 + u.abs()));
+            }
+        }
+        let mut grad = vec![0.0; n];
+        let mut jac = vec![0.0; m * n];
+        let mut hess = vec![0.0; n * n];
+        let lam: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
+        p.gradient(&x, &mut grad);
+        p.jacobian(&x, &mut jac);
+        p.hessian(&x, 1.0, &lam, &mut hess);
+        let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
+        let (mut dp, mut dm) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            let h = 1e-6 * (1.0 + x[j].abs());
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[j] += h;
+            xm[j] -= h;
+            let fd = (p.objective(&xp) - p.objective(&xm)) / (2.0 * h);
+            let tol = 1e-5 * (1.0 + grad[j].abs().max(fd.abs()));
+            assert!(
+                (fd - grad[j]).abs() <= tol,
+                "{} grad[{j}]: {} vs fd {fd}",
+                d.name,
+                grad[j]
+            );
+            p.constraints(&xp, &mut gp);
+            p.constraints(&xm, &mut gm);
+            for i in 0..m {
+                let fd = (gp[i] - gm[i]) / (2.0 * h);
+                let a = jac[i + j * m];
+                assert!(
+                    (fd - a).abs() <= 1e-5 * (1.0 + a.abs()),
+                    "{} jac[{i},{j}]: {a} vs {fd}",
+                    d.name
+                );
+            }
+            // Hessian column j from the Lagrangian gradient.
+            let mut jp = vec![0.0; m * n];
+            let mut jm = vec![0.0; m * n];
+            p.gradient(&xp, &mut dp);
+            p.gradient(&xm, &mut dm);
+            p.jacobian(&xp, &mut jp);
+            p.jacobian(&xm, &mut jm);
+            for k in 0..n {
+                let mut lp = dp[k];
+                let mut lm = dm[k];
+                for i in 0..m {
+                    lp += lam[i] * jp[i + k * m];
+                    lm += lam[i] * jm[i + k * m];
+                }
+                let fd = (lp - lm) / (2.0 * h);
+                let a = hess[k + j * n];
+                assert!(
+                    (fd - a).abs() <= 1e-4 * (1.0 + a.abs()),
+                    "{} hess[{k},{j}]: {a} vs {fd}",
+                    d.name
+                );
+            }
+        }
+    }
+}
