@@ -1,6 +1,7 @@
 //! The Hock-Schittkowski set generated under `generated/nlp`: every problem
 //! from its standard start, against its published optimum; plus staleness
 //! of the generated modules and finite-difference checks of their kernels.
+#![allow(clippy::needless_range_loop)]
 use seawalk::sqp::{generated_problems, solve_generated, GeneratedProblem, Problem, SqpSettings};
 use sha2::{Digest, Sha256};
 

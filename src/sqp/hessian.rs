@@ -228,3 +228,47 @@ impl HessianWork {
         false
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::util::Rng;
+
+    #[test]
+    fn damped_bfgs_stays_positive_definite_under_negative_curvature() {
+        let n = 5;
+        let mut w = HessianWork::new(n);
+        let mut rng = Rng::new(3);
+        let (mut s, mut y) = (vec![0.0; n], vec![0.0; n]);
+        let mut negative = 0;
+        for _ in 0..40 {
+            for i in 0..n {
+                s[i] = rng.normal();
+                y[i] = rng.normal();
+            }
+            if dense::dot(&s, &y) < 0.0 {
+                negative += 1;
+            }
+            w.bfgs_update(&s, &y);
+            let mut c = w.h.clone();
+            assert!(dense::cholesky(&mut c, n), "BFGS matrix lost definiteness");
+        }
+        assert!(negative > 10, "test must exercise s^T y < 0");
+    }
+
+    #[test]
+    fn convexify_keeps_a_definite_hessian_and_fixes_an_indefinite_one() {
+        let mut w = HessianWork::new(2);
+        w.h.copy_from_slice(&[2.0, 0.0, 0.0, 1.0]);
+        assert!(w.convexify(&[], 0, &[], &[0.0, 0.0]));
+        assert_eq!((w.rho, w.delta), (0.0, 0.0));
+        // Indefinite H = diag(1, -1) with the equality x1 = c active:
+        // the augmentation on J = [0, 1] suffices, no shift needed.
+        w.h.copy_from_slice(&[1.0, 0.0, 0.0, -1.0]);
+        assert!(w.convexify(&[0.0, 1.0], 1, &[1.0], &[0.0, 0.0]));
+        assert!(w.rho > 0.0 && w.delta == 0.0);
+        // Nothing active: only a shift helps.
+        assert!(w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0]));
+        assert!(w.delta > 1.0);
+    }
+}

@@ -21,6 +21,8 @@
 //! assert_eq!(r.status, SqpStatus::Solved);
 //! assert!((r.x[0] - 0.0).abs() < 1e-6 && (r.x[1] - 1.0).abs() < 1e-6);
 //! ```
+// `!(a > b)` deliberately rejects NaN as well; index loops mirror the math.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 mod dense;
 mod error;
 mod fn_problem;

@@ -579,8 +579,8 @@ impl<P: Problem> Solver<P> {
             }
             let dnorm = dense::norm_inf(&self.ws.d);
             let xnorm = dense::norm_inf(&self.ws.x);
-            if elastic && viol > set.acceptable_tol && dnorm <= 1e-9 * (1.0 + xnorm) {
-                // The elastic step barely reduces the violation: stationary
+            if viol > set.acceptable_tol && dnorm <= 1e-7 * (1.0 + xnorm) {
+                // A negligible step at an infeasible point: is it stationary
                 // for the violation?
                 if let Some(red) = self.feasibility_reduction(viol) {
                     if red <= 1e-9 * viol.max(1.0) {
