@@ -22,9 +22,12 @@ use super::dense;
 #[derive(Debug, Clone)]
 pub struct HessianWork {
     n: usize,
-    /// Model Hessian (column-major n x n): exact, `J_r^T J_r`, or the BFGS
-    /// matrix (kept across iterations).
+    /// Model Hessian of this iteration (column-major n x n): exact,
+    /// `J_r^T J_r`, or a copy of the BFGS matrix.
     pub h: Vec<f64>,
+    /// Damped BFGS matrix, updated on every accepted step in every mode:
+    /// the model in `Bfgs` mode, the fallback in `Exact` mode.
+    pub b: Vec<f64>,
     /// Convexified QP Hessian (column-major n x n).
     pub p: Vec<f64>,
     chol: Vec<f64>,
@@ -48,6 +51,7 @@ impl HessianWork {
         let mut w = HessianWork {
             n,
             h: vec![0.0; n * n],
+            b: vec![0.0; n * n],
             p: vec![0.0; n * n],
             chol: vec![0.0; n * n],
             bs: vec![0.0; n],
@@ -65,14 +69,14 @@ impl HessianWork {
     /// Reset the BFGS matrix to the identity.
     pub fn bfgs_reset(&mut self) {
         let n = self.n;
-        self.h.fill(0.0);
+        self.b.fill(0.0);
         for i in 0..n {
-            self.h[i + i * n] = 1.0;
+            self.b[i + i * n] = 1.0;
         }
         self.bfgs_scaled = false;
     }
 
-    /// Powell-damped BFGS update of `h` with step `s` and Lagrangian
+    /// Powell-damped BFGS update of `b` with step `s` and Lagrangian
     /// gradient change `y`. Damping replaces `y` by
     /// `r = theta y + (1 - theta) B s` so that `s^T r >= 0.2 s^T B s`, which
     /// keeps `B` positive definite. Returns false (no update) when `s` is
@@ -88,11 +92,11 @@ impl HessianWork {
             // Nocedal-Wright (6.20): scale the initial matrix to y's curvature.
             let gamma = dense::dot(y, y) / sy;
             for i in 0..n {
-                self.h[i + i * n] = gamma;
+                self.b[i + i * n] = gamma;
             }
         }
         self.bfgs_scaled = true;
-        dense::symv(&self.h, n, s, &mut self.bs);
+        dense::symv(&self.b, n, s, &mut self.bs);
         let sbs = dense::dot(s, &self.bs);
         if !(sbs > 0.0) || !sbs.is_finite() {
             return false;
@@ -111,10 +115,10 @@ impl HessianWork {
         }
         for j in 0..n {
             for i in 0..n {
-                self.h[i + j * n] += self.r[i] * self.r[j] / sr - self.bs[i] * self.bs[j] / sbs;
+                self.b[i + j * n] += self.r[i] * self.r[j] / sr - self.bs[i] * self.bs[j] / sbs;
             }
         }
-        dense::symmetrize(&mut self.h, n);
+        dense::symmetrize(&mut self.b, n);
         true
     }
 
@@ -173,7 +177,16 @@ impl HessianWork {
     /// and `wx` (length n) are 1 for constraints/bounds predicted active
     /// (always 1 for equalities) and 0 otherwise. Sets `rho` and `delta`;
     /// returns false if no shift up to 1e20 gives a positive definite `p`.
-    pub fn convexify(&mut self, jac: &[f64], m: usize, wg: &[f64], wx: &[f64]) -> bool {
+    /// With `allow_shift` false it stops before step 3 (the caller then
+    /// falls back to the BFGS matrix rather than a shifted exact Hessian).
+    pub fn convexify(
+        &mut self,
+        jac: &[f64],
+        m: usize,
+        wg: &[f64],
+        wx: &[f64],
+        allow_shift: bool,
+    ) -> bool {
         let n = self.n;
         self.rho = 0.0;
         self.delta = 0.0;
@@ -208,6 +221,9 @@ impl HessianWork {
                     return true;
                 }
             }
+        }
+        if !allow_shift {
+            return false;
         }
         let mut delta = if self.delta_last > 0.0 {
             (self.delta_last / 3.0).max(1e-20)
@@ -250,7 +266,7 @@ mod tests {
                 negative += 1;
             }
             w.bfgs_update(&s, &y);
-            let mut c = w.h.clone();
+            let mut c = w.b.clone();
             assert!(dense::cholesky(&mut c, n), "BFGS matrix lost definiteness");
         }
         assert!(negative > 10, "test must exercise s^T y < 0");
@@ -260,15 +276,16 @@ mod tests {
     fn convexify_keeps_a_definite_hessian_and_fixes_an_indefinite_one() {
         let mut w = HessianWork::new(2);
         w.h.copy_from_slice(&[2.0, 0.0, 0.0, 1.0]);
-        assert!(w.convexify(&[], 0, &[], &[0.0, 0.0]));
+        assert!(w.convexify(&[], 0, &[], &[0.0, 0.0], true));
         assert_eq!((w.rho, w.delta), (0.0, 0.0));
         // Indefinite H = diag(1, -1) with the equality x1 = c active:
         // the augmentation on J = [0, 1] suffices, no shift needed.
         w.h.copy_from_slice(&[1.0, 0.0, 0.0, -1.0]);
-        assert!(w.convexify(&[0.0, 1.0], 1, &[1.0], &[0.0, 0.0]));
+        assert!(w.convexify(&[0.0, 1.0], 1, &[1.0], &[0.0, 0.0], true));
         assert!(w.rho > 0.0 && w.delta == 0.0);
         // Nothing active: only a shift helps.
-        assert!(w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0]));
+        assert!(!w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0], false));
+        assert!(w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0], true));
         assert!(w.delta > 1.0);
     }
 }

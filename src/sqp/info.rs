@@ -78,6 +78,8 @@ pub struct SqpResult {
     pub qp_iterations: u64,
     /// Iterations that used the elastic QP.
     pub elastic_iterations: usize,
+    /// Exact-Hessian iterations that fell back to the BFGS matrix.
+    pub bfgs_fallbacks: usize,
     /// Accepted second-order corrections.
     pub soc_accepted: usize,
     /// Final l1 penalty of the merit function.

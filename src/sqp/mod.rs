@@ -33,6 +33,7 @@ mod kkt;
 mod line_search;
 mod problem;
 mod qp;
+mod scaling;
 mod settings;
 mod solver;
 mod status;

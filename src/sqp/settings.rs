@@ -51,6 +51,12 @@ pub struct SqpSettings {
     pub qp_tol: f64,
     /// Iteration limit of each QP solve (default 100).
     pub qp_max_iter: u32,
+    /// Gradient-based scaling of objective and constraints at the start
+    /// (default true, as Ipopt's `nlp_scaling_method`).
+    pub scaling: bool,
+    /// Largest gradient entry after scaling (default 100, Ipopt's
+    /// `nlp_scaling_max_gradient`).
+    pub scaling_max_gradient: f64,
     /// Print an Ipopt-like iteration log (default false).
     pub verbose: bool,
     /// Record every accepted step in `SqpResult::history` (default false;
@@ -75,6 +81,8 @@ impl Default for SqpSettings {
             infinity: 1e19,
             qp_tol: 1e-10,
             qp_max_iter: 100,
+            scaling: true,
+            scaling_max_gradient: 100.0,
             verbose: false,
             record_history: false,
         }
@@ -106,6 +114,8 @@ impl SqpSettings {
     setter!(infinity, f64);
     setter!(qp_tol, f64);
     setter!(qp_max_iter, u32);
+    setter!(scaling, bool);
+    setter!(scaling_max_gradient, f64);
     setter!(verbose, bool);
     setter!(record_history, bool);
 
@@ -149,6 +159,13 @@ impl SqpSettings {
         }
         if !(self.qp_tol > 0.0 && self.qp_tol < 1e-3) {
             return bad("qp_tol", self.qp_tol, "must lie in (0, 1e-3)");
+        }
+        if !pos(self.scaling_max_gradient) {
+            return bad(
+                "scaling_max_gradient",
+                self.scaling_max_gradient,
+                "must be finite and positive",
+            );
         }
         if self.qp_max_iter == 0 {
             return bad("qp_max_iter", 0.0, "must be at least 1");

@@ -9,6 +9,7 @@ use super::kkt::kkt;
 use super::line_search::{armijo, penalty_needed, update_penalty, viol1, viol1_lin};
 use super::problem::Problem;
 use super::qp::{Bounds, Qp, QpOutcome};
+use super::scaling::Scaling;
 use super::settings::{HessianMode, SqpSettings};
 use super::status::SqpStatus;
 use super::workspace::Workspace;
@@ -33,6 +34,7 @@ pub struct Solver<P: Problem> {
     x0: Vec<f64>,
     lam_g0: Vec<f64>,
     lam_x0: Vec<f64>,
+    scale: Scaling,
 }
 
 impl<P: Problem> std::fmt::Debug for Solver<P> {
@@ -59,7 +61,7 @@ fn check_finite(problem: &str, cb: Callback, v: &[f64]) -> Result<(), SqpError> 
 impl<P: Problem> Solver<P> {
     /// Validate settings and problem data (sizes, bounds, callbacks finite
     /// at the starting point) and allocate everything the solve needs.
-    pub fn new(problem: P, settings: SqpSettings) -> Result<Self, SqpError> {
+    pub fn new(mut problem: P, settings: SqpSettings) -> Result<Self, SqpError> {
         settings.validate()?;
         problem.validate()?;
         let name = problem.name().to_string();
@@ -116,6 +118,25 @@ impl<P: Problem> Solver<P> {
         let mut x0 = vec![0.0; n];
         problem.initial_point(&mut x0);
         check_finite(&name, Callback::InitialPoint, &x0)?;
+        let scale = if settings.scaling {
+            let mut xs = x0.clone();
+            for j in 0..n {
+                xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
+            }
+            let mut grad = vec![0.0; n];
+            let mut jac = vec![0.0; m * n];
+            problem.gradient(&xs, &mut grad);
+            check_finite(&name, Callback::Gradient, &grad)?;
+            problem.jacobian(&xs, &mut jac);
+            check_finite(&name, Callback::Jacobian, &jac)?;
+            Scaling::gradient_based(&grad, &jac, m, settings.scaling_max_gradient)
+        } else {
+            Scaling::unit(m)
+        };
+        for i in 0..m {
+            bd.gl[i] *= scale.g[i];
+            bd.gu[i] *= scale.g[i];
+        }
         let qp = Qp::new(n, &bd, false, &settings).map_err(SqpError::QpSetup)?;
         let (record, max_iter) = (settings.record_history, settings.max_iter);
         let mut s = Solver {
@@ -140,6 +161,7 @@ impl<P: Problem> Solver<P> {
             x0,
             lam_g0: vec![0.0; m],
             lam_x0: vec![0.0; n],
+            scale,
         };
         s.evaluate_start()?;
         Ok(s)
@@ -192,12 +214,22 @@ impl<P: Problem> Solver<P> {
             check_finite(&name(), Callback::InitialPoint, l)?;
         }
         self.x0.copy_from_slice(x);
+        // Multipliers of the scaled problem: s_f lambda / s_i.
+        let sf = self.scale.f;
         match lambda_g {
-            Some(l) => self.lam_g0.copy_from_slice(l),
+            Some(l) => {
+                for i in 0..self.m {
+                    self.lam_g0[i] = sf * l[i] / self.scale.g[i];
+                }
+            }
             None => self.lam_g0.fill(0.0),
         }
         match lambda_x {
-            Some(l) => self.lam_x0.copy_from_slice(l),
+            Some(l) => {
+                for j in 0..self.n {
+                    self.lam_x0[j] = sf * l[j];
+                }
+            }
             None => self.lam_x0.fill(0.0),
         }
         self.evaluate_start()
@@ -212,13 +244,14 @@ impl<P: Problem> Solver<P> {
         ws.lam_g.copy_from_slice(&self.lam_g0);
         ws.lam_x.copy_from_slice(&self.lam_x0);
         let name = self.problem.name().to_string();
-        ws.f = self.problem.objective(&ws.x);
+        let sc = &self.scale;
+        ws.f = sc.objective(&mut self.problem, &ws.x);
         check_finite(&name, Callback::Objective, &[ws.f])?;
-        self.problem.constraints(&ws.x, &mut ws.g);
+        sc.constraints(&mut self.problem, &ws.x, &mut ws.g);
         check_finite(&name, Callback::Constraints, &ws.g)?;
-        self.problem.gradient(&ws.x, &mut ws.grad);
+        sc.gradient(&mut self.problem, &ws.x, &mut ws.grad);
         check_finite(&name, Callback::Gradient, &ws.grad)?;
-        self.problem.jacobian(&ws.x, &mut ws.jac);
+        sc.jacobian(&mut self.problem, &ws.x, &mut ws.jac);
         check_finite(&name, Callback::Jacobian, &ws.jac)?;
         Ok(())
     }
@@ -238,8 +271,13 @@ impl<P: Problem> Solver<P> {
         let ws = &mut self.ws;
         match self.settings.hessian {
             HessianMode::Exact => {
-                self.problem
-                    .hessian(&ws.x, 1.0, &ws.lam_g, &mut self.hess.h);
+                self.scale.hessian(
+                    &mut self.problem,
+                    &ws.x,
+                    &ws.lam_g,
+                    &mut ws.lam_tmp,
+                    &mut self.hess.h,
+                );
                 if let Some(i) = self.hess.h.iter().position(|v| !v.is_finite()) {
                     return Some(self.numerical_error(Callback::Hessian, i));
                 }
@@ -251,8 +289,11 @@ impl<P: Problem> Solver<P> {
                     return Some(self.numerical_error(Callback::ResidualJacobian, i));
                 }
                 self.hess.gauss_newton(&ws.jr, self.nr);
+                // f is scaled by s_f, so is J_r^T J_r.
+                let sf = self.scale.f;
+                self.hess.h.iter_mut().for_each(|v| *v *= sf);
             }
-            HessianMode::Bfgs => {}
+            HessianMode::Bfgs => self.hess.h.copy_from_slice(&self.hess.b),
         }
         None
     }
@@ -286,10 +327,14 @@ impl<P: Problem> Solver<P> {
         }
     }
 
-    fn fill_q(&mut self) {
+    /// `q` for linearisation constants `g(x)` (or, for the second-order
+    /// correction, `g(x + d) - J d`), so the augmentation stays zero on the
+    /// predicted active face of *that* QP.
+    fn fill_q(&mut self, soc: bool) {
         let (n, m) = (self.n, self.m);
         let ws = &mut self.ws;
         let bd = &self.bd;
+        let c = if soc { &ws.c_soc } else { &ws.g };
         ws.q.copy_from_slice(&ws.grad);
         let rho = self.hess.rho;
         if rho == 0.0 {
@@ -308,7 +353,7 @@ impl<P: Problem> Solver<P> {
             } else {
                 bd.gl[i]
             };
-            let t = target - ws.g[i];
+            let t = target - c[i];
             for j in 0..n {
                 ws.q[j] -= rho * ws.jac[i + j * m] * t;
             }
@@ -370,8 +415,9 @@ impl<P: Problem> Solver<P> {
     fn eval_trial(&mut self) -> Option<(f64, f64)> {
         let t = Instant::now();
         let ws = &mut self.ws;
-        let f = self.problem.objective(&ws.x_t);
-        self.problem.constraints(&ws.x_t, &mut ws.g_t);
+        let f = self.scale.objective(&mut self.problem, &ws.x_t);
+        self.scale
+            .constraints(&mut self.problem, &ws.x_t, &mut ws.g_t);
         self.result.timings.eval_s += t.elapsed().as_secs_f64();
         if !f.is_finite() || ws.g_t.iter().any(|v| !v.is_finite()) {
             return None;
@@ -410,6 +456,7 @@ impl<P: Problem> Solver<P> {
         self.result.qp_iterations = 0;
         self.result.elastic_iterations = 0;
         self.result.soc_accepted = 0;
+        self.result.bfgs_fallbacks = 0;
         self.result.eval_error = None;
         self.result.history.clear();
         if self.evaluate_start().is_err() {
@@ -417,9 +464,7 @@ impl<P: Problem> Solver<P> {
             let st = self.numerical_error(Callback::InitialPoint, 0);
             return self.finish(st, 0, 1.0, t0);
         }
-        if self.settings.hessian == HessianMode::Bfgs {
-            self.hess.bfgs_reset();
-        }
+        self.hess.bfgs_reset();
         self.hess.extra = 0.0;
         let set = self.settings.clone();
         if set.verbose {
@@ -466,13 +511,26 @@ impl<P: Problem> Solver<P> {
             }
             self.result.timings.eval_s += te.elapsed().as_secs_f64();
             self.active_and_q();
-            if !self
-                .hess
-                .convexify(&self.ws.jac, m, &self.ws.wg, &self.ws.wx)
-            {
+            let mut pd = self.hess.convexify(
+                &self.ws.jac,
+                m,
+                &self.ws.wg,
+                &self.ws.wx,
+                self.settings.hessian != HessianMode::Exact,
+            );
+            if !pd {
+                // Exact Hessian not definite on the predicted active set:
+                // this iteration uses the damped BFGS matrix instead.
+                self.result.bfgs_fallbacks += 1;
+                self.hess.h.copy_from_slice(&self.hess.b);
+                pd = self
+                    .hess
+                    .convexify(&self.ws.jac, m, &self.ws.wg, &self.ws.wx, true);
+            }
+            if !pd {
                 break SqpStatus::NumericalError;
             }
-            self.fill_q();
+            self.fill_q(false);
             let viol = viol1(&self.ws.g, &self.bd);
             let tq = Instant::now();
             let mut outcome = QpOutcome::Infeasible;
@@ -568,7 +626,9 @@ impl<P: Problem> Solver<P> {
             }
             let viol_lin = viol1_lin(&ws.g, &ws.jd, &self.bd);
             let gd = dense::dot(&ws.grad, &ws.d);
-            let dpd = dense::quad(&self.hess.p, n, &ws.d);
+            // Curvature of the model Hessian (not of the augmentation).
+            let dpd =
+                dense::quad(&self.hess.h, n, &ws.d) + self.hess.delta * dense::dot(&ws.d, &ws.d);
             if !elastic {
                 let lam_inf = dense::norm_inf(&ws.qlam_g);
                 nu = update_penalty(
@@ -668,7 +728,7 @@ impl<P: Problem> Solver<P> {
                     delta: self.hess.delta,
                 });
             }
-            if let Some(st) = self.accept(f_new, alpha, soc, elastic) {
+            if let Some(st) = self.accept(f_new, soc, elastic) {
                 break st;
             }
             iter += 1;
@@ -687,6 +747,7 @@ impl<P: Problem> Solver<P> {
                 ws.c_soc[i] = ws.g_t[i] - ws.jd[i];
             }
         }
+        self.fill_q(true);
         let tq = Instant::now();
         let qp = if elastic {
             self.qp_el.as_mut()?
@@ -711,13 +772,15 @@ impl<P: Problem> Solver<P> {
     }
 
     /// Move to the trial point, update multipliers, derivatives and BFGS.
-    fn accept(&mut self, f_new: f64, alpha: f64, soc: bool, elastic: bool) -> Option<SqpStatus> {
+    fn accept(&mut self, f_new: f64, soc: bool, elastic: bool) -> Option<SqpStatus> {
         let (n, m) = (self.n, self.m);
         let te = Instant::now();
         {
             let ws = &mut self.ws;
-            self.problem.gradient(&ws.x_t, &mut ws.grad_t);
-            self.problem.jacobian(&ws.x_t, &mut ws.jac_t);
+            self.scale
+                .gradient(&mut self.problem, &ws.x_t, &mut ws.grad_t);
+            self.scale
+                .jacobian(&mut self.problem, &ws.x_t, &mut ws.jac_t);
         }
         self.result.timings.eval_s += te.elapsed().as_secs_f64();
         if let Some(i) = self.ws.grad_t.iter().position(|v| !v.is_finite()) {
@@ -739,8 +802,7 @@ impl<P: Problem> Solver<P> {
             ws.lam_g.copy_from_slice(lg);
             ws.lam_x.copy_from_slice(lx);
         }
-        let _ = alpha;
-        if self.settings.hessian == HessianMode::Bfgs {
+        {
             // y = grad L(x+, lam+) - grad L(x, lam+), bounds drop out.
             for j in 0..n {
                 ws.s[j] = ws.x_t[j] - ws.x[j];
@@ -764,10 +826,16 @@ impl<P: Problem> Solver<P> {
         let r = &mut self.result;
         r.status = status;
         r.x.copy_from_slice(&ws.x);
-        r.lambda_g.copy_from_slice(&ws.lam_g);
-        r.lambda_x.copy_from_slice(&ws.lam_x);
-        r.g.copy_from_slice(&ws.g);
-        r.f = ws.f;
+        // Back to the unscaled problem.
+        let sc = &self.scale;
+        for i in 0..self.m {
+            r.lambda_g[i] = sc.g[i] * ws.lam_g[i] / sc.f;
+            r.g[i] = ws.g[i] / sc.g[i];
+        }
+        for j in 0..self.n {
+            r.lambda_x[j] = ws.lam_x[j] / sc.f;
+        }
+        r.f = ws.f / sc.f;
         r.iterations = iter;
         r.penalty = nu;
         r.timings.total_s = t0.elapsed().as_secs_f64();

@@ -66,6 +66,8 @@ pub struct Workspace {
     pub eye: Vec<f64>,
     /// Zero vector (length n) for the feasibility QP.
     pub zero: Vec<f64>,
+    /// Scaled multipliers handed to the Hessian callback (length m).
+    pub lam_tmp: Vec<f64>,
 }
 
 impl Workspace {
@@ -105,6 +107,7 @@ impl Workspace {
             jr: v(nr * n),
             eye,
             zero: v(n),
+            lam_tmp: v(m),
         }
     }
 }
