@@ -23,10 +23,6 @@ const KNOWN: &[(&str, &str)] = &[
         "hs055",
         "the standard start is a local minimum (f = 20/3) of this nonconvex segment",
     ),
-    (
-        "hs106",
-        "badly scaled: f within 5e-9 of the optimum, KKT test not met (no problem scaling yet)",
-    ),
 ];
 
 #[test]

@@ -605,7 +605,11 @@ impl<P: Problem> Solver<P> {
                     match self.feasibility_reduction(viol) {
                         None => break SqpStatus::QpFailure,
                         Some(red) if red <= 1e-9 * viol.max(1.0) => {
-                            break SqpStatus::LocallyInfeasible
+                            break if viol > set.acceptable_tol {
+                                SqpStatus::LocallyInfeasible
+                            } else {
+                                SqpStatus::QpFailure
+                            };
                         }
                         Some(_) => {
                             let ws = &mut self.ws;
