@@ -117,7 +117,12 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     "iterations  {} (QP iterations {})",
                     r.iterations, r.qp_iterations
                 );
-                println!("time        {:.3} ms", 1e3 * t);
+                println!(
+                    "time        {:.3} ms (last solve: QP {:.3} ms, callbacks {:.3} ms)",
+                    1e3 * t,
+                    1e3 * r.timings.qp_s,
+                    1e3 * r.timings.eval_s
+                );
             }
             Ok(())
         }

@@ -243,16 +243,32 @@ impl<P: Problem> Solver<P> {
         }
         ws.lam_g.copy_from_slice(&self.lam_g0);
         ws.lam_x.copy_from_slice(&self.lam_x0);
-        let name = self.problem.name().to_string();
         let sc = &self.scale;
+        // The problem name is only copied when an error is returned, so a
+        // solve allocates nothing.
+        let first_bad =
+            |cb: Callback, v: &[f64]| v.iter().position(|x| !x.is_finite()).map(|i| (cb, i));
         ws.f = sc.objective(&mut self.problem, &ws.x);
-        check_finite(&name, Callback::Objective, &[ws.f])?;
-        sc.constraints(&mut self.problem, &ws.x, &mut ws.g);
-        check_finite(&name, Callback::Constraints, &ws.g)?;
-        sc.gradient(&mut self.problem, &ws.x, &mut ws.grad);
-        check_finite(&name, Callback::Gradient, &ws.grad)?;
-        sc.jacobian(&mut self.problem, &ws.x, &mut ws.jac);
-        check_finite(&name, Callback::Jacobian, &ws.jac)?;
+        let mut bad = first_bad(Callback::Objective, &[ws.f]);
+        if bad.is_none() {
+            sc.constraints(&mut self.problem, &ws.x, &mut ws.g);
+            bad = first_bad(Callback::Constraints, &ws.g);
+        }
+        if bad.is_none() {
+            sc.gradient(&mut self.problem, &ws.x, &mut ws.grad);
+            bad = first_bad(Callback::Gradient, &ws.grad);
+        }
+        if bad.is_none() {
+            sc.jacobian(&mut self.problem, &ws.x, &mut ws.jac);
+            bad = first_bad(Callback::Jacobian, &ws.jac);
+        }
+        if let Some((callback, index)) = bad {
+            return Err(SqpError::NonFinite {
+                problem: self.problem.name().to_string(),
+                callback,
+                index,
+            });
+        }
         Ok(())
     }
 
