@@ -2,7 +2,9 @@
 
 A problem file defines, at module level, with CasADi SX and `nlpsol` names:
 `x`, `f`, `g`, `lbx`, `ubx`, `lbg`, `ubg`, `x0`, optionally `p`, `p0`,
-`f_opt` (published optimum) and `doc`. The problem's name is the file stem.
+`f_opt` (published optimum), `doc`, and `r`: least-squares residuals with
+`f = 0.5 |r|^2` (checked numerically), which add a residual-Jacobian kernel
+for Gauss-Newton. The problem's name is the file stem.
 
 For each problem this writes `DIR/NAME.rs` with exact kernels (objective,
 gradient, constraints, dense Jacobian, dense Hessian of
@@ -74,6 +76,10 @@ pub struct NlpDescriptor {
     pub jac: Kernel,
     /// Lagrangian Hessian (out: n x n, column-major).
     pub hess: HessKernel,
+    /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
+    pub nr: usize,
+    /// Residual Jacobian (out: nr x n, column-major).
+    pub jr: Kernel,
 }
 '''
 
@@ -167,6 +173,19 @@ def generate(path):
     hess = ca.densify(ca.hessian(lag, x)[0])
     kernels.append(("hess", ca.Function(f"{name}_hess", hins, [hess]),
                     "Hessian of sigma f + lambda^T g (column-major)"))
+    nr = 0
+    if "r" in ns:
+        r = ca.vec(ca.SX(ns["r"]))
+        nr = r.numel()
+        check = ca.Function("check", ins, [f - 0.5 * ca.sumsqr(r)])
+        for shift in (0.0, 0.1):
+            pt = [v + shift for v in x0]
+            diff = float(check(pt, p0) if np_ else check(pt))
+            fv = float(ca.Function("fv", ins, [f])(pt, p0) if np_ else ca.Function("fv", ins, [f])(pt))
+            if abs(diff) > 1e-9 * (1 + abs(fv)):
+                raise CodegenError(path, "r", f"f - 0.5 |r|^2 = {diff:.3e} at x0 + {shift}: f must equal 0.5 |r|^2")
+        kernels.append(("jr", ca.Function(f"{name}_jr", ins, [ca.densify(ca.jacobian(r, x))]),
+                        "residual Jacobian (column-major)"))
 
     with open(path, "rb") as fh:
         sha = hashlib.sha256(fh.read()).hexdigest()
@@ -198,6 +217,10 @@ def generate(path):
         f"fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {{\n"
         f"    {name}_hess({ax('x', n)}{pa}, &[sigma]{la}, {axm('out', n * n)});\n}}\n"
     )
+    if nr:
+        out.append(f"fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jr({ax('x', n)}{pa}, {axm('out', nr * n)});\n}}\n")
+    else:
+        out.append("fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
     fo = "None" if f_opt is None else f"Some({lit(f_opt)})"
     out.append(
         f"/// Descriptor of `{name}`.\n"
@@ -207,7 +230,7 @@ def generate(path):
         f"    n: {n},\n    m: {m},\n    np: {np_},\n"
         f"    x0: {rust_array(x0)},\n    lbx: {rust_array(lbx)},\n    ubx: {rust_array(ubx)},\n"
         f"    lbg: {rust_array(lbg)},\n    ubg: {rust_array(ubg)},\n    p0: {rust_array(p0)},\n"
-        f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n    hess,\n}};\n"
+        f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n    hess,\n    nr: {nr},\n    jr,\n}};\n"
     )
     return name, "\n".join(out)
 

@@ -59,6 +59,26 @@ fn hock_schittkowski_success_rate_at_least_95_percent() {
 }
 
 #[test]
+fn gauss_newton_solves_the_least_squares_problems() {
+    let mut seen = 0;
+    for d in generated_problems().iter().filter(|d| d.nr > 0) {
+        seen += 1;
+        let set = SqpSettings::default().hessian(seawalk::sqp::HessianMode::GaussNewton);
+        let mut s = seawalk::sqp::Solver::new(GeneratedProblem::new(d), set).unwrap();
+        let r = s.solve();
+        let f_opt = d.f_opt.unwrap();
+        assert!(
+            r.status.is_solved() && matches(r.f, f_opt),
+            "{}: {} f = {}",
+            d.name,
+            r.status,
+            r.f
+        );
+    }
+    assert!(seen >= 2, "the set must contain least-squares problems");
+}
+
+#[test]
 fn generated_modules_are_not_stale() {
     let root = env!("CARGO_MANIFEST_DIR");
     for d in generated_problems() {

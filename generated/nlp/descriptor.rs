@@ -49,4 +49,8 @@ pub struct NlpDescriptor {
     pub jac: Kernel,
     /// Lagrangian Hessian (out: n x n, column-major).
     pub hess: HessKernel,
+    /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
+    pub nr: usize,
+    /// Residual Jacobian (out: nr x n, column-major).
+    pub jr: Kernel,
 }

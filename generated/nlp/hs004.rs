@@ -81,6 +81,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs004_hess(<&[f64; 2]>::try_from(x).expect("hs004: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs004: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs004`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs004",
@@ -102,4 +104,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

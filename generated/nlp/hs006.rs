@@ -97,6 +97,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs006_hess(<&[f64; 2]>::try_from(x).expect("hs006: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs006: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs006: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs006`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs006",
@@ -118,4 +120,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

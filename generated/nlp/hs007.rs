@@ -127,6 +127,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs007_hess(<&[f64; 2]>::try_from(x).expect("hs007: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs007: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs007: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs007`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs007",
@@ -148,4 +150,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

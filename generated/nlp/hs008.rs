@@ -89,6 +89,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs008_hess(<&[f64; 2]>::try_from(x).expect("hs008: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs008: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs008: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs008`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs008",
@@ -110,4 +112,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -146,6 +146,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs009_hess(<&[f64; 2]>::try_from(x).expect("hs009: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs009: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs009: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs009`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs009",
@@ -167,4 +169,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -102,6 +102,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs010_hess(<&[f64; 2]>::try_from(x).expect("hs010: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs010: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs010: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs010`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs010",
@@ -123,4 +125,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

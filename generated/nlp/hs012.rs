@@ -118,6 +118,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs012_hess(<&[f64; 2]>::try_from(x).expect("hs012: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs012: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs012: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs012`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs012",
@@ -139,4 +141,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

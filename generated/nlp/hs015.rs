@@ -132,6 +132,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs015_hess(<&[f64; 2]>::try_from(x).expect("hs015: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs015: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs015: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs015`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs015",
@@ -153,4 +155,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -133,6 +133,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs017_hess(<&[f64; 2]>::try_from(x).expect("hs017: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs017: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs017: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs017`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs017",
@@ -154,4 +156,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -106,6 +106,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs018_hess(<&[f64; 2]>::try_from(x).expect("hs018: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs018: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs018: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs018`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs018",
@@ -127,4 +129,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

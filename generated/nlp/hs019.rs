@@ -160,6 +160,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs019_hess(<&[f64; 2]>::try_from(x).expect("hs019: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs019: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs019: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs019`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs019",
@@ -181,4 +183,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -148,6 +148,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs020_hess(<&[f64; 2]>::try_from(x).expect("hs020: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs020: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs020: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs020`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs020",
@@ -169,4 +171,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -95,6 +95,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs021_hess(<&[f64; 2]>::try_from(x).expect("hs021: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs021: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs021: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs021`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs021",
@@ -116,4 +118,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

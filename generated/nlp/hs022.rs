@@ -105,6 +105,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs022_hess(<&[f64; 2]>::try_from(x).expect("hs022: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs022: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs022: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs022`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs022",
@@ -126,4 +128,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -140,6 +140,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs023_hess(<&[f64; 2]>::try_from(x).expect("hs023: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs023: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs023: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs023`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs023",
@@ -161,4 +163,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

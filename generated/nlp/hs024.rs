@@ -147,6 +147,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs024_hess(<&[f64; 2]>::try_from(x).expect("hs024: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs024: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs024: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs024`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs024",
@@ -168,4 +170,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

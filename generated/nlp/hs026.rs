@@ -162,6 +162,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs026_hess(<&[f64; 3]>::try_from(x).expect("hs026: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs026: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs026: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs026`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs026",
@@ -183,4 +185,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -132,6 +132,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs027_hess(<&[f64; 3]>::try_from(x).expect("hs027: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs027: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs027: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs027`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs027",
@@ -153,4 +155,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

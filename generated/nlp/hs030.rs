@@ -109,6 +109,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs030_hess(<&[f64; 3]>::try_from(x).expect("hs030: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs030: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs030: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs030`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs030",
@@ -130,4 +132,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

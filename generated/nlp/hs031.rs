@@ -110,6 +110,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs031_hess(<&[f64; 3]>::try_from(x).expect("hs031: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs031: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs031: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs031`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs031",
@@ -131,4 +133,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -158,6 +158,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs032_hess(<&[f64; 3]>::try_from(x).expect("hs032: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs032: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs032: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs032`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs032",
@@ -179,4 +181,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -156,6 +156,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs033_hess(<&[f64; 3]>::try_from(x).expect("hs033: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs033: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs033: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs033`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs033",
@@ -177,4 +179,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

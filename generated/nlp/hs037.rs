@@ -120,6 +120,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs037_hess(<&[f64; 3]>::try_from(x).expect("hs037: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs037: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs037: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs037`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs037",
@@ -141,4 +143,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

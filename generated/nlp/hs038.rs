@@ -192,6 +192,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs038_hess(<&[f64; 4]>::try_from(x).expect("hs038: x length"), &[sigma], <&mut [f64; 16]>::try_from(out).expect("hs038: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs038`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs038",
@@ -213,4 +215,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

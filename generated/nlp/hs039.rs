@@ -138,6 +138,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs039_hess(<&[f64; 4]>::try_from(x).expect("hs039: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs039: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs039: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs039`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs039",
@@ -159,4 +161,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -122,6 +122,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs041_hess(<&[f64; 4]>::try_from(x).expect("hs041: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs041: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs041: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs041`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs041",
@@ -143,4 +145,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -244,6 +244,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs043_hess(<&[f64; 4]>::try_from(x).expect("hs043: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs043: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs043: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs043`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs043",
@@ -265,4 +267,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -170,6 +170,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs044_hess(<&[f64; 4]>::try_from(x).expect("hs044: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs044: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs044: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs044`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs044",
@@ -191,4 +193,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -136,6 +136,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs045_hess(<&[f64; 5]>::try_from(x).expect("hs045: x length"), &[sigma], <&mut [f64; 25]>::try_from(out).expect("hs045: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs045`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs045",
@@ -157,4 +159,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -264,6 +264,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs046_hess(<&[f64; 5]>::try_from(x).expect("hs046: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs046: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs046: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs046`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs046",
@@ -285,4 +287,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

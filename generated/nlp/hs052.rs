@@ -178,6 +178,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs052_hess(<&[f64; 5]>::try_from(x).expect("hs052: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs052: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs052: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs052`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs052",
@@ -199,4 +201,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -211,6 +211,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs055_hess(<&[f64; 6]>::try_from(x).expect("hs055: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs055: lambda length"), <&mut [f64; 36]>::try_from(out).expect("hs055: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs055`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs055",
@@ -232,4 +234,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

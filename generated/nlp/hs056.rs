@@ -296,6 +296,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs056_hess(<&[f64; 7]>::try_from(x).expect("hs056: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs056: lambda length"), <&mut [f64; 49]>::try_from(out).expect("hs056: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs056`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs056",
@@ -317,4 +319,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

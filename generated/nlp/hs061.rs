@@ -160,6 +160,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs061_hess(<&[f64; 3]>::try_from(x).expect("hs061: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs061: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs061: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs061`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs061",
@@ -181,4 +183,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

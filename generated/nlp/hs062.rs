@@ -317,6 +317,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs062_hess(<&[f64; 3]>::try_from(x).expect("hs062: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs062: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs062: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs062`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs062",
@@ -338,4 +340,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

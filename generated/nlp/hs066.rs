@@ -112,6 +112,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs066_hess(<&[f64; 3]>::try_from(x).expect("hs066: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs066: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs066: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs066`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs066",
@@ -133,4 +135,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

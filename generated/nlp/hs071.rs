@@ -173,6 +173,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs071_hess(<&[f64; 4]>::try_from(x).expect("hs071: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs071: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs071: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs071`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs071",
@@ -194,4 +196,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -227,6 +227,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs072_hess(<&[f64; 4]>::try_from(x).expect("hs072: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs072: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs072: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs072`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs072",
@@ -248,4 +250,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

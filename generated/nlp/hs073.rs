@@ -303,6 +303,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs073_hess(<&[f64; 4]>::try_from(x).expect("hs073: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs073: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs073: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs073`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs073",
@@ -324,4 +326,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -290,6 +290,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs074_hess(<&[f64; 4]>::try_from(x).expect("hs074: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs074: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs074: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs074`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs074",
@@ -311,4 +313,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -233,6 +233,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs078_hess(<&[f64; 5]>::try_from(x).expect("hs078: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs078: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs078: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs078`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs078",
@@ -254,4 +256,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -371,6 +371,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs081_hess(<&[f64; 5]>::try_from(x).expect("hs081: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs081: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs081: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs081`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs081",
@@ -392,4 +394,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

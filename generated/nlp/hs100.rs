@@ -458,6 +458,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs100_hess(<&[f64; 7]>::try_from(x).expect("hs100: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs100: lambda length"), <&mut [f64; 49]>::try_from(out).expect("hs100: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs100`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs100",
@@ -479,4 +481,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -562,6 +562,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs104_hess(<&[f64; 8]>::try_from(x).expect("hs104: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs104: lambda length"), <&mut [f64; 64]>::try_from(out).expect("hs104: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs104`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs104",
@@ -583,4 +585,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

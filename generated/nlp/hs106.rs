@@ -264,6 +264,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs106_hess(<&[f64; 8]>::try_from(x).expect("hs106: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs106: lambda length"), <&mut [f64; 64]>::try_from(out).expect("hs106: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs106`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs106",
@@ -285,4 +287,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

@@ -534,6 +534,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs108_hess(<&[f64; 9]>::try_from(x).expect("hs108: x length"), &[sigma], <&[f64; 13]>::try_from(lambda).expect("hs108: lambda length"), <&mut [f64; 81]>::try_from(out).expect("hs108: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs108`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs108",
@@ -555,4 +557,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

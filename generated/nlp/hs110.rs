@@ -937,6 +937,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs110_hess(<&[f64; 10]>::try_from(x).expect("hs110: x length"), &[sigma], <&mut [f64; 100]>::try_from(out).expect("hs110: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs110`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs110",
@@ -958,4 +960,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

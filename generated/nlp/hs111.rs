@@ -1148,6 +1148,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs111_hess(<&[f64; 10]>::try_from(x).expect("hs111: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs111: lambda length"), <&mut [f64; 100]>::try_from(out).expect("hs111: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs111`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs111",
@@ -1169,4 +1171,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

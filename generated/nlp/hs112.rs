@@ -1563,6 +1563,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs112_hess(<&[f64; 10]>::try_from(x).expect("hs112: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs112: lambda length"), <&mut [f64; 100]>::try_from(out).expect("hs112: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs112`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs112",
@@ -1584,4 +1586,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

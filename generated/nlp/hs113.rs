@@ -593,6 +593,8 @@ fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
     hs113_hess(<&[f64; 10]>::try_from(x).expect("hs113: x length"), &[sigma], <&[f64; 8]>::try_from(lambda).expect("hs113: lambda length"), <&mut [f64; 100]>::try_from(out).expect("hs113: out length"));
 }
 
+fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
+
 /// Descriptor of `hs113`.
 pub static DESC: NlpDescriptor = NlpDescriptor {
     name: "hs113",
@@ -614,4 +616,6 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     g,
     jac,
     hess,
+    nr: 0,
+    jr,
 };

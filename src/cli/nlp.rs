@@ -25,6 +25,8 @@ pub enum HessianArg {
     Exact,
     /// Damped BFGS.
     Bfgs,
+    /// Gauss-Newton (problems that define residuals `r`).
+    GaussNewton,
 }
 
 /// Arguments of `nlp solve`.
@@ -86,6 +88,7 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
             let mode = a.hessian.map(|h| match h {
                 HessianArg::Exact => HessianMode::Exact,
                 HessianArg::Bfgs => HessianMode::Bfgs,
+                HessianArg::GaussNewton => HessianMode::GaussNewton,
             });
             let s = SqpSettings::default().verbose(a.verbose && !a.json);
             let (r, t) = solve_one(&a.name, s, mode)?;

@@ -95,6 +95,12 @@ impl Problem for GeneratedProblem {
     fn hessian(&mut self, x: &[f64], sigma: f64, lambda: &[f64], h: &mut [f64]) {
         (self.desc.hess)(x, &self.p, sigma, lambda, h)
     }
+    fn n_residuals(&self) -> usize {
+        self.desc.nr
+    }
+    fn residual_jacobian(&mut self, x: &[f64], jr: &mut [f64]) {
+        (self.desc.jr)(x, &self.p, jr)
+    }
     fn name(&self) -> &str {
         self.desc.name
     }
