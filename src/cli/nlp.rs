@@ -149,7 +149,11 @@ fn ipopt_times() -> Result<serde_json::Value, CliError> {
         return Err(format!(
             "bench nlp: `{py} {}` failed (is casadi installed? set SEAWALK_PYTHON): {}",
             script.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+                .trim()
         )
         .into());
     }
