@@ -7,7 +7,8 @@ NAME --json`), and write a side-by-side table as JSON.
     python3 scripts/nlp_compare.py --ipopt-only --stdout     # used by `seawalk bench nlp`
 
 Ipopt's time is the median wall time of `repeat` calls of the solver object
-(construction excluded), with printing off. A result counts as a success
+(construction excluded), with printing off; seawalk's is the median of as
+many in-process solves (setup included). A result counts as a success
 when the solver reports success and the objective matches the published
 optimum to 1e-6 relative (absolute near zero).
 """
@@ -70,8 +71,9 @@ def ipopt_solve(path, repeat):
     }
 
 
-def seawalk_solve(exe, name):
-    out = subprocess.run([exe, "nlp", "solve", name, "--json"], capture_output=True, text=True)
+def seawalk_solve(exe, name, repeat):
+    cmd = [exe, "nlp", "solve", name, "--json", "--repeat", str(repeat)]
+    out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
         return {"status": "error", "error": out.stderr.strip()}
     return json.loads(out.stdout)
@@ -95,7 +97,7 @@ def main(argv=None):
         ip["matches_f_opt"] = matches(ip["f"], row["f_opt"])
         row["ipopt"] = ip
         if a.seawalk and not a.ipopt_only:
-            sw = seawalk_solve(a.seawalk, name)
+            sw = seawalk_solve(a.seawalk, name, a.repeat)
             sw["matches_f_opt"] = matches(sw.get("f"), row["f_opt"])
             row["seawalk"] = sw
             t_i, t_s = ip["solve_time_s"], sw.get("solve_time_s")

@@ -40,6 +40,9 @@ pub struct SolveArgs {
     /// Print the iteration log.
     #[arg(long)]
     pub verbose: bool,
+    /// Solve this many times and report the median time (warm caches).
+    #[arg(long, default_value_t = 1)]
+    pub repeat: usize,
     /// Hessian model; default: BFGS, then exact if BFGS does not solve it.
     #[arg(long, value_enum)]
     pub hessian: Option<HessianArg>,
@@ -91,7 +94,12 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                 HessianArg::GaussNewton => HessianMode::GaussNewton,
             });
             let s = SqpSettings::default().verbose(a.verbose && !a.json);
-            let (r, t) = solve_one(&a.name, s, mode)?;
+            let (r, t0) = solve_one(&a.name, s.clone(), mode)?;
+            let mut times = vec![t0];
+            for _ in 1..a.repeat.max(1) {
+                times.push(solve_one(&a.name, s.clone().verbose(false), mode)?.1);
+            }
+            let t = median(&mut times);
             let f_opt = find_generated(&a.name).and_then(|d| d.f_opt);
             if a.json {
                 let v = serde_json::json!({
