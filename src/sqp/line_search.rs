@@ -28,13 +28,18 @@ pub fn penalty_needed(lam_inf: f64, gd: f64, dpd: f64, red: f64) -> f64 {
     nu
 }
 
-/// Update `nu` (never decreased): to 1.5x the requirement when short of it,
-/// capped at `nu_max`.
+/// Update `nu`: to 1.5x the requirement when short of it (capped at
+/// `nu_max`); when far above it (more than 10x), halfway down towards
+/// 1.5x the requirement, in the spirit of Powell's update, so that one early
+/// large multiplier estimate does not leave the line search crawling with an
+/// oversized penalty for the rest of the solve.
 pub fn update_penalty(nu: f64, needed: f64, nu_max: f64) -> f64 {
-    if nu >= needed {
-        nu
+    if nu < needed {
+        (1.5 * needed).min(nu_max)
+    } else if nu > 10.0 * needed {
+        0.5 * (nu + 1.5 * needed)
     } else {
-        (1.5 * needed).max(nu).min(nu_max)
+        nu
     }
 }
 
@@ -64,10 +69,12 @@ mod tests {
     }
 
     #[test]
-    fn penalty_is_monotone_and_covers_multipliers() {
+    fn penalty_covers_multipliers_and_relaxes_slowly() {
         let nu = update_penalty(1.0, penalty_needed(5.0, 0.0, 0.0, 0.0), 1e8);
         assert!(nu >= 5.0);
         assert_eq!(update_penalty(nu, 1.0, 1e8), nu);
         assert_eq!(update_penalty(1.0, 1e12, 1e8), 1e8);
+        let down = update_penalty(1000.0, 1.0, 1e8);
+        assert!(down < 1000.0 && down > 1.5);
     }
 }

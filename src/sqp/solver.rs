@@ -386,31 +386,6 @@ impl<P: Problem> Solver<P> {
         }
     }
 
-    /// Interior-point QP steps stop a hair short of bounds that are active
-    /// with a small multiplier (degenerate faces); left alone, the SQP then
-    /// stalls a tiny distance from the bound. A bound whose slack after the
-    /// step is below both 1e-6 (relative) and its multiplier is identified
-    /// as active and the step component is set to land on it exactly.
-    fn snap_bounds(&mut self) {
-        let ws = &mut self.ws;
-        let bd = &self.bd;
-        for j in 0..self.n {
-            let xn = ws.x[j] + ws.d[j];
-            let l = ws.qlam_x[j];
-            if l < 0.0 && bd.xl[j].is_finite() {
-                let slack = xn - bd.xl[j];
-                if slack.abs() <= 1e-6 * (1.0 + bd.xl[j].abs()) && slack.abs() < -l {
-                    ws.d[j] = bd.xl[j] - ws.x[j];
-                }
-            } else if l > 0.0 && bd.xu[j].is_finite() {
-                let slack = bd.xu[j] - xn;
-                if slack.abs() <= 1e-6 * (1.0 + bd.xu[j].abs()) && slack.abs() < l {
-                    ws.d[j] = bd.xu[j] - ws.x[j];
-                }
-            }
-        }
-    }
-
     /// Build the elastic QP on first use; false if clarabel refuses it.
     fn ensure_elastic(&mut self) -> bool {
         if self.qp_el.is_none() {
@@ -664,7 +639,6 @@ impl<P: Problem> Solver<P> {
             }
             self.result.timings.qp_s += tq.elapsed().as_secs_f64();
             force_elastic = false;
-            self.snap_bounds();
             // Merit model and penalty.
             let ws = &mut self.ws;
             for i in 0..m {
