@@ -376,3 +376,78 @@ fn nan_during_the_search_is_backtracked_not_returned() {
     assert_eq!(r.status, SqpStatus::Solved, "{r:?}");
     assert!((r.x[0] - 1.0).abs() < 1e-8 && r.f.is_finite());
 }
+
+/// A larger problem (n = 120, m = 60): chained Rosenbrock with coupling
+/// equalities `x_{2k} + x_{2k+1}^2 = 2`; `x = 1` is feasible with f = 0, the
+/// global minimum. (The chained Rosenbrock also has other local minima,
+/// so BFGS is only required to end at a KKT point.)
+#[test]
+fn a_hundred_variables_chained_rosenbrock() {
+    let n = 120;
+    let m = n / 2;
+    let build = || {
+        FnProblem::new(n, m)
+            .objective(move |x| {
+                (0..n - 1)
+                    .map(|i| 100.0 * (x[i + 1] - x[i] * x[i]).powi(2) + (1.0 - x[i]).powi(2))
+                    .sum()
+            })
+            .gradient(move |x, g| {
+                g.fill(0.0);
+                for i in 0..n - 1 {
+                    let t = x[i + 1] - x[i] * x[i];
+                    g[i] += -400.0 * x[i] * t - 2.0 * (1.0 - x[i]);
+                    g[i + 1] += 200.0 * t;
+                }
+            })
+            .constraints(move |x, g| {
+                for k in 0..m {
+                    g[k] = x[2 * k] + x[2 * k + 1] * x[2 * k + 1];
+                }
+            })
+            .jacobian(move |x, j| {
+                j.fill(0.0);
+                for k in 0..m {
+                    j[k + 2 * k * m] = 1.0;
+                    j[k + (2 * k + 1) * m] = 2.0 * x[2 * k + 1];
+                }
+            })
+            .hessian(move |x, s, l, h| {
+                h.fill(0.0);
+                for i in 0..n - 1 {
+                    let t = x[i + 1] - x[i] * x[i];
+                    h[i + i * n] += s * (-400.0 * t + 800.0 * x[i] * x[i] + 2.0);
+                    h[i + (i + 1) * n] += s * -400.0 * x[i];
+                    h[(i + 1) + i * n] += s * -400.0 * x[i];
+                    h[(i + 1) + (i + 1) * n] += s * 200.0;
+                }
+                for k in 0..m {
+                    h[(2 * k + 1) + (2 * k + 1) * n] += 2.0 * l[k];
+                }
+            })
+            .constraint_bounds(vec![2.0; m], vec![2.0; m])
+            .variable_bounds(vec![-5.0; n], vec![5.0; n])
+            .start(vec![0.5; n])
+    };
+    let re = solve(build(), SqpSettings::default());
+    let rb = solve(
+        build(),
+        SqpSettings::default()
+            .hessian(HessianMode::Bfgs)
+            .max_iter(2000),
+    );
+    assert_eq!(
+        re.status,
+        SqpStatus::Solved,
+        "exact: {:?} after {}",
+        re.status,
+        re.iterations
+    );
+    assert!(rb.status.is_solved(), "bfgs: {:?}", rb.status);
+    assert!(
+        re.f.abs() < 1e-10 && re.x.iter().all(|v| (v - 1.0).abs() < 1e-5),
+        "f = {}",
+        re.f
+    );
+    assert!(rb.f >= -1e-12 && rb.kkt.primal <= 1e-8);
+}
