@@ -79,28 +79,6 @@ fn gauss_newton_solves_the_least_squares_problems() {
 }
 
 #[test]
-fn qp_polish_cures_the_exact_hessian_stall_on_hs025() {
-    // Without the polish the interior-point QP leaves a spurious multiplier
-    // on the bound x1 <= 100 and exact-Hessian SQP stalls at f = 5.8e-3.
-    let d = seawalk::sqp::find_generated("hs025").unwrap();
-    let exact = SqpSettings::default().hessian(seawalk::sqp::HessianMode::Exact);
-    let mut s =
-        seawalk::sqp::Solver::new(GeneratedProblem::new(d), exact.clone().qp_polish(true)).unwrap();
-    let r = s.solve();
-    assert!(
-        r.status.is_solved() && matches(r.f, 0.0),
-        "{} f = {}",
-        r.status,
-        r.f
-    );
-    let mut s = seawalk::sqp::Solver::new(GeneratedProblem::new(d), exact.max_iter(60)).unwrap();
-    assert!(
-        !s.solve().status.is_solved(),
-        "the stall this test guards against is gone"
-    );
-}
-
-#[test]
 fn generated_modules_are_not_stale() {
     let root = env!("CARGO_MANIFEST_DIR");
     for d in generated_problems() {

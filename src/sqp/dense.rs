@@ -72,52 +72,6 @@ pub fn symmetrize(a: &mut [f64], n: usize) {
     }
 }
 
-/// Solve `A y = b` in place by LU with partial pivoting (column-major
-/// k x k `a`, overwritten; `b` becomes `y`). Returns false on a pivot below
-/// `1e-14 * max|A|` (numerically singular).
-pub fn lu_solve(a: &mut [f64], k: usize, b: &mut [f64]) -> bool {
-    let amax = norm_inf(&a[..k * k]).max(1e-300);
-    for c in 0..k {
-        let mut p = c;
-        let mut best = a[c + c * k].abs();
-        for r in c + 1..k {
-            let v = a[r + c * k].abs();
-            if v > best {
-                best = v;
-                p = r;
-            }
-        }
-        if !(best > 1e-14 * amax) {
-            return false;
-        }
-        if p != c {
-            for j in 0..k {
-                a.swap(c + j * k, p + j * k);
-            }
-            b.swap(c, p);
-        }
-        let piv = a[c + c * k];
-        for r in c + 1..k {
-            let l = a[r + c * k] / piv;
-            if l != 0.0 {
-                a[r + c * k] = l;
-                for j in c + 1..k {
-                    a[r + j * k] -= l * a[c + j * k];
-                }
-                b[r] -= l * b[c];
-            }
-        }
-    }
-    for c in (0..k).rev() {
-        let mut s = b[c];
-        for j in c + 1..k {
-            s -= a[c + j * k] * b[j];
-        }
-        b[c] = s / a[c + c * k];
-    }
-    b.iter().all(|v| v.is_finite())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,17 +86,6 @@ mod tests {
         assert!(!cholesky(&mut b, 2));
         let mut c = vec![1.0, 0.0, 0.0, 0.0];
         assert!(!cholesky(&mut c, 2));
-    }
-
-    #[test]
-    fn lu_solves_a_system_that_needs_pivoting() {
-        // [0 1; 2 1] y = [1; 4] -> y = [1.5, 1]
-        let mut a = vec![0.0, 2.0, 1.0, 1.0];
-        let mut b = vec![1.0, 4.0];
-        assert!(lu_solve(&mut a, 2, &mut b));
-        assert!((b[0] - 1.5).abs() < 1e-15 && (b[1] - 1.0).abs() < 1e-15);
-        let mut s = vec![1.0, 2.0, 2.0, 4.0];
-        assert!(!lu_solve(&mut s, 2, &mut [1.0, 1.0]));
     }
 
     #[test]

@@ -92,26 +92,7 @@ pub struct Qp {
     b: Vec<f64>,
     elastic: bool,
     solver: DefaultSolver<f64>,
-    n_zero: usize,
-    nv: usize,
-    a_colptr: Vec<usize>,
-    a_rowval: Vec<usize>,
-    p_colptr: Vec<usize>,
-    p_rowval: Vec<usize>,
-    polish: Option<PolishWork>,
 }
-
-/// Buffers of the active-set polish (dense KKT of the identified face).
-#[derive(Debug, Clone)]
-struct PolishWork {
-    k: Vec<f64>,
-    y: Vec<f64>,
-    act: Vec<usize>,
-    ax: Vec<f64>,
-}
-
-/// Largest `variables + rows` for which the polish buffers are allocated.
-const POLISH_MAX_DIM: usize = 400;
 
 impl std::fmt::Debug for Qp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -223,15 +204,8 @@ impl Qp {
             }
             pcol[j + 1] = prow.len();
         }
-        let pm = CscMatrix::new(nv, nv, pcol.clone(), prow.clone(), p_nz.clone());
-        let am = CscMatrix::new(nr, nv, colptr.clone(), rowval.clone(), a_nz.clone());
-        let dim = nv + nr;
-        let polish = (set.qp_polish && dim <= POLISH_MAX_DIM).then(|| PolishWork {
-            k: vec![0.0; dim * dim],
-            y: vec![0.0; dim],
-            act: vec![0; nr],
-            ax: vec![0.0; nr],
-        });
+        let pm = CscMatrix::new(nv, nv, pcol, prow, p_nz.clone());
+        let am = CscMatrix::new(nr, nv, colptr, rowval, a_nz.clone());
         let q = vec![0.0; nv];
         let b = vec![0.0; nr];
         let mut cones = Vec::new();
@@ -264,13 +238,6 @@ impl Qp {
             b,
             elastic,
             solver,
-            n_zero,
-            nv,
-            a_colptr: colptr,
-            a_rowval: rowval,
-            p_colptr: pcol,
-            p_rowval: prow,
-            polish,
         })
     }
 
@@ -367,25 +334,10 @@ impl Qp {
         if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
             return (QpOutcome::Failed, sol.iterations);
         }
-        let iters = sol.iterations;
-        let polished = self.polish();
-        let (x, zs) = match (&self.polish, polished) {
-            (Some(pw), true) => (&pw.y[..self.nv], &pw.y[self.nv..]),
-            _ => (&self.solver.solution.x[..], &self.solver.solution.z[..]),
-        };
-        d.copy_from_slice(&x[..self.n]);
+        d.copy_from_slice(&sol.x[..self.n]);
         lam_g.fill(0.0);
         lam_x.fill(0.0);
-        let act = self.polish.as_ref().map(|p| &p.act[..]);
-        for (r, &(kind, i)) in self.rows.iter().enumerate() {
-            let z = if polished {
-                match act {
-                    Some(a) if a[r] != usize::MAX => zs[a[r]],
-                    _ => 0.0,
-                }
-            } else {
-                zs[r]
-            };
+        for (&z, &(kind, i)) in sol.z.iter().zip(&self.rows) {
             match kind {
                 RowKind::Eq | RowKind::GUpper => lam_g[i] += z,
                 RowKind::GLower => lam_g[i] -= z,
@@ -394,90 +346,6 @@ impl Qp {
                 RowKind::Slack => {}
             }
         }
-        (outcome, iters)
-    }
-
-    /// Active-set polish of the interior-point solution: take the rows
-    /// whose multiplier exceeds their slack (and all equalities) as the
-    /// active face, solve the equality-constrained QP on it exactly (dense
-    /// KKT, LU), and keep the result if it is primal feasible and dual
-    /// feasible. Interior-point iterates leave small spurious multipliers
-    /// on weakly active bounds and stop a hair short of active ones; the
-    /// polish removes both, so the SQP's KKT test sees exact multipliers.
-    /// Returns false (IPM solution kept) when disabled or inconsistent.
-    fn polish(&mut self) -> bool {
-        let Some(pw) = self.polish.as_mut() else {
-            return false;
-        };
-        let sol = &self.solver.solution;
-        let nv = self.nv;
-        let nr = self.rows.len();
-        let mut na = 0;
-        for r in 0..nr {
-            if r < self.n_zero || sol.z[r] > sol.s[r] {
-                pw.act[r] = na;
-                na += 1;
-            } else {
-                pw.act[r] = usize::MAX;
-            }
-        }
-        let k = nv + na;
-        let kk = &mut pw.k[..k * k];
-        kk.fill(0.0);
-        for j in 0..nv {
-            for idx in self.p_colptr[j]..self.p_colptr[j + 1] {
-                let i = self.p_rowval[idx];
-                kk[i + j * k] += self.p_nz[idx];
-                if i != j {
-                    kk[j + i * k] += self.p_nz[idx];
-                }
-            }
-            for idx in self.a_colptr[j]..self.a_colptr[j + 1] {
-                let t = pw.act[self.a_rowval[idx]];
-                if t != usize::MAX {
-                    kk[(nv + t) + j * k] = self.a_nz[idx];
-                    kk[j + (nv + t) * k] = self.a_nz[idx];
-                }
-            }
-        }
-        for t in 0..na {
-            kk[(nv + t) + (nv + t) * k] = -1e-13;
-        }
-        let y = &mut pw.y[..k];
-        for j in 0..nv {
-            y[j] = -self.q[j];
-        }
-        for r in 0..nr {
-            if pw.act[r] != usize::MAX {
-                y[nv + pw.act[r]] = self.b[r];
-            }
-        }
-        if !super::dense::lu_solve(kk, k, y) {
-            return false;
-        }
-        // Feasibility of the inactive rows and signs of the active ones.
-        pw.ax.fill(0.0);
-        for j in 0..nv {
-            for idx in self.a_colptr[j]..self.a_colptr[j + 1] {
-                pw.ax[self.a_rowval[idx]] += self.a_nz[idx] * y[j];
-            }
-        }
-        let zmax = y[nv..].iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        for r in self.n_zero..nr {
-            match pw.act[r] {
-                usize::MAX => {
-                    if self.b[r] - pw.ax[r] < -1e-9 * (1.0 + self.b[r].abs()) {
-                        return false;
-                    }
-                }
-                t => {
-                    if y[nv + t] < -1e-9 * zmax {
-                        return false;
-                    }
-                    y[nv + t] = y[nv + t].max(0.0);
-                }
-            }
-        }
-        true
+        (outcome, sol.iterations)
     }
 }

@@ -51,12 +51,6 @@ pub struct SqpSettings {
     pub qp_tol: f64,
     /// Iteration limit of each QP solve (default 100).
     pub qp_max_iter: u32,
-    /// Polish each interior-point QP solution on its identified active face
-    /// (default false; only for QPs with at most 400 variables + rows).
-    /// Exact multipliers cure exact-Hessian stalls at weakly active bounds
-    /// (hs025), but a wrongly identified face can slow convergence (hs072),
-    /// see docs/sqp.md.
-    pub qp_polish: bool,
     /// Gradient-based scaling of objective and constraints at the start
     /// (default true, as Ipopt's `nlp_scaling_method`).
     pub scaling: bool,
@@ -87,7 +81,6 @@ impl Default for SqpSettings {
             infinity: 1e19,
             qp_tol: 1e-10,
             qp_max_iter: 100,
-            qp_polish: false,
             scaling: true,
             scaling_max_gradient: 100.0,
             verbose: false,
@@ -121,7 +114,6 @@ impl SqpSettings {
     setter!(infinity, f64);
     setter!(qp_tol, f64);
     setter!(qp_max_iter, u32);
-    setter!(qp_polish, bool);
     setter!(scaling, bool);
     setter!(scaling_max_gradient, f64);
     setter!(verbose, bool);

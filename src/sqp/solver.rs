@@ -15,8 +15,12 @@ use super::status::SqpStatus;
 use super::workspace::Workspace;
 use std::time::Instant;
 
-/// Relative size of a multiplier that marks a constraint as predicted active.
-const ACTIVE_LAMBDA: f64 = 1e-8;
+/// Relative size (to the largest multiplier) above which a multiplier marks
+/// a constraint or bound as predicted active for the Hessian augmentation.
+/// Interior-point QP solutions carry spurious multipliers of ~1e-5 on weakly
+/// active bounds; at 1e-8 those entered the augmentation and exact-Hessian
+/// SQP stalled (hs025, hs033).
+const ACTIVE_LAMBDA: f64 = 1e-4;
 
 /// SQP solver owning its problem, settings, workspace and QP solvers.
 pub struct Solver<P: Problem> {
