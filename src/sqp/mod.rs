@@ -24,6 +24,7 @@
 // `!(a > b)` deliberately rejects NaN as well; index loops mirror the math.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 mod dense;
+mod elastic;
 mod error;
 mod fn_problem;
 mod generated;
@@ -35,8 +36,10 @@ mod problem;
 mod qp;
 mod scaling;
 mod settings;
+mod setup;
 mod solver;
 mod status;
+mod subproblem;
 mod workspace;
 
 pub use error::{Callback, SqpError};

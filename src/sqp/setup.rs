@@ -1,0 +1,237 @@
+//! Setup of a [`Solver`]: validation of settings and problem data, scaling,
+//! buffers and the normal QP; warm starts and the first evaluation.
+use super::error::{Callback, SqpError};
+use super::hessian::HessianWork;
+use super::info::SqpResult;
+use super::problem::Problem;
+use super::qp::{Bounds, Qp};
+use super::scaling::Scaling;
+use super::settings::{HessianMode, SqpSettings};
+use super::solver::Solver;
+use super::workspace::Workspace;
+
+fn check_finite(problem: &str, cb: Callback, v: &[f64]) -> Result<(), SqpError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(SqpError::NonFinite {
+            problem: problem.to_string(),
+            callback: cb,
+            index,
+        }),
+    }
+}
+
+impl<P: Problem> Solver<P> {
+    /// Validate settings and problem data (sizes, bounds, callbacks finite
+    /// at the starting point) and allocate everything the solve needs.
+    pub fn new(mut problem: P, settings: SqpSettings) -> Result<Self, SqpError> {
+        settings.validate()?;
+        problem.validate()?;
+        let name = problem.name().to_string();
+        let (n, m) = (problem.n(), problem.m());
+        if n == 0 {
+            return Err(SqpError::EmptyProblem { problem: name });
+        }
+        let nr = problem.n_residuals();
+        match settings.hessian {
+            HessianMode::Exact if !problem.has_hessian() => {
+                return Err(SqpError::HessianUnavailable {
+                    problem: name,
+                    mode: settings.hessian,
+                    needs: "Problem::hessian (has_hessian() is false)",
+                })
+            }
+            HessianMode::GaussNewton if nr == 0 => {
+                return Err(SqpError::HessianUnavailable {
+                    problem: name,
+                    mode: settings.hessian,
+                    needs: "least-squares residuals (n_residuals() is 0)",
+                })
+            }
+            _ => {}
+        }
+        let mut bd = Bounds {
+            xl: vec![0.0; n],
+            xu: vec![0.0; n],
+            gl: vec![0.0; m],
+            gu: vec![0.0; m],
+        };
+        problem.bounds(&mut bd.xl, &mut bd.xu, &mut bd.gl, &mut bd.gu);
+        let inf = settings.infinity;
+        for (kind, lo, hi) in [("x", &mut bd.xl, &mut bd.xu), ("g", &mut bd.gl, &mut bd.gu)] {
+            for i in 0..lo.len() {
+                let (l, u) = (lo[i], hi[i]);
+                if l.is_nan() || u.is_nan() || l > u || l >= inf || u <= -inf {
+                    return Err(SqpError::InconsistentBounds {
+                        problem: name,
+                        kind,
+                        index: i,
+                        lower: l,
+                        upper: u,
+                    });
+                }
+                if l <= -inf {
+                    lo[i] = f64::NEG_INFINITY;
+                }
+                if u >= inf {
+                    hi[i] = f64::INFINITY;
+                }
+            }
+        }
+        let mut x0 = vec![0.0; n];
+        problem.initial_point(&mut x0);
+        check_finite(&name, Callback::InitialPoint, &x0)?;
+        let scale = if settings.scaling {
+            let mut xs = x0.clone();
+            for j in 0..n {
+                xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
+            }
+            let mut grad = vec![0.0; n];
+            let mut jac = vec![0.0; m * n];
+            problem.gradient(&xs, &mut grad);
+            check_finite(&name, Callback::Gradient, &grad)?;
+            problem.jacobian(&xs, &mut jac);
+            check_finite(&name, Callback::Jacobian, &jac)?;
+            Scaling::gradient_based(&grad, &jac, m, settings.scaling_max_gradient)
+        } else {
+            Scaling::unit(m)
+        };
+        for i in 0..m {
+            bd.gl[i] *= scale.g[i];
+            bd.gu[i] *= scale.g[i];
+        }
+        let qp = Qp::new(n, &bd, false, &settings).map_err(SqpError::QpSetup)?;
+        let (record, max_iter) = (settings.record_history, settings.max_iter);
+        let mut s = Solver {
+            problem,
+            settings,
+            bd,
+            n,
+            m,
+            nr,
+            ws: Workspace::new(n, m, nr),
+            hess: HessianWork::new(n),
+            qp,
+            qp_el: None,
+            result: SqpResult {
+                x: vec![0.0; n],
+                lambda_g: vec![0.0; m],
+                lambda_x: vec![0.0; n],
+                g: vec![0.0; m],
+                history: Vec::with_capacity(if record { max_iter + 1 } else { 0 }),
+                ..SqpResult::default()
+            },
+            x0,
+            lam_g0: vec![0.0; m],
+            lam_x0: vec![0.0; n],
+            scale,
+        };
+        s.evaluate_start()?;
+        Ok(s)
+    }
+
+    /// The problem (e.g. to read its own state after a solve).
+    pub fn problem(&self) -> &P {
+        &self.problem
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    /// The result of the last solve.
+    pub fn result(&self) -> &SqpResult {
+        &self.result
+    }
+
+    /// Start the next solve from `x` and, optionally, multipliers (the
+    /// problem's initial point and zero multipliers otherwise).
+    pub fn warm_start(
+        &mut self,
+        x: &[f64],
+        lambda_g: Option<&[f64]>,
+        lambda_x: Option<&[f64]>,
+    ) -> Result<(), SqpError> {
+        let name = || self.problem.name().to_string();
+        let dim = |what, expected, got| SqpError::DimensionMismatch {
+            problem: name(),
+            what,
+            expected,
+            got,
+        };
+        if x.len() != self.n {
+            return Err(dim("x", self.n, x.len()));
+        }
+        check_finite(&name(), Callback::InitialPoint, x)?;
+        if let Some(l) = lambda_g {
+            if l.len() != self.m {
+                return Err(dim("lambda_g", self.m, l.len()));
+            }
+            check_finite(&name(), Callback::InitialPoint, l)?;
+        }
+        if let Some(l) = lambda_x {
+            if l.len() != self.n {
+                return Err(dim("lambda_x", self.n, l.len()));
+            }
+            check_finite(&name(), Callback::InitialPoint, l)?;
+        }
+        self.x0.copy_from_slice(x);
+        // Multipliers of the scaled problem: s_f lambda / s_i.
+        let sf = self.scale.f;
+        match lambda_g {
+            Some(l) => {
+                for i in 0..self.m {
+                    self.lam_g0[i] = sf * l[i] / self.scale.g[i];
+                }
+            }
+            None => self.lam_g0.fill(0.0),
+        }
+        match lambda_x {
+            Some(l) => {
+                for j in 0..self.n {
+                    self.lam_x0[j] = sf * l[j];
+                }
+            }
+            None => self.lam_x0.fill(0.0),
+        }
+        self.evaluate_start()
+    }
+
+    /// Project the start into the bounds and evaluate all first-order data.
+    pub(super) fn evaluate_start(&mut self) -> Result<(), SqpError> {
+        let ws = &mut self.ws;
+        for j in 0..self.n {
+            ws.x[j] = self.x0[j].max(self.bd.xl[j]).min(self.bd.xu[j]);
+        }
+        ws.lam_g.copy_from_slice(&self.lam_g0);
+        ws.lam_x.copy_from_slice(&self.lam_x0);
+        let sc = &self.scale;
+        // The problem name is only copied when an error is returned, so a
+        // solve allocates nothing.
+        let first_bad =
+            |cb: Callback, v: &[f64]| v.iter().position(|x| !x.is_finite()).map(|i| (cb, i));
+        ws.f = sc.objective(&mut self.problem, &ws.x);
+        let mut bad = first_bad(Callback::Objective, &[ws.f]);
+        if bad.is_none() {
+            sc.constraints(&mut self.problem, &ws.x, &mut ws.g);
+            bad = first_bad(Callback::Constraints, &ws.g);
+        }
+        if bad.is_none() {
+            sc.gradient(&mut self.problem, &ws.x, &mut ws.grad);
+            bad = first_bad(Callback::Gradient, &ws.grad);
+        }
+        if bad.is_none() {
+            sc.jacobian(&mut self.problem, &ws.x, &mut ws.jac);
+            bad = first_bad(Callback::Jacobian, &ws.jac);
+        }
+        if let Some((callback, index)) = bad {
+            return Err(SqpError::NonFinite {
+                problem: self.problem.name().to_string(),
+                callback,
+                index,
+            });
+        }
+        Ok(())
+    }
+}
