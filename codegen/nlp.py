@@ -74,6 +74,8 @@ pub struct NlpDescriptor {
     pub g: Kernel,
     /// Jacobian (out: m x n, column-major).
     pub jac: Kernel,
+    /// Structural nonzeros of the Jacobian, as column-major indices `i + j m`.
+    pub jac_nz: &'static [usize],
     /// Lagrangian Hessian (out: n x n, column-major).
     pub hess: HessKernel,
     /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
@@ -168,6 +170,10 @@ def generate(path):
         kernels.append(("g", ca.Function(f"{name}_g", ins, [g]), "constraints"))
         kernels.append(("jac", ca.Function(f"{name}_jac", ins, [ca.densify(ca.jacobian(g, x))]),
                         "constraint Jacobian (column-major)"))
+    jac_nz = []
+    if m:
+        rows, cols = ca.jacobian(g, x).sparsity().get_triplet()
+        jac_nz = sorted(r + c * m for r, c in zip(rows, cols))
     lag = sigma * f + (ca.dot(lam, g) if m else 0)
     hins = ins + [sigma] + ([lam] if m else [])
     hess = ca.densify(ca.hessian(lag, x)[0])
@@ -230,7 +236,9 @@ def generate(path):
         f"    n: {n},\n    m: {m},\n    np: {np_},\n"
         f"    x0: {rust_array(x0)},\n    lbx: {rust_array(lbx)},\n    ubx: {rust_array(ubx)},\n"
         f"    lbg: {rust_array(lbg)},\n    ubg: {rust_array(ubg)},\n    p0: {rust_array(p0)},\n"
-        f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n    hess,\n    nr: {nr},\n    jr,\n}};\n"
+        f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n"
+        f"    jac_nz: &[{', '.join(str(k) for k in jac_nz)}],\n"
+        f"    hess,\n    nr: {nr},\n    jr,\n}};\n"
     )
     return name, "\n".join(out)
 

@@ -353,6 +353,27 @@ fn bad_input_gives_typed_errors() {
         e,
         Err(SqpError::InvalidSetting { field: "tol", .. })
     ));
+    // hs071's Jacobian is dense: declaring entry (0, 0) structurally zero is caught.
+    let all_but_first: Vec<(usize, usize)> = (0..2)
+        .flat_map(|i| (0..4).map(move |j| (i, j)))
+        .skip(1)
+        .collect();
+    let e = Solver::new(
+        hs071().jacobian_pattern(all_but_first),
+        SqpSettings::default(),
+    );
+    assert!(
+        matches!(e, Err(SqpError::JacobianPattern { row: 0, col: 0, .. })),
+        "{e:?}"
+    );
+    let e = Solver::new(
+        hs071().jacobian_pattern(vec![(2, 0)]),
+        SqpSettings::default(),
+    );
+    assert!(
+        matches!(e, Err(SqpError::JacobianPattern { row: 2, col: 0, .. })),
+        "{e:?}"
+    );
     let mut s = Solver::new(hs071(), SqpSettings::default()).unwrap();
     let e = s.warm_start(&[1.0, 2.0], None, None);
     assert!(matches!(
@@ -429,7 +450,14 @@ fn a_hundred_variables_chained_rosenbrock() {
             .variable_bounds(vec![-5.0; n], vec![5.0; n])
             .start(vec![0.5; n])
     };
+    // The same problem with its sparse Jacobian pattern declared: the QP
+    // carries 120 instead of 7200 Jacobian entries and takes the same steps.
+    let pattern: Vec<(usize, usize)> = (0..m).flat_map(|k| [(k, 2 * k), (k, 2 * k + 1)]).collect();
+    let rs = solve(build().jacobian_pattern(pattern), SqpSettings::default());
     let re = solve(build(), SqpSettings::default());
+    assert_eq!(rs.status, SqpStatus::Solved);
+    assert_eq!(rs.iterations, re.iterations);
+    assert!((rs.f - re.f).abs() < 1e-12);
     let rb = solve(
         build(),
         SqpSettings::default()

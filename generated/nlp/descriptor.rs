@@ -47,6 +47,8 @@ pub struct NlpDescriptor {
     pub g: Kernel,
     /// Jacobian (out: m x n, column-major).
     pub jac: Kernel,
+    /// Structural nonzeros of the Jacobian, as column-major indices `i + j m`.
+    pub jac_nz: &'static [usize],
     /// Lagrangian Hessian (out: n x n, column-major).
     pub hess: HessKernel,
     /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.

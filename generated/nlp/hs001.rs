@@ -136,6 +136,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[],
     hess,
     nr: 2,
     jr,

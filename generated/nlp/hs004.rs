@@ -103,6 +103,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[],
     hess,
     nr: 0,
     jr,

@@ -117,6 +117,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1],
     hess,
     nr: 0,
     jr,

@@ -162,6 +162,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9],
     hess,
     nr: 0,
     jr,

@@ -14050,6 +14050,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[],
     hess,
     nr: 99,
     jr,

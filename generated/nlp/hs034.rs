@@ -128,6 +128,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 2, 3, 5],
     hess,
     nr: 0,
     jr,

@@ -204,6 +204,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 3, 5, 7, 10, 11],
     hess,
     nr: 0,
     jr,

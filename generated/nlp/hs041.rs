@@ -144,6 +144,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 3],
     hess,
     nr: 0,
     jr,

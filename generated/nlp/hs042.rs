@@ -170,6 +170,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 5, 7],
     hess,
     nr: 0,
     jr,

@@ -192,6 +192,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 6, 7, 8, 15, 16, 17, 21, 22, 23],
     hess,
     nr: 0,
     jr,

@@ -179,6 +179,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 2, 4, 5, 6, 7, 8, 9],
     hess,
     nr: 0,
     jr,

@@ -229,6 +229,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 2, 4, 5, 6, 9],
     hess,
     nr: 0,
     jr,

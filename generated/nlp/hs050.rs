@@ -224,6 +224,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 3, 4, 6, 7, 8, 10, 11, 14],
     hess,
     nr: 0,
     jr,

@@ -191,6 +191,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 3, 5, 7, 10, 13, 14],
     hess,
     nr: 0,
     jr,

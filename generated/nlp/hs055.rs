@@ -233,6 +233,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 3, 6, 7, 10, 13, 17, 20, 21, 24, 26, 28, 32, 35],
     hess,
     nr: 0,
     jr,

@@ -318,6 +318,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 3, 5, 7, 10, 11, 12, 17, 22, 27],
     hess,
     nr: 0,
     jr,

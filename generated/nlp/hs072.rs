@@ -249,6 +249,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7],
     hess,
     nr: 0,
     jr,

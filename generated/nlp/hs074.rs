@@ -312,6 +312,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[2, 8, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19],
     hess,
     nr: 0,
     jr,

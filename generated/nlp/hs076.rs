@@ -194,6 +194,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 3, 4, 5, 6, 7, 8, 9, 10],
     hess,
     nr: 0,
     jr,

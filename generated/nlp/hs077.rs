@@ -296,6 +296,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 3, 5, 6, 7, 8],
     hess,
     nr: 0,
     jr,

@@ -255,6 +255,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 2, 3, 4, 5, 6, 7, 9, 10, 12, 13],
     hess,
     nr: 0,
     jr,

@@ -276,6 +276,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 2, 3, 4, 6, 7, 10, 14],
     hess,
     nr: 0,
     jr,

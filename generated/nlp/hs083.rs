@@ -268,6 +268,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 3, 4, 6, 7, 8, 9, 11, 12, 13, 14],
     hess,
     nr: 0,
     jr,

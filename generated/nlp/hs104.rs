@@ -584,6 +584,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 4, 6, 9, 12, 18, 20, 22, 26, 28, 30, 32, 34, 36, 38, 39],
     hess,
     nr: 0,
     jr,

@@ -286,6 +286,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[3, 10, 17, 18, 19, 21, 22, 25, 26, 28, 29, 30, 33, 37, 40, 44, 47],
     hess,
     nr: 0,
     jr,

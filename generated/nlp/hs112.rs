@@ -1585,6 +1585,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 3, 6, 8, 10, 13, 15, 16, 19, 20, 23, 26, 27, 29],
     hess,
     nr: 0,
     jr,

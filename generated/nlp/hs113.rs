@@ -615,6 +615,7 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
+    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 19, 20, 27, 28, 37, 38, 45, 46, 48, 49, 56, 57, 66, 71, 74, 79],
     hess,
     nr: 0,
     jr,

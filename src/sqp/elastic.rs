@@ -13,7 +13,7 @@ impl<P: Problem> Solver<P> {
     /// Build the elastic QP on first use; false if clarabel refuses it.
     pub(super) fn ensure_elastic(&mut self) -> bool {
         if self.qp_el.is_none() {
-            match Qp::new(self.n, &self.bd, true, &self.settings) {
+            match Qp::new(self.n, &self.bd, true, &self.settings, &self.pattern) {
                 Ok(q) => self.qp_el = Some(q),
                 Err(_) => return false,
             }

@@ -87,6 +87,19 @@ pub enum SqpError {
         /// The missing capability.
         needs: &'static str,
     },
+    /// The Jacobian has a nonzero outside the declared pattern, or the
+    /// pattern names an entry outside the matrix.
+    #[error("problem `{problem}`: Jacobian entry ({row}, {col}) {reason}")]
+    JacobianPattern {
+        /// Problem name.
+        problem: String,
+        /// Constraint index.
+        row: usize,
+        /// Variable index.
+        col: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// Clarabel refused the QP at setup.
     #[error("QP setup failed: {0}")]
     QpSetup(String),

@@ -25,6 +25,7 @@ pub struct FnProblem {
     jac: Vector,
     hess: Option<Hess>,
     jr: Option<Vector>,
+    pattern: Option<Vec<(usize, usize)>>,
 }
 
 impl std::fmt::Debug for FnProblem {
@@ -56,6 +57,7 @@ impl FnProblem {
             jac: Box::new(|_, j| j.fill(0.0)),
             hess: None,
             jr: None,
+            pattern: None,
         }
     }
     /// Name used in logs and errors.
@@ -96,6 +98,11 @@ impl FnProblem {
     ) -> Self {
         self.nr = nr;
         self.jr = Some(Box::new(f));
+        self
+    }
+    /// Structural nonzeros `(row, col)` of the Jacobian (dense if unset).
+    pub fn jacobian_pattern(mut self, entries: Vec<(usize, usize)>) -> Self {
+        self.pattern = Some(entries);
         self
     }
     /// Variable bounds.
@@ -154,6 +161,19 @@ impl Problem for FnProblem {
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         (self.jac)(x, jac)
     }
+    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
+        match &self.pattern {
+            Some(p) => {
+                for &(i, j) in p {
+                    if i < self.m && j < self.n {
+                        nonzero[i + j * self.m] = true;
+                    }
+                }
+                true
+            }
+            None => false,
+        }
+    }
     fn has_hessian(&self) -> bool {
         self.hess.is_some()
     }
@@ -189,6 +209,19 @@ impl Problem for FnProblem {
                     got,
                 });
             }
+        }
+        if let Some(&(row, col)) = self
+            .pattern
+            .iter()
+            .flatten()
+            .find(|(i, j)| *i >= self.m || *j >= self.n)
+        {
+            return Err(SqpError::JacobianPattern {
+                problem: self.name.clone(),
+                row,
+                col,
+                reason: "lies outside the m x n Jacobian",
+            });
         }
         Ok(())
     }

@@ -89,6 +89,14 @@ impl Problem for GeneratedProblem {
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         (self.desc.jac)(x, &self.p, jac)
     }
+    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
+        for &k in self.desc.jac_nz {
+            if k < nonzero.len() {
+                nonzero[k] = true;
+            }
+        }
+        true
+    }
     fn has_hessian(&self) -> bool {
         true
     }

@@ -33,6 +33,14 @@ pub trait Problem {
     fn constraints(&mut self, x: &[f64], g: &mut [f64]);
     /// Dense column-major Jacobian of `g` (m x n, `jac[i + j*m]`).
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]);
+    /// Structural nonzeros of the Jacobian: set `nonzero[i + j*m] = true`
+    /// for every entry that can be nonzero and return true. The default
+    /// (false) means dense. Entries outside the pattern must be zero (checked
+    /// at the start); the QP then carries only these entries, which keeps
+    /// clarabel's KKT factorisation sparse for large, sparse problems.
+    fn jacobian_pattern(&self, _nonzero: &mut [bool]) -> bool {
+        false
+    }
     /// Whether [`Problem::hessian`] is implemented.
     fn has_hessian(&self) -> bool {
         false
@@ -83,6 +91,9 @@ impl<T: Problem + ?Sized> Problem for &mut T {
     }
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         (**self).jacobian(x, jac)
+    }
+    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
+        (**self).jacobian_pattern(nonzero)
     }
     fn has_hessian(&self) -> bool {
         (**self).has_hessian()

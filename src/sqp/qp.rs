@@ -108,7 +108,15 @@ impl std::fmt::Debug for Qp {
 impl Qp {
     /// Build the pattern and a clarabel solver for n variables and the
     /// bounds `bd`; `elastic` adds the slack pairs.
-    pub fn new(n: usize, bd: &Bounds, elastic: bool, set: &SqpSettings) -> Result<Self, String> {
+    /// `pattern` (length m n, column-major) marks the structural nonzeros
+    /// of the Jacobian; all true for a dense one.
+    pub fn new(
+        n: usize,
+        bd: &Bounds,
+        elastic: bool,
+        set: &SqpSettings,
+        pattern: &[bool],
+    ) -> Result<Self, String> {
         let m = bd.gl.len();
         let mut slack_of = vec![usize::MAX; m];
         let mut nc = 0;
@@ -158,6 +166,11 @@ impl Qp {
                 let src = if col < n {
                     let j = col;
                     match kind {
+                        RowKind::Eq | RowKind::GUpper | RowKind::GLower
+                            if !pattern[idx + j * m] =>
+                        {
+                            None
+                        }
                         RowKind::Eq | RowKind::GUpper => Some(ASrc::Jac(idx + j * m, 1.0)),
                         RowKind::GLower => Some(ASrc::Jac(idx + j * m, -1.0)),
                         RowKind::XUpper if idx == j => Some(ASrc::Const(1.0)),

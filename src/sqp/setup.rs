@@ -81,17 +81,31 @@ impl<P: Problem> Solver<P> {
         let mut x0 = vec![0.0; n];
         problem.initial_point(&mut x0);
         check_finite(&name, Callback::InitialPoint, &x0)?;
+        // First derivatives at the (projected) start: scaling and the check
+        // of the declared Jacobian pattern.
+        let mut xs = x0.clone();
+        for j in 0..n {
+            xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
+        }
+        let mut grad = vec![0.0; n];
+        let mut jac = vec![0.0; m * n];
+        problem.gradient(&xs, &mut grad);
+        check_finite(&name, Callback::Gradient, &grad)?;
+        problem.jacobian(&xs, &mut jac);
+        check_finite(&name, Callback::Jacobian, &jac)?;
+        let mut pattern = vec![false; m * n];
+        if !problem.jacobian_pattern(&mut pattern) {
+            pattern.fill(true);
+        }
+        if let Some(k) = (0..m * n).find(|&k| !pattern[k] && jac[k] != 0.0) {
+            return Err(SqpError::JacobianPattern {
+                problem: name,
+                row: k % m,
+                col: k / m,
+                reason: "is nonzero at the start but outside the declared pattern",
+            });
+        }
         let scale = if settings.scaling {
-            let mut xs = x0.clone();
-            for j in 0..n {
-                xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
-            }
-            let mut grad = vec![0.0; n];
-            let mut jac = vec![0.0; m * n];
-            problem.gradient(&xs, &mut grad);
-            check_finite(&name, Callback::Gradient, &grad)?;
-            problem.jacobian(&xs, &mut jac);
-            check_finite(&name, Callback::Jacobian, &jac)?;
             Scaling::gradient_based(&grad, &jac, m, settings.scaling_max_gradient)
         } else {
             Scaling::unit(m)
@@ -100,7 +114,7 @@ impl<P: Problem> Solver<P> {
             bd.gl[i] *= scale.g[i];
             bd.gu[i] *= scale.g[i];
         }
-        let qp = Qp::new(n, &bd, false, &settings).map_err(SqpError::QpSetup)?;
+        let qp = Qp::new(n, &bd, false, &settings, &pattern).map_err(SqpError::QpSetup)?;
         let (record, max_iter) = (settings.record_history, settings.max_iter);
         let mut s = Solver {
             problem,
@@ -125,6 +139,7 @@ impl<P: Problem> Solver<P> {
             lam_g0: vec![0.0; m],
             lam_x0: vec![0.0; n],
             scale,
+            pattern,
         };
         s.evaluate_start()?;
         Ok(s)

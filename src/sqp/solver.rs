@@ -32,6 +32,8 @@ pub struct Solver<P: Problem> {
     pub(super) lam_g0: Vec<f64>,
     pub(super) lam_x0: Vec<f64>,
     pub(super) scale: Scaling,
+    /// Structural nonzeros of the Jacobian (m x n, column-major).
+    pub(super) pattern: Vec<bool>,
 }
 
 impl<P: Problem> std::fmt::Debug for Solver<P> {
