@@ -33,6 +33,7 @@ pub struct HessianWork {
     chol: Vec<f64>,
     bs: Vec<f64>,
     r: Vec<f64>,
+    nz: Vec<usize>,
     /// Weight of the active-set augmentation used in the last
     /// [`HessianWork::convexify`] (0 when none).
     pub rho: f64,
@@ -56,6 +57,7 @@ impl HessianWork {
             chol: vec![0.0; n * n],
             bs: vec![0.0; n],
             r: vec![0.0; n],
+            nz: vec![0; n],
             rho: 0.0,
             delta: 0.0,
             delta_last: 0.0,
@@ -147,13 +149,18 @@ impl HessianWork {
                 if w == 0.0 {
                     continue;
                 }
+                // Only the row's nonzeros: cost nnz_i^2, not n^2.
+                let mut k = 0;
                 for b in 0..n {
-                    let jb = jac[i + b * m];
-                    if jb == 0.0 {
-                        continue;
+                    if jac[i + b * m] != 0.0 {
+                        self.nz[k] = b;
+                        k += 1;
                     }
-                    for a in 0..n {
-                        self.p[a + b * n] += rho * w * jac[i + a * m] * jb;
+                }
+                for &b in &self.nz[..k] {
+                    let jb = rho * w * jac[i + b * m];
+                    for &a in &self.nz[..k] {
+                        self.p[a + b * n] += jac[i + a * m] * jb;
                     }
                 }
             }
