@@ -100,7 +100,7 @@ impl<P: Problem> Solver<P> {
 
     /// Run the SQP from the problem's initial point or the warm start.
     /// Never fails: the outcome is `result().status`, and the result holds
-    /// the best iterate reached.
+    /// the last accepted iterate (feasible for the bounds) and multipliers.
     pub fn solve(&mut self) -> &SqpResult {
         let t0 = Instant::now();
         let (n, m) = (self.n, self.m);
@@ -132,15 +132,18 @@ impl<P: Problem> Solver<P> {
             let k = self.compute_kkt();
             self.result.kkt = k;
             if set.verbose {
-                let lg = if self.hess.delta > 0.0 {
-                    format!("{:5.1}", self.hess.delta.log10())
-                } else {
-                    "    -".to_string()
-                };
-                println!(
-                    "{:4} {:14.7e} {:8.2e} {:8.2e} {} {:8.2e} {:8.2e} {:3}",
-                    iter, self.ws.f, k.primal, k.dual, lg, alpha, nu, last_qp_iters
+                // lg(rg): log10 of the Hessian shift, "-" when none (Ipopt's column).
+                let d = self.hess.delta;
+                print!(
+                    "{:4} {:14.7e} {:8.2e} {:8.2e} ",
+                    iter, self.ws.f, k.primal, k.dual
                 );
+                if d > 0.0 {
+                    print!("{:5.1}", d.log10());
+                } else {
+                    print!("    -");
+                }
+                println!(" {:8.2e} {:8.2e} {:3}", alpha, nu, last_qp_iters);
             }
             if k.scaled <= set.tol {
                 break SqpStatus::Solved;
