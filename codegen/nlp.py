@@ -1,0 +1,292 @@
+"""`python3 -m codegen nlp PROBLEM.py [...] --out DIR`: any NLP to Rust.
+
+A problem file defines, at module level, with CasADi SX and `nlpsol` names:
+`x`, `f`, `g`, `lbx`, `ubx`, `lbg`, `ubg`, `x0`, optionally `p`, `p0`,
+`f_opt` (published optimum), `doc`, and `r`: least-squares residuals with
+`f = 0.5 |r|^2` (checked numerically), which add a residual-Jacobian kernel
+for Gauss-Newton. The problem's name is the file stem.
+
+For each problem this writes `DIR/NAME.rs` with exact kernels (objective,
+gradient, constraints, dense Jacobian, dense Hessian of
+`sigma f + lambda^T g`) through the shared emitter, plus a
+`seawalk_generated::nlp::NlpDescriptor` named `DESC`; then it rewrites the
+registry `DIR/mod.rs` from every module present in DIR (so problems are
+discovered automatically) and `DIR/descriptor.rs`.
+"""
+import argparse
+import hashlib
+import math
+import os
+import runpy
+import sys
+
+import casadi as ca
+
+from .emit_rust import emit_function
+from .errors import CodegenError
+from .stamp import header
+
+REGEN = "python3 -m codegen nlp codegen/hs/*.py --out generated/nlp"
+
+DESCRIPTOR_RS = '''//! Plain description of one generated NLP: dimensions, bounds, start and
+//! the exact derivative kernels (dense, column-major).
+
+/// Kernel `out = k(x, p)`.
+pub type Kernel = fn(x: &[f64], p: &[f64], out: &mut [f64]);
+/// Kernel `out = H(x, p, sigma, lambda)` of `sigma f + lambda^T g`.
+pub type HessKernel = fn(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]);
+
+/// One NLP `min f s.t. lbg <= g <= ubg, lbx <= x <= ubx`.
+pub struct NlpDescriptor {
+    /// Problem name (the definition file's stem).
+    pub name: &'static str,
+    /// One-line description.
+    pub doc: &'static str,
+    /// Path of the definition file the module came from.
+    pub source: &'static str,
+    /// SHA-256 of the definition file (staleness check).
+    pub source_sha256: &'static str,
+    /// Number of variables.
+    pub n: usize,
+    /// Number of constraints.
+    pub m: usize,
+    /// Number of parameters.
+    pub np: usize,
+    /// Standard starting point.
+    pub x0: &'static [f64],
+    /// Variable lower bounds.
+    pub lbx: &'static [f64],
+    /// Variable upper bounds.
+    pub ubx: &'static [f64],
+    /// Constraint lower bounds.
+    pub lbg: &'static [f64],
+    /// Constraint upper bounds.
+    pub ubg: &'static [f64],
+    /// Default parameter values.
+    pub p0: &'static [f64],
+    /// Published optimal objective value, if known.
+    pub f_opt: Option<f64>,
+    /// Objective (out: 1).
+    pub f: Kernel,
+    /// Gradient (out: n).
+    pub grad: Kernel,
+    /// Constraints (out: m).
+    pub g: Kernel,
+    /// Jacobian (out: m x n, column-major).
+    pub jac: Kernel,
+    /// Structural nonzeros of the Jacobian, as column-major indices `i + j m`.
+    pub jac_nz: &'static [usize],
+    /// Lagrangian Hessian (out: n x n, column-major).
+    pub hess: HessKernel,
+    /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
+    pub nr: usize,
+    /// Residual Jacobian (out: nr x n, column-major).
+    pub jr: Kernel,
+}
+'''
+
+
+def lit(v, path="?", what="value"):
+    v = float(v)
+    if math.isinf(v):
+        return "f64::INFINITY" if v > 0 else "f64::NEG_INFINITY"
+    if math.isnan(v):
+        raise CodegenError(path, what, "NaN in problem data")
+    r = repr(v)
+    return r if ("." in r or "e" in r) else r + ".0"
+
+
+def vec(v, n, what, path):
+    """A length-n float list from a scalar, list or DM; broadcasts scalars."""
+    try:
+        d = ca.DM(v)
+    except Exception as e:  # CasADi raises NotImplementedError/RuntimeError
+        raise CodegenError(path, what, f"not numeric: {e}") from None
+    vals = [float(d[i]) for i in range(d.numel())]
+    if len(vals) == 1 and n != 1:
+        vals = vals * n
+    if len(vals) != n:
+        raise CodegenError(path, what, f"has {len(vals)} entries, expected {n}")
+    for i, v in enumerate(vals):
+        if math.isnan(v):
+            raise CodegenError(path, f"{what}[{i}]", "is NaN")
+    return vals
+
+
+def load(path):
+    """Run a problem file and return its dictionary of definitions."""
+    if not os.path.isfile(path):
+        raise CodegenError(path, "file", "does not exist")
+    try:
+        ns = runpy.run_path(path)
+    except Exception as e:
+        raise CodegenError(path, "module", f"failed to run: {type(e).__name__}: {e}") from None
+    for key in ("x", "f", "lbx", "ubx", "x0"):
+        if key not in ns:
+            raise CodegenError(path, key, "missing module-level definition")
+    if not isinstance(ns["x"], ca.SX) or not ns["x"].is_valid_input():
+        raise CodegenError(path, "x", "must be a CasADi SX symbol vector")
+    return ns
+
+
+def rust_array(vals):
+    return "&[" + ", ".join(lit(v) for v in vals) + "]"
+
+
+def generate(path):
+    """Return (name, Rust source) for one problem file."""
+    name = os.path.splitext(os.path.basename(path))[0]
+    ns = load(path)
+    x = ns["x"]
+    n = x.numel()
+    g = ns.get("g", ca.SX(0, 1))
+    g = ca.vec(ca.SX(g)) if not isinstance(g, list) else ca.vertcat(*g)
+    m = g.numel()
+    p = ns.get("p", ca.SX(0, 1))
+    np_ = p.numel()
+    f = ca.SX(ns["f"])
+    if f.numel() != 1:
+        raise CodegenError(path, "f", f"must be scalar, has {f.numel()} entries")
+    lbx = vec(ns["lbx"], n, "lbx", path)
+    ubx = vec(ns["ubx"], n, "ubx", path)
+    x0 = vec(ns["x0"], n, "x0", path)
+    lbg = vec(ns.get("lbg", []), m, "lbg", path) if m else []
+    ubg = vec(ns.get("ubg", []), m, "ubg", path) if m else []
+    p0 = vec(ns.get("p0", []), np_, "p0", path) if np_ else []
+    for lo, hi, what in ((lbx, ubx, "lbx"), (lbg, ubg, "lbg")):
+        for i, (a, b) in enumerate(zip(lo, hi)):
+            if a > b:
+                raise CodegenError(path, f"{what}[{i}]", f"lower bound {a} exceeds upper bound {b}")
+    f_opt = ns.get("f_opt")
+    doc = ns.get("doc", name)
+
+    sigma = ca.SX.sym("sigma")
+    lam = ca.SX.sym("lam", m)
+    ins = [x] + ([p] if np_ else [])
+    kernels = []
+    kernels.append(("f", ca.Function(f"{name}_f", ins, [f]), "objective"))
+    kernels.append(("grad", ca.Function(f"{name}_grad", ins, [ca.densify(ca.gradient(f, x))]), "gradient"))
+    if m:
+        kernels.append(("g", ca.Function(f"{name}_g", ins, [g]), "constraints"))
+        kernels.append(("jac", ca.Function(f"{name}_jac", ins, [ca.densify(ca.jacobian(g, x))]),
+                        "constraint Jacobian (column-major)"))
+    jac_nz = []
+    if m:
+        rows, cols = ca.jacobian(g, x).sparsity().get_triplet()
+        jac_nz = sorted(r + c * m for r, c in zip(rows, cols))
+    lag = sigma * f + (ca.dot(lam, g) if m else 0)
+    hins = ins + [sigma] + ([lam] if m else [])
+    hess = ca.densify(ca.hessian(lag, x)[0])
+    kernels.append(("hess", ca.Function(f"{name}_hess", hins, [hess]),
+                    "Hessian of sigma f + lambda^T g (column-major)"))
+    nr = 0
+    if "r" in ns:
+        r = ca.vec(ca.SX(ns["r"]))
+        nr = r.numel()
+        check = ca.Function("check", ins, [f - 0.5 * ca.sumsqr(r)])
+        for shift in (0.0, 0.1):
+            pt = [v + shift for v in x0]
+            diff = float(check(pt, p0) if np_ else check(pt))
+            fv = float(ca.Function("fv", ins, [f])(pt, p0) if np_ else ca.Function("fv", ins, [f])(pt))
+            if abs(diff) > 1e-9 * (1 + abs(fv)):
+                raise CodegenError(path, "r", f"f - 0.5 |r|^2 = {diff:.3e} at x0 + {shift}: f must equal 0.5 |r|^2")
+        kernels.append(("jr", ca.Function(f"{name}_jr", ins, [ca.densify(ca.jacobian(r, x))]),
+                        "residual Jacobian (column-major)"))
+
+    with open(path, "rb") as fh:
+        sha = hashlib.sha256(fh.read()).hexdigest()
+    src = os.path.relpath(path).replace(os.sep, "/")
+    if src.startswith(".."):
+        src = os.path.basename(path)
+    out = [
+        header(f"'{src}'", sha, REGEN),
+        f"//! {doc}",
+        "use super::NlpDescriptor;",
+        "",
+    ]
+    for _, fn, what in kernels:
+        ins_names = ["x", "p", "sigma", "lambda"][: fn.n_in()] if np_ else ["x", "sigma", "lambda"][: fn.n_in()]
+        out.append(emit_function(fn, fn.name(), f"{name}: {what}.", in_names=ins_names, out_names=["out"]))
+    ax = lambda v, k: f"<&[f64; {k}]>::try_from({v}).expect(\"{name}: {v} length\")"
+    axm = lambda v, k: f"<&mut [f64; {k}]>::try_from({v}).expect(\"{name}: out length\")"
+    pa = f", {ax('p', np_)}" if np_ else ""
+    out.append(f"fn f(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_f({ax('x', n)}{pa}, {axm('out', 1)});\n}}\n")
+    out.append(f"fn grad(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_grad({ax('x', n)}{pa}, {axm('out', n)});\n}}\n")
+    if m:
+        out.append(f"fn g(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_g({ax('x', n)}{pa}, {axm('out', m)});\n}}\n")
+        out.append(f"fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jac({ax('x', n)}{pa}, {axm('out', m * n)});\n}}\n")
+    else:
+        out.append("fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
+        out.append("fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
+    la = f", {ax('lambda', m)}" if m else ""
+    out.append(
+        f"fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {{\n"
+        f"    {name}_hess({ax('x', n)}{pa}, &[sigma]{la}, {axm('out', n * n)});\n}}\n"
+    )
+    if nr:
+        out.append(f"fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jr({ax('x', n)}{pa}, {axm('out', nr * n)});\n}}\n")
+    else:
+        out.append("fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
+    fo = "None" if f_opt is None else f"Some({lit(f_opt)})"
+    out.append(
+        f"/// Descriptor of `{name}`.\n"
+        f"pub static DESC: NlpDescriptor = NlpDescriptor {{\n"
+        f"    name: \"{name}\",\n    doc: {doc!r},\n".replace("'", '"')
+        + f"    source: \"{src}\",\n    source_sha256: \"{sha}\",\n"
+        f"    n: {n},\n    m: {m},\n    np: {np_},\n"
+        f"    x0: {rust_array(x0)},\n    lbx: {rust_array(lbx)},\n    ubx: {rust_array(ubx)},\n"
+        f"    lbg: {rust_array(lbg)},\n    ubg: {rust_array(ubg)},\n    p0: {rust_array(p0)},\n"
+        f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n"
+        f"    jac_nz: &[{', '.join(str(k) for k in jac_nz)}],\n"
+        f"    hess,\n    nr: {nr},\n    jr,\n}};\n"
+    )
+    return name, "\n".join(out)
+
+
+def write_registry(out_dir):
+    mods = sorted(
+        fn[:-3] for fn in os.listdir(out_dir)
+        if fn.endswith(".rs") and fn not in ("mod.rs", "descriptor.rs")
+    )
+    lines = [
+        header("the problem files listed below", "-", REGEN),
+        "//! Registry of the generated NLPs: every module in this directory.",
+        "mod descriptor;",
+        "pub use descriptor::*;",
+        "",
+    ]
+    lines += [f"pub mod {m};" for m in mods]
+    lines += [
+        "",
+        "/// Every generated problem, sorted by name.",
+        "pub static ALL: &[&NlpDescriptor] = &[",
+    ]
+    lines += [f"    &{m}::DESC," for m in mods]
+    lines += ["];", ""]
+    with open(os.path.join(out_dir, "mod.rs"), "w") as fh:
+        fh.write("\n".join(lines))
+    with open(os.path.join(out_dir, "descriptor.rs"), "w") as fh:
+        fh.write(header("codegen/nlp.py", "-", REGEN) + DESCRIPTOR_RS)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m codegen nlp", description=__doc__.splitlines()[0])
+    ap.add_argument("problems", nargs="+", help="problem definition files (*.py)")
+    ap.add_argument("--out", required=True, help="output directory, e.g. generated/nlp")
+    a = ap.parse_args(argv)
+    os.makedirs(a.out, exist_ok=True)
+    for path in a.problems:
+        name, text = generate(path)
+        with open(os.path.join(a.out, f"{name}.rs"), "w") as fh:
+            fh.write(text)
+    write_registry(a.out)
+    print(f"codegen nlp: {len(a.problems)} problem(s) -> {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except CodegenError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)
