@@ -13,6 +13,7 @@
 pub mod bench;
 pub mod cli;
 pub mod control;
+pub mod demo;
 pub mod model;
 pub mod sim;
 pub mod sqp;

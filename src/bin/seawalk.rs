@@ -7,6 +7,13 @@ static ALLOC: seawalk::control::alloc_counter::CountingAlloc =
     seawalk::control::alloc_counter::CountingAlloc;
 
 fn main() {
+    // `seawalk ... | head`: a closed stdout ends the process quietly, as for
+    // any Unix tool, instead of a "Broken pipe" panic from println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of SIGPIPE before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = seawalk::cli::Cli::parse();
     if let Err(e) = seawalk::cli::run(cli) {
         // One clear line, exit code 2: bad input never ends in a panic.

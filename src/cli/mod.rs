@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 pub mod bench;
 pub mod control;
+pub mod demo;
 pub mod model;
 pub mod nlp;
 pub mod sim;
@@ -33,6 +34,8 @@ pub enum Command {
     Simulate(sim::SimulateArgs),
     /// Intrinsic Cartesian stiffness (25)-(29) and stiffness design (33)-(37).
     Stiffness(control::StiffnessArgs),
+    /// The main job on the bundled robot: model, stiffness, SQP, closed-loop scenes, push sweep.
+    Demo(demo::DemoArgs),
     /// Benchmarks against named baselines, measured in the same run.
     #[command(subcommand)]
     Bench(bench::BenchCmd),
@@ -46,5 +49,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(a) => sim::run(a),
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),
+        Command::Demo(a) => demo::run(a),
     }
 }

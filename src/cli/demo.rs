@@ -1,0 +1,96 @@
+//! `seawalk demo`: the main job on the bundled robot.
+use super::CliError;
+use crate::demo::{run as run_demo, DemoSettings};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `seawalk demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Output directory.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// URDF the generated kernels are checked against.
+    #[arg(long, default_value = "urdf/c_runner.urdf")]
+    pub urdf: PathBuf,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn fmt3(m: &[Vec<f64>]) -> String {
+    m.iter()
+        .map(|r| {
+            r.iter()
+                .map(|v| format!("{v:8.0}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
+/// Run `seawalk demo`.
+pub fn run(a: DemoArgs) -> Result<(), CliError> {
+    let s = DemoSettings {
+        out: a.out.clone(),
+        urdf: a.urdf,
+        progress: !a.quiet,
+        ..DemoSettings::default()
+    };
+    let r = run_demo(&s)?;
+    println!(
+        "seawalk demo: bundled robot, results in {}",
+        a.out.display()
+    );
+    println!("model     kernels vs URDF: {}", r.model_check);
+    println!(
+        "          {} kg, CoM height {:.3} m, hip inertia {:.2} kg m^2, {} kernel instructions",
+        r.mass_kg, r.com_height_m, r.hip_inertia_kgm2, r.kernel_instructions
+    );
+    println!("stiffness K_CoM,SSP (25): {}", fmt3(&r.k_com_ssp));
+    println!("          paper (32):     {}", fmt3(&r.k_com_ssp_paper));
+    println!(
+        "          K_x,opt = {:.1} N/m (paper ~700); K_opt per leg: {}",
+        r.k_x_opt,
+        fmt3(&r.k_opt)
+    );
+    println!(
+        "sqp       Hock-Schittkowski: {}/{} at the published optimum in {:.2} s",
+        r.nlp_solved[0], r.nlp_solved[1], r.nlp_time_s
+    );
+    println!("scenes    name             controller  status     CoM excursion  slip      motor work  x real time");
+    for sc in &r.scenes {
+        println!(
+            "          {:16} {:11} {:10} {:8.1} mm  {:6.2} mm  {:8.1} J  {:8.0}",
+            sc.name,
+            sc.controller,
+            sc.status,
+            1e3 * sc.max_com_excursion_m,
+            1e3 * sc.max_foot_slip_m,
+            sc.motor_work_j,
+            sc.realtime_factor
+        );
+    }
+    let fell: Vec<String> = r
+        .push_sweep
+        .iter()
+        .filter(|p| p.fell)
+        .map(|p| format!("{}", p.impulse_ns))
+        .collect();
+    println!(
+        "push      balancing controller recovers up to {:.1} N s (fell at: {} N s)",
+        r.max_impulse_survived_ns,
+        if fell.is_empty() {
+            "none".into()
+        } else {
+            fell.join(", ")
+        }
+    );
+    println!(
+        "          {}/push_sweep/push_sweep.svg, summary.json, stiffness.json",
+        a.out.display()
+    );
+    println!("done in {:.1} s", r.wall_s);
+    Ok(())
+}

@@ -1,0 +1,319 @@
+//! `seawalk demo`: the most complete pipeline that exists so far, on the
+//! bundled robot, with every result on disk (JSON/CSV beside SVG/HTML).
+//!
+//! 1. model: staleness stamp, robot figures, kernel sizes;
+//! 2. stiffness: intrinsic K_CoM (25) beside the paper's (32), K_x,opt
+//!    (33)-(34) and the stiffness design (35)-(37);
+//! 3. optimiser health: the SQP on the Hock-Schittkowski set;
+//! 4. closed loop: the bundled scenes (balancing on flat ground, a push
+//!    with noise and model mismatch, a tipping see-saw, a passive fall);
+//! 5. a push-recovery sweep of the balancing controller (impulse against
+//!    outcome), run in parallel.
+//!
+//! Walking (Sec. IV-V) is not built yet; the demo grows with the pipeline.
+mod push_sweep;
+
+use crate::control::report::stiffness_report;
+use crate::model::{stamp, Model};
+use crate::sim::output::write_outputs;
+use crate::sim::scene::Scene;
+use crate::sim::simulation::Simulation;
+use crate::sqp::{generated_problems, solve_generated, SqpSettings};
+use crate::util::write_atomic;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub use push_sweep::{push_sweep, PushResult};
+
+/// The bundled scenes the demo runs: (name, TOML text).
+pub const SCENES: [(&str, &str); 5] = [
+    (
+        "stand_balance",
+        include_str!("../../scenes/stand_balance.toml"),
+    ),
+    ("push", include_str!("../../scenes/push.toml")),
+    ("seesaw_tip", include_str!("../../scenes/seesaw_tip.toml")),
+    ("stand_flat", include_str!("../../scenes/stand_flat.toml")),
+    (
+        "passive_fall",
+        include_str!("../../scenes/passive_fall.toml"),
+    ),
+];
+
+/// Demo options.
+#[derive(Debug, Clone)]
+pub struct DemoSettings {
+    /// Output directory (created).
+    pub out: PathBuf,
+    /// URDF to check the generated kernels against (skipped if absent).
+    pub urdf: PathBuf,
+    /// Impulses of the push sweep [N s].
+    pub impulses: Vec<f64>,
+    /// Show progress bars.
+    pub progress: bool,
+}
+
+impl Default for DemoSettings {
+    fn default() -> Self {
+        DemoSettings {
+            out: PathBuf::from("out/demo"),
+            urdf: PathBuf::from("urdf/c_runner.urdf"),
+            impulses: (1..=16).map(|i| 2.5 * i as f64).collect(),
+            progress: true,
+        }
+    }
+}
+
+/// One simulated scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneResult {
+    /// Scene name.
+    pub name: String,
+    /// Controller kind.
+    pub controller: String,
+    /// "completed", "fell" or "diverged".
+    pub status: String,
+    /// Why it ended early, if it did.
+    pub reason: String,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Largest horizontal CoM excursion from the start [m].
+    pub max_com_excursion_m: f64,
+    /// Largest sole slip [m].
+    pub max_foot_slip_m: f64,
+    /// Motor work [J].
+    pub motor_work_j: f64,
+    /// Simulated over wall-clock time.
+    pub realtime_factor: f64,
+    /// Output directory of the run.
+    pub dir: String,
+}
+
+/// Everything the demo measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoSummary {
+    /// Kernel stamp check: "ok", "skipped (...)" or the error.
+    pub model_check: String,
+    /// Total mass [kg].
+    pub mass_kg: f64,
+    /// CoM height in the nominal posture [m].
+    pub com_height_m: f64,
+    /// Hip link-side inertia in the nominal posture [kg m^2].
+    pub hip_inertia_kgm2: f64,
+    /// CasADi instructions over all kernels.
+    pub kernel_instructions: usize,
+    /// K_CoM (25), SSP, nominal posture (rows x, z, phi).
+    pub k_com_ssp: Vec<Vec<f64>>,
+    /// The paper's (32).
+    pub k_com_ssp_paper: Vec<Vec<f64>>,
+    /// K_x,opt (33)-(34) [N/m].
+    pub k_x_opt: f64,
+    /// Fitted per-leg joint stiffness (36).
+    pub k_opt: Vec<Vec<f64>>,
+    /// Hock-Schittkowski problems solved to the published optimum / total.
+    pub nlp_solved: [usize; 2],
+    /// Time for the whole set [s].
+    pub nlp_time_s: f64,
+    /// Closed-loop scenes.
+    pub scenes: Vec<SceneResult>,
+    /// Push sweep of the balancing controller.
+    pub push_sweep: Vec<PushResult>,
+    /// Largest impulse survived in the sweep [N s] (0 if none).
+    pub max_impulse_survived_ns: f64,
+    /// Wall-clock time of the demo [s].
+    pub wall_s: f64,
+}
+
+/// What can stop the demo (each names the file or step).
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    /// A bundled scene does not parse (a bug: tests parse them all).
+    #[error("scene {name}: {reason}")]
+    Scene {
+        /// Scene.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// A result could not be written.
+    #[error("{file}: {reason}")]
+    Write {
+        /// File.
+        file: String,
+        /// Why.
+        reason: String,
+    },
+    /// A step failed.
+    #[error("{step}: {reason}")]
+    Step {
+        /// Step.
+        step: &'static str,
+        /// Why.
+        reason: String,
+    },
+}
+
+fn bar(n: u64, msg: &'static str, show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(n);
+    b.set_style(
+        ProgressStyle::with_template("{msg:>22} [{bar:30}] {pos}/{len} {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    b.set_message(msg);
+    b
+}
+
+/// Run one bundled scene and write its outputs under `dir`.
+pub fn run_scene(
+    model: &Model,
+    name: &str,
+    toml: &str,
+    dir: &Path,
+) -> Result<SceneResult, DemoError> {
+    let scene = Scene::from_toml(toml, name, model).map_err(|e| DemoError::Scene {
+        name: name.into(),
+        reason: e.to_string(),
+    })?;
+    let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| DemoError::Scene {
+        name: name.into(),
+        reason: e.to_string(),
+    })?;
+    let t0 = Instant::now();
+    let out = sim.run();
+    let wall = t0.elapsed().as_secs_f64();
+    write_outputs(&sim, &out, wall, dir).map_err(|e| DemoError::Write {
+        file: dir.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    Ok(SceneResult {
+        name: name.into(),
+        controller: out.controller.clone(),
+        status: out.status.clone(),
+        reason: out.reason.clone(),
+        duration_s: out.duration_s,
+        max_com_excursion_m: max_excursion(&sim.extra.column("com_x")),
+        max_foot_slip_m: out.max_foot_slip_m,
+        motor_work_j: out.motor_work_j,
+        realtime_factor: out.duration_s / wall.max(1e-9),
+        dir: dir.display().to_string(),
+    })
+}
+
+/// Largest |v_i - v_0|.
+pub fn max_excursion(v: &[f64]) -> f64 {
+    v.first()
+        .map(|&v0| v.iter().fold(0.0f64, |a, &x| a.max((x - v0).abs())))
+        .unwrap_or(0.0)
+}
+
+fn to_json<T: Serialize>(v: &T, path: &Path) -> Result<(), DemoError> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| DemoError::Write {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    write_atomic(path, text.as_bytes()).map_err(|e| DemoError::Write {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
+/// Run the whole demo.
+pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
+    let t0 = Instant::now();
+    let model = Model::bundled();
+    std::fs::create_dir_all(&s.out).map_err(|e| DemoError::Write {
+        file: s.out.display().to_string(),
+        reason: e.to_string(),
+    })?;
+
+    // 1. model
+    let model_check = if s.urdf.exists() {
+        match stamp::check(&s.urdf) {
+            Ok(()) => "ok".to_string(),
+            Err(e) => e.to_string(),
+        }
+    } else {
+        format!("skipped ({} not found)", s.urdf.display())
+    };
+    let y0 = model.nominal_posture();
+
+    // 2. stiffness
+    let rep = stiffness_report(&model, "nominal").map_err(|e| DemoError::Step {
+        step: "stiffness",
+        reason: e.to_string(),
+    })?;
+    to_json(&rep, &s.out.join("stiffness.json"))?;
+
+    // 3. optimiser on the HS set
+    let probs = generated_problems();
+    let b = bar(probs.len() as u64, "SQP: HS test set", s.progress);
+    let tn = Instant::now();
+    let solved: usize = probs
+        .iter()
+        .map(|d| {
+            b.inc(1);
+            match solve_generated(d, SqpSettings::default()) {
+                Ok((r, _)) => {
+                    r.status.is_solved() && crate::cli::nlp::matches_optimum(r.f, d.f_opt)
+                }
+                Err(_) => false,
+            }
+        })
+        .filter(|&ok| ok)
+        .count();
+    let nlp_time_s = tn.elapsed().as_secs_f64();
+    b.finish();
+
+    // 4. scenes, in parallel
+    let b = bar(SCENES.len() as u64, "closed-loop scenes", s.progress);
+    let scenes: Result<Vec<SceneResult>, DemoError> = SCENES
+        .par_iter()
+        .map(|(name, toml)| {
+            let r = run_scene(&model, name, toml, &s.out.join(name));
+            b.inc(1);
+            r
+        })
+        .collect();
+    let scenes = scenes?;
+    b.finish();
+
+    // 5. push sweep
+    let b = bar(s.impulses.len() as u64, "push-recovery sweep", s.progress);
+    let sweep = push_sweep(&model, &s.impulses, &s.out.join("push_sweep"), &b)?;
+    b.finish();
+    let max_ok = sweep
+        .iter()
+        .filter(|r| !r.fell)
+        .map(|r| r.impulse_ns)
+        .fold(0.0, f64::max);
+
+    let summary = DemoSummary {
+        model_check,
+        mass_kg: model.total_mass(),
+        com_height_m: model.com(&y0)[1] - model.sole_pose(crate::model::Foot::Left, &y0)[1],
+        hip_inertia_kgm2: model.mass_matrix(&y0)[(3, 3)],
+        kernel_instructions: crate::model::kernels::KERNEL_INSTRUCTIONS
+            .iter()
+            .map(|(_, c)| c)
+            .sum(),
+        k_com_ssp: rep.k_com_ssp.clone(),
+        k_com_ssp_paper: rep.k_com_ssp_paper.clone(),
+        k_x_opt: rep.k_x_opt,
+        k_opt: rep.k_opt.clone(),
+        nlp_solved: [solved, probs.len()],
+        nlp_time_s,
+        scenes,
+        push_sweep: sweep,
+        max_impulse_survived_ns: max_ok,
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    to_json(&summary, &s.out.join("summary.json"))?;
+    Ok(summary)
+}

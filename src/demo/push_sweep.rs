@@ -1,0 +1,147 @@
+//! Push-recovery sweep: the balancing controller standing on flat ground,
+//! pushed forward at the trunk for 0.1 s with growing impulses; which
+//! impulses it survives, and how far the CoM travels. Runs in parallel.
+use super::{max_excursion, DemoError};
+use crate::model::Model;
+use crate::sim::scene::Scene;
+use crate::sim::simulation::Simulation;
+use crate::util::write_atomic;
+use indicatif::ProgressBar;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// Push duration [s].
+const PUSH_S: f64 = 0.1;
+
+/// Outcome of one push.
+#[derive(Debug, Clone, Serialize)]
+pub struct PushResult {
+    /// Impulse [N s] (force x 0.1 s).
+    pub impulse_ns: f64,
+    /// The robot fell.
+    pub fell: bool,
+    /// Largest horizontal CoM excursion [m].
+    pub max_com_excursion_m: f64,
+    /// Largest sole slip [m].
+    pub max_foot_slip_m: f64,
+    /// Motor work [J].
+    pub motor_work_j: f64,
+}
+
+fn scene_text(impulse: f64) -> String {
+    format!(
+        "[sim]\nduration_s = 3.0\n[controller]\nkind = \"balance\"\n\
+         [[push]]\nstart_s = 0.5\nduration_s = {PUSH_S}\nforce_n = {}\noffset_m = 0.2\n\
+         [log]\nanimation = false\nplot = false\n",
+        impulse / PUSH_S
+    )
+}
+
+/// Run the sweep, write `dir/push_sweep.csv` and `dir/push_sweep.svg`.
+pub fn push_sweep(
+    model: &Model,
+    impulses: &[f64],
+    dir: &Path,
+    bar: &ProgressBar,
+) -> Result<Vec<PushResult>, DemoError> {
+    let results: Result<Vec<PushResult>, DemoError> = impulses
+        .par_iter()
+        .map(|&imp| {
+            let name = format!("push {imp} N s");
+            let scene =
+                Scene::from_toml(&scene_text(imp), &name, model).map_err(|e| DemoError::Scene {
+                    name: name.clone(),
+                    reason: e.to_string(),
+                })?;
+            let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| DemoError::Scene {
+                name: name.clone(),
+                reason: e.to_string(),
+            })?;
+            let out = sim.run();
+            bar.inc(1);
+            Ok(PushResult {
+                impulse_ns: imp,
+                fell: out.fell,
+                max_com_excursion_m: max_excursion(&sim.extra.column("com_x")),
+                max_foot_slip_m: out.max_foot_slip_m,
+                motor_work_j: out.motor_work_j,
+            })
+        })
+        .collect();
+    let results = results?;
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        write_atomic(&p, bytes).map_err(|e| DemoError::Write {
+            file: p.display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    let mut csv =
+        String::from("impulse_ns,fell,max_com_excursion_m,max_foot_slip_m,motor_work_j\n");
+    for r in &results {
+        csv += &format!(
+            "{},{},{},{},{}\n",
+            r.impulse_ns, r.fell as u8, r.max_com_excursion_m, r.max_foot_slip_m, r.motor_work_j
+        );
+    }
+    write("push_sweep.csv", csv.as_bytes())?;
+    write("push_sweep.svg", plot(&results).as_bytes())?;
+    Ok(results)
+}
+
+fn plot(results: &[PushResult]) -> String {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        let _ = root.fill(&WHITE);
+        let xmax = results.iter().map(|r| r.impulse_ns).fold(1.0, f64::max) * 1.05;
+        let ymax = results
+            .iter()
+            .map(|r| r.max_com_excursion_m.min(0.5))
+            .fold(0.01, f64::max)
+            * 1.1;
+        if let Ok(mut chart) = ChartBuilder::on(&root)
+            .caption(
+                "Push recovery, balancing controller (0.1 s push at the trunk)",
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        {
+            let _ = chart
+                .configure_mesh()
+                .x_desc("impulse [N s]")
+                .y_desc("max CoM excursion [m]")
+                .draw();
+            let ok: Vec<(f64, f64)> = results
+                .iter()
+                .filter(|r| !r.fell)
+                .map(|r| (r.impulse_ns, r.max_com_excursion_m.min(ymax)))
+                .collect();
+            let bad: Vec<(f64, f64)> = results
+                .iter()
+                .filter(|r| r.fell)
+                .map(|r| (r.impulse_ns, r.max_com_excursion_m.min(ymax)))
+                .collect();
+            let _ = chart
+                .draw_series(ok.iter().map(|&p| Circle::new(p, 5, BLUE.filled())))
+                .map(|s| {
+                    s.label("recovered")
+                        .legend(|(x, y)| Circle::new((x, y), 5, BLUE.filled()))
+                });
+            let _ = chart
+                .draw_series(bad.iter().map(|&p| Cross::new(p, 6, RED.stroke_width(2))))
+                .map(|s| {
+                    s.label("fell")
+                        .legend(|(x, y)| Cross::new((x, y), 6, RED.stroke_width(2)))
+                });
+            let _ = chart.configure_series_labels().border_style(BLACK).draw();
+        }
+        let _ = root.present();
+    }
+    svg
+}

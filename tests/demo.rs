@@ -1,0 +1,46 @@
+//! The demo pipeline end to end (small push sweep): every step runs, its
+//! files are written, and the closed-loop outcomes are the expected ones.
+use seawalk::demo::{run, DemoSettings};
+
+#[test]
+fn demo_runs_the_pipeline_and_writes_its_results() {
+    let d = tempfile::tempdir().unwrap();
+    let s = DemoSettings {
+        out: d.path().join("demo"),
+        urdf: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/c_runner.urdf"),
+        impulses: vec![5.0, 60.0],
+        progress: false,
+    };
+    let r = run(&s).unwrap();
+    assert_eq!(r.model_check, "ok");
+    assert!((r.mass_kg - 67.0).abs() < 1e-9);
+    assert!(r.nlp_solved[0] as f64 >= 0.95 * r.nlp_solved[1] as f64);
+    let status = |n: &str| {
+        r.scenes
+            .iter()
+            .find(|s| s.name == n)
+            .unwrap()
+            .status
+            .clone()
+    };
+    assert_eq!(status("stand_balance"), "completed");
+    assert_eq!(status("push"), "completed");
+    assert_eq!(status("passive_fall"), "fell");
+    // A small push is recovered, a 60 N s one (0.9 m/s on 67 kg) is not.
+    assert!(!r.push_sweep[0].fell && r.push_sweep[1].fell);
+    assert_eq!(r.max_impulse_survived_ns, 5.0);
+    for f in [
+        "summary.json",
+        "stiffness.json",
+        "push_sweep/push_sweep.csv",
+        "push_sweep/push_sweep.svg",
+        "push/log.csv",
+        "push/summary.json",
+    ] {
+        assert!(s.out.join(f).is_file(), "{f} missing");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.out.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["scenes"].as_array().unwrap().len(), 5);
+}
