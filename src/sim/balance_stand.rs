@@ -17,9 +17,18 @@ pub struct BalanceStand {
 }
 
 impl BalanceStand {
-    /// A balancing controller holding `y_ref` with default settings.
-    pub fn new(model: &Model, y_ref: &Vec9) -> Result<BalanceStand, ControlError> {
-        let ctl = BalanceController::new(model, BalanceSettings::default())?;
+    /// A balancing controller holding `y_ref` with default settings, except
+    /// the torque-derivative feedforward cut-off when given.
+    pub fn new(
+        model: &Model,
+        y_ref: &Vec9,
+        torque_derivative_cutoff_hz: Option<f64>,
+    ) -> Result<BalanceStand, ControlError> {
+        let mut settings = BalanceSettings::default();
+        if let Some(fc) = torque_derivative_cutoff_hz {
+            settings.torque_derivative_cutoff_hz = fc;
+        }
+        let ctl = BalanceController::new(model, settings)?;
         let (_, wrench) = static_balance(model, y_ref);
         Ok(BalanceStand {
             ctl,

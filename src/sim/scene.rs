@@ -5,7 +5,8 @@
 //! [sim]        # duration_s, dt_s (0.5 ms), control_dt_s (1 ms), integrator
 //! [robot]      # y [9], yd [9], theta [6], thetad [6], mass_scale [1 or 7], points_per_foot
 //! [actuator]   # motor_viscous, motor_coulomb, coulomb_speed, damping [1 or 6], saturate
-//! [controller] # kind = "passive" | "stand"; kp, kd, motor_kp, motor_kd (stand)
+//! [controller] # kind = "passive" | "stand" | "balance"; kp, kd, motor_kp, motor_kd (stand);
+//!              # torque_derivative_cutoff_hz (balance)
 //! [contact]    # stiffness, exponent, damping, friction, stick_stiffness, stick_damping
 //! [terrain]    # height (flat) or points = [[x, z], ...] (profile)
 //! [[seesaw]]   # pivot, back, front, thickness, top, mass, angle, damping
@@ -126,6 +127,7 @@ struct RawController {
     kd: Option<f64>,
     motor_kp: Option<f64>,
     motor_kd: Option<f64>,
+    torque_derivative_cutoff_hz: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -190,7 +192,12 @@ pub enum ControllerSpec {
     /// Joint PD at the initial posture with gravity feed-forward.
     Stand(StandGains),
     /// The balancing controller of `src/control` holding the initial posture.
-    Balance,
+    Balance {
+        /// Cut-off of the filtered tau_d derivatives in the SEA feedforward
+        /// [Hz]; 0 turns that feedforward off (advisable with sensor noise:
+        /// the second derivative amplifies it). Default: the controller's.
+        torque_derivative_cutoff_hz: Option<f64>,
+    },
 }
 
 /// When a run counts as fallen.
@@ -465,7 +472,17 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, SceneError> 
                     "the balance controller takes no gains here",
                 ));
             }
-            ControllerSpec::Balance
+            if let Some(fc) = c.torque_derivative_cutoff_hz {
+                if !(fc >= 0.0 && fc.is_finite()) {
+                    return Err(bad(
+                        "controller.torque_derivative_cutoff_hz",
+                        "must be >= 0 (0 = no derivative feedforward)",
+                    ));
+                }
+            }
+            ControllerSpec::Balance {
+                torque_derivative_cutoff_hz: c.torque_derivative_cutoff_hz,
+            }
         }
         other => {
             return Err(bad(

@@ -164,12 +164,16 @@ impl Simulation {
         let controller: Box<dyn Controller> = match scene.controller {
             ControllerSpec::Passive => Box::new(Passive),
             ControllerSpec::Stand(g) => Box::new(Stand::new(&model, &scene.y, g)),
-            ControllerSpec::Balance => Box::new(BalanceStand::new(&model, &scene.y).map_err(
-                |e| SimError::Controller {
-                    file: scene.file.clone(),
-                    reason: e.to_string(),
-                },
-            )?),
+            ControllerSpec::Balance {
+                torque_derivative_cutoff_hz,
+            } => Box::new(
+                BalanceStand::new(&model, &scene.y, torque_derivative_cutoff_hz).map_err(|e| {
+                    SimError::Controller {
+                        file: scene.file.clone(),
+                        reason: e.to_string(),
+                    }
+                })?,
+            ),
         };
         Simulation::with_controller(scene, model, controller)
     }
