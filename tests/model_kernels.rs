@@ -5,16 +5,7 @@ use seawalk::model::{Foot, Model, SeaSample, Vec6, Vec9};
 use seawalk::util::Rng;
 
 fn random_state(rng: &mut Rng) -> [f64; 9] {
-    let m = Model::bundled();
-    let (lo, hi) = m.joint_limits();
-    let mut y = [0.0; 9];
-    for v in y.iter_mut().take(3) {
-        *v = rng.range(-1.0, 1.0);
-    }
-    for i in 0..6 {
-        y[3 + i] = rng.range(lo[i], hi[i]);
-    }
-    y
+    Model::bundled().random_configuration(rng).into()
 }
 
 fn random_vec(rng: &mut Rng, s: f64) -> [f64; 9] {

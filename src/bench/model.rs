@@ -32,17 +32,9 @@ pub struct ModelBench {
 pub fn run(evals: usize) -> Result<ModelBench, BaselineError> {
     let model = Model::bundled();
     let mut rng = Rng::new(0);
-    let (lo, hi) = model.joint_limits();
     let states: Vec<(Vec9, Vec9)> = (0..128)
         .map(|_| {
-            let mut y = Vec9::zeros();
-            for i in 0..9 {
-                y[i] = if i < 3 {
-                    rng.range(-1.0, 1.0)
-                } else {
-                    rng.range(lo[i - 3], hi[i - 3])
-                };
-            }
+            let y = model.random_configuration(&mut rng);
             (y, Vec9::from_fn(|_, _| rng.range(-2.0, 2.0)))
         })
         .collect();

@@ -103,21 +103,6 @@ fn sample(model: &Model, y: Vec9, yd: Vec9, ydd: Vec9) -> Sample {
     }
 }
 
-/// A random state: base within +-1 m / +-1 rad, joints within their limits.
-pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec9, Vec9, Vec9) {
-    let (lo, hi) = model.joint_limits();
-    let mut y = Vec9::zeros();
-    for i in 0..3 {
-        y[i] = rng.range(-1.0, 1.0);
-    }
-    for i in 0..6 {
-        y[3 + i] = rng.range(lo[i], hi[i]);
-    }
-    let yd = Vec9::from_fn(|_, _| rng.range(-2.0, 2.0));
-    let ydd = Vec9::from_fn(|_, _| rng.range(-5.0, 5.0));
-    (y, yd, ydd)
-}
-
 fn vec9(v: &[f64], file: &Path, field: String) -> Result<Vec9, ModelError> {
     let bad = |reason: String| ModelError::State {
         file: file.display().to_string(),
@@ -187,7 +172,14 @@ pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
                 (Some(p), _) => read_states(p)?,
                 (None, Some(n)) => {
                     let mut rng = Rng::new(a.seed);
-                    (0..n).map(|_| random_state(&model, &mut rng)).collect()
+                    (0..n)
+                        .map(|_| {
+                            let y = model.random_configuration(&mut rng);
+                            let yd = Vec9::from_fn(|_, _| rng.range(-2.0, 2.0));
+                            let ydd = Vec9::from_fn(|_, _| rng.range(-5.0, 5.0));
+                            (y, yd, ydd)
+                        })
+                        .collect()
                 }
                 (None, None) => return Err("model eval: give --random N or --state FILE".into()),
             };

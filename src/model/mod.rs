@@ -164,6 +164,19 @@ impl Model {
         y
     }
 
+    /// A random configuration: base within +-1 m / +-1 rad, joints uniform
+    /// within their URDF limits (tests, `model eval --random`, benchmarks).
+    pub fn random_configuration(&self, rng: &mut crate::util::Rng) -> Vec9 {
+        let (lo, hi) = self.joint_limits();
+        Vec9::from_fn(|i, _| {
+            if i < 3 {
+                rng.range(-1.0, 1.0)
+            } else {
+                rng.range(lo[i - 3], hi[i - 3])
+            }
+        })
+    }
+
     /// Joint-space inertia M(y).
     pub fn mass_matrix(&self, y: &Vec9) -> Mat9 {
         let mut o = [0.0; 81];
