@@ -60,6 +60,14 @@ def build_specs(robot):
         KernelSpec("mass_matrix", "dynamics", Y, [("M", M)], "Joint-space inertia M(y) (9x9, column-major)."),
         KernelSpec("bias", "dynamics", YD, [("h", h)], "Bias h(y, yd) = C(y, yd) yd + g(y)."),
         KernelSpec("gravity", "dynamics", Y, [("g", g)], "Gravity torques g(y) = dV/dy."),
+        KernelSpec(
+            "coriolis_matrix", "dynamics", YD, [("C", mdl.coriolis_matrix())],
+            "Coriolis matrix C(y, yd) = sum m Jc^T Jdc (C yd = h - g, Mdot - 2C skew-symmetric).",
+        ),
+        KernelSpec(
+            "coriolis_product", "dynamics", YD + [("v", ydd)], [("Cv", mdl.coriolis_product(ydd))],
+            "C(y, yd) v without forming C: the PD+ feedforward term C(y, yd) yd_d.",
+        ),
         KernelSpec("inverse_dynamics", "dynamics", YDD, [("O", O)], "O(y, yd, ydd) = M ydd + h (left side of (2))."),
         KernelSpec("inverse_dynamics_d", "dynamics", Y3, [("Od", Od)], "dO/dt along the trajectory: Od(y, yd, ydd, yddd)."),
         KernelSpec("inverse_dynamics_dd", "dynamics", Y4, [("Odd", Odd)], "d2O/dt2 along the trajectory: Odd(y, ..., ydddd), as in (11)."),

@@ -123,6 +123,25 @@ class PlanarModel:
             out += s * i.mass * ca.mtimes(Jc.T, ac)
         return out
 
+    def _body_jacobians(self):
+        for s, b in zip(self.scale, self.bodies):
+            i = self.robot.links[b].inertial
+            Jc = ca.jacobian(ca.vertcat(*self.body_com(b)), self.y)
+            yield s * i.mass, Jc, ca.jtimes(Jc, self.y, self.yd)
+
+    def coriolis_matrix(self):
+        """C(y, yd) = sum_b m_b Jc_b^T Jdc_b: the body-Jacobian factorization.
+
+        C yd equals `coriolis_times_yd`, and Mdot - 2C = sum m (Jdc^T Jc -
+        Jc^T Jdc) is skew-symmetric (the property PD+ needs); the angular
+        terms vanish in the plane. It is not the Christoffel C, which the
+        tests do not require."""
+        return sum((m * ca.mtimes(Jc.T, Jdc) for m, Jc, Jdc in self._body_jacobians()), ca.SX.zeros(NQ, NQ))
+
+    def coriolis_product(self, v):
+        """C(y, yd) v without forming C (the PD+ feedforward C yd_d)."""
+        return sum((m * ca.mtimes(Jc.T, ca.mtimes(Jdc, v)) for m, Jc, Jdc in self._body_jacobians()), ca.SX.zeros(NQ, 1))
+
     def coriolis_times_yd_lagrange(self, M):
         """Reference form: C yd = Mdot yd - 1/2 d/dy (yd^T M yd)."""
         y, yd = self.y, self.yd

@@ -47,7 +47,9 @@ fn requested_force(model: &Model, s: &SensedState, d: &DesiredSample, o: &Contro
         jx[(1, c)] = jc[(1, c)];
     }
     jx[(2, 2)] = 1.0;
-    let mut f = m * d.ydd + h;
+    // PD+ feedforward: M ydd_d + C(y, yd) yd_d + g = M ydd_d + h + C (yd_d - yd).
+    let c = model.coriolis_matrix(&s.y, &s.yd);
+    let mut f = m * d.ydd + h + c * (d.yd - s.yd);
     for c in 0..9 {
         for r in 0..3 {
             f[c] += jx[(r, c)] * o.w_x[r];

@@ -334,6 +334,36 @@ fn power_balance_of_free_motion() {
 }
 
 #[test]
+fn coriolis_factorization_is_consistent_and_skew() {
+    // C yd = h - g; Mdot - 2C skew-symmetric with Mdot = d vec(M)/dy . yd
+    // (from the Jacobian kernel); the product kernel equals C v.
+    let m = Model::bundled();
+    let rng = &mut Rng::new(21);
+    for _ in 0..50 {
+        let y = Vec9::from(random_state(rng));
+        let yd = Vec9::from(random_vec(rng, 2.0));
+        let v = Vec9::from(random_vec(rng, 2.0));
+        let c = m.coriolis_matrix(&y, &yd);
+        assert!(rel(&(c * yd), &(m.bias(&y, &yd) - m.gravity(&y))) < 1e-12);
+        assert!(rel(&m.coriolis_product(&y, &yd, &v), &(c * v)) < 1e-12);
+        let mut dm = [0.0; 729];
+        k::mass_matrix_jac(y.as_slice().try_into().unwrap(), &mut dm);
+        let mdot = seawalk::model::Mat9::from_fn(|i, j| {
+            (0..9)
+                .map(|l| dm[(i + 9 * j) + 81 * l] * yd[l])
+                .sum::<f64>()
+        });
+        let n = mdot - 2.0 * c;
+        assert!(
+            (n + n.transpose()).amax() < 1e-10 * n.amax().max(1.0),
+            "not skew"
+        );
+        // And it is not trivially skew: C is not symmetric in general.
+        assert!((c - c.transpose()).amax() > 1e-6);
+    }
+}
+
+#[test]
 fn fused_kernel_equals_the_separate_ones() {
     let m = Model::bundled();
     let rng = &mut Rng::new(9);

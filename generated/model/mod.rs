@@ -61,6 +61,8 @@ pub const KERNEL_INSTRUCTIONS: &[(&str, usize)] = &[
     ("mass_matrix", 357),
     ("bias", 352),
     ("gravity", 63),
+    ("coriolis_matrix", 400),
+    ("coriolis_product", 321),
     ("inverse_dynamics", 692),
     ("inverse_dynamics_d", 1345),
     ("inverse_dynamics_dd", 2494),

@@ -71,7 +71,7 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
     let scene = Scene::from_toml(BENCH_SCENE, "bench-standing", &model)?;
     let mut best = f64::INFINITY;
     let mut outcome = None;
-    for _ in 0..3 {
+    for _ in 0..5 {
         let mut sim = Simulation::new(&scene, model.clone())?;
         sim.set_recording(false);
         let start = Instant::now();
@@ -104,7 +104,7 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
             })
         );
     } else {
-        println!("bench sim: 10 s closed-loop standing (stand controller, dt {} ms, controller 1 kHz), best of 3", scene.sim.dt_s * 1e3);
+        println!("bench sim: 10 s closed-loop standing (stand controller, dt {} ms, controller 1 kHz), best of 5", scene.sim.dt_s * 1e3);
         println!("  {:<24} {:>12} {:>12}", "", "wall [s]", "x real time");
         println!(
             "  {:<24} {:>12.3} {:>12.1}",

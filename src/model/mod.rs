@@ -189,6 +189,19 @@ impl Model {
         k::bias(arr!(y), arr!(yd), &mut o);
         Vec9::from(o)
     }
+    /// Coriolis matrix C(y, yd) = sum_b m_b Jc_b^T Jdc_b: `C yd = h - g` and
+    /// `Mdot - 2C` is skew-symmetric (what PD+ and passivity arguments need).
+    pub fn coriolis_matrix(&self, y: &Vec9, yd: &Vec9) -> Mat9 {
+        let mut o = [0.0; 81];
+        k::coriolis_matrix(arr!(y), arr!(yd), &mut o);
+        Mat9::from_column_slice(&o)
+    }
+    /// C(y, yd) v without forming C (PD+ feedforward `C(y, yd) yd_d`).
+    pub fn coriolis_product(&self, y: &Vec9, yd: &Vec9, v: &Vec9) -> Vec9 {
+        let mut o = [0.0; 9];
+        k::coriolis_product(arr!(y), arr!(yd), arr!(v), &mut o);
+        Vec9::from(o)
+    }
     /// Gravity torques g(y).
     pub fn gravity(&self, y: &Vec9) -> Vec9 {
         let mut o = [0.0; 9];

@@ -3,7 +3,7 @@
 //!
 //! Formulation in the model's base coordinates `y = [x, z, phi, q]`. The
 //! desired closed loop is the robot driven by the feedforward
-//! `F_ff = M(y) ydd_d + h(y, yd)` plus the virtual wrenches `W_x` on the task
+//! `F_ff = M(y) ydd_d + C(y, yd) yd_d + g(y)` plus the virtual wrenches `W_x` on the task
 //! `[x_com, z_com, phi]` and `W_int` on each swing sole:
 //!
 //! ```text
@@ -16,9 +16,9 @@
 //! `b = J_X,b^-T F_b` (= `W_x` + gravity + feedforward + swing terms).
 //! The joint rows give (22): `tau = F_q - sum_bal J_i,q^T W_i`.
 //!
-//! The feedforward evaluates `C(y, yd) yd` rather than PD+'s
-//! `C(y, yd) yd_d`: the model exposes `h = C yd + g` only; the difference is
-//! `C dyd`, second order in the tracking error.
+//! The feedforward is PD+'s `M ydd_d + C(y, yd) yd_d + g`, evaluated as
+//! `h + C(y, yd) (yd_d - yd)` with the model's skew-consistent factorization
+//! `C = sum m Jc^T Jdc` (one small kernel call on top of the fused `M, h, J`).
 use super::io::{ControlOutput, DesiredSample, OutputFlags, SensedState};
 use super::ramp::ContactRamp;
 use super::settings::{BalanceSettings, TaskStiffness};
@@ -163,7 +163,8 @@ impl BalanceController {
         }
 
         // Generalized force the closed loop asks for.
-        let mut f: Vec9 = m * d.ydd + h + jx.transpose() * w_x;
+        let c_dyd = self.model.coriolis_product(&s.y, &s.yd, &(d.yd - s.yd));
+        let mut f: Vec9 = m * d.ydd + h + c_dyd + jx.transpose() * w_x;
         for (j, w_i) in js.iter().zip(w_int.iter()) {
             f += j.transpose() * w_i;
         }
