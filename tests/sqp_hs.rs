@@ -6,7 +6,7 @@ use seawalk::sqp::{generated_problems, solve_generated, GeneratedProblem, Proble
 use sha2::{Digest, Sha256};
 
 fn matches(f: f64, f_opt: f64) -> bool {
-    f.is_finite() && (f - f_opt).abs() <= 1e-6 * f_opt.abs().max(1.0)
+    seawalk::sqp::matches_optimum(f, Some(f_opt))
 }
 
 /// Known misses, with the reason (see docs/sqp.md).

@@ -2,7 +2,7 @@
 use super::bench::BenchOpts;
 use super::CliError;
 use crate::model::{stamp, Foot, Mat3x9, Model, ModelError, SeaParams, Vec9, JOINT_NAMES};
-use crate::util::Rng;
+use crate::util::{matrix_rows, Rng};
 use clap::{Args, Subcommand};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -75,12 +75,6 @@ struct Sample {
     sole_r: Vec<f64>,
 }
 
-fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
-    (0..R)
-        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
 fn sample(model: &Model, y: Vec9, yd: Vec9, ydd: Vec9) -> Sample {
     let j: [Mat3x9; 2] = [
         model.sole_jacobian(Foot::Left, &y),
@@ -90,14 +84,14 @@ fn sample(model: &Model, y: Vec9, yd: Vec9, ydd: Vec9) -> Sample {
         y: y.as_slice().to_vec(),
         yd: yd.as_slice().to_vec(),
         ydd: ydd.as_slice().to_vec(),
-        M: rows(&model.mass_matrix(&y)),
+        M: matrix_rows(&model.mass_matrix(&y)),
         h: model.bias(&y, &yd).as_slice().to_vec(),
         g: model.gravity(&y).as_slice().to_vec(),
         O: model.inverse_dynamics(&y, &yd, &ydd).as_slice().to_vec(),
         com: model.com(&y).as_slice().to_vec(),
-        J_com: rows(&model.com_jacobian(&y)),
-        J_l: rows(&j[0]),
-        J_r: rows(&j[1]),
+        J_com: matrix_rows(&model.com_jacobian(&y)),
+        J_l: matrix_rows(&j[0]),
+        J_r: matrix_rows(&j[1]),
         sole_l: model.sole_pose(Foot::Left, &y).as_slice().to_vec(),
         sole_r: model.sole_pose(Foot::Right, &y).as_slice().to_vec(),
     }

@@ -3,8 +3,8 @@
 use super::bench::BenchOpts;
 use super::CliError;
 use crate::sqp::{
-    find_generated, generated_problems, solve_generated, GeneratedProblem, HessianMode, Solver,
-    SqpResult, SqpSettings,
+    find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
+    HessianMode, Solver, SqpResult, SqpSettings,
 };
 use clap::{Args, Subcommand, ValueEnum};
 use std::time::Instant;
@@ -46,15 +46,6 @@ pub struct SolveArgs {
     /// Hessian model; default: BFGS, then exact if BFGS does not solve it.
     #[arg(long, value_enum)]
     pub hessian: Option<HessianArg>,
-}
-
-/// Whether `f` matches the published optimum (1e-6 relative, absolute
-/// near zero).
-pub fn matches_optimum(f: f64, f_opt: Option<f64>) -> bool {
-    match f_opt {
-        Some(fo) => f.is_finite() && (f - fo).abs() <= 1e-6 * fo.abs().max(1.0),
-        None => false,
-    }
 }
 
 fn solve_one(
@@ -142,7 +133,7 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
 
 /// Ipopt's results from `scripts/nlp_compare.py --ipopt-only --stdout`.
 fn ipopt_times() -> Result<serde_json::Value, CliError> {
-    let py = std::env::var("SEAWALK_PYTHON").unwrap_or_else(|_| "python3".into());
+    let py = crate::bench::external::python();
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/nlp_compare.py");
     let out = std::process::Command::new(&py)
         .arg(&script)

@@ -10,7 +10,7 @@ use super::stiffness_fit::{
     FitBounds,
 };
 use crate::model::{Foot, Model, Vec9};
-use nalgebra::{Matrix3, Matrix6};
+use crate::util::matrix_rows;
 use serde::Serialize;
 
 /// The paper's (32): C-Runner's intrinsic CoM stiffness in SSP.
@@ -113,16 +113,6 @@ pub struct StiffnessReport {
     pub fit_at_bound: Vec<usize>,
 }
 
-fn rows3(m: &Matrix3<f64>) -> Vec<Vec<f64>> {
-    (0..3)
-        .map(|r| (0..3).map(|c| m[(r, c)]).collect())
-        .collect()
-}
-fn rows6(m: &Matrix6<f64>) -> Vec<Vec<f64>> {
-    (0..6)
-        .map(|r| (0..6).map(|c| m[(r, c)]).collect())
-        .collect()
-}
 fn arr3(a: &[[f64; 3]; 3]) -> Vec<Vec<f64>> {
     a.iter().map(|r| r.to_vec()).collect()
 }
@@ -183,14 +173,14 @@ pub fn stiffness_report(model: &Model, posture: &str) -> Result<StiffnessReport,
         posture: posture.to_string(),
         y: y.iter().copied().collect(),
         stance: "left".into(),
-        k_joint: rows6(&k),
-        k_com_ssp: rows3(&ss.k_com),
+        k_joint: matrix_rows(&k),
+        k_com_ssp: matrix_rows(&ss.k_com),
         k_com_ssp_paper: arr3(&PAPER_K_COM_SSP),
-        k_com_dsp_sum: rows3(&ds.k_sum),
-        k_com_dsp_closed_chain: rows3(&ds.k_closed_chain),
-        k_swing: rows3(&ss.k_swing),
-        m_cart_com: rows3(&ss.m_com),
-        d_com: rows3(&d_com),
+        k_com_dsp_sum: matrix_rows(&ds.k_sum),
+        k_com_dsp_closed_chain: matrix_rows(&ds.k_closed_chain),
+        k_swing: matrix_rows(&ss.k_swing),
+        m_cart_com: matrix_rows(&ss.m_com),
+        d_com: matrix_rows(&d_com),
         com_height: h,
         s_rem,
         f_x_max: push.f_x_max(),
@@ -202,10 +192,10 @@ pub fn stiffness_report(model: &Model, posture: &str) -> Result<StiffnessReport,
         },
         w_max: push.w_max(k_x),
         k_x_opt_paper: PAPER_K_X_OPT,
-        k_opt: rows3(&fit.k_leg),
+        k_opt: matrix_rows(&fit.k_leg),
         k_opt_paper: arr3(&PAPER_K_OPT),
-        k_com_var: rows3(&fit.k_com_var),
-        k_com_opt_ssp: rows3(&k_com_opt),
+        k_com_var: matrix_rows(&fit.k_com_var),
+        k_com_opt_ssp: matrix_rows(&k_com_opt),
         k_com_opt_ssp_paper: arr3(&PAPER_K_COM_OPT_SSP),
         fit_postures: set.len(),
         fit_rms_frobenius: fit.rms_frobenius,

@@ -18,7 +18,7 @@ use crate::model::{stamp, Model};
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
-use crate::sqp::{generated_problems, solve_generated, SqpSettings};
+use crate::sqp::{generated_problems, matches_optimum, solve_generated, SqpSettings};
 use crate::util::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -260,9 +260,7 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
         .map(|d| {
             b.inc(1);
             match solve_generated(d, SqpSettings::default()) {
-                Ok((r, _)) => {
-                    r.status.is_solved() && crate::cli::nlp::matches_optimum(r.f, d.f_opt)
-                }
+                Ok((r, _)) => r.status.is_solved() && matches_optimum(r.f, d.f_opt),
                 Err(_) => false,
             }
         })

@@ -135,6 +135,15 @@ impl Problem for GeneratedProblem {
     }
 }
 
+/// Whether `f` matches the published optimum (1e-6 relative, absolute
+/// near zero): the success criterion of the test set, the CLI and the demo.
+pub fn matches_optimum(f: f64, f_opt: Option<f64>) -> bool {
+    match f_opt {
+        Some(fo) => f.is_finite() && (f - fo).abs() <= 1e-6 * fo.abs().max(1.0),
+        None => false,
+    }
+}
+
 /// The strategy used for the test set: damped BFGS first (cheap, robust
 /// far from the solution), then, if that does not end solved, the exact
 /// Hessian from the standard start. Returns the result and the mode that

@@ -44,7 +44,9 @@ mod workspace;
 
 pub use error::{Callback, SqpError};
 pub use fn_problem::FnProblem;
-pub use generated::{find_generated, generated_problems, solve_generated, GeneratedProblem};
+pub use generated::{
+    find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
+};
 pub use hessian::HessianWork;
 pub use info::{IterRecord, Kkt, SqpResult, Timings};
 pub use problem::Problem;

@@ -36,6 +36,15 @@ impl Rng {
     }
 }
 
+/// A matrix as a list of rows (the JSON layout of every seawalk report).
+pub fn matrix_rows<const R: usize, const C: usize>(
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> Vec<Vec<f64>> {
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
 /// Write `bytes` to `path` atomically (temp file in the same directory, then
 /// rename), so an interrupted long run never leaves a half-written result.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
