@@ -2,7 +2,7 @@
 //! (generated kernels) against Pinocchio's `crba + rnea +
 //! computeJointJacobians` (+ the two frame Jacobians) on the same URDF.
 use super::external::{build_pinocchio_program, BaselineError};
-use super::time_per_call_ns;
+use super::stats::time_per_call_ns;
 use crate::model::{Foot, Model, Vec9};
 use crate::util::Rng;
 use serde::Serialize;
@@ -38,18 +38,20 @@ pub fn run(evals: usize) -> Result<ModelBench, BaselineError> {
             (y, Vec9::from_fn(|_, _| rng.range(-2.0, 2.0)))
         })
         .collect();
-    let fused = time_per_call_ns(7, evals, |k| {
+    let fused = time_per_call_ns(1, 7, evals, |k| {
         let (y, yd) = &states[k % states.len()];
         black_box(model.mass_bias_sole_jacobians(black_box(y), black_box(yd)));
-    });
-    let separate = time_per_call_ns(7, evals, |k| {
+    })
+    .median;
+    let separate = time_per_call_ns(1, 7, evals, |k| {
         let (y, yd) = &states[k % states.len()];
         let y = black_box(y);
         black_box(model.mass_matrix(y));
         black_box(model.bias(y, black_box(yd)));
         black_box(model.sole_jacobian(Foot::Left, y));
         black_box(model.sole_jacobian(Foot::Right, y));
-    });
+    })
+    .median;
 
     let bin = build_pinocchio_program("pinocchio_baseline", BASELINE_CPP)?;
     let urdf = std::env::temp_dir().join(format!("seawalk-bench-{}.urdf", std::process::id()));

@@ -7,6 +7,7 @@ use super::balance::{BalanceController, BalanceSettings, DesiredSample, SensedSt
 use super::distribution::{NC, NV};
 use super::error::ControlError;
 use super::qp::{solve_clarabel, DenseQp, QpProblem, QpSettings};
+use crate::bench::stats::Stats;
 use crate::model::{Model, Vec6, Vec9};
 use crate::util::Rng;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -40,9 +41,7 @@ pub struct ControlBench {
 }
 
 fn median_p99(v: &mut [f64]) -> (f64, f64) {
-    v.sort_by(f64::total_cmp);
-    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-    (q(0.5), q(0.99))
+    Stats::of(v).map_or((f64::NAN, f64::NAN), |s| (s.median, s.p99))
 }
 
 /// Run the benchmark for `ticks` ticks (after 500 warm-up ticks).
