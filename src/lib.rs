@@ -4,7 +4,8 @@
 //! (`seawalk-generated`, produced by `python3 -m codegen` from the URDF) are
 //! wrapped by [`model`]; [`sqp`] is a general nonlinear programming solver;
 //! [`control`] is the balancing controller and SEA motor control; [`sim`]
-//! is the closed-loop simulator. Each stage uses the one above it only
+//! is the closed-loop simulator; [`spline`] holds the clamped B-splines
+//! that trajectories are parameterised by. Each stage uses the one above it only
 //! through its small typed API.
 #![deny(missing_docs)]
 // Units are written in brackets (`[Nm]`, `[rad/s]`), which rustdoc would take for links.
@@ -16,5 +17,6 @@ pub mod control;
 pub mod demo;
 pub mod model;
 pub mod sim;
+pub mod spline;
 pub mod sqp;
 pub mod util;
