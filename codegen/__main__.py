@@ -16,11 +16,11 @@ def main(argv=None):
             from .gen_model import main as run
         else:
             from .nlp import main as run
-        run(argv[1:])
+        rc = run(argv[1:])
     except CodegenError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    return 0
+    return rc or 0
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 import argparse
 import os
 import sys
+import tempfile
 import time
 
 from . import GENERATOR_VERSION
@@ -10,7 +11,7 @@ from .emit_rust import emit_function, prepare
 from .errors import CodegenError
 from .kernels import build_specs
 from .model import GRAVITY
-from .stamp import REGEN_MODEL, header
+from .stamp import REGEN_MODEL, combined_sha256, compare_trees, header, rust_consts, source_hashes
 from .urdf import JOINT_ORDER, SOLE_FRAMES, foot_extent, read_urdf
 
 
@@ -24,14 +25,26 @@ def _f(v):
     return literal(v).replace("_f64", "").replace("(", "").replace(")", "")
 
 
-def _consts(robot, mdl, counts):
+DEFAULT_URDF = "urdf/c_runner.urdf"
+DEFAULT_OUT = "generated"
+
+
+def regenerate_command(urdf_path):
+    """The command that regenerates from `urdf_path` (bare for the bundled robot)."""
+    if os.path.normpath(urdf_path) == os.path.normpath(DEFAULT_URDF):
+        return REGEN_MODEL
+    return f"{REGEN_MODEL} --urdf {urdf_path}"
+
+
+def _consts(robot, mdl, counts, regen, hashes):
     lim = lambda attr: _arr([getattr(robot.joint(j), attr) for j in JOINT_ORDER], _f)
     masses = [robot.links[b].inertial.mass for b in mdl.bodies]
     ext = [foot_extent(robot, s) for s in SOLE_FRAMES]
     src = [
         f'/// SHA-256 of the URDF these kernels were generated from.\npub const URDF_SHA256: &str = "{robot.sha256}";',
         f'/// Version of the generator that wrote these kernels.\npub const GENERATOR_VERSION: &str = "{GENERATOR_VERSION}";',
-        f'/// The command that regenerates this module.\npub const REGENERATE: &str = "{REGEN_MODEL}";',
+        f'/// The command that regenerates this module.\npub const REGENERATE: &str = "{regen}";',
+        rust_consts(hashes).rstrip("\n"),
         f'/// Robot name from the URDF.\npub const ROBOT_NAME: &str = "{robot.name}";',
         "/// Configuration size (x, z, phi + 6 joints).\npub const NQ: usize = 9;",
         f"/// Number of bodies (links with mass).\npub const N_BODIES: usize = {len(mdl.bodies)};",
@@ -67,14 +80,16 @@ def generate(urdf_path, out_dir, verbose=True):
             print(f"  {s.name:32s} {fn.n_instructions():7d} instructions", file=sys.stderr)
     mdir = os.path.join(out_dir, "model")
     os.makedirs(mdir, exist_ok=True)
-    hdr = header(f"the URDF '{os.path.basename(urdf_path)}'", robot.sha256, REGEN_MODEL)
+    hashes = source_hashes("gen_model")
+    regen = regenerate_command(urdf_path)
+    hdr = header(f"the URDF '{os.path.basename(urdf_path)}'", robot.sha256, regen, combined_sha256(hashes))
     files = {}
     for g, srcs in groups.items():
         files[f"{g}.rs"] = hdr + f"// {g} kernels of the planar model (included by mod.rs).\n\n" + "\n".join(srcs)
     # include! keeps rustfmt (which overflows its stack on 35k-statement
     # functions) out of the kernel files; mod.rs itself stays small.
     mods = "".join(f"/// {g} kernels.\npub mod {g} {{\n    include!(\"{g}.rs\");\n}}\npub use {g}::*;\n" for g in groups)
-    files["mod.rs"] = hdr + "//! Planar model kernels (see codegen/kernels.py for the list).\n\n" + mods + "\n" + _consts(robot, mdl, counts)
+    files["mod.rs"] = hdr + "//! Planar model kernels (see codegen/kernels.py for the list).\n\n" + mods + "\n" + _consts(robot, mdl, counts, regen, hashes)
     for name, text in files.items():
         path = os.path.join(mdir, name)
         tmp = path + ".tmp"
@@ -87,10 +102,31 @@ def generate(urdf_path, out_dir, verbose=True):
     return counts
 
 
+def check(urdf_path, out_dir):
+    """Regenerate into a temporary directory and compare with `out_dir`/model
+    byte for byte; returns the differences (empty: up to date)."""
+    with tempfile.TemporaryDirectory(prefix="seawalk-codegen-check-") as tmp:
+        generate(urdf_path, tmp, verbose=False)
+        return compare_trees(os.path.join(tmp, "model"), os.path.join(out_dir, "model"))
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="python3 -m codegen model", description="URDF -> Rust model kernels")
-    ap.add_argument("--urdf", required=True)
-    ap.add_argument("--out", required=True, help="directory that receives model/*.rs")
+    ap.add_argument("--urdf", default=DEFAULT_URDF, help=f"robot description (default {DEFAULT_URDF})")
+    ap.add_argument("--out", default=DEFAULT_OUT, help=f"directory that receives model/*.rs (default {DEFAULT_OUT}/)")
+    ap.add_argument("--check", action="store_true", help="regenerate into a temporary directory and compare with --out byte for byte; exit 1 if they differ")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
+    if a.check:
+        diffs = check(a.urdf, a.out)
+        out = os.path.join(a.out, "model")
+        if diffs:
+            for rel, what in diffs:
+                print(f"{out}/{rel}: {what}", file=sys.stderr)
+            print(f"error: {out} is stale ({len(diffs)} file(s)): regenerate with `{regenerate_command(a.urdf)}` and commit", file=sys.stderr)
+            return 1
+        if not a.quiet:
+            print(f"ok: {out} is what `{regenerate_command(a.urdf)}` writes")
+        return 0
     generate(a.urdf, a.out, verbose=not a.quiet)
+    return 0

@@ -14,19 +14,29 @@ registry `DIR/mod.rs` from every module present in DIR (so problems are
 discovered automatically) and `DIR/descriptor.rs`.
 """
 import argparse
+import glob
 import hashlib
 import math
 import os
 import runpy
 import sys
+import tempfile
 
 import casadi as ca
 
 from .emit_rust import emit_function
 from .errors import CodegenError
-from .stamp import header
+from .stamp import REGEN_NLP as REGEN
+from .stamp import combined_sha256, compare_trees, header, rust_consts, source_hashes
 
-REGEN = "python3 -m codegen nlp codegen/hs/*.py --out generated/nlp"
+DEFAULT_PROBLEMS = "codegen/hs/*.py"
+DEFAULT_OUT = "generated/nlp"
+
+
+def _generator():
+    """(hashes, combined sha256) of the NLP generator's own sources."""
+    hashes = source_hashes("nlp")
+    return hashes, combined_sha256(hashes)
 
 DESCRIPTOR_RS = '''//! Plain description of one generated NLP: dimensions, bounds, start and
 //! the exact derivative kernels (dense, column-major).
@@ -199,7 +209,7 @@ def generate(path):
     if src.startswith(".."):
         src = os.path.basename(path)
     out = [
-        header(f"'{src}'", sha, REGEN),
+        header(f"'{src}'", sha, REGEN, _generator()[1]),
         f"//! {doc}",
         "use super::NlpDescriptor;",
         "",
@@ -248,8 +258,10 @@ def write_registry(out_dir):
         fn[:-3] for fn in os.listdir(out_dir)
         if fn.endswith(".rs") and fn not in ("mod.rs", "descriptor.rs")
     )
+    hashes, gen_sha = _generator()
+    listing = hashlib.sha256("".join(f"{m}\n" for m in mods).encode()).hexdigest()
     lines = [
-        header("the problem files listed below", "-", REGEN),
+        header("the list of modules in this directory", listing, REGEN, gen_sha),
         "//! Registry of the generated NLPs: every module in this directory.",
         "mod descriptor;",
         "pub use descriptor::*;",
@@ -262,25 +274,51 @@ def write_registry(out_dir):
         "pub static ALL: &[&NlpDescriptor] = &[",
     ]
     lines += [f"    &{m}::DESC," for m in mods]
-    lines += ["];", ""]
+    lines += ["];", "", rust_consts(hashes)]
     with open(os.path.join(out_dir, "mod.rs"), "w") as fh:
         fh.write("\n".join(lines))
     with open(os.path.join(out_dir, "descriptor.rs"), "w") as fh:
-        fh.write(header("codegen/nlp.py", "-", REGEN) + DESCRIPTOR_RS)
+        fh.write(header("codegen/nlp.py", dict(hashes)["codegen/nlp.py"], REGEN, gen_sha) + DESCRIPTOR_RS)
+
+
+def write_all(problems, out_dir):
+    """Generate every problem file into `out_dir` and rewrite its registry."""
+    os.makedirs(out_dir, exist_ok=True)
+    for path in problems:
+        name, text = generate(path)
+        with open(os.path.join(out_dir, f"{name}.rs"), "w") as fh:
+            fh.write(text)
+    write_registry(out_dir)
+
+
+def check(problems, out_dir):
+    """Regenerate into a temporary directory and compare with `out_dir` byte
+    for byte; returns the differences (empty: up to date)."""
+    with tempfile.TemporaryDirectory(prefix="seawalk-codegen-check-") as tmp:
+        write_all(problems, tmp)
+        return compare_trees(tmp, out_dir)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m codegen nlp", description=__doc__.splitlines()[0])
-    ap.add_argument("problems", nargs="+", help="problem definition files (*.py)")
-    ap.add_argument("--out", required=True, help="output directory, e.g. generated/nlp")
+    ap.add_argument("problems", nargs="*", help=f"problem definition files (*.py; default {DEFAULT_PROBLEMS})")
+    ap.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    ap.add_argument("--check", action="store_true", help="regenerate into a temporary directory and compare with --out byte for byte; exit 1 if they differ")
     a = ap.parse_args(argv)
-    os.makedirs(a.out, exist_ok=True)
-    for path in a.problems:
-        name, text = generate(path)
-        with open(os.path.join(a.out, f"{name}.rs"), "w") as fh:
-            fh.write(text)
-    write_registry(a.out)
-    print(f"codegen nlp: {len(a.problems)} problem(s) -> {a.out}")
+    problems = a.problems or sorted(glob.glob(DEFAULT_PROBLEMS))
+    if not problems:
+        raise CodegenError(DEFAULT_PROBLEMS, "problems", "no problem files given or found")
+    if a.check:
+        diffs = check(problems, a.out)
+        if diffs:
+            for rel, what in diffs:
+                print(f"{a.out}/{rel}: {what}", file=sys.stderr)
+            print(f"error: {a.out} is stale ({len(diffs)} file(s)): regenerate with `{REGEN}` and commit", file=sys.stderr)
+            return 1
+        print(f"ok: {a.out} is what `{REGEN}` writes ({len(problems)} problems)")
+        return 0
+    write_all(problems, a.out)
+    print(f"codegen nlp: {len(problems)} problem(s) -> {a.out}")
     return 0
 
 

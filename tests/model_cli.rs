@@ -106,3 +106,104 @@ fn stale_urdf_fails_the_check() {
     let out = seawalk(&["model", "check", "--urdf", p.to_str().unwrap()]);
     assert_one_line_error(&out, &["stale", "python3 -m codegen model"]);
 }
+
+/// A scratch checkout: the URDF, generated/model/mod.rs and codegen/*.py.
+fn scratch_checkout() -> tempfile::TempDir {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let d = tempfile::tempdir().unwrap();
+    for sub in ["urdf", "generated/model", "codegen"] {
+        std::fs::create_dir_all(d.path().join(sub)).unwrap();
+    }
+    std::fs::copy(
+        root.join("urdf/c_runner.urdf"),
+        d.path().join("urdf/c_runner.urdf"),
+    )
+    .unwrap();
+    std::fs::copy(
+        root.join("generated/model/mod.rs"),
+        d.path().join("generated/model/mod.rs"),
+    )
+    .unwrap();
+    for e in std::fs::read_dir(root.join("codegen")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "py") {
+            std::fs::copy(&p, d.path().join("codegen").join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    d
+}
+
+fn check_in(d: &std::path::Path, urdf: &str) -> std::process::Output {
+    let root = d.to_str().unwrap();
+    let urdf = d.join(urdf);
+    seawalk(&[
+        "model",
+        "check",
+        "--root",
+        root,
+        "--urdf",
+        urdf.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn model_check_says_what_it_compared() {
+    let d = scratch_checkout();
+    let out = check_in(d.path(), "urdf/c_runner.urdf");
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "compiled into this binary",
+        "c_runner.urdf",
+        "source files",
+        "same stamp as generated/",
+    ] {
+        assert!(text.contains(needle), "missing '{needle}' in:\n{text}");
+    }
+}
+
+#[test]
+fn a_changed_generator_file_is_named() {
+    let d = scratch_checkout();
+    let p = d.path().join("codegen/emit_rust.py");
+    let mut text = std::fs::read_to_string(&p).unwrap();
+    text.push(' ');
+    std::fs::write(&p, text).unwrap();
+    let out = check_in(d.path(), "urdf/c_runner.urdf");
+    assert_one_line_error(
+        &out,
+        &[
+            "generated/ is stale",
+            "codegen/emit_rust.py changed",
+            "python3 -m codegen model",
+        ],
+    );
+}
+
+#[test]
+fn generated_newer_than_the_binary_asks_for_a_rebuild() {
+    // The URDF and generated/ on disk agree with each other (as after a
+    // regeneration) but not with the kernels compiled into this binary.
+    let d = scratch_checkout();
+    let urdf = d.path().join("urdf/c_runner.urdf");
+    let text = std::fs::read_to_string(&urdf)
+        .unwrap()
+        .replace("10.5", "11.0");
+    std::fs::write(&urdf, &text).unwrap();
+    let new_sha = seawalk::model::stamp::sha256_file(&urdf).unwrap();
+    let mod_rs = d.path().join("generated/model/mod.rs");
+    let stamped = std::fs::read_to_string(&mod_rs)
+        .unwrap()
+        .replace(seawalk::model::stamp::generated_sha256(), &new_sha);
+    std::fs::write(&mod_rs, stamped).unwrap();
+    let out = check_in(d.path(), "urdf/c_runner.urdf");
+    assert_one_line_error(&out, &["newer than this binary", "cargo build"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("stale"));
+}
+
+#[test]
+fn a_missing_urdf_fails_the_check_by_name() {
+    let d = scratch_checkout();
+    let out = check_in(d.path(), "urdf/absent.urdf");
+    assert_one_line_error(&out, &["absent.urdf"]);
+}

@@ -437,9 +437,15 @@ fn single_support_chain_and_sea_state() {
 
 #[test]
 fn generated_kernels_match_the_urdf() {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/c_runner.urdf");
-    if let Err(e) = seawalk::model::stamp::check(&urdf) {
-        panic!("{e}");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let paths = seawalk::model::stamp::CheckPaths {
+        urdf: root.join("urdf/c_runner.urdf"),
+        root: root.to_path_buf(),
+    };
+    match seawalk::model::stamp::check(&paths) {
+        // URDF, generator sources and the binary were all compared.
+        Ok(compared) => assert_eq!(compared.len(), 3, "{compared:?}"),
+        Err(e) => panic!("{e}"),
     }
 }
 
@@ -453,7 +459,14 @@ fn stale_check_names_the_regeneration_command() {
     .unwrap();
     text = text.replace("37.0", "38.0");
     std::fs::write(&p, text).unwrap();
-    let e = seawalk::model::stamp::check(&p).unwrap_err().to_string();
+    let paths = seawalk::model::stamp::CheckPaths {
+        urdf: p,
+        root: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf(),
+    };
+    let e = seawalk::model::stamp::check(&paths)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("changed.urdf changed"), "{e}");
     assert!(e.contains("python3 -m codegen model"), "{e}");
     assert!(e.contains("stale"), "{e}");
 }

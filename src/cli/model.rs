@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 /// Model commands.
 #[derive(Debug, Subcommand)]
 pub enum ModelCmd {
-    /// Fail (exit 2) if generated/ does not match the URDF, or the SEA file is invalid.
+    /// Compare the kernels compiled into this binary, generated/ on disk and
+    /// what it is generated from (URDF, codegen/*.py); validate the SEA file.
     Check(CheckArgs),
     /// Evaluate the kernels at random or given states; JSON to stdout.
     Eval(EvalArgs),
@@ -21,9 +22,12 @@ pub enum ModelCmd {
 /// Arguments of `model check`.
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// URDF the kernels must come from.
-    #[arg(long, default_value = "urdf/c_runner.urdf")]
+    /// URDF the kernels must come from (missing or unreadable: an error).
+    #[arg(long, default_value = stamp::DEFAULT_URDF)]
     pub urdf: PathBuf,
+    /// Checkout whose generated/ and codegen/ are compared.
+    #[arg(long, default_value = ".")]
+    pub root: PathBuf,
     /// SEA data to validate.
     #[arg(long, default_value = "urdf/c_runner.toml")]
     pub sea: PathBuf,
@@ -149,15 +153,21 @@ fn read_states(path: &Path) -> Result<Vec<(Vec9, Vec9, Vec9)>, ModelError> {
 pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
     match cmd {
         ModelCmd::Check(a) => {
-            stamp::check(&a.urdf)?;
+            let compared = stamp::check(&stamp::CheckPaths {
+                urdf: a.urdf.clone(),
+                root: a.root.clone(),
+            })?;
             SeaParams::from_toml_file(&a.sea)?;
             println!(
-                "ok: generated/model matches {} (sha256 {}, {}); {} valid",
-                a.urdf.display(),
+                "ok: kernels compiled into this binary: URDF SHA-256 {}, generator {} ({})",
                 stamp::generated_sha256(),
+                stamp::Stamp::compiled().generator_sha256,
                 stamp::generator_version(),
-                a.sea.display()
             );
+            for c in compared {
+                println!("  {c}");
+            }
+            println!("  SEA file {}: valid", a.sea.display());
             Ok(())
         }
         ModelCmd::Eval(a) => {

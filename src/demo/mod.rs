@@ -14,7 +14,7 @@
 mod push_sweep;
 
 use crate::control::report::stiffness_report;
-use crate::model::{stamp, Model};
+use crate::model::{stamp, Model, ModelError};
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -48,7 +48,7 @@ pub const SCENES: [(&str, &str); 5] = [
 pub struct DemoSettings {
     /// Output directory (created).
     pub out: PathBuf,
-    /// URDF to check the generated kernels against (skipped if absent).
+    /// URDF to check the generated kernels against (missing: the demo fails).
     pub urdf: PathBuf,
     /// Impulses of the push sweep [N s].
     pub impulses: Vec<f64>,
@@ -234,13 +234,17 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
     })?;
 
     // 1. model
-    let model_check = if s.urdf.exists() {
-        match stamp::check(&s.urdf) {
-            Ok(()) => "ok".to_string(),
-            Err(e) => e.to_string(),
+    // A missing or unreadable URDF fails the demo; stale kernels are
+    // reported (the results below are then those of the compiled kernels).
+    let model_check = match stamp::check(&stamp::CheckPaths::new(&s.urdf)) {
+        Ok(_) => "ok".to_string(),
+        Err(e @ ModelError::Stale { .. }) => e.to_string(),
+        Err(e) => {
+            return Err(DemoError::Step {
+                step: "model check",
+                reason: e.to_string(),
+            })
         }
-    } else {
-        format!("skipped ({} not found)", s.urdf.display())
     };
     let y0 = model.nominal_posture();
 

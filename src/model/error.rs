@@ -17,17 +17,12 @@ pub enum ModelError {
     /// K is not invertible.
     #[error("joint stiffness K is singular")]
     SingularStiffness,
-    /// generated/ does not match urdf/.
-    #[error("generated/model is stale: it was generated from a URDF with SHA-256 {generated}, but {urdf} has {actual}; regenerate with `{command}` and commit")]
+    /// The kernels disagree with the URDF, the generator sources or this
+    /// binary: what changed and the command that fixes it.
+    #[error("{findings}")]
     Stale {
-        /// URDF path checked.
-        urdf: String,
-        /// Hash stamped into the generated code.
-        generated: String,
-        /// Hash of the URDF on disk.
-        actual: String,
-        /// Regeneration command.
-        command: String,
+        /// One sentence per disagreement, joined by "; ".
+        findings: String,
     },
     /// A file could not be read.
     #[error("{file}: {reason}")]
