@@ -7,9 +7,11 @@ A problem file defines, at module level, with CasADi SX and `nlpsol` names:
 for Gauss-Newton. The problem's name is the file stem.
 
 For each problem this writes `DIR/NAME.rs` with exact kernels (objective,
-gradient, constraints, dense Jacobian, dense Hessian of
-`sigma f + lambda^T g`) through the shared emitter, plus a
-`seawalk_generated::nlp::NlpDescriptor` named `DESC`; then it rewrites the
+gradient, constraints, the structural nonzeros of the constraint Jacobian
+and of the lower triangle of the Hessian of `sigma f + lambda^T g`, and of
+the residual Jacobian, each with its row/column pattern in CasADi's
+column-compressed order) through the shared emitter, so the code grows with
+the nonzeros, plus a `seawalk_generated::nlp::NlpDescriptor` named `DESC`; then it rewrites the
 registry `DIR/mod.rs` from every module present in DIR (so problems are
 discovered automatically) and `DIR/descriptor.rs`.
 """
@@ -39,7 +41,9 @@ def _generator():
     return hashes, combined_sha256(hashes)
 
 DESCRIPTOR_RS = '''//! Plain description of one generated NLP: dimensions, bounds, start and
-//! the exact derivative kernels (dense, column-major).
+//! the exact derivative kernels. Matrices are sparse: a kernel writes only
+//! the structural nonzeros, in column-compressed order, and `*_rows` /
+//! `*_cols` give each nonzero's position (same order).
 
 /// Kernel `out = k(x, p)`.
 pub type Kernel = fn(x: &[f64], p: &[f64], out: &mut [f64]);
@@ -82,16 +86,26 @@ pub struct NlpDescriptor {
     pub grad: Kernel,
     /// Constraints (out: m).
     pub g: Kernel,
-    /// Jacobian (out: m x n, column-major).
+    /// Jacobian nonzeros (out: `jac_rows.len()`).
     pub jac: Kernel,
-    /// Structural nonzeros of the Jacobian, as column-major indices `i + j m`.
-    pub jac_nz: &'static [usize],
-    /// Lagrangian Hessian (out: n x n, column-major).
+    /// Row of each Jacobian nonzero.
+    pub jac_rows: &'static [usize],
+    /// Column of each Jacobian nonzero (nondecreasing).
+    pub jac_cols: &'static [usize],
+    /// Lower-triangle Lagrangian Hessian nonzeros (out: `hess_rows.len()`).
     pub hess: HessKernel,
+    /// Row of each Hessian nonzero (>= its column).
+    pub hess_rows: &'static [usize],
+    /// Column of each Hessian nonzero (nondecreasing).
+    pub hess_cols: &'static [usize],
     /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
     pub nr: usize,
-    /// Residual Jacobian (out: nr x n, column-major).
+    /// Residual Jacobian nonzeros (out: `jr_rows.len()`).
     pub jr: Kernel,
+    /// Row of each residual Jacobian nonzero.
+    pub jr_rows: &'static [usize],
+    /// Column of each residual Jacobian nonzero (nondecreasing).
+    pub jr_cols: &'static [usize],
 }
 '''
 
@@ -178,17 +192,13 @@ def generate(path):
     kernels.append(("grad", ca.Function(f"{name}_grad", ins, [ca.densify(ca.gradient(f, x))]), "gradient"))
     if m:
         kernels.append(("g", ca.Function(f"{name}_g", ins, [g]), "constraints"))
-        kernels.append(("jac", ca.Function(f"{name}_jac", ins, [ca.densify(ca.jacobian(g, x))]),
-                        "constraint Jacobian (column-major)"))
-    jac_nz = []
-    if m:
-        rows, cols = ca.jacobian(g, x).sparsity().get_triplet()
-        jac_nz = sorted(r + c * m for r, c in zip(rows, cols))
+        kernels.append(("jac", ca.Function(f"{name}_jac", ins, [ca.jacobian(g, x)]),
+                        "constraint Jacobian nonzeros (column-compressed)"))
     lag = sigma * f + (ca.dot(lam, g) if m else 0)
     hins = ins + [sigma] + ([lam] if m else [])
-    hess = ca.densify(ca.hessian(lag, x)[0])
+    hess = ca.tril(ca.hessian(lag, x)[0])
     kernels.append(("hess", ca.Function(f"{name}_hess", hins, [hess]),
-                    "Hessian of sigma f + lambda^T g (column-major)"))
+                    "lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed)"))
     nr = 0
     if "r" in ns:
         r = ca.vec(ca.SX(ns["r"]))
@@ -200,8 +210,8 @@ def generate(path):
             fv = float(ca.Function("fv", ins, [f])(pt, p0) if np_ else ca.Function("fv", ins, [f])(pt))
             if abs(diff) > 1e-9 * (1 + abs(fv)):
                 raise CodegenError(path, "r", f"f - 0.5 |r|^2 = {diff:.3e} at x0 + {shift}: f must equal 0.5 |r|^2")
-        kernels.append(("jr", ca.Function(f"{name}_jr", ins, [ca.densify(ca.jacobian(r, x))]),
-                        "residual Jacobian (column-major)"))
+        kernels.append(("jr", ca.Function(f"{name}_jr", ins, [ca.jacobian(r, x)]),
+                        "residual Jacobian nonzeros (column-compressed)"))
 
     with open(path, "rb") as fh:
         sha = hashlib.sha256(fh.read()).hexdigest()
@@ -214,9 +224,20 @@ def generate(path):
         "use super::NlpDescriptor;",
         "",
     ]
-    for _, fn, what in kernels:
+    nnz = {}
+    pattern = {}
+    for key, fn, what in kernels:
         ins_names = ["x", "p", "sigma", "lambda"][: fn.n_in()] if np_ else ["x", "sigma", "lambda"][: fn.n_in()]
-        out.append(emit_function(fn, fn.name(), f"{name}: {what}.", in_names=ins_names, out_names=["out"]))
+        sparse = key in ("jac", "hess", "jr")
+        out.append(emit_function(fn, fn.name(), f"{name}: {what}.", dense=not sparse,
+                                 in_names=ins_names, out_names=["out"]))
+        sp = fn.sparsity_out(0)
+        nnz[key] = sp.nnz()
+        if sparse:
+            pattern[key] = f"&{fn.name().upper()}_OUT_ROWS", f"&{fn.name().upper()}_OUT_COLS"
+    for key in ("jac", "hess", "jr"):
+        pattern.setdefault(key, ("&[]", "&[]"))
+        nnz.setdefault(key, 0)
     ax = lambda v, k: f"<&[f64; {k}]>::try_from({v}).expect(\"{name}: {v} length\")"
     axm = lambda v, k: f"<&mut [f64; {k}]>::try_from({v}).expect(\"{name}: out length\")"
     pa = f", {ax('p', np_)}" if np_ else ""
@@ -224,17 +245,17 @@ def generate(path):
     out.append(f"fn grad(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_grad({ax('x', n)}{pa}, {axm('out', n)});\n}}\n")
     if m:
         out.append(f"fn g(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_g({ax('x', n)}{pa}, {axm('out', m)});\n}}\n")
-        out.append(f"fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jac({ax('x', n)}{pa}, {axm('out', m * n)});\n}}\n")
+        out.append(f"fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jac({ax('x', n)}{pa}, {axm('out', nnz['jac'])});\n}}\n")
     else:
         out.append("fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
         out.append("fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
     la = f", {ax('lambda', m)}" if m else ""
     out.append(
         f"fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {{\n"
-        f"    {name}_hess({ax('x', n)}{pa}, &[sigma]{la}, {axm('out', n * n)});\n}}\n"
+        f"    {name}_hess({ax('x', n)}{pa}, &[sigma]{la}, {axm('out', nnz['hess'])});\n}}\n"
     )
     if nr:
-        out.append(f"fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jr({ax('x', n)}{pa}, {axm('out', nr * n)});\n}}\n")
+        out.append(f"fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {{\n    {name}_jr({ax('x', n)}{pa}, {axm('out', nnz['jr'])});\n}}\n")
     else:
         out.append("fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}\n")
     fo = "None" if f_opt is None else f"Some({lit(f_opt)})"
@@ -247,8 +268,9 @@ def generate(path):
         f"    x0: {rust_array(x0)},\n    lbx: {rust_array(lbx)},\n    ubx: {rust_array(ubx)},\n"
         f"    lbg: {rust_array(lbg)},\n    ubg: {rust_array(ubg)},\n    p0: {rust_array(p0)},\n"
         f"    f_opt: {fo},\n    f,\n    grad,\n    g,\n    jac,\n"
-        f"    jac_nz: &[{', '.join(str(k) for k in jac_nz)}],\n"
-        f"    hess,\n    nr: {nr},\n    jr,\n}};\n"
+        f"    jac_rows: {pattern['jac'][0]},\n    jac_cols: {pattern['jac'][1]},\n"
+        f"    hess,\n    hess_rows: {pattern['hess'][0]},\n    hess_cols: {pattern['hess'][1]},\n"
+        f"    nr: {nr},\n    jr,\n    jr_rows: {pattern['jr'][0]},\n    jr_cols: {pattern['jr'][1]},\n}};\n"
     )
     return name, "\n".join(out)
 

@@ -2,7 +2,9 @@
 //! from its standard start, against its published optimum; plus staleness
 //! of the generated modules and finite-difference checks of their kernels.
 #![allow(clippy::needless_range_loop)]
-use seawalk::sqp::{generated_problems, solve_generated, GeneratedProblem, Problem, SqpSettings};
+use seawalk::sqp::{
+    generated_problems, solve_generated, CscPattern, GeneratedProblem, Problem, SqpSettings,
+};
 use sha2::{Digest, Sha256};
 
 fn matches(f: f64, f_opt: f64) -> bool {
@@ -96,80 +98,120 @@ fn generated_modules_are_not_stale() {
     }
 }
 
+/// Dense column-major copy of sparse values on `p`; for a lower-triangle
+/// Hessian pattern both triangles are filled.
+fn densify(p: &CscPattern, v: &[f64], symmetric: bool) -> Vec<f64> {
+    let nr = p.nrows();
+    let mut d = vec![0.0; nr * p.ncols()];
+    for (i, j, k) in p.entries() {
+        d[i + j * nr] = v[k];
+        if symmetric {
+            d[j + i * nr] = v[k];
+        }
+    }
+    d
+}
+
+/// Every generated gradient, sparse Jacobian and sparse lower Hessian
+/// against central differences, at two points per problem. The sparse
+/// values are scattered into dense matrices, so an entry missing from a
+/// pattern shows up as a mismatch against its nonzero difference quotient.
 #[test]
 fn generated_derivatives_match_finite_differences() {
     for d in generated_problems() {
-        let mut p = GeneratedProblem::new(d);
-        let (n, m) = (p.n(), p.m());
-        let mut x = vec![0.0; n];
-        p.initial_point(&mut x);
-        // Move inside the bounds, away from them, where the kernels are smooth.
-        for j in 0..n {
-            let (l, u) = (d.lbx[j], d.ubx[j]);
-            if l.is_finite() && u.is_finite() {
-                x[j] = x[j].clamp(l + 0.1 * (u - l), u - 0.1 * (u - l));
-            } else if l.is_finite() {
-                x[j] = x[j].max(l + 0.1 * (1.0 + l.abs()));
-            } else if u.is_finite() {
-                x[j] = x[j].min(u - 0.1 * (1.0 + u.abs()));
-            }
+        for shift in [0.0, 0.137] {
+            fd_check(d, shift);
         }
-        let mut grad = vec![0.0; n];
-        let mut jac = vec![0.0; m * n];
-        let mut hess = vec![0.0; n * n];
-        let lam: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
-        p.gradient(&x, &mut grad);
-        p.jacobian(&x, &mut jac);
-        p.hessian(&x, 1.0, &lam, &mut hess);
-        let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
-        let (mut dp, mut dm) = (vec![0.0; n], vec![0.0; n]);
-        for j in 0..n {
-            let h = 1e-6 * (1.0 + x[j].abs());
-            let mut xp = x.clone();
-            let mut xm = x.clone();
-            xp[j] += h;
-            xm[j] -= h;
-            let fd = (p.objective(&xp) - p.objective(&xm)) / (2.0 * h);
-            let tol = 1e-5 * (1.0 + grad[j].abs().max(fd.abs()));
+    }
+}
+
+fn fd_check(d: &'static seawalk_generated::nlp::NlpDescriptor, shift: f64) {
+    let mut p = GeneratedProblem::new(d);
+    let (n, m) = (p.n(), p.m());
+    let (jp, hp) = (p.jacobian_pattern(), p.hessian_pattern());
+    assert_eq!(
+        (jp.nrows(), jp.ncols(), hp.nrows()),
+        (m, n, n),
+        "{}",
+        d.name
+    );
+    assert!(
+        hp.first_above_diagonal().is_none(),
+        "{}: Hessian not lower",
+        d.name
+    );
+    let mut x = vec![0.0; n];
+    p.initial_point(&mut x);
+    // Move inside the bounds, away from them, where the kernels are smooth.
+    for j in 0..n {
+        x[j] += shift * (1.0 + (j % 3) as f64);
+        let (l, u) = (d.lbx[j], d.ubx[j]);
+        if l.is_finite() && u.is_finite() {
+            x[j] = x[j].clamp(l + 0.1 * (u - l), u - 0.1 * (u - l));
+        } else if l.is_finite() {
+            x[j] = x[j].max(l + 0.1 * (1.0 + l.abs()));
+        } else if u.is_finite() {
+            x[j] = x[j].min(u - 0.1 * (1.0 + u.abs()));
+        }
+    }
+    let jac_at = |p: &mut GeneratedProblem, x: &[f64]| {
+        let mut v = vec![0.0; jp.nnz()];
+        p.jacobian(x, &mut v);
+        densify(&jp, &v, false)
+    };
+    let mut grad = vec![0.0; n];
+    let lam: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
+    p.gradient(&x, &mut grad);
+    let jac = jac_at(&mut p, &x);
+    let mut hv = vec![0.0; hp.nnz()];
+    p.hessian(&x, 1.0, &lam, &mut hv);
+    let hess = densify(&hp, &hv, true);
+    let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
+    let (mut dp, mut dm) = (vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        let h = 1e-6 * (1.0 + x[j].abs());
+        let mut xp = x.clone();
+        let mut xm = x.clone();
+        xp[j] += h;
+        xm[j] -= h;
+        let fd = (p.objective(&xp) - p.objective(&xm)) / (2.0 * h);
+        let tol = 1e-5 * (1.0 + grad[j].abs().max(fd.abs()));
+        assert!(
+            (fd - grad[j]).abs() <= tol,
+            "{} grad[{j}]: {} vs fd {fd}",
+            d.name,
+            grad[j]
+        );
+        p.constraints(&xp, &mut gp);
+        p.constraints(&xm, &mut gm);
+        for i in 0..m {
+            let fd = (gp[i] - gm[i]) / (2.0 * h);
+            let a = jac[i + j * m];
             assert!(
-                (fd - grad[j]).abs() <= tol,
-                "{} grad[{j}]: {} vs fd {fd}",
-                d.name,
-                grad[j]
+                (fd - a).abs() <= 1e-5 * (1.0 + a.abs()),
+                "{} jac[{i},{j}]: {a} vs {fd}",
+                d.name
             );
-            p.constraints(&xp, &mut gp);
-            p.constraints(&xm, &mut gm);
+        }
+        // Hessian column j from the Lagrangian gradient.
+        p.gradient(&xp, &mut dp);
+        p.gradient(&xm, &mut dm);
+        let jpl = jac_at(&mut p, &xp);
+        let jmi = jac_at(&mut p, &xm);
+        for k in 0..n {
+            let mut lp = dp[k];
+            let mut lm = dm[k];
             for i in 0..m {
-                let fd = (gp[i] - gm[i]) / (2.0 * h);
-                let a = jac[i + j * m];
-                assert!(
-                    (fd - a).abs() <= 1e-5 * (1.0 + a.abs()),
-                    "{} jac[{i},{j}]: {a} vs {fd}",
-                    d.name
-                );
+                lp += lam[i] * jpl[i + k * m];
+                lm += lam[i] * jmi[i + k * m];
             }
-            // Hessian column j from the Lagrangian gradient.
-            let mut jp = vec![0.0; m * n];
-            let mut jm = vec![0.0; m * n];
-            p.gradient(&xp, &mut dp);
-            p.gradient(&xm, &mut dm);
-            p.jacobian(&xp, &mut jp);
-            p.jacobian(&xm, &mut jm);
-            for k in 0..n {
-                let mut lp = dp[k];
-                let mut lm = dm[k];
-                for i in 0..m {
-                    lp += lam[i] * jp[i + k * m];
-                    lm += lam[i] * jm[i + k * m];
-                }
-                let fd = (lp - lm) / (2.0 * h);
-                let a = hess[k + j * n];
-                assert!(
-                    (fd - a).abs() <= 1e-4 * (1.0 + a.abs()),
-                    "{} hess[{k},{j}]: {a} vs {fd}",
-                    d.name
-                );
-            }
+            let fd = (lp - lm) / (2.0 * h);
+            let a = hess[k + j * n];
+            assert!(
+                (fd - a).abs() <= 1e-4 * (1.0 + a.abs()),
+                "{} hess[{k},{j}]: {a} vs {fd}",
+                d.name
+            );
         }
     }
 }

@@ -363,7 +363,15 @@ fn bad_input_gives_typed_errors() {
         SqpSettings::default(),
     );
     assert!(
-        matches!(e, Err(SqpError::JacobianPattern { row: 0, col: 0, .. })),
+        matches!(
+            e,
+            Err(SqpError::Pattern {
+                matrix: "jacobian",
+                row: 0,
+                col: 0,
+                ..
+            })
+        ),
         "{e:?}"
     );
     let e = Solver::new(
@@ -371,7 +379,15 @@ fn bad_input_gives_typed_errors() {
         SqpSettings::default(),
     );
     assert!(
-        matches!(e, Err(SqpError::JacobianPattern { row: 2, col: 0, .. })),
+        matches!(
+            e,
+            Err(SqpError::Pattern {
+                matrix: "jacobian",
+                row: 2,
+                col: 0,
+                ..
+            })
+        ),
         "{e:?}"
     );
     let mut s = Solver::new(hs071(), SqpSettings::default()).unwrap();

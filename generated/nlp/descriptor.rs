@@ -3,7 +3,9 @@
 // generator-sha256: c6d172052a72bc58f2e805cc2af91ed1d7a3c8f28acfe1ba3ae4d0b9bb3d44dd
 // Regenerate with: python3 -m codegen nlp
 //! Plain description of one generated NLP: dimensions, bounds, start and
-//! the exact derivative kernels (dense, column-major).
+//! the exact derivative kernels. Matrices are sparse: a kernel writes only
+//! the structural nonzeros, in column-compressed order, and `*_rows` /
+//! `*_cols` give each nonzero's position (same order).
 
 /// Kernel `out = k(x, p)`.
 pub type Kernel = fn(x: &[f64], p: &[f64], out: &mut [f64]);
@@ -46,14 +48,24 @@ pub struct NlpDescriptor {
     pub grad: Kernel,
     /// Constraints (out: m).
     pub g: Kernel,
-    /// Jacobian (out: m x n, column-major).
+    /// Jacobian nonzeros (out: `jac_rows.len()`).
     pub jac: Kernel,
-    /// Structural nonzeros of the Jacobian, as column-major indices `i + j m`.
-    pub jac_nz: &'static [usize],
-    /// Lagrangian Hessian (out: n x n, column-major).
+    /// Row of each Jacobian nonzero.
+    pub jac_rows: &'static [usize],
+    /// Column of each Jacobian nonzero (nondecreasing).
+    pub jac_cols: &'static [usize],
+    /// Lower-triangle Lagrangian Hessian nonzeros (out: `hess_rows.len()`).
     pub hess: HessKernel,
+    /// Row of each Hessian nonzero (>= its column).
+    pub hess_rows: &'static [usize],
+    /// Column of each Hessian nonzero (nondecreasing).
+    pub hess_cols: &'static [usize],
     /// Number of least-squares residuals (`f = 0.5 |r|^2`), 0 if none.
     pub nr: usize,
-    /// Residual Jacobian (out: nr x n, column-major).
+    /// Residual Jacobian nonzeros (out: `jr_rows.len()`).
     pub jr: Kernel,
+    /// Row of each residual Jacobian nonzero.
+    pub jr_rows: &'static [usize],
+    /// Column of each residual Jacobian nonzero (nondecreasing).
+    pub jr_cols: &'static [usize],
 }

@@ -46,10 +46,10 @@ pub fn hs001_grad(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w3;
 }
 
-/// hs001: Hessian of sigma f + lambda^T g (column-major).
-/// (28 CasADi instructions after CSE.)
+/// hs001: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (27 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs001_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs001_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = (-2.0_f64);
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -76,14 +76,17 @@ pub fn hs001_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
     let w1 = w1 * w2;
     let w1 = -w1;
     out[1] = w1;
-    out[2] = w1;
-    out[3] = w2;
+    out[2] = w2;
 }
+/// Row of each nonzero of `out` in `hs001_hess` (column-compressed order).
+pub const HS001_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs001_hess`.
+pub const HS001_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
-/// hs001: residual Jacobian (column-major).
-/// (11 CasADi instructions after CSE.)
+/// hs001: residual Jacobian nonzeros (column-compressed).
+/// (9 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs001_jr(x: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs001_jr(x: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 14.142135623730951_f64;
     let w1 = x[0];
     let w1 = w1 + w1;
@@ -93,9 +96,11 @@ pub fn hs001_jr(x: &[f64; 2], out: &mut [f64; 4]) {
     let w1 = (-1.4142135623730951_f64);
     out[1] = w1;
     out[2] = w0;
-    let w0 = 0.0_f64;
-    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs001_jr` (column-compressed order).
+pub const HS001_JR_OUT_ROWS: [usize; 3] = [0, 1, 0];
+/// Column of each nonzero of `out` in `hs001_jr`.
+pub const HS001_JR_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs001_f(<&[f64; 2]>::try_from(x).expect("hs001: x length"), <&mut [f64; 1]>::try_from(out).expect("hs001: out length"));
@@ -110,11 +115,11 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs001_hess(<&[f64; 2]>::try_from(x).expect("hs001: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs001: out length"));
+    hs001_hess(<&[f64; 2]>::try_from(x).expect("hs001: x length"), &[sigma], <&mut [f64; 3]>::try_from(out).expect("hs001: out length"));
 }
 
 fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs001_jr(<&[f64; 2]>::try_from(x).expect("hs001: x length"), <&mut [f64; 4]>::try_from(out).expect("hs001: out length"));
+    hs001_jr(<&[f64; 2]>::try_from(x).expect("hs001: x length"), <&mut [f64; 3]>::try_from(out).expect("hs001: out length"));
 }
 
 /// Descriptor of `hs001`.
@@ -137,8 +142,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS001_HESS_OUT_ROWS,
+    hess_cols: &HS001_HESS_OUT_COLS,
     nr: 2,
     jr,
+    jr_rows: &HS001_JR_OUT_ROWS,
+    jr_cols: &HS001_JR_OUT_COLS,
 };

@@ -46,10 +46,10 @@ pub fn hs002_grad(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w3;
 }
 
-/// hs002: Hessian of sigma f + lambda^T g (column-major).
-/// (28 CasADi instructions after CSE.)
+/// hs002: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (27 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs002_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs002_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = (-2.0_f64);
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -76,9 +76,12 @@ pub fn hs002_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
     let w1 = w1 * w2;
     let w1 = -w1;
     out[1] = w1;
-    out[2] = w1;
-    out[3] = w2;
+    out[2] = w2;
 }
+/// Row of each nonzero of `out` in `hs002_hess` (column-compressed order).
+pub const HS002_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs002_hess`.
+pub const HS002_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs002_f(<&[f64; 2]>::try_from(x).expect("hs002: x length"), <&mut [f64; 1]>::try_from(out).expect("hs002: out length"));
@@ -93,7 +96,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs002_hess(<&[f64; 2]>::try_from(x).expect("hs002: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs002: out length"));
+    hs002_hess(<&[f64; 2]>::try_from(x).expect("hs002: x length"), &[sigma], <&mut [f64; 3]>::try_from(out).expect("hs002: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -118,8 +121,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS002_HESS_OUT_ROWS,
+    hess_cols: &HS002_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

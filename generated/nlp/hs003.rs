@@ -37,10 +37,10 @@ pub fn hs003_grad(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs003: Hessian of sigma f + lambda^T g (column-major).
-/// (13 CasADi instructions after CSE.)
+/// hs003: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (12 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs003_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs003_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = (-2.0_f64);
     let w1 = 1e-05_f64;
     let w2 = sigma[0];
@@ -52,9 +52,12 @@ pub fn hs003_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
     let w0 = w0 * w1;
     let w1 = -w0;
     out[1] = w1;
-    out[2] = w1;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs003_hess` (column-compressed order).
+pub const HS003_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs003_hess`.
+pub const HS003_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs003_f(<&[f64; 2]>::try_from(x).expect("hs003: x length"), <&mut [f64; 1]>::try_from(out).expect("hs003: out length"));
@@ -69,7 +72,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs003_hess(<&[f64; 2]>::try_from(x).expect("hs003: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs003: out length"));
+    hs003_hess(<&[f64; 2]>::try_from(x).expect("hs003: x length"), &[sigma], <&mut [f64; 3]>::try_from(out).expect("hs003: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -94,8 +97,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS003_HESS_OUT_ROWS,
+    hess_cols: &HS003_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

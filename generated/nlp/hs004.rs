@@ -40,10 +40,10 @@ pub fn hs004_grad(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w2;
 }
 
-/// hs004: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs004: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (16 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs004_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs004_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 1]) {
     let w0 = 0.3333333333333333_f64;
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -60,11 +60,11 @@ pub fn hs004_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
     let w3 = w3 + w1;
     let w2 = w2 + w3;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
 }
+/// Row of each nonzero of `out` in `hs004_hess` (column-compressed order).
+pub const HS004_HESS_OUT_ROWS: [usize; 1] = [0];
+/// Column of each nonzero of `out` in `hs004_hess`.
+pub const HS004_HESS_OUT_COLS: [usize; 1] = [0];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs004_f(<&[f64; 2]>::try_from(x).expect("hs004: x length"), <&mut [f64; 1]>::try_from(out).expect("hs004: out length"));
@@ -79,7 +79,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs004_hess(<&[f64; 2]>::try_from(x).expect("hs004: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs004: out length"));
+    hs004_hess(<&[f64; 2]>::try_from(x).expect("hs004: x length"), &[sigma], <&mut [f64; 1]>::try_from(out).expect("hs004: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -104,8 +104,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS004_HESS_OUT_ROWS,
+    hess_cols: &HS004_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

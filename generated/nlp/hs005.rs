@@ -48,10 +48,10 @@ pub fn hs005_grad(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs005: Hessian of sigma f + lambda^T g (column-major).
-/// (19 CasADi instructions after CSE.)
+/// hs005: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (18 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs005_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs005_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -67,11 +67,14 @@ pub fn hs005_hess(x: &[f64; 2], sigma: &[f64; 1], out: &mut [f64; 4]) {
     let w1 = w1 * w2;
     let w2 = w0 - w1;
     out[1] = w2;
-    out[2] = w2;
     let w0 = w0 + w1;
     let w0 = -w0;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs005_hess` (column-compressed order).
+pub const HS005_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs005_hess`.
+pub const HS005_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs005_f(<&[f64; 2]>::try_from(x).expect("hs005: x length"), <&mut [f64; 1]>::try_from(out).expect("hs005: out length"));
@@ -86,7 +89,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs005_hess(<&[f64; 2]>::try_from(x).expect("hs005: x length"), &[sigma], <&mut [f64; 4]>::try_from(out).expect("hs005: out length"));
+    hs005_hess(<&[f64; 2]>::try_from(x).expect("hs005: x length"), &[sigma], <&mut [f64; 3]>::try_from(out).expect("hs005: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -111,8 +114,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS005_HESS_OUT_ROWS,
+    hess_cols: &HS005_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

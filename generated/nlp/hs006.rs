@@ -44,7 +44,7 @@ pub fn hs006_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs006: constraint Jacobian (column-major).
+/// hs006: constraint Jacobian nonzeros (column-compressed).
 /// (7 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs006_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -56,11 +56,15 @@ pub fn hs006_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     out[0] = w1;
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs006_jac` (column-compressed order).
+pub const HS006_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs006_jac`.
+pub const HS006_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs006: Hessian of sigma f + lambda^T g (column-major).
-/// (15 CasADi instructions after CSE.)
+/// hs006: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (11 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs006_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs006_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 1]) {
     let w0 = 2.0_f64;
     let w1 = 10.0_f64;
     let w2 = lambda[0];
@@ -72,11 +76,11 @@ pub fn hs006_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w0 = w0 + w1;
     let w0 = -w0;
     out[0] = w0;
-    let w0 = 0.0_f64;
-    out[1] = w0;
-    out[2] = w0;
-    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs006_hess` (column-compressed order).
+pub const HS006_HESS_OUT_ROWS: [usize; 1] = [0];
+/// Column of each nonzero of `out` in `hs006_hess`.
+pub const HS006_HESS_OUT_COLS: [usize; 1] = [0];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs006_f(<&[f64; 2]>::try_from(x).expect("hs006: x length"), <&mut [f64; 1]>::try_from(out).expect("hs006: out length"));
@@ -95,7 +99,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs006_hess(<&[f64; 2]>::try_from(x).expect("hs006: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs006: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs006: out length"));
+    hs006_hess(<&[f64; 2]>::try_from(x).expect("hs006: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs006: lambda length"), <&mut [f64; 1]>::try_from(out).expect("hs006: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -120,8 +124,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS006_JAC_OUT_ROWS,
+    jac_cols: &HS006_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS006_HESS_OUT_ROWS,
+    hess_cols: &HS006_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

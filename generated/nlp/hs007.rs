@@ -52,7 +52,7 @@ pub fn hs007_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs007: constraint Jacobian (column-major).
+/// hs007: constraint Jacobian nonzeros (column-compressed).
 /// (11 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs007_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -68,11 +68,15 @@ pub fn hs007_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = w0 + w0;
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs007_jac` (column-compressed order).
+pub const HS007_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs007_jac`.
+pub const HS007_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs007: Hessian of sigma f + lambda^T g (column-major).
-/// (33 CasADi instructions after CSE.)
+/// hs007: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (30 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs007_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs007_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = 1.0_f64;
     let w2 = x[0];
@@ -101,12 +105,13 @@ pub fn hs007_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w6 = w6 - w7;
     let w3 = w3 + w6;
     out[0] = w3;
-    let w3 = 0.0_f64;
-    out[1] = w3;
-    out[2] = w3;
     let w0 = w0 * w4;
-    out[3] = w0;
+    out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs007_hess` (column-compressed order).
+pub const HS007_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs007_hess`.
+pub const HS007_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs007_f(<&[f64; 2]>::try_from(x).expect("hs007: x length"), <&mut [f64; 1]>::try_from(out).expect("hs007: out length"));
@@ -125,7 +130,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs007_hess(<&[f64; 2]>::try_from(x).expect("hs007: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs007: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs007: out length"));
+    hs007_hess(<&[f64; 2]>::try_from(x).expect("hs007: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs007: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs007: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -150,8 +155,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS007_JAC_OUT_ROWS,
+    jac_cols: &HS007_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS007_HESS_OUT_ROWS,
+    hess_cols: &HS007_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

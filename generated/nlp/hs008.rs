@@ -41,7 +41,7 @@ pub fn hs008_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs008: constraint Jacobian (column-major).
+/// hs008: constraint Jacobian nonzeros (column-compressed).
 /// (8 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs008_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -54,21 +54,28 @@ pub fn hs008_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     out[2] = w1;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs008_jac` (column-compressed order).
+pub const HS008_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs008_jac`.
+pub const HS008_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs008: Hessian of sigma f + lambda^T g (column-major).
-/// (9 CasADi instructions after CSE.)
+/// hs008: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (8 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs008_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs008_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[0];
     let w2 = w0 * w1;
     out[0] = w2;
     let w2 = lambda[1];
     out[1] = w2;
-    out[2] = w2;
     let w0 = w0 * w1;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs008_hess` (column-compressed order).
+pub const HS008_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs008_hess`.
+pub const HS008_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs008_f(<&[f64; 2]>::try_from(x).expect("hs008: x length"), <&mut [f64; 1]>::try_from(out).expect("hs008: out length"));
@@ -87,7 +94,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs008_hess(<&[f64; 2]>::try_from(x).expect("hs008: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs008: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs008: out length"));
+    hs008_hess(<&[f64; 2]>::try_from(x).expect("hs008: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs008: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs008: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -112,8 +119,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS008_JAC_OUT_ROWS,
+    jac_cols: &HS008_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS008_HESS_OUT_ROWS,
+    hess_cols: &HS008_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -69,7 +69,7 @@ pub fn hs009_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs009: constraint Jacobian (column-major).
+/// hs009: constraint Jacobian nonzeros (column-compressed).
 /// (4 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs009_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -78,11 +78,15 @@ pub fn hs009_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = (-3.0_f64);
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs009_jac` (column-compressed order).
+pub const HS009_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs009_jac`.
+pub const HS009_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs009: Hessian of sigma f + lambda^T g (column-major).
-/// (42 CasADi instructions after CSE.)
+/// hs009: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (41 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs009_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs009_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = 3.141592653589793_f64;
     let w1 = 0.08333333333333333_f64;
     let w2 = x[1];
@@ -114,7 +118,6 @@ pub fn hs009_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w1 = w0 * w1;
     let w1 = -w1;
     out[1] = w1;
-    out[2] = w1;
     let w1 = 0.0625_f64;
     let w6 = w6.sin();
     let w6 = w6 * w4;
@@ -124,8 +127,12 @@ pub fn hs009_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w1 = w1 * w6;
     let w0 = w0 * w1;
     let w0 = -w0;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs009_hess` (column-compressed order).
+pub const HS009_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs009_hess`.
+pub const HS009_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs009_f(<&[f64; 2]>::try_from(x).expect("hs009: x length"), <&mut [f64; 1]>::try_from(out).expect("hs009: out length"));
@@ -144,7 +151,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs009_hess(<&[f64; 2]>::try_from(x).expect("hs009: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs009: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs009: out length"));
+    hs009_hess(<&[f64; 2]>::try_from(x).expect("hs009: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs009: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs009: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -169,8 +176,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS009_JAC_OUT_ROWS,
+    jac_cols: &HS009_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS009_HESS_OUT_ROWS,
+    hess_cols: &HS009_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

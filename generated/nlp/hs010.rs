@@ -46,7 +46,7 @@ pub fn hs010_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs010: constraint Jacobian (column-major).
+/// hs010: constraint Jacobian nonzeros (column-compressed).
 /// (13 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs010_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -64,11 +64,15 @@ pub fn hs010_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w2 = w2 - w3;
     out[1] = w2;
 }
+/// Row of each nonzero of `out` in `hs010_jac` (column-compressed order).
+pub const HS010_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs010_jac`.
+pub const HS010_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs010: Hessian of sigma f + lambda^T g (column-major).
-/// (12 CasADi instructions after CSE.)
+/// hs010: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (11 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs010_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs010_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = (-3.0_f64);
     let w2 = lambda[0];
@@ -77,11 +81,14 @@ pub fn hs010_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     out[0] = w1;
     let w1 = w0 * w2;
     out[1] = w1;
-    out[2] = w1;
     let w0 = w0 * w2;
     let w0 = -w0;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs010_hess` (column-compressed order).
+pub const HS010_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs010_hess`.
+pub const HS010_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs010_f(<&[f64; 2]>::try_from(x).expect("hs010: x length"), <&mut [f64; 1]>::try_from(out).expect("hs010: out length"));
@@ -100,7 +107,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs010_hess(<&[f64; 2]>::try_from(x).expect("hs010: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs010: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs010: out length"));
+    hs010_hess(<&[f64; 2]>::try_from(x).expect("hs010: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs010: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs010: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -125,8 +132,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS010_JAC_OUT_ROWS,
+    jac_cols: &HS010_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS010_HESS_OUT_ROWS,
+    hess_cols: &HS010_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

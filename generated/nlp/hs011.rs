@@ -47,7 +47,7 @@ pub fn hs011_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs011: constraint Jacobian (column-major).
+/// hs011: constraint Jacobian nonzeros (column-compressed).
 /// (6 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs011_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -58,11 +58,15 @@ pub fn hs011_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = 1.0_f64;
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs011_jac` (column-compressed order).
+pub const HS011_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs011_jac`.
+pub const HS011_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs011: Hessian of sigma f + lambda^T g (column-major).
-/// (12 CasADi instructions after CSE.)
+/// hs011: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (9 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs011_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs011_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -70,12 +74,13 @@ pub fn hs011_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w3 = w0 * w3;
     let w2 = w2 - w3;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
     let w0 = w0 * w1;
-    out[3] = w0;
+    out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs011_hess` (column-compressed order).
+pub const HS011_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs011_hess`.
+pub const HS011_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs011_f(<&[f64; 2]>::try_from(x).expect("hs011: x length"), <&mut [f64; 1]>::try_from(out).expect("hs011: out length"));
@@ -94,7 +99,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs011_hess(<&[f64; 2]>::try_from(x).expect("hs011: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs011: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs011: out length"));
+    hs011_hess(<&[f64; 2]>::try_from(x).expect("hs011: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs011: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs011: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -119,8 +124,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS011_JAC_OUT_ROWS,
+    jac_cols: &HS011_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS011_HESS_OUT_ROWS,
+    hess_cols: &HS011_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -62,7 +62,7 @@ pub fn hs012_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs012: constraint Jacobian (column-major).
+/// hs012: constraint Jacobian nonzeros (column-compressed).
 /// (10 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs012_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -77,11 +77,15 @@ pub fn hs012_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = -w0;
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs012_jac` (column-compressed order).
+pub const HS012_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs012_jac`.
+pub const HS012_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs012: Hessian of sigma f + lambda^T g (column-major).
-/// (15 CasADi instructions after CSE.)
+/// hs012: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (14 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs012_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs012_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = sigma[0];
     let w1 = 2.0_f64;
     let w2 = 4.0_f64;
@@ -92,12 +96,15 @@ pub fn hs012_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     out[0] = w2;
     let w2 = -w0;
     out[1] = w2;
-    out[2] = w2;
     let w0 = w1 * w0;
     let w1 = w1 * w3;
     let w0 = w0 - w1;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs012_hess` (column-compressed order).
+pub const HS012_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs012_hess`.
+pub const HS012_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs012_f(<&[f64; 2]>::try_from(x).expect("hs012: x length"), <&mut [f64; 1]>::try_from(out).expect("hs012: out length"));
@@ -116,7 +123,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs012_hess(<&[f64; 2]>::try_from(x).expect("hs012: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs012: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs012: out length"));
+    hs012_hess(<&[f64; 2]>::try_from(x).expect("hs012: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs012: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs012: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -141,8 +148,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS012_JAC_OUT_ROWS,
+    jac_cols: &HS012_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS012_HESS_OUT_ROWS,
+    hess_cols: &HS012_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

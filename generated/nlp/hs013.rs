@@ -48,7 +48,7 @@ pub fn hs013_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs013: constraint Jacobian (column-major).
+/// hs013: constraint Jacobian nonzeros (column-compressed).
 /// (11 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs013_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -64,11 +64,15 @@ pub fn hs013_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w1 = (-1.0_f64);
     out[1] = w1;
 }
+/// Row of each nonzero of `out` in `hs013_jac` (column-compressed order).
+pub const HS013_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs013_jac`.
+pub const HS013_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs013: Hessian of sigma f + lambda^T g (column-major).
-/// (23 CasADi instructions after CSE.)
+/// hs013: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (20 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs013_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs013_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -87,12 +91,13 @@ pub fn hs013_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w3 = w3 - w5;
     let w2 = w2 - w3;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
     let w0 = w0 * w1;
-    out[3] = w0;
+    out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs013_hess` (column-compressed order).
+pub const HS013_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs013_hess`.
+pub const HS013_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs013_f(<&[f64; 2]>::try_from(x).expect("hs013: x length"), <&mut [f64; 1]>::try_from(out).expect("hs013: out length"));
@@ -111,7 +116,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs013_hess(<&[f64; 2]>::try_from(x).expect("hs013: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs013: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs013: out length"));
+    hs013_hess(<&[f64; 2]>::try_from(x).expect("hs013: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs013: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs013: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -136,8 +141,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS013_JAC_OUT_ROWS,
+    jac_cols: &HS013_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS013_HESS_OUT_ROWS,
+    hess_cols: &HS013_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

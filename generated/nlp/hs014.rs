@@ -59,7 +59,7 @@ pub fn hs014_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w3;
 }
 
-/// hs014: constraint Jacobian (column-major).
+/// hs014: constraint Jacobian nonzeros (column-compressed).
 /// (14 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs014_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -78,11 +78,15 @@ pub fn hs014_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = -w0;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs014_jac` (column-compressed order).
+pub const HS014_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs014_jac`.
+pub const HS014_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs014: Hessian of sigma f + lambda^T g (column-major).
-/// (16 CasADi instructions after CSE.)
+/// hs014: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs014_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs014_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -92,14 +96,15 @@ pub fn hs014_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w3 = w0 * w3;
     let w2 = w2 - w3;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
     let w1 = w0 * w1;
     let w0 = w0 * w4;
     let w1 = w1 - w0;
-    out[3] = w1;
+    out[1] = w1;
 }
+/// Row of each nonzero of `out` in `hs014_hess` (column-compressed order).
+pub const HS014_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs014_hess`.
+pub const HS014_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs014_f(<&[f64; 2]>::try_from(x).expect("hs014: x length"), <&mut [f64; 1]>::try_from(out).expect("hs014: out length"));
@@ -118,7 +123,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs014_hess(<&[f64; 2]>::try_from(x).expect("hs014: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs014: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs014: out length"));
+    hs014_hess(<&[f64; 2]>::try_from(x).expect("hs014: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs014: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs014: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -143,8 +148,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS014_JAC_OUT_ROWS,
+    jac_cols: &HS014_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS014_HESS_OUT_ROWS,
+    hess_cols: &HS014_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -61,7 +61,7 @@ pub fn hs015_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs015: constraint Jacobian (column-major).
+/// hs015: constraint Jacobian nonzeros (column-compressed).
 /// (8 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs015_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -74,11 +74,15 @@ pub fn hs015_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = w0 + w0;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs015_jac` (column-compressed order).
+pub const HS015_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs015_jac`.
+pub const HS015_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs015: Hessian of sigma f + lambda^T g (column-major).
-/// (32 CasADi instructions after CSE.)
+/// hs015: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (31 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs015_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs015_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = (-2.0_f64);
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -106,12 +110,15 @@ pub fn hs015_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w1 = w1 * w5;
     let w0 = w0 - w1;
     out[1] = w0;
-    out[2] = w0;
     let w0 = lambda[1];
     let w2 = w2 * w0;
     let w2 = w2 + w5;
-    out[3] = w2;
+    out[2] = w2;
 }
+/// Row of each nonzero of `out` in `hs015_hess` (column-compressed order).
+pub const HS015_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs015_hess`.
+pub const HS015_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs015_f(<&[f64; 2]>::try_from(x).expect("hs015: x length"), <&mut [f64; 1]>::try_from(out).expect("hs015: out length"));
@@ -130,7 +137,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs015_hess(<&[f64; 2]>::try_from(x).expect("hs015: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs015: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs015: out length"));
+    hs015_hess(<&[f64; 2]>::try_from(x).expect("hs015: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs015: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs015: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -155,8 +162,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS015_JAC_OUT_ROWS,
+    jac_cols: &HS015_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS015_HESS_OUT_ROWS,
+    hess_cols: &HS015_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

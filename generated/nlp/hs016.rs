@@ -60,7 +60,7 @@ pub fn hs016_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs016: constraint Jacobian (column-major).
+/// hs016: constraint Jacobian nonzeros (column-compressed).
 /// (9 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs016_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -74,11 +74,15 @@ pub fn hs016_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     out[2] = w1;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs016_jac` (column-compressed order).
+pub const HS016_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs016_jac`.
+pub const HS016_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs016: Hessian of sigma f + lambda^T g (column-major).
-/// (33 CasADi instructions after CSE.)
+/// hs016: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (32 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs016_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs016_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w1 = w0 * w1;
@@ -107,12 +111,15 @@ pub fn hs016_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w3 = w3 * w5;
     let w3 = -w3;
     out[1] = w3;
-    out[2] = w3;
     let w3 = lambda[0];
     let w0 = w0 * w3;
     let w0 = w0 + w5;
-    out[3] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs016_hess` (column-compressed order).
+pub const HS016_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs016_hess`.
+pub const HS016_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs016_f(<&[f64; 2]>::try_from(x).expect("hs016: x length"), <&mut [f64; 1]>::try_from(out).expect("hs016: out length"));
@@ -131,7 +138,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs016_hess(<&[f64; 2]>::try_from(x).expect("hs016: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs016: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs016: out length"));
+    hs016_hess(<&[f64; 2]>::try_from(x).expect("hs016: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs016: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs016: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -156,8 +163,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS016_JAC_OUT_ROWS,
+    jac_cols: &HS016_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS016_HESS_OUT_ROWS,
+    hess_cols: &HS016_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

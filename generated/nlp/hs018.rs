@@ -51,7 +51,7 @@ pub fn hs018_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs018: constraint Jacobian (column-major).
+/// hs018: constraint Jacobian nonzeros (column-compressed).
 /// (8 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs018_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -64,11 +64,15 @@ pub fn hs018_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = w0 + w0;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs018_jac` (column-compressed order).
+pub const HS018_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs018_jac`.
+pub const HS018_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs018: Hessian of sigma f + lambda^T g (column-major).
-/// (16 CasADi instructions after CSE.)
+/// hs018: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (15 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs018_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs018_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w2 = w0 * w1;
@@ -80,12 +84,15 @@ pub fn hs018_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     out[0] = w2;
     let w2 = lambda[0];
     out[1] = w2;
-    out[2] = w2;
     let w1 = w0 * w1;
     let w0 = w0 * w4;
     let w1 = w1 + w0;
-    out[3] = w1;
+    out[2] = w1;
 }
+/// Row of each nonzero of `out` in `hs018_hess` (column-compressed order).
+pub const HS018_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs018_hess`.
+pub const HS018_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs018_f(<&[f64; 2]>::try_from(x).expect("hs018: x length"), <&mut [f64; 1]>::try_from(out).expect("hs018: out length"));
@@ -104,7 +111,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs018_hess(<&[f64; 2]>::try_from(x).expect("hs018: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs018: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs018: out length"));
+    hs018_hess(<&[f64; 2]>::try_from(x).expect("hs018: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs018: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs018: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -129,8 +136,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS018_JAC_OUT_ROWS,
+    jac_cols: &HS018_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS018_HESS_OUT_ROWS,
+    hess_cols: &HS018_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -72,7 +72,7 @@ pub fn hs019_g(x: &[f64; 2], out: &mut [f64; 2]) {
     out[1] = w2;
 }
 
-/// hs019: constraint Jacobian (column-major).
+/// hs019: constraint Jacobian nonzeros (column-compressed).
 /// (18 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs019_jac(x: &[f64; 2], out: &mut [f64; 4]) {
@@ -95,11 +95,15 @@ pub fn hs019_jac(x: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = -w0;
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs019_jac` (column-compressed order).
+pub const HS019_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs019_jac`.
+pub const HS019_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
-/// hs019: Hessian of sigma f + lambda^T g (column-major).
-/// (39 CasADi instructions after CSE.)
+/// hs019: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (36 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs019_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
+pub fn hs019_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = lambda[0];
     let w2 = w0 * w1;
@@ -120,9 +124,6 @@ pub fn hs019_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w6 = w6 + w7;
     let w2 = w2 + w6;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
     let w1 = w0 * w1;
     let w3 = w0 * w3;
     let w1 = w1 - w3;
@@ -138,8 +139,12 @@ pub fn hs019_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w0 = w0 + w3;
     let w2 = w2 + w0;
     let w1 = w1 + w2;
-    out[3] = w1;
+    out[1] = w1;
 }
+/// Row of each nonzero of `out` in `hs019_hess` (column-compressed order).
+pub const HS019_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs019_hess`.
+pub const HS019_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs019_f(<&[f64; 2]>::try_from(x).expect("hs019: x length"), <&mut [f64; 1]>::try_from(out).expect("hs019: out length"));
@@ -158,7 +163,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs019_hess(<&[f64; 2]>::try_from(x).expect("hs019: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs019: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs019: out length"));
+    hs019_hess(<&[f64; 2]>::try_from(x).expect("hs019: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs019: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs019: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -183,8 +188,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS019_JAC_OUT_ROWS,
+    jac_cols: &HS019_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS019_HESS_OUT_ROWS,
+    hess_cols: &HS019_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -66,7 +66,7 @@ pub fn hs020_g(x: &[f64; 2], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs020: constraint Jacobian (column-major).
+/// hs020: constraint Jacobian nonzeros (column-compressed).
 /// (13 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs020_jac(x: &[f64; 2], out: &mut [f64; 6]) {
@@ -84,11 +84,15 @@ pub fn hs020_jac(x: &[f64; 2], out: &mut [f64; 6]) {
     let w1 = w1 + w1;
     out[5] = w1;
 }
+/// Row of each nonzero of `out` in `hs020_jac` (column-compressed order).
+pub const HS020_JAC_OUT_ROWS: [usize; 6] = [0, 1, 2, 0, 1, 2];
+/// Column of each nonzero of `out` in `hs020_jac`.
+pub const HS020_JAC_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 1];
 
-/// hs020: Hessian of sigma f + lambda^T g (column-major).
-/// (38 CasADi instructions after CSE.)
+/// hs020: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (37 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs020_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 4]) {
+pub fn hs020_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[2];
     let w2 = w0 * w1;
@@ -120,14 +124,17 @@ pub fn hs020_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w4 = w4 * w6;
     let w4 = -w4;
     out[1] = w4;
-    out[2] = w4;
     let w1 = w0 * w1;
     let w4 = lambda[0];
     let w0 = w0 * w4;
     let w1 = w1 + w0;
     let w1 = w1 + w6;
-    out[3] = w1;
+    out[2] = w1;
 }
+/// Row of each nonzero of `out` in `hs020_hess` (column-compressed order).
+pub const HS020_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs020_hess`.
+pub const HS020_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs020_f(<&[f64; 2]>::try_from(x).expect("hs020: x length"), <&mut [f64; 1]>::try_from(out).expect("hs020: out length"));
@@ -146,7 +153,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs020_hess(<&[f64; 2]>::try_from(x).expect("hs020: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs020: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs020: out length"));
+    hs020_hess(<&[f64; 2]>::try_from(x).expect("hs020: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs020: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs020: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -171,8 +178,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS020_JAC_OUT_ROWS,
+    jac_cols: &HS020_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS020_HESS_OUT_ROWS,
+    hess_cols: &HS020_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

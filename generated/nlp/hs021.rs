@@ -49,7 +49,7 @@ pub fn hs021_g(x: &[f64; 2], out: &mut [f64; 1]) {
     out[0] = w1;
 }
 
-/// hs021: constraint Jacobian (column-major).
+/// hs021: constraint Jacobian nonzeros (column-compressed).
 /// (4 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs021_jac(x: &[f64; 2], out: &mut [f64; 2]) {
@@ -58,23 +58,28 @@ pub fn hs021_jac(x: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = (-1.0_f64);
     out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs021_jac` (column-compressed order).
+pub const HS021_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs021_jac`.
+pub const HS021_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs021: Hessian of sigma f + lambda^T g (column-major).
-/// (11 CasADi instructions after CSE.)
+/// hs021: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (8 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs021_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
+pub fn hs021_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = 0.01_f64;
     let w2 = sigma[0];
     let w1 = w1 * w2;
     let w1 = w0 * w1;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    out[2] = w1;
     let w0 = w0 * w2;
-    out[3] = w0;
+    out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs021_hess` (column-compressed order).
+pub const HS021_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs021_hess`.
+pub const HS021_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs021_f(<&[f64; 2]>::try_from(x).expect("hs021: x length"), <&mut [f64; 1]>::try_from(out).expect("hs021: out length"));
@@ -93,7 +98,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs021_hess(<&[f64; 2]>::try_from(x).expect("hs021: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs021: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs021: out length"));
+    hs021_hess(<&[f64; 2]>::try_from(x).expect("hs021: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs021: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs021: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -118,8 +123,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS021_JAC_OUT_ROWS,
+    jac_cols: &HS021_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS021_HESS_OUT_ROWS,
+    hess_cols: &HS021_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -60,7 +60,7 @@ pub fn hs023_g(x: &[f64; 2], out: &mut [f64; 5]) {
     out[4] = w1;
 }
 
-/// hs023: constraint Jacobian (column-major).
+/// hs023: constraint Jacobian nonzeros (column-compressed).
 /// (22 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs023_jac(x: &[f64; 2], out: &mut [f64; 10]) {
@@ -87,11 +87,15 @@ pub fn hs023_jac(x: &[f64; 2], out: &mut [f64; 10]) {
     let w0 = w0 + w0;
     out[9] = w0;
 }
+/// Row of each nonzero of `out` in `hs023_jac` (column-compressed order).
+pub const HS023_JAC_OUT_ROWS: [usize; 10] = [0, 1, 2, 3, 4, 0, 1, 2, 3, 4];
+/// Column of each nonzero of `out` in `hs023_jac`.
+pub const HS023_JAC_OUT_COLS: [usize; 10] = [0, 0, 0, 0, 0, 1, 1, 1, 1, 1];
 
-/// hs023: Hessian of sigma f + lambda^T g (column-major).
-/// (27 CasADi instructions after CSE.)
+/// hs023: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (24 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs023_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [f64; 4]) {
+pub fn hs023_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [f64; 2]) {
     let w0 = 2.0_f64;
     let w1 = lambda[3];
     let w1 = w0 * w1;
@@ -107,9 +111,6 @@ pub fn hs023_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [
     let w5 = w0 * w4;
     let w1 = w1 + w5;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    out[2] = w1;
     let w1 = lambda[4];
     let w1 = w0 * w1;
     let w3 = w0 * w3;
@@ -118,8 +119,12 @@ pub fn hs023_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [
     let w1 = w1 + w2;
     let w0 = w0 * w4;
     let w1 = w1 + w0;
-    out[3] = w1;
+    out[1] = w1;
 }
+/// Row of each nonzero of `out` in `hs023_hess` (column-compressed order).
+pub const HS023_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs023_hess`.
+pub const HS023_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs023_f(<&[f64; 2]>::try_from(x).expect("hs023: x length"), <&mut [f64; 1]>::try_from(out).expect("hs023: out length"));
@@ -138,7 +143,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs023_hess(<&[f64; 2]>::try_from(x).expect("hs023: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs023: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs023: out length"));
+    hs023_hess(<&[f64; 2]>::try_from(x).expect("hs023: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs023: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs023: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -163,8 +168,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9],
+    jac_rows: &HS023_JAC_OUT_ROWS,
+    jac_cols: &HS023_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS023_HESS_OUT_ROWS,
+    hess_cols: &HS023_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -72,7 +72,7 @@ pub fn hs024_g(x: &[f64; 2], out: &mut [f64; 3]) {
     out[2] = w2;
 }
 
-/// hs024: constraint Jacobian (column-major).
+/// hs024: constraint Jacobian nonzeros (column-compressed).
 /// (11 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs024_jac(x: &[f64; 2], out: &mut [f64; 6]) {
@@ -88,11 +88,15 @@ pub fn hs024_jac(x: &[f64; 2], out: &mut [f64; 6]) {
     let w0 = (-1.7320508075688772_f64);
     out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs024_jac` (column-compressed order).
+pub const HS024_JAC_OUT_ROWS: [usize; 6] = [0, 1, 2, 0, 1, 2];
+/// Column of each nonzero of `out` in `hs024_jac`.
+pub const HS024_JAC_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 1];
 
-/// hs024: Hessian of sigma f + lambda^T g (column-major).
-/// (33 CasADi instructions after CSE.)
+/// hs024: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (32 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs024_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 4]) {
+pub fn hs024_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = x[1];
     let w2 = w1 * w1;
@@ -113,7 +117,6 @@ pub fn hs024_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w2 = w4 * w2;
     let w5 = w5 * w2;
     out[1] = w5;
-    out[2] = w5;
     let w3 = w3 * w3;
     let w5 = 9.0_f64;
     let w3 = w3 - w5;
@@ -125,8 +128,12 @@ pub fn hs024_hess(x: &[f64; 2], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w1 = w1 * w3;
     let w0 = w0 + w1;
     let w6 = w6 + w0;
-    out[3] = w6;
+    out[2] = w6;
 }
+/// Row of each nonzero of `out` in `hs024_hess` (column-compressed order).
+pub const HS024_HESS_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs024_hess`.
+pub const HS024_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs024_f(<&[f64; 2]>::try_from(x).expect("hs024: x length"), <&mut [f64; 1]>::try_from(out).expect("hs024: out length"));
@@ -145,7 +152,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs024_hess(<&[f64; 2]>::try_from(x).expect("hs024: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs024: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs024: out length"));
+    hs024_hess(<&[f64; 2]>::try_from(x).expect("hs024: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs024: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs024: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -170,8 +177,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS024_JAC_OUT_ROWS,
+    jac_cols: &HS024_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS024_HESS_OUT_ROWS,
+    hess_cols: &HS024_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

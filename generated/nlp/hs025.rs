@@ -3293,10 +3293,10 @@ pub fn hs025_grad(x: &[f64; 3], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs025: Hessian of sigma f + lambda^T g (column-major).
-/// (8325 CasADi instructions after CSE.)
+/// hs025: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (8322 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 6]) {
     let w0 = 25.632072728805483_f64;
     let w1 = x[1];
     let w0 = w0 - w1;
@@ -7361,24 +7361,24 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w599 = w599 - w601;
     let w589 = w589 + w599;
     out[1] = w589;
-    let w599 = w0.ln();
-    let w599 = w599 * w3;
+    let w589 = w0.ln();
+    let w589 = w589 * w3;
+    let w599 = w589 / w4;
     let w601 = w599 / w4;
-    let w700 = w601 / w4;
-    let w700 = w10 * w700;
-    let w601 = w8 * w601;
-    let w7 = w7 * w601;
-    let w601 = w601 + w601;
-    let w601 = w9 * w601;
-    let w8 = w8 * w601;
+    let w601 = w10 * w601;
+    let w599 = w8 * w599;
+    let w7 = w7 * w599;
+    let w599 = w599 + w599;
+    let w599 = w9 * w599;
+    let w8 = w8 * w599;
     let w7 = w7 + w8;
     let w6 = w6 * w7;
-    let w700 = w700 - w6;
+    let w601 = w601 - w6;
     let w6 = w5.ln();
     let w6 = w6 * w12;
     let w8 = w6 / w4;
-    let w601 = w8 / w4;
-    let w601 = w17 * w601;
+    let w599 = w8 / w4;
+    let w599 = w17 * w599;
     let w8 = w16 * w8;
     let w15 = w15 * w8;
     let w8 = w8 + w8;
@@ -7386,11 +7386,11 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w16 = w16 * w8;
     let w15 = w15 + w16;
     let w14 = w14 * w15;
-    let w601 = w601 - w14;
-    let w700 = w700 + w601;
-    let w601 = w18.ln();
-    let w601 = w601 * w13;
-    let w14 = w601 / w4;
+    let w599 = w599 - w14;
+    let w601 = w601 + w599;
+    let w599 = w18.ln();
+    let w599 = w599 * w13;
+    let w14 = w599 / w4;
     let w16 = w14 / w4;
     let w16 = w23 * w16;
     let w14 = w22 * w14;
@@ -7401,7 +7401,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w21 = w21 + w22;
     let w20 = w20 * w21;
     let w16 = w16 - w20;
-    let w700 = w700 + w16;
+    let w601 = w601 + w16;
     let w16 = w24.ln();
     let w16 = w16 * w19;
     let w20 = w16 / w4;
@@ -7415,7 +7415,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w27 = w27 + w28;
     let w26 = w26 * w27;
     let w22 = w22 - w26;
-    let w700 = w700 + w22;
+    let w601 = w601 + w22;
     let w22 = w30.ln();
     let w22 = w22 * w25;
     let w26 = w22 / w4;
@@ -7429,7 +7429,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w33 = w33 + w34;
     let w32 = w32 * w33;
     let w28 = w28 - w32;
-    let w700 = w700 + w28;
+    let w601 = w601 + w28;
     let w28 = w36.ln();
     let w28 = w28 * w31;
     let w32 = w28 / w4;
@@ -7443,7 +7443,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w39 = w39 + w40;
     let w38 = w38 * w39;
     let w34 = w34 - w38;
-    let w700 = w700 + w34;
+    let w601 = w601 + w34;
     let w34 = w42.ln();
     let w34 = w34 * w37;
     let w38 = w34 / w4;
@@ -7457,7 +7457,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w45 = w45 + w46;
     let w44 = w44 * w45;
     let w40 = w40 - w44;
-    let w700 = w700 + w40;
+    let w601 = w601 + w40;
     let w40 = w48.ln();
     let w40 = w40 * w43;
     let w44 = w40 / w4;
@@ -7471,7 +7471,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w51 = w51 + w52;
     let w50 = w50 * w51;
     let w46 = w46 - w50;
-    let w700 = w700 + w46;
+    let w601 = w601 + w46;
     let w46 = w54.ln();
     let w46 = w46 * w49;
     let w50 = w46 / w4;
@@ -7485,7 +7485,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w57 = w57 + w58;
     let w56 = w56 * w57;
     let w52 = w52 - w56;
-    let w700 = w700 + w52;
+    let w601 = w601 + w52;
     let w52 = w60.ln();
     let w52 = w52 * w55;
     let w56 = w52 / w4;
@@ -7499,7 +7499,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w63 = w63 + w64;
     let w62 = w62 * w63;
     let w58 = w58 - w62;
-    let w700 = w700 + w58;
+    let w601 = w601 + w58;
     let w58 = w66.ln();
     let w58 = w58 * w61;
     let w62 = w58 / w4;
@@ -7513,7 +7513,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w69 = w69 + w70;
     let w68 = w68 * w69;
     let w64 = w64 - w68;
-    let w700 = w700 + w64;
+    let w601 = w601 + w64;
     let w64 = w72.ln();
     let w64 = w64 * w67;
     let w68 = w64 / w4;
@@ -7527,7 +7527,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w75 = w75 + w76;
     let w74 = w74 * w75;
     let w70 = w70 - w74;
-    let w700 = w700 + w70;
+    let w601 = w601 + w70;
     let w70 = w78.ln();
     let w70 = w70 * w73;
     let w74 = w70 / w4;
@@ -7541,7 +7541,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w81 = w81 + w82;
     let w80 = w80 * w81;
     let w76 = w76 - w80;
-    let w700 = w700 + w76;
+    let w601 = w601 + w76;
     let w76 = w84.ln();
     let w76 = w76 * w79;
     let w80 = w76 / w4;
@@ -7555,7 +7555,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w87 = w87 + w88;
     let w86 = w86 * w87;
     let w82 = w82 - w86;
-    let w700 = w700 + w82;
+    let w601 = w601 + w82;
     let w82 = w90.ln();
     let w82 = w82 * w85;
     let w86 = w82 / w4;
@@ -7569,7 +7569,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w93 = w93 + w94;
     let w92 = w92 * w93;
     let w88 = w88 - w92;
-    let w700 = w700 + w88;
+    let w601 = w601 + w88;
     let w88 = w96.ln();
     let w88 = w88 * w91;
     let w92 = w88 / w4;
@@ -7583,7 +7583,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w99 = w99 + w100;
     let w98 = w98 * w99;
     let w94 = w94 - w98;
-    let w700 = w700 + w94;
+    let w601 = w601 + w94;
     let w94 = w102.ln();
     let w94 = w94 * w97;
     let w98 = w94 / w4;
@@ -7597,7 +7597,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w105 = w105 + w106;
     let w104 = w104 * w105;
     let w100 = w100 - w104;
-    let w700 = w700 + w100;
+    let w601 = w601 + w100;
     let w100 = w108.ln();
     let w100 = w100 * w103;
     let w104 = w100 / w4;
@@ -7611,7 +7611,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w111 = w111 + w112;
     let w110 = w110 * w111;
     let w106 = w106 - w110;
-    let w700 = w700 + w106;
+    let w601 = w601 + w106;
     let w106 = w114.ln();
     let w106 = w106 * w109;
     let w110 = w106 / w4;
@@ -7625,7 +7625,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w117 = w117 + w118;
     let w116 = w116 * w117;
     let w112 = w112 - w116;
-    let w700 = w700 + w112;
+    let w601 = w601 + w112;
     let w112 = w120.ln();
     let w112 = w112 * w115;
     let w116 = w112 / w4;
@@ -7639,7 +7639,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w123 = w123 + w124;
     let w122 = w122 * w123;
     let w118 = w118 - w122;
-    let w700 = w700 + w118;
+    let w601 = w601 + w118;
     let w118 = w126.ln();
     let w118 = w118 * w121;
     let w122 = w118 / w4;
@@ -7653,7 +7653,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w129 = w129 + w130;
     let w128 = w128 * w129;
     let w124 = w124 - w128;
-    let w700 = w700 + w124;
+    let w601 = w601 + w124;
     let w124 = w132.ln();
     let w124 = w124 * w127;
     let w128 = w124 / w4;
@@ -7667,7 +7667,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w135 = w135 + w136;
     let w134 = w134 * w135;
     let w130 = w130 - w134;
-    let w700 = w700 + w130;
+    let w601 = w601 + w130;
     let w130 = w138.ln();
     let w130 = w130 * w133;
     let w134 = w130 / w4;
@@ -7681,7 +7681,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w141 = w141 + w142;
     let w140 = w140 * w141;
     let w136 = w136 - w140;
-    let w700 = w700 + w136;
+    let w601 = w601 + w136;
     let w136 = w144.ln();
     let w136 = w136 * w139;
     let w140 = w136 / w4;
@@ -7695,7 +7695,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w147 = w147 + w148;
     let w146 = w146 * w147;
     let w142 = w142 - w146;
-    let w700 = w700 + w142;
+    let w601 = w601 + w142;
     let w142 = w150.ln();
     let w142 = w142 * w145;
     let w146 = w142 / w4;
@@ -7709,7 +7709,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w153 = w153 + w154;
     let w152 = w152 * w153;
     let w148 = w148 - w152;
-    let w700 = w700 + w148;
+    let w601 = w601 + w148;
     let w148 = w156.ln();
     let w148 = w148 * w151;
     let w152 = w148 / w4;
@@ -7723,7 +7723,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w159 = w159 + w160;
     let w158 = w158 * w159;
     let w154 = w154 - w158;
-    let w700 = w700 + w154;
+    let w601 = w601 + w154;
     let w154 = w162.ln();
     let w154 = w154 * w157;
     let w158 = w154 / w4;
@@ -7737,7 +7737,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w165 = w165 + w166;
     let w164 = w164 * w165;
     let w160 = w160 - w164;
-    let w700 = w700 + w160;
+    let w601 = w601 + w160;
     let w160 = w168.ln();
     let w160 = w160 * w163;
     let w164 = w160 / w4;
@@ -7751,7 +7751,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w171 = w171 + w172;
     let w170 = w170 * w171;
     let w166 = w166 - w170;
-    let w700 = w700 + w166;
+    let w601 = w601 + w166;
     let w166 = w174.ln();
     let w166 = w166 * w169;
     let w170 = w166 / w4;
@@ -7765,7 +7765,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w177 = w177 + w178;
     let w176 = w176 * w177;
     let w172 = w172 - w176;
-    let w700 = w700 + w172;
+    let w601 = w601 + w172;
     let w172 = w180.ln();
     let w172 = w172 * w175;
     let w176 = w172 / w4;
@@ -7779,7 +7779,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w183 = w183 + w184;
     let w182 = w182 * w183;
     let w178 = w178 - w182;
-    let w700 = w700 + w178;
+    let w601 = w601 + w178;
     let w178 = w186.ln();
     let w178 = w178 * w181;
     let w182 = w178 / w4;
@@ -7793,7 +7793,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w189 = w189 + w190;
     let w188 = w188 * w189;
     let w184 = w184 - w188;
-    let w700 = w700 + w184;
+    let w601 = w601 + w184;
     let w184 = w192.ln();
     let w184 = w184 * w187;
     let w188 = w184 / w4;
@@ -7807,7 +7807,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w195 = w195 + w196;
     let w194 = w194 * w195;
     let w190 = w190 - w194;
-    let w700 = w700 + w190;
+    let w601 = w601 + w190;
     let w190 = w198.ln();
     let w190 = w190 * w193;
     let w194 = w190 / w4;
@@ -7821,7 +7821,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w201 = w201 + w202;
     let w200 = w200 * w201;
     let w196 = w196 - w200;
-    let w700 = w700 + w196;
+    let w601 = w601 + w196;
     let w196 = w204.ln();
     let w196 = w196 * w199;
     let w200 = w196 / w4;
@@ -7835,7 +7835,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w207 = w207 + w208;
     let w206 = w206 * w207;
     let w202 = w202 - w206;
-    let w700 = w700 + w202;
+    let w601 = w601 + w202;
     let w202 = w210.ln();
     let w202 = w202 * w205;
     let w206 = w202 / w4;
@@ -7849,7 +7849,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w213 = w213 + w214;
     let w212 = w212 * w213;
     let w208 = w208 - w212;
-    let w700 = w700 + w208;
+    let w601 = w601 + w208;
     let w208 = w216.ln();
     let w208 = w208 * w211;
     let w212 = w208 / w4;
@@ -7863,7 +7863,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w219 = w219 + w220;
     let w218 = w218 * w219;
     let w214 = w214 - w218;
-    let w700 = w700 + w214;
+    let w601 = w601 + w214;
     let w214 = w222.ln();
     let w214 = w214 * w217;
     let w218 = w214 / w4;
@@ -7877,7 +7877,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w225 = w225 + w226;
     let w224 = w224 * w225;
     let w220 = w220 - w224;
-    let w700 = w700 + w220;
+    let w601 = w601 + w220;
     let w220 = w228.ln();
     let w220 = w220 * w223;
     let w224 = w220 / w4;
@@ -7891,7 +7891,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w231 = w231 + w232;
     let w230 = w230 * w231;
     let w226 = w226 - w230;
-    let w700 = w700 + w226;
+    let w601 = w601 + w226;
     let w226 = w234.ln();
     let w226 = w226 * w229;
     let w230 = w226 / w4;
@@ -7905,7 +7905,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w237 = w237 + w238;
     let w236 = w236 * w237;
     let w232 = w232 - w236;
-    let w700 = w700 + w232;
+    let w601 = w601 + w232;
     let w232 = w240.ln();
     let w232 = w232 * w235;
     let w236 = w232 / w4;
@@ -7919,7 +7919,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w243 = w243 + w244;
     let w242 = w242 * w243;
     let w238 = w238 - w242;
-    let w700 = w700 + w238;
+    let w601 = w601 + w238;
     let w238 = w246.ln();
     let w238 = w238 * w241;
     let w242 = w238 / w4;
@@ -7933,7 +7933,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w249 = w249 + w250;
     let w248 = w248 * w249;
     let w244 = w244 - w248;
-    let w700 = w700 + w244;
+    let w601 = w601 + w244;
     let w244 = w252.ln();
     let w244 = w244 * w247;
     let w248 = w244 / w4;
@@ -7947,7 +7947,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w255 = w255 + w256;
     let w254 = w254 * w255;
     let w250 = w250 - w254;
-    let w700 = w700 + w250;
+    let w601 = w601 + w250;
     let w250 = w258.ln();
     let w250 = w250 * w253;
     let w254 = w250 / w4;
@@ -7961,7 +7961,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w261 = w261 + w262;
     let w260 = w260 * w261;
     let w256 = w256 - w260;
-    let w700 = w700 + w256;
+    let w601 = w601 + w256;
     let w256 = w264.ln();
     let w256 = w256 * w259;
     let w260 = w256 / w4;
@@ -7975,7 +7975,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w267 = w267 + w268;
     let w266 = w266 * w267;
     let w262 = w262 - w266;
-    let w700 = w700 + w262;
+    let w601 = w601 + w262;
     let w262 = w270.ln();
     let w262 = w262 * w265;
     let w266 = w262 / w4;
@@ -7989,7 +7989,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w273 = w273 + w274;
     let w272 = w272 * w273;
     let w268 = w268 - w272;
-    let w700 = w700 + w268;
+    let w601 = w601 + w268;
     let w268 = w276.ln();
     let w268 = w268 * w271;
     let w272 = w268 / w4;
@@ -8003,7 +8003,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w279 = w279 + w280;
     let w278 = w278 * w279;
     let w274 = w274 - w278;
-    let w700 = w700 + w274;
+    let w601 = w601 + w274;
     let w274 = w282.ln();
     let w274 = w274 * w277;
     let w278 = w274 / w4;
@@ -8017,7 +8017,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w285 = w285 + w286;
     let w284 = w284 * w285;
     let w280 = w280 - w284;
-    let w700 = w700 + w280;
+    let w601 = w601 + w280;
     let w280 = w288.ln();
     let w280 = w280 * w283;
     let w284 = w280 / w4;
@@ -8031,7 +8031,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w291 = w291 + w292;
     let w290 = w290 * w291;
     let w286 = w286 - w290;
-    let w700 = w700 + w286;
+    let w601 = w601 + w286;
     let w286 = w294.ln();
     let w286 = w286 * w289;
     let w290 = w286 / w4;
@@ -8045,7 +8045,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w297 = w297 + w298;
     let w296 = w296 * w297;
     let w292 = w292 - w296;
-    let w700 = w700 + w292;
+    let w601 = w601 + w292;
     let w292 = w300.ln();
     let w292 = w292 * w295;
     let w296 = w292 / w4;
@@ -8059,7 +8059,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w303 = w303 + w304;
     let w302 = w302 * w303;
     let w298 = w298 - w302;
-    let w700 = w700 + w298;
+    let w601 = w601 + w298;
     let w298 = w306.ln();
     let w298 = w298 * w301;
     let w302 = w298 / w4;
@@ -8073,7 +8073,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w309 = w309 + w310;
     let w308 = w308 * w309;
     let w304 = w304 - w308;
-    let w700 = w700 + w304;
+    let w601 = w601 + w304;
     let w304 = w312.ln();
     let w304 = w304 * w307;
     let w308 = w304 / w4;
@@ -8087,7 +8087,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w315 = w315 + w316;
     let w314 = w314 * w315;
     let w310 = w310 - w314;
-    let w700 = w700 + w310;
+    let w601 = w601 + w310;
     let w310 = w318.ln();
     let w310 = w310 * w313;
     let w314 = w310 / w4;
@@ -8101,7 +8101,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w321 = w321 + w322;
     let w320 = w320 * w321;
     let w316 = w316 - w320;
-    let w700 = w700 + w316;
+    let w601 = w601 + w316;
     let w316 = w324.ln();
     let w316 = w316 * w319;
     let w320 = w316 / w4;
@@ -8115,7 +8115,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w327 = w327 + w328;
     let w326 = w326 * w327;
     let w322 = w322 - w326;
-    let w700 = w700 + w322;
+    let w601 = w601 + w322;
     let w322 = w330.ln();
     let w322 = w322 * w325;
     let w326 = w322 / w4;
@@ -8129,7 +8129,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w333 = w333 + w334;
     let w332 = w332 * w333;
     let w328 = w328 - w332;
-    let w700 = w700 + w328;
+    let w601 = w601 + w328;
     let w328 = w336.ln();
     let w328 = w328 * w331;
     let w332 = w328 / w4;
@@ -8143,7 +8143,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w339 = w339 + w340;
     let w338 = w338 * w339;
     let w334 = w334 - w338;
-    let w700 = w700 + w334;
+    let w601 = w601 + w334;
     let w334 = w342.ln();
     let w334 = w334 * w337;
     let w338 = w334 / w4;
@@ -8157,7 +8157,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w345 = w345 + w346;
     let w344 = w344 * w345;
     let w340 = w340 - w344;
-    let w700 = w700 + w340;
+    let w601 = w601 + w340;
     let w340 = w348.ln();
     let w340 = w340 * w343;
     let w344 = w340 / w4;
@@ -8171,7 +8171,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w351 = w351 + w352;
     let w350 = w350 * w351;
     let w346 = w346 - w350;
-    let w700 = w700 + w346;
+    let w601 = w601 + w346;
     let w346 = w354.ln();
     let w346 = w346 * w349;
     let w350 = w346 / w4;
@@ -8185,7 +8185,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w357 = w357 + w358;
     let w356 = w356 * w357;
     let w352 = w352 - w356;
-    let w700 = w700 + w352;
+    let w601 = w601 + w352;
     let w352 = w360.ln();
     let w352 = w352 * w355;
     let w356 = w352 / w4;
@@ -8199,7 +8199,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w363 = w363 + w364;
     let w362 = w362 * w363;
     let w358 = w358 - w362;
-    let w700 = w700 + w358;
+    let w601 = w601 + w358;
     let w358 = w366.ln();
     let w358 = w358 * w361;
     let w362 = w358 / w4;
@@ -8213,7 +8213,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w369 = w369 + w370;
     let w368 = w368 * w369;
     let w364 = w364 - w368;
-    let w700 = w700 + w364;
+    let w601 = w601 + w364;
     let w364 = w372.ln();
     let w364 = w364 * w367;
     let w368 = w364 / w4;
@@ -8227,7 +8227,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w375 = w375 + w376;
     let w374 = w374 * w375;
     let w370 = w370 - w374;
-    let w700 = w700 + w370;
+    let w601 = w601 + w370;
     let w370 = w378.ln();
     let w370 = w370 * w373;
     let w374 = w370 / w4;
@@ -8241,7 +8241,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w381 = w381 + w382;
     let w380 = w380 * w381;
     let w376 = w376 - w380;
-    let w700 = w700 + w376;
+    let w601 = w601 + w376;
     let w376 = w384.ln();
     let w376 = w376 * w379;
     let w380 = w376 / w4;
@@ -8255,7 +8255,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w387 = w387 + w388;
     let w386 = w386 * w387;
     let w382 = w382 - w386;
-    let w700 = w700 + w382;
+    let w601 = w601 + w382;
     let w382 = w390.ln();
     let w382 = w382 * w385;
     let w386 = w382 / w4;
@@ -8269,7 +8269,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w393 = w393 + w394;
     let w392 = w392 * w393;
     let w388 = w388 - w392;
-    let w700 = w700 + w388;
+    let w601 = w601 + w388;
     let w388 = w396.ln();
     let w388 = w388 * w391;
     let w392 = w388 / w4;
@@ -8283,7 +8283,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w399 = w399 + w400;
     let w398 = w398 * w399;
     let w394 = w394 - w398;
-    let w700 = w700 + w394;
+    let w601 = w601 + w394;
     let w394 = w402.ln();
     let w394 = w394 * w397;
     let w398 = w394 / w4;
@@ -8297,7 +8297,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w405 = w405 + w406;
     let w404 = w404 * w405;
     let w400 = w400 - w404;
-    let w700 = w700 + w400;
+    let w601 = w601 + w400;
     let w400 = w408.ln();
     let w400 = w400 * w403;
     let w404 = w400 / w4;
@@ -8311,7 +8311,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w411 = w411 + w412;
     let w410 = w410 * w411;
     let w406 = w406 - w410;
-    let w700 = w700 + w406;
+    let w601 = w601 + w406;
     let w406 = w414.ln();
     let w406 = w406 * w409;
     let w410 = w406 / w4;
@@ -8325,7 +8325,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w417 = w417 + w418;
     let w416 = w416 * w417;
     let w412 = w412 - w416;
-    let w700 = w700 + w412;
+    let w601 = w601 + w412;
     let w412 = w420.ln();
     let w412 = w412 * w415;
     let w416 = w412 / w4;
@@ -8339,7 +8339,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w423 = w423 + w424;
     let w422 = w422 * w423;
     let w418 = w418 - w422;
-    let w700 = w700 + w418;
+    let w601 = w601 + w418;
     let w418 = w426.ln();
     let w418 = w418 * w421;
     let w422 = w418 / w4;
@@ -8353,7 +8353,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w429 = w429 + w430;
     let w428 = w428 * w429;
     let w424 = w424 - w428;
-    let w700 = w700 + w424;
+    let w601 = w601 + w424;
     let w424 = w432.ln();
     let w424 = w424 * w427;
     let w428 = w424 / w4;
@@ -8367,7 +8367,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w435 = w435 + w436;
     let w434 = w434 * w435;
     let w430 = w430 - w434;
-    let w700 = w700 + w430;
+    let w601 = w601 + w430;
     let w430 = w438.ln();
     let w430 = w430 * w433;
     let w434 = w430 / w4;
@@ -8381,7 +8381,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w441 = w441 + w442;
     let w440 = w440 * w441;
     let w436 = w436 - w440;
-    let w700 = w700 + w436;
+    let w601 = w601 + w436;
     let w436 = w444.ln();
     let w436 = w436 * w439;
     let w440 = w436 / w4;
@@ -8395,7 +8395,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w447 = w447 + w448;
     let w446 = w446 * w447;
     let w442 = w442 - w446;
-    let w700 = w700 + w442;
+    let w601 = w601 + w442;
     let w442 = w450.ln();
     let w442 = w442 * w445;
     let w446 = w442 / w4;
@@ -8409,7 +8409,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w453 = w453 + w454;
     let w452 = w452 * w453;
     let w448 = w448 - w452;
-    let w700 = w700 + w448;
+    let w601 = w601 + w448;
     let w448 = w456.ln();
     let w448 = w448 * w451;
     let w452 = w448 / w4;
@@ -8423,7 +8423,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w459 = w459 + w460;
     let w458 = w458 * w459;
     let w454 = w454 - w458;
-    let w700 = w700 + w454;
+    let w601 = w601 + w454;
     let w454 = w462.ln();
     let w454 = w454 * w457;
     let w458 = w454 / w4;
@@ -8437,7 +8437,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w465 = w465 + w466;
     let w464 = w464 * w465;
     let w460 = w460 - w464;
-    let w700 = w700 + w460;
+    let w601 = w601 + w460;
     let w460 = w468.ln();
     let w460 = w460 * w463;
     let w464 = w460 / w4;
@@ -8451,7 +8451,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w471 = w471 + w472;
     let w470 = w470 * w471;
     let w466 = w466 - w470;
-    let w700 = w700 + w466;
+    let w601 = w601 + w466;
     let w466 = w474.ln();
     let w466 = w466 * w469;
     let w470 = w466 / w4;
@@ -8465,7 +8465,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w477 = w477 + w478;
     let w476 = w476 * w477;
     let w472 = w472 - w476;
-    let w700 = w700 + w472;
+    let w601 = w601 + w472;
     let w472 = w480.ln();
     let w472 = w472 * w475;
     let w476 = w472 / w4;
@@ -8479,7 +8479,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w483 = w483 + w484;
     let w482 = w482 * w483;
     let w478 = w478 - w482;
-    let w700 = w700 + w478;
+    let w601 = w601 + w478;
     let w478 = w486.ln();
     let w478 = w478 * w481;
     let w482 = w478 / w4;
@@ -8493,7 +8493,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w489 = w489 + w490;
     let w488 = w488 * w489;
     let w484 = w484 - w488;
-    let w700 = w700 + w484;
+    let w601 = w601 + w484;
     let w484 = w492.ln();
     let w484 = w484 * w487;
     let w488 = w484 / w4;
@@ -8507,7 +8507,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w495 = w495 + w496;
     let w494 = w494 * w495;
     let w490 = w490 - w494;
-    let w700 = w700 + w490;
+    let w601 = w601 + w490;
     let w490 = w498.ln();
     let w490 = w490 * w493;
     let w494 = w490 / w4;
@@ -8521,7 +8521,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w501 = w501 + w502;
     let w500 = w500 * w501;
     let w496 = w496 - w500;
-    let w700 = w700 + w496;
+    let w601 = w601 + w496;
     let w496 = w504.ln();
     let w496 = w496 * w499;
     let w500 = w496 / w4;
@@ -8535,7 +8535,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w507 = w507 + w508;
     let w506 = w506 * w507;
     let w502 = w502 - w506;
-    let w700 = w700 + w502;
+    let w601 = w601 + w502;
     let w502 = w510.ln();
     let w502 = w502 * w505;
     let w506 = w502 / w4;
@@ -8549,7 +8549,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w513 = w513 + w514;
     let w512 = w512 * w513;
     let w508 = w508 - w512;
-    let w700 = w700 + w508;
+    let w601 = w601 + w508;
     let w508 = w516.ln();
     let w508 = w508 * w511;
     let w512 = w508 / w4;
@@ -8563,7 +8563,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w519 = w519 + w520;
     let w518 = w518 * w519;
     let w514 = w514 - w518;
-    let w700 = w700 + w514;
+    let w601 = w601 + w514;
     let w514 = w522.ln();
     let w514 = w514 * w517;
     let w518 = w514 / w4;
@@ -8577,7 +8577,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w525 = w525 + w526;
     let w524 = w524 * w525;
     let w520 = w520 - w524;
-    let w700 = w700 + w520;
+    let w601 = w601 + w520;
     let w520 = w528.ln();
     let w520 = w520 * w523;
     let w524 = w520 / w4;
@@ -8591,7 +8591,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w531 = w531 + w532;
     let w530 = w530 * w531;
     let w526 = w526 - w530;
-    let w700 = w700 + w526;
+    let w601 = w601 + w526;
     let w526 = w534.ln();
     let w526 = w526 * w529;
     let w530 = w526 / w4;
@@ -8605,7 +8605,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w537 = w537 + w538;
     let w536 = w536 * w537;
     let w532 = w532 - w536;
-    let w700 = w700 + w532;
+    let w601 = w601 + w532;
     let w532 = w540.ln();
     let w532 = w532 * w535;
     let w536 = w532 / w4;
@@ -8619,7 +8619,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w543 = w543 + w544;
     let w542 = w542 * w543;
     let w538 = w538 - w542;
-    let w700 = w700 + w538;
+    let w601 = w601 + w538;
     let w538 = w546.ln();
     let w538 = w538 * w541;
     let w542 = w538 / w4;
@@ -8633,7 +8633,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w549 = w549 + w550;
     let w548 = w548 * w549;
     let w544 = w544 - w548;
-    let w700 = w700 + w544;
+    let w601 = w601 + w544;
     let w544 = w552.ln();
     let w544 = w544 * w547;
     let w548 = w544 / w4;
@@ -8647,7 +8647,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w555 = w555 + w556;
     let w554 = w554 * w555;
     let w550 = w550 - w554;
-    let w700 = w700 + w550;
+    let w601 = w601 + w550;
     let w550 = w558.ln();
     let w550 = w550 * w553;
     let w554 = w550 / w4;
@@ -8661,7 +8661,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w561 = w561 + w562;
     let w560 = w560 * w561;
     let w556 = w556 - w560;
-    let w700 = w700 + w556;
+    let w601 = w601 + w556;
     let w556 = w564.ln();
     let w556 = w556 * w559;
     let w560 = w556 / w4;
@@ -8675,7 +8675,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w567 = w567 + w568;
     let w566 = w566 * w567;
     let w562 = w562 - w566;
-    let w700 = w700 + w562;
+    let w601 = w601 + w562;
     let w562 = w570.ln();
     let w562 = w562 * w565;
     let w566 = w562 / w4;
@@ -8689,7 +8689,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w573 = w573 + w574;
     let w572 = w572 * w573;
     let w568 = w568 - w572;
-    let w700 = w700 + w568;
+    let w601 = w601 + w568;
     let w568 = w576.ln();
     let w568 = w568 * w571;
     let w572 = w568 / w4;
@@ -8703,7 +8703,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w579 = w579 + w580;
     let w578 = w578 * w579;
     let w574 = w574 - w578;
-    let w700 = w700 + w574;
+    let w601 = w601 + w574;
     let w574 = w582.ln();
     let w574 = w574 * w577;
     let w578 = w574 / w4;
@@ -8717,7 +8717,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w585 = w585 + w586;
     let w584 = w584 * w585;
     let w580 = w580 - w584;
-    let w700 = w700 + w580;
+    let w601 = w601 + w580;
     let w580 = w588.ln();
     let w580 = w580 * w583;
     let w584 = w580 / w4;
@@ -8731,7 +8731,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w591 = w591 + w592;
     let w590 = w590 * w591;
     let w586 = w586 - w590;
-    let w700 = w700 + w586;
+    let w601 = w601 + w586;
     let w586 = w594.ln();
     let w586 = w586 * w1;
     let w590 = w586 / w4;
@@ -8745,37 +8745,36 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w596 = w596 + w597;
     let w595 = w595 * w596;
     let w592 = w592 - w595;
-    let w700 = w700 + w592;
-    out[2] = w700;
-    out[3] = w589;
-    let w589 = w2 - w11;
-    let w592 = w0.powf(w589);
+    let w601 = w601 + w592;
+    out[2] = w601;
+    let w601 = w2 - w11;
+    let w592 = w0.powf(w601);
     let w595 = w2 * w592;
     let w600 = w600 / w4;
     let w600 = w595 * w600;
     let w10 = w10 / w4;
-    let w597 = w589 - w11;
+    let w597 = w601 - w11;
     let w597 = w0.powf(w597);
-    let w589 = w589 * w597;
-    let w589 = w2 * w589;
-    let w589 = w10 * w589;
-    let w600 = w600 - w589;
-    let w589 = w2 - w11;
-    let w597 = w5.powf(w589);
+    let w601 = w601 * w597;
+    let w601 = w2 * w601;
+    let w601 = w10 * w601;
+    let w600 = w600 - w601;
+    let w601 = w2 - w11;
+    let w597 = w5.powf(w601);
     let w9 = w2 * w597;
     let w602 = w602 / w4;
     let w602 = w9 * w602;
     let w17 = w17 / w4;
-    let w590 = w589 - w11;
+    let w590 = w601 - w11;
     let w590 = w5.powf(w590);
-    let w589 = w589 * w590;
-    let w589 = w2 * w589;
-    let w589 = w17 * w589;
-    let w602 = w602 - w589;
+    let w601 = w601 * w590;
+    let w601 = w2 * w601;
+    let w601 = w17 * w601;
+    let w602 = w602 - w601;
     let w600 = w600 + w602;
     let w602 = w2 - w11;
-    let w589 = w18.powf(w602);
-    let w590 = w2 * w589;
+    let w601 = w18.powf(w602);
+    let w590 = w2 * w601;
     let w603 = w603 / w4;
     let w603 = w590 * w603;
     let w23 = w23 / w4;
@@ -10034,7 +10033,7 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w698 = w598 * w698;
     let w699 = w699 - w698;
     let w600 = w600 + w699;
-    out[4] = w600;
+    out[3] = w600;
     let w600 = w0.ln();
     let w600 = w600 * w592;
     let w600 = w2 * w600;
@@ -10053,18 +10052,18 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w597 = w597 - w9;
     let w592 = w592 + w597;
     let w597 = w18.ln();
-    let w597 = w597 * w589;
+    let w597 = w597 * w601;
     let w597 = w2 * w597;
-    let w589 = w589 + w597;
-    let w589 = w23 * w589;
+    let w601 = w601 + w597;
+    let w601 = w23 * w601;
     let w21 = w21 / w4;
     let w590 = w590 * w21;
-    let w589 = w589 - w590;
-    let w592 = w592 + w589;
-    let w589 = w24.ln();
-    let w589 = w589 * w602;
-    let w589 = w2 * w589;
-    let w602 = w602 + w589;
+    let w601 = w601 - w590;
+    let w592 = w592 + w601;
+    let w601 = w24.ln();
+    let w601 = w601 * w602;
+    let w601 = w2 * w601;
+    let w602 = w602 + w601;
     let w602 = w29 * w602;
     let w27 = w27 / w4;
     let w584 = w584 * w27;
@@ -10925,12 +10924,10 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w14 = w14 * w596;
     let w697 = w697 - w14;
     let w592 = w592 + w697;
-    out[5] = w592;
-    out[6] = w700;
-    out[7] = w592;
+    out[4] = w592;
     let w0 = w0.ln();
-    let w599 = w0 * w599;
-    let w10 = w10 * w599;
+    let w589 = w0 * w589;
+    let w10 = w10 * w589;
     let w0 = w0 * w3;
     let w0 = w0 * w7;
     let w10 = w10 - w0;
@@ -10942,8 +10939,8 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w17 = w17 - w5;
     let w10 = w10 + w17;
     let w18 = w18.ln();
-    let w601 = w18 * w601;
-    let w23 = w23 * w601;
+    let w599 = w18 * w599;
+    let w23 = w23 * w599;
     let w18 = w18 * w13;
     let w18 = w18 * w21;
     let w23 = w23 - w18;
@@ -11621,10 +11618,14 @@ pub fn hs025_hess(x: &[f64; 3], sigma: &[f64; 1], out: &mut [f64; 9]) {
     let w598 = w598 - w594;
     let w10 = w10 + w598;
     let w10 = -w10;
-    out[8] = w10;
+    out[5] = w10;
 }
+/// Row of each nonzero of `out` in `hs025_hess` (column-compressed order).
+pub const HS025_HESS_OUT_ROWS: [usize; 6] = [0, 1, 2, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs025_hess`.
+pub const HS025_HESS_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 2];
 
-/// hs025: residual Jacobian (column-major).
+/// hs025: residual Jacobian nonzeros (column-compressed).
 /// (2381 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs025_jr(x: &[f64; 3], out: &mut [f64; 297]) {
@@ -14010,6 +14011,10 @@ pub fn hs025_jr(x: &[f64; 3], out: &mut [f64; 297]) {
     let w0 = -w0;
     out[296] = w0;
 }
+/// Row of each nonzero of `out` in `hs025_jr` (column-compressed order).
+pub const HS025_JR_OUT_ROWS: [usize; 297] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74, 75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74, 75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65, 66, 67, 68, 69, 70, 71, 72, 73, 74, 75, 76, 77, 78, 79, 80, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98];
+/// Column of each nonzero of `out` in `hs025_jr`.
+pub const HS025_JR_OUT_COLS: [usize; 297] = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs025_f(<&[f64; 3]>::try_from(x).expect("hs025: x length"), <&mut [f64; 1]>::try_from(out).expect("hs025: out length"));
@@ -14024,7 +14029,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs025_hess(<&[f64; 3]>::try_from(x).expect("hs025: x length"), &[sigma], <&mut [f64; 9]>::try_from(out).expect("hs025: out length"));
+    hs025_hess(<&[f64; 3]>::try_from(x).expect("hs025: x length"), &[sigma], <&mut [f64; 6]>::try_from(out).expect("hs025: out length"));
 }
 
 fn jr(x: &[f64], p: &[f64], out: &mut [f64]) {
@@ -14051,8 +14056,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS025_HESS_OUT_ROWS,
+    hess_cols: &HS025_HESS_OUT_COLS,
     nr: 99,
     jr,
+    jr_rows: &HS025_JR_OUT_ROWS,
+    jr_cols: &HS025_JR_OUT_COLS,
 };

@@ -62,7 +62,7 @@ pub fn hs026_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs026: constraint Jacobian (column-major).
+/// hs026: constraint Jacobian nonzeros (column-compressed).
 /// (15 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs026_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -82,11 +82,15 @@ pub fn hs026_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = w0 * w1;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs026_jac` (column-compressed order).
+pub const HS026_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs026_jac`.
+pub const HS026_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs026: Hessian of sigma f + lambda^T g (column-major).
-/// (54 CasADi instructions after CSE.)
+/// hs026: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (49 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs026_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs026_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 5]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -99,49 +103,48 @@ pub fn hs026_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w6 = w5 * w1;
     let w4 = w4 + w6;
     out[1] = w4;
-    let w7 = 0.0_f64;
-    out[2] = w7;
-    out[3] = w4;
     let w4 = x[0];
     let w4 = w4 * w2;
     let w4 = w0 * w4;
-    let w8 = x[2];
-    let w3 = w3 - w8;
-    let w9 = w3 * w3;
-    let w9 = w9 + w9;
-    let w9 = w9 * w1;
-    let w10 = w0 * w9;
-    let w11 = w3 + w3;
+    let w7 = x[2];
+    let w3 = w3 - w7;
+    let w8 = w3 * w3;
+    let w8 = w8 + w8;
+    let w8 = w8 * w1;
+    let w9 = w0 * w8;
+    let w10 = w3 + w3;
     let w3 = w3 + w3;
-    let w12 = w3 + w3;
-    let w12 = w1 * w12;
-    let w12 = w11 * w12;
-    let w10 = w10 + w12;
-    let w4 = w4 + w10;
+    let w11 = w3 + w3;
+    let w11 = w1 * w11;
+    let w11 = w10 * w11;
+    let w9 = w9 + w11;
+    let w4 = w4 + w9;
     let w4 = w4 - w6;
-    out[4] = w4;
-    let w10 = -w10;
-    out[5] = w10;
-    out[6] = w7;
-    out[7] = w10;
-    let w10 = w8 * w8;
-    let w10 = w10 + w10;
-    let w10 = w10 * w2;
-    let w0 = w0 * w10;
-    let w10 = w8 + w8;
-    let w8 = w8 + w8;
-    let w8 = w8 + w8;
-    let w2 = w2 * w8;
-    let w10 = w10 * w2;
-    let w0 = w0 + w10;
-    let w5 = w5 * w9;
+    out[2] = w4;
+    let w9 = -w9;
+    out[3] = w9;
+    let w9 = w7 * w7;
+    let w9 = w9 + w9;
+    let w9 = w9 * w2;
+    let w0 = w0 * w9;
+    let w9 = w7 + w7;
+    let w7 = w7 + w7;
+    let w7 = w7 + w7;
+    let w2 = w2 * w7;
+    let w9 = w9 * w2;
+    let w0 = w0 + w9;
+    let w5 = w5 * w8;
     let w3 = w3 + w3;
     let w1 = w1 * w3;
-    let w11 = w11 * w1;
-    let w5 = w5 - w11;
+    let w10 = w10 * w1;
+    let w5 = w5 - w10;
     let w0 = w0 - w5;
-    out[8] = w0;
+    out[4] = w0;
 }
+/// Row of each nonzero of `out` in `hs026_hess` (column-compressed order).
+pub const HS026_HESS_OUT_ROWS: [usize; 5] = [0, 1, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs026_hess`.
+pub const HS026_HESS_OUT_COLS: [usize; 5] = [0, 0, 1, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs026_f(<&[f64; 3]>::try_from(x).expect("hs026: x length"), <&mut [f64; 1]>::try_from(out).expect("hs026: out length"));
@@ -160,7 +163,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs026_hess(<&[f64; 3]>::try_from(x).expect("hs026: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs026: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs026: out length"));
+    hs026_hess(<&[f64; 3]>::try_from(x).expect("hs026: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs026: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs026: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -185,8 +188,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS026_JAC_OUT_ROWS,
+    jac_cols: &HS026_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS026_HESS_OUT_ROWS,
+    hess_cols: &HS026_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -60,23 +60,25 @@ pub fn hs027_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs027: constraint Jacobian (column-major).
-/// (7 CasADi instructions after CSE.)
+/// hs027: constraint Jacobian nonzeros (column-compressed).
+/// (5 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs027_jac(x: &[f64; 3], out: &mut [f64; 3]) {
+pub fn hs027_jac(x: &[f64; 3], out: &mut [f64; 2]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w0 = 0.0_f64;
-    out[1] = w0;
     let w0 = x[2];
     let w0 = w0 + w0;
-    out[2] = w0;
+    out[1] = w0;
 }
+/// Row of each nonzero of `out` in `hs027_jac` (column-compressed order).
+pub const HS027_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs027_jac`.
+pub const HS027_JAC_OUT_COLS: [usize; 2] = [0, 2];
 
-/// hs027: Hessian of sigma f + lambda^T g (column-major).
-/// (34 CasADi instructions after CSE.)
+/// hs027: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (28 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs027_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs027_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
     let w0 = 2.0_f64;
     let w1 = 0.01_f64;
     let w2 = sigma[0];
@@ -101,17 +103,15 @@ pub fn hs027_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w5 = w5 * w2;
     let w5 = -w5;
     out[1] = w5;
-    let w1 = 0.0_f64;
-    out[2] = w1;
-    out[3] = w5;
-    out[4] = w2;
-    out[5] = w1;
-    out[6] = w1;
-    out[7] = w1;
-    let w1 = lambda[0];
-    let w0 = w0 * w1;
-    out[8] = w0;
+    out[2] = w2;
+    let w2 = lambda[0];
+    let w0 = w0 * w2;
+    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs027_hess` (column-compressed order).
+pub const HS027_HESS_OUT_ROWS: [usize; 4] = [0, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs027_hess`.
+pub const HS027_HESS_OUT_COLS: [usize; 4] = [0, 0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs027_f(<&[f64; 3]>::try_from(x).expect("hs027: x length"), <&mut [f64; 1]>::try_from(out).expect("hs027: out length"));
@@ -126,11 +126,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs027_jac(<&[f64; 3]>::try_from(x).expect("hs027: x length"), <&mut [f64; 3]>::try_from(out).expect("hs027: out length"));
+    hs027_jac(<&[f64; 3]>::try_from(x).expect("hs027: x length"), <&mut [f64; 2]>::try_from(out).expect("hs027: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs027_hess(<&[f64; 3]>::try_from(x).expect("hs027: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs027: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs027: out length"));
+    hs027_hess(<&[f64; 3]>::try_from(x).expect("hs027: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs027: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs027: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -155,8 +155,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2],
+    jac_rows: &HS027_JAC_OUT_ROWS,
+    jac_cols: &HS027_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS027_HESS_OUT_ROWS,
+    hess_cols: &HS027_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

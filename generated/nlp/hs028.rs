@@ -56,7 +56,7 @@ pub fn hs028_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs028: constraint Jacobian (column-major).
+/// hs028: constraint Jacobian nonzeros (column-compressed).
 /// (6 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs028_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -67,29 +67,32 @@ pub fn hs028_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = 3.0_f64;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs028_jac` (column-compressed order).
+pub const HS028_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs028_jac`.
+pub const HS028_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs028: Hessian of sigma f + lambda^T g (column-major).
-/// (17 CasADi instructions after CSE.)
+/// hs028: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (12 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs028_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs028_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 5]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
     out[0] = w2;
     let w2 = w0 * w1;
     out[1] = w2;
-    let w3 = 0.0_f64;
-    out[2] = w3;
-    out[3] = w2;
-    let w4 = w0 * w1;
-    let w2 = w4 + w2;
-    out[4] = w2;
-    out[5] = w4;
-    out[6] = w3;
-    out[7] = w4;
+    let w3 = w0 * w1;
+    let w2 = w3 + w2;
+    out[2] = w2;
+    out[3] = w3;
     let w0 = w0 * w1;
-    out[8] = w0;
+    out[4] = w0;
 }
+/// Row of each nonzero of `out` in `hs028_hess` (column-compressed order).
+pub const HS028_HESS_OUT_ROWS: [usize; 5] = [0, 1, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs028_hess`.
+pub const HS028_HESS_OUT_COLS: [usize; 5] = [0, 0, 1, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs028_f(<&[f64; 3]>::try_from(x).expect("hs028: x length"), <&mut [f64; 1]>::try_from(out).expect("hs028: out length"));
@@ -108,7 +111,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs028_hess(<&[f64; 3]>::try_from(x).expect("hs028: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs028: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs028: out length"));
+    hs028_hess(<&[f64; 3]>::try_from(x).expect("hs028: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs028: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs028: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -133,8 +136,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS028_JAC_OUT_ROWS,
+    jac_cols: &HS028_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS028_HESS_OUT_ROWS,
+    hess_cols: &HS028_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -58,7 +58,7 @@ pub fn hs029_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs029: constraint Jacobian (column-major).
+/// hs029: constraint Jacobian nonzeros (column-compressed).
 /// (14 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs029_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -77,11 +77,15 @@ pub fn hs029_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = w0 * w1;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs029_jac` (column-compressed order).
+pub const HS029_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs029_jac`.
+pub const HS029_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs029: Hessian of sigma f + lambda^T g (column-major).
-/// (30 CasADi instructions after CSE.)
+/// hs029: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (27 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs029_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs029_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 6]) {
     let w0 = 2.0_f64;
     let w1 = lambda[0];
     let w2 = w0 * w1;
@@ -92,27 +96,28 @@ pub fn hs029_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w2 = w2 * w3;
     let w2 = -w2;
     out[1] = w2;
-    let w4 = x[1];
-    let w4 = w4 * w3;
-    let w4 = -w4;
-    out[2] = w4;
-    out[3] = w2;
+    let w2 = x[1];
+    let w2 = w2 * w3;
+    let w2 = -w2;
+    out[2] = w2;
     let w2 = w0 * w1;
     let w2 = w0 * w2;
     let w2 = -w2;
-    out[4] = w2;
+    out[3] = w2;
     let w2 = x[0];
     let w2 = w2 * w3;
     let w2 = -w2;
-    out[5] = w2;
-    out[6] = w4;
-    out[7] = w2;
+    out[4] = w2;
     let w2 = 4.0_f64;
     let w2 = w2 * w1;
     let w0 = w0 * w2;
     let w0 = -w0;
-    out[8] = w0;
+    out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs029_hess` (column-compressed order).
+pub const HS029_HESS_OUT_ROWS: [usize; 6] = [0, 1, 2, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs029_hess`.
+pub const HS029_HESS_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs029_f(<&[f64; 3]>::try_from(x).expect("hs029: x length"), <&mut [f64; 1]>::try_from(out).expect("hs029: out length"));
@@ -131,7 +136,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs029_hess(<&[f64; 3]>::try_from(x).expect("hs029: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs029: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs029: out length"));
+    hs029_hess(<&[f64; 3]>::try_from(x).expect("hs029: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs029: lambda length"), <&mut [f64; 6]>::try_from(out).expect("hs029: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -156,8 +161,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS029_JAC_OUT_ROWS,
+    jac_cols: &HS029_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS029_HESS_OUT_ROWS,
+    hess_cols: &HS029_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -50,24 +50,26 @@ pub fn hs030_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs030: constraint Jacobian (column-major).
-/// (8 CasADi instructions after CSE.)
+/// hs030: constraint Jacobian nonzeros (column-compressed).
+/// (6 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs030_jac(x: &[f64; 3], out: &mut [f64; 3]) {
+pub fn hs030_jac(x: &[f64; 3], out: &mut [f64; 2]) {
     let w0 = x[0];
     let w0 = w0 + w0;
     out[0] = w0;
     let w0 = x[1];
     let w0 = w0 + w0;
     out[1] = w0;
-    let w0 = 0.0_f64;
-    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs030_jac` (column-compressed order).
+pub const HS030_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs030_jac`.
+pub const HS030_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs030: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs030: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs030_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs030_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[0];
     let w2 = w0 * w1;
@@ -75,20 +77,17 @@ pub fn hs030_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w4 = w0 * w3;
     let w2 = w2 + w4;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
     let w1 = w0 * w1;
-    let w4 = w0 * w3;
-    let w1 = w1 + w4;
-    out[4] = w1;
-    out[5] = w2;
-    out[6] = w2;
-    out[7] = w2;
+    let w2 = w0 * w3;
+    let w1 = w1 + w2;
+    out[1] = w1;
     let w0 = w0 * w3;
-    out[8] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs030_hess` (column-compressed order).
+pub const HS030_HESS_OUT_ROWS: [usize; 3] = [0, 1, 2];
+/// Column of each nonzero of `out` in `hs030_hess`.
+pub const HS030_HESS_OUT_COLS: [usize; 3] = [0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs030_f(<&[f64; 3]>::try_from(x).expect("hs030: x length"), <&mut [f64; 1]>::try_from(out).expect("hs030: out length"));
@@ -103,11 +102,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs030_jac(<&[f64; 3]>::try_from(x).expect("hs030: x length"), <&mut [f64; 3]>::try_from(out).expect("hs030: out length"));
+    hs030_jac(<&[f64; 3]>::try_from(x).expect("hs030: x length"), <&mut [f64; 2]>::try_from(out).expect("hs030: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs030_hess(<&[f64; 3]>::try_from(x).expect("hs030: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs030: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs030: out length"));
+    hs030_hess(<&[f64; 3]>::try_from(x).expect("hs030: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs030: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs030: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -132,8 +131,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS030_JAC_OUT_ROWS,
+    jac_cols: &HS030_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS030_HESS_OUT_ROWS,
+    hess_cols: &HS030_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -54,22 +54,24 @@ pub fn hs031_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs031: constraint Jacobian (column-major).
-/// (6 CasADi instructions after CSE.)
+/// hs031: constraint Jacobian nonzeros (column-compressed).
+/// (4 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs031_jac(x: &[f64; 3], out: &mut [f64; 3]) {
+pub fn hs031_jac(x: &[f64; 3], out: &mut [f64; 2]) {
     let w0 = x[1];
     out[0] = w0;
     let w0 = x[0];
     out[1] = w0;
-    let w0 = 0.0_f64;
-    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs031_jac` (column-compressed order).
+pub const HS031_JAC_OUT_ROWS: [usize; 2] = [0, 0];
+/// Column of each nonzero of `out` in `hs031_jac`.
+pub const HS031_JAC_OUT_COLS: [usize; 2] = [0, 1];
 
-/// hs031: Hessian of sigma f + lambda^T g (column-major).
-/// (19 CasADi instructions after CSE.)
+/// hs031: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs031_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs031_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
     let w0 = 2.0_f64;
     let w1 = 9.0_f64;
     let w2 = sigma[0];
@@ -78,18 +80,16 @@ pub fn hs031_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     out[0] = w3;
     let w3 = lambda[0];
     out[1] = w3;
-    let w4 = 0.0_f64;
-    out[2] = w4;
-    out[3] = w3;
     let w3 = w0 * w2;
-    out[4] = w3;
-    out[5] = w4;
-    out[6] = w4;
-    out[7] = w4;
+    out[2] = w3;
     let w1 = w1 * w2;
     let w0 = w0 * w1;
-    out[8] = w0;
+    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs031_hess` (column-compressed order).
+pub const HS031_HESS_OUT_ROWS: [usize; 4] = [0, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs031_hess`.
+pub const HS031_HESS_OUT_COLS: [usize; 4] = [0, 0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs031_f(<&[f64; 3]>::try_from(x).expect("hs031: x length"), <&mut [f64; 1]>::try_from(out).expect("hs031: out length"));
@@ -104,11 +104,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs031_jac(<&[f64; 3]>::try_from(x).expect("hs031: x length"), <&mut [f64; 3]>::try_from(out).expect("hs031: out length"));
+    hs031_jac(<&[f64; 3]>::try_from(x).expect("hs031: x length"), <&mut [f64; 2]>::try_from(out).expect("hs031: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs031_hess(<&[f64; 3]>::try_from(x).expect("hs031: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs031: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs031: out length"));
+    hs031_hess(<&[f64; 3]>::try_from(x).expect("hs031: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs031: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs031: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -133,8 +133,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1],
+    jac_rows: &HS031_JAC_OUT_ROWS,
+    jac_cols: &HS031_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS031_HESS_OUT_ROWS,
+    hess_cols: &HS031_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

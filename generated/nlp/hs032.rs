@@ -75,7 +75,7 @@ pub fn hs032_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs032: constraint Jacobian (column-major).
+/// hs032: constraint Jacobian nonzeros (column-compressed).
 /// (15 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs032_jac(x: &[f64; 3], out: &mut [f64; 6]) {
@@ -95,11 +95,15 @@ pub fn hs032_jac(x: &[f64; 3], out: &mut [f64; 6]) {
     out[4] = w0;
     out[5] = w1;
 }
+/// Row of each nonzero of `out` in `hs032_jac` (column-compressed order).
+pub const HS032_JAC_OUT_ROWS: [usize; 6] = [0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs032_jac`.
+pub const HS032_JAC_OUT_COLS: [usize; 6] = [0, 0, 1, 1, 2, 2];
 
-/// hs032: Hessian of sigma f + lambda^T g (column-major).
-/// (37 CasADi instructions after CSE.)
+/// hs032: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (34 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs032_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
+pub fn hs032_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 6]) {
     let w0 = 2.0_f64;
     let w1 = 4.0_f64;
     let w2 = sigma[0];
@@ -127,17 +131,18 @@ pub fn hs032_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     out[1] = w6;
     let w0 = w0 * w2;
     out[2] = w0;
-    out[3] = w6;
-    let w6 = 3.0_f64;
-    let w1 = w6 * w1;
+    let w2 = 3.0_f64;
+    let w1 = w2 * w1;
     let w1 = w1 - w3;
-    out[4] = w1;
-    let w6 = w6 * w0;
-    out[5] = w6;
-    out[6] = w0;
-    out[7] = w6;
-    out[8] = w0;
+    out[3] = w1;
+    let w2 = w2 * w0;
+    out[4] = w2;
+    out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs032_hess` (column-compressed order).
+pub const HS032_HESS_OUT_ROWS: [usize; 6] = [0, 1, 2, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs032_hess`.
+pub const HS032_HESS_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs032_f(<&[f64; 3]>::try_from(x).expect("hs032: x length"), <&mut [f64; 1]>::try_from(out).expect("hs032: out length"));
@@ -156,7 +161,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs032_hess(<&[f64; 3]>::try_from(x).expect("hs032: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs032: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs032: out length"));
+    hs032_hess(<&[f64; 3]>::try_from(x).expect("hs032: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs032: lambda length"), <&mut [f64; 6]>::try_from(out).expect("hs032: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -181,8 +186,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS032_JAC_OUT_ROWS,
+    jac_cols: &HS032_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS032_HESS_OUT_ROWS,
+    hess_cols: &HS032_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -69,7 +69,7 @@ pub fn hs033_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w3;
 }
 
-/// hs033: constraint Jacobian (column-major).
+/// hs033: constraint Jacobian nonzeros (column-compressed).
 /// (17 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs033_jac(x: &[f64; 3], out: &mut [f64; 6]) {
@@ -91,11 +91,15 @@ pub fn hs033_jac(x: &[f64; 3], out: &mut [f64; 6]) {
     let w0 = w0 + w0;
     out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs033_jac` (column-compressed order).
+pub const HS033_JAC_OUT_ROWS: [usize; 6] = [0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs033_jac`.
+pub const HS033_JAC_OUT_COLS: [usize; 6] = [0, 0, 1, 1, 2, 2];
 
-/// hs033: Hessian of sigma f + lambda^T g (column-major).
-/// (39 CasADi instructions after CSE.)
+/// hs033: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (32 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs033_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
+pub fn hs033_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w2 = w0 * w1;
@@ -120,22 +124,19 @@ pub fn hs033_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w5 = w5 + w6;
     let w2 = w2 + w5;
     out[0] = w2;
-    let w2 = 0.0_f64;
+    let w2 = w0 * w1;
+    let w5 = w0 * w3;
+    let w2 = w2 - w5;
     out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
-    let w5 = w0 * w1;
-    let w6 = w0 * w3;
-    let w5 = w5 - w6;
-    out[4] = w5;
-    out[5] = w2;
-    out[6] = w2;
-    out[7] = w2;
     let w1 = w0 * w1;
     let w0 = w0 * w3;
     let w1 = w1 + w0;
-    out[8] = w1;
+    out[2] = w1;
 }
+/// Row of each nonzero of `out` in `hs033_hess` (column-compressed order).
+pub const HS033_HESS_OUT_ROWS: [usize; 3] = [0, 1, 2];
+/// Column of each nonzero of `out` in `hs033_hess`.
+pub const HS033_HESS_OUT_COLS: [usize; 3] = [0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs033_f(<&[f64; 3]>::try_from(x).expect("hs033: x length"), <&mut [f64; 1]>::try_from(out).expect("hs033: out length"));
@@ -154,7 +155,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs033_hess(<&[f64; 3]>::try_from(x).expect("hs033: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs033: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs033: out length"));
+    hs033_hess(<&[f64; 3]>::try_from(x).expect("hs033: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs033: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs033: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -179,8 +180,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS033_JAC_OUT_ROWS,
+    jac_cols: &HS033_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS033_HESS_OUT_ROWS,
+    hess_cols: &HS033_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -89,7 +89,7 @@ pub fn hs035_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs035: constraint Jacobian (column-major).
+/// hs035: constraint Jacobian nonzeros (column-compressed).
 /// (5 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs035_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -99,11 +99,15 @@ pub fn hs035_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = (-2.0_f64);
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs035_jac` (column-compressed order).
+pub const HS035_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs035_jac`.
+pub const HS035_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs035: Hessian of sigma f + lambda^T g (column-major).
-/// (19 CasADi instructions after CSE.)
+/// hs035: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (14 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs035_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs035_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 5]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -111,19 +115,18 @@ pub fn hs035_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     out[0] = w2;
     let w2 = w0 * w1;
     out[1] = w2;
-    let w3 = w0 * w1;
-    out[2] = w3;
-    out[3] = w2;
+    let w2 = w0 * w1;
+    out[2] = w2;
     let w2 = w0 * w1;
     let w2 = w0 * w2;
-    out[4] = w2;
-    let w2 = 0.0_f64;
-    out[5] = w2;
-    out[6] = w3;
-    out[7] = w2;
+    out[3] = w2;
     let w0 = w0 * w1;
-    out[8] = w0;
+    out[4] = w0;
 }
+/// Row of each nonzero of `out` in `hs035_hess` (column-compressed order).
+pub const HS035_HESS_OUT_ROWS: [usize; 5] = [0, 1, 2, 1, 2];
+/// Column of each nonzero of `out` in `hs035_hess`.
+pub const HS035_HESS_OUT_COLS: [usize; 5] = [0, 0, 0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs035_f(<&[f64; 3]>::try_from(x).expect("hs035: x length"), <&mut [f64; 1]>::try_from(out).expect("hs035: out length"));
@@ -142,7 +145,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs035_hess(<&[f64; 3]>::try_from(x).expect("hs035: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs035: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs035: out length"));
+    hs035_hess(<&[f64; 3]>::try_from(x).expect("hs035: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs035: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs035: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -167,8 +170,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS035_JAC_OUT_ROWS,
+    jac_cols: &HS035_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS035_HESS_OUT_ROWS,
+    hess_cols: &HS035_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

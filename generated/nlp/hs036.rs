@@ -54,7 +54,7 @@ pub fn hs036_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs036: constraint Jacobian (column-major).
+/// hs036: constraint Jacobian nonzeros (column-compressed).
 /// (5 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs036_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -64,32 +64,33 @@ pub fn hs036_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     out[1] = w0;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs036_jac` (column-compressed order).
+pub const HS036_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs036_jac`.
+pub const HS036_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs036: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs036: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs036_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
-    let w0 = 0.0_f64;
+pub fn hs036_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
+    let w0 = x[2];
+    let w1 = sigma[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
     out[0] = w0;
-    let w1 = x[2];
-    let w2 = sigma[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[1] = w1;
-    let w3 = x[1];
-    let w3 = w3 * w2;
-    let w3 = -w3;
-    out[2] = w3;
-    out[3] = w1;
-    out[4] = w0;
-    let w1 = x[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[5] = w1;
-    out[6] = w3;
-    out[7] = w1;
-    out[8] = w0;
+    let w0 = x[1];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[1] = w0;
+    let w0 = x[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs036_hess` (column-compressed order).
+pub const HS036_HESS_OUT_ROWS: [usize; 3] = [1, 2, 2];
+/// Column of each nonzero of `out` in `hs036_hess`.
+pub const HS036_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs036_f(<&[f64; 3]>::try_from(x).expect("hs036: x length"), <&mut [f64; 1]>::try_from(out).expect("hs036: out length"));
@@ -108,7 +109,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs036_hess(<&[f64; 3]>::try_from(x).expect("hs036: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs036: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs036: out length"));
+    hs036_hess(<&[f64; 3]>::try_from(x).expect("hs036: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs036: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs036: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -133,8 +134,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS036_JAC_OUT_ROWS,
+    jac_cols: &HS036_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS036_HESS_OUT_ROWS,
+    hess_cols: &HS036_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

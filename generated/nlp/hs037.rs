@@ -59,7 +59,7 @@ pub fn hs037_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs037: constraint Jacobian (column-major).
+/// hs037: constraint Jacobian nonzeros (column-compressed).
 /// (10 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs037_jac(x: &[f64; 3], out: &mut [f64; 6]) {
@@ -74,32 +74,33 @@ pub fn hs037_jac(x: &[f64; 3], out: &mut [f64; 6]) {
     out[4] = w0;
     out[5] = w1;
 }
+/// Row of each nonzero of `out` in `hs037_jac` (column-compressed order).
+pub const HS037_JAC_OUT_ROWS: [usize; 6] = [0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs037_jac`.
+pub const HS037_JAC_OUT_COLS: [usize; 6] = [0, 0, 1, 1, 2, 2];
 
-/// hs037: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs037: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs037_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
-    let w0 = 0.0_f64;
+pub fn hs037_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
+    let w0 = x[2];
+    let w1 = sigma[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
     out[0] = w0;
-    let w1 = x[2];
-    let w2 = sigma[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[1] = w1;
-    let w3 = x[1];
-    let w3 = w3 * w2;
-    let w3 = -w3;
-    out[2] = w3;
-    out[3] = w1;
-    out[4] = w0;
-    let w1 = x[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[5] = w1;
-    out[6] = w3;
-    out[7] = w1;
-    out[8] = w0;
+    let w0 = x[1];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[1] = w0;
+    let w0 = x[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs037_hess` (column-compressed order).
+pub const HS037_HESS_OUT_ROWS: [usize; 3] = [1, 2, 2];
+/// Column of each nonzero of `out` in `hs037_hess`.
+pub const HS037_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs037_f(<&[f64; 3]>::try_from(x).expect("hs037: x length"), <&mut [f64; 1]>::try_from(out).expect("hs037: out length"));
@@ -118,7 +119,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs037_hess(<&[f64; 3]>::try_from(x).expect("hs037: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs037: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs037: out length"));
+    hs037_hess(<&[f64; 3]>::try_from(x).expect("hs037: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs037: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs037: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -143,8 +144,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS037_JAC_OUT_ROWS,
+    jac_cols: &HS037_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS037_HESS_OUT_ROWS,
+    hess_cols: &HS037_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

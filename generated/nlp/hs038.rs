@@ -102,10 +102,10 @@ pub fn hs038_grad(x: &[f64; 4], out: &mut [f64; 4]) {
     out[3] = w2;
 }
 
-/// hs038: Hessian of sigma f + lambda^T g (column-major).
-/// (69 CasADi instructions after CSE.)
+/// hs038: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (59 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs038_hess(x: &[f64; 4], sigma: &[f64; 1], out: &mut [f64; 16]) {
+pub fn hs038_hess(x: &[f64; 4], sigma: &[f64; 1], out: &mut [f64; 7]) {
     let w0 = (-2.0_f64);
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -132,50 +132,44 @@ pub fn hs038_hess(x: &[f64; 4], sigma: &[f64; 1], out: &mut [f64; 16]) {
     let w7 = w7 * w6;
     let w7 = -w7;
     out[1] = w7;
-    let w2 = 0.0_f64;
-    out[2] = w2;
-    out[3] = w2;
-    out[4] = w7;
     let w7 = 10.1_f64;
     let w7 = w7 * w1;
-    let w4 = w3 * w7;
-    let w4 = w4 + w6;
-    out[5] = w4;
-    out[6] = w2;
-    let w4 = 19.8_f64;
-    let w4 = w4 * w1;
-    out[7] = w4;
-    out[8] = w2;
-    out[9] = w2;
+    let w2 = w3 * w7;
+    let w2 = w2 + w6;
+    out[2] = w2;
+    let w2 = 19.8_f64;
+    let w2 = w2 * w1;
+    out[3] = w2;
     let w0 = w0 * w1;
-    let w6 = x[3];
-    let w5 = x[2];
-    let w8 = w5 * w5;
-    let w6 = w6 - w8;
+    let w2 = x[3];
+    let w6 = x[2];
+    let w4 = w6 * w6;
+    let w2 = w2 - w4;
+    let w2 = w2 + w2;
+    let w4 = 90.0_f64;
+    let w4 = w4 * w1;
+    let w2 = w2 * w4;
+    let w2 = w3 * w2;
+    let w1 = w6 + w6;
     let w6 = w6 + w6;
-    let w8 = 90.0_f64;
-    let w8 = w8 * w1;
-    let w6 = w6 * w8;
-    let w6 = w3 * w6;
-    let w1 = w5 + w5;
-    let w5 = w5 + w5;
-    let w5 = w5 + w5;
-    let w5 = w8 * w5;
-    let w1 = w1 * w5;
-    let w6 = w6 - w1;
-    let w0 = w0 + w6;
+    let w6 = w6 + w6;
+    let w6 = w4 * w6;
+    let w1 = w1 * w6;
+    let w2 = w2 - w1;
+    let w0 = w0 + w2;
     let w0 = -w0;
-    out[10] = w0;
-    let w5 = -w5;
-    out[11] = w5;
-    out[12] = w2;
-    out[13] = w4;
-    out[14] = w5;
+    out[4] = w0;
+    let w6 = -w6;
+    out[5] = w6;
     let w7 = w3 * w7;
-    let w3 = w3 * w8;
+    let w3 = w3 * w4;
     let w7 = w7 + w3;
-    out[15] = w7;
+    out[6] = w7;
 }
+/// Row of each nonzero of `out` in `hs038_hess` (column-compressed order).
+pub const HS038_HESS_OUT_ROWS: [usize; 7] = [0, 1, 1, 3, 2, 3, 3];
+/// Column of each nonzero of `out` in `hs038_hess`.
+pub const HS038_HESS_OUT_COLS: [usize; 7] = [0, 0, 1, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs038_f(<&[f64; 4]>::try_from(x).expect("hs038: x length"), <&mut [f64; 1]>::try_from(out).expect("hs038: out length"));
@@ -190,7 +184,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs038_hess(<&[f64; 4]>::try_from(x).expect("hs038: x length"), &[sigma], <&mut [f64; 16]>::try_from(out).expect("hs038: out length"));
+    hs038_hess(<&[f64; 4]>::try_from(x).expect("hs038: x length"), &[sigma], <&mut [f64; 7]>::try_from(out).expect("hs038: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -215,8 +209,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS038_HESS_OUT_ROWS,
+    hess_cols: &HS038_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -48,10 +48,10 @@ pub fn hs039_g(x: &[f64; 4], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs039: constraint Jacobian (column-major).
-/// (24 CasADi instructions after CSE.)
+/// hs039: constraint Jacobian nonzeros (column-compressed).
+/// (21 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs039_jac(x: &[f64; 4], out: &mut [f64; 8]) {
+pub fn hs039_jac(x: &[f64; 4], out: &mut [f64; 6]) {
     let w0 = x[0];
     let w1 = w0 * w0;
     let w2 = w0 + w0;
@@ -69,19 +69,20 @@ pub fn hs039_jac(x: &[f64; 4], out: &mut [f64; 8]) {
     let w0 = w0 + w0;
     let w0 = -w0;
     out[4] = w0;
-    let w0 = 0.0_f64;
-    out[5] = w0;
-    out[6] = w0;
     let w0 = x[3];
     let w0 = w0 + w0;
     let w0 = -w0;
-    out[7] = w0;
+    out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs039_jac` (column-compressed order).
+pub const HS039_JAC_OUT_ROWS: [usize; 6] = [0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs039_jac`.
+pub const HS039_JAC_OUT_COLS: [usize; 6] = [0, 0, 1, 1, 2, 3];
 
-/// hs039: Hessian of sigma f + lambda^T g (column-major).
-/// (35 CasADi instructions after CSE.)
+/// hs039: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (21 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs039_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 16]) {
+pub fn hs039_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w2 = w0 * w1;
@@ -97,27 +98,17 @@ pub fn hs039_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w5 = w5 + w4;
     let w2 = w2 - w5;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
-    out[4] = w2;
-    out[5] = w2;
-    out[6] = w2;
-    out[7] = w2;
-    out[8] = w2;
-    out[9] = w2;
     let w3 = w0 * w3;
     let w3 = -w3;
-    out[10] = w3;
-    out[11] = w2;
-    out[12] = w2;
-    out[13] = w2;
-    out[14] = w2;
+    out[1] = w3;
     let w0 = w0 * w1;
     let w0 = -w0;
-    out[15] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs039_hess` (column-compressed order).
+pub const HS039_HESS_OUT_ROWS: [usize; 3] = [0, 2, 3];
+/// Column of each nonzero of `out` in `hs039_hess`.
+pub const HS039_HESS_OUT_COLS: [usize; 3] = [0, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs039_f(<&[f64; 4]>::try_from(x).expect("hs039: x length"), <&mut [f64; 1]>::try_from(out).expect("hs039: out length"));
@@ -132,11 +123,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs039_jac(<&[f64; 4]>::try_from(x).expect("hs039: x length"), <&mut [f64; 8]>::try_from(out).expect("hs039: out length"));
+    hs039_jac(<&[f64; 4]>::try_from(x).expect("hs039: x length"), <&mut [f64; 6]>::try_from(out).expect("hs039: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs039_hess(<&[f64; 4]>::try_from(x).expect("hs039: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs039: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs039: out length"));
+    hs039_hess(<&[f64; 4]>::try_from(x).expect("hs039: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs039: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs039: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -161,8 +152,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 7],
+    jac_rows: &HS039_JAC_OUT_ROWS,
+    jac_cols: &HS039_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS039_HESS_OUT_ROWS,
+    hess_cols: &HS039_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

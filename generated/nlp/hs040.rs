@@ -69,10 +69,10 @@ pub fn hs040_g(x: &[f64; 4], out: &mut [f64; 3]) {
     out[2] = w1;
 }
 
-/// hs040: constraint Jacobian (column-major).
-/// (26 CasADi instructions after CSE.)
+/// hs040: constraint Jacobian nonzeros (column-compressed).
+/// (20 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs040_jac(x: &[f64; 4], out: &mut [f64; 12]) {
+pub fn hs040_jac(x: &[f64; 4], out: &mut [f64; 7]) {
     let w0 = x[0];
     let w1 = w0 * w0;
     let w2 = w0 + w0;
@@ -83,28 +83,26 @@ pub fn hs040_jac(x: &[f64; 4], out: &mut [f64; 12]) {
     let w2 = w0 + w0;
     let w2 = w1 * w2;
     out[1] = w2;
-    let w2 = 0.0_f64;
+    let w2 = x[1];
+    let w2 = w2 + w2;
     out[2] = w2;
-    let w3 = x[1];
-    let w3 = w3 + w3;
-    out[3] = w3;
+    let w2 = (-1.0_f64);
+    out[3] = w2;
     out[4] = w2;
-    let w3 = (-1.0_f64);
-    out[5] = w3;
-    out[6] = w2;
-    out[7] = w3;
-    out[8] = w2;
-    out[9] = w2;
     let w0 = w0 * w0;
-    out[10] = w0;
+    out[5] = w0;
     let w1 = w1 + w1;
-    out[11] = w1;
+    out[6] = w1;
 }
+/// Row of each nonzero of `out` in `hs040_jac` (column-compressed order).
+pub const HS040_JAC_OUT_ROWS: [usize; 7] = [0, 1, 0, 2, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs040_jac`.
+pub const HS040_JAC_OUT_COLS: [usize; 7] = [0, 0, 1, 1, 2, 3, 3];
 
-/// hs040: Hessian of sigma f + lambda^T g (column-major).
-/// (56 CasADi instructions after CSE.)
+/// hs040: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (48 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs040_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 16]) {
+pub fn hs040_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 9]) {
     let w0 = 2.0_f64;
     let w1 = x[3];
     let w2 = lambda[1];
@@ -128,40 +126,36 @@ pub fn hs040_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w7 = w3 * w1;
     let w7 = -w7;
     out[1] = w7;
-    let w8 = x[1];
-    let w9 = w8 * w1;
-    let w9 = -w9;
-    out[2] = w9;
-    let w10 = w5 + w5;
-    let w10 = w10 * w2;
+    let w7 = x[1];
+    let w8 = w7 * w1;
+    let w8 = -w8;
+    out[2] = w8;
+    let w8 = w5 + w5;
+    let w8 = w8 * w2;
     let w3 = w3 * w6;
-    let w2 = w8 * w3;
-    let w10 = w10 - w2;
-    out[3] = w10;
-    out[4] = w7;
+    let w2 = w7 * w3;
+    let w8 = w8 - w2;
+    out[3] = w8;
     let w4 = w0 * w4;
-    out[5] = w4;
+    out[4] = w4;
     let w1 = w5 * w1;
     let w1 = -w1;
-    out[6] = w1;
+    out[5] = w1;
     let w3 = w5 * w3;
     let w3 = -w3;
-    out[7] = w3;
-    out[8] = w9;
-    out[9] = w1;
-    let w1 = 0.0_f64;
-    out[10] = w1;
-    let w5 = w5 * w8;
+    out[6] = w3;
+    let w5 = w5 * w7;
     let w6 = w6 * w5;
     let w6 = -w6;
-    out[11] = w6;
-    out[12] = w10;
-    out[13] = w3;
-    out[14] = w6;
+    out[7] = w6;
     let w6 = lambda[2];
     let w0 = w0 * w6;
-    out[15] = w0;
+    out[8] = w0;
 }
+/// Row of each nonzero of `out` in `hs040_hess` (column-compressed order).
+pub const HS040_HESS_OUT_ROWS: [usize; 9] = [0, 1, 2, 3, 1, 2, 3, 3, 3];
+/// Column of each nonzero of `out` in `hs040_hess`.
+pub const HS040_HESS_OUT_COLS: [usize; 9] = [0, 0, 0, 0, 1, 1, 1, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs040_f(<&[f64; 4]>::try_from(x).expect("hs040: x length"), <&mut [f64; 1]>::try_from(out).expect("hs040: out length"));
@@ -176,11 +170,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs040_jac(<&[f64; 4]>::try_from(x).expect("hs040: x length"), <&mut [f64; 12]>::try_from(out).expect("hs040: out length"));
+    hs040_jac(<&[f64; 4]>::try_from(x).expect("hs040: x length"), <&mut [f64; 7]>::try_from(out).expect("hs040: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs040_hess(<&[f64; 4]>::try_from(x).expect("hs040: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs040: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs040: out length"));
+    hs040_hess(<&[f64; 4]>::try_from(x).expect("hs040: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs040: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs040: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -205,8 +199,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 3, 5, 7, 10, 11],
+    jac_rows: &HS040_JAC_OUT_ROWS,
+    jac_cols: &HS040_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS040_HESS_OUT_ROWS,
+    hess_cols: &HS040_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -57,7 +57,7 @@ pub fn hs041_g(x: &[f64; 4], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs041: constraint Jacobian (column-major).
+/// hs041: constraint Jacobian nonzeros (column-compressed).
 /// (7 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs041_jac(x: &[f64; 4], out: &mut [f64; 4]) {
@@ -69,39 +69,33 @@ pub fn hs041_jac(x: &[f64; 4], out: &mut [f64; 4]) {
     let w0 = (-1.0_f64);
     out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs041_jac` (column-compressed order).
+pub const HS041_JAC_OUT_ROWS: [usize; 4] = [0, 0, 0, 0];
+/// Column of each nonzero of `out` in `hs041_jac`.
+pub const HS041_JAC_OUT_COLS: [usize; 4] = [0, 1, 2, 3];
 
-/// hs041: Hessian of sigma f + lambda^T g (column-major).
-/// (27 CasADi instructions after CSE.)
+/// hs041: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (13 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs041_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 16]) {
-    let w0 = 0.0_f64;
+pub fn hs041_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
+    let w0 = x[2];
+    let w1 = sigma[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
     out[0] = w0;
-    let w1 = x[2];
-    let w2 = sigma[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[1] = w1;
-    let w3 = x[1];
-    let w3 = w3 * w2;
-    let w3 = -w3;
-    out[2] = w3;
-    out[3] = w0;
-    out[4] = w1;
-    out[5] = w0;
-    let w1 = x[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[6] = w1;
-    out[7] = w0;
-    out[8] = w3;
-    out[9] = w1;
-    out[10] = w0;
-    out[11] = w0;
-    out[12] = w0;
-    out[13] = w0;
-    out[14] = w0;
-    out[15] = w0;
+    let w0 = x[1];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[1] = w0;
+    let w0 = x[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs041_hess` (column-compressed order).
+pub const HS041_HESS_OUT_ROWS: [usize; 3] = [1, 2, 2];
+/// Column of each nonzero of `out` in `hs041_hess`.
+pub const HS041_HESS_OUT_COLS: [usize; 3] = [0, 0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs041_f(<&[f64; 4]>::try_from(x).expect("hs041: x length"), <&mut [f64; 1]>::try_from(out).expect("hs041: out length"));
@@ -120,7 +114,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs041_hess(<&[f64; 4]>::try_from(x).expect("hs041: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs041: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs041: out length"));
+    hs041_hess(<&[f64; 4]>::try_from(x).expect("hs041: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs041: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs041: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -145,8 +139,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3],
+    jac_rows: &HS041_JAC_OUT_ROWS,
+    jac_cols: &HS041_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS041_HESS_OUT_ROWS,
+    hess_cols: &HS041_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -75,59 +75,48 @@ pub fn hs042_g(x: &[f64; 4], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs042: constraint Jacobian (column-major).
-/// (14 CasADi instructions after CSE.)
+/// hs042: constraint Jacobian nonzeros (column-compressed).
+/// (8 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs042_jac(x: &[f64; 4], out: &mut [f64; 8]) {
+pub fn hs042_jac(x: &[f64; 4], out: &mut [f64; 3]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w0 = 0.0_f64;
+    let w0 = x[2];
+    let w0 = w0 + w0;
     out[1] = w0;
-    out[2] = w0;
-    out[3] = w0;
-    out[4] = w0;
-    let w1 = x[2];
-    let w1 = w1 + w1;
-    out[5] = w1;
-    out[6] = w0;
     let w0 = x[3];
     let w0 = w0 + w0;
-    out[7] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs042_jac` (column-compressed order).
+pub const HS042_JAC_OUT_ROWS: [usize; 3] = [0, 1, 1];
+/// Column of each nonzero of `out` in `hs042_jac`.
+pub const HS042_JAC_OUT_COLS: [usize; 3] = [0, 2, 3];
 
-/// hs042: Hessian of sigma f + lambda^T g (column-major).
-/// (28 CasADi instructions after CSE.)
+/// hs042: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (15 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs042_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 16]) {
+pub fn hs042_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
     out[0] = w2;
-    let w2 = 0.0_f64;
+    let w2 = w0 * w1;
     out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
-    out[4] = w2;
-    let w3 = w0 * w1;
-    out[5] = w3;
-    out[6] = w2;
-    out[7] = w2;
-    out[8] = w2;
-    out[9] = w2;
-    let w3 = lambda[1];
-    let w4 = w0 * w3;
-    let w5 = w0 * w1;
-    let w4 = w4 + w5;
-    out[10] = w4;
-    out[11] = w2;
-    out[12] = w2;
-    out[13] = w2;
-    out[14] = w2;
-    let w3 = w0 * w3;
+    let w2 = lambda[1];
+    let w3 = w0 * w2;
+    let w4 = w0 * w1;
+    let w3 = w3 + w4;
+    out[2] = w3;
+    let w2 = w0 * w2;
     let w0 = w0 * w1;
-    let w3 = w3 + w0;
-    out[15] = w3;
+    let w2 = w2 + w0;
+    out[3] = w2;
 }
+/// Row of each nonzero of `out` in `hs042_hess` (column-compressed order).
+pub const HS042_HESS_OUT_ROWS: [usize; 4] = [0, 1, 2, 3];
+/// Column of each nonzero of `out` in `hs042_hess`.
+pub const HS042_HESS_OUT_COLS: [usize; 4] = [0, 1, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs042_f(<&[f64; 4]>::try_from(x).expect("hs042: x length"), <&mut [f64; 1]>::try_from(out).expect("hs042: out length"));
@@ -142,11 +131,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs042_jac(<&[f64; 4]>::try_from(x).expect("hs042: x length"), <&mut [f64; 8]>::try_from(out).expect("hs042: out length"));
+    hs042_jac(<&[f64; 4]>::try_from(x).expect("hs042: x length"), <&mut [f64; 3]>::try_from(out).expect("hs042: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs042_hess(<&[f64; 4]>::try_from(x).expect("hs042: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs042: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs042: out length"));
+    hs042_hess(<&[f64; 4]>::try_from(x).expect("hs042: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs042: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs042: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -171,8 +160,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 5, 7],
+    jac_rows: &HS042_JAC_OUT_ROWS,
+    jac_cols: &HS042_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS042_HESS_OUT_ROWS,
+    hess_cols: &HS042_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -116,7 +116,7 @@ pub fn hs043_g(x: &[f64; 4], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs043: constraint Jacobian (column-major).
+/// hs043: constraint Jacobian nonzeros (column-compressed).
 /// (45 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs043_jac(x: &[f64; 4], out: &mut [f64; 12]) {
@@ -166,11 +166,15 @@ pub fn hs043_jac(x: &[f64; 4], out: &mut [f64; 12]) {
     out[10] = w4;
     out[11] = w2;
 }
+/// Row of each nonzero of `out` in `hs043_jac` (column-compressed order).
+pub const HS043_JAC_OUT_ROWS: [usize; 12] = [0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2];
+/// Column of each nonzero of `out` in `hs043_jac`.
+pub const HS043_JAC_OUT_COLS: [usize; 12] = [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3];
 
-/// hs043: Hessian of sigma f + lambda^T g (column-major).
-/// (52 CasADi instructions after CSE.)
+/// hs043: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (39 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs043_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 16]) {
+pub fn hs043_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 4]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -185,45 +189,36 @@ pub fn hs043_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w4 = w4 + w7;
     let w2 = w2 - w4;
     out[0] = w2;
-    let w2 = 0.0_f64;
-    out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
-    out[4] = w2;
-    let w4 = w0 * w1;
-    let w7 = w0 * w3;
-    let w8 = w0 * w5;
-    let w8 = w0 * w8;
-    let w7 = w7 + w8;
-    let w8 = w0 * w6;
-    let w7 = w7 + w8;
-    let w4 = w4 - w7;
-    out[5] = w4;
-    out[6] = w2;
-    out[7] = w2;
-    out[8] = w2;
-    out[9] = w2;
-    let w4 = w0 * w1;
-    let w4 = w0 * w4;
-    let w3 = w0 * w3;
+    let w2 = w0 * w1;
+    let w4 = w0 * w3;
     let w7 = w0 * w5;
-    let w3 = w3 + w7;
+    let w7 = w0 * w7;
+    let w4 = w4 + w7;
     let w7 = w0 * w6;
-    let w3 = w3 + w7;
-    let w4 = w4 - w3;
-    out[10] = w4;
-    out[11] = w2;
-    out[12] = w2;
-    out[13] = w2;
-    out[14] = w2;
+    let w4 = w4 + w7;
+    let w2 = w2 - w4;
+    out[1] = w2;
+    let w2 = w0 * w1;
+    let w2 = w0 * w2;
+    let w3 = w0 * w3;
+    let w4 = w0 * w5;
+    let w3 = w3 + w4;
+    let w4 = w0 * w6;
+    let w3 = w3 + w4;
+    let w2 = w2 - w3;
+    out[2] = w2;
     let w1 = w0 * w1;
     let w5 = w0 * w5;
     let w5 = w0 * w5;
     let w0 = w0 * w6;
     let w5 = w5 + w0;
     let w1 = w1 - w5;
-    out[15] = w1;
+    out[3] = w1;
 }
+/// Row of each nonzero of `out` in `hs043_hess` (column-compressed order).
+pub const HS043_HESS_OUT_ROWS: [usize; 4] = [0, 1, 2, 3];
+/// Column of each nonzero of `out` in `hs043_hess`.
+pub const HS043_HESS_OUT_COLS: [usize; 4] = [0, 1, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs043_f(<&[f64; 4]>::try_from(x).expect("hs043: x length"), <&mut [f64; 1]>::try_from(out).expect("hs043: out length"));
@@ -242,7 +237,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs043_hess(<&[f64; 4]>::try_from(x).expect("hs043: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs043: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs043: out length"));
+    hs043_hess(<&[f64; 4]>::try_from(x).expect("hs043: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs043: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs043: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -267,8 +262,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11],
+    jac_rows: &HS043_JAC_OUT_ROWS,
+    jac_cols: &HS043_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS043_HESS_OUT_ROWS,
+    hess_cols: &HS043_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

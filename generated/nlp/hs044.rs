@@ -90,66 +90,48 @@ pub fn hs044_g(x: &[f64; 4], out: &mut [f64; 6]) {
     out[5] = w0;
 }
 
-/// hs044: constraint Jacobian (column-major).
-/// (29 CasADi instructions after CSE.)
+/// hs044: constraint Jacobian nonzeros (column-compressed).
+/// (16 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs044_jac(x: &[f64; 4], out: &mut [f64; 24]) {
+pub fn hs044_jac(x: &[f64; 4], out: &mut [f64; 12]) {
     let w0 = (-1.0_f64);
     out[0] = w0;
     let w1 = (-4.0_f64);
     out[1] = w1;
     let w2 = (-3.0_f64);
     out[2] = w2;
-    let w2 = 0.0_f64;
+    let w2 = (-2.0_f64);
     out[3] = w2;
-    out[4] = w2;
-    out[5] = w2;
-    let w3 = (-2.0_f64);
-    out[6] = w3;
-    out[7] = w0;
-    out[8] = w1;
-    out[9] = w2;
-    out[10] = w2;
-    out[11] = w2;
-    out[12] = w2;
-    out[13] = w2;
-    out[14] = w2;
-    out[15] = w3;
-    out[16] = w0;
-    out[17] = w0;
-    out[18] = w2;
-    out[19] = w2;
-    out[20] = w2;
-    out[21] = w0;
-    out[22] = w3;
-    out[23] = w0;
-}
-
-/// hs044: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
-#[inline(never)]
-pub fn hs044_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 16]) {
-    let w0 = 0.0_f64;
-    out[0] = w0;
-    out[1] = w0;
-    let w1 = sigma[0];
-    let w2 = -w1;
-    out[2] = w2;
-    out[3] = w1;
     out[4] = w0;
-    out[5] = w0;
-    out[6] = w1;
-    let w3 = -w1;
-    out[7] = w3;
-    out[8] = w2;
-    out[9] = w1;
-    out[10] = w0;
+    out[5] = w1;
+    out[6] = w2;
+    out[7] = w0;
+    out[8] = w0;
+    out[9] = w0;
+    out[10] = w2;
     out[11] = w0;
-    out[12] = w1;
-    out[13] = w3;
-    out[14] = w0;
-    out[15] = w0;
 }
+/// Row of each nonzero of `out` in `hs044_jac` (column-compressed order).
+pub const HS044_JAC_OUT_ROWS: [usize; 12] = [0, 1, 2, 0, 1, 2, 3, 4, 5, 3, 4, 5];
+/// Column of each nonzero of `out` in `hs044_jac`.
+pub const HS044_JAC_OUT_COLS: [usize; 12] = [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3];
+
+/// hs044: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (7 CasADi instructions after CSE.)
+#[inline(never)]
+pub fn hs044_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 4]) {
+    let w0 = sigma[0];
+    let w1 = -w0;
+    out[0] = w1;
+    out[1] = w0;
+    out[2] = w0;
+    let w0 = -w0;
+    out[3] = w0;
+}
+/// Row of each nonzero of `out` in `hs044_hess` (column-compressed order).
+pub const HS044_HESS_OUT_ROWS: [usize; 4] = [2, 3, 2, 3];
+/// Column of each nonzero of `out` in `hs044_hess`.
+pub const HS044_HESS_OUT_COLS: [usize; 4] = [0, 0, 1, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs044_f(<&[f64; 4]>::try_from(x).expect("hs044: x length"), <&mut [f64; 1]>::try_from(out).expect("hs044: out length"));
@@ -164,11 +146,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs044_jac(<&[f64; 4]>::try_from(x).expect("hs044: x length"), <&mut [f64; 24]>::try_from(out).expect("hs044: out length"));
+    hs044_jac(<&[f64; 4]>::try_from(x).expect("hs044: x length"), <&mut [f64; 12]>::try_from(out).expect("hs044: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs044_hess(<&[f64; 4]>::try_from(x).expect("hs044: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs044: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs044: out length"));
+    hs044_hess(<&[f64; 4]>::try_from(x).expect("hs044: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs044: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs044: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -193,8 +175,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 6, 7, 8, 15, 16, 17, 21, 22, 23],
+    jac_rows: &HS044_JAC_OUT_ROWS,
+    jac_cols: &HS044_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS044_HESS_OUT_ROWS,
+    hess_cols: &HS044_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -54,72 +54,60 @@ pub fn hs045_grad(x: &[f64; 5], out: &mut [f64; 5]) {
     out[4] = w3;
 }
 
-/// hs045: Hessian of sigma f + lambda^T g (column-major).
-/// (61 CasADi instructions after CSE.)
+/// hs045: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (45 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs045_hess(x: &[f64; 5], sigma: &[f64; 1], out: &mut [f64; 25]) {
-    let w0 = 0.0_f64;
-    out[0] = w0;
-    let w1 = x[2];
-    let w2 = x[3];
-    let w3 = x[4];
-    let w4 = 0.008333333333333333_f64;
-    let w5 = sigma[0];
-    let w4 = w4 * w5;
+pub fn hs045_hess(x: &[f64; 5], sigma: &[f64; 1], out: &mut [f64; 10]) {
+    let w0 = x[2];
+    let w1 = x[3];
+    let w2 = x[4];
+    let w3 = 0.008333333333333333_f64;
+    let w4 = sigma[0];
     let w3 = w3 * w4;
-    let w5 = w2 * w3;
-    let w6 = w1 * w5;
+    let w2 = w2 * w3;
+    let w4 = w1 * w2;
+    let w5 = w0 * w4;
+    let w5 = -w5;
+    out[0] = w5;
+    let w5 = x[1];
+    let w6 = w5 * w4;
     let w6 = -w6;
     out[1] = w6;
-    let w7 = x[1];
-    let w8 = w7 * w5;
+    let w6 = w0 * w2;
+    let w7 = w5 * w6;
+    let w7 = -w7;
+    out[2] = w7;
+    let w1 = w1 * w3;
+    let w7 = w0 * w1;
+    let w8 = w5 * w7;
     let w8 = -w8;
-    out[2] = w8;
-    let w9 = w1 * w3;
-    let w10 = w7 * w9;
-    let w10 = -w10;
-    out[3] = w10;
-    let w2 = w2 * w4;
-    let w11 = w1 * w2;
-    let w12 = w7 * w11;
-    let w12 = -w12;
-    out[4] = w12;
-    out[5] = w6;
-    out[6] = w0;
-    let w6 = x[0];
-    let w5 = w6 * w5;
-    let w5 = -w5;
-    out[7] = w5;
-    let w9 = w6 * w9;
-    let w9 = -w9;
-    out[8] = w9;
-    let w11 = w6 * w11;
-    let w11 = -w11;
-    out[9] = w11;
-    out[10] = w8;
-    out[11] = w5;
-    out[12] = w0;
-    let w6 = w6 * w7;
-    let w3 = w6 * w3;
-    let w3 = -w3;
-    out[13] = w3;
-    let w2 = w6 * w2;
-    let w2 = -w2;
-    out[14] = w2;
-    out[15] = w10;
-    out[16] = w9;
-    out[17] = w3;
-    out[18] = w0;
-    let w6 = w6 * w1;
-    let w6 = w6 * w4;
+    out[3] = w8;
+    let w8 = x[0];
+    let w4 = w8 * w4;
+    let w4 = -w4;
+    out[4] = w4;
+    let w6 = w8 * w6;
     let w6 = -w6;
-    out[19] = w6;
-    out[20] = w12;
-    out[21] = w11;
-    out[22] = w2;
-    out[23] = w6;
-    out[24] = w0;
+    out[5] = w6;
+    let w7 = w8 * w7;
+    let w7 = -w7;
+    out[6] = w7;
+    let w8 = w8 * w5;
+    let w2 = w8 * w2;
+    let w2 = -w2;
+    out[7] = w2;
+    let w1 = w8 * w1;
+    let w1 = -w1;
+    out[8] = w1;
+    let w8 = w8 * w0;
+    let w8 = w8 * w3;
+    let w8 = -w8;
+    out[9] = w8;
 }
+/// Row of each nonzero of `out` in `hs045_hess` (column-compressed order).
+pub const HS045_HESS_OUT_ROWS: [usize; 10] = [1, 2, 3, 4, 2, 3, 4, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs045_hess`.
+pub const HS045_HESS_OUT_COLS: [usize; 10] = [0, 0, 0, 0, 1, 1, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs045_f(<&[f64; 5]>::try_from(x).expect("hs045: x length"), <&mut [f64; 1]>::try_from(out).expect("hs045: out length"));
@@ -134,7 +122,7 @@ fn g(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 fn jac(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs045_hess(<&[f64; 5]>::try_from(x).expect("hs045: x length"), &[sigma], <&mut [f64; 25]>::try_from(out).expect("hs045: out length"));
+    hs045_hess(<&[f64; 5]>::try_from(x).expect("hs045: x length"), &[sigma], <&mut [f64; 10]>::try_from(out).expect("hs045: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -159,8 +147,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[],
+    jac_rows: &[],
+    jac_cols: &[],
     hess,
+    hess_rows: &HS045_HESS_OUT_ROWS,
+    hess_cols: &HS045_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -96,48 +96,47 @@ pub fn hs046_g(x: &[f64; 5], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs046: constraint Jacobian (column-major).
-/// (32 CasADi instructions after CSE.)
+/// hs046: constraint Jacobian nonzeros (column-compressed).
+/// (27 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs046_jac(x: &[f64; 5], out: &mut [f64; 10]) {
+pub fn hs046_jac(x: &[f64; 5], out: &mut [f64; 6]) {
     let w0 = x[3];
     let w1 = x[0];
     let w2 = w1 + w1;
     let w2 = w0 * w2;
     out[0] = w2;
-    let w2 = 0.0_f64;
+    let w2 = 1.0_f64;
     out[1] = w2;
+    let w2 = w0 * w0;
+    let w3 = x[2];
+    let w4 = w3 * w3;
+    let w5 = w4 + w4;
+    let w3 = w3 + w3;
+    let w5 = w5 * w3;
+    let w2 = w2 * w5;
     out[2] = w2;
-    let w3 = 1.0_f64;
-    out[3] = w3;
-    out[4] = w2;
-    let w3 = w0 * w0;
-    let w4 = x[2];
-    let w5 = w4 * w4;
-    let w6 = w5 + w5;
-    let w4 = w4 + w4;
-    let w6 = w6 * w4;
-    let w3 = w3 * w6;
-    out[5] = w3;
     let w1 = w1 * w1;
-    let w3 = x[4];
-    let w3 = w0 - w3;
-    let w3 = w3.cos();
-    let w1 = w1 + w3;
-    out[6] = w1;
-    let w5 = w5 * w5;
+    let w2 = x[4];
+    let w2 = w0 - w2;
+    let w2 = w2.cos();
+    let w1 = w1 + w2;
+    out[3] = w1;
+    let w4 = w4 * w4;
     let w0 = w0 + w0;
-    let w5 = w5 * w0;
-    out[7] = w5;
-    let w3 = -w3;
-    out[8] = w3;
-    out[9] = w2;
+    let w4 = w4 * w0;
+    out[4] = w4;
+    let w2 = -w2;
+    out[5] = w2;
 }
+/// Row of each nonzero of `out` in `hs046_jac` (column-compressed order).
+pub const HS046_JAC_OUT_ROWS: [usize; 6] = [0, 1, 1, 0, 1, 0];
+/// Column of each nonzero of `out` in `hs046_jac`.
+pub const HS046_JAC_OUT_COLS: [usize; 6] = [0, 1, 2, 3, 3, 4];
 
-/// hs046: Hessian of sigma f + lambda^T g (column-major).
-/// (105 CasADi instructions after CSE.)
+/// hs046: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (88 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs046_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 25]) {
+pub fn hs046_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
     let w0 = 2.0_f64;
     let w1 = x[3];
     let w2 = lambda[0];
@@ -149,101 +148,88 @@ pub fn hs046_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     out[0] = w3;
     let w5 = -w5;
     out[1] = w5;
-    let w3 = 0.0_f64;
-    out[2] = w3;
-    let w6 = x[0];
-    let w6 = w6 + w6;
-    let w6 = w2 * w6;
-    out[3] = w6;
-    out[4] = w3;
-    out[5] = w5;
+    let w5 = x[0];
+    let w5 = w5 + w5;
+    let w5 = w2 * w5;
+    out[2] = w5;
     let w5 = (-2.0_f64);
     let w5 = w5 * w4;
     let w5 = -w5;
-    out[6] = w5;
-    out[7] = w3;
-    out[8] = w3;
-    out[9] = w3;
-    out[10] = w3;
-    out[11] = w3;
+    out[3] = w5;
     let w5 = x[2];
-    let w7 = w5 * w5;
-    let w8 = w7 + w7;
-    let w9 = w1 * w1;
-    let w10 = lambda[1];
-    let w9 = w9 * w10;
-    let w11 = w8 * w9;
-    let w11 = w0 * w11;
-    let w12 = w5 + w5;
+    let w3 = w5 * w5;
+    let w6 = w3 + w3;
+    let w7 = w1 * w1;
+    let w8 = lambda[1];
+    let w7 = w7 * w8;
+    let w9 = w6 * w7;
+    let w9 = w0 * w9;
+    let w10 = w5 + w5;
     let w5 = w5 + w5;
     let w5 = w5 + w5;
-    let w9 = w9 * w5;
-    let w9 = w12 * w9;
-    let w11 = w11 + w9;
-    let w9 = w0 * w4;
-    let w11 = w11 + w9;
-    out[12] = w11;
-    let w11 = w1 + w1;
-    let w11 = w10 * w11;
-    let w8 = w8 * w11;
-    let w12 = w12 * w8;
-    out[13] = w12;
-    out[14] = w3;
-    out[15] = w6;
-    out[16] = w3;
-    out[17] = w12;
-    let w7 = w7 * w7;
-    let w7 = w7 * w10;
-    let w7 = w0 * w7;
-    let w10 = x[4];
-    let w12 = w1 - w10;
-    let w12 = w12.sin();
-    let w6 = w2 * w12;
-    let w7 = w7 - w6;
-    let w8 = 1.0_f64;
-    let w1 = w1 - w8;
-    let w11 = w1 * w1;
-    let w11 = w11 + w11;
-    let w11 = w11 * w4;
-    let w11 = w0 * w11;
+    let w7 = w7 * w5;
+    let w7 = w10 * w7;
+    let w9 = w9 + w7;
+    let w7 = w0 * w4;
+    let w9 = w9 + w7;
+    out[4] = w9;
     let w9 = w1 + w1;
+    let w9 = w8 * w9;
+    let w6 = w6 * w9;
+    let w10 = w10 * w6;
+    out[5] = w10;
+    let w3 = w3 * w3;
+    let w3 = w3 * w8;
+    let w3 = w0 * w3;
+    let w8 = x[4];
+    let w10 = w1 - w8;
+    let w10 = w10.sin();
+    let w6 = w2 * w10;
+    let w3 = w3 - w6;
+    let w9 = 1.0_f64;
+    let w1 = w1 - w9;
+    let w7 = w1 * w1;
+    let w7 = w7 + w7;
+    let w7 = w7 * w4;
+    let w7 = w0 * w7;
+    let w5 = w1 + w1;
     let w1 = w1 + w1;
     let w1 = w1 + w1;
     let w1 = w4 * w1;
-    let w9 = w9 * w1;
-    let w11 = w11 + w9;
-    let w7 = w7 + w11;
-    out[18] = w7;
-    out[19] = w6;
-    out[20] = w3;
-    out[21] = w3;
-    out[22] = w3;
-    out[23] = w6;
-    let w10 = w10 - w8;
-    let w8 = w10 * w10;
-    let w6 = w10 * w8;
+    let w5 = w5 * w1;
+    let w7 = w7 + w5;
+    let w3 = w3 + w7;
+    out[6] = w3;
+    out[7] = w6;
+    let w8 = w8 - w9;
+    let w9 = w8 * w8;
+    let w6 = w8 * w9;
     let w6 = w6 + w6;
     let w6 = w6 * w4;
-    let w3 = w10 + w10;
+    let w3 = w8 + w8;
     let w7 = w6 * w3;
-    let w3 = w10 * w3;
-    let w3 = w8 + w3;
+    let w3 = w8 * w3;
+    let w3 = w9 + w3;
     let w3 = w3 + w3;
     let w4 = w4 * w3;
+    let w9 = w9 * w4;
+    let w7 = w7 + w9;
+    let w9 = w8 * w6;
+    let w0 = w0 * w9;
+    let w9 = w8 + w8;
     let w8 = w8 * w4;
-    let w7 = w7 + w8;
-    let w8 = w10 * w6;
-    let w0 = w0 * w8;
-    let w8 = w10 + w10;
-    let w10 = w10 * w4;
-    let w6 = w6 + w10;
-    let w8 = w8 * w6;
-    let w0 = w0 + w8;
+    let w6 = w6 + w8;
+    let w9 = w9 * w6;
+    let w0 = w0 + w9;
     let w7 = w7 + w0;
-    let w2 = w2 * w12;
+    let w2 = w2 * w10;
     let w7 = w7 - w2;
-    out[24] = w7;
+    out[8] = w7;
 }
+/// Row of each nonzero of `out` in `hs046_hess` (column-compressed order).
+pub const HS046_HESS_OUT_ROWS: [usize; 9] = [0, 1, 3, 1, 2, 3, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs046_hess`.
+pub const HS046_HESS_OUT_COLS: [usize; 9] = [0, 0, 0, 1, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs046_f(<&[f64; 5]>::try_from(x).expect("hs046: x length"), <&mut [f64; 1]>::try_from(out).expect("hs046: out length"));
@@ -258,11 +244,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs046_jac(<&[f64; 5]>::try_from(x).expect("hs046: x length"), <&mut [f64; 10]>::try_from(out).expect("hs046: out length"));
+    hs046_jac(<&[f64; 5]>::try_from(x).expect("hs046: x length"), <&mut [f64; 6]>::try_from(out).expect("hs046: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs046_hess(<&[f64; 5]>::try_from(x).expect("hs046: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs046: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs046: out length"));
+    hs046_hess(<&[f64; 5]>::try_from(x).expect("hs046: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs046: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs046: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -287,8 +273,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 3, 5, 6, 7, 8],
+    jac_rows: &HS046_JAC_OUT_ROWS,
+    jac_cols: &HS046_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS046_HESS_OUT_ROWS,
+    hess_cols: &HS046_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

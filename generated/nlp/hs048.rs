@@ -77,66 +77,52 @@ pub fn hs048_g(x: &[f64; 5], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs048: constraint Jacobian (column-major).
-/// (13 CasADi instructions after CSE.)
+/// hs048: constraint Jacobian nonzeros (column-compressed).
+/// (10 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs048_jac(x: &[f64; 5], out: &mut [f64; 10]) {
+pub fn hs048_jac(x: &[f64; 5], out: &mut [f64; 8]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
-    out[1] = w1;
+    out[1] = w0;
     out[2] = w0;
-    out[3] = w1;
+    out[3] = w0;
     out[4] = w0;
-    out[5] = w0;
-    out[6] = w0;
     let w1 = (-2.0_f64);
+    out[5] = w1;
+    out[6] = w0;
     out[7] = w1;
-    out[8] = w0;
-    out[9] = w1;
 }
+/// Row of each nonzero of `out` in `hs048_jac` (column-compressed order).
+pub const HS048_JAC_OUT_ROWS: [usize; 8] = [0, 0, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs048_jac`.
+pub const HS048_JAC_OUT_COLS: [usize; 8] = [0, 1, 2, 2, 3, 3, 4, 4];
 
-/// hs048: Hessian of sigma f + lambda^T g (column-major).
-/// (36 CasADi instructions after CSE.)
+/// hs048: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (17 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs048_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 25]) {
+pub fn hs048_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 7]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
     out[0] = w2;
-    let w2 = 0.0_f64;
+    let w2 = w0 * w1;
     out[1] = w2;
-    out[2] = w2;
-    out[3] = w2;
-    out[4] = w2;
-    out[5] = w2;
-    let w3 = w0 * w1;
-    out[6] = w3;
-    let w3 = (-2.0_f64);
-    let w4 = w3 * w1;
-    out[7] = w4;
-    out[8] = w2;
-    out[9] = w2;
-    out[10] = w2;
-    out[11] = w4;
-    let w4 = -w4;
-    out[12] = w4;
-    out[13] = w2;
-    out[14] = w2;
-    out[15] = w2;
-    out[16] = w2;
-    out[17] = w2;
-    let w0 = w0 * w1;
-    out[18] = w0;
-    let w3 = w3 * w1;
-    out[19] = w3;
-    out[20] = w2;
-    out[21] = w2;
-    out[22] = w2;
-    out[23] = w3;
+    let w2 = (-2.0_f64);
+    let w3 = w2 * w1;
+    out[2] = w3;
     let w3 = -w3;
-    out[24] = w3;
+    out[3] = w3;
+    let w0 = w0 * w1;
+    out[4] = w0;
+    let w2 = w2 * w1;
+    out[5] = w2;
+    let w2 = -w2;
+    out[6] = w2;
 }
+/// Row of each nonzero of `out` in `hs048_hess` (column-compressed order).
+pub const HS048_HESS_OUT_ROWS: [usize; 7] = [0, 1, 2, 2, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs048_hess`.
+pub const HS048_HESS_OUT_COLS: [usize; 7] = [0, 1, 1, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs048_f(<&[f64; 5]>::try_from(x).expect("hs048: x length"), <&mut [f64; 1]>::try_from(out).expect("hs048: out length"));
@@ -151,11 +137,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs048_jac(<&[f64; 5]>::try_from(x).expect("hs048: x length"), <&mut [f64; 10]>::try_from(out).expect("hs048: out length"));
+    hs048_jac(<&[f64; 5]>::try_from(x).expect("hs048: x length"), <&mut [f64; 8]>::try_from(out).expect("hs048: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs048_hess(<&[f64; 5]>::try_from(x).expect("hs048: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs048: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs048: out length"));
+    hs048_hess(<&[f64; 5]>::try_from(x).expect("hs048: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs048: lambda length"), <&mut [f64; 7]>::try_from(out).expect("hs048: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -180,8 +166,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 4, 5, 6, 7, 8, 9],
+    jac_rows: &HS048_JAC_OUT_ROWS,
+    jac_cols: &HS048_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS048_HESS_OUT_ROWS,
+    hess_cols: &HS048_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -94,30 +94,29 @@ pub fn hs049_g(x: &[f64; 5], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs049: constraint Jacobian (column-major).
-/// (14 CasADi instructions after CSE.)
+/// hs049: constraint Jacobian nonzeros (column-compressed).
+/// (9 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs049_jac(x: &[f64; 5], out: &mut [f64; 10]) {
+pub fn hs049_jac(x: &[f64; 5], out: &mut [f64; 6]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
-    out[1] = w1;
+    out[1] = w0;
     out[2] = w0;
-    out[3] = w1;
-    out[4] = w0;
-    out[5] = w0;
+    out[3] = w0;
     let w0 = 4.0_f64;
-    out[6] = w0;
-    out[7] = w1;
-    out[8] = w1;
-    let w1 = 5.0_f64;
-    out[9] = w1;
+    out[4] = w0;
+    let w0 = 5.0_f64;
+    out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs049_jac` (column-compressed order).
+pub const HS049_JAC_OUT_ROWS: [usize; 6] = [0, 0, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs049_jac`.
+pub const HS049_JAC_OUT_COLS: [usize; 6] = [0, 1, 2, 2, 3, 4];
 
-/// hs049: Hessian of sigma f + lambda^T g (column-major).
-/// (68 CasADi instructions after CSE.)
+/// hs049: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (48 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs049_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 25]) {
+pub fn hs049_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 6]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -125,68 +124,52 @@ pub fn hs049_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w2 = (-2.0_f64);
     let w2 = w2 * w1;
     out[1] = w2;
-    let w3 = 0.0_f64;
-    out[2] = w3;
-    out[3] = w3;
-    out[4] = w3;
-    out[5] = w2;
     let w2 = -w2;
-    out[6] = w2;
-    out[7] = w3;
-    out[8] = w3;
-    out[9] = w3;
-    out[10] = w3;
-    out[11] = w3;
+    out[2] = w2;
     let w2 = w0 * w1;
-    out[12] = w2;
-    out[13] = w3;
-    out[14] = w3;
-    out[15] = w3;
-    out[16] = w3;
-    out[17] = w3;
+    out[3] = w2;
     let w2 = x[3];
-    let w4 = 1.0_f64;
-    let w2 = w2 - w4;
-    let w5 = w2 * w2;
-    let w5 = w5 + w5;
-    let w5 = w5 * w1;
-    let w5 = w0 * w5;
-    let w6 = w2 + w2;
+    let w3 = 1.0_f64;
+    let w2 = w2 - w3;
+    let w4 = w2 * w2;
+    let w4 = w4 + w4;
+    let w4 = w4 * w1;
+    let w4 = w0 * w4;
+    let w5 = w2 + w2;
     let w2 = w2 + w2;
     let w2 = w2 + w2;
     let w2 = w1 * w2;
-    let w6 = w6 * w2;
-    let w5 = w5 + w6;
-    out[18] = w5;
-    out[19] = w3;
-    out[20] = w3;
-    out[21] = w3;
-    out[22] = w3;
-    out[23] = w3;
-    let w3 = x[4];
-    let w3 = w3 - w4;
-    let w4 = w3 * w3;
-    let w5 = w3 * w4;
+    let w5 = w5 * w2;
+    let w4 = w4 + w5;
+    out[4] = w4;
+    let w4 = x[4];
+    let w4 = w4 - w3;
+    let w3 = w4 * w4;
+    let w5 = w4 * w3;
     let w5 = w5 + w5;
     let w5 = w5 * w1;
-    let w6 = w3 + w3;
-    let w2 = w5 * w6;
-    let w6 = w3 * w6;
-    let w6 = w4 + w6;
-    let w6 = w6 + w6;
-    let w1 = w1 * w6;
-    let w4 = w4 * w1;
-    let w2 = w2 + w4;
-    let w4 = w3 * w5;
-    let w0 = w0 * w4;
-    let w4 = w3 + w3;
+    let w2 = w4 + w4;
+    let w6 = w5 * w2;
+    let w2 = w4 * w2;
+    let w2 = w3 + w2;
+    let w2 = w2 + w2;
+    let w1 = w1 * w2;
     let w3 = w3 * w1;
-    let w5 = w5 + w3;
-    let w4 = w4 * w5;
-    let w0 = w0 + w4;
-    let w2 = w2 + w0;
-    out[24] = w2;
+    let w6 = w6 + w3;
+    let w3 = w4 * w5;
+    let w0 = w0 * w3;
+    let w3 = w4 + w4;
+    let w4 = w4 * w1;
+    let w5 = w5 + w4;
+    let w3 = w3 * w5;
+    let w0 = w0 + w3;
+    let w6 = w6 + w0;
+    out[5] = w6;
 }
+/// Row of each nonzero of `out` in `hs049_hess` (column-compressed order).
+pub const HS049_HESS_OUT_ROWS: [usize; 6] = [0, 1, 1, 2, 3, 4];
+/// Column of each nonzero of `out` in `hs049_hess`.
+pub const HS049_HESS_OUT_COLS: [usize; 6] = [0, 0, 1, 2, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs049_f(<&[f64; 5]>::try_from(x).expect("hs049: x length"), <&mut [f64; 1]>::try_from(out).expect("hs049: out length"));
@@ -201,11 +184,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs049_jac(<&[f64; 5]>::try_from(x).expect("hs049: x length"), <&mut [f64; 10]>::try_from(out).expect("hs049: out length"));
+    hs049_jac(<&[f64; 5]>::try_from(x).expect("hs049: x length"), <&mut [f64; 6]>::try_from(out).expect("hs049: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs049_hess(<&[f64; 5]>::try_from(x).expect("hs049: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs049: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs049: out length"));
+    hs049_hess(<&[f64; 5]>::try_from(x).expect("hs049: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs049: lambda length"), <&mut [f64; 6]>::try_from(out).expect("hs049: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -230,8 +213,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 4, 5, 6, 9],
+    jac_rows: &HS049_JAC_OUT_ROWS,
+    jac_cols: &HS049_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS049_HESS_OUT_ROWS,
+    hess_cols: &HS049_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -93,95 +93,79 @@ pub fn hs050_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w4;
 }
 
-/// hs050: constraint Jacobian (column-major).
-/// (19 CasADi instructions after CSE.)
+/// hs050: constraint Jacobian nonzeros (column-compressed).
+/// (12 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs050_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs050_jac(x: &[f64; 5], out: &mut [f64; 9]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
+    let w1 = 2.0_f64;
     out[1] = w1;
-    out[2] = w1;
-    let w2 = 2.0_f64;
+    out[2] = w0;
+    let w2 = 3.0_f64;
     out[3] = w2;
-    out[4] = w0;
-    out[5] = w1;
-    let w3 = 3.0_f64;
-    out[6] = w3;
-    out[7] = w2;
-    out[8] = w0;
-    out[9] = w1;
-    out[10] = w3;
-    out[11] = w2;
-    out[12] = w1;
-    out[13] = w1;
-    out[14] = w3;
+    out[4] = w1;
+    out[5] = w0;
+    out[6] = w2;
+    out[7] = w1;
+    out[8] = w2;
 }
+/// Row of each nonzero of `out` in `hs050_jac` (column-compressed order).
+pub const HS050_JAC_OUT_ROWS: [usize; 9] = [0, 0, 1, 0, 1, 2, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs050_jac`.
+pub const HS050_JAC_OUT_COLS: [usize; 9] = [0, 1, 1, 2, 2, 2, 3, 3, 4];
 
-/// hs050: Hessian of sigma f + lambda^T g (column-major).
-/// (59 CasADi instructions after CSE.)
+/// hs050: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (42 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs050_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs050_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 9]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
     out[0] = w2;
     let w2 = -w2;
     out[1] = w2;
-    let w3 = 0.0_f64;
-    out[2] = w3;
-    out[3] = w3;
-    out[4] = w3;
-    out[5] = w2;
     let w2 = w0 * w1;
-    let w4 = (-2.0_f64);
-    let w5 = w4 * w1;
-    let w2 = w2 - w5;
-    out[6] = w2;
-    let w2 = w4 * w1;
-    out[7] = w2;
-    out[8] = w3;
-    out[9] = w3;
-    out[10] = w3;
-    out[11] = w2;
-    let w5 = x[2];
-    let w6 = x[3];
-    let w5 = w5 - w6;
-    let w6 = w5 * w5;
-    let w6 = w6 + w6;
-    let w6 = w6 * w1;
-    let w7 = w0 * w6;
-    let w8 = w5 + w5;
+    let w3 = (-2.0_f64);
+    let w4 = w3 * w1;
+    let w2 = w2 - w4;
+    out[2] = w2;
+    let w2 = w3 * w1;
+    out[3] = w2;
+    let w4 = x[2];
+    let w5 = x[3];
+    let w4 = w4 - w5;
+    let w5 = w4 * w4;
     let w5 = w5 + w5;
-    let w9 = w5 + w5;
-    let w9 = w1 * w9;
-    let w9 = w8 * w9;
-    let w7 = w7 + w9;
-    let w2 = w7 - w2;
-    out[12] = w2;
-    let w7 = -w7;
-    out[13] = w7;
-    out[14] = w3;
-    out[15] = w3;
-    out[16] = w3;
-    out[17] = w7;
+    let w5 = w5 * w1;
+    let w6 = w0 * w5;
+    let w7 = w4 + w4;
+    let w4 = w4 + w4;
+    let w8 = w4 + w4;
+    let w8 = w1 * w8;
+    let w8 = w7 * w8;
+    let w6 = w6 + w8;
+    let w2 = w6 - w2;
+    out[4] = w2;
+    let w6 = -w6;
+    out[5] = w6;
     let w0 = w0 * w1;
-    let w6 = w4 * w6;
-    let w5 = w5 + w5;
-    let w5 = w1 * w5;
-    let w8 = w8 * w5;
-    let w6 = w6 - w8;
-    let w0 = w0 - w6;
-    out[18] = w0;
-    let w4 = w4 * w1;
-    out[19] = w4;
-    out[20] = w3;
-    out[21] = w3;
-    out[22] = w3;
-    out[23] = w4;
-    let w4 = -w4;
-    out[24] = w4;
+    let w5 = w3 * w5;
+    let w4 = w4 + w4;
+    let w4 = w1 * w4;
+    let w7 = w7 * w4;
+    let w5 = w5 - w7;
+    let w0 = w0 - w5;
+    out[6] = w0;
+    let w3 = w3 * w1;
+    out[7] = w3;
+    let w3 = -w3;
+    out[8] = w3;
 }
+/// Row of each nonzero of `out` in `hs050_hess` (column-compressed order).
+pub const HS050_HESS_OUT_ROWS: [usize; 9] = [0, 1, 1, 2, 2, 3, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs050_hess`.
+pub const HS050_HESS_OUT_COLS: [usize; 9] = [0, 0, 1, 1, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs050_f(<&[f64; 5]>::try_from(x).expect("hs050: x length"), <&mut [f64; 1]>::try_from(out).expect("hs050: out length"));
@@ -196,11 +180,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs050_jac(<&[f64; 5]>::try_from(x).expect("hs050: x length"), <&mut [f64; 15]>::try_from(out).expect("hs050: out length"));
+    hs050_jac(<&[f64; 5]>::try_from(x).expect("hs050: x length"), <&mut [f64; 9]>::try_from(out).expect("hs050: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs050_hess(<&[f64; 5]>::try_from(x).expect("hs050: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs050: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs050: out length"));
+    hs050_hess(<&[f64; 5]>::try_from(x).expect("hs050: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs050: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs050: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -225,8 +209,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 3, 4, 6, 7, 8, 10, 11, 14],
+    jac_rows: &HS050_JAC_OUT_ROWS,
+    jac_cols: &HS050_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS050_HESS_OUT_ROWS,
+    hess_cols: &HS050_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -84,36 +84,31 @@ pub fn hs051_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w2;
 }
 
-/// hs051: constraint Jacobian (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs051: constraint Jacobian nonzeros (column-compressed).
+/// (11 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs051_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs051_jac(x: &[f64; 5], out: &mut [f64; 7]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
+    let w1 = 3.0_f64;
     out[1] = w1;
-    out[2] = w1;
-    let w2 = 3.0_f64;
-    out[3] = w2;
-    out[4] = w1;
+    out[2] = w0;
+    out[3] = w0;
+    out[4] = w0;
+    let w0 = (-2.0_f64);
     out[5] = w0;
-    out[6] = w1;
-    out[7] = w0;
-    out[8] = w1;
-    out[9] = w1;
-    out[10] = w0;
-    out[11] = w1;
-    out[12] = w1;
-    let w1 = (-2.0_f64);
-    out[13] = w1;
-    let w1 = (-1.0_f64);
-    out[14] = w1;
+    let w0 = (-1.0_f64);
+    out[6] = w0;
 }
+/// Row of each nonzero of `out` in `hs051_jac` (column-compressed order).
+pub const HS051_JAC_OUT_ROWS: [usize; 7] = [0, 0, 2, 1, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs051_jac`.
+pub const HS051_JAC_OUT_COLS: [usize; 7] = [0, 1, 1, 2, 3, 4, 4];
 
-/// hs051: Hessian of sigma f + lambda^T g (column-major).
-/// (36 CasADi instructions after CSE.)
+/// hs051: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (17 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs051_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs051_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 7]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -121,36 +116,21 @@ pub fn hs051_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w2 = (-2.0_f64);
     let w2 = w2 * w1;
     out[1] = w2;
-    let w3 = 0.0_f64;
-    out[2] = w3;
+    let w3 = w0 * w1;
+    let w2 = w3 - w2;
+    out[2] = w2;
     out[3] = w3;
+    let w3 = w0 * w1;
     out[4] = w3;
-    out[5] = w2;
-    let w4 = w0 * w1;
-    let w2 = w4 - w2;
-    out[6] = w2;
-    out[7] = w4;
-    out[8] = w3;
-    out[9] = w3;
-    out[10] = w3;
-    out[11] = w4;
-    let w4 = w0 * w1;
-    out[12] = w4;
-    out[13] = w3;
-    out[14] = w3;
-    out[15] = w3;
-    out[16] = w3;
-    out[17] = w3;
-    let w4 = w0 * w1;
-    out[18] = w4;
-    out[19] = w3;
-    out[20] = w3;
-    out[21] = w3;
-    out[22] = w3;
-    out[23] = w3;
+    let w3 = w0 * w1;
+    out[5] = w3;
     let w0 = w0 * w1;
-    out[24] = w0;
+    out[6] = w0;
 }
+/// Row of each nonzero of `out` in `hs051_hess` (column-compressed order).
+pub const HS051_HESS_OUT_ROWS: [usize; 7] = [0, 1, 1, 2, 2, 3, 4];
+/// Column of each nonzero of `out` in `hs051_hess`.
+pub const HS051_HESS_OUT_COLS: [usize; 7] = [0, 0, 1, 1, 2, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs051_f(<&[f64; 5]>::try_from(x).expect("hs051: x length"), <&mut [f64; 1]>::try_from(out).expect("hs051: out length"));
@@ -165,11 +145,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs051_jac(<&[f64; 5]>::try_from(x).expect("hs051: x length"), <&mut [f64; 15]>::try_from(out).expect("hs051: out length"));
+    hs051_jac(<&[f64; 5]>::try_from(x).expect("hs051: x length"), <&mut [f64; 7]>::try_from(out).expect("hs051: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs051_hess(<&[f64; 5]>::try_from(x).expect("hs051: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs051: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs051: out length"));
+    hs051_hess(<&[f64; 5]>::try_from(x).expect("hs051: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs051: lambda length"), <&mut [f64; 7]>::try_from(out).expect("hs051: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -194,8 +174,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 3, 5, 7, 10, 13, 14],
+    jac_rows: &HS051_JAC_OUT_ROWS,
+    jac_cols: &HS051_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS051_HESS_OUT_ROWS,
+    hess_cols: &HS051_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -89,56 +89,38 @@ pub fn hs055_g(x: &[f64; 6], out: &mut [f64; 6]) {
     out[5] = w4;
 }
 
-/// hs055: constraint Jacobian (column-major).
-/// (40 CasADi instructions after CSE.)
+/// hs055: constraint Jacobian nonzeros (column-compressed).
+/// (18 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs055_jac(x: &[f64; 6], out: &mut [f64; 36]) {
+pub fn hs055_jac(x: &[f64; 6], out: &mut [f64; 15]) {
     let w0 = 1.0_f64;
     out[0] = w0;
     out[1] = w0;
-    let w1 = 0.0_f64;
-    out[2] = w1;
-    out[3] = w0;
-    out[4] = w1;
-    out[5] = w1;
-    let w2 = 2.0_f64;
-    out[6] = w2;
+    out[2] = w0;
+    let w1 = 2.0_f64;
+    out[3] = w1;
+    out[4] = w0;
+    out[5] = w0;
+    out[6] = w0;
     out[7] = w0;
-    out[8] = w1;
-    out[9] = w1;
-    out[10] = w0;
-    out[11] = w1;
-    out[12] = w1;
+    out[8] = w0;
+    out[9] = w0;
+    let w1 = 5.0_f64;
+    out[10] = w1;
+    out[11] = w0;
+    out[12] = w0;
     out[13] = w0;
-    out[14] = w1;
-    out[15] = w1;
-    out[16] = w1;
-    out[17] = w0;
-    out[18] = w1;
-    out[19] = w1;
-    out[20] = w0;
-    out[21] = w0;
-    out[22] = w1;
-    out[23] = w1;
-    let w2 = 5.0_f64;
-    out[24] = w2;
-    out[25] = w1;
-    out[26] = w0;
-    out[27] = w1;
-    out[28] = w0;
-    out[29] = w1;
-    out[30] = w1;
-    out[31] = w1;
-    out[32] = w0;
-    out[33] = w1;
-    out[34] = w1;
-    out[35] = w0;
+    out[14] = w0;
 }
+/// Row of each nonzero of `out` in `hs055_jac` (column-compressed order).
+pub const HS055_JAC_OUT_ROWS: [usize; 15] = [0, 1, 3, 0, 1, 4, 1, 5, 2, 3, 0, 2, 4, 2, 5];
+/// Column of each nonzero of `out` in `hs055_jac`.
+pub const HS055_JAC_OUT_COLS: [usize; 15] = [0, 0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4, 4, 5, 5];
 
-/// hs055: Hessian of sigma f + lambda^T g (column-major).
-/// (51 CasADi instructions after CSE.)
+/// hs055: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (17 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs055_hess(x: &[f64; 6], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 36]) {
+pub fn hs055_hess(x: &[f64; 6], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 3]) {
     let w0 = x[3];
     let w1 = sigma[0];
     let w2 = x[0];
@@ -148,49 +130,19 @@ pub fn hs055_hess(x: &[f64; 6], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [
     let w4 = w1 * w4;
     let w4 = w0 * w4;
     out[0] = w4;
-    let w4 = 0.0_f64;
-    out[1] = w4;
-    out[2] = w4;
-    let w5 = w3 * w1;
+    let w4 = w3 * w1;
     let w3 = w3 * w2;
     let w1 = w1 * w3;
     let w0 = w0 * w1;
-    let w5 = w5 + w0;
-    out[3] = w5;
-    out[4] = w4;
-    out[5] = w4;
-    out[6] = w4;
-    out[7] = w4;
-    out[8] = w4;
-    out[9] = w4;
-    out[10] = w4;
-    out[11] = w4;
-    out[12] = w4;
-    out[13] = w4;
-    out[14] = w4;
-    out[15] = w4;
-    out[16] = w4;
-    out[17] = w4;
-    out[18] = w5;
-    out[19] = w4;
-    out[20] = w4;
+    let w4 = w4 + w0;
+    out[1] = w4;
     let w2 = w2 * w1;
-    out[21] = w2;
-    out[22] = w4;
-    out[23] = w4;
-    out[24] = w4;
-    out[25] = w4;
-    out[26] = w4;
-    out[27] = w4;
-    out[28] = w4;
-    out[29] = w4;
-    out[30] = w4;
-    out[31] = w4;
-    out[32] = w4;
-    out[33] = w4;
-    out[34] = w4;
-    out[35] = w4;
+    out[2] = w2;
 }
+/// Row of each nonzero of `out` in `hs055_hess` (column-compressed order).
+pub const HS055_HESS_OUT_ROWS: [usize; 3] = [0, 3, 3];
+/// Column of each nonzero of `out` in `hs055_hess`.
+pub const HS055_HESS_OUT_COLS: [usize; 3] = [0, 0, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs055_f(<&[f64; 6]>::try_from(x).expect("hs055: x length"), <&mut [f64; 1]>::try_from(out).expect("hs055: out length"));
@@ -205,11 +157,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs055_jac(<&[f64; 6]>::try_from(x).expect("hs055: x length"), <&mut [f64; 36]>::try_from(out).expect("hs055: out length"));
+    hs055_jac(<&[f64; 6]>::try_from(x).expect("hs055: x length"), <&mut [f64; 15]>::try_from(out).expect("hs055: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs055_hess(<&[f64; 6]>::try_from(x).expect("hs055: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs055: lambda length"), <&mut [f64; 36]>::try_from(out).expect("hs055: out length"));
+    hs055_hess(<&[f64; 6]>::try_from(x).expect("hs055: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs055: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs055: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -234,8 +186,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 3, 6, 7, 10, 13, 17, 20, 21, 24, 26, 28, 32, 35],
+    jac_rows: &HS055_JAC_OUT_ROWS,
+    jac_cols: &HS055_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS055_HESS_OUT_ROWS,
+    hess_cols: &HS055_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -82,200 +82,146 @@ pub fn hs056_g(x: &[f64; 7], out: &mut [f64; 4]) {
     out[3] = w0;
 }
 
-/// hs056: constraint Jacobian (column-major).
-/// (61 CasADi instructions after CSE.)
+/// hs056: constraint Jacobian nonzeros (column-compressed).
+/// (42 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs056_jac(x: &[f64; 7], out: &mut [f64; 28]) {
+pub fn hs056_jac(x: &[f64; 7], out: &mut [f64; 10]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    out[2] = w1;
-    out[3] = w0;
-    out[4] = w1;
-    out[5] = w0;
-    out[6] = w1;
-    let w2 = 2.0_f64;
-    out[7] = w2;
-    out[8] = w1;
-    out[9] = w1;
-    out[10] = w0;
-    out[11] = w2;
-    let w2 = 4.2_f64;
+    out[1] = w0;
+    out[2] = w0;
+    let w1 = 2.0_f64;
+    out[3] = w1;
+    out[4] = w0;
+    out[5] = w1;
+    let w1 = 4.2_f64;
     let w0 = x[3];
-    let w3 = w0.sin();
-    let w3 = w3 + w3;
+    let w2 = w0.sin();
+    let w2 = w2 + w2;
     let w0 = w0.cos();
-    let w3 = w3 * w0;
-    let w3 = w2 * w3;
-    let w3 = -w3;
-    out[12] = w3;
-    out[13] = w1;
-    out[14] = w1;
-    out[15] = w1;
-    out[16] = w1;
-    let w3 = x[4];
-    let w0 = w3.sin();
-    let w0 = w0 + w0;
-    let w3 = w3.cos();
-    let w0 = w0 * w3;
-    let w0 = w2 * w0;
-    let w0 = -w0;
-    out[17] = w0;
-    out[18] = w1;
-    out[19] = w1;
-    out[20] = w1;
-    out[21] = w1;
-    let w0 = x[5];
-    let w3 = w0.sin();
-    let w3 = w3 + w3;
-    let w0 = w0.cos();
-    let w3 = w3 * w0;
-    let w2 = w2 * w3;
+    let w2 = w2 * w0;
+    let w2 = w1 * w2;
     let w2 = -w2;
-    out[22] = w2;
-    out[23] = w1;
-    out[24] = w1;
-    out[25] = w1;
-    out[26] = w1;
+    out[6] = w2;
+    let w2 = x[4];
+    let w0 = w2.sin();
+    let w0 = w0 + w0;
+    let w2 = w2.cos();
+    let w0 = w0 * w2;
+    let w0 = w1 * w0;
+    let w0 = -w0;
+    out[7] = w0;
+    let w0 = x[5];
+    let w2 = w0.sin();
+    let w2 = w2 + w2;
+    let w0 = w0.cos();
+    let w2 = w2 * w0;
+    let w1 = w1 * w2;
+    let w1 = -w1;
+    out[8] = w1;
     let w1 = 7.2_f64;
     let w2 = x[6];
-    let w3 = w2.sin();
-    let w3 = w3 + w3;
+    let w0 = w2.sin();
+    let w0 = w0 + w0;
     let w2 = w2.cos();
-    let w3 = w3 * w2;
-    let w1 = w1 * w3;
-    let w1 = -w1;
-    out[27] = w1;
-}
-
-/// hs056: Hessian of sigma f + lambda^T g (column-major).
-/// (122 CasADi instructions after CSE.)
-#[inline(never)]
-pub fn hs056_hess(x: &[f64; 7], sigma: &[f64; 1], lambda: &[f64; 4], out: &mut [f64; 49]) {
-    let w0 = 0.0_f64;
-    out[0] = w0;
-    let w1 = x[2];
-    let w2 = sigma[0];
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[1] = w1;
-    let w3 = x[1];
-    let w3 = w3 * w2;
-    let w3 = -w3;
-    out[2] = w3;
-    out[3] = w0;
-    out[4] = w0;
-    out[5] = w0;
-    out[6] = w0;
-    out[7] = w1;
-    out[8] = w0;
-    let w1 = x[0];
-    let w1 = w1 * w2;
+    let w0 = w0 * w2;
+    let w1 = w1 * w0;
     let w1 = -w1;
     out[9] = w1;
-    out[10] = w0;
-    out[11] = w0;
-    out[12] = w0;
-    out[13] = w0;
-    out[14] = w3;
-    out[15] = w1;
-    out[16] = w0;
-    out[17] = w0;
-    out[18] = w0;
-    out[19] = w0;
-    out[20] = w0;
-    out[21] = w0;
-    out[22] = w0;
-    out[23] = w0;
-    let w1 = x[3];
-    let w3 = w1.cos();
+}
+/// Row of each nonzero of `out` in `hs056_jac` (column-compressed order).
+pub const HS056_JAC_OUT_ROWS: [usize; 10] = [0, 3, 1, 3, 2, 3, 0, 1, 2, 3];
+/// Column of each nonzero of `out` in `hs056_jac`.
+pub const HS056_JAC_OUT_COLS: [usize; 10] = [0, 0, 1, 1, 2, 2, 3, 4, 5, 6];
+
+/// hs056: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (79 CasADi instructions after CSE.)
+#[inline(never)]
+pub fn hs056_hess(x: &[f64; 7], sigma: &[f64; 1], lambda: &[f64; 4], out: &mut [f64; 7]) {
+    let w0 = x[2];
+    let w1 = sigma[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[0] = w0;
+    let w0 = x[1];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[1] = w0;
+    let w0 = x[0];
+    let w0 = w0 * w1;
+    let w0 = -w0;
+    out[2] = w0;
+    let w0 = x[3];
+    let w1 = w0.cos();
     let w2 = 4.2_f64;
-    let w4 = lambda[0];
-    let w4 = w2 * w4;
-    let w5 = w1.cos();
-    let w5 = w5 + w5;
-    let w5 = w4 * w5;
-    let w3 = w3 * w5;
-    let w5 = w1.sin();
-    let w5 = w5 + w5;
-    let w5 = w5 * w4;
-    let w1 = w1.sin();
-    let w5 = w5 * w1;
-    let w3 = w3 - w5;
-    let w3 = -w3;
-    out[24] = w3;
-    out[25] = w0;
-    out[26] = w0;
-    out[27] = w0;
-    out[28] = w0;
-    out[29] = w0;
-    out[30] = w0;
-    out[31] = w0;
-    let w3 = x[4];
-    let w5 = w3.cos();
-    let w1 = lambda[1];
-    let w1 = w2 * w1;
-    let w4 = w3.cos();
-    let w4 = w4 + w4;
-    let w4 = w1 * w4;
-    let w5 = w5 * w4;
-    let w4 = w3.sin();
-    let w4 = w4 + w4;
-    let w4 = w4 * w1;
-    let w3 = w3.sin();
-    let w4 = w4 * w3;
-    let w5 = w5 - w4;
-    let w5 = -w5;
-    out[32] = w5;
-    out[33] = w0;
-    out[34] = w0;
-    out[35] = w0;
-    out[36] = w0;
-    out[37] = w0;
-    out[38] = w0;
-    out[39] = w0;
-    let w5 = x[5];
-    let w4 = w5.cos();
-    let w3 = lambda[2];
-    let w2 = w2 * w3;
-    let w3 = w5.cos();
-    let w3 = w3 + w3;
+    let w3 = lambda[0];
     let w3 = w2 * w3;
+    let w4 = w0.cos();
+    let w4 = w4 + w4;
+    let w4 = w3 * w4;
+    let w1 = w1 * w4;
+    let w4 = w0.sin();
+    let w4 = w4 + w4;
     let w4 = w4 * w3;
-    let w3 = w5.sin();
+    let w0 = w0.sin();
+    let w4 = w4 * w0;
+    let w1 = w1 - w4;
+    let w1 = -w1;
+    out[3] = w1;
+    let w1 = x[4];
+    let w4 = w1.cos();
+    let w0 = lambda[1];
+    let w0 = w2 * w0;
+    let w3 = w1.cos();
     let w3 = w3 + w3;
-    let w3 = w3 * w2;
-    let w5 = w5.sin();
-    let w3 = w3 * w5;
+    let w3 = w0 * w3;
+    let w4 = w4 * w3;
+    let w3 = w1.sin();
+    let w3 = w3 + w3;
+    let w3 = w3 * w0;
+    let w1 = w1.sin();
+    let w3 = w3 * w1;
     let w4 = w4 - w3;
     let w4 = -w4;
-    out[40] = w4;
-    out[41] = w0;
-    out[42] = w0;
-    out[43] = w0;
-    out[44] = w0;
-    out[45] = w0;
-    out[46] = w0;
-    out[47] = w0;
-    let w0 = x[6];
-    let w4 = w0.cos();
-    let w3 = 7.2_f64;
-    let w5 = lambda[3];
-    let w3 = w3 * w5;
-    let w5 = w0.cos();
-    let w5 = w5 + w5;
-    let w5 = w3 * w5;
-    let w4 = w4 * w5;
-    let w5 = w0.sin();
-    let w5 = w5 + w5;
-    let w5 = w5 * w3;
-    let w0 = w0.sin();
-    let w5 = w5 * w0;
-    let w4 = w4 - w5;
-    let w4 = -w4;
-    out[48] = w4;
+    out[4] = w4;
+    let w4 = x[5];
+    let w3 = w4.cos();
+    let w1 = lambda[2];
+    let w2 = w2 * w1;
+    let w1 = w4.cos();
+    let w1 = w1 + w1;
+    let w1 = w2 * w1;
+    let w3 = w3 * w1;
+    let w1 = w4.sin();
+    let w1 = w1 + w1;
+    let w1 = w1 * w2;
+    let w4 = w4.sin();
+    let w1 = w1 * w4;
+    let w3 = w3 - w1;
+    let w3 = -w3;
+    out[5] = w3;
+    let w3 = x[6];
+    let w1 = w3.cos();
+    let w4 = 7.2_f64;
+    let w2 = lambda[3];
+    let w4 = w4 * w2;
+    let w2 = w3.cos();
+    let w2 = w2 + w2;
+    let w2 = w4 * w2;
+    let w1 = w1 * w2;
+    let w2 = w3.sin();
+    let w2 = w2 + w2;
+    let w2 = w2 * w4;
+    let w3 = w3.sin();
+    let w2 = w2 * w3;
+    let w1 = w1 - w2;
+    let w1 = -w1;
+    out[6] = w1;
 }
+/// Row of each nonzero of `out` in `hs056_hess` (column-compressed order).
+pub const HS056_HESS_OUT_ROWS: [usize; 7] = [1, 2, 2, 3, 4, 5, 6];
+/// Column of each nonzero of `out` in `hs056_hess`.
+pub const HS056_HESS_OUT_COLS: [usize; 7] = [0, 0, 1, 3, 4, 5, 6];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs056_f(<&[f64; 7]>::try_from(x).expect("hs056: x length"), <&mut [f64; 1]>::try_from(out).expect("hs056: out length"));
@@ -290,11 +236,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs056_jac(<&[f64; 7]>::try_from(x).expect("hs056: x length"), <&mut [f64; 28]>::try_from(out).expect("hs056: out length"));
+    hs056_jac(<&[f64; 7]>::try_from(x).expect("hs056: x length"), <&mut [f64; 10]>::try_from(out).expect("hs056: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs056_hess(<&[f64; 7]>::try_from(x).expect("hs056: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs056: lambda length"), <&mut [f64; 49]>::try_from(out).expect("hs056: out length"));
+    hs056_hess(<&[f64; 7]>::try_from(x).expect("hs056: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs056: lambda length"), <&mut [f64; 7]>::try_from(out).expect("hs056: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -319,8 +265,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 3, 5, 7, 10, 11, 12, 17, 22, 27],
+    jac_rows: &HS056_JAC_OUT_ROWS,
+    jac_cols: &HS056_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS056_HESS_OUT_ROWS,
+    hess_cols: &HS056_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

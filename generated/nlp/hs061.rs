@@ -86,10 +86,10 @@ pub fn hs061_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs061: constraint Jacobian (column-major).
-/// (17 CasADi instructions after CSE.)
+/// hs061: constraint Jacobian nonzeros (column-compressed).
+/// (14 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs061_jac(x: &[f64; 3], out: &mut [f64; 6]) {
+pub fn hs061_jac(x: &[f64; 3], out: &mut [f64; 4]) {
     let w0 = 3.0_f64;
     out[0] = w0;
     let w0 = 4.0_f64;
@@ -100,46 +100,44 @@ pub fn hs061_jac(x: &[f64; 3], out: &mut [f64; 6]) {
     let w0 = w0 * w1;
     let w0 = -w0;
     out[2] = w0;
-    let w0 = 0.0_f64;
-    out[3] = w0;
-    out[4] = w0;
     let w0 = x[2];
     let w0 = w0 + w0;
     let w0 = -w0;
-    out[5] = w0;
+    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs061_jac` (column-compressed order).
+pub const HS061_JAC_OUT_ROWS: [usize; 4] = [0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs061_jac`.
+pub const HS061_JAC_OUT_COLS: [usize; 4] = [0, 0, 1, 2];
 
-/// hs061: Hessian of sigma f + lambda^T g (column-major).
-/// (26 CasADi instructions after CSE.)
+/// hs061: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (19 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs061_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
+pub fn hs061_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 3]) {
     let w0 = 2.0_f64;
     let w1 = 4.0_f64;
     let w2 = sigma[0];
     let w1 = w1 * w2;
     let w1 = w0 * w1;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    out[2] = w1;
-    out[3] = w1;
-    let w3 = w0 * w2;
+    let w1 = w0 * w2;
+    let w1 = w0 * w1;
+    let w3 = lambda[0];
     let w3 = w0 * w3;
-    let w4 = lambda[0];
-    let w4 = w0 * w4;
-    let w4 = w0 * w4;
-    let w3 = w3 - w4;
-    out[4] = w3;
-    out[5] = w1;
-    out[6] = w1;
-    out[7] = w1;
+    let w3 = w0 * w3;
+    let w1 = w1 - w3;
+    out[1] = w1;
     let w2 = w0 * w2;
     let w2 = w0 * w2;
     let w1 = lambda[1];
     let w0 = w0 * w1;
     let w2 = w2 - w0;
-    out[8] = w2;
+    out[2] = w2;
 }
+/// Row of each nonzero of `out` in `hs061_hess` (column-compressed order).
+pub const HS061_HESS_OUT_ROWS: [usize; 3] = [0, 1, 2];
+/// Column of each nonzero of `out` in `hs061_hess`.
+pub const HS061_HESS_OUT_COLS: [usize; 3] = [0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs061_f(<&[f64; 3]>::try_from(x).expect("hs061: x length"), <&mut [f64; 1]>::try_from(out).expect("hs061: out length"));
@@ -154,11 +152,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs061_jac(<&[f64; 3]>::try_from(x).expect("hs061: x length"), <&mut [f64; 6]>::try_from(out).expect("hs061: out length"));
+    hs061_jac(<&[f64; 3]>::try_from(x).expect("hs061: x length"), <&mut [f64; 4]>::try_from(out).expect("hs061: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs061_hess(<&[f64; 3]>::try_from(x).expect("hs061: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs061: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs061: out length"));
+    hs061_hess(<&[f64; 3]>::try_from(x).expect("hs061: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs061: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs061: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -183,8 +181,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 5],
+    jac_rows: &HS061_JAC_OUT_ROWS,
+    jac_cols: &HS061_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS061_HESS_OUT_ROWS,
+    hess_cols: &HS061_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -126,7 +126,7 @@ pub fn hs062_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs062: constraint Jacobian (column-major).
+/// hs062: constraint Jacobian nonzeros (column-compressed).
 /// (4 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs062_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -135,11 +135,15 @@ pub fn hs062_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     out[1] = w0;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs062_jac` (column-compressed order).
+pub const HS062_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs062_jac`.
+pub const HS062_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs062: Hessian of sigma f + lambda^T g (column-major).
-/// (156 CasADi instructions after CSE.)
+/// hs062: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (153 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs062_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs062_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 6]) {
     let w0 = 0.09_f64;
     let w1 = 255.0_f64;
     let w2 = (-32.174_f64);
@@ -208,95 +212,96 @@ pub fn hs062_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w0 = w0 + w5;
     let w0 = -w0;
     out[2] = w0;
-    out[3] = w15;
-    let w15 = 0.07_f64;
+    let w0 = 0.07_f64;
     let w14 = 280.0_f64;
     let w14 = w14 * w2;
     let w3 = w4 + w6;
     let w3 = w3 + w7;
-    let w4 = w15 * w4;
+    let w4 = w0 * w4;
     let w4 = w4 + w6;
     let w4 = w4 + w7;
     let w3 = w3 / w4;
     let w14 = w14 / w3;
     let w12 = 1.0 / w4;
     let w8 = w3 / w4;
-    let w9 = w15 * w8;
+    let w9 = w0 * w8;
     let w9 = w12 - w9;
     let w13 = w9 / w4;
-    let w16 = w3 / w4;
-    let w17 = w16 / w4;
-    let w18 = w15 * w17;
-    let w13 = w13 - w18;
+    let w15 = w3 / w4;
+    let w16 = w15 / w4;
+    let w17 = w0 * w16;
+    let w13 = w13 - w17;
     let w13 = w14 * w13;
     let w3 = w14 / w3;
     let w9 = w3 * w9;
-    let w18 = w16 * w9;
-    let w13 = w13 - w18;
-    let w13 = w15 * w13;
+    let w17 = w15 * w9;
+    let w13 = w13 - w17;
+    let w13 = w0 * w13;
     let w9 = w9 / w4;
-    let w18 = w14 / w4;
-    let w18 = w18 / w4;
-    let w19 = w15 * w18;
-    let w9 = w9 + w19;
+    let w17 = w14 / w4;
+    let w17 = w17 / w4;
+    let w18 = w0 * w17;
+    let w9 = w9 + w18;
     let w13 = w13 + w9;
     let w13 = w13 + w10;
     let w13 = w13 + w11;
     let w13 = -w13;
-    out[4] = w13;
+    out[3] = w13;
     let w12 = w12 - w8;
     let w8 = w12 / w4;
-    let w8 = w8 - w17;
+    let w8 = w8 - w16;
     let w14 = w14 * w8;
     let w3 = w3 * w12;
-    let w16 = w16 * w3;
-    let w14 = w14 - w16;
-    let w15 = w15 * w14;
+    let w15 = w15 * w3;
+    let w14 = w14 - w15;
+    let w0 = w0 * w14;
     let w3 = w3 / w4;
-    let w3 = w3 + w18;
-    let w15 = w15 + w3;
-    let w15 = w15 + w1;
-    let w15 = w15 + w5;
-    let w15 = -w15;
-    out[5] = w15;
-    out[6] = w0;
-    out[7] = w15;
-    let w15 = 0.13_f64;
-    let w0 = 290.0_f64;
-    let w0 = w0 * w2;
+    let w3 = w3 + w17;
+    let w0 = w0 + w3;
+    let w0 = w0 + w1;
+    let w0 = w0 + w5;
+    let w0 = -w0;
+    out[4] = w0;
+    let w0 = 0.13_f64;
+    let w17 = 290.0_f64;
+    let w17 = w17 * w2;
     let w2 = w6 + w7;
-    let w6 = w15 * w6;
+    let w6 = w0 * w6;
     let w6 = w6 + w7;
     let w2 = w2 / w6;
-    let w0 = w0 / w2;
+    let w17 = w17 / w2;
     let w7 = 1.0 / w6;
-    let w18 = w2 / w6;
-    let w18 = w15 * w18;
-    let w7 = w7 - w18;
-    let w18 = w7 / w6;
     let w4 = w2 / w6;
-    let w16 = w4 / w6;
-    let w16 = w15 * w16;
-    let w18 = w18 - w16;
-    let w18 = w0 * w18;
-    let w2 = w0 / w2;
+    let w4 = w0 * w4;
+    let w7 = w7 - w4;
+    let w4 = w7 / w6;
+    let w15 = w2 / w6;
+    let w12 = w15 / w6;
+    let w12 = w0 * w12;
+    let w4 = w4 - w12;
+    let w4 = w17 * w4;
+    let w2 = w17 / w2;
     let w2 = w2 * w7;
-    let w4 = w4 * w2;
-    let w18 = w18 - w4;
-    let w18 = w15 * w18;
+    let w15 = w15 * w2;
+    let w4 = w4 - w15;
+    let w4 = w0 * w4;
     let w2 = w2 / w6;
-    let w0 = w0 / w6;
-    let w0 = w0 / w6;
-    let w15 = w15 * w0;
-    let w2 = w2 + w15;
-    let w18 = w18 + w2;
-    let w18 = w18 + w14;
-    let w18 = w18 + w3;
-    let w18 = w18 + w1;
-    let w18 = w18 + w5;
-    let w18 = -w18;
-    out[8] = w18;
+    let w17 = w17 / w6;
+    let w17 = w17 / w6;
+    let w0 = w0 * w17;
+    let w2 = w2 + w0;
+    let w4 = w4 + w2;
+    let w4 = w4 + w14;
+    let w4 = w4 + w3;
+    let w4 = w4 + w1;
+    let w4 = w4 + w5;
+    let w4 = -w4;
+    out[5] = w4;
 }
+/// Row of each nonzero of `out` in `hs062_hess` (column-compressed order).
+pub const HS062_HESS_OUT_ROWS: [usize; 6] = [0, 1, 2, 1, 2, 2];
+/// Column of each nonzero of `out` in `hs062_hess`.
+pub const HS062_HESS_OUT_COLS: [usize; 6] = [0, 0, 0, 1, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs062_f(<&[f64; 3]>::try_from(x).expect("hs062: x length"), <&mut [f64; 1]>::try_from(out).expect("hs062: out length"));
@@ -315,7 +320,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs062_hess(<&[f64; 3]>::try_from(x).expect("hs062: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs062: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs062: out length"));
+    hs062_hess(<&[f64; 3]>::try_from(x).expect("hs062: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs062: lambda length"), <&mut [f64; 6]>::try_from(out).expect("hs062: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -340,8 +345,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS062_JAC_OUT_ROWS,
+    jac_cols: &HS062_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS062_HESS_OUT_ROWS,
+    hess_cols: &HS062_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -80,7 +80,7 @@ pub fn hs063_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs063: constraint Jacobian (column-major).
+/// hs063: constraint Jacobian nonzeros (column-compressed).
 /// (15 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs063_jac(x: &[f64; 3], out: &mut [f64; 6]) {
@@ -100,11 +100,15 @@ pub fn hs063_jac(x: &[f64; 3], out: &mut [f64; 6]) {
     let w0 = w0 + w0;
     out[5] = w0;
 }
+/// Row of each nonzero of `out` in `hs063_jac` (column-compressed order).
+pub const HS063_JAC_OUT_ROWS: [usize; 6] = [0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs063_jac`.
+pub const HS063_JAC_OUT_COLS: [usize; 6] = [0, 0, 1, 1, 2, 2];
 
-/// hs063: Hessian of sigma f + lambda^T g (column-major).
-/// (25 CasADi instructions after CSE.)
+/// hs063: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (20 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs063_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
+pub fn hs063_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 5]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w2 = w0 * w1;
@@ -114,23 +118,22 @@ pub fn hs063_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     out[0] = w2;
     let w2 = -w3;
     out[1] = w2;
-    let w4 = -w3;
-    out[2] = w4;
-    out[3] = w2;
+    let w2 = -w3;
+    out[2] = w2;
     let w2 = w0 * w1;
-    let w5 = w0 * w3;
-    let w5 = w0 * w5;
-    let w2 = w2 - w5;
-    out[4] = w2;
-    let w2 = 0.0_f64;
-    out[5] = w2;
-    out[6] = w4;
-    out[7] = w2;
+    let w4 = w0 * w3;
+    let w4 = w0 * w4;
+    let w2 = w2 - w4;
+    out[3] = w2;
     let w1 = w0 * w1;
     let w0 = w0 * w3;
     let w1 = w1 - w0;
-    out[8] = w1;
+    out[4] = w1;
 }
+/// Row of each nonzero of `out` in `hs063_hess` (column-compressed order).
+pub const HS063_HESS_OUT_ROWS: [usize; 5] = [0, 1, 2, 1, 2];
+/// Column of each nonzero of `out` in `hs063_hess`.
+pub const HS063_HESS_OUT_COLS: [usize; 5] = [0, 0, 0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs063_f(<&[f64; 3]>::try_from(x).expect("hs063: x length"), <&mut [f64; 1]>::try_from(out).expect("hs063: out length"));
@@ -149,7 +152,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs063_hess(<&[f64; 3]>::try_from(x).expect("hs063: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs063: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs063: out length"));
+    hs063_hess(<&[f64; 3]>::try_from(x).expect("hs063: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs063: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs063: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -174,8 +177,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5],
+    jac_rows: &HS063_JAC_OUT_ROWS,
+    jac_cols: &HS063_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS063_HESS_OUT_ROWS,
+    hess_cols: &HS063_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

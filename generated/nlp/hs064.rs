@@ -80,7 +80,7 @@ pub fn hs064_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs064: constraint Jacobian (column-major).
+/// hs064: constraint Jacobian nonzeros (column-compressed).
 /// (15 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs064_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -100,11 +100,15 @@ pub fn hs064_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = w0 / w1;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs064_jac` (column-compressed order).
+pub const HS064_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs064_jac`.
+pub const HS064_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs064: Hessian of sigma f + lambda^T g (column-major).
-/// (66 CasADi instructions after CSE.)
+/// hs064: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (59 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs064_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs064_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 3]) {
     let w0 = sigma[0];
     let w1 = 50000.0_f64;
     let w2 = x[0];
@@ -126,52 +130,49 @@ pub fn hs064_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w5 = w1 * w5;
     let w3 = w3 - w5;
     out[0] = w3;
-    let w3 = 0.0_f64;
-    out[1] = w3;
-    out[2] = w3;
-    out[3] = w3;
-    let w5 = 72000.0_f64;
-    let w4 = x[1];
-    let w5 = w5 / w4;
-    let w2 = w5 / w4;
-    let w2 = w2 / w4;
-    let w5 = w5 / w4;
-    let w5 = w5 / w4;
-    let w2 = w2 + w5;
-    let w2 = w0 * w2;
-    let w5 = 32.0_f64;
-    let w5 = w5 / w4;
-    let w6 = w5 / w4;
-    let w6 = w6 / w4;
-    let w5 = w5 / w4;
-    let w5 = w5 / w4;
-    let w6 = w6 + w5;
-    let w6 = w1 * w6;
-    let w2 = w2 - w6;
-    out[4] = w2;
-    out[5] = w3;
-    out[6] = w3;
-    out[7] = w3;
-    let w3 = 144000.0_f64;
+    let w3 = 72000.0_f64;
+    let w5 = x[1];
+    let w3 = w3 / w5;
+    let w4 = w3 / w5;
+    let w4 = w4 / w5;
+    let w3 = w3 / w5;
+    let w3 = w3 / w5;
+    let w4 = w4 + w3;
+    let w4 = w0 * w4;
+    let w3 = 32.0_f64;
+    let w3 = w3 / w5;
+    let w2 = w3 / w5;
+    let w2 = w2 / w5;
+    let w3 = w3 / w5;
+    let w3 = w3 / w5;
+    let w2 = w2 + w3;
+    let w2 = w1 * w2;
+    let w4 = w4 - w2;
+    out[1] = w4;
+    let w4 = 144000.0_f64;
     let w2 = x[2];
+    let w4 = w4 / w2;
+    let w3 = w4 / w2;
     let w3 = w3 / w2;
-    let w6 = w3 / w2;
-    let w6 = w6 / w2;
+    let w4 = w4 / w2;
+    let w4 = w4 / w2;
+    let w3 = w3 + w4;
+    let w0 = w0 * w3;
+    let w3 = 120.0_f64;
+    let w3 = w3 / w2;
+    let w4 = w3 / w2;
+    let w4 = w4 / w2;
     let w3 = w3 / w2;
     let w3 = w3 / w2;
-    let w6 = w6 + w3;
-    let w0 = w0 * w6;
-    let w6 = 120.0_f64;
-    let w6 = w6 / w2;
-    let w3 = w6 / w2;
-    let w3 = w3 / w2;
-    let w6 = w6 / w2;
-    let w6 = w6 / w2;
-    let w3 = w3 + w6;
-    let w1 = w1 * w3;
+    let w4 = w4 + w3;
+    let w1 = w1 * w4;
     let w0 = w0 - w1;
-    out[8] = w0;
+    out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs064_hess` (column-compressed order).
+pub const HS064_HESS_OUT_ROWS: [usize; 3] = [0, 1, 2];
+/// Column of each nonzero of `out` in `hs064_hess`.
+pub const HS064_HESS_OUT_COLS: [usize; 3] = [0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs064_f(<&[f64; 3]>::try_from(x).expect("hs064: x length"), <&mut [f64; 1]>::try_from(out).expect("hs064: out length"));
@@ -190,7 +191,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs064_hess(<&[f64; 3]>::try_from(x).expect("hs064: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs064: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs064: out length"));
+    hs064_hess(<&[f64; 3]>::try_from(x).expect("hs064: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs064: lambda length"), <&mut [f64; 3]>::try_from(out).expect("hs064: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -215,8 +216,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS064_JAC_OUT_ROWS,
+    jac_cols: &HS064_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS064_HESS_OUT_ROWS,
+    hess_cols: &HS064_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

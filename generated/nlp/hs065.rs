@@ -71,7 +71,7 @@ pub fn hs065_g(x: &[f64; 3], out: &mut [f64; 1]) {
     out[0] = w0;
 }
 
-/// hs065: constraint Jacobian (column-major).
+/// hs065: constraint Jacobian nonzeros (column-compressed).
 /// (12 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs065_jac(x: &[f64; 3], out: &mut [f64; 3]) {
@@ -88,11 +88,15 @@ pub fn hs065_jac(x: &[f64; 3], out: &mut [f64; 3]) {
     let w0 = -w0;
     out[2] = w0;
 }
+/// Row of each nonzero of `out` in `hs065_jac` (column-compressed order).
+pub const HS065_JAC_OUT_ROWS: [usize; 3] = [0, 0, 0];
+/// Column of each nonzero of `out` in `hs065_jac`.
+pub const HS065_JAC_OUT_COLS: [usize; 3] = [0, 1, 2];
 
-/// hs065: Hessian of sigma f + lambda^T g (column-major).
-/// (30 CasADi instructions after CSE.)
+/// hs065: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (24 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs065_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 9]) {
+pub fn hs065_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [f64; 4]) {
     let w0 = 2.0_f64;
     let w1 = 0.1111111111111111_f64;
     let w2 = sigma[0];
@@ -109,21 +113,19 @@ pub fn hs065_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 1], out: &mut [
     let w3 = w3 * w2;
     let w5 = w1 + w3;
     out[1] = w5;
-    let w6 = 0.0_f64;
-    out[2] = w6;
-    out[3] = w5;
     let w5 = w0 * w4;
     let w1 = w1 - w5;
     let w1 = w1 - w3;
-    out[4] = w1;
-    out[5] = w6;
-    out[6] = w6;
-    out[7] = w6;
+    out[2] = w1;
     let w2 = w0 * w2;
     let w0 = w0 * w4;
     let w2 = w2 - w0;
-    out[8] = w2;
+    out[3] = w2;
 }
+/// Row of each nonzero of `out` in `hs065_hess` (column-compressed order).
+pub const HS065_HESS_OUT_ROWS: [usize; 4] = [0, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs065_hess`.
+pub const HS065_HESS_OUT_COLS: [usize; 4] = [0, 0, 1, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs065_f(<&[f64; 3]>::try_from(x).expect("hs065: x length"), <&mut [f64; 1]>::try_from(out).expect("hs065: out length"));
@@ -142,7 +144,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs065_hess(<&[f64; 3]>::try_from(x).expect("hs065: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs065: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs065: out length"));
+    hs065_hess(<&[f64; 3]>::try_from(x).expect("hs065: x length"), &[sigma], <&[f64; 1]>::try_from(lambda).expect("hs065: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs065: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -167,8 +169,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2],
+    jac_rows: &HS065_JAC_OUT_ROWS,
+    jac_cols: &HS065_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS065_HESS_OUT_ROWS,
+    hess_cols: &HS065_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -47,51 +47,48 @@ pub fn hs066_g(x: &[f64; 3], out: &mut [f64; 2]) {
     out[1] = w1;
 }
 
-/// hs066: constraint Jacobian (column-major).
-/// (14 CasADi instructions after CSE.)
+/// hs066: constraint Jacobian nonzeros (column-compressed).
+/// (11 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs066_jac(x: &[f64; 3], out: &mut [f64; 6]) {
+pub fn hs066_jac(x: &[f64; 3], out: &mut [f64; 4]) {
     let w0 = x[0];
     let w0 = w0.exp();
     let w0 = -w0;
     out[0] = w0;
-    let w0 = 0.0_f64;
+    let w0 = 1.0_f64;
     out[1] = w0;
-    let w1 = 1.0_f64;
+    let w1 = x[1];
+    let w1 = w1.exp();
+    let w1 = -w1;
     out[2] = w1;
-    let w2 = x[1];
-    let w2 = w2.exp();
-    let w2 = -w2;
-    out[3] = w2;
-    out[4] = w0;
-    out[5] = w1;
+    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs066_jac` (column-compressed order).
+pub const HS066_JAC_OUT_ROWS: [usize; 4] = [0, 0, 1, 1];
+/// Column of each nonzero of `out` in `hs066_jac`.
+pub const HS066_JAC_OUT_COLS: [usize; 4] = [0, 1, 1, 2];
 
-/// hs066: Hessian of sigma f + lambda^T g (column-major).
-/// (20 CasADi instructions after CSE.)
+/// hs066: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (12 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs066_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 9]) {
+pub fn hs066_hess(x: &[f64; 3], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 2]) {
     let w0 = lambda[0];
     let w1 = x[0];
     let w1 = w1.exp();
     let w0 = w0 * w1;
     let w0 = -w0;
     out[0] = w0;
-    let w0 = 0.0_f64;
+    let w0 = lambda[1];
+    let w1 = x[1];
+    let w1 = w1.exp();
+    let w0 = w0 * w1;
+    let w0 = -w0;
     out[1] = w0;
-    out[2] = w0;
-    out[3] = w0;
-    let w1 = lambda[1];
-    let w2 = x[1];
-    let w2 = w2.exp();
-    let w1 = w1 * w2;
-    let w1 = -w1;
-    out[4] = w1;
-    out[5] = w0;
-    out[6] = w0;
-    out[7] = w0;
-    out[8] = w0;
 }
+/// Row of each nonzero of `out` in `hs066_hess` (column-compressed order).
+pub const HS066_HESS_OUT_ROWS: [usize; 2] = [0, 1];
+/// Column of each nonzero of `out` in `hs066_hess`.
+pub const HS066_HESS_OUT_COLS: [usize; 2] = [0, 1];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs066_f(<&[f64; 3]>::try_from(x).expect("hs066: x length"), <&mut [f64; 1]>::try_from(out).expect("hs066: out length"));
@@ -106,11 +103,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs066_jac(<&[f64; 3]>::try_from(x).expect("hs066: x length"), <&mut [f64; 6]>::try_from(out).expect("hs066: out length"));
+    hs066_jac(<&[f64; 3]>::try_from(x).expect("hs066: x length"), <&mut [f64; 4]>::try_from(out).expect("hs066: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs066_hess(<&[f64; 3]>::try_from(x).expect("hs066: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs066: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs066: out length"));
+    hs066_hess(<&[f64; 3]>::try_from(x).expect("hs066: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs066: lambda length"), <&mut [f64; 2]>::try_from(out).expect("hs066: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -135,8 +132,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 3, 5],
+    jac_rows: &HS066_JAC_OUT_ROWS,
+    jac_cols: &HS066_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS066_HESS_OUT_ROWS,
+    hess_cols: &HS066_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -66,7 +66,7 @@ pub fn hs071_g(x: &[f64; 4], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs071: constraint Jacobian (column-major).
+/// hs071: constraint Jacobian nonzeros (column-compressed).
 /// (23 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs071_jac(x: &[f64; 4], out: &mut [f64; 8]) {
@@ -94,11 +94,15 @@ pub fn hs071_jac(x: &[f64; 4], out: &mut [f64; 8]) {
     let w0 = w0 + w0;
     out[7] = w0;
 }
+/// Row of each nonzero of `out` in `hs071_jac` (column-compressed order).
+pub const HS071_JAC_OUT_ROWS: [usize; 8] = [0, 1, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs071_jac`.
+pub const HS071_JAC_OUT_COLS: [usize; 8] = [0, 0, 1, 1, 2, 2, 3, 3];
 
-/// hs071: Hessian of sigma f + lambda^T g (column-major).
-/// (53 CasADi instructions after CSE.)
+/// hs071: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (47 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs071_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 16]) {
+pub fn hs071_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 10]) {
     let w0 = 2.0_f64;
     let w1 = lambda[1];
     let w2 = w0 * w1;
@@ -116,43 +120,41 @@ pub fn hs071_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w8 = w4 * w3;
     let w7 = w7 + w8;
     out[1] = w7;
-    let w8 = x[1];
-    let w9 = w8 * w6;
+    let w7 = x[1];
+    let w8 = w7 * w6;
     let w4 = w4 * w3;
-    let w9 = w9 + w4;
-    out[2] = w9;
-    let w4 = w2 * w5;
-    let w10 = w8 * w4;
-    let w11 = x[0];
-    let w12 = w3 * w11;
-    let w10 = w10 + w12;
-    let w13 = w11 + w8;
-    let w13 = w13 + w2;
-    let w13 = w13 * w3;
-    let w10 = w10 + w13;
-    out[3] = w10;
-    out[4] = w7;
-    let w7 = w0 * w1;
-    out[5] = w7;
-    let w6 = w11 * w6;
-    out[6] = w6;
-    let w4 = w11 * w4;
-    let w4 = w4 + w12;
-    out[7] = w4;
+    let w8 = w8 + w4;
+    out[2] = w8;
+    let w8 = w2 * w5;
+    let w4 = w7 * w8;
+    let w9 = x[0];
+    let w10 = w3 * w9;
+    let w4 = w4 + w10;
+    let w11 = w9 + w7;
+    let w11 = w11 + w2;
+    let w11 = w11 * w3;
+    let w4 = w4 + w11;
+    out[3] = w4;
+    let w4 = w0 * w1;
+    out[4] = w4;
+    let w6 = w9 * w6;
+    out[5] = w6;
+    let w8 = w9 * w8;
+    let w8 = w8 + w10;
+    out[6] = w8;
+    let w8 = w0 * w1;
+    out[7] = w8;
+    let w9 = w9 * w7;
+    let w9 = w9 * w5;
+    let w9 = w9 + w10;
     out[8] = w9;
-    out[9] = w6;
-    let w6 = w0 * w1;
-    out[10] = w6;
-    let w11 = w11 * w8;
-    let w11 = w11 * w5;
-    let w11 = w11 + w12;
-    out[11] = w11;
-    out[12] = w10;
-    out[13] = w4;
-    out[14] = w11;
     let w0 = w0 * w1;
-    out[15] = w0;
+    out[9] = w0;
 }
+/// Row of each nonzero of `out` in `hs071_hess` (column-compressed order).
+pub const HS071_HESS_OUT_ROWS: [usize; 10] = [0, 1, 2, 3, 1, 2, 3, 2, 3, 3];
+/// Column of each nonzero of `out` in `hs071_hess`.
+pub const HS071_HESS_OUT_COLS: [usize; 10] = [0, 0, 0, 0, 1, 1, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs071_f(<&[f64; 4]>::try_from(x).expect("hs071: x length"), <&mut [f64; 1]>::try_from(out).expect("hs071: out length"));
@@ -171,7 +173,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs071_hess(<&[f64; 4]>::try_from(x).expect("hs071: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs071: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs071: out length"));
+    hs071_hess(<&[f64; 4]>::try_from(x).expect("hs071: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs071: lambda length"), <&mut [f64; 10]>::try_from(out).expect("hs071: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -196,8 +198,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7],
+    jac_rows: &HS071_JAC_OUT_ROWS,
+    jac_cols: &HS071_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS071_HESS_OUT_ROWS,
+    hess_cols: &HS071_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

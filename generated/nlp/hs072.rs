@@ -69,7 +69,7 @@ pub fn hs072_g(x: &[f64; 4], out: &mut [f64; 2]) {
     out[1] = w0;
 }
 
-/// hs072: constraint Jacobian (column-major).
+/// hs072: constraint Jacobian nonzeros (column-compressed).
 /// (34 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs072_jac(x: &[f64; 4], out: &mut [f64; 8]) {
@@ -108,11 +108,15 @@ pub fn hs072_jac(x: &[f64; 4], out: &mut [f64; 8]) {
     let w1 = w1 / w0;
     out[7] = w1;
 }
+/// Row of each nonzero of `out` in `hs072_jac` (column-compressed order).
+pub const HS072_JAC_OUT_ROWS: [usize; 8] = [0, 1, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs072_jac`.
+pub const HS072_JAC_OUT_COLS: [usize; 8] = [0, 0, 1, 1, 2, 2, 3, 3];
 
-/// hs072: Hessian of sigma f + lambda^T g (column-major).
-/// (93 CasADi instructions after CSE.)
+/// hs072: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (80 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs072_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 16]) {
+pub fn hs072_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [f64; 4]) {
     let w0 = lambda[1];
     let w1 = 0.16_f64;
     let w2 = x[0];
@@ -135,78 +139,69 @@ pub fn hs072_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 2], out: &mut [
     let w3 = w3 + w5;
     let w3 = -w3;
     out[0] = w3;
-    let w3 = 0.0_f64;
-    out[1] = w3;
-    out[2] = w3;
-    out[3] = w3;
-    out[4] = w3;
-    let w5 = 0.36_f64;
-    let w4 = x[1];
-    let w5 = w5 / w4;
-    let w2 = w5 / w4;
-    let w2 = w2 / w4;
-    let w5 = w5 / w4;
-    let w5 = w5 / w4;
-    let w2 = w2 + w5;
-    let w2 = w0 * w2;
-    let w5 = 2.25_f64;
-    let w5 = w5 / w4;
-    let w6 = w5 / w4;
-    let w6 = w6 / w4;
-    let w5 = w5 / w4;
-    let w5 = w5 / w4;
-    let w6 = w6 + w5;
-    let w6 = w1 * w6;
-    let w2 = w2 + w6;
-    let w2 = -w2;
-    out[5] = w2;
-    out[6] = w3;
-    out[7] = w3;
-    out[8] = w3;
-    out[9] = w3;
-    let w2 = 0.64_f64;
-    let w6 = x[2];
-    let w5 = w2 / w6;
-    let w4 = w5 / w6;
-    let w4 = w4 / w6;
-    let w5 = w5 / w6;
-    let w5 = w5 / w6;
-    let w4 = w4 + w5;
+    let w3 = 0.36_f64;
+    let w5 = x[1];
+    let w3 = w3 / w5;
+    let w4 = w3 / w5;
+    let w4 = w4 / w5;
+    let w3 = w3 / w5;
+    let w3 = w3 / w5;
+    let w4 = w4 + w3;
     let w4 = w0 * w4;
-    let w5 = 1.0 / w6;
-    let w7 = w5 / w6;
-    let w7 = w7 / w6;
-    let w5 = w5 / w6;
-    let w5 = w5 / w6;
-    let w7 = w7 + w5;
-    let w7 = w1 * w7;
-    let w4 = w4 + w7;
-    let w4 = -w4;
-    out[10] = w4;
-    out[11] = w3;
-    out[12] = w3;
-    out[13] = w3;
-    out[14] = w3;
-    let w3 = x[3];
-    let w2 = w2 / w3;
-    let w4 = w2 / w3;
-    let w4 = w4 / w3;
-    let w2 = w2 / w3;
-    let w2 = w2 / w3;
+    let w3 = 2.25_f64;
+    let w3 = w3 / w5;
+    let w2 = w3 / w5;
+    let w2 = w2 / w5;
+    let w3 = w3 / w5;
+    let w3 = w3 / w5;
+    let w2 = w2 + w3;
+    let w2 = w1 * w2;
     let w4 = w4 + w2;
-    let w0 = w0 * w4;
-    let w4 = 0.25_f64;
-    let w4 = w4 / w3;
-    let w2 = w4 / w3;
-    let w2 = w2 / w3;
-    let w4 = w4 / w3;
-    let w4 = w4 / w3;
-    let w2 = w2 + w4;
-    let w1 = w1 * w2;
+    let w4 = -w4;
+    out[1] = w4;
+    let w4 = 0.64_f64;
+    let w2 = x[2];
+    let w3 = w4 / w2;
+    let w5 = w3 / w2;
+    let w5 = w5 / w2;
+    let w3 = w3 / w2;
+    let w3 = w3 / w2;
+    let w5 = w5 + w3;
+    let w5 = w0 * w5;
+    let w3 = 1.0 / w2;
+    let w6 = w3 / w2;
+    let w6 = w6 / w2;
+    let w3 = w3 / w2;
+    let w3 = w3 / w2;
+    let w6 = w6 + w3;
+    let w6 = w1 * w6;
+    let w5 = w5 + w6;
+    let w5 = -w5;
+    out[2] = w5;
+    let w5 = x[3];
+    let w4 = w4 / w5;
+    let w6 = w4 / w5;
+    let w6 = w6 / w5;
+    let w4 = w4 / w5;
+    let w4 = w4 / w5;
+    let w6 = w6 + w4;
+    let w0 = w0 * w6;
+    let w6 = 0.25_f64;
+    let w6 = w6 / w5;
+    let w4 = w6 / w5;
+    let w4 = w4 / w5;
+    let w6 = w6 / w5;
+    let w6 = w6 / w5;
+    let w4 = w4 + w6;
+    let w1 = w1 * w4;
     let w0 = w0 + w1;
     let w0 = -w0;
-    out[15] = w0;
+    out[3] = w0;
 }
+/// Row of each nonzero of `out` in `hs072_hess` (column-compressed order).
+pub const HS072_HESS_OUT_ROWS: [usize; 4] = [0, 1, 2, 3];
+/// Column of each nonzero of `out` in `hs072_hess`.
+pub const HS072_HESS_OUT_COLS: [usize; 4] = [0, 1, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs072_f(<&[f64; 4]>::try_from(x).expect("hs072: x length"), <&mut [f64; 1]>::try_from(out).expect("hs072: out length"));
@@ -225,7 +220,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs072_hess(<&[f64; 4]>::try_from(x).expect("hs072: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs072: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs072: out length"));
+    hs072_hess(<&[f64; 4]>::try_from(x).expect("hs072: x length"), &[sigma], <&[f64; 2]>::try_from(lambda).expect("hs072: lambda length"), <&mut [f64; 4]>::try_from(out).expect("hs072: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -250,8 +245,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7],
+    jac_rows: &HS072_JAC_OUT_ROWS,
+    jac_cols: &HS072_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS072_HESS_OUT_ROWS,
+    hess_cols: &HS072_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -105,7 +105,7 @@ pub fn hs073_g(x: &[f64; 4], out: &mut [f64; 3]) {
     out[2] = w1;
 }
 
-/// hs073: constraint Jacobian (column-major).
+/// hs073: constraint Jacobian nonzeros (column-compressed).
 /// (63 CasADi instructions after CSE.)
 #[inline(never)]
 pub fn hs073_jac(x: &[f64; 4], out: &mut [f64; 12]) {
@@ -173,11 +173,15 @@ pub fn hs073_jac(x: &[f64; 4], out: &mut [f64; 12]) {
     out[10] = w4;
     out[11] = w0;
 }
+/// Row of each nonzero of `out` in `hs073_jac` (column-compressed order).
+pub const HS073_JAC_OUT_ROWS: [usize; 12] = [0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2];
+/// Column of each nonzero of `out` in `hs073_jac`.
+pub const HS073_JAC_OUT_COLS: [usize; 12] = [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3];
 
-/// hs073: Hessian of sigma f + lambda^T g (column-major).
-/// (104 CasADi instructions after CSE.)
+/// hs073: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (98 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs073_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 16]) {
+pub fn hs073_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 10]) {
     let w0 = 2.0_f64;
     let w1 = 0.28_f64;
     let w2 = 1.645_f64;
@@ -227,53 +231,47 @@ pub fn hs073_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w3 = w1 * w12;
     let w3 = w13 * w3;
     out[1] = w3;
-    let w14 = w8 + w8;
-    let w14 = w7 * w14;
+    let w3 = w8 + w8;
+    let w3 = w7 * w3;
+    let w3 = w3 / w4;
+    let w3 = w3 + w3;
+    let w3 = w11 * w3;
+    let w14 = w1 * w3;
+    let w14 = w13 * w14;
+    out[2] = w14;
+    let w14 = w10 + w10;
+    let w14 = w9 * w14;
     let w14 = w14 / w4;
     let w14 = w14 + w14;
-    let w14 = w11 * w14;
-    let w15 = w1 * w14;
-    let w15 = w13 * w15;
-    out[2] = w15;
-    let w16 = w10 + w10;
-    let w16 = w9 * w16;
-    let w16 = w16 / w4;
-    let w16 = w16 + w16;
-    let w11 = w11 * w16;
+    let w11 = w11 * w14;
     let w1 = w1 * w11;
     let w13 = w13 * w1;
     out[3] = w13;
-    out[4] = w3;
-    let w3 = w5 * w2;
-    let w3 = w0 * w3;
+    let w13 = w5 * w2;
+    let w13 = w0 * w13;
     let w6 = w6 + w6;
     let w12 = w5 * w12;
     let w12 = w6 * w12;
-    let w3 = w3 - w12;
-    let w3 = -w3;
-    out[5] = w3;
-    let w3 = w5 * w14;
-    let w3 = w6 * w3;
-    out[6] = w3;
+    let w13 = w13 - w12;
+    let w13 = -w13;
+    out[4] = w13;
+    let w13 = w5 * w3;
+    let w13 = w6 * w13;
+    out[5] = w13;
     let w5 = w5 * w11;
     let w6 = w6 * w5;
-    out[7] = w6;
-    out[8] = w15;
-    out[9] = w3;
-    let w3 = w7 * w2;
-    let w3 = w0 * w3;
+    out[6] = w6;
+    let w6 = w7 * w2;
+    let w6 = w0 * w6;
     let w8 = w8 + w8;
-    let w14 = w7 * w14;
-    let w14 = w8 * w14;
-    let w3 = w3 - w14;
-    let w3 = -w3;
-    out[10] = w3;
+    let w3 = w7 * w3;
+    let w3 = w8 * w3;
+    let w6 = w6 - w3;
+    let w6 = -w6;
+    out[7] = w6;
     let w7 = w7 * w11;
     let w8 = w8 * w7;
-    out[11] = w8;
-    out[12] = w13;
-    out[13] = w6;
-    out[14] = w8;
+    out[8] = w8;
     let w2 = w9 * w2;
     let w0 = w0 * w2;
     let w10 = w10 + w10;
@@ -281,8 +279,12 @@ pub fn hs073_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w10 = w10 * w9;
     let w0 = w0 - w10;
     let w0 = -w0;
-    out[15] = w0;
+    out[9] = w0;
 }
+/// Row of each nonzero of `out` in `hs073_hess` (column-compressed order).
+pub const HS073_HESS_OUT_ROWS: [usize; 10] = [0, 1, 2, 3, 1, 2, 3, 2, 3, 3];
+/// Column of each nonzero of `out` in `hs073_hess`.
+pub const HS073_HESS_OUT_COLS: [usize; 10] = [0, 0, 0, 0, 1, 1, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs073_f(<&[f64; 4]>::try_from(x).expect("hs073: x length"), <&mut [f64; 1]>::try_from(out).expect("hs073: out length"));
@@ -301,7 +303,7 @@ fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs073_hess(<&[f64; 4]>::try_from(x).expect("hs073: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs073: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs073: out length"));
+    hs073_hess(<&[f64; 4]>::try_from(x).expect("hs073: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs073: lambda length"), <&mut [f64; 10]>::try_from(out).expect("hs073: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -326,8 +328,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11],
+    jac_rows: &HS073_JAC_OUT_ROWS,
+    jac_cols: &HS073_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS073_HESS_OUT_ROWS,
+    hess_cols: &HS073_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -115,25 +115,16 @@ pub fn hs075_g(x: &[f64; 4], out: &mut [f64; 5]) {
     out[4] = w4;
 }
 
-/// hs075: constraint Jacobian (column-major).
-/// (57 CasADi instructions after CSE.)
+/// hs075: constraint Jacobian nonzeros (column-compressed).
+/// (48 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs075_jac(x: &[f64; 4], out: &mut [f64; 20]) {
-    let w0 = 0.0_f64;
+pub fn hs075_jac(x: &[f64; 4], out: &mut [f64; 12]) {
+    let w0 = (-1.0_f64);
     out[0] = w0;
     out[1] = w0;
-    let w1 = (-1.0_f64);
-    out[2] = w1;
-    out[3] = w0;
-    out[4] = w0;
-    out[5] = w0;
-    out[6] = w0;
-    out[7] = w0;
-    out[8] = w1;
-    out[9] = w0;
-    out[10] = w1;
-    let w0 = 1.0_f64;
-    out[11] = w0;
+    out[2] = w0;
+    let w1 = 1.0_f64;
+    out[3] = w1;
     let w2 = 1000.0_f64;
     let w3 = x[2];
     let w4 = 0.25_f64;
@@ -142,7 +133,7 @@ pub fn hs075_jac(x: &[f64; 4], out: &mut [f64; 20]) {
     let w5 = w5.cos();
     let w5 = w2 * w5;
     let w5 = -w5;
-    out[12] = w5;
+    out[4] = w5;
     let w5 = w3 - w4;
     let w5 = w5.cos();
     let w5 = w2 * w5;
@@ -152,36 +143,40 @@ pub fn hs075_jac(x: &[f64; 4], out: &mut [f64; 20]) {
     let w7 = w7.cos();
     let w8 = w2 * w7;
     let w5 = w5 + w8;
-    out[13] = w5;
+    out[5] = w5;
     let w3 = w6 - w3;
     let w3 = w3 - w4;
     let w3 = w3.cos();
     let w5 = w2 * w3;
     let w5 = -w5;
-    out[14] = w5;
-    out[15] = w0;
-    out[16] = w1;
-    let w1 = w6 + w4;
-    let w1 = -w1;
-    let w1 = w1.cos();
-    let w1 = w2 * w1;
-    let w1 = -w1;
-    out[17] = w1;
+    out[6] = w5;
+    out[7] = w1;
+    out[8] = w0;
+    let w0 = w6 + w4;
+    let w0 = -w0;
+    let w0 = w0.cos();
+    let w0 = w2 * w0;
+    let w0 = -w0;
+    out[9] = w0;
     let w7 = w2 * w7;
     let w7 = -w7;
-    out[18] = w7;
+    out[10] = w7;
     let w6 = w6 - w4;
     let w6 = w6.cos();
     let w6 = w2 * w6;
     let w2 = w2 * w3;
     let w6 = w6 + w2;
-    out[19] = w6;
+    out[11] = w6;
 }
+/// Row of each nonzero of `out` in `hs075_jac` (column-compressed order).
+pub const HS075_JAC_OUT_ROWS: [usize; 12] = [2, 3, 0, 1, 2, 3, 4, 0, 1, 2, 3, 4];
+/// Column of each nonzero of `out` in `hs075_jac`.
+pub const HS075_JAC_OUT_COLS: [usize; 12] = [0, 1, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3];
 
-/// hs075: Hessian of sigma f + lambda^T g (column-major).
-/// (87 CasADi instructions after CSE.)
+/// hs075: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (75 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs075_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [f64; 16]) {
+pub fn hs075_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [f64; 5]) {
     let w0 = 1e-06_f64;
     let w1 = sigma[0];
     let w0 = w0 * w1;
@@ -196,80 +191,72 @@ pub fn hs075_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 5], out: &mut [
     let w5 = w5 + w2;
     let w3 = w3 + w5;
     out[0] = w3;
-    let w3 = 0.0_f64;
-    out[1] = w3;
-    out[2] = w3;
-    out[3] = w3;
-    out[4] = w3;
-    let w5 = 6.666666666666666e-07_f64;
-    let w5 = w5 * w1;
+    let w3 = 6.666666666666666e-07_f64;
+    let w3 = w3 * w1;
     let w1 = x[1];
-    let w2 = w1 + w1;
-    let w2 = w5 * w2;
-    let w0 = w1 * w5;
-    let w4 = w4 * w0;
+    let w5 = w1 + w1;
+    let w5 = w3 * w5;
+    let w2 = w1 * w3;
+    let w4 = w4 * w2;
     let w1 = w1 + w1;
-    let w1 = w1 * w5;
+    let w1 = w1 * w3;
     let w4 = w4 + w1;
-    let w2 = w2 + w4;
-    out[5] = w2;
-    out[6] = w3;
-    out[7] = w3;
-    out[8] = w3;
-    out[9] = w3;
-    let w2 = 1000.0_f64;
+    let w5 = w5 + w4;
+    out[1] = w5;
+    let w5 = 1000.0_f64;
     let w4 = lambda[3];
-    let w1 = w2 * w4;
-    let w5 = x[2];
-    let w0 = x[3];
-    let w6 = w5 - w0;
-    let w7 = 0.25_f64;
-    let w6 = w6 - w7;
-    let w6 = w6.sin();
-    let w8 = w1 * w6;
-    let w9 = lambda[4];
-    let w10 = w2 * w9;
-    let w11 = w0 - w5;
-    let w11 = w11 - w7;
-    let w11 = w11.sin();
-    let w12 = w10 * w11;
-    let w8 = w8 + w12;
-    let w4 = w2 * w4;
-    let w12 = w5 - w7;
-    let w12 = w12.sin();
-    let w4 = w4 * w12;
-    let w8 = w8 + w4;
-    let w4 = lambda[2];
-    let w12 = w2 * w4;
-    let w5 = w5 + w7;
-    let w5 = -w5;
-    let w5 = w5.sin();
-    let w12 = w12 * w5;
-    let w8 = w8 + w12;
-    let w8 = -w8;
-    out[10] = w8;
-    let w1 = w1 * w6;
-    let w10 = w10 * w11;
-    let w11 = w1 + w10;
-    out[11] = w11;
-    out[12] = w3;
-    out[13] = w3;
-    out[14] = w11;
-    let w9 = w2 * w9;
-    let w11 = w0 - w7;
-    let w11 = w11.sin();
-    let w9 = w9 * w11;
-    let w10 = w10 + w9;
-    let w10 = w10 + w1;
-    let w2 = w2 * w4;
-    let w0 = w0 + w7;
-    let w0 = -w0;
+    let w1 = w5 * w4;
+    let w3 = x[2];
+    let w2 = x[3];
+    let w0 = w3 - w2;
+    let w6 = 0.25_f64;
+    let w0 = w0 - w6;
     let w0 = w0.sin();
-    let w2 = w2 * w0;
-    let w10 = w10 + w2;
-    let w10 = -w10;
-    out[15] = w10;
+    let w7 = w1 * w0;
+    let w8 = lambda[4];
+    let w9 = w5 * w8;
+    let w10 = w2 - w3;
+    let w10 = w10 - w6;
+    let w10 = w10.sin();
+    let w11 = w9 * w10;
+    let w7 = w7 + w11;
+    let w4 = w5 * w4;
+    let w11 = w3 - w6;
+    let w11 = w11.sin();
+    let w4 = w4 * w11;
+    let w7 = w7 + w4;
+    let w4 = lambda[2];
+    let w11 = w5 * w4;
+    let w3 = w3 + w6;
+    let w3 = -w3;
+    let w3 = w3.sin();
+    let w11 = w11 * w3;
+    let w7 = w7 + w11;
+    let w7 = -w7;
+    out[2] = w7;
+    let w1 = w1 * w0;
+    let w9 = w9 * w10;
+    let w10 = w1 + w9;
+    out[3] = w10;
+    let w8 = w5 * w8;
+    let w10 = w2 - w6;
+    let w10 = w10.sin();
+    let w8 = w8 * w10;
+    let w9 = w9 + w8;
+    let w9 = w9 + w1;
+    let w5 = w5 * w4;
+    let w2 = w2 + w6;
+    let w2 = -w2;
+    let w2 = w2.sin();
+    let w5 = w5 * w2;
+    let w9 = w9 + w5;
+    let w9 = -w9;
+    out[4] = w9;
 }
+/// Row of each nonzero of `out` in `hs075_hess` (column-compressed order).
+pub const HS075_HESS_OUT_ROWS: [usize; 5] = [0, 1, 2, 3, 3];
+/// Column of each nonzero of `out` in `hs075_hess`.
+pub const HS075_HESS_OUT_COLS: [usize; 5] = [0, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs075_f(<&[f64; 4]>::try_from(x).expect("hs075: x length"), <&mut [f64; 1]>::try_from(out).expect("hs075: out length"));
@@ -284,11 +271,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs075_jac(<&[f64; 4]>::try_from(x).expect("hs075: x length"), <&mut [f64; 20]>::try_from(out).expect("hs075: out length"));
+    hs075_jac(<&[f64; 4]>::try_from(x).expect("hs075: x length"), <&mut [f64; 12]>::try_from(out).expect("hs075: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs075_hess(<&[f64; 4]>::try_from(x).expect("hs075: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs075: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs075: out length"));
+    hs075_hess(<&[f64; 4]>::try_from(x).expect("hs075: x length"), &[sigma], <&[f64; 5]>::try_from(lambda).expect("hs075: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs075: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -313,8 +300,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[2, 8, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19],
+    jac_rows: &HS075_JAC_OUT_ROWS,
+    jac_cols: &HS075_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS075_HESS_OUT_ROWS,
+    hess_cols: &HS075_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -101,57 +101,51 @@ pub fn hs076_g(x: &[f64; 4], out: &mut [f64; 3]) {
     out[2] = w3;
 }
 
-/// hs076: constraint Jacobian (column-major).
-/// (18 CasADi instructions after CSE.)
+/// hs076: constraint Jacobian nonzeros (column-compressed).
+/// (15 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs076_jac(x: &[f64; 4], out: &mut [f64; 12]) {
+pub fn hs076_jac(x: &[f64; 4], out: &mut [f64; 10]) {
     let w0 = (-1.0_f64);
     out[0] = w0;
     let w1 = (-3.0_f64);
     out[1] = w1;
-    let w1 = 0.0_f64;
+    let w1 = (-2.0_f64);
     out[2] = w1;
-    let w2 = (-2.0_f64);
-    out[3] = w2;
-    out[4] = w0;
-    let w3 = 1.0_f64;
-    out[5] = w3;
-    out[6] = w0;
-    out[7] = w2;
-    let w2 = 4.0_f64;
-    out[8] = w2;
-    out[9] = w0;
-    out[10] = w3;
-    out[11] = w1;
+    out[3] = w0;
+    let w2 = 1.0_f64;
+    out[4] = w2;
+    out[5] = w0;
+    out[6] = w1;
+    let w1 = 4.0_f64;
+    out[7] = w1;
+    out[8] = w0;
+    out[9] = w2;
 }
+/// Row of each nonzero of `out` in `hs076_jac` (column-compressed order).
+pub const HS076_JAC_OUT_ROWS: [usize; 10] = [0, 1, 0, 1, 2, 0, 1, 2, 0, 1];
+/// Column of each nonzero of `out` in `hs076_jac`.
+pub const HS076_JAC_OUT_COLS: [usize; 10] = [0, 0, 1, 1, 1, 2, 2, 2, 3, 3];
 
-/// hs076: Hessian of sigma f + lambda^T g (column-major).
-/// (22 CasADi instructions after CSE.)
+/// hs076: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (11 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs076_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 16]) {
+pub fn hs076_hess(x: &[f64; 4], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 6]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
     out[0] = w2;
-    let w2 = 0.0_f64;
+    let w2 = -w1;
     out[1] = w2;
-    let w3 = -w1;
-    out[2] = w3;
-    out[3] = w2;
-    out[4] = w2;
-    out[5] = w1;
-    out[6] = w2;
-    out[7] = w2;
-    out[8] = w3;
-    out[9] = w2;
+    out[2] = w1;
     let w0 = w0 * w1;
-    out[10] = w0;
-    out[11] = w1;
-    out[12] = w2;
-    out[13] = w2;
-    out[14] = w1;
-    out[15] = w1;
+    out[3] = w0;
+    out[4] = w1;
+    out[5] = w1;
 }
+/// Row of each nonzero of `out` in `hs076_hess` (column-compressed order).
+pub const HS076_HESS_OUT_ROWS: [usize; 6] = [0, 2, 1, 2, 3, 3];
+/// Column of each nonzero of `out` in `hs076_hess`.
+pub const HS076_HESS_OUT_COLS: [usize; 6] = [0, 0, 1, 2, 2, 3];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs076_f(<&[f64; 4]>::try_from(x).expect("hs076: x length"), <&mut [f64; 1]>::try_from(out).expect("hs076: out length"));
@@ -166,11 +160,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs076_jac(<&[f64; 4]>::try_from(x).expect("hs076: x length"), <&mut [f64; 12]>::try_from(out).expect("hs076: out length"));
+    hs076_jac(<&[f64; 4]>::try_from(x).expect("hs076: x length"), <&mut [f64; 10]>::try_from(out).expect("hs076: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs076_hess(<&[f64; 4]>::try_from(x).expect("hs076: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs076: lambda length"), <&mut [f64; 16]>::try_from(out).expect("hs076: out length"));
+    hs076_hess(<&[f64; 4]>::try_from(x).expect("hs076: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs076: lambda length"), <&mut [f64; 6]>::try_from(out).expect("hs076: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -195,8 +189,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 3, 4, 5, 6, 7, 8, 9, 10],
+    jac_rows: &HS076_JAC_OUT_ROWS,
+    jac_cols: &HS076_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS076_HESS_OUT_ROWS,
+    hess_cols: &HS076_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

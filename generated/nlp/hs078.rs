@@ -84,55 +84,54 @@ pub fn hs078_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs078: constraint Jacobian (column-major).
-/// (39 CasADi instructions after CSE.)
+/// hs078: constraint Jacobian nonzeros (column-compressed).
+/// (34 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs078_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs078_jac(x: &[f64; 5], out: &mut [f64; 11]) {
     let w0 = x[0];
     let w1 = w0 + w0;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    let w2 = w0 * w0;
-    let w3 = w0 + w0;
-    let w0 = w0 * w3;
-    let w2 = w2 + w0;
-    out[2] = w2;
-    let w2 = x[1];
-    let w0 = w2 + w2;
-    out[3] = w0;
-    let w0 = x[2];
-    out[4] = w0;
-    let w3 = w2 * w2;
-    let w4 = w2 + w2;
-    let w4 = w2 * w4;
-    let w3 = w3 + w4;
-    out[5] = w3;
-    let w0 = w0 + w0;
-    out[6] = w0;
-    out[7] = w2;
-    out[8] = w1;
-    let w2 = x[3];
-    let w0 = w2 + w2;
-    out[9] = w0;
-    let w0 = 5.0_f64;
-    let w3 = x[4];
-    let w4 = w0 * w3;
-    let w4 = -w4;
-    out[10] = w4;
-    out[11] = w1;
-    let w3 = w3 + w3;
-    out[12] = w3;
+    let w1 = w0 * w0;
+    let w2 = w0 + w0;
     let w0 = w0 * w2;
+    let w1 = w1 + w0;
+    out[1] = w1;
+    let w1 = x[1];
+    let w0 = w1 + w1;
+    out[2] = w0;
+    let w0 = x[2];
+    out[3] = w0;
+    let w2 = w1 * w1;
+    let w3 = w1 + w1;
+    let w3 = w1 * w3;
+    let w2 = w2 + w3;
+    out[4] = w2;
+    let w0 = w0 + w0;
+    out[5] = w0;
+    out[6] = w1;
+    let w1 = x[3];
+    let w0 = w1 + w1;
+    out[7] = w0;
+    let w0 = 5.0_f64;
+    let w2 = x[4];
+    let w3 = w0 * w2;
+    let w3 = -w3;
+    out[8] = w3;
+    let w2 = w2 + w2;
+    out[9] = w2;
+    let w0 = w0 * w1;
     let w0 = -w0;
-    out[13] = w0;
-    out[14] = w1;
+    out[10] = w0;
 }
+/// Row of each nonzero of `out` in `hs078_jac` (column-compressed order).
+pub const HS078_JAC_OUT_ROWS: [usize; 11] = [0, 2, 0, 1, 2, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs078_jac`.
+pub const HS078_JAC_OUT_COLS: [usize; 11] = [0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4];
 
-/// hs078: Hessian of sigma f + lambda^T g (column-major).
-/// (79 CasADi instructions after CSE.)
+/// hs078: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (69 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs078_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs078_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 15]) {
     let w0 = lambda[2];
     let w1 = x[0];
     let w2 = w1 + w1;
@@ -156,63 +155,57 @@ pub fn hs078_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w8 = w5 * w6;
     let w9 = w2 * w8;
     out[1] = w9;
-    let w10 = x[1];
-    let w11 = w10 * w8;
-    out[2] = w11;
-    let w12 = w2 * w6;
-    let w13 = w10 * w12;
-    out[3] = w13;
+    let w9 = x[1];
+    let w10 = w9 * w8;
+    out[2] = w10;
+    let w10 = w2 * w6;
+    let w11 = w9 * w10;
+    out[3] = w11;
     let w5 = w5 * w7;
-    let w14 = w2 * w5;
-    let w15 = w10 * w14;
-    out[4] = w15;
-    out[5] = w9;
-    let w9 = w10 + w10;
-    let w9 = w0 * w9;
-    let w16 = w10 * w0;
-    let w16 = w3 * w16;
-    let w17 = w10 + w10;
-    let w17 = w17 * w0;
-    let w16 = w16 + w17;
-    let w9 = w9 + w16;
-    let w16 = w3 * w4;
-    let w9 = w9 + w16;
-    out[6] = w9;
-    let w9 = lambda[1];
+    let w11 = w2 * w5;
+    let w12 = w9 * w11;
+    out[4] = w12;
+    let w12 = w9 + w9;
+    let w12 = w0 * w12;
+    let w13 = w9 * w0;
+    let w13 = w3 * w13;
+    let w14 = w9 + w9;
+    let w14 = w14 * w0;
+    let w13 = w13 + w14;
+    let w12 = w12 + w13;
+    let w13 = w3 * w4;
+    let w12 = w12 + w13;
+    out[5] = w12;
+    let w12 = lambda[1];
     let w8 = w1 * w8;
-    let w8 = w9 + w8;
-    out[7] = w8;
-    let w12 = w1 * w12;
-    out[8] = w12;
-    let w14 = w1 * w14;
-    out[9] = w14;
-    out[10] = w11;
-    out[11] = w8;
-    let w8 = w3 * w4;
-    out[12] = w8;
-    let w1 = w1 * w10;
+    let w8 = w12 + w8;
+    out[6] = w8;
+    let w10 = w1 * w10;
+    out[7] = w10;
+    let w11 = w1 * w11;
+    out[8] = w11;
+    let w11 = w3 * w4;
+    out[9] = w11;
+    let w1 = w1 * w9;
     let w6 = w1 * w6;
-    out[13] = w6;
+    out[10] = w6;
     let w5 = w1 * w5;
-    out[14] = w5;
-    out[15] = w13;
-    out[16] = w12;
-    out[17] = w6;
-    let w6 = w3 * w4;
-    out[18] = w6;
+    out[11] = w5;
+    let w5 = w3 * w4;
+    out[12] = w5;
     let w1 = w1 * w2;
     let w1 = w1 * w7;
     let w7 = 5.0_f64;
-    let w7 = w7 * w9;
+    let w7 = w7 * w12;
     let w1 = w1 - w7;
-    out[19] = w1;
-    out[20] = w15;
-    out[21] = w14;
-    out[22] = w5;
-    out[23] = w1;
+    out[13] = w1;
     let w3 = w3 * w4;
-    out[24] = w3;
+    out[14] = w3;
 }
+/// Row of each nonzero of `out` in `hs078_hess` (column-compressed order).
+pub const HS078_HESS_OUT_ROWS: [usize; 15] = [0, 1, 2, 3, 4, 1, 2, 3, 4, 2, 3, 4, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs078_hess`.
+pub const HS078_HESS_OUT_COLS: [usize; 15] = [0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs078_f(<&[f64; 5]>::try_from(x).expect("hs078: x length"), <&mut [f64; 1]>::try_from(out).expect("hs078: out length"));
@@ -227,11 +220,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs078_jac(<&[f64; 5]>::try_from(x).expect("hs078: x length"), <&mut [f64; 15]>::try_from(out).expect("hs078: out length"));
+    hs078_jac(<&[f64; 5]>::try_from(x).expect("hs078: x length"), <&mut [f64; 11]>::try_from(out).expect("hs078: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs078_hess(<&[f64; 5]>::try_from(x).expect("hs078: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs078: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs078: out length"));
+    hs078_hess(<&[f64; 5]>::try_from(x).expect("hs078: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs078: lambda length"), <&mut [f64; 15]>::try_from(out).expect("hs078: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -256,8 +249,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 3, 4, 5, 6, 7, 9, 10, 12, 13],
+    jac_rows: &HS078_JAC_OUT_ROWS,
+    jac_cols: &HS078_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS078_HESS_OUT_ROWS,
+    hess_cols: &HS078_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

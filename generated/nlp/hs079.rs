@@ -104,44 +104,40 @@ pub fn hs079_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs079: constraint Jacobian (column-major).
-/// (28 CasADi instructions after CSE.)
+/// hs079: constraint Jacobian nonzeros (column-compressed).
+/// (20 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs079_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs079_jac(x: &[f64; 5], out: &mut [f64; 8]) {
     let w0 = 1.0_f64;
     out[0] = w0;
-    let w1 = 0.0_f64;
+    let w1 = x[4];
     out[1] = w1;
-    let w2 = x[4];
-    out[2] = w2;
-    let w2 = x[1];
-    let w2 = w2 + w2;
-    out[3] = w2;
-    out[4] = w0;
+    let w1 = x[1];
+    let w1 = w1 + w1;
+    out[2] = w1;
+    out[3] = w0;
+    let w1 = x[2];
+    let w2 = w1 * w1;
+    let w3 = w1 + w1;
+    let w3 = w1 * w3;
+    let w2 = w2 + w3;
+    out[4] = w2;
+    let w1 = w1 + w1;
+    let w1 = -w1;
     out[5] = w1;
-    let w2 = x[2];
-    let w3 = w2 * w2;
-    let w4 = w2 + w2;
-    let w4 = w2 * w4;
-    let w3 = w3 + w4;
-    out[6] = w3;
-    let w2 = w2 + w2;
-    let w2 = -w2;
-    out[7] = w2;
-    out[8] = w1;
-    out[9] = w1;
-    out[10] = w0;
-    out[11] = w1;
-    out[12] = w1;
-    out[13] = w1;
-    let w1 = x[0];
-    out[14] = w1;
+    out[6] = w0;
+    let w0 = x[0];
+    out[7] = w0;
 }
+/// Row of each nonzero of `out` in `hs079_jac` (column-compressed order).
+pub const HS079_JAC_OUT_ROWS: [usize; 8] = [0, 2, 0, 1, 0, 1, 1, 2];
+/// Column of each nonzero of `out` in `hs079_jac`.
+pub const HS079_JAC_OUT_COLS: [usize; 8] = [0, 0, 1, 1, 2, 2, 3, 4];
 
-/// hs079: Hessian of sigma f + lambda^T g (column-major).
-/// (91 CasADi instructions after CSE.)
+/// hs079: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (75 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs079_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs079_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 10]) {
     let w0 = 2.0_f64;
     let w1 = sigma[0];
     let w2 = w0 * w1;
@@ -151,89 +147,77 @@ pub fn hs079_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w2 = (-2.0_f64);
     let w3 = w2 * w1;
     out[1] = w3;
-    let w4 = 0.0_f64;
+    let w4 = lambda[2];
     out[2] = w4;
-    out[3] = w4;
-    let w5 = lambda[2];
-    out[4] = w5;
-    out[5] = w3;
-    let w6 = lambda[0];
-    let w7 = w0 * w6;
-    let w8 = w0 * w1;
-    let w7 = w7 + w8;
-    let w7 = w7 - w3;
-    out[6] = w7;
-    let w8 = -w8;
-    out[7] = w8;
-    out[8] = w4;
-    out[9] = w4;
-    out[10] = w4;
-    out[11] = w8;
-    let w8 = x[2];
-    let w7 = w8 + w8;
-    let w7 = w6 * w7;
+    let w4 = lambda[0];
+    let w5 = w0 * w4;
+    let w6 = w0 * w1;
+    let w5 = w5 + w6;
+    let w5 = w5 - w3;
+    out[3] = w5;
+    let w6 = -w6;
+    out[4] = w6;
+    let w6 = x[2];
+    let w5 = w6 + w6;
+    let w5 = w4 * w5;
     let w3 = lambda[1];
     let w3 = w0 * w3;
-    let w7 = w7 - w3;
-    let w3 = w8 * w6;
+    let w5 = w5 - w3;
+    let w3 = w6 * w4;
     let w3 = w0 * w3;
-    let w9 = w8 + w8;
-    let w9 = w9 * w6;
-    let w3 = w3 + w9;
-    let w7 = w7 + w3;
+    let w7 = w6 + w6;
+    let w7 = w7 * w4;
+    let w3 = w3 + w7;
+    let w5 = w5 + w3;
     let w3 = x[3];
-    let w8 = w8 - w3;
-    let w9 = w8 * w8;
-    let w9 = w9 + w9;
-    let w9 = w9 * w1;
-    let w6 = w0 * w9;
-    let w10 = w8 + w8;
+    let w6 = w6 - w3;
+    let w7 = w6 * w6;
+    let w7 = w7 + w7;
+    let w7 = w7 * w1;
+    let w4 = w0 * w7;
+    let w8 = w6 + w6;
+    let w6 = w6 + w6;
+    let w9 = w6 + w6;
+    let w9 = w1 * w9;
+    let w9 = w8 * w9;
+    let w4 = w4 + w9;
+    let w5 = w5 + w4;
+    let w4 = w2 * w1;
+    let w5 = w5 - w4;
+    out[5] = w5;
+    let w7 = w2 * w7;
+    let w6 = w6 + w6;
+    let w6 = w1 * w6;
+    let w8 = w8 * w6;
+    let w7 = w7 - w8;
+    out[6] = w7;
+    let w8 = x[4];
+    let w3 = w3 - w8;
+    let w8 = w3 * w3;
     let w8 = w8 + w8;
-    let w11 = w8 + w8;
-    let w11 = w1 * w11;
-    let w11 = w10 * w11;
-    let w6 = w6 + w11;
-    let w7 = w7 + w6;
-    let w6 = w2 * w1;
-    let w7 = w7 - w6;
-    out[12] = w7;
-    let w9 = w2 * w9;
-    let w8 = w8 + w8;
-    let w8 = w1 * w8;
-    let w10 = w10 * w8;
-    let w9 = w9 - w10;
-    out[13] = w9;
-    out[14] = w4;
-    out[15] = w4;
-    out[16] = w4;
-    out[17] = w9;
-    let w10 = x[4];
-    let w3 = w3 - w10;
-    let w10 = w3 * w3;
-    let w10 = w10 + w10;
-    let w10 = w10 * w1;
-    let w0 = w0 * w10;
-    let w8 = w3 + w3;
+    let w8 = w8 * w1;
+    let w0 = w0 * w8;
+    let w6 = w3 + w3;
     let w3 = w3 + w3;
-    let w7 = w3 + w3;
-    let w7 = w1 * w7;
-    let w7 = w8 * w7;
-    let w0 = w0 + w7;
-    let w0 = w0 - w9;
-    out[18] = w0;
-    let w2 = w2 * w10;
+    let w5 = w3 + w3;
+    let w5 = w1 * w5;
+    let w5 = w6 * w5;
+    let w0 = w0 + w5;
+    let w0 = w0 - w7;
+    out[7] = w0;
+    let w2 = w2 * w8;
     let w3 = w3 + w3;
     let w1 = w1 * w3;
-    let w8 = w8 * w1;
-    let w2 = w2 - w8;
-    out[19] = w2;
-    out[20] = w5;
-    out[21] = w4;
-    out[22] = w4;
-    out[23] = w2;
+    let w6 = w6 * w1;
+    let w2 = w2 - w6;
+    out[8] = w2;
     let w2 = -w2;
-    out[24] = w2;
+    out[9] = w2;
 }
+/// Row of each nonzero of `out` in `hs079_hess` (column-compressed order).
+pub const HS079_HESS_OUT_ROWS: [usize; 10] = [0, 1, 4, 1, 2, 2, 3, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs079_hess`.
+pub const HS079_HESS_OUT_COLS: [usize; 10] = [0, 0, 0, 1, 1, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs079_f(<&[f64; 5]>::try_from(x).expect("hs079: x length"), <&mut [f64; 1]>::try_from(out).expect("hs079: out length"));
@@ -248,11 +232,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs079_jac(<&[f64; 5]>::try_from(x).expect("hs079: x length"), <&mut [f64; 15]>::try_from(out).expect("hs079: out length"));
+    hs079_jac(<&[f64; 5]>::try_from(x).expect("hs079: x length"), <&mut [f64; 8]>::try_from(out).expect("hs079: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs079_hess(<&[f64; 5]>::try_from(x).expect("hs079: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs079: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs079: out length"));
+    hs079_hess(<&[f64; 5]>::try_from(x).expect("hs079: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs079: lambda length"), <&mut [f64; 10]>::try_from(out).expect("hs079: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -277,8 +261,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 3, 4, 6, 7, 10, 14],
+    jac_rows: &HS079_JAC_OUT_ROWS,
+    jac_cols: &HS079_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS079_HESS_OUT_ROWS,
+    hess_cols: &HS079_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -89,55 +89,54 @@ pub fn hs080_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs080: constraint Jacobian (column-major).
-/// (39 CasADi instructions after CSE.)
+/// hs080: constraint Jacobian nonzeros (column-compressed).
+/// (34 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs080_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs080_jac(x: &[f64; 5], out: &mut [f64; 11]) {
     let w0 = x[0];
     let w1 = w0 + w0;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    let w2 = w0 * w0;
-    let w3 = w0 + w0;
-    let w0 = w0 * w3;
-    let w2 = w2 + w0;
-    out[2] = w2;
-    let w2 = x[1];
-    let w0 = w2 + w2;
-    out[3] = w0;
-    let w0 = x[2];
-    out[4] = w0;
-    let w3 = w2 * w2;
-    let w4 = w2 + w2;
-    let w4 = w2 * w4;
-    let w3 = w3 + w4;
-    out[5] = w3;
-    let w0 = w0 + w0;
-    out[6] = w0;
-    out[7] = w2;
-    out[8] = w1;
-    let w2 = x[3];
-    let w0 = w2 + w2;
-    out[9] = w0;
-    let w0 = 5.0_f64;
-    let w3 = x[4];
-    let w4 = w0 * w3;
-    let w4 = -w4;
-    out[10] = w4;
-    out[11] = w1;
-    let w3 = w3 + w3;
-    out[12] = w3;
+    let w1 = w0 * w0;
+    let w2 = w0 + w0;
     let w0 = w0 * w2;
+    let w1 = w1 + w0;
+    out[1] = w1;
+    let w1 = x[1];
+    let w0 = w1 + w1;
+    out[2] = w0;
+    let w0 = x[2];
+    out[3] = w0;
+    let w2 = w1 * w1;
+    let w3 = w1 + w1;
+    let w3 = w1 * w3;
+    let w2 = w2 + w3;
+    out[4] = w2;
+    let w0 = w0 + w0;
+    out[5] = w0;
+    out[6] = w1;
+    let w1 = x[3];
+    let w0 = w1 + w1;
+    out[7] = w0;
+    let w0 = 5.0_f64;
+    let w2 = x[4];
+    let w3 = w0 * w2;
+    let w3 = -w3;
+    out[8] = w3;
+    let w2 = w2 + w2;
+    out[9] = w2;
+    let w0 = w0 * w1;
     let w0 = -w0;
-    out[13] = w0;
-    out[14] = w1;
+    out[10] = w0;
 }
+/// Row of each nonzero of `out` in `hs080_jac` (column-compressed order).
+pub const HS080_JAC_OUT_ROWS: [usize; 11] = [0, 2, 0, 1, 2, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs080_jac`.
+pub const HS080_JAC_OUT_COLS: [usize; 11] = [0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4];
 
-/// hs080: Hessian of sigma f + lambda^T g (column-major).
-/// (129 CasADi instructions after CSE.)
+/// hs080: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (119 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs080_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs080_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 15]) {
     let w0 = lambda[2];
     let w1 = x[0];
     let w2 = w1 + w1;
@@ -188,25 +187,25 @@ pub fn hs080_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w18 = w5 * w17;
     let w16 = w16 + w18;
     out[1] = w16;
-    let w18 = w7 * w10;
-    let w18 = w8 * w18;
+    let w16 = w7 * w10;
+    let w16 = w8 * w16;
+    let w16 = w13 * w16;
+    let w16 = w9 * w16;
+    let w16 = w8 * w16;
+    let w16 = w7 * w16;
+    let w18 = w6 * w16;
+    let w15 = w15 + w18;
+    let w18 = w5 * w15;
+    out[2] = w18;
+    let w18 = w8 * w11;
     let w18 = w13 * w18;
     let w18 = w9 * w18;
     let w18 = w8 * w18;
-    let w18 = w7 * w18;
-    let w19 = w6 * w18;
-    let w15 = w15 + w19;
-    let w19 = w5 * w15;
-    out[2] = w19;
-    let w20 = w8 * w11;
-    let w20 = w13 * w20;
-    let w20 = w9 * w20;
-    let w20 = w8 * w20;
-    let w21 = w7 * w20;
-    let w14 = w14 + w21;
-    let w21 = w6 * w14;
-    let w22 = w5 * w21;
-    out[3] = w22;
+    let w19 = w7 * w18;
+    let w14 = w14 + w19;
+    let w19 = w6 * w14;
+    let w20 = w5 * w19;
+    out[3] = w20;
     let w13 = w13 * w12;
     let w9 = w9 * w13;
     let w8 = w8 * w9;
@@ -215,59 +214,53 @@ pub fn hs080_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w6 = w6 * w7;
     let w8 = w5 * w6;
     out[4] = w8;
-    out[5] = w16;
-    let w16 = w5 + w5;
-    let w16 = w0 * w16;
+    let w8 = w5 + w5;
+    let w8 = w0 * w8;
     let w13 = w5 * w0;
     let w13 = w3 * w13;
     let w5 = w5 + w5;
     let w5 = w5 * w0;
     let w13 = w13 + w5;
-    let w16 = w16 + w13;
+    let w8 = w8 + w13;
     let w13 = w3 * w4;
-    let w16 = w16 + w13;
+    let w8 = w8 + w13;
     let w17 = w1 * w17;
-    let w16 = w16 + w17;
-    out[6] = w16;
-    let w16 = lambda[1];
+    let w8 = w8 + w17;
+    out[5] = w8;
+    let w8 = lambda[1];
     let w15 = w1 * w15;
-    let w15 = w16 + w15;
-    out[7] = w15;
-    let w21 = w1 * w21;
-    out[8] = w21;
+    let w15 = w8 + w15;
+    out[6] = w15;
+    let w19 = w1 * w19;
+    out[7] = w19;
     let w1 = w1 * w6;
+    out[8] = w1;
+    let w1 = w3 * w4;
+    let w16 = w10 * w16;
+    let w1 = w1 + w16;
     out[9] = w1;
-    out[10] = w19;
-    out[11] = w15;
-    let w15 = w3 * w4;
-    let w18 = w10 * w18;
-    let w15 = w15 + w18;
-    out[12] = w15;
     let w14 = w10 * w14;
-    out[13] = w14;
+    out[10] = w14;
     let w10 = w10 * w7;
-    out[14] = w10;
-    out[15] = w22;
-    out[16] = w21;
-    out[17] = w14;
-    let w14 = w3 * w4;
-    let w20 = w11 * w20;
-    let w14 = w14 + w20;
-    out[18] = w14;
+    out[11] = w10;
+    let w10 = w3 * w4;
+    let w18 = w11 * w18;
+    let w10 = w10 + w18;
+    out[12] = w10;
     let w11 = w11 * w2;
     let w2 = 5.0_f64;
-    let w2 = w2 * w16;
+    let w2 = w2 * w8;
     let w11 = w11 - w2;
-    out[19] = w11;
-    out[20] = w8;
-    out[21] = w1;
-    out[22] = w10;
-    out[23] = w11;
+    out[13] = w11;
     let w3 = w3 * w4;
     let w12 = w12 * w9;
     let w3 = w3 + w12;
-    out[24] = w3;
+    out[14] = w3;
 }
+/// Row of each nonzero of `out` in `hs080_hess` (column-compressed order).
+pub const HS080_HESS_OUT_ROWS: [usize; 15] = [0, 1, 2, 3, 4, 1, 2, 3, 4, 2, 3, 4, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs080_hess`.
+pub const HS080_HESS_OUT_COLS: [usize; 15] = [0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs080_f(<&[f64; 5]>::try_from(x).expect("hs080: x length"), <&mut [f64; 1]>::try_from(out).expect("hs080: out length"));
@@ -282,11 +275,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs080_jac(<&[f64; 5]>::try_from(x).expect("hs080: x length"), <&mut [f64; 15]>::try_from(out).expect("hs080: out length"));
+    hs080_jac(<&[f64; 5]>::try_from(x).expect("hs080: x length"), <&mut [f64; 11]>::try_from(out).expect("hs080: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs080_hess(<&[f64; 5]>::try_from(x).expect("hs080: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs080: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs080: out length"));
+    hs080_hess(<&[f64; 5]>::try_from(x).expect("hs080: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs080: lambda length"), <&mut [f64; 15]>::try_from(out).expect("hs080: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -311,8 +304,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 3, 4, 5, 6, 7, 9, 10, 12, 13],
+    jac_rows: &HS080_JAC_OUT_ROWS,
+    jac_cols: &HS080_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS080_HESS_OUT_ROWS,
+    hess_cols: &HS080_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -122,55 +122,54 @@ pub fn hs081_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs081: constraint Jacobian (column-major).
-/// (39 CasADi instructions after CSE.)
+/// hs081: constraint Jacobian nonzeros (column-compressed).
+/// (34 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs081_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs081_jac(x: &[f64; 5], out: &mut [f64; 11]) {
     let w0 = x[0];
     let w1 = w0 + w0;
     out[0] = w1;
-    let w1 = 0.0_f64;
-    out[1] = w1;
-    let w2 = w0 * w0;
-    let w3 = w0 + w0;
-    let w0 = w0 * w3;
-    let w2 = w2 + w0;
-    out[2] = w2;
-    let w2 = x[1];
-    let w0 = w2 + w2;
-    out[3] = w0;
-    let w0 = x[2];
-    out[4] = w0;
-    let w3 = w2 * w2;
-    let w4 = w2 + w2;
-    let w4 = w2 * w4;
-    let w3 = w3 + w4;
-    out[5] = w3;
-    let w0 = w0 + w0;
-    out[6] = w0;
-    out[7] = w2;
-    out[8] = w1;
-    let w2 = x[3];
-    let w0 = w2 + w2;
-    out[9] = w0;
-    let w0 = 5.0_f64;
-    let w3 = x[4];
-    let w4 = w0 * w3;
-    let w4 = -w4;
-    out[10] = w4;
-    out[11] = w1;
-    let w3 = w3 + w3;
-    out[12] = w3;
+    let w1 = w0 * w0;
+    let w2 = w0 + w0;
     let w0 = w0 * w2;
+    let w1 = w1 + w0;
+    out[1] = w1;
+    let w1 = x[1];
+    let w0 = w1 + w1;
+    out[2] = w0;
+    let w0 = x[2];
+    out[3] = w0;
+    let w2 = w1 * w1;
+    let w3 = w1 + w1;
+    let w3 = w1 * w3;
+    let w2 = w2 + w3;
+    out[4] = w2;
+    let w0 = w0 + w0;
+    out[5] = w0;
+    out[6] = w1;
+    let w1 = x[3];
+    let w0 = w1 + w1;
+    out[7] = w0;
+    let w0 = 5.0_f64;
+    let w2 = x[4];
+    let w3 = w0 * w2;
+    let w3 = -w3;
+    out[8] = w3;
+    let w2 = w2 + w2;
+    out[9] = w2;
+    let w0 = w0 * w1;
     let w0 = -w0;
-    out[13] = w0;
-    out[14] = w1;
+    out[10] = w0;
 }
+/// Row of each nonzero of `out` in `hs081_jac` (column-compressed order).
+pub const HS081_JAC_OUT_ROWS: [usize; 11] = [0, 2, 0, 1, 2, 0, 1, 0, 1, 0, 1];
+/// Column of each nonzero of `out` in `hs081_jac`.
+pub const HS081_JAC_OUT_COLS: [usize; 11] = [0, 0, 1, 1, 1, 2, 2, 3, 3, 4, 4];
 
-/// hs081: Hessian of sigma f + lambda^T g (column-major).
-/// (179 CasADi instructions after CSE.)
+/// hs081: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (169 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs081_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
+pub fn hs081_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 15]) {
     let w0 = lambda[2];
     let w1 = x[0];
     let w2 = w1 + w1;
@@ -259,25 +258,25 @@ pub fn hs081_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w5 = w5 + w13;
     let w21 = w21 - w5;
     out[1] = w21;
-    let w5 = w11 * w15;
-    let w5 = w14 * w5;
+    let w21 = w11 * w15;
+    let w21 = w14 * w21;
+    let w21 = w18 * w21;
+    let w21 = w10 * w21;
+    let w21 = w14 * w21;
+    let w21 = w11 * w21;
+    let w5 = w12 * w21;
+    let w20 = w20 + w5;
+    let w5 = w7 * w20;
+    out[2] = w5;
+    let w5 = w14 * w16;
     let w5 = w18 * w5;
     let w5 = w10 * w5;
     let w5 = w14 * w5;
-    let w5 = w11 * w5;
-    let w13 = w12 * w5;
-    let w20 = w20 + w13;
-    let w13 = w7 * w20;
-    out[2] = w13;
-    let w24 = w14 * w16;
-    let w24 = w18 * w24;
-    let w24 = w10 * w24;
-    let w24 = w14 * w24;
-    let w25 = w11 * w24;
-    let w19 = w19 + w25;
-    let w25 = w12 * w19;
-    let w26 = w7 * w25;
-    out[3] = w26;
+    let w13 = w11 * w5;
+    let w19 = w19 + w13;
+    let w13 = w12 * w19;
+    let w24 = w7 * w13;
+    out[3] = w24;
     let w18 = w18 * w17;
     let w10 = w10 * w18;
     let w14 = w14 * w10;
@@ -286,21 +285,20 @@ pub fn hs081_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w12 = w12 * w11;
     let w14 = w7 * w12;
     out[4] = w14;
-    out[5] = w21;
-    let w21 = w7 + w7;
-    let w21 = w0 * w21;
+    let w14 = w7 + w7;
+    let w14 = w0 * w14;
     let w18 = w7 * w0;
     let w18 = w3 * w18;
-    let w27 = w7 + w7;
-    let w27 = w27 * w0;
-    let w18 = w18 + w27;
-    let w21 = w21 + w18;
+    let w24 = w7 + w7;
+    let w24 = w24 * w0;
+    let w18 = w18 + w24;
+    let w14 = w14 + w18;
     let w18 = w3 * w4;
-    let w21 = w21 + w18;
+    let w14 = w14 + w18;
     let w23 = w6 * w23;
     let w8 = w8 * w9;
     let w23 = w23 + w8;
-    let w21 = w21 - w23;
+    let w14 = w14 - w23;
     let w23 = w7 * w6;
     let w23 = w3 * w23;
     let w8 = w7 + w7;
@@ -308,49 +306,44 @@ pub fn hs081_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [
     let w6 = w6 + w7;
     let w8 = w8 * w6;
     let w23 = w23 + w8;
-    let w21 = w21 - w23;
+    let w14 = w14 - w23;
     let w22 = w1 * w22;
-    let w21 = w21 + w22;
-    out[6] = w21;
-    let w21 = lambda[1];
+    let w14 = w14 + w22;
+    out[5] = w14;
+    let w14 = lambda[1];
     let w20 = w1 * w20;
-    let w20 = w21 + w20;
-    out[7] = w20;
-    let w25 = w1 * w25;
-    out[8] = w25;
+    let w20 = w14 + w20;
+    out[6] = w20;
+    let w13 = w1 * w13;
+    out[7] = w13;
     let w1 = w1 * w12;
+    out[8] = w1;
+    let w1 = w3 * w4;
+    let w21 = w15 * w21;
+    let w1 = w1 + w21;
     out[9] = w1;
-    out[10] = w13;
-    out[11] = w20;
-    let w20 = w3 * w4;
-    let w5 = w15 * w5;
-    let w20 = w20 + w5;
-    out[12] = w20;
     let w19 = w15 * w19;
-    out[13] = w19;
+    out[10] = w19;
     let w15 = w15 * w11;
-    out[14] = w15;
-    out[15] = w26;
-    out[16] = w25;
-    out[17] = w19;
-    let w19 = w3 * w4;
-    let w24 = w16 * w24;
-    let w19 = w19 + w24;
-    out[18] = w19;
+    out[11] = w15;
+    let w15 = w3 * w4;
+    let w5 = w16 * w5;
+    let w15 = w15 + w5;
+    out[12] = w15;
     let w16 = w16 * w2;
     let w2 = 5.0_f64;
-    let w2 = w2 * w21;
+    let w2 = w2 * w14;
     let w16 = w16 - w2;
-    out[19] = w16;
-    out[20] = w14;
-    out[21] = w1;
-    out[22] = w15;
-    out[23] = w16;
+    out[13] = w16;
     let w3 = w3 * w4;
     let w17 = w17 * w10;
     let w3 = w3 + w17;
-    out[24] = w3;
+    out[14] = w3;
 }
+/// Row of each nonzero of `out` in `hs081_hess` (column-compressed order).
+pub const HS081_HESS_OUT_ROWS: [usize; 15] = [0, 1, 2, 3, 4, 1, 2, 3, 4, 2, 3, 4, 3, 4, 4];
+/// Column of each nonzero of `out` in `hs081_hess`.
+pub const HS081_HESS_OUT_COLS: [usize; 15] = [0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 3, 3, 4];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs081_f(<&[f64; 5]>::try_from(x).expect("hs081: x length"), <&mut [f64; 1]>::try_from(out).expect("hs081: out length"));
@@ -365,11 +358,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs081_jac(<&[f64; 5]>::try_from(x).expect("hs081: x length"), <&mut [f64; 15]>::try_from(out).expect("hs081: out length"));
+    hs081_jac(<&[f64; 5]>::try_from(x).expect("hs081: x length"), <&mut [f64; 11]>::try_from(out).expect("hs081: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs081_hess(<&[f64; 5]>::try_from(x).expect("hs081: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs081: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs081: out length"));
+    hs081_hess(<&[f64; 5]>::try_from(x).expect("hs081: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs081: lambda length"), <&mut [f64; 15]>::try_from(out).expect("hs081: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -394,8 +387,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 2, 3, 4, 5, 6, 7, 9, 10, 12, 13],
+    jac_rows: &HS081_JAC_OUT_ROWS,
+    jac_cols: &HS081_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS081_HESS_OUT_ROWS,
+    hess_cols: &HS081_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -104,10 +104,10 @@ pub fn hs083_g(x: &[f64; 5], out: &mut [f64; 3]) {
     out[2] = w0;
 }
 
-/// hs083: constraint Jacobian (column-major).
-/// (53 CasADi instructions after CSE.)
+/// hs083: constraint Jacobian nonzeros (column-compressed).
+/// (50 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs083_jac(x: &[f64; 5], out: &mut [f64; 15]) {
+pub fn hs083_jac(x: &[f64; 5], out: &mut [f64; 13]) {
     let w0 = 0.0006262_f64;
     let w1 = x[3];
     let w2 = w0 * w1;
@@ -130,102 +130,89 @@ pub fn hs083_jac(x: &[f64; 5], out: &mut [f64; 15]) {
     let w2 = w2 * w10;
     let w9 = w9 + w2;
     out[4] = w9;
-    let w9 = 0.0_f64;
-    out[5] = w9;
-    let w2 = 0.0022053_f64;
-    let w11 = w2 * w7;
-    let w11 = -w11;
-    out[6] = w11;
-    let w11 = 0.0021813_f64;
-    let w12 = w5 + w5;
-    let w11 = w11 * w12;
-    out[7] = w11;
-    let w11 = 0.0047026_f64;
-    let w7 = w11 * w7;
+    let w9 = 0.0022053_f64;
+    let w2 = w9 * w7;
+    let w2 = -w2;
+    out[5] = w2;
+    let w2 = 0.0021813_f64;
+    let w11 = w5 + w5;
+    let w2 = w2 * w11;
+    out[6] = w2;
+    let w2 = 0.0047026_f64;
+    let w7 = w2 * w7;
     let w4 = w4 * w10;
     let w7 = w7 + w4;
     let w4 = 0.0019085_f64;
     let w1 = w4 * w1;
     let w7 = w7 + w1;
-    out[8] = w7;
+    out[7] = w7;
     let w0 = w0 * w10;
-    out[9] = w0;
-    out[10] = w9;
-    let w4 = w4 * w5;
-    out[11] = w4;
-    let w6 = w6 * w3;
-    let w2 = w2 * w5;
-    let w6 = w6 - w2;
-    out[12] = w6;
-    let w8 = w8 * w3;
-    out[13] = w8;
-    let w11 = w11 * w5;
-    out[14] = w11;
-}
-
-/// hs083: Hessian of sigma f + lambda^T g (column-major).
-/// (58 CasADi instructions after CSE.)
-#[inline(never)]
-pub fn hs083_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 25]) {
-    let w0 = 0.0_f64;
-    out[0] = w0;
-    let w1 = 0.0029955_f64;
-    let w2 = lambda[1];
-    let w1 = w1 * w2;
-    out[1] = w1;
-    let w3 = 0.0012547_f64;
-    let w4 = lambda[2];
-    let w3 = w3 * w4;
-    out[2] = w3;
-    let w5 = 0.0006262_f64;
-    let w6 = lambda[0];
-    let w5 = w5 * w6;
-    out[3] = w5;
-    let w7 = 0.8356891_f64;
-    let w8 = sigma[0];
-    let w7 = w7 * w8;
-    out[4] = w7;
-    out[5] = w1;
-    out[6] = w0;
-    out[7] = w0;
     out[8] = w0;
-    let w1 = 0.0071317_f64;
-    let w1 = w1 * w2;
-    let w9 = 0.0056858_f64;
-    let w9 = w9 * w6;
-    let w1 = w1 + w9;
-    out[9] = w1;
-    out[10] = w3;
-    out[11] = w0;
-    let w3 = 2.0_f64;
-    let w9 = 0.0021813_f64;
-    let w9 = w9 * w2;
-    let w9 = w3 * w9;
-    let w2 = 5.3578547_f64;
-    let w2 = w2 * w8;
-    let w3 = w3 * w2;
-    let w9 = w9 + w3;
-    out[12] = w9;
-    let w9 = 0.0019085_f64;
-    let w9 = w9 * w4;
-    out[13] = w9;
-    let w3 = 0.0047026_f64;
-    let w3 = w3 * w4;
-    let w4 = 0.0022053_f64;
-    let w4 = w4 * w6;
-    let w3 = w3 - w4;
-    out[14] = w3;
-    out[15] = w5;
-    out[16] = w0;
-    out[17] = w9;
-    out[18] = w0;
-    out[19] = w0;
-    out[20] = w7;
-    out[21] = w1;
-    out[22] = w3;
-    out[23] = w0;
-    out[24] = w0;
+    let w4 = w4 * w5;
+    out[9] = w4;
+    let w6 = w6 * w3;
+    let w9 = w9 * w5;
+    let w6 = w6 - w9;
+    out[10] = w6;
+    let w8 = w8 * w3;
+    out[11] = w8;
+    let w2 = w2 * w5;
+    out[12] = w2;
 }
+/// Row of each nonzero of `out` in `hs083_jac` (column-compressed order).
+pub const HS083_JAC_OUT_ROWS: [usize; 13] = [0, 1, 2, 0, 1, 0, 1, 2, 0, 2, 0, 1, 2];
+/// Column of each nonzero of `out` in `hs083_jac`.
+pub const HS083_JAC_OUT_COLS: [usize; 13] = [0, 0, 0, 1, 1, 2, 2, 2, 3, 3, 4, 4, 4];
+
+/// hs083: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (40 CasADi instructions after CSE.)
+#[inline(never)]
+pub fn hs083_hess(x: &[f64; 5], sigma: &[f64; 1], lambda: &[f64; 3], out: &mut [f64; 8]) {
+    let w0 = 0.0029955_f64;
+    let w1 = lambda[1];
+    let w0 = w0 * w1;
+    out[0] = w0;
+    let w0 = 0.0012547_f64;
+    let w2 = lambda[2];
+    let w0 = w0 * w2;
+    out[1] = w0;
+    let w0 = 0.0006262_f64;
+    let w3 = lambda[0];
+    let w0 = w0 * w3;
+    out[2] = w0;
+    let w0 = 0.8356891_f64;
+    let w4 = sigma[0];
+    let w0 = w0 * w4;
+    out[3] = w0;
+    let w0 = 0.0071317_f64;
+    let w0 = w0 * w1;
+    let w5 = 0.0056858_f64;
+    let w5 = w5 * w3;
+    let w0 = w0 + w5;
+    out[4] = w0;
+    let w0 = 2.0_f64;
+    let w5 = 0.0021813_f64;
+    let w5 = w5 * w1;
+    let w5 = w0 * w5;
+    let w1 = 5.3578547_f64;
+    let w1 = w1 * w4;
+    let w0 = w0 * w1;
+    let w5 = w5 + w0;
+    out[5] = w5;
+    let w5 = 0.0019085_f64;
+    let w5 = w5 * w2;
+    out[6] = w5;
+    let w5 = 0.0047026_f64;
+    let w5 = w5 * w2;
+    let w2 = 0.0022053_f64;
+    let w2 = w2 * w3;
+    let w5 = w5 - w2;
+    out[7] = w5;
+}
+/// Row of each nonzero of `out` in `hs083_hess` (column-compressed order).
+pub const HS083_HESS_OUT_ROWS: [usize; 8] = [1, 2, 3, 4, 4, 2, 3, 4];
+/// Column of each nonzero of `out` in `hs083_hess`.
+pub const HS083_HESS_OUT_COLS: [usize; 8] = [0, 0, 0, 0, 1, 2, 2, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs083_f(<&[f64; 5]>::try_from(x).expect("hs083: x length"), <&mut [f64; 1]>::try_from(out).expect("hs083: out length"));
@@ -240,11 +227,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs083_jac(<&[f64; 5]>::try_from(x).expect("hs083: x length"), <&mut [f64; 15]>::try_from(out).expect("hs083: out length"));
+    hs083_jac(<&[f64; 5]>::try_from(x).expect("hs083: x length"), <&mut [f64; 13]>::try_from(out).expect("hs083: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs083_hess(<&[f64; 5]>::try_from(x).expect("hs083: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs083: lambda length"), <&mut [f64; 25]>::try_from(out).expect("hs083: out length"));
+    hs083_hess(<&[f64; 5]>::try_from(x).expect("hs083: x length"), &[sigma], <&[f64; 3]>::try_from(lambda).expect("hs083: lambda length"), <&mut [f64; 8]>::try_from(out).expect("hs083: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -269,8 +256,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 6, 7, 8, 9, 11, 12, 13, 14],
+    jac_rows: &HS083_JAC_OUT_ROWS,
+    jac_cols: &HS083_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS083_HESS_OUT_ROWS,
+    hess_cols: &HS083_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -197,10 +197,10 @@ pub fn hs100_g(x: &[f64; 7], out: &mut [f64; 4]) {
     out[3] = w0;
 }
 
-/// hs100: constraint Jacobian (column-major).
-/// (78 CasADi instructions after CSE.)
+/// hs100: constraint Jacobian nonzeros (column-compressed).
+/// (68 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs100_jac(x: &[f64; 7], out: &mut [f64; 28]) {
+pub fn hs100_jac(x: &[f64; 7], out: &mut [f64; 19]) {
     let w0 = 2.0_f64;
     let w1 = x[0];
     let w2 = w1 + w1;
@@ -243,48 +243,42 @@ pub fn hs100_jac(x: &[f64; 7], out: &mut [f64; 28]) {
     let w4 = w4 * w2;
     let w4 = -w4;
     out[9] = w4;
-    let w4 = 0.0_f64;
-    out[10] = w4;
     let w1 = w1 + w1;
     let w0 = w0 * w1;
     let w0 = -w0;
-    out[11] = w0;
+    out[10] = w0;
     let w0 = 4.0_f64;
     let w1 = x[3];
     let w1 = w1 + w1;
     let w0 = w0 * w1;
     let w0 = -w0;
-    out[12] = w0;
-    out[13] = w3;
-    out[14] = w4;
-    out[15] = w4;
+    out[11] = w0;
+    out[12] = w3;
     let w3 = (-5.0_f64);
-    out[16] = w3;
+    out[13] = w3;
     let w0 = 1.0_f64;
-    out[17] = w0;
-    out[18] = w4;
-    out[19] = w4;
-    out[20] = w4;
-    out[21] = w4;
+    out[14] = w0;
     let w0 = 6.0_f64;
     let w1 = x[5];
     let w1 = w1 + w1;
     let w0 = w0 * w1;
     let w0 = -w0;
-    out[22] = w0;
-    out[23] = w3;
-    out[24] = w4;
-    out[25] = w4;
-    let w4 = 8.0_f64;
-    out[26] = w4;
-    let w4 = 11.0_f64;
-    out[27] = w4;
+    out[15] = w0;
+    out[16] = w3;
+    let w3 = 8.0_f64;
+    out[17] = w3;
+    let w3 = 11.0_f64;
+    out[18] = w3;
 }
+/// Row of each nonzero of `out` in `hs100_jac` (column-compressed order).
+pub const HS100_JAC_OUT_ROWS: [usize; 19] = [0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 3, 0, 1, 0, 1, 2, 3, 2, 3];
+/// Column of each nonzero of `out` in `hs100_jac`.
+pub const HS100_JAC_OUT_COLS: [usize; 19] = [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6];
 
-/// hs100: Hessian of sigma f + lambda^T g (column-major).
-/// (152 CasADi instructions after CSE.)
+/// hs100: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (111 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs100_hess(x: &[f64; 7], sigma: &[f64; 1], lambda: &[f64; 4], out: &mut [f64; 49]) {
+pub fn hs100_hess(x: &[f64; 7], sigma: &[f64; 1], lambda: &[f64; 4], out: &mut [f64; 9]) {
     let w0 = 2.0_f64;
     let w1 = (-4.0_f64);
     let w2 = lambda[3];
@@ -301,143 +295,106 @@ pub fn hs100_hess(x: &[f64; 7], sigma: &[f64; 1], lambda: &[f64; 4], out: &mut [
     let w1 = 3.0_f64;
     let w5 = w1 * w2;
     out[1] = w5;
-    let w6 = 0.0_f64;
-    out[2] = w6;
-    out[3] = w6;
-    out[4] = w6;
-    out[5] = w6;
-    out[6] = w6;
-    out[7] = w5;
     let w5 = 5.0_f64;
     let w5 = w5 * w4;
     let w5 = w0 * w5;
-    let w7 = w0 * w2;
-    let w8 = lambda[2];
-    let w9 = w0 * w8;
-    let w7 = w7 + w9;
-    let w9 = x[1];
-    let w10 = w9 * w9;
-    let w10 = w10 + w10;
-    let w11 = w1 * w3;
-    let w10 = w10 * w11;
-    let w10 = w0 * w10;
-    let w12 = w9 + w9;
+    let w6 = w0 * w2;
+    let w7 = lambda[2];
+    let w8 = w0 * w7;
+    let w6 = w6 + w8;
+    let w8 = x[1];
+    let w9 = w8 * w8;
     let w9 = w9 + w9;
-    let w9 = w9 + w9;
-    let w11 = w11 * w9;
-    let w12 = w12 * w11;
-    let w10 = w10 + w12;
-    let w7 = w7 + w10;
-    let w5 = w5 - w7;
-    out[8] = w5;
-    out[9] = w6;
-    out[10] = w6;
-    out[11] = w6;
-    out[12] = w6;
-    out[13] = w6;
-    out[14] = w6;
-    out[15] = w6;
+    let w10 = w1 * w3;
+    let w9 = w9 * w10;
+    let w9 = w0 * w9;
+    let w11 = w8 + w8;
+    let w8 = w8 + w8;
+    let w8 = w8 + w8;
+    let w10 = w10 * w8;
+    let w11 = w11 * w10;
+    let w9 = w9 + w11;
+    let w6 = w6 + w9;
+    let w5 = w5 - w6;
+    out[2] = w5;
     let w5 = x[2];
-    let w7 = w5 * w5;
-    let w7 = w7 + w7;
-    let w7 = w7 * w4;
-    let w7 = w0 * w7;
-    let w10 = w5 + w5;
+    let w6 = w5 * w5;
+    let w6 = w6 + w6;
+    let w6 = w6 * w4;
+    let w6 = w0 * w6;
+    let w9 = w5 + w5;
     let w5 = w5 + w5;
     let w5 = w5 + w5;
     let w5 = w4 * w5;
-    let w10 = w10 * w5;
-    let w7 = w7 + w10;
+    let w9 = w9 * w5;
+    let w6 = w6 + w9;
     let w2 = w0 * w2;
     let w2 = w0 * w2;
-    let w10 = 10.0_f64;
+    let w9 = 10.0_f64;
     let w5 = lambda[1];
-    let w5 = w10 * w5;
+    let w5 = w9 * w5;
     let w5 = w0 * w5;
     let w2 = w2 + w5;
-    let w7 = w7 - w2;
-    out[16] = w7;
-    out[17] = w6;
-    out[18] = w6;
-    out[19] = w6;
-    out[20] = w6;
-    out[21] = w6;
-    out[22] = w6;
-    out[23] = w6;
+    let w6 = w6 - w2;
+    out[3] = w6;
     let w1 = w1 * w4;
     let w1 = w0 * w1;
-    let w7 = 4.0_f64;
-    let w3 = w7 * w3;
+    let w6 = 4.0_f64;
+    let w3 = w6 * w3;
     let w3 = w0 * w3;
     let w1 = w1 - w3;
-    out[24] = w1;
-    out[25] = w6;
-    out[26] = w6;
-    out[27] = w6;
-    out[28] = w6;
-    out[29] = w6;
-    out[30] = w6;
-    out[31] = w6;
+    out[4] = w1;
     let w1 = x[4];
     let w3 = w1 * w1;
     let w2 = w1 * w3;
     let w2 = w2 + w2;
-    let w10 = w10 * w4;
-    let w2 = w2 * w10;
+    let w9 = w9 * w4;
+    let w2 = w2 * w9;
     let w5 = w1 + w1;
-    let w12 = w2 * w5;
+    let w11 = w2 * w5;
     let w5 = w1 * w5;
     let w5 = w3 + w5;
     let w5 = w5 + w5;
-    let w10 = w10 * w5;
-    let w3 = w3 * w10;
-    let w12 = w12 + w3;
+    let w9 = w9 * w5;
+    let w3 = w3 * w9;
+    let w11 = w11 + w3;
     let w3 = w1 * w2;
     let w3 = w0 * w3;
     let w5 = w1 + w1;
-    let w1 = w1 * w10;
+    let w1 = w1 * w9;
     let w2 = w2 + w1;
     let w5 = w5 * w2;
     let w3 = w3 + w5;
-    let w12 = w12 + w3;
-    out[32] = w12;
-    out[33] = w6;
-    out[34] = w6;
-    out[35] = w6;
-    out[36] = w6;
-    out[37] = w6;
-    out[38] = w6;
-    out[39] = w6;
-    let w12 = 7.0_f64;
-    let w12 = w12 * w4;
-    let w12 = w0 * w12;
+    let w11 = w11 + w3;
+    out[5] = w11;
+    let w11 = 7.0_f64;
+    let w11 = w11 * w4;
+    let w11 = w0 * w11;
     let w3 = 6.0_f64;
-    let w3 = w3 * w8;
+    let w3 = w3 * w7;
     let w3 = w0 * w3;
-    let w12 = w12 - w3;
-    out[40] = w12;
-    let w7 = w7 * w4;
-    let w7 = -w7;
-    out[41] = w7;
-    out[42] = w6;
-    out[43] = w6;
-    out[44] = w6;
-    out[45] = w6;
-    out[46] = w6;
-    out[47] = w7;
-    let w7 = x[6];
-    let w6 = w7 * w7;
+    let w11 = w11 - w3;
+    out[6] = w11;
+    let w6 = w6 * w4;
+    let w6 = -w6;
+    out[7] = w6;
+    let w6 = x[6];
+    let w11 = w6 * w6;
+    let w11 = w11 + w11;
+    let w11 = w11 * w4;
+    let w0 = w0 * w11;
+    let w11 = w6 + w6;
     let w6 = w6 + w6;
-    let w6 = w6 * w4;
-    let w0 = w0 * w6;
-    let w6 = w7 + w7;
-    let w7 = w7 + w7;
-    let w7 = w7 + w7;
-    let w4 = w4 * w7;
-    let w6 = w6 * w4;
-    let w0 = w0 + w6;
-    out[48] = w0;
+    let w6 = w6 + w6;
+    let w4 = w4 * w6;
+    let w11 = w11 * w4;
+    let w0 = w0 + w11;
+    out[8] = w0;
 }
+/// Row of each nonzero of `out` in `hs100_hess` (column-compressed order).
+pub const HS100_HESS_OUT_ROWS: [usize; 9] = [0, 1, 1, 2, 3, 4, 5, 6, 6];
+/// Column of each nonzero of `out` in `hs100_hess`.
+pub const HS100_HESS_OUT_COLS: [usize; 9] = [0, 0, 1, 2, 3, 4, 5, 5, 6];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs100_f(<&[f64; 7]>::try_from(x).expect("hs100: x length"), <&mut [f64; 1]>::try_from(out).expect("hs100: out length"));
@@ -452,11 +409,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs100_jac(<&[f64; 7]>::try_from(x).expect("hs100: x length"), <&mut [f64; 28]>::try_from(out).expect("hs100: out length"));
+    hs100_jac(<&[f64; 7]>::try_from(x).expect("hs100: x length"), <&mut [f64; 19]>::try_from(out).expect("hs100: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs100_hess(<&[f64; 7]>::try_from(x).expect("hs100: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs100: lambda length"), <&mut [f64; 49]>::try_from(out).expect("hs100: out length"));
+    hs100_hess(<&[f64; 7]>::try_from(x).expect("hs100: x length"), &[sigma], <&[f64; 4]>::try_from(lambda).expect("hs100: lambda length"), <&mut [f64; 9]>::try_from(out).expect("hs100: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -481,8 +438,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 16, 17, 22, 23, 26, 27],
+    jac_rows: &HS100_JAC_OUT_ROWS,
+    jac_cols: &HS100_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS100_HESS_OUT_ROWS,
+    hess_cols: &HS100_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -92,158 +92,74 @@ pub fn hs106_g(x: &[f64; 8], out: &mut [f64; 6]) {
     out[5] = w6;
 }
 
-/// hs106: constraint Jacobian (column-major).
-/// (71 CasADi instructions after CSE.)
+/// hs106: constraint Jacobian nonzeros (column-compressed).
+/// (39 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs106_jac(x: &[f64; 8], out: &mut [f64; 48]) {
-    let w0 = 0.0_f64;
+pub fn hs106_jac(x: &[f64; 8], out: &mut [f64; 17]) {
+    let w0 = x[5];
+    let w1 = (-100.0_f64);
+    let w0 = w0 + w1;
     out[0] = w0;
+    let w0 = x[6];
+    let w1 = x[3];
+    let w0 = w0 - w1;
     out[1] = w0;
+    let w0 = x[7];
+    let w1 = x[4];
+    let w0 = w0 - w1;
     out[2] = w0;
-    let w1 = x[5];
-    let w2 = (-100.0_f64);
-    let w1 = w1 + w2;
-    out[3] = w1;
-    out[4] = w0;
-    out[5] = w0;
-    out[6] = w0;
-    out[7] = w0;
-    out[8] = w0;
-    out[9] = w0;
-    let w1 = x[6];
-    let w2 = x[3];
+    let w0 = (-0.0025_f64);
+    out[3] = w0;
+    let w1 = 0.0025_f64;
+    out[4] = w1;
+    let w1 = (-833.33252_f64);
+    out[5] = w1;
+    let w1 = 1250.0_f64;
+    let w2 = x[1];
     let w1 = w1 - w2;
+    out[6] = w1;
+    out[7] = w0;
+    let w1 = 0.01_f64;
+    out[8] = w1;
+    let w1 = (-1250.0_f64);
+    out[9] = w1;
+    let w1 = 2500.0_f64;
+    let w3 = x[2];
+    let w1 = w1 - w3;
     out[10] = w1;
     out[11] = w0;
-    out[12] = w0;
-    out[13] = w0;
-    out[14] = w0;
-    out[15] = w0;
-    out[16] = w0;
-    let w1 = x[7];
-    let w2 = x[4];
-    let w1 = w1 - w2;
-    out[17] = w1;
-    let w1 = (-0.0025_f64);
-    out[18] = w1;
-    let w2 = 0.0025_f64;
-    out[19] = w2;
-    out[20] = w0;
-    let w2 = (-833.33252_f64);
-    out[21] = w2;
-    let w2 = 1250.0_f64;
-    let w3 = x[1];
-    let w2 = w2 - w3;
-    out[22] = w2;
-    out[23] = w0;
-    out[24] = w0;
-    out[25] = w1;
-    let w2 = 0.01_f64;
-    out[26] = w2;
-    out[27] = w0;
-    let w2 = (-1250.0_f64);
-    out[28] = w2;
-    let w2 = 2500.0_f64;
-    let w4 = x[2];
-    let w2 = w2 - w4;
-    out[29] = w2;
-    out[30] = w1;
-    out[31] = w0;
-    out[32] = w0;
-    let w2 = x[0];
-    out[33] = w2;
-    out[34] = w0;
-    out[35] = w0;
-    out[36] = w0;
-    out[37] = w1;
-    out[38] = w0;
-    out[39] = w0;
-    out[40] = w3;
-    out[41] = w0;
-    out[42] = w0;
-    out[43] = w0;
-    let w3 = (-0.01_f64);
-    out[44] = w3;
-    out[45] = w0;
-    out[46] = w0;
-    out[47] = w4;
-}
-
-/// hs106: Hessian of sigma f + lambda^T g (column-major).
-/// (70 CasADi instructions after CSE.)
-#[inline(never)]
-pub fn hs106_hess(x: &[f64; 8], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 64]) {
-    let w0 = 0.0_f64;
-    out[0] = w0;
-    out[1] = w0;
-    out[2] = w0;
-    out[3] = w0;
-    out[4] = w0;
-    let w1 = lambda[3];
-    out[5] = w1;
-    out[6] = w0;
-    out[7] = w0;
-    out[8] = w0;
-    out[9] = w0;
-    out[10] = w0;
-    let w2 = lambda[4];
-    let w3 = -w2;
-    out[11] = w3;
-    out[12] = w0;
+    let w1 = x[0];
+    out[12] = w1;
     out[13] = w0;
     out[14] = w2;
-    out[15] = w0;
-    out[16] = w0;
-    out[17] = w0;
-    out[18] = w0;
-    out[19] = w0;
-    let w4 = lambda[5];
-    let w5 = -w4;
-    out[20] = w5;
-    out[21] = w0;
-    out[22] = w0;
-    out[23] = w4;
-    out[24] = w0;
-    out[25] = w3;
-    out[26] = w0;
-    out[27] = w0;
-    out[28] = w0;
-    out[29] = w0;
-    out[30] = w0;
-    out[31] = w0;
-    out[32] = w0;
-    out[33] = w0;
-    out[34] = w5;
-    out[35] = w0;
-    out[36] = w0;
-    out[37] = w0;
-    out[38] = w0;
-    out[39] = w0;
-    out[40] = w1;
-    out[41] = w0;
-    out[42] = w0;
-    out[43] = w0;
-    out[44] = w0;
-    out[45] = w0;
-    out[46] = w0;
-    out[47] = w0;
-    out[48] = w0;
-    out[49] = w2;
-    out[50] = w0;
-    out[51] = w0;
-    out[52] = w0;
-    out[53] = w0;
-    out[54] = w0;
-    out[55] = w0;
-    out[56] = w0;
-    out[57] = w0;
-    out[58] = w4;
-    out[59] = w0;
-    out[60] = w0;
-    out[61] = w0;
-    out[62] = w0;
-    out[63] = w0;
+    let w2 = (-0.01_f64);
+    out[15] = w2;
+    out[16] = w3;
 }
+/// Row of each nonzero of `out` in `hs106_jac` (column-compressed order).
+pub const HS106_JAC_OUT_ROWS: [usize; 17] = [3, 4, 5, 0, 1, 3, 4, 1, 2, 4, 5, 0, 3, 1, 4, 2, 5];
+/// Column of each nonzero of `out` in `hs106_jac`.
+pub const HS106_JAC_OUT_COLS: [usize; 17] = [0, 1, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 6, 6, 7, 7];
+
+/// hs106: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (10 CasADi instructions after CSE.)
+#[inline(never)]
+pub fn hs106_hess(x: &[f64; 8], sigma: &[f64; 1], lambda: &[f64; 6], out: &mut [f64; 5]) {
+    let w0 = lambda[3];
+    out[0] = w0;
+    let w0 = lambda[4];
+    let w1 = -w0;
+    out[1] = w1;
+    out[2] = w0;
+    let w0 = lambda[5];
+    let w1 = -w0;
+    out[3] = w1;
+    out[4] = w0;
+}
+/// Row of each nonzero of `out` in `hs106_hess` (column-compressed order).
+pub const HS106_HESS_OUT_ROWS: [usize; 5] = [5, 3, 6, 4, 7];
+/// Column of each nonzero of `out` in `hs106_hess`.
+pub const HS106_HESS_OUT_COLS: [usize; 5] = [0, 1, 1, 2, 2];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs106_f(<&[f64; 8]>::try_from(x).expect("hs106: x length"), <&mut [f64; 1]>::try_from(out).expect("hs106: out length"));
@@ -258,11 +174,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs106_jac(<&[f64; 8]>::try_from(x).expect("hs106: x length"), <&mut [f64; 48]>::try_from(out).expect("hs106: out length"));
+    hs106_jac(<&[f64; 8]>::try_from(x).expect("hs106: x length"), <&mut [f64; 17]>::try_from(out).expect("hs106: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs106_hess(<&[f64; 8]>::try_from(x).expect("hs106: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs106: lambda length"), <&mut [f64; 64]>::try_from(out).expect("hs106: out length"));
+    hs106_hess(<&[f64; 8]>::try_from(x).expect("hs106: x length"), &[sigma], <&[f64; 6]>::try_from(lambda).expect("hs106: lambda length"), <&mut [f64; 5]>::try_from(out).expect("hs106: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -287,8 +203,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[3, 10, 17, 18, 19, 21, 22, 25, 26, 28, 29, 30, 33, 37, 40, 44, 47],
+    jac_rows: &HS106_JAC_OUT_ROWS,
+    jac_cols: &HS106_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS106_HESS_OUT_ROWS,
+    hess_cols: &HS106_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

@@ -256,10 +256,10 @@ pub fn hs113_g(x: &[f64; 10], out: &mut [f64; 8]) {
     out[7] = w5;
 }
 
-/// hs113: constraint Jacobian (column-major).
-/// (142 CasADi instructions after CSE.)
+/// hs113: constraint Jacobian nonzeros (column-compressed).
+/// (93 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs113_jac(x: &[f64; 10], out: &mut [f64; 80]) {
+pub fn hs113_jac(x: &[f64; 10], out: &mut [f64; 32]) {
     let w0 = (-4.0_f64);
     out[0] = w0;
     let w0 = (-10.0_f64);
@@ -314,100 +314,55 @@ pub fn hs113_jac(x: &[f64; 10], out: &mut [f64; 80]) {
     out[14] = w2;
     let w2 = (-6.0_f64);
     out[15] = w2;
-    let w2 = 0.0_f64;
-    out[16] = w2;
-    out[17] = w2;
-    out[18] = w2;
-    let w4 = x[2];
-    let w7 = w4 + w4;
-    let w7 = w3 * w7;
-    let w7 = -w7;
-    out[19] = w7;
-    let w7 = 6.0_f64;
-    let w4 = w4 - w7;
-    let w4 = w4 + w4;
+    let w2 = x[2];
+    let w4 = w2 + w2;
+    let w4 = w3 * w4;
     let w4 = -w4;
-    out[20] = w4;
-    out[21] = w2;
-    out[22] = w2;
-    out[23] = w2;
-    out[24] = w2;
-    out[25] = w2;
-    out[26] = w2;
-    let w4 = 7.0_f64;
-    out[27] = w4;
-    out[28] = w3;
-    out[29] = w2;
-    out[30] = w2;
-    out[31] = w2;
-    out[32] = w2;
-    out[33] = w2;
-    out[34] = w2;
-    out[35] = w2;
-    out[36] = w2;
-    let w8 = x[4];
-    let w8 = w8 + w8;
-    let w8 = w5 * w8;
-    let w8 = -w8;
-    out[37] = w8;
-    let w8 = (-14.0_f64);
-    out[38] = w8;
-    out[39] = w2;
-    out[40] = w2;
-    out[41] = w2;
-    out[42] = w2;
-    out[43] = w2;
-    out[44] = w2;
-    let w8 = 1.0_f64;
-    out[45] = w8;
-    out[46] = w7;
-    out[47] = w2;
-    out[48] = w5;
+    out[16] = w4;
+    let w4 = 6.0_f64;
+    let w2 = w2 - w4;
+    let w2 = w2 + w2;
+    let w2 = -w2;
+    out[17] = w2;
+    let w2 = 7.0_f64;
+    out[18] = w2;
+    out[19] = w3;
+    let w7 = x[4];
+    let w7 = w7 + w7;
+    let w7 = w5 * w7;
+    let w7 = -w7;
+    out[20] = w7;
+    let w7 = (-14.0_f64);
+    out[21] = w7;
+    let w7 = 1.0_f64;
+    out[22] = w7;
+    out[23] = w4;
+    out[24] = w5;
     let w5 = 17.0_f64;
-    out[49] = w5;
-    out[50] = w2;
-    out[51] = w2;
-    out[52] = w2;
-    out[53] = w2;
-    out[54] = w2;
-    out[55] = w2;
+    out[25] = w5;
     let w5 = (-9.0_f64);
-    out[56] = w5;
-    out[57] = w6;
-    out[58] = w2;
-    out[59] = w2;
-    out[60] = w2;
-    out[61] = w2;
-    out[62] = w2;
-    out[63] = w2;
-    out[64] = w2;
-    out[65] = w2;
-    out[66] = w1;
-    out[67] = w2;
-    out[68] = w2;
-    out[69] = w2;
-    out[70] = w2;
+    out[26] = w5;
+    out[27] = w6;
+    out[28] = w1;
     let w1 = 12.0_f64;
     let w6 = x[8];
     let w6 = w6 - w0;
     let w6 = w6 + w6;
     let w1 = w1 * w6;
     let w1 = -w1;
-    out[71] = w1;
-    out[72] = w2;
-    out[73] = w2;
-    out[74] = w3;
-    out[75] = w2;
-    out[76] = w2;
-    out[77] = w2;
-    out[78] = w2;
-    out[79] = w4;
+    out[29] = w1;
+    out[30] = w3;
+    out[31] = w2;
 }
+/// Row of each nonzero of `out` in `hs113_jac` (column-compressed order).
+pub const HS113_JAC_OUT_ROWS: [usize; 32] = [0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 3, 4, 3, 4, 5, 6, 5, 6, 0, 1, 0, 1, 2, 7, 2, 7];
+/// Column of each nonzero of `out` in `hs113_jac`.
+pub const HS113_JAC_OUT_COLS: [usize; 32] = [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9];
 
-/// hs113: Hessian of sigma f + lambda^T g (column-major).
-/// (164 CasADi instructions after CSE.)
+/// hs113: lower-triangle Hessian nonzeros of sigma f + lambda^T g (column-compressed).
+/// (74 CasADi instructions after CSE.)
 #[inline(never)]
-pub fn hs113_hess(x: &[f64; 10], sigma: &[f64; 1], lambda: &[f64; 8], out: &mut [f64; 100]) {
+pub fn hs113_hess(x: &[f64; 10], sigma: &[f64; 1], lambda: &[f64; 8], out: &mut [f64; 11]) {
     let w0 = 2.0_f64;
     let w1 = (-0.5_f64);
     let w2 = lambda[5];
@@ -433,146 +388,60 @@ pub fn hs113_hess(x: &[f64; 10], sigma: &[f64; 1], lambda: &[f64; 8], out: &mut 
     let w1 = w0 * w3;
     let w1 = w1 + w4;
     out[1] = w1;
-    let w7 = 0.0_f64;
-    out[2] = w7;
-    out[3] = w7;
-    out[4] = w7;
-    out[5] = w7;
-    out[6] = w7;
-    out[7] = w7;
-    out[8] = w7;
-    out[9] = w7;
-    out[10] = w1;
     let w1 = w0 * w4;
     let w3 = w0 * w3;
     let w3 = w0 * w3;
-    let w8 = w0 * w2;
+    let w7 = w0 * w2;
+    let w7 = w0 * w7;
+    let w3 = w3 + w7;
+    let w7 = 4.0_f64;
+    let w8 = w7 * w6;
     let w8 = w0 * w8;
     let w3 = w3 + w8;
-    let w8 = 4.0_f64;
-    let w9 = w8 * w6;
-    let w9 = w0 * w9;
-    let w3 = w3 + w9;
     let w1 = w1 - w3;
-    out[11] = w1;
-    out[12] = w7;
-    out[13] = w7;
-    out[14] = w7;
-    out[15] = w7;
-    out[16] = w7;
-    out[17] = w7;
-    out[18] = w7;
-    out[19] = w7;
-    out[20] = w7;
-    out[21] = w7;
+    out[2] = w1;
     let w1 = w0 * w4;
     let w5 = w0 * w5;
     let w6 = w0 * w6;
     let w6 = w0 * w6;
     let w5 = w5 + w6;
     let w1 = w1 - w5;
-    out[22] = w1;
-    out[23] = w7;
-    out[24] = w7;
-    out[25] = w7;
-    out[26] = w7;
-    out[27] = w7;
-    out[28] = w7;
-    out[29] = w7;
-    out[30] = w7;
-    out[31] = w7;
-    out[32] = w7;
-    let w8 = w8 * w4;
-    let w8 = w0 * w8;
-    out[33] = w8;
-    out[34] = w7;
-    out[35] = w7;
-    out[36] = w7;
-    out[37] = w7;
-    out[38] = w7;
-    out[39] = w7;
-    out[40] = w7;
-    out[41] = w7;
-    out[42] = w7;
-    out[43] = w7;
-    let w8 = w0 * w4;
+    out[3] = w1;
+    let w7 = w7 * w4;
+    let w7 = w0 * w7;
+    out[4] = w7;
+    let w7 = w0 * w4;
     let w1 = 3.0_f64;
     let w1 = w1 * w2;
     let w1 = w0 * w1;
-    let w8 = w8 - w1;
-    out[44] = w8;
-    out[45] = w7;
-    out[46] = w7;
-    out[47] = w7;
-    out[48] = w7;
-    out[49] = w7;
-    out[50] = w7;
-    out[51] = w7;
-    out[52] = w7;
-    out[53] = w7;
-    out[54] = w7;
-    let w8 = w0 * w4;
-    let w8 = w0 * w8;
-    out[55] = w8;
-    out[56] = w7;
-    out[57] = w7;
-    out[58] = w7;
-    out[59] = w7;
-    out[60] = w7;
-    out[61] = w7;
-    out[62] = w7;
-    out[63] = w7;
-    out[64] = w7;
-    out[65] = w7;
-    let w8 = 5.0_f64;
-    let w8 = w8 * w4;
-    let w8 = w0 * w8;
-    out[66] = w8;
-    out[67] = w7;
-    out[68] = w7;
-    out[69] = w7;
-    out[70] = w7;
-    out[71] = w7;
-    out[72] = w7;
-    out[73] = w7;
-    out[74] = w7;
-    out[75] = w7;
-    out[76] = w7;
-    let w8 = 7.0_f64;
-    let w8 = w8 * w4;
-    let w8 = w0 * w8;
-    out[77] = w8;
-    out[78] = w7;
-    out[79] = w7;
-    out[80] = w7;
-    out[81] = w7;
-    out[82] = w7;
-    out[83] = w7;
-    out[84] = w7;
-    out[85] = w7;
-    out[86] = w7;
-    out[87] = w7;
-    let w8 = w0 * w4;
-    let w8 = w0 * w8;
+    let w7 = w7 - w1;
+    out[5] = w7;
+    let w7 = w0 * w4;
+    let w7 = w0 * w7;
+    out[6] = w7;
+    let w7 = 5.0_f64;
+    let w7 = w7 * w4;
+    let w7 = w0 * w7;
+    out[7] = w7;
+    let w7 = 7.0_f64;
+    let w7 = w7 * w4;
+    let w7 = w0 * w7;
+    out[8] = w7;
+    let w7 = w0 * w4;
+    let w7 = w0 * w7;
     let w1 = 12.0_f64;
     let w2 = lambda[7];
     let w1 = w1 * w2;
     let w1 = w0 * w1;
-    let w8 = w8 - w1;
-    out[88] = w8;
-    out[89] = w7;
-    out[90] = w7;
-    out[91] = w7;
-    out[92] = w7;
-    out[93] = w7;
-    out[94] = w7;
-    out[95] = w7;
-    out[96] = w7;
-    out[97] = w7;
-    out[98] = w7;
+    let w7 = w7 - w1;
+    out[9] = w7;
     let w0 = w0 * w4;
-    out[99] = w0;
+    out[10] = w0;
 }
+/// Row of each nonzero of `out` in `hs113_hess` (column-compressed order).
+pub const HS113_HESS_OUT_ROWS: [usize; 11] = [0, 1, 1, 2, 3, 4, 5, 6, 7, 8, 9];
+/// Column of each nonzero of `out` in `hs113_hess`.
+pub const HS113_HESS_OUT_COLS: [usize; 11] = [0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
 fn f(x: &[f64], p: &[f64], out: &mut [f64]) {
     hs113_f(<&[f64; 10]>::try_from(x).expect("hs113: x length"), <&mut [f64; 1]>::try_from(out).expect("hs113: out length"));
@@ -587,11 +456,11 @@ fn g(x: &[f64], p: &[f64], out: &mut [f64]) {
 }
 
 fn jac(x: &[f64], p: &[f64], out: &mut [f64]) {
-    hs113_jac(<&[f64; 10]>::try_from(x).expect("hs113: x length"), <&mut [f64; 80]>::try_from(out).expect("hs113: out length"));
+    hs113_jac(<&[f64; 10]>::try_from(x).expect("hs113: x length"), <&mut [f64; 32]>::try_from(out).expect("hs113: out length"));
 }
 
 fn hess(x: &[f64], p: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
-    hs113_hess(<&[f64; 10]>::try_from(x).expect("hs113: x length"), &[sigma], <&[f64; 8]>::try_from(lambda).expect("hs113: lambda length"), <&mut [f64; 100]>::try_from(out).expect("hs113: out length"));
+    hs113_hess(<&[f64; 10]>::try_from(x).expect("hs113: x length"), &[sigma], <&[f64; 8]>::try_from(lambda).expect("hs113: lambda length"), <&mut [f64; 11]>::try_from(out).expect("hs113: out length"));
 }
 
 fn jr(_x: &[f64], _p: &[f64], _out: &mut [f64]) {}
@@ -616,8 +485,13 @@ pub static DESC: NlpDescriptor = NlpDescriptor {
     grad,
     g,
     jac,
-    jac_nz: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 19, 20, 27, 28, 37, 38, 45, 46, 48, 49, 56, 57, 66, 71, 74, 79],
+    jac_rows: &HS113_JAC_OUT_ROWS,
+    jac_cols: &HS113_JAC_OUT_COLS,
     hess,
+    hess_rows: &HS113_HESS_OUT_ROWS,
+    hess_cols: &HS113_HESS_OUT_COLS,
     nr: 0,
     jr,
+    jr_rows: &[],
+    jr_cols: &[],
 };

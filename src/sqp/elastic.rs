@@ -13,7 +13,14 @@ impl<P: Problem> Solver<P> {
     /// Build the elastic QP on first use; false if clarabel refuses it.
     pub(super) fn ensure_elastic(&mut self) -> bool {
         if self.qp_el.is_none() {
-            match Qp::new(self.n, &self.bd, true, &self.settings, &self.pattern) {
+            match Qp::new(
+                self.n,
+                &self.bd,
+                true,
+                &self.settings,
+                &self.jp,
+                &self.hess.pu,
+            ) {
                 Ok(q) => self.qp_el = Some(q),
                 Err(_) => return false,
             }
@@ -24,23 +31,28 @@ impl<P: Problem> Solver<P> {
     /// Solve the feasibility QP `min 0.5 |d|^2 + sum viol(g + J d)` and
     /// return the predicted violation reduction (None on QP failure).
     pub(super) fn feasibility_reduction(&mut self, viol: f64) -> Option<f64> {
-        let n = self.n;
         if !self.ensure_elastic() {
             return None;
         }
         let qp = self.qp_el.as_mut()?;
         let ws = &mut self.ws;
-        qp.load(&ws.eye, &ws.zero, &ws.jac, &ws.g, &ws.x, &self.bd, 1.0)
-            .ok()?;
+        qp.load(
+            &self.hess.eye,
+            &ws.zero,
+            &ws.jac,
+            &ws.g,
+            &ws.x,
+            &self.bd,
+            1.0,
+        )
+        .ok()?;
         let (o, it) = qp.solve(&mut ws.d_soc, &mut ws.slam_g, &mut ws.slam_x);
         self.result.qp_iterations += it as u64;
         if matches!(o, QpOutcome::Failed | QpOutcome::Infeasible) {
             return None;
         }
-        let m = self.m;
-        for i in 0..m {
-            ws.c_soc[i] = (0..n).map(|j| ws.jac[i + j * m] * ws.d_soc[j]).sum();
-        }
+        ws.c_soc.fill(0.0);
+        self.jp.mul_add(&ws.jac, &ws.d_soc, &mut ws.c_soc);
         Some(viol - viol1_lin(&ws.g, &ws.c_soc, &self.bd))
     }
 
@@ -53,7 +65,6 @@ impl<P: Problem> Solver<P> {
         nu: f64,
         last_qp_iters: &mut u32,
     ) -> Result<f64, SqpStatus> {
-        let (n, m) = (self.n, self.m);
         let set = self.settings.clone();
         self.result.elastic_iterations += 1;
         let lam_inf = dense::norm_inf(&self.ws.lam_g);
@@ -80,9 +91,8 @@ impl<P: Problem> Solver<P> {
                 break;
             }
             ok = true;
-            for i in 0..m {
-                ws.jd[i] = (0..n).map(|j| ws.jac[i + j * m] * ws.d[j]).sum();
-            }
+            ws.jd.fill(0.0);
+            self.jp.mul_add(&ws.jac, &ws.d, &mut ws.jd);
             let red = viol - viol1_lin(&ws.g, &ws.jd, &self.bd);
             // Enough reduction of the linearised violation: done;
             // else weigh feasibility more.

@@ -87,15 +87,17 @@ pub enum SqpError {
         /// The missing capability.
         needs: &'static str,
     },
-    /// The Jacobian has a nonzero outside the declared pattern, or the
-    /// pattern names an entry outside the matrix.
-    #[error("problem `{problem}`: Jacobian entry ({row}, {col}) {reason}")]
-    JacobianPattern {
+    /// A sparsity pattern is malformed, has the wrong size, is not lower
+    /// triangular (Hessian), or misses a nonzero a callback produced.
+    #[error("problem `{problem}`: {matrix} pattern entry ({row}, {col}) {reason}")]
+    Pattern {
         /// Problem name.
         problem: String,
-        /// Constraint index.
+        /// `"jacobian"`, `"hessian"` or `"residual_jacobian"`.
+        matrix: &'static str,
+        /// Row of the entry.
         row: usize,
-        /// Variable index.
+        /// Column of the entry.
         col: usize,
         /// What is wrong.
         reason: &'static str,

@@ -1,11 +1,28 @@
 //! A [`Problem`] assembled from closures: handy for tests and for callers
-//! that already have their functions (the step planner, small NLPs).
+//! that already have their functions (the step planner, the gait OCP).
+//!
+//! Matrices come either sparse (`sparse_jacobian`, `sparse_hessian`,
+//! `sparse_residual_jacobian`: a [`CscPattern`] and a closure writing its
+//! nonzeros) or dense (`jacobian`, `hessian`, `residual_jacobian`: the
+//! closure writes the full column-major matrix into a scratch buffer the
+//! problem owns, and the entries of the declared pattern, dense unless
+//! `jacobian_pattern` is given, are gathered from it). The dense form is
+//! the convenient one for tiny problems; `Solver::new` checks that it puts
+//! no nonzero outside the declared pattern.
 use super::error::SqpError;
+use super::pattern::CscPattern;
 use super::problem::Problem;
 
 type Scalar = Box<dyn FnMut(&[f64]) -> f64>;
 type Vector = Box<dyn FnMut(&[f64], &mut [f64])>;
 type Hess = Box<dyn FnMut(&[f64], f64, &[f64], &mut [f64])>;
+
+/// A matrix callback: sparse values, or a dense matrix gathered into a pattern.
+enum Mat<F> {
+    Sparse(F),
+    /// Closure, scratch of the dense matrix.
+    Dense(F, Vec<f64>),
+}
 
 /// Closure-backed problem; unset callbacks default to zero constraints,
 /// infinite bounds and a zero starting point.
@@ -22,10 +39,11 @@ pub struct FnProblem {
     f: Scalar,
     grad: Vector,
     g: Vector,
-    jac: Vector,
-    hess: Option<Hess>,
-    jr: Option<Vector>,
-    pattern: Option<Vec<(usize, usize)>>,
+    jac: Mat<Vector>,
+    jac_pattern: Option<Vec<(usize, usize)>>,
+    jac_csc: CscPattern,
+    hess: Option<(Mat<Hess>, CscPattern)>,
+    jr: Option<(Mat<Vector>, CscPattern)>,
 }
 
 impl std::fmt::Debug for FnProblem {
@@ -54,10 +72,11 @@ impl FnProblem {
             f: Box::new(|_| 0.0),
             grad: Box::new(|_, g| g.fill(0.0)),
             g: Box::new(|_, g| g.fill(0.0)),
-            jac: Box::new(|_, j| j.fill(0.0)),
+            jac: Mat::Sparse(Box::new(|_, j| j.fill(0.0))),
+            jac_pattern: None,
+            jac_csc: CscPattern::from_entries(m, n, &[]).expect("empty pattern"),
             hess: None,
             jr: None,
-            pattern: None,
         }
     }
     /// Name used in logs and errors.
@@ -80,29 +99,75 @@ impl FnProblem {
         self.g = Box::new(f);
         self
     }
-    /// Dense column-major Jacobian.
+    /// Dense column-major Jacobian (`j[i + k*m]`), gathered into the pattern
+    /// of [`FnProblem::jacobian_pattern`] (dense if unset).
     pub fn jacobian(mut self, f: impl FnMut(&[f64], &mut [f64]) + 'static) -> Self {
-        self.jac = Box::new(f);
+        self.jac = Mat::Dense(Box::new(f), vec![0.0; self.m * self.n]);
+        self.jac_csc = self.entries_csc();
         self
     }
-    /// Hessian of `sigma f + lambda^T g` (dense, column-major).
+    /// Sparse Jacobian: the closure writes the nonzeros of `pattern` (m x n)
+    /// in its order.
+    pub fn sparse_jacobian(
+        mut self,
+        pattern: CscPattern,
+        f: impl FnMut(&[f64], &mut [f64]) + 'static,
+    ) -> Self {
+        self.jac = Mat::Sparse(Box::new(f));
+        self.jac_csc = pattern;
+        self.jac_pattern = None;
+        self
+    }
+    /// Structural nonzeros `(row, col)` of the dense [`FnProblem::jacobian`]
+    /// (dense if unset); the solver then carries only these entries.
+    pub fn jacobian_pattern(mut self, entries: Vec<(usize, usize)>) -> Self {
+        self.jac_pattern = Some(entries);
+        self.jac_csc = self.entries_csc();
+        self
+    }
+    /// Hessian of `sigma f + lambda^T g`, dense column-major with both
+    /// triangles; its lower triangle is passed on.
     pub fn hessian(mut self, f: impl FnMut(&[f64], f64, &[f64], &mut [f64]) + 'static) -> Self {
-        self.hess = Some(Box::new(f));
+        let n = self.n;
+        self.hess = Some((
+            Mat::Dense(Box::new(f), vec![0.0; n * n]),
+            CscPattern::dense_lower(n),
+        ));
         self
     }
-    /// Residual Jacobian (nr x n) of `f = 0.5 |r|^2`, for Gauss-Newton.
+    /// Sparse Hessian of `sigma f + lambda^T g`: `pattern` is its lower
+    /// triangle (n x n, with the diagonal), the closure writes its nonzeros.
+    pub fn sparse_hessian(
+        mut self,
+        pattern: CscPattern,
+        f: impl FnMut(&[f64], f64, &[f64], &mut [f64]) + 'static,
+    ) -> Self {
+        self.hess = Some((Mat::Sparse(Box::new(f)), pattern));
+        self
+    }
+    /// Dense column-major residual Jacobian (nr x n) of `f = 0.5 |r|^2`,
+    /// for Gauss-Newton.
     pub fn residual_jacobian(
         mut self,
         nr: usize,
         f: impl FnMut(&[f64], &mut [f64]) + 'static,
     ) -> Self {
         self.nr = nr;
-        self.jr = Some(Box::new(f));
+        self.jr = Some((
+            Mat::Dense(Box::new(f), vec![0.0; nr * self.n]),
+            CscPattern::dense(nr, self.n),
+        ));
         self
     }
-    /// Structural nonzeros `(row, col)` of the Jacobian (dense if unset).
-    pub fn jacobian_pattern(mut self, entries: Vec<(usize, usize)>) -> Self {
-        self.pattern = Some(entries);
+    /// Sparse residual Jacobian: `pattern` is nr x n, the closure writes its
+    /// nonzeros.
+    pub fn sparse_residual_jacobian(
+        mut self,
+        pattern: CscPattern,
+        f: impl FnMut(&[f64], &mut [f64]) + 'static,
+    ) -> Self {
+        self.nr = pattern.nrows();
+        self.jr = Some((Mat::Sparse(Box::new(f)), pattern));
         self
     }
     /// Variable bounds.
@@ -122,6 +187,25 @@ impl FnProblem {
         self.x0 = x0;
         self
     }
+
+    fn entries_csc(&self) -> CscPattern {
+        match &self.jac_pattern {
+            // Entries outside the matrix are reported by `validate`.
+            Some(e) => CscPattern::from_entries(self.m, self.n, e)
+                .unwrap_or_else(|_| CscPattern::dense(self.m, self.n)),
+            None => CscPattern::dense(self.m, self.n),
+        }
+    }
+
+    fn pattern_error(&self, matrix: &'static str, row: usize, col: usize) -> SqpError {
+        SqpError::Pattern {
+            problem: self.name.clone(),
+            matrix,
+            row,
+            col,
+            reason: "is nonzero at the start but outside the declared pattern",
+        }
+    }
 }
 
 fn copy_padded(dst: &mut [f64], src: &[f64], fill: f64) {
@@ -131,6 +215,25 @@ fn copy_padded(dst: &mut [f64], src: &[f64], fill: f64) {
     } else {
         dst.fill(fill);
     }
+}
+
+/// Gather the pattern's entries from a dense column-major matrix.
+fn gather(p: &CscPattern, dense: &[f64], out: &mut [f64]) {
+    let nr = p.nrows();
+    for (i, j, k) in p.entries() {
+        out[k] = dense[i + j * nr];
+    }
+}
+
+/// First entry of the dense matrix that is nonzero outside `p` (for a
+/// lower-triangle pattern only the lower triangle is checked).
+fn outside(p: &CscPattern, dense: &[f64], lower: bool) -> Option<(usize, usize)> {
+    let nr = p.nrows();
+    (0..p.ncols()).find_map(|j| {
+        (if lower { j } else { 0 }..nr)
+            .find(|&i| dense[i + j * nr] != 0.0 && p.find(i, j).is_none())
+            .map(|i| (i, j))
+    })
 }
 
 impl Problem for FnProblem {
@@ -158,36 +261,54 @@ impl Problem for FnProblem {
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) {
         (self.g)(x, g)
     }
-    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
-        (self.jac)(x, jac)
+    fn jacobian_pattern(&self) -> CscPattern {
+        self.jac_csc.clone()
     }
-    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
-        match &self.pattern {
-            Some(p) => {
-                for &(i, j) in p {
-                    if i < self.m && j < self.n {
-                        nonzero[i + j * self.m] = true;
-                    }
-                }
-                true
+    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
+        match &mut self.jac {
+            Mat::Sparse(f) => f(x, jac),
+            Mat::Dense(f, d) => {
+                f(x, d);
+                gather(&self.jac_csc, d, jac);
             }
-            None => false,
         }
     }
     fn has_hessian(&self) -> bool {
         self.hess.is_some()
     }
+    fn hessian_pattern(&self) -> CscPattern {
+        match &self.hess {
+            Some((_, p)) => p.clone(),
+            None => CscPattern::dense_lower(self.n),
+        }
+    }
     fn hessian(&mut self, x: &[f64], sigma: f64, lambda: &[f64], h: &mut [f64]) {
-        if let Some(f) = self.hess.as_mut() {
-            f(x, sigma, lambda, h)
+        match &mut self.hess {
+            Some((Mat::Sparse(f), _)) => f(x, sigma, lambda, h),
+            Some((Mat::Dense(f, d), p)) => {
+                f(x, sigma, lambda, d);
+                gather(p, d, h);
+            }
+            None => {}
         }
     }
     fn n_residuals(&self) -> usize {
         self.nr
     }
+    fn residual_jacobian_pattern(&self) -> CscPattern {
+        match &self.jr {
+            Some((_, p)) => p.clone(),
+            None => CscPattern::dense(0, self.n),
+        }
+    }
     fn residual_jacobian(&mut self, x: &[f64], jr: &mut [f64]) {
-        if let Some(f) = self.jr.as_mut() {
-            f(x, jr)
+        match &mut self.jr {
+            Some((Mat::Sparse(f), _)) => f(x, jr),
+            Some((Mat::Dense(f, d), p)) => {
+                f(x, d);
+                gather(p, d, jr);
+            }
+            None => {}
         }
     }
     fn name(&self) -> &str {
@@ -211,17 +332,27 @@ impl Problem for FnProblem {
             }
         }
         if let Some(&(row, col)) = self
-            .pattern
+            .jac_pattern
             .iter()
             .flatten()
             .find(|(i, j)| *i >= self.m || *j >= self.n)
         {
-            return Err(SqpError::JacobianPattern {
+            return Err(SqpError::Pattern {
                 problem: self.name.clone(),
+                matrix: "jacobian",
                 row,
                 col,
                 reason: "lies outside the m x n Jacobian",
             });
+        }
+        Ok(())
+    }
+    fn validate_at(&mut self, x: &[f64]) -> Result<(), SqpError> {
+        if let Mat::Dense(f, d) = &mut self.jac {
+            f(x, d);
+            if let Some((i, j)) = outside(&self.jac_csc, d, false) {
+                return Err(self.pattern_error("jacobian", i, j));
+            }
         }
         Ok(())
     }

@@ -2,6 +2,7 @@
 //! `python3 -m codegen nlp` (the generated crate knows nothing of this
 //! trait: it exports plain kernels and an `NlpDescriptor`).
 use super::error::SqpError;
+use super::pattern::CscPattern;
 use super::problem::Problem;
 use seawalk_generated::nlp::{NlpDescriptor, ALL};
 
@@ -89,13 +90,17 @@ impl Problem for GeneratedProblem {
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         (self.desc.jac)(x, &self.p, jac)
     }
-    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
-        for &k in self.desc.jac_nz {
-            if k < nonzero.len() {
-                nonzero[k] = true;
-            }
-        }
-        true
+    fn jacobian_pattern(&self) -> CscPattern {
+        let d = self.desc;
+        pattern(d.m, d.n, d.jac_rows, d.jac_cols)
+    }
+    fn hessian_pattern(&self) -> CscPattern {
+        let d = self.desc;
+        pattern(d.n, d.n, d.hess_rows, d.hess_cols)
+    }
+    fn residual_jacobian_pattern(&self) -> CscPattern {
+        let d = self.desc;
+        pattern(d.nr, d.n, d.jr_rows, d.jr_cols)
     }
     fn has_hessian(&self) -> bool {
         true
@@ -121,6 +126,9 @@ impl Problem for GeneratedProblem {
             ("lbg", d.m, d.lbg.len()),
             ("ubg", d.m, d.ubg.len()),
             ("p", d.np, self.p.len()),
+            ("jac_cols", d.jac_rows.len(), d.jac_cols.len()),
+            ("hess_cols", d.hess_rows.len(), d.hess_cols.len()),
+            ("jr_cols", d.jr_rows.len(), d.jr_cols.len()),
         ] {
             if expected != got {
                 return Err(SqpError::DimensionMismatch {
@@ -131,8 +139,40 @@ impl Problem for GeneratedProblem {
                 });
             }
         }
+        for (matrix, rows, cols, nr) in [
+            ("jacobian", d.jac_rows, d.jac_cols, d.m),
+            ("hessian", d.hess_rows, d.hess_cols, d.n),
+            ("residual_jacobian", d.jr_rows, d.jr_cols, d.nr),
+        ] {
+            let bad = rows.iter().zip(cols).enumerate().find(|&(k, (&i, &j))| {
+                i >= nr || j >= d.n || (k > 0 && (cols[k - 1], rows[k - 1]) >= (j, i))
+            });
+            if let Some((_, (&row, &col))) = bad {
+                return Err(SqpError::Pattern {
+                    problem: d.name.to_string(),
+                    matrix,
+                    row,
+                    col,
+                    reason: "outside the matrix or not in column-compressed order",
+                });
+            }
+        }
         Ok(())
     }
+}
+
+/// The CSC pattern of generated (row, col) lists, which are in
+/// column-compressed order. `Solver::new` checks the pattern's size
+/// against the values the kernel writes (an out-of-range or duplicate entry,
+/// never emitted by the generator, is dropped and so fails that check).
+fn pattern(nrows: usize, ncols: usize, rows: &[usize], cols: &[usize]) -> CscPattern {
+    let e: Vec<(usize, usize)> = rows
+        .iter()
+        .copied()
+        .zip(cols.iter().copied())
+        .filter(|&(i, j)| i < nrows && j < ncols)
+        .collect();
+    CscPattern::from_entries(nrows, ncols, &e).expect("entries filtered to the matrix")
 }
 
 /// Whether `f` matches the published optimum (1e-6 relative, absolute

@@ -1,7 +1,9 @@
 //! The QP Hessian: the model (exact, Gauss-Newton or damped BFGS) and its
-//! convexification. Clarabel needs a positive semidefinite `P`; an exact
-//! Lagrangian Hessian often is indefinite even where the reduced Hessian on
-//! the active constraints is positive definite. We therefore try, in order:
+//! convexification, all on one fixed sparse upper-triangular pattern `P`
+//! (clarabel's layout) chosen in `Solver::new`. Clarabel needs a positive
+//! semidefinite `P`; an exact Lagrangian Hessian often is indefinite even
+//! where the reduced Hessian on the active constraints is positive definite.
+//! We therefore try, in order:
 //!
 //! 1. `P = H` (Newton step unchanged);
 //! 2. `P = H + rho (sum_a J_a^T J_a + sum_b e_b e_b^T)` over the constraints
@@ -14,26 +16,135 @@
 //! 3. `P = H + delta I`, with Ipopt's rule for `delta` (start from a third
 //!    of the last shift, grow by 8, first by 100).
 //!
-//! Positive definiteness is checked by a dense Cholesky factorisation in a
-//! preallocated buffer.
+//! The pattern of `P` is the union of the model's pattern, the diagonal and
+//! `J_i^T J_i` of every constraint row that can be active, so every step
+//! writes values only. Definiteness is tested by a sparse `L D L^T`
+//! factorisation (clarabel's QDLDL, AMD ordering computed once, no
+//! regularisation): positive definite iff every pivot is positive.
+//!
+//! ## Memory allocation
+//! Everything is sized in [`HessianWork::new`]; the dense BFGS matrix
+//! (n x n) exists only on the dense path ([`HessianWork::has_bfgs`]).
 use super::dense;
+use super::pattern::{CscPattern, RowView};
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
 
-/// Buffers and state of the Hessian model, sized once for n variables.
+/// Relative pivot floor of the definiteness test: a pivot below this
+/// fraction of its diagonal entry was lost to cancellation and counts as zero.
+const PIVOT_FLOOR: f64 = 1e-14;
+/// Largest diagonal shift tried before the convexification gives up.
+const MAX_SHIFT: f64 = 1e20;
+
+/// For each row of a sparse matrix `A`, the products `A_ia A_ib`
+/// (`col_a <= col_b`) that `A^T A` adds to the upper pattern of `P`.
 #[derive(Debug, Clone)]
+pub struct RowPairs {
+    ptr: Vec<usize>,
+    /// Position in `P`.
+    pos: Vec<usize>,
+    /// Positions of the two factors in `A`'s values.
+    a: Vec<usize>,
+    b: Vec<usize>,
+}
+
+impl RowPairs {
+    /// The (row-wise) upper entries of `A^T A`, as `(row, col)` of `P`.
+    fn entries(p: &CscPattern) -> Vec<(usize, usize)> {
+        let rv = RowView::new(p);
+        let mut e = Vec::new();
+        for i in 0..p.nrows() {
+            for x in rv.row(i) {
+                for y in rv.row(i) {
+                    if rv.col[x] <= rv.col[y] {
+                        e.push((rv.col[x], rv.col[y]));
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    /// Index the pairs of `p`'s rows into the upper pattern `pu`, which
+    /// must contain them (only the rows `use_row` selects).
+    fn new(p: &CscPattern, pu: &CscPattern, use_row: impl Fn(usize) -> bool) -> Self {
+        let rv = RowView::new(p);
+        let mut s = RowPairs {
+            ptr: vec![0; p.nrows() + 1],
+            pos: Vec::new(),
+            a: Vec::new(),
+            b: Vec::new(),
+        };
+        for i in 0..p.nrows() {
+            if use_row(i) {
+                for x in rv.row(i) {
+                    for y in rv.row(i) {
+                        let (ca, cb) = (rv.col[x], rv.col[y]);
+                        if ca <= cb {
+                            s.pos.push(pu.find(ca, cb).expect("pair in the P pattern"));
+                            s.a.push(rv.pos[x]);
+                            s.b.push(rv.pos[y]);
+                        }
+                    }
+                }
+            }
+            s.ptr[i + 1] = s.pos.len();
+        }
+        s
+    }
+
+    /// `out += w A_i^T A_i` for row i with values `v`.
+    fn add_row(&self, i: usize, w: f64, v: &[f64], out: &mut [f64]) {
+        for e in self.ptr[i]..self.ptr[i + 1] {
+            out[self.pos[e]] += w * v[self.a[e]] * v[self.b[e]];
+        }
+    }
+
+    /// `|A_i|^2` from the diagonal pairs of row i.
+    fn row_norm2(&self, i: usize, v: &[f64]) -> f64 {
+        (self.ptr[i]..self.ptr[i + 1])
+            .filter(|&e| self.a[e] == self.b[e])
+            .map(|e| v[self.a[e]] * v[self.a[e]])
+            .sum()
+    }
+}
+
+/// Which model the pattern must hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// Every entry (dense BFGS, or a tiny problem).
+    Dense,
+    /// The problem's exact Hessian pattern.
+    Exact,
+    /// `J_r^T J_r`.
+    GaussNewton,
+}
+
+/// Buffers and state of the Hessian model, sized once.
 pub struct HessianWork {
     n: usize,
-    /// Model Hessian of this iteration (column-major n x n): exact,
-    /// `J_r^T J_r`, or a copy of the BFGS matrix.
+    /// Upper-triangular pattern of the QP Hessian `P` (clarabel's layout).
+    pub pu: CscPattern,
+    diag: Vec<usize>,
+    /// Model Hessian of this iteration on `pu`: exact, `J_r^T J_r`, or the
+    /// BFGS matrix.
     pub h: Vec<f64>,
-    /// Damped BFGS matrix, updated on every accepted step in every mode:
-    /// the model in `Bfgs` mode, the fallback in `Exact` mode.
-    pub b: Vec<f64>,
-    /// Convexified QP Hessian (column-major n x n).
+    /// Convexified QP Hessian on `pu`.
     pub p: Vec<f64>,
-    chol: Vec<f64>,
+    /// The identity on `pu` (feasibility QP).
+    pub eye: Vec<f64>,
+    /// The problem's lower-triangle Hessian values.
+    pub raw: Vec<f64>,
+    /// Position in `pu` of each of the problem's Hessian nonzeros.
+    raw_pos: Vec<usize>,
+    jac_pairs: RowPairs,
+    gn_pairs: Option<RowPairs>,
+    /// Damped BFGS matrix (n x n column-major; empty off the dense path).
+    pub b: Vec<f64>,
     bs: Vec<f64>,
     r: Vec<f64>,
-    nz: Vec<usize>,
+    ldl: QDLDLFactorisation<f64>,
+    all: Vec<usize>,
     /// Weight of the active-set augmentation used in the last
     /// [`HessianWork::convexify`] (0 when none).
     pub rho: f64,
@@ -46,18 +157,95 @@ pub struct HessianWork {
     pub extra: f64,
 }
 
+impl std::fmt::Debug for HessianWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HessianWork")
+            .field("n", &self.n)
+            .field("nnz_p", &self.pu.nnz())
+            .field("bfgs", &self.has_bfgs())
+            .finish()
+    }
+}
+
 impl HessianWork {
-    /// Buffers for n variables; the BFGS matrix starts as the identity.
-    pub fn new(n: usize) -> Self {
+    /// Buffers for the model `kind` on n variables: `hess` is the problem's
+    /// lower Hessian pattern (used by `Exact`), `jac` the constraint
+    /// Jacobian pattern with `can_be_active(i)` true for rows that enter the
+    /// augmentation, `jr` the residual Jacobian pattern (`GaussNewton`).
+    /// `bfgs` allocates the dense BFGS matrix (requires `Dense`).
+    pub fn new(
+        n: usize,
+        kind: ModelKind,
+        hess: &CscPattern,
+        jac: &CscPattern,
+        can_be_active: impl Fn(usize) -> bool + Copy,
+        jr: &CscPattern,
+        bfgs: bool,
+    ) -> Result<Self, String> {
+        let mut e: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
+        match kind {
+            ModelKind::Dense => e.extend((0..n).flat_map(|j| (0..=j).map(move |i| (i, j)))),
+            ModelKind::Exact => e.extend(hess.entries().map(|(i, j, _)| (j, i))),
+            ModelKind::GaussNewton => e.extend(RowPairs::entries(jr)),
+        }
+        if kind != ModelKind::Dense {
+            let keep: Vec<usize> = (0..jac.nrows()).filter(|&i| can_be_active(i)).collect();
+            let rv = RowView::new(jac);
+            for &i in &keep {
+                for x in rv.row(i) {
+                    for y in rv.row(i) {
+                        if rv.col[x] <= rv.col[y] {
+                            e.push((rv.col[x], rv.col[y]));
+                        }
+                    }
+                }
+            }
+        }
+        let pu = CscPattern::from_entries(n, n, &e).map_err(|e| e.to_string())?;
+        let diag: Vec<usize> = (0..n).map(|j| pu.find(j, j).expect("diagonal")).collect();
+        let raw_pos = if kind == ModelKind::Exact || kind == ModelKind::Dense {
+            hess.entries()
+                .map(|(i, j, _)| pu.find(j, i).expect("Hessian entry in P"))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let jac_pairs = RowPairs::new(jac, &pu, can_be_active);
+        let gn_pairs = (jr.nrows() > 0).then(|| RowPairs::new(jr, &pu, |_| true));
+        let nnz = pu.nnz();
+        let mut eye = vec![0.0; nnz];
+        for &k in &diag {
+            eye[k] = 1.0;
+        }
+        let m = CscMatrix::new(
+            n,
+            n,
+            pu.colptr().to_vec(),
+            pu.rowval().to_vec(),
+            eye.clone(),
+        );
+        let opts = QDLDLSettings {
+            regularize_enable: false,
+            logical: true,
+            ..QDLDLSettings::default()
+        };
+        let ldl = QDLDLFactorisation::new(&m, Some(opts)).map_err(|e| e.to_string())?;
         let mut w = HessianWork {
             n,
-            h: vec![0.0; n * n],
-            b: vec![0.0; n * n],
-            p: vec![0.0; n * n],
-            chol: vec![0.0; n * n],
-            bs: vec![0.0; n],
-            r: vec![0.0; n],
-            nz: vec![0; n],
+            diag,
+            h: vec![0.0; nnz],
+            p: vec![0.0; nnz],
+            eye,
+            raw: vec![0.0; hess.nnz()],
+            raw_pos,
+            jac_pairs,
+            gn_pairs,
+            b: if bfgs { vec![0.0; n * n] } else { Vec::new() },
+            bs: vec![0.0; if bfgs { n } else { 0 }],
+            r: vec![0.0; if bfgs { n } else { 0 }],
+            ldl,
+            all: (0..nnz).collect(),
+            pu,
             rho: 0.0,
             delta: 0.0,
             delta_last: 0.0,
@@ -65,12 +253,20 @@ impl HessianWork {
             extra: 0.0,
         };
         w.bfgs_reset();
-        w
+        Ok(w)
+    }
+
+    /// Whether the dense BFGS matrix is kept (the dense path).
+    pub fn has_bfgs(&self) -> bool {
+        !self.b.is_empty()
     }
 
     /// Reset the BFGS matrix to the identity.
     pub fn bfgs_reset(&mut self) {
         let n = self.n;
+        if !self.has_bfgs() {
+            return;
+        }
         self.b.fill(0.0);
         for i in 0..n {
             self.b[i + i * n] = 1.0;
@@ -78,13 +274,47 @@ impl HessianWork {
         self.bfgs_scaled = false;
     }
 
+    /// `h` from the problem's lower-triangle values in `raw`.
+    pub fn load_exact(&mut self) {
+        self.h.fill(0.0);
+        for (k, &pos) in self.raw_pos.iter().enumerate() {
+            self.h[pos] += self.raw[k];
+        }
+    }
+
+    /// `h` from the dense BFGS matrix.
+    pub fn load_bfgs(&mut self) {
+        let n = self.n;
+        for (i, j, k) in self.pu.entries() {
+            self.h[k] = self.b[i + j * n];
+        }
+    }
+
+    /// `h = J_r^T J_r` from the residual Jacobian values `jr`.
+    pub fn gauss_newton(&mut self, jr: &[f64], nr: usize) {
+        self.h.fill(0.0);
+        if let Some(g) = &self.gn_pairs {
+            for i in 0..nr {
+                g.add_row(i, 1.0, jr, &mut self.h);
+            }
+        }
+    }
+
+    /// `d^T h d` (the model's curvature along d).
+    pub fn model_quad(&self, d: &[f64]) -> f64 {
+        self.pu.sym_quad(&self.h, d)
+    }
+
     /// Powell-damped BFGS update of `b` with step `s` and Lagrangian
     /// gradient change `y`. Damping replaces `y` by
     /// `r = theta y + (1 - theta) B s` so that `s^T r >= 0.2 s^T B s`, which
     /// keeps `B` positive definite. Returns false (no update) when `s` is
-    /// negligible.
+    /// negligible or there is no BFGS matrix.
     pub fn bfgs_update(&mut self, s: &[f64], y: &[f64]) -> bool {
         let n = self.n;
+        if !self.has_bfgs() {
+            return false;
+        }
         let ss = dense::dot(s, s);
         if !(ss > 1e-30) || !ss.is_finite() {
             return false;
@@ -124,95 +354,63 @@ impl HessianWork {
         true
     }
 
-    /// `h = J_r^T J_r` from the column-major nr x n residual Jacobian.
-    pub fn gauss_newton(&mut self, jr: &[f64], nr: usize) {
-        let n = self.n;
-        for j in 0..n {
-            for i in 0..=j {
-                let v = dense::dot(&jr[i * nr..(i + 1) * nr], &jr[j * nr..(j + 1) * nr]);
-                self.h[i + j * n] = v;
-                self.h[j + i * n] = v;
-            }
-        }
-    }
-
+    /// Whether `p` is numerically positive definite.
     fn try_factor(&mut self) -> bool {
-        self.chol.copy_from_slice(&self.p);
-        dense::cholesky(&mut self.chol, self.n)
+        self.ldl.update_values(&self.all, &self.p);
+        if self.ldl.refactor().is_err() || self.ldl.positive_inertia() < self.n {
+            return false;
+        }
+        // D[k] is the pivot of the permuted column perm[k].
+        self.ldl.D.iter().zip(&self.ldl.perm).all(|(&d, &c)| {
+            d.is_finite() && d > PIVOT_FLOOR * self.p[self.diag[c]].abs().max(1e-300)
+        })
     }
 
-    fn fill_p(&mut self, rho: f64, delta: f64, jac: &[f64], m: usize, wg: &[f64], wx: &[f64]) {
-        let n = self.n;
+    fn max_diag(&self) -> f64 {
+        self.diag
+            .iter()
+            .fold(0.0f64, |a, &k| a.max(self.h[k].abs()))
+    }
+
+    fn fill_p(&mut self, rho: f64, delta: f64, jac: &[f64], wg: &[f64], wx: &[f64]) {
         self.p.copy_from_slice(&self.h);
         if rho > 0.0 {
             for (i, &w) in wg.iter().enumerate() {
-                if w == 0.0 {
-                    continue;
-                }
-                // Only the row's nonzeros: cost nnz_i^2, not n^2.
-                let mut k = 0;
-                for b in 0..n {
-                    if jac[i + b * m] != 0.0 {
-                        self.nz[k] = b;
-                        k += 1;
-                    }
-                }
-                for &b in &self.nz[..k] {
-                    let jb = rho * w * jac[i + b * m];
-                    for &a in &self.nz[..k] {
-                        self.p[a + b * n] += jac[i + a * m] * jb;
-                    }
+                if w != 0.0 {
+                    self.jac_pairs.add_row(i, rho * w, jac, &mut self.p);
                 }
             }
             for (j, &w) in wx.iter().enumerate() {
-                self.p[j + j * n] += rho * w;
+                self.p[self.diag[j]] += rho * w;
             }
         }
-        let scale = self.extra
-            * (1.0
-                + self
-                    .h
-                    .iter()
-                    .step_by(n + 1)
-                    .fold(0.0f64, |a, v| a.max(v.abs())));
-        for i in 0..n {
-            self.p[i + i * n] += delta + scale;
+        let shift = delta + self.extra * (1.0 + self.max_diag());
+        if shift != 0.0 {
+            for &k in &self.diag {
+                self.p[k] += shift;
+            }
         }
     }
 
-    /// Fill `p` from `h` as described in the module doc. `wg` (length m)
-    /// and `wx` (length n) are 1 for constraints/bounds predicted active
-    /// (always 1 for equalities) and 0 otherwise. Sets `rho` and `delta`;
-    /// returns false if no shift up to 1e20 gives a positive definite `p`.
-    /// With `allow_shift` false it stops before step 3 (the caller then
-    /// falls back to the BFGS matrix rather than a shifted exact Hessian).
-    pub fn convexify(
-        &mut self,
-        jac: &[f64],
-        m: usize,
-        wg: &[f64],
-        wx: &[f64],
-        allow_shift: bool,
-    ) -> bool {
-        let n = self.n;
+    /// Fill `p` from `h` as described in the module doc. `jac` holds the
+    /// Jacobian values; `wg` (length m) and `wx` (length n) are 1 for
+    /// constraints/bounds predicted active (always 1 for equalities) and 0
+    /// otherwise. Sets `rho` and `delta`; returns false if no shift up to
+    /// 1e20 gives a positive definite `p`. With `allow_shift` false it
+    /// stops before step 3 (the caller then falls back to the BFGS matrix
+    /// rather than a shifted exact Hessian).
+    pub fn convexify(&mut self, jac: &[f64], wg: &[f64], wx: &[f64], allow_shift: bool) -> bool {
         self.rho = 0.0;
         self.delta = 0.0;
-        self.fill_p(0.0, 0.0, jac, m, wg, wx);
+        self.fill_p(0.0, 0.0, jac, wg, wx);
         if self.try_factor() {
             return true;
         }
-        let mut scale = 1.0f64;
-        for i in 0..n {
-            scale = scale.max(self.h[i + i * n].abs());
-        }
+        let scale = self.max_diag().max(1.0);
         let mut jn = 0.0f64;
         for (i, &w) in wg.iter().enumerate() {
             if w != 0.0 {
-                let mut s = 0.0;
-                for b in 0..n {
-                    s += jac[i + b * m] * jac[i + b * m];
-                }
-                jn = jn.max(s);
+                jn = jn.max(self.jac_pairs.row_norm2(i, jac));
             }
         }
         if wx.iter().any(|&w| w != 0.0) {
@@ -222,7 +420,7 @@ impl HessianWork {
         if jn > 0.0 {
             for k in [1.0, 1e2, 1e4] {
                 rho = k * scale / jn;
-                self.fill_p(rho, 0.0, jac, m, wg, wx);
+                self.fill_p(rho, 0.0, jac, wg, wx);
                 if self.try_factor() {
                     self.rho = rho;
                     return true;
@@ -238,8 +436,8 @@ impl HessianWork {
             1e-4
         };
         let grow = if self.delta_last > 0.0 { 8.0 } else { 100.0 };
-        while delta <= 1e20 {
-            self.fill_p(rho, delta, jac, m, wg, wx);
+        while delta <= MAX_SHIFT {
+            self.fill_p(rho, delta, jac, wg, wx);
             if self.try_factor() {
                 self.rho = rho;
                 self.delta = delta;
@@ -257,10 +455,23 @@ mod tests {
     use super::*;
     use crate::util::Rng;
 
+    fn dense_work(n: usize, jac: &CscPattern) -> HessianWork {
+        HessianWork::new(
+            n,
+            ModelKind::Dense,
+            &CscPattern::dense_lower(n),
+            jac,
+            |_| true,
+            &CscPattern::dense(0, n),
+            true,
+        )
+        .unwrap()
+    }
+
     #[test]
     fn damped_bfgs_stays_positive_definite_under_negative_curvature() {
         let n = 5;
-        let mut w = HessianWork::new(n);
+        let mut w = dense_work(n, &CscPattern::dense(0, n));
         let mut rng = Rng::new(3);
         let (mut s, mut y) = (vec![0.0; n], vec![0.0; n]);
         let mut negative = 0;
@@ -273,26 +484,51 @@ mod tests {
                 negative += 1;
             }
             w.bfgs_update(&s, &y);
-            let mut c = w.b.clone();
-            assert!(dense::cholesky(&mut c, n), "BFGS matrix lost definiteness");
+            w.load_bfgs();
+            w.p.copy_from_slice(&w.h);
+            assert!(w.try_factor(), "BFGS matrix lost definiteness");
         }
         assert!(negative > 10, "test must exercise s^T y < 0");
     }
 
     #[test]
     fn convexify_keeps_a_definite_hessian_and_fixes_an_indefinite_one() {
-        let mut w = HessianWork::new(2);
-        w.h.copy_from_slice(&[2.0, 0.0, 0.0, 1.0]);
-        assert!(w.convexify(&[], 0, &[], &[0.0, 0.0], true));
+        let j = CscPattern::dense(1, 2);
+        let mut w = dense_work(2, &j);
+        // Upper dense 2 x 2 order: (0,0), (0,1), (1,1).
+        w.h.copy_from_slice(&[2.0, 0.0, 1.0]);
+        assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
         assert_eq!((w.rho, w.delta), (0.0, 0.0));
         // Indefinite H = diag(1, -1) with the equality x1 = c active:
         // the augmentation on J = [0, 1] suffices, no shift needed.
-        w.h.copy_from_slice(&[1.0, 0.0, 0.0, -1.0]);
-        assert!(w.convexify(&[0.0, 1.0], 1, &[1.0], &[0.0, 0.0], true));
+        w.h.copy_from_slice(&[1.0, 0.0, -1.0]);
+        assert!(w.convexify(&[0.0, 1.0], &[1.0], &[0.0, 0.0], true));
         assert!(w.rho > 0.0 && w.delta == 0.0);
         // Nothing active: only a shift helps.
-        assert!(!w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0], false));
-        assert!(w.convexify(&[0.0, 1.0], 1, &[0.0], &[0.0, 0.0], true));
+        assert!(!w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], false));
+        assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
         assert!(w.delta > 1.0);
+    }
+
+    #[test]
+    fn sparse_pattern_holds_the_model_and_the_augmentation() {
+        // H lower = {(0,0), (2,1)}, J rows {0: cols 0, 2}, {1: col 1}.
+        let h = CscPattern::from_entries(3, 3, &[(0, 0), (2, 1)]).unwrap();
+        let j = CscPattern::from_entries(2, 3, &[(0, 0), (0, 2), (1, 1)]).unwrap();
+        let w = HessianWork::new(
+            3,
+            ModelKind::Exact,
+            &h,
+            &j,
+            |_| true,
+            &CscPattern::dense(0, 3),
+            false,
+        )
+        .unwrap();
+        for (i, k) in [(0, 0), (1, 2), (0, 2), (1, 1), (2, 2)] {
+            assert!(w.pu.find(i, k).is_some(), "({i}, {k}) missing");
+        }
+        assert!(w.pu.find(0, 1).is_none());
+        assert!(!w.has_bfgs());
     }
 }

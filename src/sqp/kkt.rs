@@ -1,16 +1,19 @@
 //! Ipopt-style termination measures at `(x, lambda)`.
 use super::info::Kkt;
+use super::pattern::CscPattern;
 use super::qp::Bounds;
 
 /// Ipopt's `s_max` (scaling of dual and complementarity errors).
 const S_MAX: f64 = 100.0;
 
-/// Compute the residuals; `r` is scratch of length n.
+/// Compute the residuals; `jac` holds the Jacobian values on `jp`, `r` is
+/// scratch of length n.
 #[allow(clippy::too_many_arguments)]
 pub fn kkt(
     x: &[f64],
     grad: &[f64],
     g: &[f64],
+    jp: &CscPattern,
     jac: &[f64],
     lam_g: &[f64],
     lam_x: &[f64],
@@ -20,9 +23,9 @@ pub fn kkt(
     let n = x.len();
     let m = g.len();
     r.copy_from_slice(grad);
+    jp.tmul_add(jac, lam_g, r);
     for j in 0..n {
-        let col = &jac[j * m..(j + 1) * m];
-        r[j] += super::dense::dot(col, lam_g) + lam_x[j];
+        r[j] += lam_x[j];
     }
     let dual = super::dense::norm_inf(r);
     let mut primal = 0.0f64;

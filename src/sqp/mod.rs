@@ -32,6 +32,7 @@ mod hessian;
 mod info;
 mod kkt;
 mod line_search;
+mod pattern;
 mod problem;
 mod qp;
 mod scaling;
@@ -47,8 +48,8 @@ pub use fn_problem::FnProblem;
 pub use generated::{
     find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
 };
-pub use hessian::HessianWork;
 pub use info::{IterRecord, Kkt, SqpResult, Timings};
+pub use pattern::{CscPattern, PatternError};
 pub use problem::Problem;
 pub use settings::{HessianMode, SqpSettings};
 pub use solver::Solver;

@@ -3,10 +3,12 @@
 //! `gl = gu`, infinite bounds as `+-f64::INFINITY` or beyond
 //! [`SqpSettings::infinity`](super::SqpSettings::infinity)).
 //!
-//! Matrices are dense and column-major (the layout the generated kernels
-//! write): the Jacobian `J[i, j] = dg_i/dx_j` is stored at `i + j * m`. A
-//! sparse path would add a structure query with a default of "dense"; the
-//! solver only reads the Jacobian through the QP assembly in `qp.rs`.
+//! Matrices are sparse: each has a fixed [`CscPattern`] queried once in
+//! `Solver::new`, and the callbacks write only its nonzeros, in the
+//! pattern's order (column by column). The defaults are dense patterns, so a
+//! problem that declares nothing writes the dense column-major layout; the
+//! Hessian is always the lower triangle (with the diagonal).
+use super::pattern::CscPattern;
 
 /// A nonlinear program with first derivatives and, optionally, the Hessian
 /// of the Lagrangian `L = sigma f + lambda^T g` and least-squares residuals.
@@ -31,30 +33,39 @@ pub trait Problem {
     fn gradient(&mut self, x: &[f64], grad: &mut [f64]);
     /// Constraint values `g(x)` (length m).
     fn constraints(&mut self, x: &[f64], g: &mut [f64]);
-    /// Dense column-major Jacobian of `g` (m x n, `jac[i + j*m]`).
-    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]);
-    /// Structural nonzeros of the Jacobian: set `nonzero[i + j*m] = true`
-    /// for every entry that can be nonzero and return true. The default
-    /// (false) means dense. Entries outside the pattern must be zero (checked
-    /// at the start); the QP then carries only these entries, which keeps
-    /// clarabel's KKT factorisation sparse for large, sparse problems.
-    fn jacobian_pattern(&self, _nonzero: &mut [bool]) -> bool {
-        false
+    /// Structural nonzeros of the Jacobian `dg/dx` (m x n). Default: dense.
+    /// Queried once, in `Solver::new`; every entry that can be nonzero
+    /// anywhere must be in it.
+    fn jacobian_pattern(&self) -> CscPattern {
+        CscPattern::dense(self.m(), self.n())
     }
+    /// Jacobian values in [`Problem::jacobian_pattern`]'s order (dense
+    /// column-major `jac[i + j*m]` for the default pattern).
+    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]);
     /// Whether [`Problem::hessian`] is implemented.
     fn has_hessian(&self) -> bool {
         false
     }
-    /// Dense column-major Hessian of `sigma f + lambda^T g` (n x n, both
-    /// triangles). Only called when [`Problem::has_hessian`] is true.
+    /// Structural nonzeros of the lower triangle (with the diagonal) of the
+    /// Hessian of `sigma f + lambda^T g` (n x n). Default: dense lower triangle.
+    fn hessian_pattern(&self) -> CscPattern {
+        CscPattern::dense_lower(self.n())
+    }
+    /// Lower-triangle Hessian values of `sigma f + lambda^T g` in
+    /// [`Problem::hessian_pattern`]'s order. Only called when
+    /// [`Problem::has_hessian`] is true.
     fn hessian(&mut self, _x: &[f64], _sigma: f64, _lambda: &[f64], _h: &mut [f64]) {}
     /// Number of least-squares residuals `r` with `f = 0.5 |r|^2`, or 0 when
     /// the objective is not given in that form (Gauss-Newton needs it).
     fn n_residuals(&self) -> usize {
         0
     }
-    /// Dense column-major Jacobian of the residuals (nr x n). Only called
-    /// when [`Problem::n_residuals`] is positive.
+    /// Structural nonzeros of the residual Jacobian (nr x n). Default: dense.
+    fn residual_jacobian_pattern(&self) -> CscPattern {
+        CscPattern::dense(self.n_residuals(), self.n())
+    }
+    /// Residual Jacobian values in [`Problem::residual_jacobian_pattern`]'s
+    /// order. Only called when [`Problem::n_residuals`] is positive.
     fn residual_jacobian(&mut self, _x: &[f64], _jr: &mut [f64]) {}
     /// A short name for logs and errors.
     fn name(&self) -> &str {
@@ -63,6 +74,12 @@ pub trait Problem {
     /// Self-check run by `Solver::new` (e.g. vector lengths of a problem
     /// assembled at run time).
     fn validate(&self) -> Result<(), super::SqpError> {
+        Ok(())
+    }
+    /// Self-check at the (projected) starting point, run by `Solver::new`
+    /// after the first evaluation: e.g. that a declared pattern holds every
+    /// nonzero a dense callback writes.
+    fn validate_at(&mut self, _x: &[f64]) -> Result<(), super::SqpError> {
         Ok(())
     }
 }
@@ -92,8 +109,14 @@ impl<T: Problem + ?Sized> Problem for &mut T {
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         (**self).jacobian(x, jac)
     }
-    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
-        (**self).jacobian_pattern(nonzero)
+    fn jacobian_pattern(&self) -> CscPattern {
+        (**self).jacobian_pattern()
+    }
+    fn hessian_pattern(&self) -> CscPattern {
+        (**self).hessian_pattern()
+    }
+    fn residual_jacobian_pattern(&self) -> CscPattern {
+        (**self).residual_jacobian_pattern()
     }
     fn has_hessian(&self) -> bool {
         (**self).has_hessian()
@@ -112,5 +135,8 @@ impl<T: Problem + ?Sized> Problem for &mut T {
     }
     fn validate(&self) -> Result<(), super::SqpError> {
         (**self).validate()
+    }
+    fn validate_at(&mut self, x: &[f64]) -> Result<(), super::SqpError> {
+        (**self).validate_at(x)
     }
 }

@@ -10,10 +10,12 @@
 //! `gl <= c + J d + p - n <= gu`, objective `+ nu sum(p + n)`: always
 //! feasible, it minimises the l1 merit function's model.
 //!
-//! The sparsity pattern (dense `J`, upper-triangular dense `P`) is fixed at
-//! setup; each iteration only overwrites the values through clarabel's
-//! `update_P/q/A/b`, so one clarabel solver lives across all SQP iterations
-//! (presolve and zero-dropping are off to keep updates legal).
+//! The sparsity pattern (the Jacobian's structural nonzeros, the Hessian
+//! model's upper-triangular pattern) is fixed at setup; each iteration only
+//! overwrites the values through clarabel's `update_P/q/A/b`, so one
+//! clarabel solver lives across all SQP iterations (presolve and
+//! zero-dropping are off to keep updates legal).
+use super::pattern::CscPattern;
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -105,98 +107,132 @@ impl std::fmt::Debug for Qp {
     }
 }
 
+/// The rows of the QP in clarabel order (equalities first, for the zero
+/// cone), the number of equality rows, and each constraint's slack index.
+fn qp_rows(n: usize, bd: &Bounds, elastic: bool) -> (Vec<(RowKind, usize)>, usize, Vec<usize>) {
+    let m = bd.gl.len();
+    let mut slack_of = vec![usize::MAX; m];
+    let mut nc = 0;
+    for (i, s) in slack_of.iter_mut().enumerate() {
+        if bd.gl[i].is_finite() || bd.gu[i].is_finite() {
+            if elastic {
+                *s = nc;
+            }
+            nc += 1;
+        }
+    }
+    let nslack = if elastic { nc } else { 0 };
+    let mut rows = Vec::new();
+    for i in 0..m {
+        if bd.is_eq(i) && bd.gl[i].is_finite() {
+            rows.push((RowKind::Eq, i));
+        }
+    }
+    let n_zero = rows.len();
+    for i in 0..m {
+        if !bd.is_eq(i) && bd.gu[i].is_finite() {
+            rows.push((RowKind::GUpper, i));
+        }
+        if !bd.is_eq(i) && bd.gl[i].is_finite() {
+            rows.push((RowKind::GLower, i));
+        }
+    }
+    for j in 0..n {
+        if bd.xu[j].is_finite() {
+            rows.push((RowKind::XUpper, j));
+        }
+        if bd.xl[j].is_finite() {
+            rows.push((RowKind::XLower, j));
+        }
+    }
+    for k in 0..2 * nslack {
+        rows.push((RowKind::Slack, k));
+    }
+    (rows, n_zero, slack_of)
+}
+
+/// `A` in CSC: for each QP variable (d, then the slacks p and n), its rows
+/// and where each value comes from.
+fn a_matrix(
+    n: usize,
+    rows: &[(RowKind, usize)],
+    slack_of: &[usize],
+    jac: &CscPattern,
+) -> (Vec<usize>, Vec<usize>, Vec<ASrc>) {
+    let m = slack_of.len();
+    let nslack = rows.iter().filter(|r| r.0 == RowKind::Slack).count() / 2;
+    let nv = n + 2 * nslack;
+    // QP rows of each constraint and bound.
+    let (mut g_rows, mut x_rows) = (vec![Vec::new(); m], vec![Vec::new(); n]);
+    for (r, &(kind, idx)) in rows.iter().enumerate() {
+        match kind {
+            RowKind::Eq | RowKind::GUpper => g_rows[idx].push((r, 1.0)),
+            RowKind::GLower => g_rows[idx].push((r, -1.0)),
+            RowKind::XUpper => x_rows[idx].push((r, 1.0)),
+            RowKind::XLower => x_rows[idx].push((r, -1.0)),
+            RowKind::Slack => {}
+        }
+    }
+    let mut colptr = vec![0usize; nv + 1];
+    let mut rowval = Vec::new();
+    let mut a_src = Vec::new();
+    let mut col: Vec<(usize, ASrc)> = Vec::new();
+    for c in 0..nv {
+        col.clear();
+        if c < n {
+            for k in jac.col(c) {
+                for &(r, sg) in &g_rows[jac.rowval()[k]] {
+                    col.push((r, ASrc::Jac(k, sg)));
+                }
+            }
+            for &(r, sg) in &x_rows[c] {
+                col.push((r, ASrc::Const(sg)));
+            }
+        } else {
+            // Slack variable k: p_c = c, n_c = nslack + c.
+            let k = c - n;
+            let sc = k % nslack.max(1);
+            let sign_p = if k < nslack { 1.0 } else { -1.0 };
+            for (r, &(kind, idx)) in rows.iter().enumerate() {
+                let src = match kind {
+                    RowKind::Eq | RowKind::GUpper if slack_of[idx] == sc => Some(sign_p),
+                    RowKind::GLower if slack_of[idx] == sc => Some(-sign_p),
+                    RowKind::Slack if idx == k => Some(-1.0),
+                    _ => None,
+                };
+                if let Some(v) = src {
+                    col.push((r, ASrc::Const(v)));
+                }
+            }
+        }
+        col.sort_by_key(|e| e.0);
+        for &(r, s) in &col {
+            rowval.push(r);
+            a_src.push(s);
+        }
+        colptr[c + 1] = rowval.len();
+    }
+    (colptr, rowval, a_src)
+}
+
 impl Qp {
     /// Build the pattern and a clarabel solver for n variables and the
-    /// bounds `bd`; `elastic` adds the slack pairs.
-    /// `pattern` (length m n, column-major) marks the structural nonzeros
-    /// of the Jacobian; all true for a dense one.
+    /// bounds `bd`; `elastic` adds the slack pairs. `jac` is the Jacobian's
+    /// pattern (m x n) and `pu` the upper-triangular pattern of the QP
+    /// Hessian (n x n).
     pub fn new(
         n: usize,
         bd: &Bounds,
         elastic: bool,
         set: &SqpSettings,
-        pattern: &[bool],
+        jac: &CscPattern,
+        pu: &CscPattern,
     ) -> Result<Self, String> {
         let m = bd.gl.len();
-        let mut slack_of = vec![usize::MAX; m];
-        let mut nc = 0;
-        for (i, s) in slack_of.iter_mut().enumerate() {
-            if bd.gl[i].is_finite() || bd.gu[i].is_finite() {
-                if elastic {
-                    *s = nc;
-                }
-                nc += 1;
-            }
-        }
-        let nslack = if elastic { nc } else { 0 };
-        let nv = n + 2 * nslack;
-        let mut rows = Vec::new();
-        for i in 0..m {
-            if bd.is_eq(i) && bd.gl[i].is_finite() {
-                rows.push((RowKind::Eq, i));
-            }
-        }
-        let n_zero = rows.len();
-        for i in 0..m {
-            if !bd.is_eq(i) && bd.gu[i].is_finite() {
-                rows.push((RowKind::GUpper, i));
-            }
-            if !bd.is_eq(i) && bd.gl[i].is_finite() {
-                rows.push((RowKind::GLower, i));
-            }
-        }
-        for j in 0..n {
-            if bd.xu[j].is_finite() {
-                rows.push((RowKind::XUpper, j));
-            }
-            if bd.xl[j].is_finite() {
-                rows.push((RowKind::XLower, j));
-            }
-        }
-        for k in 0..2 * nslack {
-            rows.push((RowKind::Slack, k));
-        }
+        let (rows, n_zero, slack_of) = qp_rows(n, bd, elastic);
+        let (colptr, rowval, a_src) = a_matrix(n, &rows, &slack_of, jac);
+        let nv = colptr.len() - 1;
         let nr = rows.len();
-        // A in CSC, column by column.
-        let mut colptr = vec![0usize; nv + 1];
-        let mut rowval = Vec::new();
-        let mut a_src = Vec::new();
-        for col in 0..nv {
-            for (r, &(kind, idx)) in rows.iter().enumerate() {
-                let src = if col < n {
-                    let j = col;
-                    match kind {
-                        RowKind::Eq | RowKind::GUpper | RowKind::GLower
-                            if !pattern[idx + j * m] =>
-                        {
-                            None
-                        }
-                        RowKind::Eq | RowKind::GUpper => Some(ASrc::Jac(idx + j * m, 1.0)),
-                        RowKind::GLower => Some(ASrc::Jac(idx + j * m, -1.0)),
-                        RowKind::XUpper if idx == j => Some(ASrc::Const(1.0)),
-                        RowKind::XLower if idx == j => Some(ASrc::Const(-1.0)),
-                        _ => None,
-                    }
-                } else {
-                    let k = col - n; // slack variable index: p_c = c, n_c = nslack + c
-                    let c = k % nslack.max(1);
-                    let sign_p = if k < nslack { 1.0 } else { -1.0 };
-                    match kind {
-                        RowKind::Eq | RowKind::GUpper if slack_of[idx] == c => {
-                            Some(ASrc::Const(sign_p))
-                        }
-                        RowKind::GLower if slack_of[idx] == c => Some(ASrc::Const(-sign_p)),
-                        RowKind::Slack if idx == k => Some(ASrc::Const(-1.0)),
-                        _ => None,
-                    }
-                };
-                if let Some(s) = src {
-                    rowval.push(r);
-                    a_src.push(s);
-                }
-            }
-            colptr[col + 1] = rowval.len();
-        }
         let a_nz: Vec<f64> = a_src
             .iter()
             .map(|s| match *s {
@@ -204,20 +240,14 @@ impl Qp {
                 ASrc::Const(v) => v,
             })
             .collect();
-        // P: upper triangle of the d block, identity values for setup.
-        let mut pcol = vec![0usize; nv + 1];
-        let mut prow = Vec::new();
-        let mut p_nz = Vec::new();
-        for j in 0..nv {
-            if j < n {
-                for i in 0..=j {
-                    prow.push(i);
-                    p_nz.push(if i == j { 1.0 } else { 0.0 });
-                }
-            }
-            pcol[j + 1] = prow.len();
-        }
-        let pm = CscMatrix::new(nv, nv, pcol, prow, p_nz.clone());
+        // P: the given upper pattern on the d block, identity values for setup.
+        let mut pcol = pu.colptr().to_vec();
+        pcol.resize(nv + 1, pu.nnz());
+        let p_nz: Vec<f64> = pu
+            .entries()
+            .map(|(i, j, _)| if i == j { 1.0 } else { 0.0 })
+            .collect();
+        let pm = CscMatrix::new(nv, nv, pcol, pu.rowval().to_vec(), p_nz.clone());
         let am = CscMatrix::new(nr, nv, colptr, rowval, a_nz.clone());
         let q = vec![0.0; nv];
         let b = vec![0.0; nr];
@@ -254,7 +284,7 @@ impl Qp {
         })
     }
 
-    /// Load the data: `p` (n x n column-major, upper triangle read), `q_d`
+    /// Load the data: `p` (values on the Hessian pattern given to `new`), `q_d`
     /// (length n), the Jacobian, the linearisation constants `c` (length m,
     /// usually `g(x)`), the current `x`, and the elastic weight `nu`.
     #[allow(clippy::too_many_arguments)]
@@ -269,13 +299,7 @@ impl Qp {
         nu: f64,
     ) -> Result<(), String> {
         let n = self.n;
-        let mut k = 0;
-        for j in 0..n {
-            for i in 0..=j {
-                self.p_nz[k] = p[i + j * n];
-                k += 1;
-            }
-        }
+        self.p_nz.copy_from_slice(p);
         for (v, s) in self.a_nz.iter_mut().zip(&self.a_src) {
             *v = match *s {
                 ASrc::Jac(idx, sg) => sg * jac[idx],

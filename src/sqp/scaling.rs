@@ -3,6 +3,7 @@
 //! at the starting point (never below 1e-8), so badly scaled models (heat
 //! exchanger design, the gait's torques in N m) do not drown the merit
 //! function and the KKT test. Results are unscaled on output.
+use super::pattern::CscPattern;
 use super::problem::Problem;
 
 /// Objective and constraint scale factors, fixed in `Solver::new`.
@@ -12,6 +13,8 @@ pub struct Scaling {
     pub f: f64,
     /// Constraint factors `s_i` (length m).
     pub g: Vec<f64>,
+    /// Row of each Jacobian nonzero (to scale the values).
+    rows: Vec<usize>,
 }
 
 fn factor(norm: f64, max_gradient: f64) -> f64 {
@@ -28,20 +31,23 @@ impl Scaling {
         Scaling {
             f: 1.0,
             g: vec![1.0; m],
+            rows: Vec::new(),
         }
     }
 
-    /// Factors from the unscaled gradient and column-major m x n Jacobian.
-    pub fn gradient_based(grad: &[f64], jac: &[f64], m: usize, max_gradient: f64) -> Self {
-        let n = grad.len();
+    /// Factors from the unscaled gradient and the Jacobian values on `jp`.
+    pub fn gradient_based(grad: &[f64], jp: &CscPattern, jac: &[f64], max_gradient: f64) -> Self {
         let f = factor(super::dense::norm_inf(grad), max_gradient);
-        let g = (0..m)
-            .map(|i| {
-                let row = (0..n).fold(0.0f64, |a, j| a.max(jac[i + j * m].abs()));
-                factor(row, max_gradient)
-            })
-            .collect();
-        Scaling { f, g }
+        let mut row = vec![0.0f64; jp.nrows()];
+        for (i, _, k) in jp.entries() {
+            row[i] = row[i].max(jac[k].abs());
+        }
+        let g = row.iter().map(|&r| factor(r, max_gradient)).collect();
+        Scaling {
+            f,
+            g,
+            rows: jp.rowval().to_vec(),
+        }
     }
 
     /// Scaled objective.
@@ -68,12 +74,9 @@ impl Scaling {
     /// Scaled Jacobian.
     pub fn jacobian<P: Problem>(&self, p: &mut P, x: &[f64], out: &mut [f64]) {
         p.jacobian(x, out);
-        let m = self.g.len();
-        if m == 0 {
-            return;
-        }
-        for (k, v) in out.iter_mut().enumerate() {
-            *v *= self.g[k % m];
+        // Unit scaling keeps no row list: nothing to do.
+        for (v, &i) in out.iter_mut().zip(&self.rows) {
+            *v *= self.g[i];
         }
     }
 

@@ -1,14 +1,55 @@
 //! Setup of a [`Solver`]: validation of settings and problem data, scaling,
 //! buffers and the normal QP; warm starts and the first evaluation.
 use super::error::{Callback, SqpError};
-use super::hessian::HessianWork;
+use super::hessian::{HessianWork, ModelKind};
 use super::info::SqpResult;
+use super::pattern::{CscPattern, RowView};
 use super::problem::Problem;
 use super::qp::{Bounds, Qp};
 use super::scaling::Scaling;
 use super::settings::{HessianMode, SqpSettings};
 use super::solver::Solver;
 use super::workspace::Workspace;
+
+/// Problems with at most this many variables take the dense path: a dense
+/// QP Hessian pattern and the dense BFGS matrix, which the exact mode falls
+/// back to where its Hessian is not convexifiable on the predicted active
+/// set (measured best on the Hock-Schittkowski set, n <= 15). Larger
+/// problems keep only the structural nonzeros (exact or Gauss-Newton).
+pub const DENSE_MAX_N: usize = 40;
+
+/// Check a pattern's size (and lower triangle for the Hessian).
+fn check_pattern(
+    problem: &str,
+    matrix: &'static str,
+    p: &CscPattern,
+    nrows: usize,
+    ncols: usize,
+    lower: bool,
+) -> Result<(), SqpError> {
+    let bad = |row, col, reason| {
+        Err(SqpError::Pattern {
+            problem: problem.to_string(),
+            matrix,
+            row,
+            col,
+            reason,
+        })
+    };
+    if p.nrows() != nrows || p.ncols() != ncols {
+        return bad(
+            p.nrows(),
+            p.ncols(),
+            "is the size of the pattern, which does not match the problem",
+        );
+    }
+    if lower {
+        if let Some((i, j)) = p.first_above_diagonal() {
+            return bad(i, j, "lies above the diagonal: give the lower triangle");
+        }
+    }
+    Ok(())
+}
 
 fn check_finite(problem: &str, cb: Callback, v: &[f64]) -> Result<(), SqpError> {
     match v.iter().position(|x| !x.is_finite()) {
@@ -87,26 +128,25 @@ impl<P: Problem> Solver<P> {
         for j in 0..n {
             xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
         }
+        let jp = problem.jacobian_pattern();
+        check_pattern(&name, "jacobian", &jp, m, n, false)?;
+        let hp = problem.hessian_pattern();
+        if problem.has_hessian() {
+            check_pattern(&name, "hessian", &hp, n, n, true)?;
+        }
+        let jrp = problem.residual_jacobian_pattern();
+        if nr > 0 {
+            check_pattern(&name, "residual_jacobian", &jrp, nr, n, false)?;
+        }
         let mut grad = vec![0.0; n];
-        let mut jac = vec![0.0; m * n];
+        let mut jac = vec![0.0; jp.nnz()];
         problem.gradient(&xs, &mut grad);
         check_finite(&name, Callback::Gradient, &grad)?;
         problem.jacobian(&xs, &mut jac);
         check_finite(&name, Callback::Jacobian, &jac)?;
-        let mut pattern = vec![false; m * n];
-        if !problem.jacobian_pattern(&mut pattern) {
-            pattern.fill(true);
-        }
-        if let Some(k) = (0..m * n).find(|&k| !pattern[k] && jac[k] != 0.0) {
-            return Err(SqpError::JacobianPattern {
-                problem: name,
-                row: k % m,
-                col: k / m,
-                reason: "is nonzero at the start but outside the declared pattern",
-            });
-        }
+        problem.validate_at(&xs)?;
         let scale = if settings.scaling {
-            Scaling::gradient_based(&grad, &jac, m, settings.scaling_max_gradient)
+            Scaling::gradient_based(&grad, &jp, &jac, settings.scaling_max_gradient)
         } else {
             Scaling::unit(m)
         };
@@ -114,7 +154,16 @@ impl<P: Problem> Solver<P> {
             bd.gl[i] *= scale.g[i];
             bd.gu[i] *= scale.g[i];
         }
-        let qp = Qp::new(n, &bd, false, &settings, &pattern).map_err(SqpError::QpSetup)?;
+        let dense = settings.hessian == HessianMode::Bfgs || n <= DENSE_MAX_N;
+        let kind = match settings.hessian {
+            _ if dense => ModelKind::Dense,
+            HessianMode::GaussNewton => ModelKind::GaussNewton,
+            _ => ModelKind::Exact,
+        };
+        let can_be_active = |i: usize| bd.gl[i].is_finite() || bd.gu[i].is_finite();
+        let hess = HessianWork::new(n, kind, &hp, &jp, can_be_active, &jrp, dense)
+            .map_err(SqpError::QpSetup)?;
+        let qp = Qp::new(n, &bd, false, &settings, &jp, &hess.pu).map_err(SqpError::QpSetup)?;
         let (record, max_iter) = (settings.record_history, settings.max_iter);
         let mut s = Solver {
             problem,
@@ -123,8 +172,8 @@ impl<P: Problem> Solver<P> {
             n,
             m,
             nr,
-            ws: Workspace::new(n, m, nr),
-            hess: HessianWork::new(n),
+            ws: Workspace::new(n, m, jp.nnz(), jrp.nnz()),
+            hess,
             qp,
             qp_el: None,
             result: SqpResult {
@@ -139,7 +188,8 @@ impl<P: Problem> Solver<P> {
             lam_g0: vec![0.0; m],
             lam_x0: vec![0.0; n],
             scale,
-            pattern,
+            jrows: RowView::new(&jp),
+            jp,
         };
         s.evaluate_start()?;
         Ok(s)

@@ -7,6 +7,7 @@ use super::hessian::HessianWork;
 use super::info::{IterRecord, Kkt, SqpResult};
 use super::kkt::kkt;
 use super::line_search::{armijo, penalty_needed, update_penalty, viol1, viol1_lin};
+use super::pattern::{CscPattern, RowView};
 use super::problem::Problem;
 use super::qp::{Bounds, Qp, QpOutcome};
 use super::scaling::Scaling;
@@ -32,8 +33,10 @@ pub struct Solver<P: Problem> {
     pub(super) lam_g0: Vec<f64>,
     pub(super) lam_x0: Vec<f64>,
     pub(super) scale: Scaling,
-    /// Structural nonzeros of the Jacobian (m x n, column-major).
-    pub(super) pattern: Vec<bool>,
+    /// Structural nonzeros of the Jacobian (m x n).
+    pub(super) jp: CscPattern,
+    /// Row-wise view of `jp`.
+    pub(super) jrows: RowView,
 }
 
 impl<P: Problem> std::fmt::Debug for Solver<P> {
@@ -59,7 +62,7 @@ impl<P: Problem> Solver<P> {
     pub(super) fn compute_kkt(&mut self) -> Kkt {
         let ws = &mut self.ws;
         kkt(
-            &ws.x, &ws.grad, &ws.g, &ws.jac, &ws.lam_g, &ws.lam_x, &self.bd, &mut ws.r,
+            &ws.x, &ws.grad, &ws.g, &self.jp, &ws.jac, &ws.lam_g, &ws.lam_x, &self.bd, &mut ws.r,
         )
     }
 
@@ -103,7 +106,7 @@ impl<P: Problem> Solver<P> {
     /// the last accepted iterate (feasible for the bounds) and multipliers.
     pub fn solve(&mut self) -> &SqpResult {
         let t0 = Instant::now();
-        let (n, m) = (self.n, self.m);
+        let m = self.m;
         self.result.timings = Default::default();
         self.result.qp_iterations = 0;
         self.result.elastic_iterations = 0;
@@ -166,21 +169,20 @@ impl<P: Problem> Solver<P> {
             }
             self.result.timings.eval_s += te.elapsed().as_secs_f64();
             self.active_and_q();
-            let mut pd = self.hess.convexify(
-                &self.ws.jac,
-                m,
-                &self.ws.wg,
-                &self.ws.wx,
-                self.settings.hessian != HessianMode::Exact,
-            );
-            if !pd {
+            // On the dense path the exact mode falls back to BFGS rather
+            // than shifting; the sparse path has no BFGS matrix.
+            let fallback = self.settings.hessian == HessianMode::Exact && self.hess.has_bfgs();
+            let mut pd = self
+                .hess
+                .convexify(&self.ws.jac, &self.ws.wg, &self.ws.wx, !fallback);
+            if !pd && fallback {
                 // Exact Hessian not definite on the predicted active set:
                 // this iteration uses the damped BFGS matrix instead.
                 self.result.bfgs_fallbacks += 1;
-                self.hess.h.copy_from_slice(&self.hess.b);
+                self.hess.load_bfgs();
                 pd = self
                     .hess
-                    .convexify(&self.ws.jac, m, &self.ws.wg, &self.ws.wx, true);
+                    .convexify(&self.ws.jac, &self.ws.wg, &self.ws.wx, true);
             }
             if !pd {
                 break SqpStatus::NumericalError;
@@ -227,14 +229,12 @@ impl<P: Problem> Solver<P> {
             force_elastic = false;
             // Merit model and penalty.
             let ws = &mut self.ws;
-            for i in 0..m {
-                ws.jd[i] = (0..n).map(|j| ws.jac[i + j * m] * ws.d[j]).sum();
-            }
+            ws.jd.fill(0.0);
+            self.jp.mul_add(&ws.jac, &ws.d, &mut ws.jd);
             let viol_lin = viol1_lin(&ws.g, &ws.jd, &self.bd);
             let gd = dense::dot(&ws.grad, &ws.d);
             // Curvature of the model Hessian (not of the augmentation).
-            let dpd =
-                dense::quad(&self.hess.h, n, &ws.d) + self.hess.delta * dense::dot(&ws.d, &ws.d);
+            let dpd = self.hess.model_quad(&ws.d) + self.hess.delta * dense::dot(&ws.d, &ws.d);
             if !elastic {
                 let lam_inf = dense::norm_inf(&ws.qlam_g);
                 nu = update_penalty(
@@ -379,7 +379,7 @@ impl<P: Problem> Solver<P> {
 
     /// Move to the trial point, update multipliers, derivatives and BFGS.
     pub(super) fn accept(&mut self, f_new: f64, soc: bool, elastic: bool) -> Option<SqpStatus> {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         let te = Instant::now();
         {
             let ws = &mut self.ws;
@@ -410,14 +410,16 @@ impl<P: Problem> Solver<P> {
         }
         {
             // y = grad L(x+, lam+) - grad L(x, lam+), bounds drop out.
-            for j in 0..n {
-                ws.s[j] = ws.x_t[j] - ws.x[j];
-                let cn = &ws.jac_t[j * m..(j + 1) * m];
-                let co = &ws.jac[j * m..(j + 1) * m];
-                ws.y[j] = ws.grad_t[j] - ws.grad[j] + dense::dot(cn, &ws.lam_g)
-                    - dense::dot(co, &ws.lam_g);
+            if self.hess.has_bfgs() {
+                ws.r.fill(0.0);
+                self.jp.tmul_add(&ws.jac, &ws.lam_g, &mut ws.r);
+                for j in 0..n {
+                    ws.s[j] = ws.x_t[j] - ws.x[j];
+                    ws.y[j] = ws.grad_t[j] - ws.grad[j] - ws.r[j];
+                }
+                self.jp.tmul_add(&ws.jac_t, &ws.lam_g, &mut ws.y);
+                self.hess.bfgs_update(&ws.s, &ws.y);
             }
-            self.hess.bfgs_update(&ws.s, &ws.y);
         }
         std::mem::swap(&mut ws.x, &mut ws.x_t);
         std::mem::swap(&mut ws.g, &mut ws.g_t);

@@ -27,12 +27,12 @@ impl<P: Problem> Solver<P> {
                     &ws.x,
                     &ws.lam_g,
                     &mut ws.lam_tmp,
-                    &mut self.hess.h,
+                    &mut self.hess.raw,
                 );
-                if let Some(i) = self.hess.h.iter().position(|v| !v.is_finite()) {
+                if let Some(i) = self.hess.raw.iter().position(|v| !v.is_finite()) {
                     return Some(self.numerical_error(Callback::Hessian, i));
                 }
-                dense::symmetrize(&mut self.hess.h, self.n);
+                self.hess.load_exact();
             }
             HessianMode::GaussNewton => {
                 self.problem.residual_jacobian(&ws.x, &mut ws.jr);
@@ -44,7 +44,7 @@ impl<P: Problem> Solver<P> {
                 let sf = self.scale.f;
                 self.hess.h.iter_mut().for_each(|v| *v *= sf);
             }
-            HessianMode::Bfgs => self.hess.h.copy_from_slice(&self.hess.b),
+            HessianMode::Bfgs => self.hess.load_bfgs(),
         }
         None
     }
@@ -85,6 +85,7 @@ impl<P: Problem> Solver<P> {
         let (n, m) = (self.n, self.m);
         let ws = &mut self.ws;
         let bd = &self.bd;
+        let rv = &self.jrows;
         let c = if soc { &ws.c_soc } else { &ws.g };
         ws.q.copy_from_slice(&ws.grad);
         let rho = self.hess.rho;
@@ -105,8 +106,8 @@ impl<P: Problem> Solver<P> {
                 bd.gl[i]
             };
             let t = target - c[i];
-            for j in 0..n {
-                ws.q[j] -= rho * ws.jac[i + j * m] * t;
+            for e in rv.row(i) {
+                ws.q[rv.col[e]] -= rho * ws.jac[rv.pos[e]] * t;
             }
         }
         for j in 0..n {

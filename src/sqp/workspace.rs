@@ -6,8 +6,8 @@
 //! iteration that needs it and then reused. Inside the loop the SQP code
 //! itself allocates nothing; clarabel's `solve` is outside our control.
 
-/// Iterate, trial point and step buffers (n variables, m constraints, nr
-/// residuals).
+/// Iterate, trial point and step buffers (n variables, m constraints,
+/// Jacobian and residual-Jacobian nonzeros).
 #[derive(Debug, Clone)]
 pub struct Workspace {
     /// Current iterate.
@@ -18,7 +18,7 @@ pub struct Workspace {
     pub grad: Vec<f64>,
     /// Constraints at `x`.
     pub g: Vec<f64>,
-    /// Jacobian at `x` (m x n column-major).
+    /// Jacobian nonzeros at `x` (the problem's pattern).
     pub jac: Vec<f64>,
     /// Multipliers of the constraints.
     pub lam_g: Vec<f64>,
@@ -44,7 +44,7 @@ pub struct Workspace {
     pub g_t: Vec<f64>,
     /// Gradient at the new point.
     pub grad_t: Vec<f64>,
-    /// Jacobian at the new point.
+    /// Jacobian nonzeros at the new point.
     pub jac_t: Vec<f64>,
     /// `J d` (length m).
     pub jd: Vec<f64>,
@@ -60,10 +60,8 @@ pub struct Workspace {
     pub s: Vec<f64>,
     /// BFGS gradient change `y` (length n).
     pub y: Vec<f64>,
-    /// Residual Jacobian (nr x n) for Gauss-Newton.
+    /// Residual Jacobian nonzeros for Gauss-Newton.
     pub jr: Vec<f64>,
-    /// Identity matrix (n x n) for the feasibility QP.
-    pub eye: Vec<f64>,
     /// Zero vector (length n) for the feasibility QP.
     pub zero: Vec<f64>,
     /// Scaled multipliers handed to the Hessian callback (length m).
@@ -71,19 +69,16 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Buffers for n variables, m constraints and nr residuals.
-    pub fn new(n: usize, m: usize, nr: usize) -> Self {
+    /// Buffers for n variables, m constraints, `nnz_j` Jacobian and
+    /// `nnz_r` residual-Jacobian nonzeros.
+    pub fn new(n: usize, m: usize, nnz_j: usize, nnz_r: usize) -> Self {
         let v = |k: usize| vec![0.0; k];
-        let mut eye = v(n * n);
-        for i in 0..n {
-            eye[i + i * n] = 1.0;
-        }
         Workspace {
             x: v(n),
             f: 0.0,
             grad: v(n),
             g: v(m),
-            jac: v(m * n),
+            jac: v(nnz_j),
             lam_g: v(m),
             lam_x: v(n),
             d: v(n),
@@ -96,7 +91,7 @@ impl Workspace {
             x_t: v(n),
             g_t: v(m),
             grad_t: v(n),
-            jac_t: v(m * n),
+            jac_t: v(nnz_j),
             jd: v(m),
             c_soc: v(m),
             wg: v(m),
@@ -104,8 +99,7 @@ impl Workspace {
             r: v(n),
             s: v(n),
             y: v(n),
-            jr: v(nr * n),
-            eye,
+            jr: v(nnz_r),
             zero: v(n),
             lam_tmp: v(m),
         }
