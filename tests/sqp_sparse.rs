@@ -3,8 +3,19 @@
 //! given densely, and malformed patterns are typed errors.
 use seawalk::sqp::{CscPattern, FnProblem, HessianMode, Solver, SqpError, SqpSettings, SqpStatus};
 
-/// Chained Rosenbrock (n = 2k) with `x_{2i} + x_{2i+1}^2 = 2`, minimum at x = 1.
-fn chained(n: usize, sparse: bool) -> FnProblem {
+/// How the matrices are given.
+#[derive(Clone, Copy, PartialEq)]
+enum Form {
+    Sparse,
+    Dense,
+    /// Dense closures with the Jacobian's structural nonzeros declared.
+    DensePattern,
+}
+
+/// Chained Rosenbrock (n = 2k) with coupling equalities
+/// `x_{2i} + x_{2i+1}^2 = 2`; `x = 1` is feasible with f = 0, the global
+/// minimum (the chained Rosenbrock also has other local minima).
+fn chained(n: usize, form: Form) -> FnProblem {
     let m = n / 2;
     let p = FnProblem::new(n, m)
         .objective(move |x| {
@@ -41,7 +52,7 @@ fn chained(n: usize, sparse: bool) -> FnProblem {
         }
         v
     };
-    if sparse {
+    if form == Form::Sparse {
         // Jacobian column 2k -> row k (1), column 2k+1 -> row k (2 x).
         let jp = CscPattern::from_entries(m, n, &(0..n).map(|j| (j / 2, j)).collect::<Vec<_>>())
             .unwrap();
@@ -67,6 +78,11 @@ fn chained(n: usize, sparse: bool) -> FnProblem {
             }
         })
     } else {
+        let p = if form == Form::DensePattern {
+            p.jacobian_pattern((0..n).map(|j| (j / 2, j)).collect())
+        } else {
+            p
+        };
         p.jacobian(move |x, j| {
             j.fill(0.0);
             for k in 0..m {
@@ -91,18 +107,37 @@ fn chained(n: usize, sparse: bool) -> FnProblem {
 fn sparse_and_dense_problems_take_the_same_steps() {
     for n in [10, 120] {
         let set = SqpSettings::default().hessian(HessianMode::Exact);
-        let rs = Solver::new(chained(n, true), set.clone())
+        let rs = Solver::new(chained(n, Form::Sparse), set.clone())
             .unwrap()
             .solve()
             .clone();
-        let rd = Solver::new(chained(n, false), set).unwrap().solve().clone();
         assert_eq!(rs.status, SqpStatus::Solved, "n = {n}");
-        assert_eq!(rs.iterations, rd.iterations, "n = {n}");
-        assert!((rs.f - rd.f).abs() <= 1e-12 * (1.0 + rd.f.abs()), "n = {n}");
-        for (a, b) in rs.x.iter().zip(&rd.x) {
-            assert!((a - b).abs() <= 1e-9, "n = {n}: {a} vs {b}");
+        for form in [Form::Dense, Form::DensePattern] {
+            let rd = Solver::new(chained(n, form), set.clone())
+                .unwrap()
+                .solve()
+                .clone();
+            assert_eq!(rs.iterations, rd.iterations, "n = {n}");
+            assert!((rs.f - rd.f).abs() <= 1e-12 * (1.0 + rd.f.abs()), "n = {n}");
+            for (a, b) in rs.x.iter().zip(&rd.x) {
+                assert!((a - b).abs() <= 1e-9, "n = {n}: {a} vs {b}");
+            }
+        }
+        if n == 120 {
+            let ok = rs.f.abs() < 1e-10 && rs.x.iter().all(|v| (v - 1.0).abs() < 1e-5);
+            assert!(ok, "n = {n}: f = {}", rs.f);
         }
     }
+    // Damped BFGS (dense) only has to end at a KKT point.
+    let set = SqpSettings::default()
+        .hessian(HessianMode::Bfgs)
+        .max_iter(2000);
+    let rb = Solver::new(chained(120, Form::Sparse), set)
+        .unwrap()
+        .solve()
+        .clone();
+    assert!(rb.status.is_solved(), "bfgs: {:?}", rb.status);
+    assert!(rb.f >= -1e-12 && rb.kkt.primal <= 1e-8);
 }
 
 #[test]
