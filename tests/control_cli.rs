@@ -64,3 +64,46 @@ fn unknown_posture_is_a_clean_error() {
         "{err}"
     );
 }
+
+/// Issue 14: the SEA file is read at run time, so an edited stiffness is
+/// what `stiffness` computes with, and the JSON says which file (and hash).
+#[test]
+fn a_changed_k_in_a_copied_sea_file_changes_the_stiffness_output() {
+    let d = tempfile::tempdir().unwrap();
+    let orig = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/c_runner.toml"))
+        .unwrap();
+    let stiff = orig.replacen("451.0", "902.0", 2);
+    assert_ne!(stiff, orig, "the hip stiffness entry was found");
+    let p = d.path().join("stiff.toml");
+    std::fs::write(&p, &stiff).unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["stiffness", "--json"];
+        args.extend_from_slice(extra);
+        let out = seawalk(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let base = run(&[]);
+    let changed = run(&["--sea", p.to_str().unwrap()]);
+    assert_eq!(mat(&base["K_joint"], 6)[0][0], 451.0);
+    assert_eq!(mat(&changed["K_joint"], 6)[0][0], 902.0);
+    assert_ne!(
+        mat(&base["K_com_ssp"], 3),
+        mat(&changed["K_com_ssp"], 3),
+        "K_CoM (25) follows the joint stiffness"
+    );
+    assert_eq!(base["provenance"]["sea"]["file"], "urdf/c_runner.toml");
+    assert_eq!(changed["provenance"]["sea"]["file"], p.to_str().unwrap());
+    assert_ne!(
+        base["provenance"]["sea"]["sha256"],
+        changed["provenance"]["sea"]["sha256"]
+    );
+    // A missing --sea file is bad input, one line, exit 2.
+    let out = seawalk(&["stiffness", "--sea", "no/such.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.toml"));
+}

@@ -1,6 +1,7 @@
 //! The demo pipeline end to end (small push sweep): every step runs, its
 //! files are written, and the closed-loop outcomes are the expected ones.
 use seawalk::demo::{run, DemoSettings};
+use seawalk::model::Model;
 
 #[test]
 fn demo_runs_the_pipeline_and_writes_its_results() {
@@ -8,10 +9,11 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     let s = DemoSettings {
         out: d.path().join("demo"),
         urdf: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/c_runner.urdf"),
+        scenes: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
         impulses: vec![5.0, 60.0],
         progress: false,
     };
-    let r = run(&s).unwrap();
+    let r = run(&s, &Model::bundled()).unwrap();
     assert_eq!(r.model_check, "ok");
     assert!((r.mass_kg - 67.0).abs() < 1e-9);
     assert!(r.nlp_solved[0] as f64 >= 0.95 * r.nlp_solved[1] as f64);

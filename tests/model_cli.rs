@@ -207,3 +207,27 @@ fn a_missing_urdf_fails_the_check_by_name() {
     let out = check_in(d.path(), "urdf/absent.urdf");
     assert_one_line_error(&out, &["absent.urdf"]);
 }
+
+/// Issue 14: a misspelt key is rejected (it used to be ignored and zeros
+/// used), and an output that overflows is an error, not a `null`.
+#[test]
+fn state_files_reject_unknown_keys_and_overflowing_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("state.json");
+    let y = "[0, 0.9, 0, -0.3, 0.6, -0.3, -0.3, 0.6, -0.3]";
+    std::fs::write(&p, format!(r#"{{"samples": [{{"y": {y}, "ydd_": {y}}}]}}"#)).unwrap();
+    let out = seawalk(&["model", "eval", "--state", p.to_str().unwrap()]);
+    assert_one_line_error(&out, &["state.json", "unknown field `ydd_`"]);
+    std::fs::write(&p, format!(r#"{{"samples": [{{"y": {y}}}], "extra": 1}}"#)).unwrap();
+    let out = seawalk(&["model", "eval", "--state", p.to_str().unwrap()]);
+    assert_one_line_error(&out, &["state.json", "unknown field `extra`"]);
+    let huge = "[0, 0, 1e300, 1e300, 1e300, 1e300, 1e300, 1e300, 1e300]";
+    std::fs::write(
+        &p,
+        format!(r#"{{"samples": [{{"y": {y}, "yd": {huge}, "ydd": {huge}}}]}}"#),
+    )
+    .unwrap();
+    let out = seawalk(&["model", "eval", "--state", p.to_str().unwrap()]);
+    assert_one_line_error(&out, &["state.json", "samples[0]", "not finite"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("null"));
+}

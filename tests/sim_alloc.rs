@@ -39,7 +39,7 @@ fn allocations_of_run(seconds: f64) -> usize {
     let before = ALLOCS.load(Ordering::Relaxed);
     let out = sim.run();
     let n = ALLOCS.load(Ordering::Relaxed) - before;
-    assert_eq!(out.status, "completed");
+    assert_eq!(out.status.label(), "completed");
     n
 }
 

@@ -107,7 +107,20 @@ fn scene_errors_name_file_field_and_reason() {
         (format!("[robot]\ny = [0.0, 1.0]\n{ctl}"), "robot.y", "length"),
         (format!("[robot]\nmass_scale = [1.0, 2.0]\n{ctl}"), "robot.mass_scale", "1 or 7"),
         ("[sim]\nduration_s = 1.0\n".to_string(), "controller", "missing"),
-        ("[controller]\nkind = \"walk\"\n".to_string(), "controller.kind", "unknown controller"),
+        ("[controller]\nkind = \"walk\"\n".to_string(), "controller.kind", "unknown variant `walk`"),
+        ("[controller]\nkind = \"passive\"\nkp = 3.0\n".to_string(), "controller", "unknown field `kp`"),
+        ("[controller]\nkind = \"stand\"\nkpp = 3.0\n".to_string(), "controller", "unknown field `kpp`"),
+        ("[controller]\nkind = \"stand\"\nkp = nan\n".to_string(), "controller.kp", "finite"),
+        ("[controller]\nkind = \"balance\"\ntorque_derivative_cutoff_hz = inf\n".to_string(), "controller.torque_derivative_cutoff_hz", "finite"),
+        (format!("[sim]\nduration_s = nan\n{ctl}"), "sim.duration_s", "got NaN"),
+        (format!("[robot]\nyd = [0.0, nan, 0, 0, 0, 0, 0, 0, 0]\n{ctl}"), "robot.yd[1]", "finite"),
+        (format!("{ctl}[terrain]\nheight = inf\n"), "terrain.height", "finite"),
+        (format!("{ctl}[[push]]\nstart_s = 1.0\nduration_s = 0.1\nforce_n = nan\n"), "push[0].force_n", "finite"),
+        (format!("{ctl}[fall]\nknee_clearance = -inf\n"), "fall.knee_clearance", "finite"),
+        (format!("[robot]\nq = [-0.3, 3.0, -0.3, -0.3, 0.6, -0.3]\n{ctl}"), "robot.q[1]", "l_knee = 3 rad is outside its URDF limits"),
+        (format!("[robot]\ny = [0.0, 0.5, 0.0, -0.3, 0.6, -0.3, -0.3, 0.6, -0.3]\n{ctl}"), "robot.y", "below the surface"),
+        (format!("[robot]\ny = [0.0, 0.92, 0.0, -0.3, 0.6, -0.3, -0.3, 0.6, -0.3]\nposture = \"nominal\"\n{ctl}"), "robot.y", "not both"),
+        (format!("[robot]\nposture = \"squat\"\n{ctl}"), "robot.posture", "unknown variant `squat`"),
         (format!("{ctl}[contact]\nexponent = 0.5\n"), "contact.exponent", "[1, 3]"),
         (format!("{ctl}[terrain]\npoints = [[0.0, 0.0], [-1.0, 0.0]]\n"), "terrain.points", "decrease"),
         (format!("{ctl}[terrain]\nheight = 0.0\npoints = [[0.0, 0.0], [1.0, 0.0]]\n"), "terrain", "not both"),
@@ -135,4 +148,98 @@ fn scene_errors_name_file_field_and_reason() {
     }
     let missing = Scene::from_file(std::path::Path::new("no/such.toml"), &Model::bundled());
     assert!(matches!(missing, Err(SceneError::Io { .. })));
+}
+
+fn simulate(
+    scene_text: &str,
+    dir: &std::path::Path,
+    out: &std::path::Path,
+) -> std::process::Output {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_seawalk"))
+        .args(["simulate", "--quiet", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Issue 14: a diverged simulation exits 1 (ran, did not succeed) and still
+/// writes its results; a fall is a result (exit 0).
+#[test]
+fn a_diverged_run_exits_non_zero_and_a_fall_exits_zero() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("div");
+    let st = simulate(
+        "[sim]\nduration_s = 0.5\nmax_penetration = 0.0005\n\
+         [robot]\nyd = [0.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\
+         [controller]\nkind = \"stand\"\n",
+        d.path(),
+        &out,
+    );
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert_eq!(st.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("diverged") && !err.contains("panicked"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "diverged");
+    assert_eq!(s["end"]["detail"]["kind"], "tunnelling");
+    let fall = simulate(
+        "[sim]\nduration_s = 3.0\n[controller]\nkind = \"passive\"\n[log]\nanimation = false\nplot = false\n",
+        d.path(),
+        &d.path().join("fall"),
+    );
+    assert_eq!(fall.status.code(), Some(0));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("fall/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["status"], "fell");
+    assert!(s["end"]["detail"]["kind"].is_string());
+    assert_eq!(s["provenance"]["sea"]["file"], "urdf/c_runner.toml");
+    assert_eq!(s["provenance"]["sea"]["sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(s["provenance"]["urdf_sha256"].as_str().unwrap().len(), 64);
+}
+
+/// Issue 14: `--out` is checked before the work starts, and a rerun never
+/// leaves an earlier run's files beside the new ones.
+#[test]
+fn out_is_checked_first_and_a_rerun_replaces_the_directory() {
+    let d = tempfile::tempdir().unwrap();
+    let long = "[sim]\nduration_s = 600.0\n[controller]\nkind = \"stand\"\n";
+    let file = d.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    for (out, needle) in [
+        (file.clone(), "not a directory"),
+        (file.join("sub"), "a_file"),
+        (d.path().to_path_buf(), "not written by seawalk"),
+    ] {
+        let t = std::time::Instant::now();
+        let st = simulate(long, d.path(), &out);
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{err}");
+        assert!(err.contains("--out") && err.contains(needle), "{err}");
+        // Nothing was simulated: 600 s would take far longer than this.
+        assert!(t.elapsed().as_secs_f64() < 30.0);
+    }
+    let out = d.path().join("run");
+    let with_anim = "[sim]\nduration_s = 0.02\n[controller]\nkind = \"stand\"\n";
+    assert!(simulate(with_anim, d.path(), &out).status.success());
+    assert!(out.join("animation.html").is_file());
+    std::fs::write(out.join("stale.txt"), "from an earlier run").unwrap();
+    let no_anim = format!("{with_anim}[log]\nanimation = false\nplot = false\n");
+    assert!(simulate(&no_anim, d.path(), &out).status.success());
+    assert!(out.join("summary.json").is_file() && out.join("log.csv").is_file());
+    assert!(!out.join("animation.html").exists(), "stale animation left");
+    assert!(!out.join("stale.txt").exists(), "stale file left");
+    let staging: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(staging.is_empty(), "staging directories left behind");
 }

@@ -14,12 +14,12 @@ fn rms_motor_torque(toml: &str) -> (String, f64) {
     let mut sum = 0.0;
     let mut n = 0usize;
     for j in 0..6 {
-        for v in sim.log.column(&format!("tau_m_{j}")) {
+        for v in sim.log.column(&format!("tau_m_{j}")).unwrap() {
             sum += v * v;
             n += 1;
         }
     }
-    (out.status, (sum / n as f64).sqrt())
+    (out.status.label().to_string(), (sum / n as f64).sqrt())
 }
 
 #[test]

@@ -15,7 +15,7 @@ fn run(text: &str) -> (Simulation, Outcome) {
 
 /// Row index of time `t` in the log (1 kHz rows).
 fn at(sim: &Simulation, t: f64) -> usize {
-    let ts = sim.log.column("t");
+    let ts = sim.log.column("t").unwrap();
     ts.iter().position(|&x| x >= t - 1e-9).unwrap()
 }
 
@@ -27,18 +27,18 @@ duration_s = 10.0
 [controller]
 kind = "stand"
 "#);
-    assert_eq!(out.status, "completed", "{}", out.reason);
+    assert_eq!(out.status.label(), "completed", "{}", out.status.reason());
     // Drift = change of the mean pose between the second and the last
     // second (the springs start relaxed, theta = q, and load up first).
     let mean = |col: &str, t0: f64| {
         let (a, b) = (at(&sim, t0), at(&sim, t0 + 0.999));
-        let v = sim.log.column(col);
+        let v = sim.log.column(col).unwrap();
         v[a..b].iter().sum::<f64>() / (b - a) as f64
     };
     let dx = mean("y_0", 9.0) - mean("y_0", 1.0);
     let dz = mean("y_1", 9.0) - mean("y_1", 1.0);
     let dphi = mean("y_2", 9.0) - mean("y_2", 1.0);
-    let x = sim.log.column("y_0");
+    let x = sim.log.column("y_0").unwrap();
     let tail = &x[at(&sim, 5.0)..];
     let m = tail.iter().sum::<f64>() / tail.len() as f64;
     let amp = tail.iter().map(|v| (v - m).abs()).fold(0.0, f64::max);
@@ -60,7 +60,7 @@ kind = "stand"
     // the CoM in static balance: checks the wrench sign convention.
     let last = at(&sim, 9.0);
     let avg = |c: &str| {
-        let v = sim.extra.column(c);
+        let v = sim.extra.column(c).unwrap();
         v[last..].iter().sum::<f64>() / (v.len() - last) as f64
     };
     let (cop_l, cop_r, com_x) = (avg("cop_l"), avg("cop_r"), avg("com_x"));
@@ -82,13 +82,13 @@ duration_s = 5.0
 [controller]
 kind = "passive"
 "#);
-    assert_eq!(out.status, "fell");
-    assert!(out.fell);
+    assert_eq!(out.status.label(), "fell");
+    assert!(out.fell());
     assert!(out.duration_s < 5.0, "the run stops at the fall");
     assert!(
-        out.reason.contains("trunk") || out.reason.contains("knee"),
+        out.status.reason().contains("trunk") || out.status.reason().contains("knee"),
         "{}",
-        out.reason
+        out.status.reason()
     );
     for i in 0..sim.log.rows() {
         assert!(sim.log.row(i).iter().all(|x| x.is_finite()), "row {i}");
@@ -105,7 +105,7 @@ mass_scale = [1.1]
 [controller]
 kind = "stand"
 "#);
-    assert_eq!(out.status, "completed", "{}", out.reason);
+    assert_eq!(out.status.label(), "completed", "{}", out.status.reason());
     let r = sim.log.row(sim.log.rows() - 1);
     let w = r[44] + r[47];
     let mg = 1.1 * 67.0 * 9.81;
@@ -130,13 +130,13 @@ force_n = 150.0
         during > before + 1e-3,
         "pushed forward: {before} -> {during}"
     );
-    let px = sim.extra.column("push_x");
+    let px = sim.extra.column("push_x").unwrap();
     assert!(px.contains(&150.0));
     for i in 0..sim.log.rows() {
         let r = sim.log.row(i);
         assert!(r[37..43].iter().all(|t| t.abs() <= 400.0 + 1e-9));
     }
-    assert_ne!(out.status, "diverged");
+    assert_ne!(out.status.label(), "diverged");
 }
 
 #[test]
@@ -171,9 +171,9 @@ duration_s = 10.0
 [controller]
 kind = "balance"
 "#);
-    assert_eq!(out.status, "completed", "{}", out.reason);
+    assert_eq!(out.status.label(), "completed", "{}", out.status.reason());
     assert_eq!(out.controller, "balance");
-    let x = sim.log.column("y_0");
+    let x = sim.log.column("y_0").unwrap();
     let tail = &x[at(&sim, 5.0)..];
     let m = tail.iter().sum::<f64>() / tail.len() as f64;
     let amp = tail.iter().map(|v| (v - m).abs()).fold(0.0, f64::max);

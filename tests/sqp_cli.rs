@@ -59,3 +59,16 @@ fn unknown_problem_is_a_one_line_error_with_exit_code_2() {
     assert!(err.contains("hs999") && err.contains("nlp list"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+/// Issue 14: an `nlp solve` that ends unsolved (hs013's degenerate optimum
+/// ends in `qp_failure`) exits 1, with its result still printed.
+#[test]
+fn an_unsolved_problem_exits_with_code_1() {
+    let out = seawalk(&["nlp", "solve", "hs013", "--json"]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_ne!(v["status"], "solved");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("hs013") && err.contains("not solved"), "{err}");
+    assert!(!err.contains("panicked"));
+}

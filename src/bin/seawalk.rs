@@ -16,8 +16,9 @@ fn main() {
     }
     let cli = seawalk::cli::Cli::parse();
     if let Err(e) = seawalk::cli::run(cli) {
-        // One clear line, exit code 2: bad input never ends in a panic.
+        // One clear line; exit 2 for bad input, 1 for a run that did not
+        // succeed (`seawalk --help` lists the codes). Never a panic.
         eprintln!("error: {e}");
-        std::process::exit(2);
+        std::process::exit(seawalk::cli::exit_code_of(&e));
     }
 }

@@ -1,17 +1,20 @@
 //! `seawalk stiffness` and `seawalk bench control` (the control work).
 use super::bench::BenchOpts;
-use super::CliError;
+use super::{load_model, CliError, SeaArg};
 use crate::control::bench;
-use crate::control::report::{stiffness_report, StiffnessReport, POSTURES};
-use crate::model::Model;
+use crate::control::report::{stiffness_report, StiffnessReport};
+use crate::model::Posture;
 use clap::Args;
 
 /// Arguments of `seawalk stiffness`.
 #[derive(Debug, Args)]
 pub struct StiffnessArgs {
     /// Named posture: nominal, crouched (knees 0.9 rad) or extended (0.3 rad).
-    #[arg(long, default_value = "nominal")]
-    pub posture: String,
+    #[arg(long, value_enum, default_value_t = Posture::Nominal)]
+    pub posture: Posture,
+    /// SEA data (the K that (25)-(37) use).
+    #[command(flatten)]
+    pub sea: SeaArg,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -19,19 +22,17 @@ pub struct StiffnessArgs {
 
 /// Run `seawalk stiffness`.
 pub fn run(a: StiffnessArgs) -> Result<(), CliError> {
-    if !POSTURES.contains(&a.posture.as_str()) {
-        return Err(format!(
-            "stiffness: --posture {:?} is not one of {}",
-            a.posture,
-            POSTURES.join(", ")
-        )
-        .into());
-    }
-    let model = Model::bundled();
-    let r = stiffness_report(&model, &a.posture).map_err(|e| format!("stiffness: {e}"))?;
+    let model = load_model(&a.sea)?;
+    let r = stiffness_report(&model, a.posture).map_err(|e| format!("stiffness: {e}"))?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        let mut v = serde_json::to_value(&r)?;
+        v["provenance"] = serde_json::to_value(model.provenance())?;
+        // K_x_opt_numeric is undefined (null) when no sole length remains ahead.
+        super::check_json_finite(&v, "stiffness", &["K_x_opt_numeric"])?;
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
+        let s = &model.sea().source;
+        println!("SEA data: {} (sha256 {})", s.file, &s.sha256[..12]);
         print_report(&r);
     }
     Ok(())

@@ -1,7 +1,8 @@
 //! `seawalk demo`: the main job on the bundled robot.
-use super::CliError;
+use super::{load_model, CliError, SeaArg};
 use crate::demo::{run as run_demo, DemoSettings};
 use clap::Args;
+use std::io::IsTerminal as _;
 use std::path::PathBuf;
 
 /// Arguments of `seawalk demo`.
@@ -10,9 +11,15 @@ pub struct DemoArgs {
     /// Output directory.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
-    /// URDF the generated kernels are checked against.
+    /// URDF the generated kernels are checked against (must exist).
     #[arg(long, default_value = "urdf/c_runner.urdf")]
     pub urdf: PathBuf,
+    /// Directory of the demo's scene files.
+    #[arg(long, default_value = "scenes")]
+    pub scenes: PathBuf,
+    /// SEA data.
+    #[command(flatten)]
+    pub sea: SeaArg,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -32,13 +39,18 @@ fn fmt3(m: &[Vec<f64>]) -> String {
 
 /// Run `seawalk demo`.
 pub fn run(a: DemoArgs) -> Result<(), CliError> {
+    let model = load_model(&a.sea)?;
     let s = DemoSettings {
         out: a.out.clone(),
         urdf: a.urdf,
-        progress: !a.quiet,
+        scenes: a.scenes,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
         ..DemoSettings::default()
     };
-    let r = run_demo(&s)?;
+    let r = run_demo(&s, &model)?;
+    for n in &r.notes {
+        eprintln!("note: {n}");
+    }
     println!(
         "seawalk demo: bundled robot, results in {}",
         a.out.display()
@@ -90,6 +102,12 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
     println!(
         "          {}/push_sweep/push_sweep.svg, summary.json, stiffness.json",
         a.out.display()
+    );
+    println!(
+        "          SEA data {} (sha256 {}), scenes from {}",
+        r.provenance.sea.file,
+        &r.provenance.sea.sha256[..12],
+        r.scenes_from
     );
     println!("done in {:.1} s", r.wall_s);
     Ok(())

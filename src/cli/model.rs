@@ -48,11 +48,13 @@ pub struct EvalArgs {
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct StateFile {
     samples: Vec<StateIn>,
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct StateIn {
     y: Vec<f64>,
     #[serde(default)]
@@ -149,6 +151,93 @@ fn read_states(path: &Path) -> Result<Vec<(Vec9, Vec9, Vec9)>, ModelError> {
         .collect()
 }
 
+impl Sample {
+    /// The first non-finite output, by name (an overflow is an error, never
+    /// a `null` in the JSON).
+    fn non_finite(&self) -> Option<String> {
+        let vecs: [(&str, &[f64]); 9] = [
+            ("y", &self.y),
+            ("yd", &self.yd),
+            ("ydd", &self.ydd),
+            ("h", &self.h),
+            ("g", &self.g),
+            ("O", &self.O),
+            ("com", &self.com),
+            ("sole_l", &self.sole_l),
+            ("sole_r", &self.sole_r),
+        ];
+        let mats: [(&str, &Vec<Vec<f64>>); 4] = [
+            ("M", &self.M),
+            ("J_com", &self.J_com),
+            ("J_l", &self.J_l),
+            ("J_r", &self.J_r),
+        ];
+        vecs.iter()
+            .find_map(|(n, v)| {
+                v.iter()
+                    .position(|x| !x.is_finite())
+                    .map(|i| format!("{n}[{i}]"))
+            })
+            .or_else(|| {
+                mats.iter().find_map(|(n, m)| {
+                    m.iter().enumerate().find_map(|(i, r)| {
+                        r.iter()
+                            .position(|x| !x.is_finite())
+                            .map(|j| format!("{n}[{i}][{j}]"))
+                    })
+                })
+            })
+    }
+}
+
+/// `model eval`: samples are computed and written one at a time, so
+/// `--random N` needs memory independent of N.
+fn eval(a: EvalArgs) -> Result<(), CliError> {
+    use std::io::Write as _;
+    let model = Model::bundled();
+    let given = match (&a.state, a.random) {
+        (Some(p), _) => Some(read_states(p)?),
+        (None, Some(_)) => None,
+        (None, None) => return Err("model eval: give --random N or --state FILE".into()),
+    };
+    let n = given.as_ref().map_or(a.random.unwrap_or(0), |g| g.len());
+    let mut rng = Rng::new(a.seed);
+    let stdout = std::io::stdout();
+    let mut w = std::io::BufWriter::new(stdout.lock());
+    // A closed pipe ends the output quietly (SIGPIPE is restored in main).
+    let _ = w.write_all(b"{\"samples\":[");
+    for i in 0..n {
+        let (y, yd, ydd) = match &given {
+            Some(g) => g[i],
+            None => {
+                let y = model.random_configuration(&mut rng);
+                let yd = Vec9::from_fn(|_, _| rng.range(-2.0, 2.0));
+                let ydd = Vec9::from_fn(|_, _| rng.range(-5.0, 5.0));
+                (y, yd, ydd)
+            }
+        };
+        let smp = sample(&model, y, yd, ydd);
+        if let Some(field) = smp.non_finite() {
+            let _ = w.flush();
+            let src = a
+                .state
+                .as_ref()
+                .map_or("--random".to_string(), |p| p.display().to_string());
+            return Err(format!(
+                "{src}: samples[{i}]: the output {field} is not finite (the state overflows the model)"
+            )
+            .into());
+        }
+        if i > 0 {
+            let _ = w.write_all(b",");
+        }
+        serde_json::to_writer(&mut w, &smp)?;
+    }
+    let _ = w.write_all(b"]}\n");
+    let _ = w.flush();
+    Ok(())
+}
+
 /// Run a model command.
 pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
     match cmd {
@@ -170,30 +259,7 @@ pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
             println!("  SEA file {}: valid", a.sea.display());
             Ok(())
         }
-        ModelCmd::Eval(a) => {
-            let model = Model::bundled();
-            let states = match (&a.state, a.random) {
-                (Some(p), _) => read_states(p)?,
-                (None, Some(n)) => {
-                    let mut rng = Rng::new(a.seed);
-                    (0..n)
-                        .map(|_| {
-                            let y = model.random_configuration(&mut rng);
-                            let yd = Vec9::from_fn(|_, _| rng.range(-2.0, 2.0));
-                            let ydd = Vec9::from_fn(|_, _| rng.range(-5.0, 5.0));
-                            (y, yd, ydd)
-                        })
-                        .collect()
-                }
-                (None, None) => return Err("model eval: give --random N or --state FILE".into()),
-            };
-            let samples: Vec<Sample> = states
-                .into_iter()
-                .map(|(y, yd, ydd)| sample(&model, y, yd, ydd))
-                .collect();
-            println!("{}", serde_json::json!({ "samples": samples }));
-            Ok(())
-        }
+        ModelCmd::Eval(a) => eval(a),
         ModelCmd::Info => {
             let m = Model::bundled();
             let y = m.nominal_posture();

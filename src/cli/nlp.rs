@@ -126,6 +126,15 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     1e3 * r.timings.eval_s
                 );
             }
+            if !r.status.is_solved() {
+                // Ran, but did not succeed: exit code 1 (see cli::exit_code).
+                return Err(super::NotSucceeded(format!(
+                    "nlp solve {}: ended `{}`, not solved",
+                    a.name,
+                    r.status.as_str()
+                ))
+                .into());
+            }
             Ok(())
         }
     }

@@ -1,14 +1,19 @@
 //! `seawalk simulate` and `seawalk bench sim`.
 use super::bench::BenchOpts;
-use super::CliError;
+use super::{load_model, CliError, NotSucceeded, SeaArg};
 use crate::model::Model;
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
-use crate::sim::simulation::Simulation;
+use crate::sim::simulation::{Progress, Recording, Simulation};
+use crate::util::out_dir::OutDir;
 use clap::Args;
-use std::io::Write as _;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// Simulated durations above this \[s\] show a progress bar on stderr.
+pub const PROGRESS_ABOVE_S: f64 = 5.0;
 
 /// Arguments of `seawalk simulate`.
 #[derive(Debug, Args)]
@@ -16,32 +21,67 @@ pub struct SimulateArgs {
     /// Scene file (TOML).
     #[arg(long)]
     pub scene: PathBuf,
-    /// Output directory for log.csv and summary.json.
+    /// Output directory (log.csv, extra.csv, summary.json, summary.svg,
+    /// animation.html); a rerun replaces it as a whole.
     #[arg(long)]
     pub out: PathBuf,
+    /// SEA data.
+    #[command(flatten)]
+    pub sea: SeaArg,
+    /// No progress bar (it is also off when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A progress bar over simulated seconds, or a hidden one.
+pub fn sim_bar(duration_s: f64, show: bool) -> ProgressBar {
+    if !show || duration_s <= PROGRESS_ABOVE_S || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new((duration_s * 1e3).round() as u64);
+    b.set_style(
+        ProgressStyle::with_template("simulating [{bar:30}] {msg} {elapsed} (eta {eta})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    b
 }
 
 /// Run `seawalk simulate`.
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
-    let model = Model::bundled();
+    // Everything that can be checked is checked before the run.
+    let out = OutDir::prepare(&a.out, "summary.json")?;
+    let model = load_model(&a.sea)?;
     let scene = Scene::from_file(&a.scene, &model)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
     let mut sim = Simulation::new(&scene, model)?;
+    sim.set_recording(Recording::Stream(out.path().to_path_buf()))?;
+    let bar = sim_bar(scene.sim.duration_s, !a.quiet);
     let start = Instant::now();
-    let outcome = sim.run();
+    let outcome = sim.run_with_progress(&mut |p: Progress| {
+        bar.set_position((p.t * 1e3).round() as u64);
+        bar.set_message(format!("{:.1} / {:.1} s", p.t, p.duration));
+    });
     let wall = start.elapsed().as_secs_f64();
-    let files = write_outputs(&sim, &outcome, wall, &a.out)?;
+    bar.finish_and_clear();
+    let files = write_outputs(&mut sim, &outcome, wall, out.path())?;
+    let files: Vec<PathBuf> = files.iter().map(|f| out.final_path(f)).collect();
+    out.commit()?;
     // A closed pipe (`| head`) must not turn into a panic: ignore write errors.
     let mut so = std::io::stdout().lock();
-    let extra = if outcome.reason.is_empty() {
+    let reason = outcome.status.reason();
+    let extra = if reason.is_empty() {
         String::new()
     } else {
-        format!(" ({})", outcome.reason)
+        format!(" ({reason})")
     };
     let _ = writeln!(
         so,
         "{}: {}{} after {:.3} s of {:.3} s simulated in {:.3} s wall ({:.0}x real time)",
         scene.file,
-        outcome.status,
+        outcome.status.label(),
         extra,
         outcome.duration_s,
         outcome.requested_duration_s,
@@ -50,6 +90,15 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     );
     for f in files {
         let _ = writeln!(so, "  wrote {}", f.display());
+    }
+    if outcome.status.diverged() {
+        return Err(NotSucceeded(format!(
+            "{}: the simulation diverged at t = {:.4} s: {reason} (results written to {})",
+            scene.file,
+            outcome.duration_s,
+            a.out.display()
+        ))
+        .into());
     }
     Ok(())
 }
@@ -73,18 +122,19 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
     let mut outcome = None;
     for _ in 0..5 {
         let mut sim = Simulation::new(&scene, model.clone())?;
-        sim.set_recording(false);
+        sim.set_recording(Recording::Off)?;
         let start = Instant::now();
         let out = sim.run();
         best = best.min(start.elapsed().as_secs_f64());
         outcome = Some(out);
     }
     let out = outcome.expect("ran");
-    if out.status != "completed" {
-        return Err(format!(
+    if out.status.label() != "completed" {
+        return Err(NotSucceeded(format!(
             "bench sim: standing run ended `{}`: {}",
-            out.status, out.reason
-        )
+            out.status.label(),
+            out.status.reason()
+        ))
         .into());
     }
     let factor = out.duration_s / best;

@@ -6,10 +6,9 @@ use super::design::PushModel;
 use super::error::ControlError;
 use super::intrinsic::{double_support_stiffness, stance_stiffness, task_position};
 use super::stiffness_fit::{
-    com_height, default_posture_set, fit_stiffness, leg_min_eigen, seat_on_sole, CartesianTarget,
-    FitBounds,
+    com_height, default_posture_set, fit_stiffness, leg_min_eigen, CartesianTarget, FitBounds,
 };
-use crate::model::{Foot, Model, Vec9};
+use crate::model::{Foot, Model, Posture, Vec9};
 use crate::util::matrix_rows;
 use serde::Serialize;
 
@@ -34,14 +33,11 @@ pub const PAPER_K_COM_OPT_SSP: [[f64; 3]; 3] = [
 /// The paper's `K_x,opt` [N/m].
 pub const PAPER_K_X_OPT: f64 = 700.0;
 
-/// Named postures of `seawalk stiffness --posture`.
-pub const POSTURES: [&str; 3] = ["nominal", "crouched", "extended"];
-
 /// The report (serialised as the `--json` object).
 #[derive(Debug, Clone, Serialize)]
 pub struct StiffnessReport {
     /// Posture name.
-    pub posture: String,
+    pub posture: Posture,
     /// Configuration `y` (9).
     pub y: Vec<f64>,
     /// Stance foot of the SSP values.
@@ -118,29 +114,13 @@ fn arr3(a: &[[f64; 3]; 3]) -> Vec<Vec<f64>> {
 }
 
 /// Configuration of a named posture, both soles flat, left sole at x = 0.
-pub fn named_posture(model: &Model, name: &str) -> Option<Vec9> {
-    let knee = match name {
-        "nominal" => return Some(model.nominal_posture()),
-        "crouched" => 0.9,
-        "extended" => 0.3,
-        _ => return None,
-    };
-    let mut y = Vec9::zeros();
-    for leg in 0..2 {
-        y[3 + 3 * leg] = -0.5 * knee;
-        y[4 + 3 * leg] = knee;
-        y[5 + 3 * leg] = -0.5 * knee;
-    }
-    seat_on_sole(model, &y, Foot::Left, 0.0).ok()
+pub fn named_posture(model: &Model, posture: Posture) -> Vec9 {
+    posture.configuration(model)
 }
 
 /// Build the report for `posture` (left stance).
-pub fn stiffness_report(model: &Model, posture: &str) -> Result<StiffnessReport, ControlError> {
-    let y = named_posture(model, posture).ok_or(ControlError::BadSetting {
-        field: "posture",
-        value: f64::NAN,
-        reason: "unknown name (nominal, crouched, extended)",
-    })?;
+pub fn stiffness_report(model: &Model, posture: Posture) -> Result<StiffnessReport, ControlError> {
+    let y = named_posture(model, posture);
     let stance = Foot::Left;
     let k = model.sea().K;
     let k_inv = super::sea::spd_inverse("joint stiffness K", &k)?;
@@ -170,7 +150,7 @@ pub fn stiffness_report(model: &Model, posture: &str) -> Result<StiffnessReport,
     let fit_inv = super::sea::spd_inverse("fitted K", &fit.k_joint)?;
     let k_com_opt = stance_stiffness(model, &y, stance, &fit_inv)?.k_com;
     Ok(StiffnessReport {
-        posture: posture.to_string(),
+        posture,
         y: y.iter().copied().collect(),
         stance: "left".into(),
         k_joint: matrix_rows(&k),

@@ -14,11 +14,12 @@
 mod push_sweep;
 
 use crate::control::report::stiffness_report;
-use crate::model::{stamp, Model, ModelError};
+use crate::model::{stamp, Model, ModelError, Posture};
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
-use crate::sim::simulation::Simulation;
+use crate::sim::simulation::{Recording, Simulation};
 use crate::sqp::{generated_problems, matches_optimum, solve_generated, SqpSettings};
+use crate::util::out_dir::OutDir;
 use crate::util::write_atomic;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -28,8 +29,18 @@ use std::time::Instant;
 
 pub use push_sweep::{push_sweep, PushResult};
 
-/// The bundled scenes the demo runs: (name, TOML text).
-pub const SCENES: [(&str, &str); 5] = [
+/// The scenes the demo runs, read from `DemoSettings::scenes` at run time.
+pub const SCENE_NAMES: [&str; 5] = [
+    "stand_balance",
+    "push",
+    "seesaw_tip",
+    "stand_flat",
+    "passive_fall",
+];
+
+/// The same scenes as compiled into the binary: used only when the scene
+/// directory does not exist (run outside a checkout), and then said so.
+pub const BUNDLED_SCENES: [(&str, &str); 5] = [
     (
         "stand_balance",
         include_str!("../../scenes/stand_balance.toml"),
@@ -46,10 +57,12 @@ pub const SCENES: [(&str, &str); 5] = [
 /// Demo options.
 #[derive(Debug, Clone)]
 pub struct DemoSettings {
-    /// Output directory (created).
+    /// Output directory (replaced as a whole at the end of a successful run).
     pub out: PathBuf,
     /// URDF to check the generated kernels against (missing: the demo fails).
     pub urdf: PathBuf,
+    /// Directory of the scene files [`SCENE_NAMES`] (`NAME.toml`).
+    pub scenes: PathBuf,
     /// Impulses of the push sweep [N s].
     pub impulses: Vec<f64>,
     /// Show progress bars.
@@ -61,6 +74,7 @@ impl Default for DemoSettings {
         DemoSettings {
             out: PathBuf::from("out/demo"),
             urdf: PathBuf::from("urdf/c_runner.urdf"),
+            scenes: PathBuf::from("scenes"),
             impulses: (1..=16).map(|i| 2.5 * i as f64).collect(),
             progress: true,
         }
@@ -74,7 +88,7 @@ pub struct SceneResult {
     pub name: String,
     /// Controller kind.
     pub controller: String,
-    /// "completed", "fell" or "diverged".
+    /// `completed`, `fell` or `diverged`.
     pub status: String,
     /// Why it ended early, if it did.
     pub reason: String,
@@ -95,8 +109,14 @@ pub struct SceneResult {
 /// Everything the demo measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct DemoSummary {
-    /// Kernel stamp check: "ok", "skipped (...)" or the error.
+    /// Kernel stamp check: "ok" or the staleness message.
     pub model_check: String,
+    /// The robot data the results were made with.
+    pub provenance: crate::model::Provenance,
+    /// Where the scenes came from (the directory, or the compiled-in copies).
+    pub scenes_from: String,
+    /// Notes for the user (e.g. compiled-in copies used), one line each.
+    pub notes: Vec<String>,
     /// Total mass [kg].
     pub mass_kg: f64,
     /// CoM height in the nominal posture [m].
@@ -170,40 +190,77 @@ fn bar(n: u64, msg: &'static str, show: bool) -> ProgressBar {
     b
 }
 
-/// Run one bundled scene and write its outputs under `dir`.
+/// Run one scene (TOML text) and write its outputs under `dir`, the logs
+/// streamed to disk.
 pub fn run_scene(
     model: &Model,
     name: &str,
     toml: &str,
     dir: &Path,
 ) -> Result<SceneResult, DemoError> {
-    let scene = Scene::from_toml(toml, name, model).map_err(|e| DemoError::Scene {
+    let scene_err = |e: String| DemoError::Scene {
         name: name.into(),
+        reason: e,
+    };
+    let scene = Scene::from_toml(toml, name, model).map_err(|e| scene_err(e.to_string()))?;
+    let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| scene_err(e.to_string()))?;
+    std::fs::create_dir_all(dir).map_err(|e| DemoError::Write {
+        file: dir.display().to_string(),
         reason: e.to_string(),
     })?;
-    let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| DemoError::Scene {
-        name: name.into(),
-        reason: e.to_string(),
-    })?;
+    sim.set_recording(Recording::Stream(dir.to_path_buf()))
+        .map_err(|e| scene_err(e.to_string()))?;
     let t0 = Instant::now();
     let out = sim.run();
     let wall = t0.elapsed().as_secs_f64();
-    write_outputs(&sim, &out, wall, dir).map_err(|e| DemoError::Write {
+    write_outputs(&mut sim, &out, wall, dir).map_err(|e| DemoError::Write {
         file: dir.display().to_string(),
         reason: e.to_string(),
     })?;
     Ok(SceneResult {
         name: name.into(),
         controller: out.controller.clone(),
-        status: out.status.clone(),
-        reason: out.reason.clone(),
+        status: out.status.label().to_string(),
+        reason: out.status.reason(),
         duration_s: out.duration_s,
-        max_com_excursion_m: max_excursion(&sim.extra.column("com_x")),
+        max_com_excursion_m: out.max_com_excursion_m,
         max_foot_slip_m: out.max_foot_slip_m,
         motor_work_j: out.motor_work_j,
         realtime_factor: out.duration_s / wall.max(1e-9),
-        dir: dir.display().to_string(),
+        dir: name.to_string(),
     })
+}
+
+/// A scene's name and TOML text.
+pub type NamedScene = (String, String);
+
+/// The demo's scenes as (name, TOML text): from `dir`, or the compiled-in
+/// copies (with a note) when `dir` does not exist.
+pub fn load_scenes(dir: &Path) -> Result<(Vec<NamedScene>, Option<String>), DemoError> {
+    if !dir.is_dir() {
+        let note = format!(
+            "scene directory {} not found: using the scenes compiled into this binary",
+            dir.display()
+        );
+        let v = BUNDLED_SCENES
+            .iter()
+            .map(|(n, t)| (n.to_string(), t.to_string()))
+            .collect();
+        return Ok((v, Some(note)));
+    }
+    SCENE_NAMES
+        .iter()
+        .map(|n| {
+            let p = dir.join(format!("{n}.toml"));
+            std::fs::read_to_string(&p)
+                .map(|t| (n.to_string(), t))
+                .map_err(|e| DemoError::Scene {
+                    name: p.display().to_string(),
+                    reason: format!("cannot read: {e}"),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(|v| (v, None))
 }
 
 /// Largest |v_i - v_0|.
@@ -224,14 +281,28 @@ fn to_json<T: Serialize>(v: &T, path: &Path) -> Result<(), DemoError> {
     })
 }
 
-/// Run the whole demo.
-pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
+/// Run the whole demo with `model` (its SEA data as the caller loaded it).
+/// Everything is written into a staging directory that replaces `s.out`
+/// at the end, so a rerun leaves no stale files and a failed run leaves
+/// the last results.
+pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
     let t0 = Instant::now();
-    let model = Model::bundled();
-    std::fs::create_dir_all(&s.out).map_err(|e| DemoError::Write {
+    let staging = OutDir::prepare(&s.out, "summary.json").map_err(|e| DemoError::Write {
         file: s.out.display().to_string(),
-        reason: e.to_string(),
+        reason: e.reason,
     })?;
+    let out = staging.path().to_path_buf();
+    let mut notes = Vec::new();
+    if model.sea().source.bundled {
+        notes.push("SEA data: the copy compiled into this binary".to_string());
+    }
+    let (scenes_toml, note) = load_scenes(&s.scenes)?;
+    let scenes_from = if note.is_some() {
+        "compiled-in copies".to_string()
+    } else {
+        s.scenes.display().to_string()
+    };
+    notes.extend(note);
 
     // 1. model
     // A missing or unreadable URDF fails the demo; stale kernels are
@@ -249,11 +320,16 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
     let y0 = model.nominal_posture();
 
     // 2. stiffness
-    let rep = stiffness_report(&model, "nominal").map_err(|e| DemoError::Step {
+    let rep = stiffness_report(model, Posture::Nominal).map_err(|e| DemoError::Step {
         step: "stiffness",
         reason: e.to_string(),
     })?;
-    to_json(&rep, &s.out.join("stiffness.json"))?;
+    let mut rep_json = serde_json::to_value(&rep).map_err(|e| DemoError::Step {
+        step: "stiffness",
+        reason: e.to_string(),
+    })?;
+    rep_json["provenance"] = serde_json::json!(model.provenance());
+    to_json(&rep_json, &out.join("stiffness.json"))?;
 
     // 3. optimiser on the HS set
     let probs = generated_problems();
@@ -274,11 +350,11 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
     b.finish();
 
     // 4. scenes, in parallel
-    let b = bar(SCENES.len() as u64, "closed-loop scenes", s.progress);
-    let scenes: Result<Vec<SceneResult>, DemoError> = SCENES
+    let b = bar(scenes_toml.len() as u64, "closed-loop scenes", s.progress);
+    let scenes: Result<Vec<SceneResult>, DemoError> = scenes_toml
         .par_iter()
         .map(|(name, toml)| {
-            let r = run_scene(&model, name, toml, &s.out.join(name));
+            let r = run_scene(model, name, toml, &out.join(name));
             b.inc(1);
             r
         })
@@ -288,7 +364,7 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
 
     // 5. push sweep
     let b = bar(s.impulses.len() as u64, "push-recovery sweep", s.progress);
-    let sweep = push_sweep(&model, &s.impulses, &s.out.join("push_sweep"), &b)?;
+    let sweep = push_sweep(model, &s.impulses, &out.join("push_sweep"), &b)?;
     b.finish();
     let max_ok = sweep
         .iter()
@@ -298,6 +374,9 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
 
     let summary = DemoSummary {
         model_check,
+        provenance: model.provenance(),
+        scenes_from,
+        notes,
         mass_kg: model.total_mass(),
         com_height_m: model.com(&y0)[1] - model.sole_pose(crate::model::Foot::Left, &y0)[1],
         hip_inertia_kgm2: model.mass_matrix(&y0)[(3, 3)],
@@ -316,6 +395,10 @@ pub fn run(s: &DemoSettings) -> Result<DemoSummary, DemoError> {
         max_impulse_survived_ns: max_ok,
         wall_s: t0.elapsed().as_secs_f64(),
     };
-    to_json(&summary, &s.out.join("summary.json"))?;
+    to_json(&summary, &out.join("summary.json"))?;
+    staging.commit().map_err(|e| DemoError::Write {
+        file: s.out.display().to_string(),
+        reason: e.reason,
+    })?;
     Ok(summary)
 }

@@ -1,7 +1,7 @@
 //! Push-recovery sweep: the balancing controller standing on flat ground,
 //! pushed forward at the trunk for 0.1 s with growing impulses; which
 //! impulses it survives, and how far the CoM travels. Runs in parallel.
-use super::{max_excursion, DemoError};
+use super::DemoError;
 use crate::model::Model;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -63,8 +63,8 @@ pub fn push_sweep(
             bar.inc(1);
             Ok(PushResult {
                 impulse_ns: imp,
-                fell: out.fell,
-                max_com_excursion_m: max_excursion(&sim.extra.column("com_x")),
+                fell: out.fell(),
+                max_com_excursion_m: out.max_com_excursion_m,
                 max_foot_slip_m: out.max_foot_slip_m,
                 motor_work_j: out.motor_work_j,
             })

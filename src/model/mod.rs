@@ -17,12 +17,16 @@ use seawalk_generated::model as k;
 pub use seawalk_generated::model as kernels;
 
 mod error;
+mod posture;
+mod provenance;
 mod sea;
 mod sea_torque;
 pub mod stamp;
 
 pub use error::ModelError;
-pub use sea::{SeaParams, BUNDLED_SEA_TOML};
+pub use posture::Posture;
+pub use provenance::Provenance;
+pub use sea::{SeaParams, SeaSource, BUNDLED_SEA_TOML, DEFAULT_SEA_FILE};
 pub use sea_torque::{SeaSample, SeaState, StanceTorques};
 
 /// Configuration, velocity, ... of the 9 planar coordinates.
@@ -151,17 +155,7 @@ impl Model {
     /// Standing posture: knees bent (hip -0.3, knee 0.6, ankle -0.3 rad), trunk
     /// upright, both soles flat on z = 0 at x = 0 (CoM height about 0.94 m).
     pub fn nominal_posture(&self) -> Vec9 {
-        let mut y = Vec9::zeros();
-        for leg in 0..2 {
-            y[3 + 3 * leg] = -0.3;
-            y[4 + 3 * leg] = 0.6;
-            y[5 + 3 * leg] = -0.3;
-        }
-        // Place the base so the left sole sits at the origin.
-        let s = self.sole_pose(Foot::Left, &y);
-        y[0] -= s[0];
-        y[1] -= s[1];
-        y
+        Posture::Nominal.configuration(self)
     }
 
     /// A random configuration: base within +-1 m / +-1 rad, joints uniform

@@ -1,13 +1,43 @@
 //! SEA and actuator parameters (`urdf/c_runner.toml`), read with serde and
 //! validated: K and B are full 6x6 matrices (biarticular coupling allowed),
 //! symmetric positive definite.
+//!
+//! The commands read this file at run time ([`SeaParams::resolve`]), so an
+//! edited stiffness is what runs; the copy compiled into the binary is used
+//! only when the default file does not exist (run outside a checkout), and
+//! the caller is told so. Every parameter set remembers where it came from
+//! ([`SeaSource`]: file and SHA-256) for the result files.
 use super::{Mat6, ModelError};
 use nalgebra::Cholesky;
 use serde::Deserialize;
+use sha2::{Digest, Sha256};
 use std::path::Path;
 
-/// The bundled robot's SEA data (compiled in, so `Model::bundled` needs no files).
+/// The bundled robot's SEA data (compiled in, so `Model::bundled` needs no
+/// files; the commands prefer the file on disk).
 pub const BUNDLED_SEA_TOML: &str = include_str!("../../urdf/c_runner.toml");
+
+/// Where the commands look for SEA data when `--sea` is not given.
+pub const DEFAULT_SEA_FILE: &str = "urdf/c_runner.toml";
+
+/// Where a set of SEA parameters came from (recorded in every result file).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct SeaSource {
+    /// The file read, or `<bundled urdf/c_runner.toml>` for the compiled-in copy.
+    pub file: String,
+    /// SHA-256 of its bytes (hex).
+    pub sha256: String,
+    /// `true` for the copy compiled into the binary.
+    pub bundled: bool,
+}
+
+/// Hex SHA-256 of some bytes.
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
 
 /// SEA spring, motor and motor-control data of one robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +63,8 @@ pub struct SeaParams {
     pub motor_viscous: f64,
     /// Motor-side Coulomb friction [Nm] (simulation).
     pub motor_coulomb: f64,
+    /// The file these numbers were read from.
+    pub source: SeaSource,
 }
 
 #[derive(Deserialize)]
@@ -138,6 +170,11 @@ impl SeaParams {
             kvp: positive("motor_control.kvp", raw.motor_control.kvp)?,
             motor_viscous: nonneg("friction.viscous", fr.viscous)?,
             motor_coulomb: nonneg("friction.coulomb", fr.coulomb)?,
+            source: SeaSource {
+                file: file.into(),
+                sha256: sha256_hex(text.as_bytes()),
+                bundled: false,
+            },
         })
     }
 
@@ -152,10 +189,33 @@ impl SeaParams {
         Self::from_toml_str(&text, &file)
     }
 
-    /// The bundled robot's data.
+    /// The bundled robot's data (compiled in).
     pub fn bundled() -> Self {
-        Self::from_toml_str(BUNDLED_SEA_TOML, "urdf/c_runner.toml")
-            .expect("the bundled urdf/c_runner.toml is valid (tested)")
+        let mut p = Self::from_toml_str(BUNDLED_SEA_TOML, "<bundled urdf/c_runner.toml>")
+            .expect("the bundled urdf/c_runner.toml is valid (tested)");
+        p.source.bundled = true;
+        p
+    }
+
+    /// The SEA data a command runs with: `explicit` (`--sea FILE`) if
+    /// given, else [`DEFAULT_SEA_FILE`] if it exists, else the compiled-in
+    /// copy. The second value is a note for the user when the compiled-in
+    /// copy is used (outside a checkout).
+    pub fn resolve(explicit: Option<&Path>) -> Result<(Self, Option<String>), ModelError> {
+        if let Some(p) = explicit {
+            return Ok((Self::from_toml_file(p)?, None));
+        }
+        let default = Path::new(DEFAULT_SEA_FILE);
+        if default.exists() {
+            return Ok((Self::from_toml_file(default)?, None));
+        }
+        let p = Self::bundled();
+        let note = format!(
+            "{DEFAULT_SEA_FILE} not found here: using the SEA data compiled into this binary \
+             (sha256 {}); pass --sea FILE to use another",
+            &p.source.sha256[..12]
+        );
+        Ok((p, Some(note)))
     }
 }
 

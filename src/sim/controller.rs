@@ -49,8 +49,10 @@ impl Controller for Passive {
     }
 }
 
-/// Gains of [`Stand`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Gains of [`Stand`] (the `[controller]` keys of a `stand` scene; each
+/// has a default).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct StandGains {
     /// Link-side joint stiffness `K_q` \[N m/rad\]. Default 1000: both ankles
     /// together well above the robot's gravitational toppling stiffness
@@ -69,6 +71,23 @@ pub struct StandGains {
     /// Motor damping `D_θ` on `θ̇ - q̇` (spring deflection rate) \[N m s/rad\].
     /// Default 220 (inner loop damping ratio about 0.8).
     pub motor_kd: f64,
+}
+
+impl StandGains {
+    /// The first gain that is negative or not finite, by name.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        for (name, x) in [
+            ("kp", self.kp),
+            ("kd", self.kd),
+            ("motor_kp", self.motor_kp),
+            ("motor_kd", self.motor_kd),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(name);
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for StandGains {

@@ -41,6 +41,14 @@ pub enum Integrator {
     Rk4,
 }
 
+/// Default fixed step \[s\] (scene files and [`EngineSettings`] alike).
+pub const DEFAULT_DT_S: f64 = 5e-4;
+/// Largest accepted step \[s\]: the contact defaults are stable up to
+/// about 2 ms (scene files and [`Engine::new`] alike).
+pub const MAX_DT_S: f64 = 2e-3;
+/// Default penetration \[m\] counted as divergence (tunnelling).
+pub const DEFAULT_MAX_PENETRATION_M: f64 = 0.05;
+
 /// Integrator settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineSettings {
@@ -57,9 +65,9 @@ pub struct EngineSettings {
 impl Default for EngineSettings {
     fn default() -> Self {
         EngineSettings {
-            dt: 5e-4,
+            dt: DEFAULT_DT_S,
             integrator: Integrator::SemiImplicitEuler,
-            max_penetration: 0.05,
+            max_penetration: DEFAULT_MAX_PENETRATION_M,
         }
     }
 }
@@ -159,11 +167,11 @@ impl Engine {
         settings: EngineSettings,
     ) -> Result<Engine, EngineError> {
         let s = &settings;
-        if !(s.dt > 0.0 && s.dt.is_finite() && s.dt <= 0.01) {
+        if !(s.dt > 0.0 && s.dt.is_finite() && s.dt <= MAX_DT_S) {
             return Err(EngineError::Settings {
                 field: "dt_s",
                 value: s.dt,
-                reason: "must be in (0, 0.01]",
+                reason: "must be in (0, MAX_DT_S = 0.002]",
             });
         }
         if !(s.max_penetration > 0.0 && s.max_penetration.is_finite()) {

@@ -17,30 +17,32 @@ const COLORS: [RGBColor; 6] = [
 
 /// The summary figure as SVG text.
 pub fn summary_svg(sim: &Simulation) -> Result<String, String> {
-    let log = &sim.log;
-    let t = log.column("t");
+    // The bounded preview: a plot of a one-hour run costs what a short one does.
+    let log = sim.preview();
+    let col = |n: &str| log.column(n).map_err(|e| e.to_string());
+    let t = col("t")?;
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (1000, 900)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((4, 1));
-        let series = |names: Vec<String>| -> Series {
+        let series = |names: Vec<String>| -> Result<Series, String> {
             names
                 .into_iter()
-                .map(|n| (n.clone(), log.column(&n)))
+                .map(|n| Ok((n.clone(), col(&n)?)))
                 .collect()
         };
         let idx = |p: &str, n: usize| (0..n).map(|i| format!("{p}_{i}")).collect::<Vec<_>>();
         let groups: [(&str, Series); 4] = [
             (
                 "base: z [m], phi [rad]",
-                series(vec!["y_1".into(), "y_2".into()]),
+                series(vec!["y_1".into(), "y_2".into()])?,
             ),
-            ("link torque tau [N m]", series(idx("tau", 6))),
-            ("motor torque tau_m [N m]", series(idx("tau_m", 6))),
+            ("link torque tau [N m]", series(idx("tau", 6))?),
+            ("motor torque tau_m [N m]", series(idx("tau_m", 6))?),
             (
                 "normal contact force f_z [N] (left, right)",
-                series(vec!["W_l_1".into(), "W_r_1".into()]),
+                series(vec!["W_l_1".into(), "W_r_1".into()])?,
             ),
         ];
         let t0 = t.first().copied().unwrap_or(0.0);

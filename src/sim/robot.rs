@@ -87,6 +87,10 @@ impl RobotBody {
     pub fn set_motor_command(&mut self, tau_m: Vec6) {
         self.tau_m_cmd = tau_m;
     }
+    /// The commanded motor torques \[N m\] (before saturation).
+    pub fn motor_command(&self) -> &Vec6 {
+        &self.tau_m_cmd
+    }
     /// Sets the push force `(f_x, f_z)` \[N\] at the trunk, `offset` \[m\] above
     /// the hip axis along the trunk.
     pub fn set_push(&mut self, force: Vector2<f64>, offset: f64) {

@@ -142,6 +142,14 @@ impl Seesaw {
         let (s, c) = psi.sin_cos();
         self.spec.mass * self.gravity * (self.com[0] * c + self.com[1] * s)
     }
+    /// Height \[m\] of the plank's top face above world `x` at angle `psi`,
+    /// `None` where the plank does not reach.
+    pub fn top_height(&self, psi: f64, x: f64) -> Option<f64> {
+        let c = self.outline(psi);
+        let (a, b) = (c[0], c[1]);
+        ((a[0]..=b[0]).contains(&x) && b[0] > a[0])
+            .then(|| a[1] + (x - a[0]) / (b[0] - a[0]) * (b[1] - a[1]))
+    }
     /// World corners of the plank outline at angle `psi` (for drawing):
     /// back-top, front-top, front-bottom, back-bottom.
     pub fn outline(&self, psi: f64) -> [[f64; 2]; 4] {

@@ -5,17 +5,23 @@ use super::balance_stand::BalanceStand;
 use super::body::Multibody;
 use super::controller::{Controller, Passive, Sensed, Stand};
 use super::engine::{Engine, EngineError, EngineSettings, StepStatus};
-use super::record::{log_columns, Table, EXTRA_COLUMNS};
+use super::record::{log_columns, CsvStream, Extra, LogBlock, Preview, Table, EXTRA_COLUMNS};
 use super::robot::{split, RobotBody, NDOF};
 use super::scene::{ControllerSpec, Scene};
 use super::seesaw::Seesaw;
-use crate::model::{cop, Model, Vec6, Vec9, N_LINKS};
+use crate::model::{cop, Foot, Model, Vec9, N_LINKS};
 use crate::util::Rng;
 use nalgebra::{Vector2, Vector3};
+use serde::Serialize;
+use std::path::Path;
 use thiserror::Error;
 
 /// At most this many see-saws per scene.
 pub const MAX_SEESAWS: usize = 4;
+
+/// Most animation frames kept: beyond, the frame rate halves (in place),
+/// so the animation of a long run stays bounded in memory and file size.
+pub const MAX_FRAMES: usize = 8192;
 
 /// A simulation that cannot be set up.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -44,24 +50,123 @@ pub enum SimError {
         /// Number given.
         got: usize,
     },
+    /// A streamed log file could not be created.
+    #[error("{file}: cannot write: {reason}")]
+    Log {
+        /// The log file.
+        file: String,
+        /// OS error.
+        reason: String,
+    },
 }
 
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq)]
+/// What the fall detection saw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FallReason {
+    /// The hip axis came below `fall.min_trunk_height` above the ground.
+    TrunkTooLow {
+        /// Hip height above the ground \[m\].
+        hip_height_m: f64,
+        /// The limit \[m\].
+        limit_m: f64,
+    },
+    /// The trunk pitch exceeded `fall.max_trunk_pitch`.
+    TrunkTipped {
+        /// Trunk pitch \[rad\].
+        pitch_rad: f64,
+        /// The limit \[rad\].
+        limit_rad: f64,
+    },
+    /// A knee came closer than `fall.knee_clearance` to the ground.
+    KneeContact {
+        /// Which leg.
+        leg: Foot,
+        /// Where \[m\].
+        x_m: f64,
+    },
+}
+
+impl std::fmt::Display for FallReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FallReason::TrunkTooLow {
+                hip_height_m,
+                limit_m,
+            } => write!(
+                f,
+                "trunk too low: hip {hip_height_m:.3} m above the ground (limit {limit_m:.3} m)"
+            ),
+            FallReason::TrunkTipped {
+                pitch_rad,
+                limit_rad,
+            } => write!(
+                f,
+                "trunk tipped: pitch {pitch_rad:.3} rad (limit {limit_rad:.3} rad)"
+            ),
+            FallReason::KneeContact { leg, x_m } => {
+                let name = match leg {
+                    Foot::Left => "left",
+                    Foot::Right => "right",
+                };
+                write!(f, "{name} knee contact at x = {x_m:.3} m")
+            }
+        }
+    }
+}
+
+/// What made the numerics fail.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum DivergeReason {
+    /// The controller returned NaN or infinity.
+    NonFiniteTorque {
+        /// Its name.
+        controller: String,
+    },
+    /// The step matrix lost positive definiteness.
+    SingularStep {
+        /// Pivot index.
+        pivot: usize,
+    },
+    /// The state became NaN or infinite.
+    NonFiniteState,
+    /// A body went deeper into a surface than `sim.max_penetration`.
+    Tunnelling {
+        /// Depth \[m\].
+        penetration_m: f64,
+    },
+}
+
+impl std::fmt::Display for DivergeReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DivergeReason::NonFiniteTorque { controller } => {
+                write!(f, "controller `{controller}` returned a non-finite torque")
+            }
+            DivergeReason::SingularStep { pivot } => {
+                write!(f, "step matrix not positive definite at pivot {pivot}")
+            }
+            DivergeReason::NonFiniteState => write!(f, "state became non-finite"),
+            DivergeReason::Tunnelling { penetration_m } => write!(
+                f,
+                "penetration {penetration_m:.4} m beyond sim.max_penetration (tunnelling)"
+            ),
+        }
+    }
+}
+
+/// How a run ended (`"status"` in `summary.json`, with its `"reason"`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", content = "detail", rename_all = "snake_case")]
 pub enum RunStatus {
     /// The whole duration was simulated without a fall.
     Completed,
-    /// The robot fell (trunk too low or tipped, or a knee on the ground).
-    Fell {
-        /// What was detected.
-        reason: String,
-    },
-    /// The numerics failed (singular step matrix, non-finite state or a
-    /// body tunnelling through the ground); the state before it is kept.
-    Diverged {
-        /// What failed.
-        reason: String,
-    },
+    /// The robot fell: a result, not an error.
+    Fell(FallReason),
+    /// The numerics failed; the state before it is kept. The command line
+    /// exits with code 1.
+    Diverged(DivergeReason),
 }
 
 impl RunStatus {
@@ -69,28 +174,43 @@ impl RunStatus {
     pub fn label(&self) -> &'static str {
         match self {
             RunStatus::Completed => "completed",
-            RunStatus::Fell { .. } => "fell",
-            RunStatus::Diverged { .. } => "diverged",
+            RunStatus::Fell(_) => "fell",
+            RunStatus::Diverged(_) => "diverged",
         }
     }
-    /// The detail, empty for a completed run.
-    pub fn reason(&self) -> &str {
+    /// The detail as one line, empty for a completed run.
+    pub fn reason(&self) -> String {
         match self {
-            RunStatus::Completed => "",
-            RunStatus::Fell { reason } | RunStatus::Diverged { reason } => reason,
+            RunStatus::Completed => String::new(),
+            RunStatus::Fell(r) => r.to_string(),
+            RunStatus::Diverged(r) => r.to_string(),
+        }
+    }
+    /// `true` if the robot fell.
+    pub fn fell(&self) -> bool {
+        matches!(self, RunStatus::Fell(_))
+    }
+    /// `true` if the numerics failed.
+    pub fn diverged(&self) -> bool {
+        matches!(self, RunStatus::Diverged(_))
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStatus::Completed => f.write_str("completed"),
+            RunStatus::Fell(r) => write!(f, "fell ({r})"),
+            RunStatus::Diverged(r) => write!(f, "diverged ({r})"),
         }
     }
 }
 
 /// Summary numbers of a run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// `completed`, `fell` or `diverged`.
-    pub status: String,
-    /// `true` if the robot fell.
-    pub fell: bool,
-    /// Why it fell or diverged.
-    pub reason: String,
+    /// How it ended.
+    pub status: RunStatus,
     /// Simulated time reached \[s\].
     pub duration_s: f64,
     /// Time asked for \[s\].
@@ -109,6 +229,8 @@ pub struct Outcome {
     pub hip_displacement_m: [f64; 2],
     /// Largest horizontal sole displacement of either foot from its start \[m\].
     pub max_foot_slip_m: f64,
+    /// Largest horizontal CoM excursion from its start \[m\] (at the log rate).
+    pub max_com_excursion_m: f64,
     /// Mechanical motor work `∫ θ̇ᵀ τ_m dt` \[J\].
     pub motor_work_j: f64,
     /// Positive link-side work `∫ Σ max(q̇_i τ_i, 0) dt` \[J\].
@@ -119,6 +241,15 @@ pub struct Outcome {
     pub seesaw_angles_rad: Vec<f64>,
     /// Final configuration `y`.
     pub final_y: Vec<f64>,
+    /// Rows recorded in `log.csv`.
+    pub log_rows: usize,
+}
+
+impl Outcome {
+    /// `true` if the robot fell.
+    pub fn fell(&self) -> bool {
+        self.status.fell()
+    }
 }
 
 /// One animation frame: time, link frames, see-saw angles.
@@ -134,6 +265,48 @@ pub struct Frame {
     pub seesaw: [f64; MAX_SEESAWS],
 }
 
+/// Where the rows of `log.csv` and `extra.csv` go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Recording {
+    /// Kept in memory ([`Simulation::log`], [`Simulation::extra`]): library
+    /// use and tests; memory grows with the duration.
+    Memory,
+    /// Written to `DIR/log.csv` and `DIR/extra.csv` as the run goes (the
+    /// command line): memory stays flat in the duration.
+    Stream(std::path::PathBuf),
+    /// Nothing recorded (benchmarks).
+    Off,
+}
+
+/// Simulated seconds between two progress reports.
+pub const PROGRESS_EVERY_S: f64 = 0.1;
+
+/// A progress report during [`Simulation::run_with_progress`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Simulated time reached \[s\].
+    pub t: f64,
+    /// Time asked for \[s\].
+    pub duration: f64,
+}
+
+struct Streams {
+    log: CsvStream,
+    extra: CsvStream,
+}
+
+/// Accumulators of one run.
+struct Stats {
+    max_pen: f64,
+    min_hip: f64,
+    slip: f64,
+    com_x0: Option<f64>,
+    com_excursion: f64,
+    w_motor: f64,
+    w_link: f64,
+    soles0: [f64; 2],
+}
+
 /// A configured run.
 pub struct Simulation {
     scene: Scene,
@@ -146,13 +319,16 @@ pub struct Simulation {
     steps_per_tick: usize,
     log_every: usize,
     frame_every: usize,
-    record: bool,
-    /// `log.csv` rows.
+    recording: Recording,
+    streams: Option<Streams>,
+    /// `log.csv` rows (with [`Recording::Memory`] only; empty otherwise).
     pub log: Table,
-    /// `extra.csv` rows.
+    /// `extra.csv` rows (with [`Recording::Memory`] only; empty otherwise).
     pub extra: Table,
-    /// Animation frames.
+    preview: Preview,
+    /// Animation frames (at most [`MAX_FRAMES`], evenly spaced).
     pub frames: Vec<Frame>,
+    log_rows: usize,
     row: Vec<f64>,
     xrow: Vec<f64>,
 }
@@ -162,7 +338,7 @@ impl Simulation {
     /// plant uses it too, mass-scaled if the scene says so).
     pub fn new(scene: &Scene, model: Model) -> Result<Simulation, SimError> {
         let controller: Box<dyn Controller> = match scene.controller {
-            ControllerSpec::Passive => Box::new(Passive),
+            ControllerSpec::Passive {} => Box::new(Passive),
             ControllerSpec::Stand(g) => Box::new(Stand::new(&model, &scene.y, g)),
             ControllerSpec::Balance {
                 torque_derivative_cutoff_hz,
@@ -198,43 +374,14 @@ impl Simulation {
             scene.points_per_foot,
         );
         let seesaws: Vec<Seesaw> = scene.seesaws.iter().map(|s| Seesaw::new(*s, g)).collect();
-        let mut q0 = Vec::with_capacity(NDOF + seesaws.len());
-        q0.extend_from_slice(scene.y.as_slice());
-        q0.extend_from_slice(scene.theta.as_slice());
-        let mut v0 = Vec::with_capacity(q0.capacity());
-        v0.extend_from_slice(scene.yd.as_slice());
-        v0.extend_from_slice(scene.thetad.as_slice());
-        for s in &scene.seesaws {
-            q0.push(s.angle);
-            v0.push(0.0);
-        }
-        let settings = EngineSettings {
-            dt: scene.sim.dt_s,
-            integrator: scene.sim.integrator,
-            max_penetration: scene.sim.max_penetration,
-        };
-        let engine = {
-            let bodies = body_list(&robot, &seesaws);
-            Engine::new(
-                &bodies.0[..bodies.1],
-                &q0,
-                &v0,
-                scene.terrain.clone(),
-                scene.contact,
-                settings,
-            )
-            .map_err(|source| SimError::Engine {
-                file: scene.file.clone(),
-                source,
-            })?
-        };
+        let engine = build_engine(scene, &robot, &seesaws)?;
         let dt = scene.sim.dt_s;
         let steps_per_tick = (scene.sim.control_dt_s / dt).round().max(1.0) as usize;
         let log_every = (1.0 / (scene.log.rate_hz * dt)).round().max(1.0) as usize;
         let frame_every = (1.0 / (scene.log.animation_fps * dt)).round().max(1.0) as usize;
         let total = (scene.sim.duration_s / dt).ceil() as usize;
         let cols = log_columns();
-        let width = cols.len();
+        let extra_cols: Vec<String> = EXTRA_COLUMNS.iter().map(|s| s.to_string()).collect();
         Ok(Simulation {
             rng: Rng::new(scene.noise.seed),
             scene: scene.clone(),
@@ -246,21 +393,65 @@ impl Simulation {
             steps_per_tick,
             log_every,
             frame_every,
-            record: true,
-            log: Table::new(cols, total / log_every + 2),
-            extra: Table::new(
-                EXTRA_COLUMNS.iter().map(|s| s.to_string()).collect(),
-                total / log_every + 2,
-            ),
-            frames: Vec::with_capacity(total / frame_every + 2),
-            row: vec![0.0; width],
+            recording: Recording::Memory,
+            streams: None,
+            log: Table::new(cols.clone(), total / log_every + 2),
+            extra: Table::new(extra_cols, total / log_every + 2),
+            preview: Preview::new(cols),
+            frames: Vec::with_capacity((total / frame_every + 2).min(MAX_FRAMES)),
+            log_rows: 0,
+            row: vec![0.0; super::record::LOG_WIDTH],
             xrow: vec![0.0; EXTRA_COLUMNS.len()],
         })
     }
 
-    /// Turn recording off (benchmarks).
-    pub fn set_recording(&mut self, on: bool) {
-        self.record = on;
+    /// Where rows go (default [`Recording::Memory`]); call before `run`.
+    /// [`Recording::Stream`] creates `DIR/log.csv` and `DIR/extra.csv` now.
+    pub fn set_recording(&mut self, recording: Recording) -> Result<(), SimError> {
+        self.streams = None;
+        if let Recording::Stream(dir) = &recording {
+            let open = |name: &str, cols: &[String]| {
+                let p = dir.join(name);
+                CsvStream::create(&p, cols).map_err(|e| SimError::Log {
+                    file: p.display().to_string(),
+                    reason: e.to_string(),
+                })
+            };
+            let extra_cols: Vec<String> = EXTRA_COLUMNS.iter().map(|s| s.to_string()).collect();
+            self.streams = Some(Streams {
+                log: open("log.csv", &log_columns())?,
+                extra: open("extra.csv", &extra_cols)?,
+            });
+        }
+        if recording != Recording::Memory {
+            // Give back the memory reserved for in-memory tables.
+            self.log = Table::new(log_columns(), 0);
+            self.extra = Table::new(self.extra.columns().to_vec(), 0);
+        }
+        self.recording = recording;
+        Ok(())
+    }
+    /// Flushes streamed logs (after `run`); the files written.
+    pub fn finish_streams(&mut self) -> Result<Vec<std::path::PathBuf>, SimError> {
+        let mut files = Vec::new();
+        if let Some(s) = &mut self.streams {
+            for c in [&mut s.log, &mut s.extra] {
+                c.finish().map_err(|e| SimError::Log {
+                    file: c.path().display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                files.push(c.path().to_path_buf());
+            }
+        }
+        Ok(files)
+    }
+    /// How rows are recorded.
+    pub fn recording(&self) -> &Recording {
+        &self.recording
+    }
+    /// A bounded, evenly decimated copy of the log rows (for plots).
+    pub fn preview(&self) -> &Table {
+        self.preview.table()
     }
     /// The scene.
     pub fn scene(&self) -> &Scene {
@@ -283,10 +474,8 @@ impl Simulation {
     pub fn ground_height(&self, x: f64) -> f64 {
         let mut h = self.engine.terrain().height(x);
         for (i, s) in self.seesaws.iter().enumerate() {
-            let c = s.outline(self.engine.body_q(1 + i)[0]);
-            let (a, b) = (c[0], c[1]);
-            if (a[0]..=b[0]).contains(&x) && b[0] > a[0] {
-                h = h.max(a[1] + (x - a[0]) / (b[0] - a[0]) * (b[1] - a[1]));
+            if let Some(top) = s.top_height(self.engine.body_q(1 + i)[0], x) {
+                h = h.max(top);
             }
         }
         h
@@ -321,27 +510,27 @@ impl Simulation {
         (f, off)
     }
 
-    fn fall_check(&self, y: &Vec9) -> Option<String> {
+    fn fall_check(&self, y: &Vec9) -> Option<FallReason> {
         let f = &self.scene.fall;
         let links = self.model.link_poses(y);
         let hip = links[0];
         let h = hip.y - self.ground_height(hip.x);
         if h < f.min_trunk_height {
-            return Some(format!(
-                "trunk too low: hip {h:.3} m above the ground (limit {:.3} m)",
-                f.min_trunk_height
-            ));
+            return Some(FallReason::TrunkTooLow {
+                hip_height_m: h,
+                limit_m: f.min_trunk_height,
+            });
         }
         if y[2].abs() > f.max_trunk_pitch {
-            return Some(format!(
-                "trunk tipped: pitch {:.3} rad (limit {:.3} rad)",
-                y[2], f.max_trunk_pitch
-            ));
+            return Some(FallReason::TrunkTipped {
+                pitch_rad: y[2],
+                limit_rad: f.max_trunk_pitch,
+            });
         }
-        for (name, i) in [("left", 2), ("right", 5)] {
+        for (leg, i) in [(Foot::Left, 2), (Foot::Right, 5)] {
             let k = links[i];
             if k.y - self.ground_height(k.x) < f.knee_clearance {
-                return Some(format!("{name} knee contact at x = {:.3} m", k.x));
+                return Some(FallReason::KneeContact { leg, x_m: k.x });
             }
         }
         None
@@ -349,156 +538,212 @@ impl Simulation {
 
     /// Runs the scene to its end (or a fall / divergence).
     pub fn run(&mut self) -> Outcome {
+        self.run_with_progress(&mut |_| {})
+    }
+
+    /// [`Simulation::run`], reporting progress every [`PROGRESS_EVERY_S`]
+    /// simulated seconds.
+    pub fn run_with_progress(&mut self, progress: &mut dyn FnMut(Progress)) -> Outcome {
         let dt = self.scene.sim.dt_s;
         let total = (self.scene.sim.duration_s / dt).round() as usize;
+        let report_every = ((PROGRESS_EVERY_S / dt).round() as usize).max(1);
         let (y0, _) = split(self.engine.body_q(0));
         let hip0 = self.model.link_poses(&y0)[0];
-        let soles0 = sole_x(&self.model, &y0);
         let e0 = self.energy();
+        let mut stats = Stats {
+            max_pen: 0.0,
+            min_hip: hip0.y - self.ground_height(hip0.x),
+            slip: 0.0,
+            com_x0: None,
+            com_excursion: 0.0,
+            w_motor: 0.0,
+            w_link: 0.0,
+            soles0: sole_x(&self.model, &y0),
+        };
         let mut status = RunStatus::Completed;
         let (mut steps, mut ticks) = (0usize, 0usize);
-        let mut tau_m = Vec6::zeros();
-        let (mut max_pen, mut min_hip, mut slip) = (0.0f64, f64::INFINITY, 0.0f64);
-        let (mut w_motor, mut w_link) = (0.0, 0.0);
-        'outer: while steps < total {
+        while steps < total {
             if steps % self.steps_per_tick == 0 {
-                let s = self.sense();
-                tau_m = self.controller.tick(&s);
                 ticks += 1;
-                if tau_m.iter().any(|x| !x.is_finite()) {
-                    status = RunStatus::Diverged {
-                        reason: format!(
-                            "controller `{}` returned a non-finite torque",
-                            self.controller.name()
-                        ),
-                    };
+                if let Err(reason) = self.control_tick() {
+                    status = RunStatus::Diverged(reason);
                     break;
                 }
-                self.robot.set_motor_command(tau_m);
             }
-            let t = self.engine.time();
-            let (push, off) = self.push_at(t);
-            self.robot.set_push(push, off);
-            // Pre-step state for the log row (the wrench comes from this step).
-            let want_row = self.record && steps % self.log_every == 0;
-            let want_frame = self.record && steps % self.frame_every == 0;
-            let (y_pre, _) = split(self.engine.body_q(0));
-            let st = {
-                let bodies = body_list(&self.robot, &self.seesaws);
-                let q = self.engine.body_q(0);
-                let v = self.engine.body_v(0);
-                let tau = self.robot.link_torque(q, v);
-                let tm = self.robot.applied_motor_torque(v);
-                let (yd, thd) = split(v);
-                let qd = yd.fixed_rows::<6>(3);
-                w_motor += thd.dot(&tm) * dt;
-                w_link += (0..6).map(|i| (qd[i] * tau[i]).max(0.0)).sum::<f64>() * dt;
-                if want_row {
-                    let r = &mut self.row;
-                    r[0] = t;
-                    r[1..10].copy_from_slice(&q[..9]);
-                    r[10..19].copy_from_slice(&v[..9]);
-                    r[19..25].copy_from_slice(&q[9..15]);
-                    r[25..31].copy_from_slice(&v[9..15]);
-                    r[31..37].copy_from_slice(tau.as_slice());
-                    r[37..43].copy_from_slice(tm.as_slice());
-                    let e = self.robot.energy(q, v);
-                    let x = &mut self.xrow;
-                    x[0] = t;
-                    x[3] = qd.dot(&tau);
-                    x[4] = thd.dot(&tm);
-                    x[5] = e.kinetic;
-                    x[6] = e.gravity;
-                    x[7] = e.elastic;
-                    x[10] = push.x;
-                    x[13] = tau_m.norm();
-                    x[12] = if self.seesaws.is_empty() {
-                        0.0
-                    } else {
-                        self.engine.body_q(1)[0]
-                    };
-                }
-                self.engine.step(&bodies.0[..bodies.1])
-            };
+            if let Err(reason) = self.step(steps, &mut stats) {
+                status = RunStatus::Diverged(reason);
+                steps += 1;
+                break;
+            }
             steps += 1;
-            if let Some(reason) = step_failure(st) {
-                status = RunStatus::Diverged { reason };
-                break;
-            }
-            let stats = self.engine.contact_stats();
-            max_pen = max_pen.max(stats.max_depth);
-            if stats.max_depth > self.scene.sim.max_penetration {
-                status = RunStatus::Diverged {
-                    reason: format!(
-                        "penetration {:.4} m beyond sim.max_penetration (tunnelling)",
-                        stats.max_depth
-                    ),
-                };
-                break;
-            }
-            if want_row {
-                let wl = self.engine.segment_wrench(0, 0);
-                let wr = self.engine.segment_wrench(0, 1);
-                self.row[43..46].copy_from_slice(wl.as_slice());
-                self.row[46..49].copy_from_slice(wr.as_slice());
-                let com = self.model.com(&y_pre);
-                self.xrow[1] = com.x;
-                self.xrow[2] = com.y;
-                self.xrow[8] = cop(&wl).unwrap_or(f64::NAN);
-                self.xrow[9] = cop(&wr).unwrap_or(f64::NAN);
-                self.xrow[11] = stats.max_depth;
-                self.log.push(&self.row);
-                self.extra.push(&self.xrow);
-            }
-            if want_frame {
-                self.push_frame(t);
-            }
             if steps % self.steps_per_tick == 0 || steps == total {
-                let (y, _) = split(self.engine.body_q(0));
-                let links = self.model.link_poses(&y);
-                min_hip = min_hip.min(links[0].y - self.ground_height(links[0].x));
-                // Sole poses from the engine's frame cache (start of the step).
-                let sx = [
-                    self.engine.frame_pose(0, 0).x,
-                    self.engine.frame_pose(0, 1).x,
-                ];
-                slip = slip
-                    .max((sx[0] - soles0[0]).abs())
-                    .max((sx[1] - soles0[1]).abs());
-                if let Some(reason) = self.fall_check(&y) {
-                    status = RunStatus::Fell { reason };
+                if let Some(reason) = self.monitor(&mut stats) {
+                    status = RunStatus::Fell(reason);
                     if self.scene.fall.stop {
-                        break 'outer;
+                        break;
                     }
                 }
             }
+            if steps % report_every == 0 {
+                progress(Progress {
+                    t: self.engine.time(),
+                    duration: self.scene.sim.duration_s,
+                });
+            }
         }
-        if self.record {
+        if self.recording != Recording::Off {
             self.push_frame(self.engine.time());
         }
         let (y, _) = split(self.engine.body_q(0));
         let hip = self.model.link_poses(&y)[0];
         Outcome {
-            status: status.label().to_string(),
-            fell: matches!(status, RunStatus::Fell { .. }),
-            reason: status.reason().to_string(),
+            status,
             duration_s: self.engine.time(),
             requested_duration_s: self.scene.sim.duration_s,
             steps,
             ticks,
             controller: self.controller.name().to_string(),
-            max_penetration_m: max_pen,
-            min_hip_height_m: min_hip,
+            max_penetration_m: stats.max_pen,
+            min_hip_height_m: stats.min_hip,
             hip_displacement_m: [hip.x - hip0.x, hip.y - hip0.y],
-            max_foot_slip_m: slip,
-            motor_work_j: w_motor,
-            link_positive_work_j: w_link,
+            max_foot_slip_m: stats.slip,
+            max_com_excursion_m: stats.com_excursion,
+            motor_work_j: stats.w_motor,
+            link_positive_work_j: stats.w_link,
             energy_j: [e0, self.energy()],
             seesaw_angles_rad: (0..self.seesaws.len())
                 .map(|i| self.engine.body_q(1 + i)[0])
                 .collect(),
             final_y: y.as_slice().to_vec(),
+            log_rows: self.log_rows,
         }
+    }
+
+    /// One controller tick: sense, command, hold.
+    fn control_tick(&mut self) -> Result<(), DivergeReason> {
+        let s = self.sense();
+        let tau_m = self.controller.tick(&s);
+        if tau_m.iter().any(|x| !x.is_finite()) {
+            return Err(DivergeReason::NonFiniteTorque {
+                controller: self.controller.name().to_string(),
+            });
+        }
+        self.robot.set_motor_command(tau_m);
+        Ok(())
+    }
+
+    /// One integrator step, with work accounting and the log row of the
+    /// pre-step state (its wrench comes from this step).
+    fn step(&mut self, steps: usize, st: &mut Stats) -> Result<(), DivergeReason> {
+        let dt = self.scene.sim.dt_s;
+        let t = self.engine.time();
+        let (push, off) = self.push_at(t);
+        self.robot.set_push(push, off);
+        let on = self.recording != Recording::Off;
+        let at_log_rate = steps % self.log_every == 0;
+        let want_row = on && at_log_rate;
+        let want_frame = on && steps % self.frame_every == 0;
+        let (y_pre, _) = split(self.engine.body_q(0));
+        let status = {
+            let bodies = body_list(&self.robot, &self.seesaws);
+            let q = self.engine.body_q(0);
+            let v = self.engine.body_v(0);
+            let tau = self.robot.link_torque(q, v);
+            let tm = self.robot.applied_motor_torque(v);
+            let (yd, thd) = split(v);
+            let qd = yd.fixed_rows::<6>(3);
+            st.w_motor += thd.dot(&tm) * dt;
+            st.w_link += (0..6).map(|i| (qd[i] * tau[i]).max(0.0)).sum::<f64>() * dt;
+            if want_row {
+                let r = &mut self.row;
+                r[LogBlock::T.offset()] = t;
+                r[LogBlock::Y.range()].copy_from_slice(&q[..9]);
+                r[LogBlock::Yd.range()].copy_from_slice(&v[..9]);
+                r[LogBlock::Theta.range()].copy_from_slice(&q[9..15]);
+                r[LogBlock::Thetad.range()].copy_from_slice(&v[9..15]);
+                r[LogBlock::Tau.range()].copy_from_slice(tau.as_slice());
+                r[LogBlock::TauM.range()].copy_from_slice(tm.as_slice());
+                let e = self.robot.energy(q, v);
+                let x = &mut self.xrow;
+                x[Extra::T as usize] = t;
+                x[Extra::PowerLink as usize] = qd.dot(&tau);
+                x[Extra::PowerMotor as usize] = thd.dot(&tm);
+                x[Extra::EnergyKinetic as usize] = e.kinetic;
+                x[Extra::EnergyGravity as usize] = e.gravity;
+                x[Extra::EnergyElastic as usize] = e.elastic;
+                x[Extra::PushX as usize] = push.x;
+                x[Extra::TauMCmdNorm as usize] = self.robot.motor_command().norm();
+                x[Extra::SeesawAngle as usize] = if self.seesaws.is_empty() {
+                    0.0
+                } else {
+                    self.engine.body_q(1)[0]
+                };
+            }
+            self.engine.step(&bodies.0[..bodies.1])
+        };
+        step_failure(status)?;
+        let stats = self.engine.contact_stats();
+        st.max_pen = st.max_pen.max(stats.max_depth);
+        if stats.max_depth > self.scene.sim.max_penetration {
+            return Err(DivergeReason::Tunnelling {
+                penetration_m: stats.max_depth,
+            });
+        }
+        if at_log_rate {
+            let com = self.model.com(&y_pre);
+            let x0 = *st.com_x0.get_or_insert(com.x);
+            st.com_excursion = st.com_excursion.max((com.x - x0).abs());
+            self.xrow[Extra::ComX as usize] = com.x;
+            self.xrow[Extra::ComZ as usize] = com.y;
+        }
+        if want_row {
+            let wl = self.engine.segment_wrench(0, 0);
+            let wr = self.engine.segment_wrench(0, 1);
+            self.row[LogBlock::WL.range()].copy_from_slice(wl.as_slice());
+            self.row[LogBlock::WR.range()].copy_from_slice(wr.as_slice());
+            let x = &mut self.xrow;
+            x[Extra::CopL as usize] = cop(&wl).unwrap_or(f64::NAN);
+            x[Extra::CopR as usize] = cop(&wr).unwrap_or(f64::NAN);
+            x[Extra::MaxPenetration as usize] = stats.max_depth;
+            self.record_row();
+        }
+        if want_frame {
+            self.push_frame(t);
+        }
+        Ok(())
+    }
+
+    fn record_row(&mut self) {
+        self.log_rows += 1;
+        self.preview.push(&self.row);
+        match (&self.recording, &mut self.streams) {
+            (Recording::Memory, _) => {
+                self.log.push(&self.row);
+                self.extra.push(&self.xrow);
+            }
+            (Recording::Stream(_), Some(s)) => {
+                s.log.push(&self.row);
+                s.extra.push(&self.xrow);
+            }
+            _ => {}
+        }
+    }
+
+    /// Hip height, sole slip and the fall check at a control tick.
+    fn monitor(&self, st: &mut Stats) -> Option<FallReason> {
+        let (y, _) = split(self.engine.body_q(0));
+        let links = self.model.link_poses(&y);
+        st.min_hip = st.min_hip.min(links[0].y - self.ground_height(links[0].x));
+        // Sole poses from the engine's frame cache (start of the step).
+        let sx = [
+            self.engine.frame_pose(0, 0).x,
+            self.engine.frame_pose(0, 1).x,
+        ];
+        st.slip = st
+            .slip
+            .max((sx[0] - st.soles0[0]).abs())
+            .max((sx[1] - st.soles0[1]).abs());
+        self.fall_check(&y)
     }
 
     fn energy(&self) -> f64 {
@@ -507,10 +752,19 @@ impl Simulation {
     }
 
     fn push_frame(&mut self, t: f64) {
+        if self.frames.len() == MAX_FRAMES {
+            // Keep every other frame and halve the frame rate from here on.
+            let n = self.frames.len();
+            for (k, i) in (0..n).step_by(2).enumerate() {
+                self.frames[k] = self.frames[i];
+            }
+            self.frames.truncate(n.div_ceil(2));
+            self.frame_every *= 2;
+        }
         let (y, _) = split(self.engine.body_q(0));
         let links = self.model.link_poses(&y);
         let mut soles = [0.0; 8];
-        for (k, foot) in crate::model::Foot::ALL.iter().enumerate() {
+        for (k, foot) in Foot::ALL.iter().enumerate() {
             let p = self.model.sole_pose(*foot, &y);
             let g = self.model.foot_of(*foot);
             for (j, u) in [g.heel, g.toe].iter().enumerate() {
@@ -532,20 +786,58 @@ impl Simulation {
     }
 }
 
+/// The engine for the scene's bodies and initial state.
+fn build_engine(scene: &Scene, robot: &RobotBody, seesaws: &[Seesaw]) -> Result<Engine, SimError> {
+    let mut q0 = Vec::with_capacity(NDOF + seesaws.len());
+    q0.extend_from_slice(scene.y.as_slice());
+    q0.extend_from_slice(scene.theta.as_slice());
+    let mut v0 = Vec::with_capacity(q0.capacity());
+    v0.extend_from_slice(scene.yd.as_slice());
+    v0.extend_from_slice(scene.thetad.as_slice());
+    for s in &scene.seesaws {
+        q0.push(s.angle);
+        v0.push(0.0);
+    }
+    let settings = EngineSettings {
+        dt: scene.sim.dt_s,
+        integrator: scene.sim.integrator,
+        max_penetration: scene.sim.max_penetration,
+    };
+    let bodies = body_list(robot, seesaws);
+    Engine::new(
+        &bodies.0[..bodies.1],
+        &q0,
+        &v0,
+        scene.terrain.clone(),
+        scene.contact,
+        settings,
+    )
+    .map_err(|source| SimError::Engine {
+        file: scene.file.clone(),
+        source,
+    })
+}
+
+/// The directory a streamed run writes into, if any.
+pub fn stream_dir(r: &Recording) -> Option<&Path> {
+    match r {
+        Recording::Stream(d) => Some(d),
+        _ => None,
+    }
+}
+
 fn sole_x(model: &Model, y: &Vec9) -> [f64; 2] {
     [
-        model.sole_pose(crate::model::Foot::Left, y).x,
-        model.sole_pose(crate::model::Foot::Right, y).x,
+        model.sole_pose(Foot::Left, y).x,
+        model.sole_pose(Foot::Right, y).x,
     ]
 }
 
-fn step_failure(s: StepStatus) -> Option<String> {
+fn step_failure(s: StepStatus) -> Result<(), DivergeReason> {
     match s {
-        StepStatus::Ok => None,
-        StepStatus::Singular { index } => Some(format!(
-            "step matrix not positive definite at pivot {index}"
-        )),
-        StepStatus::NonFinite => Some("state became non-finite".into()),
+        StepStatus::Ok => Ok(()),
+        StepStatus::Singular { index } => Err(DivergeReason::SingularStep { pivot: index }),
+        StepStatus::NonFinite => Err(DivergeReason::NonFiniteState),
     }
 }
 

@@ -1,4 +1,7 @@
-//! Small shared helpers: a deterministic RNG and atomic file output.
+//! Small shared helpers: a deterministic RNG, atomic file output and
+//! replaceable output directories ([`out_dir`]).
+pub mod out_dir;
+
 use std::io::Write;
 use std::path::Path;
 
