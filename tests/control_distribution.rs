@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use seawalk::control::contact::{violation, ContactLimits};
 use seawalk::control::distribution::{
-    DistributionSettings, DistributionStatus, FootInput, ForceDistribution,
+    DistributionSettings, DistributionStatus, FootInput, ForceDistribution, TorqueRows,
 };
 use seawalk::util::Rng;
 
@@ -33,6 +33,7 @@ fn foot(g: Matrix3<f64>, w_des: Vector3<f64>, weight: f64) -> FootInput {
         heel: HEEL,
         toe: TOE,
         fz_cap: f64::INFINITY,
+        torque: TorqueRows::none(),
     }
 }
 
@@ -175,4 +176,85 @@ fn bad_settings_are_typed() {
         ..Default::default()
     };
     assert!(ForceDistribution::new(s).is_err());
+}
+
+/// `G` of a sole at horizontal offset `rx` (and 0.9 m below the base).
+fn g_at(rx: f64) -> Matrix3<f64> {
+    Matrix3::new(1.0, 0.0, -0.9, 0.0, 1.0, -rx, 0.0, 0.0, 1.0).transpose()
+}
+
+#[test]
+fn soft_fallback_buys_no_internal_force_with_a_micrometre_lever() {
+    // Issue 15: two feet whose lever arms differ by 10 um, a moment the
+    // CoP bounds cannot give. A quadratic penalty rho |r|^2 would shift the
+    // load between the feet to win the last micro-newton-metre; the L1
+    // penalty keeps the split symmetric.
+    let s = DistributionSettings::default();
+    let mut fd = ForceDistribution::new(s).unwrap();
+    let w_des = Vector3::new(0.0, 300.0, 0.0);
+    let feet = [foot(g_at(0.0), w_des, 1.0), foot(g_at(1e-5), w_des, 1.0)];
+    let (pmin, pmax) = s.limits.cop_bounds(HEEL, TOE);
+    let mut last: Option<[Vector3<f64>; 2]> = None;
+    let mut soft = 0;
+    // Sweep the requested moment from inside to well beyond the toe bound:
+    // no jump at the feasibility boundary, no load shift beyond it.
+    for k in 0..=400 {
+        let p = pmin + (pmax - pmin) * (0.5 + 1.5 * k as f64 / 400.0);
+        let b = Vector3::new(0.0, 600.0, -p * 600.0);
+        let d = fd.solve(&feet, &b);
+        let [wl, wr] = d.w;
+        for w in [wl, wr] {
+            assert!(violation(&s.limits, HEEL, TOE, 1.0, &[w[0], w[1], w[2]]) < 1e-9);
+        }
+        assert!(
+            (wl[1] - wr[1]).abs() < 1.0,
+            "load shift {} N at p = {p}",
+            wl[1] - wr[1]
+        );
+        if let Some([l0, r0]) = last {
+            // Step in p is 0.9 mm: 0.54 Nm of request per step.
+            assert!((wl - l0).norm() + (wr - r0).norm() < 2.0, "jump at p = {p}");
+        }
+        soft += usize::from(matches!(d.status, DistributionStatus::Soft { .. }));
+        last = Some(d.w);
+    }
+    assert!(soft > 100 && soft < 400, "{soft} soft solves");
+    // The check can fail: with an extreme rho the residual is worth the
+    // load shift (rho / 2Q N per metre of lever difference).
+    let hard = DistributionSettings {
+        slack_weight: 1e11,
+        ..s
+    };
+    let mut fd = ForceDistribution::new(hard).unwrap();
+    let d = fd.solve(&feet, &Vector3::new(0.0, 600.0, -pmax * 1.5 * 600.0));
+    assert!((d.w[0][1] - d.w[1][1]).abs() > 10.0, "{:?}", d.w);
+}
+
+#[test]
+fn torque_rows_bound_the_leg_torque_and_win_over_21() {
+    let s = DistributionSettings::default();
+    let mut fd = ForceDistribution::new(s).unwrap();
+    let g = Matrix3::identity();
+    // Leg torque tau = tau0 + a W with a = -I: the ankle row is tau_y.
+    let torque = TorqueRows {
+        a: -Matrix3::identity(),
+        tau0: Vector3::zeros(),
+        lo: Vector3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, 5.0),
+        hi: Vector3::new(f64::INFINITY, f64::INFINITY, 10.0),
+    };
+    let mut f = foot(g, Vector3::zeros(), 1.0);
+    f.torque = torque;
+    let off = foot(g, Vector3::zeros(), 0.0);
+    // Inside the bounds: (21) holds; beyond them: tau stays at the bound.
+    for (ty, expect) in [(-7.0, -7.0), (-2.0, -5.0), (-20.0, -10.0)] {
+        let b = Vector3::new(0.0, 600.0, ty);
+        let d = fd.solve(&[f, off], &b);
+        assert!((d.w[0][2] - expect).abs() < 1e-6, "{ty}: {:?}", d);
+        assert_eq!(d.torque_limited, ty != -7.0);
+        if ty == -7.0 {
+            assert_eq!(d.status, DistributionStatus::Optimal);
+        } else {
+            assert!(matches!(d.status, DistributionStatus::Soft { .. }));
+        }
+    }
 }

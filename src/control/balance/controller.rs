@@ -23,7 +23,7 @@ use super::io::{ControlOutput, DesiredSample, OutputFlags, SensedState};
 use super::ramp::ContactRamp;
 use super::settings::{BalanceSettings, TaskStiffness};
 use crate::control::damping::damping_design;
-use crate::control::distribution::{DistributionStatus, FootInput, ForceDistribution};
+use crate::control::distribution::{DistributionStatus, FootInput, ForceDistribution, TorqueRows};
 use crate::control::error::ControlError;
 use crate::control::intrinsic::{task_jacobian, task_position};
 use crate::control::sea::{SeaController, SeaGains, SeaInput, SeaLimits};
@@ -190,6 +190,7 @@ impl BalanceController {
                 heel: g.heel,
                 toe: g.toe,
                 fz_cap,
+                torque: TorqueRows::none(),
             }
         });
         let dist = self.dist.solve(&feet, &b);
