@@ -1,8 +1,8 @@
 //! The control tick allocates nothing: this test binary installs the
 //! counting allocator and runs the benchmark loop (one test only, so no
 //! other test thread allocates meanwhile).
-use seawalk::control::alloc_counter::{installed, CountingAlloc};
-use seawalk::control::bench;
+use seawalk::bench::alloc_counter::{installed, CountingAlloc};
+use seawalk::bench::control as bench;
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc;

@@ -1,30 +1,12 @@
 //! The simulation loop allocates nothing after setup: the number of heap
 //! allocations of a run does not grow with its length.
+use seawalk::bench::alloc_counter::{allocations, CountingAlloc};
 use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::Simulation;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 fn allocations_of_run(seconds: f64) -> usize {
     let model = Model::bundled();
@@ -36,9 +18,9 @@ fn allocations_of_run(seconds: f64) -> usize {
     );
     let scene = Scene::from_toml(&text, "alloc.toml", &model).unwrap();
     let mut sim = Simulation::new(&scene, model).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocations();
     let out = sim.run();
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = (allocations() - before) as usize;
     assert_eq!(out.status.label(), "completed");
     n
 }

@@ -1,6 +1,11 @@
-//! Benchmark plumbing shared by `seawalk bench ...`: timing loops and the
-//! external baselines (Pinocchio C++, Ipopt through CasADi) built or called
-//! in the same run.
+//! Every benchmark of `seawalk bench ...`, one file each, with one
+//! statistics helper ([`stats`]: median, p99, min) and the external
+//! baselines (Pinocchio C++, Ipopt through CasADi) built or called in the
+//! same run. Domain modules carry no timing code; the CLI only parses and
+//! prints.
+pub mod alloc_counter;
+pub mod control;
 pub mod external;
 pub mod model;
+pub mod sim;
 pub mod stats;

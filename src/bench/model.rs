@@ -1,6 +1,9 @@
 //! `seawalk bench model`: M + h + both sole Jacobians per evaluation, ours
 //! (generated kernels) against Pinocchio's `crba + rnea +
-//! computeJointJacobians` (+ the two frame Jacobians) on the same URDF.
+//! computeJointJacobians` (+ the two frame Jacobians) on the same URDF, at
+//! its best: no redundant `updateFramePlacements`, and the faster of two
+//! root-joint forms (one composite PX-PZ-RY joint, or a chain of three
+//! 1-dof joints), both timed in the same run.
 use super::external::{build_pinocchio_program, BaselineError};
 use super::stats::time_per_call_ns;
 use crate::model::{Foot, Model, Vec9};
@@ -20,8 +23,14 @@ pub struct ModelBench {
     pub ours_ns: f64,
     /// Ours, four separate kernel calls [ns/eval].
     pub ours_separate_ns: f64,
-    /// Pinocchio C++ [ns/eval].
+    /// Pinocchio C++, the faster root-joint form [ns/eval].
     pub pinocchio_ns: f64,
+    /// That form: `composite` (PX-PZ-RY in one joint) or `chain` (three joints).
+    pub pinocchio_root_joint: String,
+    /// Pinocchio with the composite root joint [ns/eval].
+    pub pinocchio_composite_ns: f64,
+    /// Pinocchio with the chain of three root joints [ns/eval].
+    pub pinocchio_chain_ns: f64,
     /// ours_ns / pinocchio_ns (goal <= 1, stretch <= 0.5).
     pub ratio_ours_over_pinocchio: f64,
     /// Evaluations per timed repeat.
@@ -92,23 +101,34 @@ pub fn run(evals: usize) -> Result<ModelBench, BaselineError> {
     })?;
     let _ = std::fs::remove_file(&urdf);
     let text = String::from_utf8_lossy(&out.stdout);
-    let pin_ns: f64 = text
-        .split_whitespace()
-        .next()
-        .and_then(|t| t.parse().ok())
-        .filter(|_| out.status.success())
-        .ok_or_else(|| BaselineError::Build {
+    let bad = || BaselineError::Build {
+        what: "the Pinocchio baseline".into(),
+        reason: format!(
+            "unexpected output '{}' {}",
+            text.trim(),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    };
+    let tokens: Vec<&str> = text.split_whitespace().collect();
+    if !out.status.success() || tokens.len() != 6 {
+        return Err(bad());
+    }
+    let num = |i: usize| tokens[i].parse::<f64>().map_err(|_| bad());
+    let (pin_ns, composite_ns, chain_ns, m_diff) = (num(0)?, num(2)?, num(3)?, num(5)?);
+    // The two root-joint forms must be the same model.
+    if m_diff.is_nan() || m_diff >= 1e-9 {
+        return Err(BaselineError::Build {
             what: "the Pinocchio baseline".into(),
-            reason: format!(
-                "unexpected output '{}' {}",
-                text.trim(),
-                String::from_utf8_lossy(&out.stderr)
-            ),
-        })?;
+            reason: format!("the two root-joint forms disagree on M by {m_diff:e}"),
+        });
+    }
     Ok(ModelBench {
         ours_ns: fused,
         ours_separate_ns: separate,
         pinocchio_ns: pin_ns,
+        pinocchio_root_joint: tokens[1].to_string(),
+        pinocchio_composite_ns: composite_ns,
+        pinocchio_chain_ns: chain_ns,
         ratio_ours_over_pinocchio: fused / pin_ns,
         evals,
     })

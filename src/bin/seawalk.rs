@@ -3,8 +3,8 @@ use clap::Parser;
 
 // Counts heap allocations so `seawalk bench control` can report them per tick.
 #[global_allocator]
-static ALLOC: seawalk::control::alloc_counter::CountingAlloc =
-    seawalk::control::alloc_counter::CountingAlloc;
+static ALLOC: seawalk::bench::alloc_counter::CountingAlloc =
+    seawalk::bench::alloc_counter::CountingAlloc;
 
 fn main() {
     // `seawalk ... | head`: a closed stdout ends the process quietly, as for

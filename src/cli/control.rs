@@ -1,7 +1,7 @@
 //! `seawalk stiffness` and `seawalk bench control` (the control work).
 use super::bench::BenchOpts;
 use super::{load_model, CliError, SeaArg};
-use crate::control::bench;
+use crate::bench::control as bench;
 use crate::control::report::{stiffness_report, StiffnessReport};
 use crate::model::Posture;
 use clap::Args;
@@ -163,19 +163,26 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
             println!("  heap allocations per tick: not measured (counting allocator not installed)")
         }
     }
-    println!("force-distribution QP alone (double support, 6 variables, 15 rows):");
+    println!(
+        "force-distribution QP alone ({} double-support QPs, 6 variables, 15 rows; \
+         each solver timed alike: warm-up, 5 x 20 solves, median):",
+        b.qps
+    );
     println!(
         "  dense active set (ours)  {:>9.2} us",
         b.qp_active_set_median_us
     );
     println!(
-        "  clarabel (setup+solve)   {:>9.2} us   ({:.1}x ours)",
+        "  clarabel (built once, updated in place, default tolerances) {:>9.2} us   ({:.1}x ours)",
         b.qp_clarabel_median_us, b.clarabel_over_active_set
     );
     println!(
         "  dense KKT, equalities only (lower bound) {:>6.2} us",
         b.qp_dense_kkt_median_us
     );
-    println!("  max |x_ours - x_clarabel| = {:.2e}", b.qp_max_abs_diff);
+    println!(
+        "  max |x_ours - x_clarabel| = {:.2e} (clarabel at 1e-11), {:.2e} (at its defaults, as timed)",
+        b.qp_max_abs_diff, b.qp_max_abs_diff_clarabel_default
+    );
     Ok(())
 }

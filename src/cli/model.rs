@@ -303,7 +303,10 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
         );
         println!("  ours (fused kernel)       {:9.1} ns", r.ours_ns);
         println!("  ours (separate kernels)   {:9.1} ns", r.ours_separate_ns);
-        println!("  Pinocchio (C++)           {:9.1} ns", r.pinocchio_ns);
+        println!(
+            "  Pinocchio (C++)           {:9.1} ns   (faster root joint: {}; composite {:.1} ns, chain {:.1} ns)",
+            r.pinocchio_ns, r.pinocchio_root_joint, r.pinocchio_composite_ns, r.pinocchio_chain_ns
+        );
         println!(
             "  ratio ours / Pinocchio    {:9.3}   (goal <= 1.0, stretch <= 0.5)",
             r.ratio_ours_over_pinocchio

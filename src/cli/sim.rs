@@ -1,7 +1,6 @@
 //! `seawalk simulate` and `seawalk bench sim`.
 use super::bench::BenchOpts;
 use super::{load_model, CliError, NotSucceeded, SeaArg};
-use crate::model::Model;
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::{Progress, Recording, Simulation};
@@ -103,69 +102,70 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The benchmark scene: 10 s standing on flat ground under the `stand`
-/// controller, default contact and integrator settings, no recording.
-pub const BENCH_SCENE: &str = r#"
-[sim]
-duration_s = 10.0
-[controller]
-kind = "stand"
-"#;
-
-/// `seawalk bench sim`: real-time factor of a 10 s closed-loop standing
-/// simulation on one thread, against the named baseline "real time" (a
-/// factor of 1 by definition: simulated seconds per wall-clock second).
+/// `seawalk bench sim`: the balancing closed loop and the joint-PD stand,
+/// 10 s each, median of 5 runs against "real time".
 pub fn bench(o: BenchOpts) -> Result<(), CliError> {
-    let model = Model::bundled();
-    let scene = Scene::from_toml(BENCH_SCENE, "bench-standing", &model)?;
-    let mut best = f64::INFINITY;
-    let mut outcome = None;
-    for _ in 0..5 {
-        let mut sim = Simulation::new(&scene, model.clone())?;
-        sim.set_recording(Recording::Off)?;
-        let start = Instant::now();
-        let out = sim.run();
-        best = best.min(start.elapsed().as_secs_f64());
-        outcome = Some(out);
-    }
-    let out = outcome.expect("ran");
-    if out.status.label() != "completed" {
-        return Err(NotSucceeded(format!(
-            "bench sim: standing run ended `{}`: {}",
-            out.status.label(),
-            out.status.reason()
-        ))
-        .into());
-    }
-    let factor = out.duration_s / best;
+    // A benchmark run that falls or diverges ran but did not succeed.
+    let b = crate::bench::sim::run(5).map_err(|e| match e {
+        e @ crate::bench::sim::SimBenchError::NotCompleted { .. } => {
+            CliError::from(NotSucceeded(e.to_string()))
+        }
+        e => e.into(),
+    })?;
+    let goal = crate::bench::sim::GOAL_REALTIME_FACTOR;
+    let c = &b.closed_loop;
     if o.json {
-        println!(
-            "{}",
+        let case = |c: &crate::bench::sim::SimCase| {
             serde_json::json!({
-                "realtime_factor": factor,
-                "baseline": "real time",
-                "baseline_factor": 1.0,
-                "goal": 200.0,
-                "simulated_s": out.duration_s,
-                "wall_s": best,
-                "steps": out.steps,
-                "dt_s": scene.sim.dt_s,
-                "us_per_step": best / out.steps as f64 * 1e6,
+                "controller": c.controller,
+                "realtime_factor": c.realtime_factor,
+                "simulated_s": c.simulated_s,
+                "wall_s": c.wall_s.median,
+                "wall_s_min": c.wall_s.min,
+                "runs": c.wall_s.n,
+                "steps": c.steps,
+                "dt_s": c.dt_s,
+                "us_per_step": c.us_per_step,
             })
-        );
-    } else {
-        println!("bench sim: 10 s closed-loop standing (stand controller, dt {} ms, controller 1 kHz), best of 5", scene.sim.dt_s * 1e3);
-        println!("  {:<24} {:>12} {:>12}", "", "wall [s]", "x real time");
+        };
+        let mut v = case(c);
+        v["baseline"] = "real time".into();
+        v["baseline_factor"] = 1.0.into();
+        v["goal"] = goal.into();
+        v["pd"] = case(&b.pd);
+        println!("{v}");
+        return Ok(());
+    }
+    println!(
+        "bench sim: 10 s standing on flat ground, dt {} ms, controller 1 kHz, median of {} runs",
+        c.dt_s * 1e3,
+        c.wall_s.n
+    );
+    println!(
+        "  {:<34} {:>10} {:>12} {:>12}",
+        "", "wall [s]", "x real time", "us/step"
+    );
+    println!(
+        "  {:<34} {:>10.3} {:>12.1}",
+        "baseline: real time", c.simulated_s, 1.0
+    );
+    for (label, k) in [
+        ("closed loop: balance controller", c),
+        ("joint PD (stand)", &b.pd),
+    ] {
         println!(
-            "  {:<24} {:>12.3} {:>12.1}",
-            "baseline: real time", out.duration_s, 1.0
-        );
-        println!("  {:<24} {:>12.4} {:>12.1}", "seawalk sim", best, factor);
-        println!(
-            "  {:.2} us per step; goal >= 200x real time: {}",
-            best / out.steps as f64 * 1e6,
-            if factor >= 200.0 { "met" } else { "NOT met" }
+            "  {:<34} {:>10.4} {:>12.1} {:>12.2}",
+            label, k.wall_s.median, k.realtime_factor, k.us_per_step
         );
     }
+    println!(
+        "  goal >= {goal:.0}x real time for the closed loop ({}): {}",
+        c.controller,
+        if c.realtime_factor >= goal {
+            "met"
+        } else {
+            "NOT met"
+        }
+    );
     Ok(())
 }

@@ -14,10 +14,9 @@
 //!   constrained fits (35)-(36); [`report`]: `seawalk stiffness`.
 //! * [`sea`]: motor position cascade (30)-(31) with saturation;
 //!   [`motor_model`]: the motor-side model (4) for tests.
-//! * [`bench`] and [`alloc_counter`]: `seawalk bench control`.
-pub mod alloc_counter;
+//!
+//! `seawalk bench control` (the tick and the QP timed) lives in `crate::bench::control`.
 pub mod balance;
-pub mod bench;
 pub mod contact;
 pub mod damping;
 pub mod design;
