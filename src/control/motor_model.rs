@@ -1,6 +1,7 @@
 //! Motor-side model (4) `B thetadd = tau_m - tau - tau_f(thetad)` with the
 //! spring (3) `tau = K (theta - q)`, for testing the SEA cascade without the
 //! robot. The link side is either locked or a free inertia per joint.
+use crate::model::{motor_friction, COULOMB_SPEED};
 use nalgebra::{Matrix6, Vector6};
 
 /// What the spring drives.
@@ -21,7 +22,8 @@ pub struct SeaPlant {
     pub b: Matrix6<f64>,
     /// Motor viscous friction [Nm s/rad] (unknown to the controller).
     pub viscous: f64,
-    /// Motor Coulomb friction [Nm], smoothed over 0.01 rad/s.
+    /// Motor Coulomb friction [Nm], smoothed over `model::COULOMB_SPEED`
+    /// (the simulator's law, `model::motor_friction`).
     pub coulomb: f64,
     /// Link side.
     pub load: LinkLoad,
@@ -65,8 +67,8 @@ impl SeaPlant {
         for _ in 0..substeps.max(1) {
             let tau = self.tau();
             for i in 0..6 {
-                let fr =
-                    self.viscous * self.thetad[i] + self.coulomb * (self.thetad[i] / 0.01).tanh();
+                let (fr, _) =
+                    motor_friction(self.viscous, self.coulomb, COULOMB_SPEED, self.thetad[i]);
                 let acc = (tau_m[i] - tau[i] - fr) / self.b[(i, i)];
                 self.thetad[i] += h * acc;
                 self.theta[i] += h * self.thetad[i];

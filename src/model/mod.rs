@@ -17,6 +17,7 @@ use seawalk_generated::model as k;
 pub use seawalk_generated::model as kernels;
 
 mod error;
+mod friction;
 mod posture;
 mod provenance;
 mod sea;
@@ -24,6 +25,7 @@ mod sea_torque;
 pub mod stamp;
 
 pub use error::ModelError;
+pub use friction::{motor_friction, COULOMB_SPEED};
 pub use posture::Posture;
 pub use provenance::Provenance;
 pub use sea::{SeaParams, SeaSource, BUNDLED_SEA_TOML, DEFAULT_SEA_FILE};

@@ -5,17 +5,16 @@
 //! Per joint `i`, with `τ = K (θ - q) + D (θ̇ - q̇)` the link torque:
 //!
 //! ```text
-//! B θ̈ = sat(τ_m,cmd, θ̇) - τ - b θ̇ - τ_c σ(θ̇ / ε),   σ(x) = x / √(1 + x²)
+//! B θ̈ = sat(τ_m,cmd, θ̇) - τ - τ_f(θ̇)
 //! ```
 //!
-//! `b` viscous \[N m s/rad\], `τ_c` Coulomb \[N m\] regularised over `ε`
-//! \[rad/s\] by the smooth sign `σ` (dissipative for every `θ̇`:
-//! `θ̇ σ(θ̇/ε) ≥ 0`; algebraic, cheaper than `tanh` in the hot loop). The driver
+//! with the friction law `τ_f` of [`crate::model::motor_friction`] (the
+//! controller's motor model uses the same). The driver
 //! clips the commanded torque to `±τ_m,max`; at the speed limit the bound
 //! in the direction of motion falls linearly from `τ_m,max` at `θ̇_max` to
 //! `-τ_m,max` (braking) at `θ̇_max + 2 w`, so the speed settles within `w`
 //! of the limit under any load the motor can hold.
-use super::super::model::{Mat6, SeaParams};
+use super::super::model::{motor_friction, Mat6, SeaParams, COULOMB_SPEED};
 
 /// Actuator parameters of the simulated robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +44,7 @@ impl ActuatorParams {
         ActuatorParams {
             viscous: sea.motor_viscous,
             coulomb: sea.motor_coulomb,
-            coulomb_speed: 0.01,
+            coulomb_speed: COULOMB_SPEED,
             damper: Mat6::zeros(),
             saturate: true,
             tau_m_max: sea.tau_m_max,
@@ -84,11 +83,7 @@ impl ActuatorParams {
     /// Friction torque opposing the motor \[N m\] and its slope `∂/∂θ̇`.
     #[inline]
     pub fn friction(&self, thetad: f64) -> (f64, f64) {
-        let x = thetad / self.coulomb_speed;
-        let r = 1.0 / (1.0 + x * x).sqrt();
-        let f = self.viscous * thetad + self.coulomb * x * r;
-        let slope = self.viscous + self.coulomb / self.coulomb_speed * r * r * r;
-        (f, slope)
+        motor_friction(self.viscous, self.coulomb, self.coulomb_speed, thetad)
     }
 
     /// The torque the driver applies for command `cmd` at speed `thetad`,

@@ -3,8 +3,8 @@
 //! tangents assembled into the step matrix `M + dt D + dt² K`.
 use super::body::{drotate, rotate, unrotate, Multibody, Segment, Surface};
 use super::contact::ContactParams;
-use super::dense::{cholesky_in_place, cholesky_solve};
 use super::terrain::Terrain;
+use crate::util::dense::{cholesky_in_place, cholesky_solve};
 use nalgebra::{Matrix3, Vector2, Vector3};
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Target {
@@ -95,9 +95,9 @@ impl Core {
         let n = self.n;
         self.eval(bodies, q, v, None, update);
         self.a.copy_from_slice(&self.m);
-        cholesky_in_place(&mut self.a, n)?;
+        cholesky_in_place(&mut self.a, n, n)?;
         out.copy_from_slice(&self.f);
-        cholesky_solve(&self.a, n, out);
+        cholesky_solve(&self.a, n, n, out);
         Ok(())
     }
 

@@ -25,8 +25,8 @@ use super::assembly::{Anchor, Core, FrameCache, Pair, Target};
 pub use super::assembly::{ContactStats, MAX_SURFACES};
 use super::body::{Energy, Multibody};
 use super::contact::{ContactParamError, ContactParams};
-use super::dense::{envelope_cholesky, envelope_solve};
 use super::terrain::Terrain;
+use crate::util::dense::{envelope_cholesky, envelope_solve};
 use nalgebra::Vector3;
 use thiserror::Error;
 

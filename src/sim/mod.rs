@@ -19,7 +19,6 @@ pub mod balance_stand;
 pub mod body;
 pub mod contact;
 pub mod controller;
-pub mod dense;
 pub mod engine;
 pub mod output;
 pub mod plot;

@@ -1,5 +1,7 @@
-//! Small shared helpers: a deterministic RNG, atomic file output and
-//! replaceable output directories ([`out_dir`]).
+//! Small shared helpers: a deterministic RNG, atomic file output,
+//! replaceable output directories ([`out_dir`]) and the dense Cholesky
+//! ([`dense`]).
+pub mod dense;
 pub mod out_dir;
 
 use std::io::Write;

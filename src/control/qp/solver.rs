@@ -2,6 +2,7 @@
 // Index loops mirror the matrix formulas; iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
 use super::{QpError, QpProblem, QpSettings, QpStatus};
+use crate::util::dense::cholesky_in_place;
 
 /// Dense dual active-set QP solver with workspace for `N` variables and `M`
 /// constraint rows. Create once, call [`DenseQp::solve`] every tick.
@@ -226,26 +227,13 @@ impl<const N: usize, const M: usize> DenseQp<N, M> {
         (0..p.n()).map(|j| p.a[i][j] * self.x[j]).sum::<f64>() - p.b[i]
     }
 
-    /// Cholesky `H = L L^T`, then `J = L^-T` (upper triangular).
+    /// Cholesky `H = L L^T` (the crate's one dense Cholesky,
+    /// `util::dense`), then `J = L^-T` (upper triangular).
     fn factor(&mut self, p: &QpProblem<N, M>) -> bool {
         let n = p.n();
-        let mut l = [[0.0; N]; N];
-        for i in 0..n {
-            for j in 0..=i {
-                let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
-                let v = p.h[i][j] - s;
-                if !v.is_finite() {
-                    return false;
-                }
-                if i == j {
-                    if v <= 0.0 {
-                        return false;
-                    }
-                    l[i][i] = v.sqrt();
-                } else {
-                    l[i][j] = v / l[j][j];
-                }
-            }
+        let mut l = p.h;
+        if cholesky_in_place(l.as_flattened_mut(), n, N).is_err() {
+            return false;
         }
         self.jm = [[0.0; N]; N];
         // Solve L^T J = I column by column (back substitution).

@@ -1,20 +1,22 @@
-//! Small dense linear algebra on flat row-major slices, allocation-free.
-//!
-//! The simulator's system matrix is at most a few tens of rows (robot 15
-//! coordinates, plus a plank or boxes), so a plain in-place Cholesky beats
-//! any general-purpose decomposition that would allocate per step.
+//! The one dense Cholesky of the crate, on flat row-major slices,
+//! allocation-free: the simulator's system matrix (a few tens of rows:
+//! robot, plank, boxes) and the control QP's Hessian (6 x 6, in a fixed
+//! `[[f64; N]; N]` array, hence the row stride) both use it. A plain
+//! in-place factorisation beats any general-purpose decomposition that
+//! would allocate per step.
 
 /// In-place Cholesky factorisation `A = L Lᵀ` of the symmetric positive
-/// definite `n × n` row-major matrix `a`; `L` overwrites the lower triangle
-/// (the strict upper triangle is left untouched).
+/// definite `n × n` matrix stored row-major in `a` with row stride `stride`
+/// (`>= n`; element `(i, j)` at `a[i * stride + j]`); `L` overwrites the
+/// lower triangle (the strict upper triangle is left untouched).
 ///
 /// Returns `Err(j)` with the index of the first non-positive (or non-finite)
-/// pivot, which for the simulator means a singular mass matrix or a state
-/// that has become non-finite.
-pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
-    assert!(a.len() >= n * n);
+/// pivot: a matrix that is not positive definite (for the simulator a
+/// singular mass matrix or a state that has become non-finite).
+pub fn cholesky_in_place(a: &mut [f64], n: usize, stride: usize) -> Result<(), usize> {
+    assert!(stride >= n && (n == 0 || a.len() >= (n - 1) * stride + n));
     for j in 0..n {
-        let row_j = &mut a[j * n..(j + 1) * n];
+        let row_j = &mut a[j * stride..j * stride + n];
         let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
         if !(d > 0.0 && d.is_finite()) {
             return Err(j);
@@ -23,9 +25,10 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> Result<(), usize> {
         row_j[j] = d;
         let inv = 1.0 / d;
         // Rows below j: a[i][j] = (a[i][j] - L_i · L_j) / d.
-        let (upper, lower) = a.split_at_mut((j + 1) * n);
-        let lj = &upper[j * n..j * n + j];
-        for row_i in lower.chunks_exact_mut(n) {
+        let (upper, lower) = a.split_at_mut((j + 1) * stride);
+        let lj = &upper[j * stride..j * stride + j];
+        for i in j + 1..n {
+            let row_i = &mut lower[(i - j - 1) * stride..(i - j - 1) * stride + n];
             row_i[j] = (row_i[j] - dot(&row_i[..j], lj)) * inv;
         }
     }
@@ -38,19 +41,19 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Solve `L Lᵀ x = b` in place (`b` becomes `x`) with the factor from
-/// [`cholesky_in_place`].
-pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    assert!(l.len() >= n * n && b.len() >= n);
+/// [`cholesky_in_place`] (same `n` and `stride`).
+pub fn cholesky_solve(l: &[f64], n: usize, stride: usize, b: &mut [f64]) {
+    assert!(stride >= n && (n == 0 || l.len() >= (n - 1) * stride + n) && b.len() >= n);
     for i in 0..n {
-        let row = &l[i * n..i * n + i + 1];
+        let row = &l[i * stride..i * stride + i + 1];
         b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
+            s -= l[k * stride + i] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s / l[i * stride + i];
     }
 }
 
@@ -135,10 +138,22 @@ mod tests {
                 .map(|i| (0..n).map(|j| a[i * n + j] * x_true[j]).sum())
                 .collect();
             let mut l = a.clone();
-            cholesky_in_place(&mut l, n).unwrap();
-            cholesky_solve(&l, n, &mut b);
+            cholesky_in_place(&mut l, n, n).unwrap();
+            // The same in a wider array (row stride n + 3), as the QP stores it.
+            let w = n + 3;
+            let mut wide = vec![7.0; n * w];
+            for i in 0..n {
+                wide[i * w..i * w + n].copy_from_slice(&a[i * n..(i + 1) * n]);
+            }
+            cholesky_in_place(&mut wide, n, w).unwrap();
+            let mut b2 = b.clone();
+            cholesky_solve(&l, n, n, &mut b);
+            cholesky_solve(&wide, n, w, &mut b2);
             for i in 0..n {
                 assert!((b[i] - x_true[i]).abs() < 1e-10, "n={n} i={i}");
+                assert_eq!(b[i], b2[i]);
+                // The padding is never touched.
+                assert!(wide[i * w + n..(i + 1) * w].iter().all(|v| *v == 7.0));
             }
         }
     }
@@ -163,10 +178,10 @@ mod tests {
         let (mut l1, mut l2) = (a.clone(), a.clone());
         let mut first = vec![0; n];
         let mut inv = vec![0.0; n];
-        cholesky_in_place(&mut l1, n).unwrap();
+        cholesky_in_place(&mut l1, n, n).unwrap();
         envelope_cholesky(&mut l2, n, &mut first, &mut inv).unwrap();
         let (mut x1, mut x2) = (b0.clone(), b0.clone());
-        cholesky_solve(&l1, n, &mut x1);
+        cholesky_solve(&l1, n, n, &mut x1);
         envelope_solve(&l2, n, &first, &inv, &mut x2);
         for i in 0..n {
             assert!((x1[i] - x2[i]).abs() < 1e-12);
@@ -182,8 +197,8 @@ mod tests {
     fn cholesky_reports_the_failing_pivot() {
         // Second pivot is 1 - 4 = -3 < 0.
         let mut a = vec![1.0, 2.0, 2.0, 1.0];
-        assert_eq!(cholesky_in_place(&mut a, 2), Err(1));
+        assert_eq!(cholesky_in_place(&mut a, 2, 2), Err(1));
         let mut b = vec![f64::NAN];
-        assert_eq!(cholesky_in_place(&mut b, 1), Err(0));
+        assert_eq!(cholesky_in_place(&mut b, 1, 1), Err(0));
     }
 }
