@@ -47,11 +47,6 @@ fn recovers_a_reachable_target() {
     let (y, f) = set[0];
     let j = task_jacobian(&model, &y) * stance_map(&model.sole_jacobian(f, &y)).unwrap();
     let target = projected_with_gradient(&j, &truth).unwrap().0;
-    // Two postures make the five parameters identifiable.
-    let (y2, f2) = set[7];
-    let j2 = task_jacobian(&model, &y2) * stance_map(&model.sole_jacobian(f2, &y2)).unwrap();
-    let t2 = projected_with_gradient(&j2, &truth).unwrap().0;
-    let _ = t2;
     let fit = fit_stiffness(
         &model,
         &[(y, f)],
@@ -65,6 +60,15 @@ fn recovers_a_reachable_target() {
         "rms {}",
         fit.rms_frobenius
     );
+    // The target is reached by the parameters that made it.
+    let k = fit.k_leg;
+    let got = [k[(0, 0)], k[(0, 1)], k[(1, 1)], k[(1, 2)], k[(2, 2)]];
+    for (g, t) in got.iter().zip(&truth) {
+        assert!(
+            (g - t).abs() < 1e-3 * t.abs().max(1.0),
+            "{got:?} vs {truth:?}"
+        );
+    }
 }
 
 #[test]

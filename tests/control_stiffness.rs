@@ -215,6 +215,14 @@ fn double_support_closed_chain_matches_and_26_is_its_parallel_approximation() {
         d.k_closed_chain, d.k_sum
     );
     assert!(e < 1e-3, "{e}");
+    // (26) is the parallel connection of the two single-support legs: the
+    // sum of their stiffnesses, each measured on its own by differences.
+    let parallel = measured_stiffness(&model, &y, &[Foot::Left])
+        + measured_stiffness(&model, &y, &[Foot::Right]);
+    let ep = rel(&parallel, &d.k_sum);
+    assert!(ep < 1e-3, "(26) vs measured parallel legs: {ep}");
+    // ... and only an approximation of the closed chain (about 20 % here).
+    assert!(e26 > 0.05 && e26 < 0.5, "(26) vs exact: {e26}");
 }
 
 #[test]
