@@ -8,4 +8,5 @@ pub mod control;
 pub mod external;
 pub mod model;
 pub mod sim;
+pub mod sim_output;
 pub mod stats;

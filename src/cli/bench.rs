@@ -14,6 +14,8 @@ pub enum BenchCmd {
     Sim(BenchOpts),
     /// One full control tick: median/p99 and allocations.
     Control(BenchOpts),
+    /// Writing a run's results (logs, plot, animation) against the bare closed loop.
+    SimOutput(BenchOpts),
 }
 
 /// Options common to all benchmarks.
@@ -31,5 +33,6 @@ pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
         BenchCmd::Nlp(o) => super::nlp::bench(o),
         BenchCmd::Sim(o) => super::sim::bench(o),
         BenchCmd::Control(o) => super::control::bench(o),
+        BenchCmd::SimOutput(o) => super::sim::bench_output(o),
     }
 }

@@ -169,3 +169,35 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
     );
     Ok(())
 }
+
+/// `seawalk bench sim-output`: end-to-end `simulate` of 30 s of the PD
+/// stand scene against the bare closed loop (median of 5 each).
+pub fn bench_output(o: BenchOpts) -> Result<(), CliError> {
+    let model = crate::model::Model::bundled();
+    let tmp = std::env::temp_dir().join(format!("seawalk-bench-output-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp)?;
+    let r = crate::bench::sim_output::run(&model, 5, &tmp);
+    let _ = std::fs::remove_dir_all(&tmp);
+    let r = r.map_err(|e| NotSucceeded(format!("bench sim-output: {e}")))?;
+    if o.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "bench sim-output: {:.0} s PD stand scene, median of {}",
+            r.simulated_s, r.bare_s.n
+        );
+        println!("  baseline: {:<28} {:8.3} s", r.baseline, r.bare_s.median);
+        println!(
+            "  end to end (logs at 1 kHz, summary, plot, animation) {:8.3} s, {:.1} MB written",
+            r.end_to_end_s.median,
+            r.bytes_written as f64 / 1e6
+        );
+        println!(
+            "  ratio {:.2} (goal <= {:.1}: {})",
+            r.ratio,
+            r.goal,
+            if r.ratio <= r.goal { "met" } else { "NOT met" }
+        );
+    }
+    Ok(())
+}

@@ -4,8 +4,9 @@
 //! a bounded, decimated preview for the plot.
 //!
 //! ## Memory allocation
-//! [`Table`] reserves its rows in `new`; [`CsvStream`] owns one buffer of
-//! [`STREAM_BUFFER_BYTES`] and formats numbers into it without allocating;
+//! [`Table`] reserves its rows in `new`; [`CsvStream`] preallocates three
+//! chunks of [`STREAM_CHUNK_ROWS`] rows and recycles them with its writer
+//! thread, which formats into one buffer of [`STREAM_BUFFER_BYTES`];
 //! [`Preview`] holds at most [`PREVIEW_ROWS`] rows and halves itself in place
 //! when full. Nothing allocates while a run records.
 use std::fs::File;
@@ -314,43 +315,89 @@ impl<W: Write> CsvWriter<W> {
 
 /// Bytes buffered per streamed CSV file before a write to disk.
 pub const STREAM_BUFFER_BYTES: usize = 1 << 20;
+/// Rows handed to the writer thread at a time.
+pub const STREAM_CHUNK_ROWS: usize = 2048;
+/// Chunks in flight per stream (the run waits when all are being written).
+const STREAM_CHUNKS: usize = 3;
 
-/// A CSV file written row by row as the run goes (buffered), so a long run
-/// needs no memory for its log. The first write error is kept and reported
-/// by [`CsvStream::finish`]; later rows are dropped.
+/// A CSV file written row by row as the run goes, so a long run needs no
+/// memory for its log. Rows are copied into preallocated chunks; a writer
+/// thread formats and writes them (buffered), so formatting overlaps the
+/// simulation. The first write error is reported by [`CsvStream::finish`].
 pub struct CsvStream {
     path: PathBuf,
-    w: CsvWriter<BufWriter<File>>,
+    width: usize,
+    chunk: Vec<f64>,
+    full: Option<std::sync::mpsc::SyncSender<Vec<f64>>>,
+    empty: std::sync::mpsc::Receiver<Vec<f64>>,
+    writer: Option<std::thread::JoinHandle<std::io::Result<()>>>,
     rows: usize,
-    error: Option<std::io::Error>,
 }
 
 impl CsvStream {
-    /// Creates `path` and writes the header.
+    /// Creates `path`, writes the header and starts the writer thread.
     pub fn create(path: &Path, columns: &[String]) -> std::io::Result<CsvStream> {
         let f = File::create(path)?;
-        let mut w = CsvWriter::new(
-            BufWriter::with_capacity(STREAM_BUFFER_BYTES, f),
-            columns.len(),
-        );
+        let width = columns.len();
+        let mut w = CsvWriter::new(BufWriter::with_capacity(STREAM_BUFFER_BYTES, f), width);
         w.header(columns)?;
+        let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_CHUNKS);
+        let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_CHUNKS);
+        for _ in 0..STREAM_CHUNKS - 1 {
+            let _ = empty_tx.send(Vec::with_capacity(STREAM_CHUNK_ROWS * width));
+        }
+        let writer = std::thread::Builder::new()
+            .name("csv-writer".into())
+            .spawn(move || -> std::io::Result<()> {
+                let mut result = Ok(());
+                for mut chunk in full_rx {
+                    if result.is_ok() {
+                        for row in chunk.chunks_exact(width) {
+                            if let Err(e) = w.row(row) {
+                                result = Err(e);
+                                break;
+                            }
+                        }
+                    }
+                    chunk.clear();
+                    // The run may have finished and dropped its receiver.
+                    let _ = empty_tx.send(chunk);
+                }
+                result.and_then(|()| w.out.flush())
+            })?;
         Ok(CsvStream {
             path: path.to_path_buf(),
-            w,
+            width,
+            chunk: Vec::with_capacity(STREAM_CHUNK_ROWS * width),
+            full: Some(full_tx),
+            empty: empty_rx,
+            writer: Some(writer),
             rows: 0,
-            error: None,
         })
     }
-    /// Appends one row.
+    /// Appends one row (its length must equal the width).
     pub fn push(&mut self, row: &[f64]) {
-        if self.error.is_none() {
-            match self.w.row(row) {
-                Ok(()) => self.rows += 1,
-                Err(e) => self.error = Some(e),
-            }
+        debug_assert_eq!(row.len(), self.width);
+        self.chunk.extend_from_slice(row);
+        self.rows += 1;
+        if self.chunk.len() >= STREAM_CHUNK_ROWS * self.width {
+            self.hand_over();
         }
     }
-    /// Rows written.
+    fn hand_over(&mut self) {
+        let Some(tx) = &self.full else { return };
+        // A recycled chunk of the same capacity (waits while all are in use).
+        let next = self
+            .empty
+            .recv()
+            .unwrap_or_else(|_| Vec::with_capacity(STREAM_CHUNK_ROWS * self.width));
+        let full = std::mem::replace(&mut self.chunk, next);
+        if tx.send(full).is_err() {
+            // The writer stopped (its error is reported by finish).
+            self.full = None;
+        }
+    }
+    /// Rows pushed.
     pub fn rows(&self) -> usize {
         self.rows
     }
@@ -358,12 +405,26 @@ impl CsvStream {
     pub fn path(&self) -> &Path {
         &self.path
     }
-    /// Flushes; the first error of the whole stream, if any.
+    /// Writes what is left, waits for the writer; the first error, if any.
     pub fn finish(&mut self) -> std::io::Result<()> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
+        if !self.chunk.is_empty() {
+            if let Some(tx) = &self.full {
+                let _ = tx.send(std::mem::take(&mut self.chunk));
+            }
         }
-        self.w.out.flush()
+        self.full = None;
+        match self.writer.take() {
+            Some(h) => h
+                .join()
+                .unwrap_or_else(|_| Err(std::io::Error::other("CSV writer thread panicked"))),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for CsvStream {
+    fn drop(&mut self) {
+        let _ = self.finish();
     }
 }
 
@@ -444,6 +505,28 @@ mod tests {
         assert_eq!(t.column("a").unwrap(), vec![1.0, -2.5e-7]);
         let e = t.column("c").unwrap_err();
         assert!(e.to_string().contains("`c`") && e.to_string().contains("a,b"));
+    }
+
+    #[test]
+    fn streamed_csv_equals_the_in_memory_csv() {
+        let d = tempfile::tempdir().unwrap();
+        let cols: Vec<String> = ["t", "x", "y"].iter().map(|s| s.to_string()).collect();
+        let mut t = Table::new(cols.clone(), 0);
+        let p = d.path().join("s.csv");
+        let mut s = CsvStream::create(&p, &cols).unwrap();
+        for i in 0..(2 * STREAM_CHUNK_ROWS + 17) {
+            let x = i as f64;
+            let row = [
+                x * 1e-3,
+                (x * 0.37).sin() * 1e-12,
+                if i % 7 == 0 { f64::NAN } else { -x },
+            ];
+            t.push(&row);
+            s.push(&row);
+        }
+        s.finish().unwrap();
+        assert_eq!(s.rows(), t.rows());
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), t.to_csv());
     }
 
     #[test]
