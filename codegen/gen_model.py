@@ -65,6 +65,16 @@ def _consts(robot, mdl, counts, regen, hashes):
     return "\n".join(src) + "\n"
 
 
+def write_files(directory, files):
+    """Write {name: text} into directory, each file atomically (tmp + rename)."""
+    for name, text in files.items():
+        path = os.path.join(directory, name)
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+
+
 def generate(urdf_path, out_dir, verbose=True):
     robot = read_urdf(urdf_path)
     t0 = time.time()
@@ -90,12 +100,10 @@ def generate(urdf_path, out_dir, verbose=True):
     # functions) out of the kernel files; mod.rs itself stays small.
     mods = "".join(f"/// {g} kernels.\npub mod {g} {{\n    include!(\"{g}.rs\");\n}}\npub use {g}::*;\n" for g in groups)
     files["mod.rs"] = hdr + "//! Planar model kernels (see codegen/kernels.py for the list).\n\n" + mods + "\n" + _consts(robot, mdl, counts, regen, hashes)
-    for name, text in files.items():
-        path = os.path.join(mdir, name)
-        tmp = path + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+    write_files(mdir, files)
+    from .gen_gait import generate as generate_gait
+
+    generate_gait(robot, os.path.basename(urdf_path), out_dir, regen, combined_sha256(hashes), verbose)
     if verbose:
         total = sum(c for _, c in counts)
         print(f"wrote {len(files)} files to {mdir} ({total} instructions, {time.time() - t0:.1f} s)", file=sys.stderr)
@@ -104,10 +112,13 @@ def generate(urdf_path, out_dir, verbose=True):
 
 def check(urdf_path, out_dir):
     """Regenerate into a temporary directory and compare with `out_dir`/model
-    byte for byte; returns the differences (empty: up to date)."""
+    and `out_dir`/gait byte for byte; returns the differences (empty: up to
+    date), paths relative to `out_dir`/model."""
     with tempfile.TemporaryDirectory(prefix="seawalk-codegen-check-") as tmp:
         generate(urdf_path, tmp, verbose=False)
-        return compare_trees(os.path.join(tmp, "model"), os.path.join(out_dir, "model"))
+        diffs = compare_trees(os.path.join(tmp, "model"), os.path.join(out_dir, "model"))
+        gait = compare_trees(os.path.join(tmp, "gait"), os.path.join(out_dir, "gait"))
+        return diffs + [(f"../gait/{rel}", what) for rel, what in gait]
 
 
 def main(argv):

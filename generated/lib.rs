@@ -5,6 +5,8 @@
 #![allow(non_snake_case, clippy::all, missing_docs, unused)]
 
 #[rustfmt::skip]
+pub mod gait;
+#[rustfmt::skip]
 pub mod model;
 #[rustfmt::skip]
 pub mod nlp;

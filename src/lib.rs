@@ -15,6 +15,7 @@ pub mod bench;
 pub mod cli;
 pub mod control;
 pub mod demo;
+pub mod gait;
 pub mod model;
 pub mod sim;
 pub mod spline;

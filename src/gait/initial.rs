@@ -1,0 +1,45 @@
+//! The default initial guess: trunk moving at constant speed and height,
+//! swing sole on a smooth arc.
+use super::curves::{Coefficients, Curves};
+use super::GaitSettings;
+use crate::model::{Foot, Model};
+
+/// Greville abscissae of a spline basis: coefficients at these times
+/// reproduce linear functions exactly.
+fn greville(s: &crate::spline::BSpline) -> Vec<f64> {
+    let (p, u) = (s.degree(), s.knots());
+    (0..s.n_coeffs())
+        .map(|i| u[i + 1..=i + p].iter().sum::<f64>() / p as f64)
+        .collect()
+}
+
+/// Free vector of the default guess: trunk x linear in time (mid-SSP over
+/// the stance foot), z 2 cm below the nominal standing height, upright; the
+/// swing sole rises 5 cm on a smooth arc while it moves from -L to L.
+pub fn initial_guess(curves: &Curves, s: &GaitSettings) -> Vec<f64> {
+    let model = Model::bundled();
+    let ny = model.nominal_posture();
+    let z_trunk = ny[1] - model.sole_pose(Foot::Left, &ny)[1] - 0.02;
+    let (l, tf) = (s.step_length, s.duration());
+    let x0 = -l * (0.5 * s.t_ssp) / tf;
+    let gt = greville(curves.trunk());
+    let gs = greville(curves.swing());
+    let smooth = |v: f64| v * v * (3.0 - 2.0 * v);
+    let c = Coefficients {
+        trunk: [
+            gt.iter().map(|g| x0 + l * g / tf).collect(),
+            vec![z_trunk; gt.len()],
+            vec![0.0; gt.len()],
+        ],
+        swing: [
+            gs.iter()
+                .map(|g| -l + 2.0 * l * smooth(g / s.t_ssp))
+                .collect(),
+            gs.iter()
+                .map(|g| 0.05 * (std::f64::consts::PI * g / s.t_ssp).sin().powi(2))
+                .collect(),
+            vec![0.0; gs.len()],
+        ],
+    };
+    curves.free_of(&c)
+}

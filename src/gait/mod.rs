@@ -1,0 +1,29 @@
+//! Optimal cyclic step primitives of the SEA biped (Sec. IV).
+//!
+//! One primitive is a step of length L: the left foot stands at the origin
+//! throughout; the right foot lifts off L behind it, swings for `t_ssp`
+//! (single support) and lands L ahead of it, then both stand for `t_dsp`
+//! while the weight moves to the right foot by the fixed profile alpha(t)
+//! of (9). Mirrored and shifted by L, the end state is the start state
+//! (cyclicity), so primitives chain into continuous walking.
+//!
+//! Decision curves are B-splines of the trunk pose and the swing-sole pose
+//! ([`Curves`]); both legs' joints follow by closed-form planar IK inside the
+//! generated per-grid-point kernel, so the stance contact (8) and step
+//! kinematics (12)-(13) hold exactly and the optimiser's freedom is not used
+//! up by contact equalities (DESIGN.md counts why). See `docs/gait.md`.
+mod constraints;
+mod curves;
+mod error;
+mod initial;
+mod ocp;
+mod point;
+mod settings;
+
+pub use constraints::{Group, Limits, RowSpec};
+pub use curves::{Coefficients, Curves, N_END, N_U};
+pub use error::GaitError;
+pub use initial::initial_guess;
+pub use ocp::GaitOcp;
+pub use point::{motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD};
+pub use settings::{Actuation, GaitSettings};

@@ -1,0 +1,81 @@
+//! One grid point of the chain: the generated kernel and the SEA relations on top.
+//!
+//! `seawalk_generated::gait::gait_point` maps the curves' derivatives at a
+//! time point to y..ydd, tau..taudd, the total wrench W and the swing heel
+//! and toe heights; K and B are runtime data, so theta, thetad and tau_m
+//! follow here from (3), (4), (10): `theta = q + K^-1 tau`,
+//! `thetad = qd + K^-1 taud`, `tau_m = B (qdd + K^-1 taudd) + tau`.
+use super::curves::N_U;
+use crate::model::{Model, Vec6};
+use seawalk_generated::gait as k;
+
+/// Number of kernel outputs.
+pub const N_OUT: usize = k::N_OUT;
+/// Structural nonzeros of the kernel Jacobian.
+pub const JAC_NNZ: usize = k::JAC_NNZ;
+/// Offset of y in the outputs (then yd at 9, ydd at 18).
+pub const Y: usize = 0;
+/// Offset of yd.
+pub const YD: usize = 9;
+/// Offset of ydd.
+pub const YDD: usize = 18;
+/// Offset of tau (then taud, taudd).
+pub const TAU: usize = 27;
+/// Offset of taud.
+pub const TAUD: usize = 33;
+/// Offset of taudd.
+pub const TAUDD: usize = 39;
+/// Offset of the total wrench W = [f_x, f_z, tau_y].
+pub const W: usize = 45;
+/// Offset of the swing heel and toe heights.
+pub const FOOT_Z: usize = 48;
+
+/// Kernel outputs at u.
+pub fn eval(u: &[f64; N_U]) -> [f64; N_OUT] {
+    let mut out = [0.0; N_OUT];
+    k::gait_point(u, &mut out);
+    out
+}
+
+/// Kernel Jacobian nonzeros at u (pattern [`jac_pattern`]).
+pub fn eval_jac(u: &[f64; N_U], jac: &mut [f64; JAC_NNZ]) {
+    k::gait_point_jac(u, jac);
+}
+
+/// (output row, input column) of each Jacobian nonzero.
+pub fn jac_pattern() -> impl Iterator<Item = (usize, usize)> {
+    k::GAIT_POINT_JAC_JAC_ROWS
+        .iter()
+        .copied()
+        .zip(k::GAIT_POINT_JAC_JAC_COLS.iter().copied())
+}
+
+/// The linear combination of outputs giving joint i's motor speed thetad_i.
+pub fn motor_speed_terms(model: &Model, i: usize) -> Vec<(usize, f64)> {
+    let ki = model.k_inv();
+    let mut t = vec![(YD + 3 + i, 1.0)];
+    t.extend((0..6).map(|m| (TAUD + m, ki[(i, m)])));
+    t
+}
+
+/// The linear combination of outputs giving joint i's motor torque tau_m_i.
+pub fn motor_torque_terms(model: &Model, i: usize) -> Vec<(usize, f64)> {
+    let b = &model.sea().B;
+    let bk = b * model.k_inv();
+    let mut t = vec![(TAU + i, 1.0)];
+    t.extend((0..6).map(|l| (YDD + 3 + l, b[(i, l)])));
+    t.extend((0..6).map(|m| (TAUDD + m, bk[(i, m)])));
+    t
+}
+
+/// Motor-side quantities of one sample: (theta, thetad, tau_m).
+pub fn motor_side(model: &Model, out: &[f64; N_OUT]) -> (Vec6, Vec6, Vec6) {
+    let v = |o: usize| Vec6::from_fn(|i, _| out[o + i]);
+    let (q, qd, qdd) = (v(Y + 3), v(YD + 3), v(YDD + 3));
+    let (tau, taud, taudd) = (v(TAU), v(TAUD), v(TAUDD));
+    let ki = model.k_inv();
+    let theta = q + ki * tau;
+    let thetad = qd + ki * taud;
+    let tau_m = model.sea().B * (qdd + ki * taudd) + tau;
+    (theta, thetad, tau_m)
+}

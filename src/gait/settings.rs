@@ -1,0 +1,234 @@
+//! Settings of one step primitive's OCP: timing, discretisation, limits.
+use super::GaitError;
+use serde::{Deserialize, Serialize};
+
+/// Which actuator model the OCP optimises for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Actuation {
+    /// Series-elastic actuators: cost (5) `∫ tau_m^T tau_m dt`, motor limits (7).
+    #[default]
+    Sea,
+    /// Rigid actuators: cost `∫ tau^T tau dt`, no actuator dynamics in the OCP.
+    Rigid,
+}
+
+impl Actuation {
+    /// `"sea"` or `"rigid"`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Actuation::Sea => "sea",
+            Actuation::Rigid => "rigid",
+        }
+    }
+}
+
+/// Settings of the step-primitive OCP (Sec. IV). Plain fields with
+/// defaults from the paper where it gives them; [`GaitSettings::validate`]
+/// is called by the OCP constructor. A TOML file with any subset of these
+/// fields overrides the defaults (`seawalk optimize --config`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaitSettings {
+    /// Step length L [m] (default 0.14): the right foot lifts off L behind
+    /// the left foot and lands L ahead of it; the trunk advances L per step.
+    pub step_length: f64,
+    /// Single-support duration [s] (default 0.6, paper).
+    pub t_ssp: f64,
+    /// Double-support duration [s] (default 0.2, paper).
+    pub t_dsp: f64,
+    /// Spline degree (default 5, so the 4th derivative is continuous; >= 5).
+    pub degree: usize,
+    /// Coefficients of each trunk curve (x, z, phi) over the whole step (default 40).
+    pub trunk_coeffs: usize,
+    /// Coefficients of each swing-sole curve (x, z, phi) over the SSP (default 30).
+    pub swing_coeffs: usize,
+    /// Constraint and cost grid step [s] (default 0.005); must divide both phases.
+    pub grid_dt: f64,
+    /// Friction coefficient mu of (6) (default 0.5; not given in the paper).
+    pub friction: f64,
+    /// Fraction of the foot length the CoP may use, centred on the foot (default 0.6, paper).
+    pub cop_fraction: f64,
+    /// Fraction of the motor speed limit that may be used (default 0.6, paper).
+    pub speed_fraction: f64,
+    /// Swing heel and toe clearance in the middle of the swing [m] (default 0.02, paper).
+    pub clearance: f64,
+    /// Fraction of the SSP, centred, in which the clearance applies (default 0.5);
+    /// outside it heel and toe only stay above the ground.
+    pub clearance_window: f64,
+    /// Smallest knee flexion [rad] (default 0.1): keeps the leg IK regular.
+    pub knee_min: f64,
+    /// Smallest normal force [N] (default 1.0): unilateral contact with a margin.
+    pub fz_min: f64,
+    /// Relative margin by which the optimiser's bounds are tightened so that
+    /// the limits also hold between grid points (default 0.01).
+    pub margin: f64,
+    /// Actuator model (default `sea`).
+    pub actuation: Actuation,
+    /// SQP iteration limit (default 200).
+    pub max_iter: usize,
+    /// SQP KKT tolerance (default 1e-6).
+    pub tol: f64,
+}
+
+impl Default for GaitSettings {
+    fn default() -> Self {
+        GaitSettings {
+            step_length: 0.14,
+            t_ssp: 0.6,
+            t_dsp: 0.2,
+            degree: 5,
+            trunk_coeffs: 40,
+            swing_coeffs: 30,
+            grid_dt: 0.005,
+            friction: 0.5,
+            cop_fraction: 0.6,
+            speed_fraction: 0.6,
+            clearance: 0.02,
+            clearance_window: 0.5,
+            knee_min: 0.1,
+            fz_min: 1.0,
+            margin: 0.01,
+            actuation: Actuation::Sea,
+            max_iter: 200,
+            tol: 1e-6,
+        }
+    }
+}
+
+impl GaitSettings {
+    /// Total step duration `t_ssp + t_dsp` [s].
+    pub fn duration(&self) -> f64 {
+        self.t_ssp + self.t_dsp
+    }
+
+    /// Number of grid intervals over the step.
+    pub fn n_grid(&self) -> usize {
+        (self.duration() / self.grid_dt).round() as usize
+    }
+
+    /// Number of grid intervals in the SSP (touchdown is grid point `n_ssp`).
+    pub fn n_ssp(&self) -> usize {
+        (self.t_ssp / self.grid_dt).round() as usize
+    }
+
+    /// Reads a TOML file of overrides (unknown fields are errors).
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, GaitError> {
+        let s: GaitSettings = toml::from_str(text).map_err(|e| GaitError::File {
+            file: file.to_string(),
+            field: e
+                .span()
+                .map(|r| format!("bytes {}..{}", r.start, r.end))
+                .unwrap_or_else(|| "-".into()),
+            reason: e.message().to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Every field in range, the grid consistent with phases and knots.
+    pub fn validate(&self) -> Result<(), GaitError> {
+        let bad = |field: &'static str, value: f64, reason: &str| {
+            Err(GaitError::InvalidSetting {
+                field,
+                value,
+                reason: reason.to_string(),
+            })
+        };
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !(self.step_length.is_finite() && self.step_length >= 0.0) {
+            return bad("step_length", self.step_length, "must be finite and >= 0");
+        }
+        if !pos(self.t_ssp) {
+            return bad("t_ssp", self.t_ssp, "must be positive");
+        }
+        if !pos(self.t_dsp) {
+            return bad(
+                "t_dsp",
+                self.t_dsp,
+                "must be positive (the DSP splits the wrench smoothly)",
+            );
+        }
+        if self.degree < 5 || self.degree > crate::spline::MAX_DEGREE {
+            return bad(
+                "degree",
+                self.degree as f64,
+                "must be 5..=12: tau_m needs a continuous 4th derivative",
+            );
+        }
+        if self.trunk_coeffs < 10.max(self.degree + 1) {
+            return bad(
+                "trunk_coeffs",
+                self.trunk_coeffs as f64,
+                "must be >= 10 (5 cyclic conditions at each end) and > degree",
+            );
+        }
+        if self.swing_coeffs < 11.max(self.degree + 1) {
+            return bad(
+                "swing_coeffs",
+                self.swing_coeffs as f64,
+                "must be >= 11 (5 fixed at lift-off, 5 at touchdown) and > degree",
+            );
+        }
+        if !pos(self.grid_dt) {
+            return bad("grid_dt", self.grid_dt, "must be positive");
+        }
+        for (f, t) in [("t_ssp", self.t_ssp), ("t_dsp", self.t_dsp)] {
+            let k = t / self.grid_dt;
+            if (k - k.round()).abs() > 1e-6 || k.round() < 2.0 {
+                return bad(
+                    "grid_dt",
+                    self.grid_dt,
+                    &format!("must divide {f} = {t} s into at least 2 intervals"),
+                );
+            }
+        }
+        let knot_t = self.duration() / (self.trunk_coeffs - self.degree) as f64;
+        let knot_s = self.t_ssp / (self.swing_coeffs - self.degree) as f64;
+        if knot_t.min(knot_s) < 3.0 * self.grid_dt - 1e-12 {
+            return bad(
+                "grid_dt",
+                self.grid_dt,
+                &format!(
+                    "fewer than 3 grid points per knot interval (knots every {:.4} s): the optimiser would exploit the grid; use fewer coefficients or a finer grid",
+                    knot_t.min(knot_s)
+                ),
+            );
+        }
+        if !pos(self.friction) {
+            return bad("friction", self.friction, "must be positive");
+        }
+        for (f, v) in [
+            ("cop_fraction", self.cop_fraction),
+            ("speed_fraction", self.speed_fraction),
+            ("clearance_window", self.clearance_window),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return bad(f, v, "must be in (0, 1]");
+            }
+        }
+        if !(self.clearance.is_finite() && self.clearance >= 0.0) {
+            return bad("clearance", self.clearance, "must be >= 0");
+        }
+        if !(self.knee_min.is_finite() && self.knee_min > 0.0) {
+            return bad(
+                "knee_min",
+                self.knee_min,
+                "must be positive (the IK is singular at a straight knee)",
+            );
+        }
+        if !(self.fz_min.is_finite() && self.fz_min >= 0.0) {
+            return bad("fz_min", self.fz_min, "must be >= 0");
+        }
+        if !(self.margin >= 0.0 && self.margin < 0.5) {
+            return bad("margin", self.margin, "must be in [0, 0.5)");
+        }
+        if self.max_iter == 0 {
+            return bad("max_iter", 0.0, "must be at least 1");
+        }
+        if !pos(self.tol) {
+            return bad("tol", self.tol, "must be positive");
+        }
+        Ok(())
+    }
+}
