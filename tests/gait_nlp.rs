@@ -15,10 +15,18 @@ fn check(actuation: Actuation) {
     let mut ocp = GaitOcp::new(&model, s, None).unwrap();
     let (n, m) = (ocp.n(), ocp.m());
     let z = gait_common::perturbed_guess(&ocp);
-    let mut jac = vec![0.0; m * n];
-    ocp.jacobian(&z, &mut jac);
-    let mut pattern = vec![false; m * n];
-    assert!(ocp.jacobian_pattern(&mut pattern));
+    // Expand the CSC Jacobian to dense, remembering the pattern.
+    let pat = ocp.jacobian_pattern();
+    let mut vals = vec![0.0; pat.nnz()];
+    ocp.jacobian(&z, &mut vals);
+    let (mut jac, mut pattern) = (vec![0.0; m * n], vec![false; m * n]);
+    for j in 0..n {
+        let (a, b) = (pat.colptr()[j], pat.colptr()[j + 1]);
+        for (&i, &v) in pat.rowval()[a..b].iter().zip(&vals[a..b]) {
+            jac[i + j * m] = v;
+            pattern[i + j * m] = true;
+        }
+    }
     let mut grad = vec![0.0; n];
     ocp.gradient(&z, &mut grad);
     // Errors are measured against each row's (and the gradient's) largest entry:
@@ -70,6 +78,7 @@ fn check(actuation: Actuation) {
         );
     }
     assert_eq!(checked, ocp.jacobian_nnz());
+    assert_eq!(pat.nnz(), ocp.jacobian_nnz());
     assert!(
         worst.0 < 1e-7,
         "worst relative Jacobian error {worst:?} (value, row, column)"

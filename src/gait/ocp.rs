@@ -20,7 +20,7 @@ use super::curves::{Curves, N_U};
 use super::point::{self, motor_torque_terms, JAC_NNZ, N_OUT, TAU};
 use super::{Actuation, GaitError, GaitSettings};
 use crate::model::Model;
-use crate::sqp::Problem;
+use crate::sqp::{CscPattern, Problem};
 
 /// One grid point's input map and Jacobian workspace.
 #[derive(Debug, Clone)]
@@ -75,6 +75,12 @@ pub struct GaitOcp {
     have_jac: bool,
     rvals: Vec<f64>,
     resid: Vec<f64>,
+    /// CSC patterns of the constraint and residual Jacobians.
+    jac_pat: CscPattern,
+    res_pat: CscPattern,
+    /// Position in the CSC value array of each `pat` entry (constraint rows
+    /// first, then residual rows, each into its own matrix).
+    csc_pos: Vec<usize>,
 }
 
 impl GaitOcp {
@@ -156,6 +162,9 @@ impl GaitOcp {
             have_jac: false,
             rvals: Vec::new(),
             resid: Vec::new(),
+            jac_pat: CscPattern::dense(0, 0),
+            res_pat: CscPattern::dense(0, 0),
+            csc_pos: Vec::new(),
             settings,
         };
         let scale = (2.0 * dt).sqrt();
@@ -177,6 +186,21 @@ impl GaitOcp {
             }
         }
         ocp.rvals = vec![0.0; ocp.pat.len()];
+        ocp.jac_pat = ocp.pattern_of(&ocp.rows);
+        ocp.res_pat = ocp.pattern_of(&ocp.res);
+        ocp.csc_pos = vec![0; ocp.pat.len()];
+        for (rows, cp) in [(&ocp.rows, &ocp.jac_pat), (&ocp.res, &ocp.res_pat)] {
+            for (i, row) in rows.iter().enumerate() {
+                for k in row.pat.clone() {
+                    let c = ocp.pat[k].0;
+                    let (a, b) = (cp.colptr()[c], cp.colptr()[c + 1]);
+                    let off = cp.rowval()[a..b]
+                        .binary_search(&i)
+                        .expect("entry in its own pattern");
+                    ocp.csc_pos[k] = a + off;
+                }
+            }
+        }
         ocp.resid = vec![0.0; ocp.res.len()];
         // The initial guess must be evaluable (an unreachable step shows here).
         let z0 = ocp.z0.clone();
@@ -250,14 +274,6 @@ impl GaitOcp {
             .map(|r| r.group.expect("constraint rows have a group"))
             .collect()
     }
-    /// Constraint rows' structural pattern as (row, column) pairs.
-    pub fn jacobian_entries(&self) -> Vec<(usize, usize)> {
-        let mut e = Vec::with_capacity(self.jacobian_nnz());
-        for (i, r) in self.rows.iter().enumerate() {
-            e.extend(self.pat[r.pat.clone()].iter().map(|&(c, _)| (i, c)));
-        }
-        e
-    }
     /// Cost (5) on the optimiser's grid [Nm^2 s]: `sum dt |tau_m|^2`.
     pub fn grid_cost(&mut self, z: &[f64]) -> f64 {
         self.objective(z)
@@ -325,11 +341,19 @@ impl GaitOcp {
         self.have_jac = true;
     }
 
-    fn scatter(&self, rows: &[Row], m: usize, jac: &mut [f64]) {
-        jac.fill(0.0);
-        for (i, row) in rows.iter().enumerate() {
+    fn pattern_of(&self, rows: &[Row]) -> CscPattern {
+        let mut e = Vec::with_capacity(rows.iter().map(|r| r.pat.len()).sum());
+        for (i, r) in rows.iter().enumerate() {
+            e.extend(self.pat[r.pat.clone()].iter().map(|&(c, _)| (i, c)));
+        }
+        CscPattern::from_entries(rows.len(), self.curves.n_free(), &e)
+            .expect("entries inside the matrix")
+    }
+
+    fn scatter(&self, rows: &[Row], vals: &mut [f64]) {
+        for row in rows {
             for k in row.pat.clone() {
-                jac[i + self.pat[k].0 * m] = self.rvals[k];
+                vals[self.csc_pos[k]] = self.rvals[k];
             }
         }
     }
@@ -382,27 +406,22 @@ impl Problem for GaitOcp {
                 .sum();
         }
     }
+    fn jacobian_pattern(&self) -> CscPattern {
+        self.jac_pat.clone()
+    }
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         self.ensure_jac(x);
-        let m = self.rows.len();
-        self.scatter(&self.rows, m, jac);
-    }
-    fn jacobian_pattern(&self, nonzero: &mut [bool]) -> bool {
-        let m = self.rows.len();
-        for (i, row) in self.rows.iter().enumerate() {
-            for k in row.pat.clone() {
-                nonzero[i + self.pat[k].0 * m] = true;
-            }
-        }
-        true
+        self.scatter(&self.rows, jac);
     }
     fn n_residuals(&self) -> usize {
         self.res.len()
     }
+    fn residual_jacobian_pattern(&self) -> CscPattern {
+        self.res_pat.clone()
+    }
     fn residual_jacobian(&mut self, x: &[f64], jr: &mut [f64]) {
         self.ensure_jac(x);
-        let nr = self.res.len();
-        self.scatter(&self.res, nr, jr);
+        self.scatter(&self.res, jr);
     }
     fn name(&self) -> &str {
         "gait_primitive"
