@@ -17,6 +17,7 @@ pub mod control;
 pub mod demo;
 pub mod gait;
 pub mod model;
+pub mod planner;
 pub mod sim;
 pub mod spline;
 pub mod sqp;

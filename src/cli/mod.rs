@@ -7,6 +7,7 @@ pub mod control;
 pub mod demo;
 pub mod model;
 pub mod nlp;
+pub mod plan;
 pub mod sim;
 
 /// Error type of the command line: one line for the user. Exit code 2
@@ -146,6 +147,8 @@ pub enum Command {
     Stiffness(control::StiffnessArgs),
     /// The main job on the bundled robot: model, stiffness, SQP, closed-loop scenes, push sweep.
     Demo(demo::DemoArgs),
+    /// MPC step planner (15)-(16) on a state file (JSON).
+    Plan(plan::PlanArgs),
     /// Benchmarks against named baselines, measured in the same run.
     #[command(subcommand)]
     Bench(bench::BenchCmd),
@@ -160,5 +163,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),
         Command::Demo(a) => demo::run(a),
+        Command::Plan(a) => plan::run(a),
     }
 }

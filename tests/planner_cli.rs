@@ -1,0 +1,149 @@
+//! `seawalk plan` end to end: the JSON alone is enough to check the plan
+//! (point-mass Newton-Euler and (6) per loaded foot), bad input names the
+//! file and field, an unsurvivable push exits 3 with the fallback.
+use serde_json::Value;
+use std::process::Command;
+
+fn run(state: &str, extra: &[&str]) -> (i32, String, String, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("state.json");
+    std::fs::write(&f, state).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_seawalk"))
+        .arg("plan")
+        .arg("--state")
+        .arg(&f)
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+        dir,
+    )
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().expect("a number")
+}
+
+/// Max residuals (Newton-Euler [N, Nm], friction [N], CoP beyond the
+/// margin range [m]) from the samples of a `plan --json` object.
+fn residuals(js: &Value) -> [f64; 4] {
+    let m = num(&js["mass"]);
+    let g = num(&js["gravity"]);
+    let mu = num(&js["mu"]);
+    let lo = num(&js["cop_range"][0]);
+    let hi = num(&js["cop_range"][1]);
+    let mut r = [0.0f64; 4];
+    let samples = js["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 201, "10 ms grid over 2 s");
+    for smp in samples {
+        let (cx, cz, xdd, zdd) = (
+            num(&smp["com_x"]),
+            num(&smp["com_z"]),
+            num(&smp["com_xdd"]),
+            num(&smp["com_zdd"]),
+        );
+        let (mut fx, mut fz, mut my) = (0.0, 0.0, 0.0);
+        for f in smp["feet"].as_array().unwrap() {
+            let x = num(&f["x"]);
+            let w: Vec<f64> = f["W"].as_array().unwrap().iter().map(num).collect();
+            fx += w[0];
+            fz += w[1];
+            my += w[2] - cz * w[0] - (x - cx) * w[1];
+            assert!(w[1] >= 0.0);
+            r[2] = r[2].max(w[0].abs() - mu * w[1]);
+            let p = -w[2] / w[1];
+            r[3] = r[3].max(lo - p).max(p - hi);
+        }
+        r[0] = r[0]
+            .max((fx - m * xdd).abs())
+            .max((fz - m * (g + zdd)).abs());
+        r[1] = r[1].max(my.abs());
+    }
+    r
+}
+
+#[test]
+fn plan_json_is_checkable_from_its_samples() {
+    let (code, out, err, _d) = run(
+        r#"{"phase": "ssp", "t_in_phase": 0.3, "com": [1.04, 0.475, 0.0], "stance_x": 1.0, "previous_x": 0.86, "v_des": 0.175}"#,
+        &["--json"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let js: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(js["status"], "solved");
+    for key in [
+        "solve_time_ms",
+        "iterations",
+        "next_step_length",
+        "max_violation",
+    ] {
+        assert!(js[key].is_number(), "{key}");
+    }
+    let f = js["footholds"].as_array().unwrap();
+    assert_eq!(f.len(), 3);
+    // World x: footholds ahead of the stance sole at 1.0 m after a forward push.
+    assert!((num(&f[0]) - 1.0 - num(&js["next_step_length"])).abs() < 1e-12);
+    assert!(num(&js["next_step_length"]) > 0.2);
+    let [ne, mom, fr, cop] = residuals(&js);
+    assert!(ne < 1e-8 && mom < 1e-8 && fr < 1e-4, "{ne} {mom} {fr}");
+    assert!(cop <= 0.0, "CoP outside the foot: {cop}");
+}
+
+#[test]
+fn plan_writes_json_csv_and_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let (code, stdout, err, _d) = run(
+        r#"{"phase": "dsp", "t_in_phase": 0.05, "com": [0.1, 0.2, 0.0], "stance_x": 0.14, "previous_x": 0.0, "v_des": 0.175, "com_z": 0.9}"#,
+        &["--out", out.to_str().unwrap()],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("solved"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("plan.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 202);
+    assert!(std::fs::read_to_string(out.join("plan.svg"))
+        .unwrap()
+        .contains("<svg"));
+    let js: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(num(&js["samples"][0]["com_z"]), 0.9);
+}
+
+#[test]
+fn unsurvivable_push_exits_3_with_the_fallback() {
+    let (code, out, _, _d) = run(
+        r#"{"phase": "ssp", "t_in_phase": 0.3, "com": [0.04, 2.5, 0.0], "stance_x": 0.0, "previous_x": -0.14, "v_des": 0.175}"#,
+        &["--json"],
+    );
+    assert_eq!(code, 3);
+    let js: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(js["status"], "infeasible");
+    assert_eq!(js["valid"], false);
+    assert!(num(&js["max_violation"]) > 0.0);
+    assert!((num(&js["next_step_length"]) - 0.45).abs() < 1e-9);
+}
+
+#[test]
+fn bad_state_files_name_the_file_and_field() {
+    let (code, _, err, _d) = run(
+        r#"{"phase": "ssp", "t_in_phase": 0.3, "com": [0.0, 0.1], "stance_x": 0, "previous_x": 0, "v_des": 0.1}"#,
+        &[],
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("state.json:1:"), "{err}");
+    let (code, _, err, _d) = run(
+        r#"{"phase": "walk", "t_in_phase": 0.3, "com": [0, 0, 0], "stance_x": 0, "previous_x": 0, "v_des": 0.1}"#,
+        &[],
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("state.json") && err.contains("walk"), "{err}");
+    let (code, _, err, _d) = run(
+        r#"{"phase": "ssp", "t_in_phase": 0.3, "com": [0, 0, 0], "stance_x": 0, "previous_x": 0, "v_des": 0.1, "com_z": -1}"#,
+        &[],
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("state.json") && err.contains("com_z"), "{err}");
+}
