@@ -85,6 +85,25 @@ def literal(v):
     return f"{r}_f64" if not r.startswith("-") else f"({r}_f64)"
 
 
+def rust_str(s):
+    """`s` as a Rust string literal (quotes, backslashes, control characters escaped)."""
+    out = []
+    for ch in str(s):
+        if ch in ('"', "\\"):
+            out.append("\\" + ch)
+        elif ch == "\n":
+            out.append("\\n")
+        elif ch == "\t":
+            out.append("\\t")
+        elif ch == "\r":
+            out.append("\\r")
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{{{ord(ch):x}}}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def rust_ident(s):
     s = re.sub(r"[^0-9A-Za-z_]", "_", s)
     return s if not s[:1].isdigit() else "_" + s

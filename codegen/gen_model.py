@@ -7,7 +7,9 @@ import tempfile
 import time
 
 from . import GENERATOR_VERSION
-from .emit_rust import emit_function, prepare
+from .emit_rust import EmitError, emit_function, prepare, rust_str
+from .outdir import prepare as prepare_out
+from .outdir import write_files
 from .errors import CodegenError
 from .kernels import build_specs
 from .model import GRAVITY
@@ -45,14 +47,14 @@ def _consts(robot, mdl, counts, regen, hashes):
         f'/// Version of the generator that wrote these kernels.\npub const GENERATOR_VERSION: &str = "{GENERATOR_VERSION}";',
         f'/// The command that regenerates this module.\npub const REGENERATE: &str = "{regen}";',
         rust_consts(hashes).rstrip("\n"),
-        f'/// Robot name from the URDF.\npub const ROBOT_NAME: &str = "{robot.name}";',
+        f'/// Robot name from the URDF.\npub const ROBOT_NAME: &str = {rust_str(robot.name)};',
         "/// Configuration size (x, z, phi + 6 joints).\npub const NQ: usize = 9;",
         f"/// Number of bodies (links with mass).\npub const N_BODIES: usize = {len(mdl.bodies)};",
-        f"/// Bodies, in the order of `link_poses` and of the `scale` inputs.\npub const BODY_NAMES: [&str; {len(mdl.bodies)}] = {_arr(mdl.bodies, lambda s: chr(34) + s + chr(34))};",
+        f"/// Bodies, in the order of `link_poses` and of the `scale` inputs.\npub const BODY_NAMES: [&str; {len(mdl.bodies)}] = {_arr(mdl.bodies, rust_str)};",
         f"/// Body masses [kg].\npub const BODY_MASSES: [f64; {len(mdl.bodies)}] = {_arr(masses, _f)};",
         f"/// Total mass [kg].\npub const TOTAL_MASS: f64 = {_f(sum(masses))};",
         f"/// Gravity used by the kernels [m/s^2], along -z.\npub const GRAVITY: f64 = {_f(GRAVITY)};",
-        f"/// Joint names, in the order of q.\npub const JOINT_NAMES: [&str; 6] = {_arr(JOINT_ORDER, lambda s: chr(34) + s + chr(34))};",
+        f"/// Joint names, in the order of q.\npub const JOINT_NAMES: [&str; 6] = {_arr(JOINT_ORDER, rust_str)};",
         f"/// Lower joint limits [rad].\npub const JOINT_LOWER: [f64; 6] = {lim('lower')};",
         f"/// Upper joint limits [rad].\npub const JOINT_UPPER: [f64; 6] = {lim('upper')};",
         f"/// Link-side torque limits from the URDF [Nm].\npub const JOINT_EFFORT: [f64; 6] = {lim('effort')};",
@@ -65,31 +67,24 @@ def _consts(robot, mdl, counts, regen, hashes):
     return "\n".join(src) + "\n"
 
 
-def write_files(directory, files):
-    """Write {name: text} into directory, each file atomically (tmp + rename)."""
-    for name, text in files.items():
-        path = os.path.join(directory, name)
-        tmp = path + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-
-
 def generate(urdf_path, out_dir, verbose=True):
     robot = read_urdf(urdf_path)
+    mdir = os.path.join(out_dir, "model")
+    prepare_out(mdir)  # before the expensive part: a bad --out fails at once
     t0 = time.time()
     mdl, specs = build_specs(robot)
     groups = {}
     counts = []
     for s in specs:
         fn = prepare(s.name, [v for _, v in s.inputs], [v for _, v in s.outputs])
-        src = emit_function(fn, s.name, s.doc, in_names=[n for n, _ in s.inputs], out_names=[n for n, _ in s.outputs])
+        try:
+            src = emit_function(fn, s.name, s.doc, in_names=[n for n, _ in s.inputs], out_names=[n for n, _ in s.outputs])
+        except EmitError as e:
+            raise CodegenError(urdf_path, f"kernel {s.name}", str(e)) from None
         groups.setdefault(s.group, []).append(src)
         counts.append((s.name, fn.n_instructions()))
         if verbose:
             print(f"  {s.name:32s} {fn.n_instructions():7d} instructions", file=sys.stderr)
-    mdir = os.path.join(out_dir, "model")
-    os.makedirs(mdir, exist_ok=True)
     hashes = source_hashes("gen_model")
     regen = regenerate_command(urdf_path)
     hdr = header(f"the URDF '{os.path.basename(urdf_path)}'", robot.sha256, regen, combined_sha256(hashes))

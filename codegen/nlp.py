@@ -26,8 +26,10 @@ import tempfile
 
 import casadi as ca
 
-from .emit_rust import emit_function
-from .errors import CodegenError
+from .emit_rust import EmitError, emit_function, rust_str
+from .errors import CodegenError, short
+from .outdir import prepare as prepare_out
+from .outdir import write_files
 from .stamp import REGEN_NLP as REGEN
 from .stamp import combined_sha256, compare_trees, header, rust_consts, source_hashes
 
@@ -153,6 +155,38 @@ def load(path):
     return ns
 
 
+RUST_KEYWORDS = set(
+    "as break const continue crate else enum extern false fn for if impl in let loop match mod move mut "
+    "pub ref return self Self static struct super trait true type unsafe use where while async await dyn "
+    "abstract become box do final macro override priv typeof unsized virtual yield try gen union".split()
+)
+
+
+def check_name(path, name):
+    """The file stem becomes a Rust module and function prefix: it must be an identifier."""
+    import re
+
+    if not re.fullmatch(r"[a-z_][a-z0-9_]*", name) or name == "_":
+        raise CodegenError(path, "file name", f"'{name}' is not usable as a Rust module name: use lower-case letters, digits and _ (not starting with a digit)")
+    if name in RUST_KEYWORDS or name in ("mod", "descriptor"):
+        raise CodegenError(path, "file name", f"'{name}' is reserved (a Rust keyword or a registry file): rename the file")
+
+
+def check_symbols(path, ns, x, p):
+    """Every symbol in f, g, r must be one of x or p (else CasADi cannot build the kernels)."""
+    known = {str(v) for v in ca.symvar(ca.vertcat(ca.vec(x), ca.vec(p)))}
+    for key in ("f", "g", "r"):
+        if key not in ns:
+            continue
+        try:
+            e = ca.SX(ns[key]) if not isinstance(ns[key], list) else ca.vertcat(*ns[key])
+        except Exception as err:  # CasADi raises NotImplementedError/RuntimeError
+            raise CodegenError(path, key, f"not a CasADi SX expression: {short(err)}") from None
+        free = sorted({str(v) for v in ca.symvar(e)} - known)
+        if free:
+            raise CodegenError(path, key, f"depends on symbols that are neither x nor p: {', '.join(free[:5])}")
+
+
 def rust_array(vals):
     return "&[" + ", ".join(lit(v) for v in vals) + "]"
 
@@ -160,6 +194,7 @@ def rust_array(vals):
 def generate(path):
     """Return (name, Rust source) for one problem file."""
     name = os.path.splitext(os.path.basename(path))[0]
+    check_name(path, name)
     ns = load(path)
     x = ns["x"]
     n = x.numel()
@@ -168,6 +203,7 @@ def generate(path):
     m = g.numel()
     p = ns.get("p", ca.SX(0, 1))
     np_ = p.numel()
+    check_symbols(path, ns, x, p)
     f = ca.SX(ns["f"])
     if f.numel() != 1:
         raise CodegenError(path, "f", f"must be scalar, has {f.numel()} entries")
@@ -182,7 +218,9 @@ def generate(path):
             if a > b:
                 raise CodegenError(path, f"{what}[{i}]", f"lower bound {a} exceeds upper bound {b}")
     f_opt = ns.get("f_opt")
-    doc = ns.get("doc", name)
+    if f_opt is not None and not isinstance(f_opt, (int, float)):
+        raise CodegenError(path, "f_opt", f"must be a number, got {type(f_opt).__name__}")
+    doc = str(ns.get("doc", name))
 
     sigma = ca.SX.sym("sigma")
     lam = ca.SX.sym("lam", m)
@@ -220,7 +258,7 @@ def generate(path):
         src = os.path.basename(path)
     out = [
         header(f"'{src}'", sha, REGEN, _generator()[1]),
-        f"//! {doc}",
+        f"//! {' '.join(doc.split())}",
         "use super::NlpDescriptor;",
         "",
     ]
@@ -229,8 +267,11 @@ def generate(path):
     for key, fn, what in kernels:
         ins_names = ["x", "p", "sigma", "lambda"][: fn.n_in()] if np_ else ["x", "sigma", "lambda"][: fn.n_in()]
         sparse = key in ("jac", "hess", "jr")
-        out.append(emit_function(fn, fn.name(), f"{name}: {what}.", dense=not sparse,
-                                 in_names=ins_names, out_names=["out"]))
+        try:
+            out.append(emit_function(fn, fn.name(), f"{name}: {what}.", dense=not sparse,
+                                     in_names=ins_names, out_names=["out"]))
+        except EmitError as e:
+            raise CodegenError(path, key, str(e)) from None
         sp = fn.sparsity_out(0)
         nnz[key] = sp.nnz()
         if sparse:
@@ -262,8 +303,8 @@ def generate(path):
     out.append(
         f"/// Descriptor of `{name}`.\n"
         f"pub static DESC: NlpDescriptor = NlpDescriptor {{\n"
-        f"    name: \"{name}\",\n    doc: {doc!r},\n".replace("'", '"')
-        + f"    source: \"{src}\",\n    source_sha256: \"{sha}\",\n"
+        f"    name: \"{name}\",\n    doc: {rust_str(doc)},\n"
+        + f"    source: {rust_str(src)},\n    source_sha256: \"{sha}\",\n"
         f"    n: {n},\n    m: {m},\n    np: {np_},\n"
         f"    x0: {rust_array(x0)},\n    lbx: {rust_array(lbx)},\n    ubx: {rust_array(ubx)},\n"
         f"    lbg: {rust_array(lbg)},\n    ubg: {rust_array(ubg)},\n    p0: {rust_array(p0)},\n"
@@ -297,19 +338,24 @@ def write_registry(out_dir):
     ]
     lines += [f"    &{m}::DESC," for m in mods]
     lines += ["];", "", rust_consts(hashes)]
-    with open(os.path.join(out_dir, "mod.rs"), "w") as fh:
-        fh.write("\n".join(lines))
-    with open(os.path.join(out_dir, "descriptor.rs"), "w") as fh:
-        fh.write(header("codegen/nlp.py", dict(hashes)["codegen/nlp.py"], REGEN, gen_sha) + DESCRIPTOR_RS)
+    write_files(out_dir, {
+        "mod.rs": "\n".join(lines),
+        "descriptor.rs": header("codegen/nlp.py", dict(hashes)["codegen/nlp.py"], REGEN, gen_sha) + DESCRIPTOR_RS,
+    })
 
 
 def write_all(problems, out_dir):
-    """Generate every problem file into `out_dir` and rewrite its registry."""
-    os.makedirs(out_dir, exist_ok=True)
+    """Generate every problem file into `out_dir` and rewrite its registry.
+    All problems are generated before anything is written, so a bad one
+    leaves `out_dir` as it was."""
+    prepare_out(out_dir)
+    texts = {}
     for path in problems:
         name, text = generate(path)
-        with open(os.path.join(out_dir, f"{name}.rs"), "w") as fh:
-            fh.write(text)
+        if f"{name}.rs" in texts:
+            raise CodegenError(path, "file name", f"a second problem named '{name}'")
+        texts[f"{name}.rs"] = text
+    write_files(out_dir, texts)
     write_registry(out_dir)
 
 

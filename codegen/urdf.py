@@ -278,7 +278,59 @@ def read_urdf(path):
         pj = robot.parent_joint(s)
         if pj is None or pj.kind != "fixed":
             raise CodegenError(file, f"link '{s}'", "the sole frame must hang on a fixed joint below the foot")
-    return robot
+    return merge_fixed_joints(robot)
+
+
+def _compose(parent, child):
+    """Planar origin of `child`'s frame in `parent`'s parent: (ox, oz, pitch)."""
+    c, s = math.cos(parent.pitch), math.sin(parent.pitch)
+    return (parent.ox + c * child.ox + s * child.oz, parent.oz - s * child.ox + c * child.oz, parent.pitch + child.pitch)
+
+
+def _merge_inertial(a, b, joint):
+    """Inertial of link `a` with `b` (given in the frame behind `joint`) rigidly attached."""
+    if b is None:
+        return a
+    c, s = math.cos(joint.pitch), math.sin(joint.pitch)
+    bx = joint.ox + c * b.com_x + s * b.com_z
+    bz = joint.oz - s * b.com_x + c * b.com_z
+    if a is None:
+        return Inertial(b.mass, bx, bz, b.iyy)
+    m = a.mass + b.mass
+    cx = (a.mass * a.com_x + b.mass * bx) / m
+    cz = (a.mass * a.com_z + b.mass * bz) / m
+    # Parallel axes about y through the common CoM (distances in the x-z plane).
+    iyy = a.iyy + a.mass * ((a.com_x - cx) ** 2 + (a.com_z - cz) ** 2) + b.iyy + b.mass * ((bx - cx) ** 2 + (bz - cz) ** 2)
+    return Inertial(m, cx, cz, iyy)
+
+
+def merge_fixed_joints(robot):
+    """Merge every fixed joint's child into its parent link, as Pinocchio does:
+    its mass and inertia join the parent's, its children hang on the parent
+    with composed origins. Only the frames the model needs stay (the sole
+    frames); sensor frames and massive fixed parts cost no kernel size."""
+    links = dict(robot.links)
+    joints = list(robot.joints)
+    while True:
+        j = next((j for j in joints if j.kind == "fixed" and j.child not in SOLE_FRAMES), None)
+        if j is None:
+            break
+        child = links.pop(j.child)
+        parent = links[j.parent]
+        boxes = list(parent.boxes)
+        if abs(j.pitch) < AXIS_TOL:
+            boxes += [(b[0] + j.ox, b[1] + j.ox, b[2] + j.oz, b[3] + j.oz) for b in child.boxes]
+        links[j.parent] = Link(parent.name, _merge_inertial(parent.inertial, child.inertial, j), boxes)
+        rest = []
+        for k in joints:
+            if k is j:
+                continue
+            if k.parent == child.name:
+                ox, oz, pitch = _compose(j, k)
+                k = Joint(k.name, k.kind, j.parent, k.child, ox, oz, pitch, k.axis_sign, k.lower, k.upper, k.effort, k.velocity)
+            rest.append(k)
+        joints = rest
+    return Robot(robot.name, robot.path, robot.root, links, joints, robot.sha256)
 
 
 def foot_extent(robot, sole):
