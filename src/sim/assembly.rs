@@ -82,6 +82,155 @@ pub(super) struct Core {
     pub(super) inv: Vec<f64>,
 }
 
+/// A pair's target unpacked: `n` surfaces (0 for the terrain) with their
+/// global frame ids.
+struct TargetView {
+    n: usize,
+    frames: [usize; MAX_SURFACES],
+    surfaces: [Option<Surface>; MAX_SURFACES],
+}
+
+impl TargetView {
+    fn of(t: &Target) -> TargetView {
+        match *t {
+            Target::Terrain => TargetView {
+                n: 0,
+                frames: [0; MAX_SURFACES],
+                surfaces: [None; MAX_SURFACES],
+            },
+            Target::Body {
+                n,
+                frames,
+                surfaces,
+            } => TargetView {
+                n,
+                frames,
+                surfaces,
+            },
+        }
+    }
+}
+
+/// A quadrature point of a segment: world position, velocity, the
+/// derivative of its position with respect to the frame angle (moment arm)
+/// and its trapezoid weight \[m\].
+struct PointState {
+    pos: Vector2<f64>,
+    vel: Vector2<f64>,
+    arm: Vector2<f64>,
+    weight: f64,
+}
+
+impl PointState {
+    /// The point `(u, w)` of a frame at `pose` moving with `vel`
+    /// (`rotate`/`drotate` with the frame's sine and cosine hoisted).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        pose: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        sa: f64,
+        ca: f64,
+        u: f64,
+        w: f64,
+        weight: f64,
+    ) -> PointState {
+        let arm = Vector2::new(-u * sa + w * ca, -u * ca - w * sa);
+        PointState {
+            pos: Vector2::new(pose.x, pose.y) + Vector2::new(u * ca + w * sa, -u * sa + w * ca),
+            vel: Vector2::new(vel.x + arm.x * vel.z, vel.y + arm.y * vel.z),
+            arm,
+            weight,
+        }
+    }
+}
+
+/// Where a point touches its target.
+#[derive(Clone, Copy)]
+struct Hit {
+    /// Surface slot of the target (0 for the terrain).
+    slot: usize,
+    /// Penetration depth \[m\].
+    depth: f64,
+    /// Outward normal of the surface.
+    normal: Vector2<f64>,
+    /// Closest surface point.
+    point: Vector2<f64>,
+    /// Its velocity.
+    point_vel: Vector2<f64>,
+    /// Its moment-arm derivative on the surface body (zero on the terrain).
+    arm: Vector2<f64>,
+}
+
+/// The force of one point and what its tangents need.
+struct PointForce {
+    force: Vector2<f64>,
+    tan: Vector2<f64>,
+    vrel: Vector2<f64>,
+    /// `(k_n, d_n)` of the normal law.
+    normal_tangents: (f64, f64),
+    /// `(k_t, d_t)` of the friction law.
+    friction_tangents: (f64, f64),
+}
+
+/// Per-pair sums: wrenches of the segment's frame (`a`) and of each target
+/// surface's frame (`b`), and, when linearised, `C = dt D + dt² K` per frame
+/// pair and `K v` per frame as 3-vectors (`Aᵀ K_p v_rel` per point: cheaper
+/// than accumulating K itself).
+#[derive(Default)]
+struct PairSums {
+    ga: Vector3<f64>,
+    gb: [Vector3<f64>; MAX_SURFACES],
+    caa: Matrix3<f64>,
+    cab: [Matrix3<f64>; MAX_SURFACES],
+    cbb: [Matrix3<f64>; MAX_SURFACES],
+    ya: Vector3<f64>,
+    yb: [Vector3<f64>; MAX_SURFACES],
+    touched: [bool; MAX_SURFACES + 1],
+}
+
+impl PairSums {
+    /// Add one point's force (and, with `lin = Some(dt)`, its tangents
+    /// `K_p = k_n n nᵀ + k_t t tᵀ`, `C_p = dt D_p + dt² K_p` mapped to the
+    /// frames by `Aᵀ (.) A`); returns the wrench on the segment's frame.
+    #[inline]
+    fn add(
+        &mut self,
+        hit: &Hit,
+        pt: &PointState,
+        f: &PointForce,
+        on_body: bool,
+        lin: Option<f64>,
+    ) -> Vector3<f64> {
+        let k = hit.slot;
+        self.touched[k] = true;
+        let (dr, drs, force) = (&pt.arm, &hit.arm, &f.force);
+        let wa = Vector3::new(force.x, force.y, dr.dot(force));
+        self.ga += wa;
+        if on_body {
+            self.gb[k] += Vector3::new(force.x, force.y, drs.dot(force));
+        }
+        if let Some(dt) = lin {
+            let (nrm, tan, vrel) = (&hit.normal, &f.tan, &f.vrel);
+            let ((kn, dn), (kt, dt_t)) = (f.normal_tangents, f.friction_tangents);
+            let kp = sym2(nrm, kn, tan, kt);
+            let cp = sym2(nrm, dt * dn + dt * dt * kn, tan, dt * dt_t + dt * dt * kt);
+            let kv = Vector2::new(
+                kp[0] * vrel.x + kp[1] * vrel.y,
+                kp[1] * vrel.x + kp[2] * vrel.y,
+            );
+            self.ya += Vector3::new(kv.x, kv.y, dr.dot(&kv));
+            add_ata(&mut self.caa, &cp, dr, dr);
+            if on_body {
+                self.yb[k] -= Vector3::new(kv.x, kv.y, drs.dot(&kv));
+                add_ata(&mut self.cab[k], &cp, dr, drs);
+                add_ata(&mut self.cbb[k], &cp, drs, drs);
+            }
+        }
+        wa
+    }
+}
+
 impl Core {
     /// `out = M⁻¹ (f + contact)` at `(q, v)`.
     pub(super) fn accel(
@@ -182,165 +331,151 @@ impl Core {
         }
     }
 
+    /// Contact forces of one (segment, target) pair at its quadrature
+    /// points, and their tangents into the step matrix when `lin = Some(dt)`.
     pub(super) fn eval_pair(&mut self, p: usize, lin: Option<f64>, update: bool) {
         let pair = self.pairs[p];
+        let target = TargetView::of(&pair.target);
         let (pose_a, vel_a) = (self.frames[pair.frame].pose, self.frames[pair.frame].vel);
-        let o_a = Vector2::new(pose_a.x, pose_a.y);
-        let (nsurf, sframes, surfs) = match pair.target {
-            Target::Terrain => (0, [0; MAX_SURFACES], [None; MAX_SURFACES]),
-            Target::Body {
-                n,
-                frames,
-                surfaces,
-            } => (n, frames, surfaces),
-        };
-        let c = self.contact;
-        let mut ga = Vector3::zeros();
-        let mut gb = [Vector3::zeros(); MAX_SURFACES];
-        // C = dt D + dt² K per frame pair; K v per frame as 3-vectors
-        // (`Aᵀ K_p v_rel` per point: cheaper than accumulating K itself).
-        let mut caa = Matrix3::zeros();
-        let mut cab = [Matrix3::zeros(); MAX_SURFACES];
-        let mut cbb = cab;
-        let mut ya = Vector3::zeros();
-        let mut yb = [Vector3::zeros(); MAX_SURFACES];
-        let mut touched = [false; MAX_SURFACES + 1];
         let (sa, ca) = pose_a.z.sin_cos();
-        let w = pair.seg.w;
-        let (u0, h, npts) = (pair.seg.u0, pair.seg.spacing(), pair.seg.points);
+        let seg = pair.seg;
+        let (h, npts) = (seg.spacing(), seg.points);
+        let mut sums = PairSums::default();
         for i in 0..npts {
             // Trapezoid node i (as `Segment::node`, spacing hoisted).
-            let u = u0 + h * i as f64;
+            let u = seg.u0 + h * i as f64;
             let wgt = if i == 0 || i + 1 == npts { 0.5 * h } else { h };
-            // rotate / drotate of (u, w) with the frame's sin and cos.
-            let pt = o_a + Vector2::new(u * ca + w * sa, -u * sa + w * ca);
-            let dr = Vector2::new(-u * sa + w * ca, -u * ca - w * sa);
-            let pdot = Vector2::new(vel_a.x + dr.x * vel_a.z, vel_a.y + dr.y * vel_a.z);
-            // (surface slot, depth, outward normal, closest point, its
-            // velocity, its moment-arm derivative on the surface body)
-            let mut hit = None;
-            if nsurf == 0 {
-                hit = self.terrain.query(pt).map(|h| {
-                    (
-                        0,
-                        h.depth,
-                        h.normal,
-                        h.point,
-                        Vector2::zeros(),
-                        Vector2::zeros(),
-                    )
-                });
-            } else {
-                // A point inside the plank belongs to its nearest face.
-                for k in 0..nsurf {
-                    let Some(s) = surfs[k] else { continue };
-                    let fs = &self.frames[sframes[k]];
-                    let o_s = Vector2::new(fs.pose.x, fs.pose.y);
-                    let loc = unrotate(fs.pose.z, pt - o_s);
-                    let inside = loc.x >= s.u0 && loc.x <= s.u1 && loc.y < 0.0 && loc.y > -s.depth;
-                    let better = hit.map_or(true, |h: (usize, f64, _, _, _, _)| -loc.y < h.1);
-                    if inside && better {
-                        let drs = drotate(fs.pose.z, loc.x, 0.0);
-                        let cpt = o_s + rotate(fs.pose.z, loc.x, 0.0);
-                        let v = fs.vel;
-                        let cdot = Vector2::new(v.x + drs.x * v.z, v.y + drs.y * v.z);
-                        hit = Some((k, -loc.y, rotate(fs.pose.z, 0.0, 1.0), cpt, cdot, drs));
-                    }
-                }
-            }
-            let anchor = &mut self.anchors[pair.first_point + i];
-            let Some((k, depth, nrm, cpt, cdot, drs)) = hit else {
+            let pt = PointState::new(&pose_a, &vel_a, sa, ca, u, seg.w, wgt);
+            let ip = pair.first_point + i;
+            let Some(hit) = self.hit(&target, pt.pos) else {
                 if update {
-                    anchor.active = false;
+                    self.anchors[ip].active = false;
                 }
                 continue;
             };
-            touched[k] = true;
             self.stats.points_in_contact += 1;
-            self.stats.max_depth = self.stats.max_depth.max(depth);
-            let tan = Vector2::new(nrm.y, -nrm.x);
-            let vrel = pdot - cdot;
-            let rate = -vrel.dot(&nrm);
-            let vt = vrel.dot(&tan);
-            // Anchor coordinates: world for terrain, surface-local otherwise.
-            let sp = (nsurf > 0).then(|| self.frames[sframes[k]].pose);
-            let to_world = |a: Vector2<f64>| match sp {
-                None => a,
-                Some(f) => Vector2::new(f.x, f.y) + rotate(f.z, a.x, a.y),
+            self.stats.max_depth = self.stats.max_depth.max(hit.depth);
+            let surface_pose = (target.n > 0).then(|| self.frames[target.frames[hit.slot]].pose);
+            let f = self.point_force(ip, &hit, &pt, surface_pose, update);
+            self.seg_wrench[pair.seg_index] += sums.add(&hit, &pt, &f, target.n > 0, lin);
+        }
+        if sums.touched.iter().any(|&t| t) {
+            self.scatter(pair.frame, &target, &sums, lin.is_some());
+        }
+    }
+
+    /// Where the point `pt` touches the target: the terrain, or the nearest
+    /// face of the target body (a point inside the plank belongs to its
+    /// nearest face).
+    fn hit(&self, target: &TargetView, pt: Vector2<f64>) -> Option<Hit> {
+        if target.n == 0 {
+            return self.terrain.query(pt).map(|h| Hit {
+                slot: 0,
+                depth: h.depth,
+                normal: h.normal,
+                point: h.point,
+                point_vel: Vector2::zeros(),
+                arm: Vector2::zeros(),
+            });
+        }
+        let mut hit: Option<Hit> = None;
+        for k in 0..target.n {
+            let Some(s) = target.surfaces[k] else {
+                continue;
             };
-            let to_local = |a: Vector2<f64>| match sp {
-                None => a,
-                Some(f) => unrotate(f.z, a - Vector2::new(f.x, f.y)),
+            let fs = &self.frames[target.frames[k]];
+            let o_s = Vector2::new(fs.pose.x, fs.pose.y);
+            let loc = unrotate(fs.pose.z, pt - o_s);
+            let inside = loc.x >= s.u0 && loc.x <= s.u1 && loc.y < 0.0 && loc.y > -s.depth;
+            if inside && hit.map_or(true, |h| -loc.y < h.depth) {
+                let drs = drotate(fs.pose.z, loc.x, 0.0);
+                let v = fs.vel;
+                hit = Some(Hit {
+                    slot: k,
+                    depth: -loc.y,
+                    normal: rotate(fs.pose.z, 0.0, 1.0),
+                    point: o_s + rotate(fs.pose.z, loc.x, 0.0),
+                    point_vel: Vector2::new(v.x + drs.x * v.z, v.y + drs.y * v.z),
+                    arm: drs,
+                });
+            }
+        }
+        hit
+    }
+
+    /// Normal and friction force of one point in contact, with their
+    /// tangents. The friction spring stretches from the point's anchor
+    /// (world coordinates on the terrain, surface-local on a moving body,
+    /// `surface_pose`); with `update` the anchor is set on first touch and
+    /// slides so the stick force never exceeds the Coulomb cone.
+    fn point_force(
+        &mut self,
+        ip: usize,
+        hit: &Hit,
+        pt: &PointState,
+        surface_pose: Option<Vector3<f64>>,
+        update: bool,
+    ) -> PointForce {
+        let c = self.contact;
+        let tan = Vector2::new(hit.normal.y, -hit.normal.x);
+        let vrel = pt.vel - hit.point_vel;
+        let rate = -vrel.dot(&hit.normal);
+        let to_world = |a: Vector2<f64>| match surface_pose {
+            None => a,
+            Some(f) => Vector2::new(f.x, f.y) + rotate(f.z, a.x, a.y),
+        };
+        let to_local = |a: Vector2<f64>| match surface_pose {
+            None => a,
+            Some(f) => unrotate(f.z, a - Vector2::new(f.x, f.y)),
+        };
+        let (f_n, kn, dn) = c.normal(hit.depth, rate, pt.weight);
+        let anchor = &mut self.anchors[ip];
+        let mut stretch = 0.0;
+        if anchor.active && anchor.surface == hit.slot {
+            stretch = (pt.pos - to_world(anchor.a)).dot(&tan);
+        } else if update {
+            *anchor = Anchor {
+                active: true,
+                surface: hit.slot,
+                a: to_local(hit.point),
             };
-            let (f_n, kn, dn) = c.normal(depth, rate, wgt);
-            let mut stretch = 0.0;
-            if anchor.active && anchor.surface == k {
-                stretch = (pt - to_world(anchor.a)).dot(&tan);
-            } else if update {
-                *anchor = Anchor {
-                    active: true,
-                    surface: k,
-                    a: to_local(cpt),
-                };
-            }
-            if update {
-                let smax = c.max_stretch(f_n, wgt);
-                if stretch.abs() > smax {
-                    let s_new = smax * stretch.signum();
-                    let aw = to_world(anchor.a) + tan * (stretch - s_new);
-                    anchor.a = to_local(aw);
-                    stretch = s_new;
-                }
-            }
-            let (f_t, kt, dt_t) = c.friction(stretch, vt, f_n, wgt);
-            let force = nrm * f_n + tan * f_t;
-            let wa = Vector3::new(force.x, force.y, dr.dot(&force));
-            ga += wa;
-            self.seg_wrench[pair.seg_index] += wa;
-            if nsurf > 0 {
-                gb[k] += Vector3::new(force.x, force.y, drs.dot(&force));
-            }
-            if let Some(dt) = lin {
-                // Point tangents K_p = k_n n nᵀ + k_t t tᵀ and
-                // C_p = dt D_p + dt² K_p, mapped to the frame by Aᵀ (.) A.
-                let kp = sym2(&nrm, kn, &tan, kt);
-                let cp = sym2(&nrm, dt * dn + dt * dt * kn, &tan, dt * dt_t + dt * dt * kt);
-                let kv = Vector2::new(
-                    kp[0] * vrel.x + kp[1] * vrel.y,
-                    kp[1] * vrel.x + kp[2] * vrel.y,
-                );
-                ya += Vector3::new(kv.x, kv.y, dr.dot(&kv));
-                add_ata(&mut caa, &cp, &dr, &dr);
-                if nsurf > 0 {
-                    yb[k] -= Vector3::new(kv.x, kv.y, drs.dot(&kv));
-                    add_ata(&mut cab[k], &cp, &dr, &drs);
-                    add_ata(&mut cbb[k], &cp, &drs, &drs);
-                }
+        }
+        if update {
+            let smax = c.max_stretch(f_n, pt.weight);
+            if stretch.abs() > smax {
+                let s_new = smax * stretch.signum();
+                let aw = to_world(anchor.a) + tan * (stretch - s_new);
+                anchor.a = to_local(aw);
+                stretch = s_new;
             }
         }
-        if !touched.iter().any(|&t| t) {
-            return;
+        let (f_t, kt, dt) = c.friction(stretch, vrel.dot(&tan), f_n, pt.weight);
+        PointForce {
+            force: hit.normal * f_n + tan * f_t,
+            tan,
+            vrel,
+            normal_tangents: (kn, dn),
+            friction_tangents: (kt, dt),
         }
-        let fa = pair.frame;
-        self.add_force(fa, &ga, 1.0);
-        if lin.is_some() {
-            self.add_block(fa, fa, &caa, 1.0);
-            for k in 0..nsurf {
-                if !touched[k] {
-                    continue;
-                }
-                let fb = sframes[k];
-                self.add_kv(fb, &yb[k]);
-                self.add_block(fa, fb, &cab[k], -1.0);
-                self.add_block(fb, fa, &cab[k].transpose(), -1.0);
-                self.add_block(fb, fb, &cbb[k], 1.0);
+    }
+
+    /// Add the pair's sums to the frames' forces and, with `lin`, its
+    /// blocks to the step matrix and `K v`.
+    fn scatter(&mut self, fa: usize, target: &TargetView, sums: &PairSums, lin: bool) {
+        self.add_force(fa, &sums.ga, 1.0);
+        if lin {
+            self.add_block(fa, fa, &sums.caa, 1.0);
+            for k in (0..target.n).filter(|&k| sums.touched[k]) {
+                let fb = target.frames[k];
+                self.add_kv(fb, &sums.yb[k]);
+                self.add_block(fa, fb, &sums.cab[k], -1.0);
+                self.add_block(fb, fa, &sums.cab[k].transpose(), -1.0);
+                self.add_block(fb, fb, &sums.cbb[k], 1.0);
             }
-            self.add_kv(fa, &ya);
+            self.add_kv(fa, &sums.ya);
         }
-        for k in 0..nsurf {
-            if touched[k] {
-                self.add_force(sframes[k], &gb[k], -1.0);
-            }
+        for k in (0..target.n).filter(|&k| sums.touched[k]) {
+            self.add_force(target.frames[k], &sums.gb[k], -1.0);
         }
     }
 

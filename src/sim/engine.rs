@@ -72,6 +72,27 @@ impl Default for EngineSettings {
     }
 }
 
+impl EngineSettings {
+    /// Ok when every field is in range (called by [`Engine::new`]).
+    pub fn validate(&self) -> Result<(), EngineError> {
+        if !(self.dt > 0.0 && self.dt.is_finite() && self.dt <= MAX_DT_S) {
+            return Err(EngineError::Settings {
+                field: "dt_s",
+                value: self.dt,
+                reason: "must be in (0, MAX_DT_S = 0.002]",
+            });
+        }
+        if !(self.max_penetration > 0.0 && self.max_penetration.is_finite()) {
+            return Err(EngineError::Settings {
+                field: "max_penetration",
+                value: self.max_penetration,
+                reason: "must be > 0",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Misuse caught when building an [`Engine`].
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum EngineError {
@@ -155,6 +176,178 @@ pub struct Engine {
     rk: Rk4Ws,
 }
 
+/// Where each body's coordinates, frames and segments start in the global
+/// arrays, and one frame cache per body frame.
+struct Layout {
+    n: usize,
+    ndofs: Vec<usize>,
+    offsets: Vec<usize>,
+    frame_first: Vec<usize>,
+    seg_first: Vec<usize>,
+    frames: Vec<FrameCache>,
+    nseg: usize,
+}
+
+impl Layout {
+    fn of(bodies: &[&dyn Multibody]) -> Layout {
+        let ndofs: Vec<usize> = bodies.iter().map(|b| b.ndof()).collect();
+        let mut l = Layout {
+            n: ndofs.iter().sum(),
+            offsets: Vec::with_capacity(bodies.len()),
+            frame_first: Vec::with_capacity(bodies.len()),
+            seg_first: Vec::with_capacity(bodies.len()),
+            frames: Vec::new(),
+            nseg: 0,
+            ndofs,
+        };
+        let mut off = 0;
+        for (b, body) in bodies.iter().enumerate() {
+            let nd = l.ndofs[b];
+            l.offsets.push(off);
+            off += nd;
+            l.frame_first.push(l.frames.len());
+            l.seg_first.push(l.nseg);
+            l.nseg += body.segments().len();
+            l.frames.extend((0..body.n_frames()).map(|_| FrameCache {
+                body: b,
+                pose: Vector3::zeros(),
+                vel: Vector3::zeros(),
+                jac: vec![0.0; 3 * nd],
+                cols: Vec::with_capacity(nd),
+            }));
+        }
+        l
+    }
+}
+
+/// The initial state has the bodies' total size and is finite.
+fn check_state(n: usize, q0: &[f64], v0: &[f64]) -> Result<(), EngineError> {
+    for (what, x) in [("q", q0), ("v", v0)] {
+        if x.len() != n {
+            return Err(EngineError::Dimension {
+                what,
+                expected: n,
+                got: x.len(),
+            });
+        }
+    }
+    match q0.iter().chain(v0).position(|x| !x.is_finite()) {
+        Some(i) => Err(EngineError::NotFinite(i)),
+        None => Ok(()),
+    }
+}
+
+/// The surfaces of body `ob` (global frame indices) as a contact target.
+fn body_target(ob: usize, other: &dyn Multibody, frame_first: &[usize]) -> Option<Target> {
+    let ss = other.surfaces();
+    if ss.is_empty() {
+        return None;
+    }
+    let mut frames = [0; MAX_SURFACES];
+    let mut surfaces = [None; MAX_SURFACES];
+    for (k, s) in ss.iter().take(MAX_SURFACES).enumerate() {
+        frames[k] = frame_first[ob] + s.frame;
+        surfaces[k] = Some(*s);
+    }
+    Some(Target::Body {
+        n: ss.len().min(MAX_SURFACES),
+        frames,
+        surfaces,
+    })
+}
+
+/// Every (segment, target) contact pair: each segment against the terrain
+/// and against every other body's surfaces; returns them with the total
+/// number of contact points (one friction anchor each).
+fn contact_pairs(
+    bodies: &[&dyn Multibody],
+    layout: &Layout,
+) -> Result<(Vec<Pair>, usize), EngineError> {
+    if let Some(b) = bodies
+        .iter()
+        .position(|b| b.surfaces().len() > MAX_SURFACES)
+    {
+        return Err(EngineError::Segment {
+            body: b,
+            segment: 0,
+            reason: "a body may expose at most MAX_SURFACES surfaces",
+        });
+    }
+    let mut pairs = Vec::new();
+    let mut npoints = 0;
+    for (b, body) in bodies.iter().enumerate() {
+        for (si, seg) in body.segments().iter().enumerate() {
+            let bad = |reason| EngineError::Segment {
+                body: b,
+                segment: si,
+                reason,
+            };
+            if seg.points < 2 {
+                return Err(bad("needs at least 2 points"));
+            }
+            if seg.u1.partial_cmp(&seg.u0) != Some(std::cmp::Ordering::Greater) {
+                return Err(bad("needs u1 > u0"));
+            }
+            if seg.frame >= body.n_frames() {
+                return Err(bad("frame index out of range"));
+            }
+            let others = bodies
+                .iter()
+                .enumerate()
+                .filter(|(ob, _)| *ob != b)
+                .filter_map(|(ob, other)| body_target(ob, *other, &layout.frame_first));
+            for target in std::iter::once(Target::Terrain).chain(others) {
+                pairs.push(Pair {
+                    frame: layout.frame_first[b] + seg.frame,
+                    seg: *seg,
+                    seg_index: layout.seg_first[b] + si,
+                    target,
+                    first_point: npoints,
+                });
+                npoints += seg.points;
+            }
+        }
+    }
+    Ok((pairs, npoints))
+}
+
+impl Core {
+    /// Every buffer of the assembly sized once for `layout`.
+    fn sized(
+        layout: Layout,
+        pairs: Vec<Pair>,
+        npoints: usize,
+        terrain: Terrain,
+        contact: ContactParams,
+    ) -> Core {
+        let n = layout.n;
+        let nmax = layout.ndofs.iter().copied().max().unwrap_or(0);
+        Core {
+            contact,
+            terrain,
+            n,
+            offsets: layout.offsets,
+            ndofs: layout.ndofs,
+            frame_first: layout.frame_first,
+            seg_first: layout.seg_first,
+            frames: layout.frames,
+            pairs,
+            anchors: vec![Anchor::default(); npoints],
+            seg_wrench: vec![Vector3::zeros(); layout.nseg],
+            stats: ContactStats::default(),
+            m: vec![0.0; n * n],
+            f: vec![0.0; n],
+            a: vec![0.0; n * n],
+            kv: vec![0.0; n],
+            lm: vec![0.0; nmax * nmax],
+            lf: vec![0.0; nmax],
+            lkv: vec![0.0; nmax],
+            first: vec![0; n],
+            inv: vec![0.0; n],
+        }
+    }
+}
+
 impl Engine {
     /// Sizes every workspace for `bodies` (which must be passed, in the
     /// same order, to every later call) and sets the initial state.
@@ -166,138 +359,13 @@ impl Engine {
         contact: ContactParams,
         settings: EngineSettings,
     ) -> Result<Engine, EngineError> {
-        let s = &settings;
-        if !(s.dt > 0.0 && s.dt.is_finite() && s.dt <= MAX_DT_S) {
-            return Err(EngineError::Settings {
-                field: "dt_s",
-                value: s.dt,
-                reason: "must be in (0, MAX_DT_S = 0.002]",
-            });
-        }
-        if !(s.max_penetration > 0.0 && s.max_penetration.is_finite()) {
-            return Err(EngineError::Settings {
-                field: "max_penetration",
-                value: s.max_penetration,
-                reason: "must be > 0",
-            });
-        }
+        settings.validate()?;
         contact.validate()?;
-        let ndofs: Vec<usize> = bodies.iter().map(|b| b.ndof()).collect();
-        let n: usize = ndofs.iter().sum();
-        for (what, x) in [("q", q0), ("v", v0)] {
-            if x.len() != n {
-                return Err(EngineError::Dimension {
-                    what,
-                    expected: n,
-                    got: x.len(),
-                });
-            }
-        }
-        if let Some(i) = q0.iter().chain(v0).position(|x| !x.is_finite()) {
-            return Err(EngineError::NotFinite(i));
-        }
-        let mut offsets = Vec::with_capacity(bodies.len());
-        let mut frame_first = Vec::with_capacity(bodies.len());
-        let mut seg_first = Vec::with_capacity(bodies.len());
-        let mut frames = Vec::new();
-        let (mut off, mut nseg) = (0, 0);
-        for (b, body) in bodies.iter().enumerate() {
-            offsets.push(off);
-            off += ndofs[b];
-            frame_first.push(frames.len());
-            seg_first.push(nseg);
-            nseg += body.segments().len();
-            for _ in 0..body.n_frames() {
-                frames.push(FrameCache {
-                    body: b,
-                    pose: Vector3::zeros(),
-                    vel: Vector3::zeros(),
-                    jac: vec![0.0; 3 * ndofs[b]],
-                    cols: Vec::with_capacity(ndofs[b]),
-                });
-            }
-        }
-        for (b, body) in bodies.iter().enumerate() {
-            if body.surfaces().len() > MAX_SURFACES {
-                return Err(EngineError::Segment {
-                    body: b,
-                    segment: 0,
-                    reason: "a body may expose at most MAX_SURFACES surfaces",
-                });
-            }
-        }
-        let mut pairs = Vec::new();
-        let mut npoints = 0;
-        for (b, body) in bodies.iter().enumerate() {
-            for (si, seg) in body.segments().iter().enumerate() {
-                let bad = |reason| EngineError::Segment {
-                    body: b,
-                    segment: si,
-                    reason,
-                };
-                if seg.points < 2 {
-                    return Err(bad("needs at least 2 points"));
-                }
-                if seg.u1.partial_cmp(&seg.u0) != Some(std::cmp::Ordering::Greater) {
-                    return Err(bad("needs u1 > u0"));
-                }
-                if seg.frame >= body.n_frames() {
-                    return Err(bad("frame index out of range"));
-                }
-                let mut push = |target| {
-                    pairs.push(Pair {
-                        frame: frame_first[b] + seg.frame,
-                        seg: *seg,
-                        seg_index: seg_first[b] + si,
-                        target,
-                        first_point: npoints,
-                    });
-                    npoints += seg.points;
-                };
-                push(Target::Terrain);
-                for (ob, other) in bodies.iter().enumerate() {
-                    let ss = other.surfaces();
-                    if ob == b || ss.is_empty() {
-                        continue;
-                    }
-                    let mut frames = [0; MAX_SURFACES];
-                    let mut surfaces = [None; MAX_SURFACES];
-                    for (k, s) in ss.iter().take(MAX_SURFACES).enumerate() {
-                        frames[k] = frame_first[ob] + s.frame;
-                        surfaces[k] = Some(*s);
-                    }
-                    push(Target::Body {
-                        n: ss.len().min(MAX_SURFACES),
-                        frames,
-                        surfaces,
-                    });
-                }
-            }
-        }
-        let nmax = ndofs.iter().copied().max().unwrap_or(0);
-        let core = Core {
-            contact,
-            terrain,
-            n,
-            offsets,
-            ndofs,
-            frame_first,
-            seg_first,
-            frames,
-            pairs,
-            anchors: vec![Anchor::default(); npoints],
-            seg_wrench: vec![Vector3::zeros(); nseg],
-            stats: ContactStats::default(),
-            m: vec![0.0; n * n],
-            f: vec![0.0; n],
-            a: vec![0.0; n * n],
-            kv: vec![0.0; n],
-            lm: vec![0.0; nmax * nmax],
-            lf: vec![0.0; nmax],
-            lkv: vec![0.0; nmax],
-            first: vec![0; n],
-            inv: vec![0.0; n],
-        };
+        let layout = Layout::of(bodies);
+        check_state(layout.n, q0, v0)?;
+        let (pairs, npoints) = contact_pairs(bodies, &layout)?;
+        let n = layout.n;
+        let core = Core::sized(layout, pairs, npoints, terrain, contact);
         let z = || vec![0.0; n];
         Ok(Engine {
             settings,
