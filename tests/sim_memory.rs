@@ -7,15 +7,25 @@ use std::process::Command;
 
 /// Runs `seawalk simulate` on `scene` and returns (exit code, peak RSS in KiB)
 /// of that child alone (wait4 on its pid).
-#[allow(clippy::zombie_processes)] // reaped by wait4, which also gives its rusage
 fn run(scene: &str, dir: &std::path::Path, name: &str) -> (i32, i64) {
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, scene).unwrap();
+    let out = dir.join(name);
+    peak(&[
+        "simulate",
+        "--quiet",
+        "--scene",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
+/// Runs the binary with `args` (stdout discarded); (exit code, peak RSS in KiB).
+#[allow(clippy::zombie_processes)] // reaped by wait4, which also gives its rusage
+fn peak(args: &[&str]) -> (i32, i64) {
     let child = Command::new(env!("CARGO_BIN_EXE_seawalk"))
-        .args(["simulate", "--quiet", "--scene"])
-        .arg(&p)
-        .arg("--out")
-        .arg(dir.join(name))
+        .args(args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -60,4 +70,15 @@ fn peak_memory_of_a_100_s_run_is_within_2x_of_a_10_s_run() {
         (m100 as f64) < 2.0 * m10 as f64,
         "peak RSS 100 s = {m100} KiB vs 10 s = {m10} KiB"
     );
+}
+
+/// The same for `model eval --random N`: samples are written as computed.
+#[test]
+fn peak_memory_of_model_eval_does_not_grow_with_n() {
+    let (c1, m1) = peak(&["model", "eval", "--random", "2000", "--seed", "1"]);
+    let (c2, m2) = peak(&["model", "eval", "--random", "20000", "--seed", "1"]);
+    assert_eq!((c1, c2), (0, 0));
+    eprintln!("peak RSS: model eval 2000 samples {m1} KiB, 20000 samples {m2} KiB");
+    // Holding 20000 samples (~5 kB of JSON each) would need about 100 MB.
+    assert!((m2 as f64) < 2.0 * m1 as f64, "{m2} KiB vs {m1} KiB");
 }
