@@ -11,7 +11,7 @@ Kernel inputs are the curves' time derivatives at one time point,
 u = [P, Pd, ..., P'''' (15), S, ..., S'''' (15), alpha, alphad, alphadd (3)].
 Time derivatives of any expression f(u) follow by forward AD along the
 trajectory, d/dt f = jtimes(f, u_low, u_high), with the next-higher
-derivative as the seed (DESIGN.md).
+derivative as the seed (docs/architecture.md).
 
 Wrench resolution, for both phases in one formula: the total wrench W acts
 through the alpha-weighted sole Jacobian, O = [0; tau] + J_a^T W with

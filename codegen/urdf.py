@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from .errors import CodegenError
 
-# Joint order of q in y = [x, z, phi, q] (DESIGN.md).
+# Joint order of q in y = [x, z, phi, q] (docs/architecture.md, conventions).
 JOINT_ORDER = ["l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle"]
 SOLE_FRAMES = ["l_sole", "r_sole"]
 AXIS_TOL = 1e-12

@@ -11,7 +11,7 @@
 //! ([`Curves`]); both legs' joints follow by closed-form planar IK inside the
 //! generated per-grid-point kernel, so the stance contact (8) and step
 //! kinematics (12)-(13) hold exactly and the optimiser's freedom is not used
-//! up by contact equalities (DESIGN.md counts why). See `docs/gait.md`.
+//! up by contact equalities (docs/architecture.md, "Where the paper lives"). See `docs/gait.md`.
 mod constraints;
 mod curves;
 mod error;

@@ -1,6 +1,6 @@
 //! Typed, allocation-free wrapper over the generated model kernels.
 //!
-//! Conventions (DESIGN.md): `y = [x, z, phi, q_lh, q_lk, q_la, q_rh, q_rk,
+//! Conventions (docs/architecture.md): `y = [x, z, phi, q_lh, q_lk, q_la, q_rh, q_rk,
 //! q_ra]`; x forward, z up, rotations about +y (positive phi pitches the trunk
 //! forward, positive knee angle is flexion); gravity 9.81 m/s^2 along -z. A
 //! foot wrench `W = [f_x, f_z, tau_y]` acts on the robot at the sole frame,

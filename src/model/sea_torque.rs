@@ -50,8 +50,8 @@ pub struct StanceTorques {
 }
 
 impl Model {
-    /// Motor state from a link-side sample: the DESIGN.md formulas with this
-    /// model's K and B.
+    /// Motor state from a link-side sample: the SEA relations (3)-(4) of
+    /// docs/architecture.md with this model's K and B.
     pub fn sea_state(&self, s: &SeaSample) -> SeaState {
         let ki = self.k_inv();
         let theta = s.q + ki * s.tau;

@@ -1,7 +1,7 @@
 //! The multibody abstraction shared by every simulated body (robot, box,
 //! see-saw plank): the integrator and the contact code see only this trait.
 //!
-//! Planar convention (as `DESIGN.md`): world `x` forward, `z` up, angles
+//! Planar convention (as `docs/architecture.md`): world `x` forward, `z` up, angles
 //! about world `+y`. A frame rotated by `phi` maps its local `x` axis to
 //! `(cos phi, -sin phi)` and its local `z` axis to `(sin phi, cos phi)`, so a
 //! positive angle pitches the frame forward (toe down).
