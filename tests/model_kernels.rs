@@ -443,8 +443,9 @@ fn generated_kernels_match_the_urdf() {
         root: root.to_path_buf(),
     };
     match seawalk::model::stamp::check(&paths) {
-        // URDF, generator sources and the binary were all compared.
-        Ok(compared) => assert_eq!(compared.len(), 3, "{compared:?}"),
+        // URDF (hash and urdf-rs numbers), generator sources and the
+        // binary were all compared.
+        Ok(compared) => assert_eq!(compared.len(), 4, "{compared:?}"),
         Err(e) => panic!("{e}"),
     }
 }

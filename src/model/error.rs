@@ -24,6 +24,17 @@ pub enum ModelError {
         /// One sentence per disagreement, joined by "; ".
         findings: String,
     },
+    /// The URDF read at run time (urdf-rs) is malformed or lacks what the
+    /// kernels need: file, element and reason.
+    #[error("{file}: {field}: {reason}")]
+    Urdf {
+        /// URDF file.
+        file: String,
+        /// Offending element, e.g. `joint 'l_knee'`.
+        field: String,
+        /// Why it is rejected.
+        reason: String,
+    },
     /// A file could not be read.
     #[error("{file}: {reason}")]
     Io {

@@ -23,6 +23,7 @@ mod provenance;
 mod sea;
 mod sea_torque;
 pub mod stamp;
+pub mod urdf;
 
 pub use error::ModelError;
 pub use friction::{motor_friction, COULOMB_SPEED};

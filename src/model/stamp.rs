@@ -8,6 +8,7 @@
 //! so a disagreement names the file that changed and the command that fixes
 //! it: regenerate (`generated/` is stale) or rebuild (`generated/` is newer
 //! than this binary).
+use super::urdf::UrdfFacts;
 use super::ModelError;
 use seawalk_generated::model as k;
 use sha2::{Digest, Sha256};
@@ -193,9 +194,38 @@ pub fn check(p: &CheckPaths) -> Result<Compared, ModelError> {
             p.urdf.display(),
             short(&urdf_sha)
         ));
+        // The same file read by urdf-rs: its joint limits and foot geometry
+        // must be the numbers the codegen emitted (two readers agree).
+        let d = UrdfFacts::read(&p.urdf)?.differences(&UrdfFacts::compiled());
+        if !d.is_empty() {
+            return Err(ModelError::Urdf {
+                file: p.urdf.display().to_string(),
+                field: "limits and foot geometry".into(),
+                reason: format!(
+                    "urdf-rs reads other numbers than the codegen emitted: {}",
+                    d.join(", ")
+                ),
+            });
+        }
+        compared.push(
+            "URDF read by urdf-rs: joint limits and foot geometry equal the compiled ones"
+                .to_string(),
+        );
     } else {
+        // Name the numbers that changed, where the kernels carry them.
+        let detail = match UrdfFacts::read(&p.urdf) {
+            Ok(f) => {
+                let d = f.differences(&UrdfFacts::compiled());
+                if d.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", d.join(", "))
+                }
+            }
+            Err(e) => format!(": {e}"),
+        };
         stale.push(format!(
-            "{} changed (SHA-256 {}, {label} {was} generated from {})",
+            "{} changed (SHA-256 {}, {label} {was} generated from {}){detail}",
             p.urdf.display(),
             short(&urdf_sha),
             short(&reference.urdf_sha256)
