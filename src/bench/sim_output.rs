@@ -34,12 +34,33 @@ pub struct SimOutputBench {
     pub bare_s: Stats,
     /// End to end with every output file.
     pub end_to_end_s: Stats,
-    /// Median end-to-end over median bare.
+    /// Median end-to-end over median bare (wall time: the goal).
     pub ratio: f64,
+    /// CPU time (all threads, user + system) per bare run, median.
+    pub bare_cpu_s: f64,
+    /// CPU time per end-to-end run, median: the work, whether or not the
+    /// writer thread found a free core.
+    pub end_to_end_cpu_s: f64,
+    /// `end_to_end_cpu_s / bare_cpu_s`.
+    pub cpu_ratio: f64,
     /// The goal on `ratio`.
     pub goal: f64,
     /// Bytes written per run.
     pub bytes_written: u64,
+}
+
+/// CPU time of this process so far (all threads, user + system) [s].
+fn cpu_s() -> f64 {
+    // SAFETY: an all-zero rusage is valid; getrusage fills it in.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: RUSAGE_SELF with a valid pointer.
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    Stats::of(v).map_or(f64::NAN, |s| s.median)
 }
 
 fn dir_bytes(d: &Path) -> u64 {
@@ -57,19 +78,21 @@ fn dir_bytes(d: &Path) -> u64 {
 pub fn run(model: &Model, reps: usize, tmp: &Path) -> Result<SimOutputBench, String> {
     let scene = Scene::from_toml(SCENE, "bench-sim-output", model).map_err(|e| e.to_string())?;
     let (mut bare, mut full) = (Vec::new(), Vec::new());
+    let (mut bare_cpu, mut full_cpu) = (Vec::new(), Vec::new());
     let mut bytes = 0;
     let target = tmp.join("out");
     for _ in 0..reps.max(1) {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_s());
         let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| e.to_string())?;
         sim.set_recording(Recording::Off)
             .map_err(|e| e.to_string())?;
         let o = sim.run();
         bare.push(t.elapsed().as_secs_f64());
+        bare_cpu.push(cpu_s() - c);
         if o.status.label() != "completed" {
             return Err(format!("bench scene ended {}", o.status));
         }
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_s());
         let out = OutDir::prepare(&target, "summary.json").map_err(|e| e.to_string())?;
         let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| e.to_string())?;
         sim.set_recording(Recording::Stream(out.path().to_path_buf()))
@@ -80,11 +103,16 @@ pub fn run(model: &Model, reps: usize, tmp: &Path) -> Result<SimOutputBench, Str
         write_outputs(&mut sim, &o, wall, out.path()).map_err(|e| e.to_string())?;
         out.commit().map_err(|e| e.to_string())?;
         full.push(t.elapsed().as_secs_f64());
+        full_cpu.push(cpu_s() - c);
         bytes = dir_bytes(&target);
     }
     let bare_s = Stats::of(&mut bare).ok_or("no timings")?;
     let end_to_end_s = Stats::of(&mut full).ok_or("no timings")?;
+    let (bare_cpu_s, end_to_end_cpu_s) = (median(&mut bare_cpu), median(&mut full_cpu));
     Ok(SimOutputBench {
+        bare_cpu_s,
+        end_to_end_cpu_s,
+        cpu_ratio: end_to_end_cpu_s / bare_cpu_s,
         baseline: "bare closed loop (recording off)",
         simulated_s: scene.sim.duration_s,
         ratio: end_to_end_s.median / bare_s.median,

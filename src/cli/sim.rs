@@ -193,10 +193,14 @@ pub fn bench_output(o: BenchOpts) -> Result<(), CliError> {
             r.bytes_written as f64 / 1e6
         );
         println!(
-            "  ratio {:.2} (goal <= {:.1}: {})",
+            "  ratio {:.2} (goal <= {:.1}: {}); CPU time {:.3} s vs {:.3} s, ratio {:.2} \
+             (the CSV writer thread overlaps the loop when a core is free)",
             r.ratio,
             r.goal,
-            if r.ratio <= r.goal { "met" } else { "NOT met" }
+            if r.ratio <= r.goal { "met" } else { "NOT met" },
+            r.end_to_end_cpu_s,
+            r.bare_cpu_s,
+            r.cpu_ratio
         );
     }
     Ok(())
