@@ -343,3 +343,35 @@ fn bad_input_gives_typed_errors() {
         Err(ControlError::NotPositiveDefinite { .. })
     ));
 }
+
+#[test]
+fn torque_rate_stays_within_what_the_motor_speed_allows() {
+    let model = Model::bundled();
+    let (s, d0) = standing(&model);
+    let mut d1 = d0;
+    d1.y[0] += 0.03; // the desired CoM jumps 3 cm forward
+    let k = model.sea().K;
+    let vmax = model.sea().thetad_max;
+    let jump = |fraction: f64| {
+        let settings = BalanceSettings {
+            torque_rate_speed_fraction: fraction,
+            ..BalanceSettings::default()
+        };
+        let mut c = BalanceController::new(&model, settings).unwrap();
+        let o0 = c.tick(&s, &d0).unwrap();
+        let o1 = c.tick(&s, &d1).unwrap();
+        let worst = (0..6)
+            .map(|j| {
+                (o1.tau_d[j] - o0.tau_d[j]).abs() / (settings.dt * k[(j, j)] * fraction * vmax)
+            })
+            .fold(0.0, f64::max);
+        (worst, o1.flags.torque_limited)
+    };
+    // At rest the commanded motor speed K^-1 taud stays within 80 % of the limit.
+    let (ratio, limited) = jump(0.8);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    assert!(limited);
+    // Without the rate rows the same jump asks for more: the check can fail.
+    let (ratio_free, _) = jump(0.0);
+    assert!(ratio_free > 1.5, "{ratio_free}");
+}

@@ -11,7 +11,7 @@
 use super::alloc_counter;
 use super::stats::{time_per_call_ns, Stats};
 use crate::control::balance::{BalanceController, BalanceSettings, DesiredSample, SensedState};
-use crate::control::distribution::{NC, NV};
+use crate::control::distribution::{DistributionStatus, NC, NV};
 use crate::control::error::ControlError;
 use crate::control::qp::{solve_clarabel, DenseQp, QpProblem, QpSettings};
 use crate::model::{Model, Vec6, Vec9};
@@ -137,7 +137,11 @@ pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
         if k >= 500 {
             times.push(dt);
             allocs += a1 - a0;
-            if left && right && qps.len() < 64 && k % 7 == 0 {
+            // Hard QPs that solved (the torque-rate rows make some of them
+            // infeasible under the noise; clarabel and ours then agree on
+            // infeasibility, not on an iterate).
+            let hard = matches!(&out, Ok(o) if o.distribution == DistributionStatus::Optimal);
+            if left && right && hard && qps.len() < 64 && k % 7 == 0 {
                 qps.push(c.distribution().last_problem().clone());
             }
         }

@@ -181,6 +181,7 @@ impl BalanceController {
         // (21) is exactly the sum of normal forces), scaled by its weight:
         // a foot being released unloads over most of its ramp.
         let fz_cap = 1.25 * b[1];
+
         let feet: [FootInput; 2] = std::array::from_fn(|i| {
             let g = self.model.foot_of(Foot::ALL[i]);
             FootInput {
@@ -190,10 +191,11 @@ impl BalanceController {
                 heel: g.heel,
                 toe: g.toe,
                 fz_cap,
-                torque: TorqueRows::none(),
+                torque: self.torque_rows(i, &js[i], &f, &s.yd),
             }
         });
         let dist = self.dist.solve(&feet, &b);
+        flags.torque_limited = dist.torque_limited;
 
         // (22).
         let mut tau: Vec6 = f.fixed_rows::<6>(3).into_owned();
@@ -249,6 +251,38 @@ impl BalanceController {
             residual_21: dist.residual,
             flags,
         })
+    }
+
+    /// Link-torque bounds of leg `i` for the next tick: `|tau| <= tau_max`
+    /// and, once a previous torque exists, the rate at which the motor can
+    /// follow: `thetad_d = qd + K^-1 taud` must stay within `+-c
+    /// thetad_max` (diagonal of `K`), i.e. `taud in K_jj [-c v - qd,
+    /// c v - qd]`, widened to contain 0 (holding the torque is always
+    /// allowed).
+    fn torque_rows(&self, i: usize, j: &crate::model::Mat3x9, f: &Vec9, yd: &Vec9) -> TorqueRows {
+        let mut t = TorqueRows::none();
+        let c = self.settings.torque_rate_speed_fraction;
+        let vmax = self.model.sea().thetad_max * c;
+        let dt = self.settings.dt;
+        for jj in 0..3 {
+            let q = 3 * i + jj;
+            for r in 0..3 {
+                t.a[(jj, r)] = -j[(r, 3 + q)];
+            }
+            t.tau0[jj] = f[3 + q];
+            let (mut lo, mut hi) = (-self.tau_max, self.tau_max);
+            if c > 0.0 && self.ticks > 0 {
+                let k = self.model.sea().K[(q, q)];
+                let qd = yd[3 + q];
+                let r_lo = (k * (-vmax - qd)).min(0.0);
+                let r_hi = (k * (vmax - qd)).max(0.0);
+                lo = lo.max(self.tau_prev[q] + dt * r_lo);
+                hi = hi.min(self.tau_prev[q] + dt * r_hi);
+            }
+            t.lo[jj] = lo;
+            t.hi[jj] = hi;
+        }
+        t
     }
 
     /// Update `K_CoM` ((25), weighted DSP sum (26)) and `D_CoM` (29 +

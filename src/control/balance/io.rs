@@ -77,6 +77,10 @@ pub struct OutputFlags {
     /// The intrinsic stiffness or damping was singular at this posture: the
     /// last valid (or fallback) value was used.
     pub stiffness_held: bool,
+    /// A link-torque row of the force distribution was active: the wrenches
+    /// were shaped so that `tau_d` stays within `tau_max` and the torque
+    /// rate the motor speed allows.
+    pub torque_limited: bool,
     /// Bit per joint: the SEA cascade hit a motor torque or speed limit.
     pub sea_saturated: u8,
 }

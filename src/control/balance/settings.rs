@@ -37,6 +37,11 @@ pub struct BalanceSettings {
     /// `taudd_d` to the SEA cascade [Hz] (default 30). 0 disables the
     /// derivative feedforward.
     pub torque_derivative_cutoff_hz: f64,
+    /// Fraction of the motor speed limit the commanded torque rate may use
+    /// (default 0.8): the force distribution keeps `thetad_d = qd + K^-1
+    /// taud_d` within this fraction of `thetad_max`. 0 disables the rate
+    /// rows (the link-torque bound stays).
+    pub torque_rate_speed_fraction: f64,
     /// Stiffness used until the first valid intrinsic value, and the
     /// diagonal fallback when a posture is singular [N/m, N/m, Nm/rad]
     /// (default `[700, 5000, 500]`).
@@ -56,6 +61,7 @@ impl Default for BalanceSettings {
             ramp_time: 0.05,
             distribution: DistributionSettings::default(),
             torque_derivative_cutoff_hz: 30.0,
+            torque_rate_speed_fraction: 0.8,
             fallback_stiffness: Vector3::new(700.0, 5000.0, 500.0),
             fallback_damping: Vector3::new(150.0, 400.0, 60.0),
         }
@@ -73,6 +79,13 @@ impl BalanceSettings {
             "control period in [10 us, 50 ms]",
         )?;
         check_range("xi", self.xi, 0.0, 10.0, "damping ratio in [0, 10]")?;
+        check_range(
+            "torque_rate_speed_fraction",
+            self.torque_rate_speed_fraction,
+            0.0,
+            1.0,
+            "in [0, 1]",
+        )?;
         check_range("ramp_time", self.ramp_time, 0.0, 10.0, "in [0, 10] s")?;
         check_range(
             "torque_derivative_cutoff_hz",
