@@ -7,6 +7,7 @@ pub mod control;
 pub mod demo;
 pub mod model;
 pub mod nlp;
+pub mod optimize;
 pub mod plan;
 pub mod sim;
 
@@ -141,6 +142,8 @@ pub enum Command {
     /// Nonlinear programs generated under generated/nlp: list, solve.
     #[command(subcommand)]
     Nlp(nlp::NlpCmd),
+    /// Optimal cyclic step primitive (Sec. IV): primitive.json, trajectory.csv, plots.
+    Optimize(optimize::OptimizeArgs),
     /// Run a simulation scene (TOML) and write its log.
     Simulate(sim::SimulateArgs),
     /// Intrinsic Cartesian stiffness (25)-(29) and stiffness design (33)-(37).
@@ -159,6 +162,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Model(c) => model::run(c),
         Command::Nlp(c) => nlp::run(c),
+        Command::Optimize(a) => optimize::run(a),
         Command::Simulate(a) => sim::run(a),
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),

@@ -2,10 +2,10 @@
 use super::point::{motor_speed_terms, motor_torque_terms, FOOT_Z, TAU, W, Y};
 use super::{Actuation, GaitSettings};
 use crate::model::Model;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Constraint groups, each checked in its own unit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Group {
     /// Joint position limits from the URDF, knee >= knee_min [rad].
@@ -133,6 +133,9 @@ impl Limits {
     /// Rows at time t, with bounds tightened by `margin` (relative to each
     /// limit's size) so that they hold between grid points too.
     /// `swing` is true strictly inside the SSP.
+    /// The clearance window is widened by `pad` at both ends (the grid step
+    /// on the optimiser's grid, so that the grid points bracketing the
+    /// window's ends are constrained; 0 for the exact window).
     pub fn rows(
         &self,
         model: &Model,
@@ -140,6 +143,7 @@ impl Limits {
         t: f64,
         swing: bool,
         margin: f64,
+        pad: f64,
     ) -> Vec<RowSpec> {
         let inf = f64::INFINITY;
         let mut r = Vec::new();
@@ -188,11 +192,11 @@ impl Limits {
         push(Group::Cop, vec![(ty, 1.0), (fz, pmax)], 0.0, inf);
         if swing {
             let (c, t0, t1) = self.clearance;
-            let lo = if t >= t0 && t <= t1 {
-                c * (1.0 + margin)
-            } else {
-                0.0
-            };
+            // Compared with a tolerance so that a point on an end is inside on
+            // every grid (0.45 vs 0.44999999999999996).
+            let pad = pad.max(1e-9);
+            let inside = t >= t0 - pad && t <= t1 + pad;
+            let lo = if inside { c * (1.0 + margin) } else { 0.0 };
             for o in [FOOT_Z, FOOT_Z + 1] {
                 push(Group::Clearance, vec![(o, 1.0)], lo, inf);
             }
@@ -210,7 +214,7 @@ impl Limits {
         swing: bool,
         out: &[f64],
     ) -> Vec<(Group, f64)> {
-        self.rows(model, a, t, swing, 0.0)
+        self.rows(model, a, t, swing, 0.0, 0.0)
             .iter()
             .map(|r| {
                 let v: f64 = r.terms.iter().map(|(o, c)| c * out[*o]).sum();

@@ -171,7 +171,14 @@ impl GaitOcp {
         for j in 0..n {
             let t = j as f64 * dt;
             let swing = j > 0 && j < n_ssp;
-            for spec in limits.rows(model, ocp.settings.actuation, t, swing, ocp.settings.margin) {
+            for spec in limits.rows(
+                model,
+                ocp.settings.actuation,
+                t,
+                swing,
+                ocp.settings.margin,
+                dt,
+            ) {
                 let row = ocp.make_row(j, &spec.terms, Some(spec.group), spec.lo, spec.hi);
                 ocp.rows.push(row);
             }

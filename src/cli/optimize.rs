@@ -1,0 +1,132 @@
+//! `seawalk optimize`: one optimal cyclic step primitive (Sec. IV).
+use super::{CliError, NotSucceeded, SeaArg};
+use crate::gait::{
+    fig5_svg, fig6_svg, optimize, trajectory_csv, Actuation, GaitOcp, GaitSettings, PowerModel,
+    Primitive,
+};
+use crate::util::write_atomic;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `seawalk optimize`.
+#[derive(Debug, Args)]
+pub struct OptimizeArgs {
+    /// Step length L [m]: the right foot lifts off L behind the left and lands L ahead.
+    #[arg(long)]
+    pub step_length: f64,
+    /// Actuator model: `sea` (cost ∫ tau_m^2, motor limits) or `rigid` (cost ∫ tau^2).
+    #[arg(long, value_enum, default_value = "sea")]
+    pub actuation: ActuationArg,
+    /// TOML file overriding any GaitSettings field (timing, grid, limits, ...).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// A previous primitive.json as the initial guess (warm start).
+    #[arg(long)]
+    pub init: Option<PathBuf>,
+    /// Output directory (primitive.json, trajectory.csv, fig5.svg, fig6.svg).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print one line per SQP iteration.
+    #[arg(long)]
+    pub verbose: bool,
+    /// SEA data.
+    #[command(flatten)]
+    pub sea: SeaArg,
+}
+
+/// `--actuation`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ActuationArg {
+    /// Series-elastic.
+    Sea,
+    /// Rigid.
+    Rigid,
+}
+
+fn read(path: &PathBuf) -> Result<String, CliError> {
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()).into())
+}
+
+/// Run `seawalk optimize`.
+pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
+    let model = super::load_model(&a.sea)?;
+    let mut s = match &a.config {
+        Some(p) => GaitSettings::from_toml_str(&read(p)?, &p.display().to_string())?,
+        None => GaitSettings::default(),
+    };
+    s.step_length = a.step_length;
+    s.actuation = match a.actuation {
+        ActuationArg::Sea => Actuation::Sea,
+        ActuationArg::Rigid => Actuation::Rigid,
+    };
+    s.validate()?;
+    let init = match &a.init {
+        Some(p) => {
+            let prim = Primitive::from_json_str(&read(p)?, &p.display().to_string())?;
+            let curves = crate::gait::Curves::new(&s)?;
+            Some(prim.free_vector(&curves)?)
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    if a.verbose {
+        let ocp = GaitOcp::new(&model, s.clone(), init.clone())?;
+        eprintln!(
+            "gait OCP: {} free coefficients, {} constraints ({} Jacobian nonzeros), {} residuals",
+            crate::sqp::Problem::n(&ocp),
+            crate::sqp::Problem::m(&ocp),
+            ocp.jacobian_nnz(),
+            crate::sqp::Problem::n_residuals(&ocp)
+        );
+    }
+    let (prim, ver) = optimize(&model, &s, init, a.verbose)?;
+    let power = PowerModel::default();
+    let json = serde_json::to_string_pretty(&prim)?;
+    let files = [
+        ("primitive.json", json),
+        ("trajectory.csv", trajectory_csv(&ver.samples, &power)),
+        ("fig5.svg", fig5_svg(&ver.samples)?),
+        ("fig6.svg", fig6_svg(&ver.samples, &power)?),
+    ];
+    for (name, text) in &files {
+        let p = a.out.join(name);
+        write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    println!(
+        "optimize L = {} m ({}): {:?} (sqp {}), cost {:.6e} Nm^2 s on the 1 ms grid ({:.6e} on the optimiser's), max relative violation {:.2e}, cyclic error {:.1e}, {} iterations, {:.2} s",
+        s.step_length,
+        s.actuation.as_str(),
+        prim.status,
+        prim.sqp_status,
+        prim.cost,
+        prim.cost_grid,
+        prim.max_violation_fine_grid,
+        prim.cyclic_error,
+        prim.iterations,
+        prim.solve_time_s
+    );
+    for g in prim.sea_limits_broken.iter().filter(|g| g.worst > 0.0) {
+        println!(
+            "  rigid trajectory on the SEA robot: {} exceeded by {:.3} {} at t = {:.3} s",
+            g.group.name(),
+            g.worst,
+            g.unit,
+            g.t
+        );
+    }
+    for (name, _) in &files {
+        println!("  wrote {}", a.out.join(name).display());
+    }
+    if !prim.status.is_solved() {
+        return Err(NotSucceeded(format!(
+            "optimize: ended {:?}{}",
+            prim.status,
+            prim.binding_group
+                .as_deref()
+                .map(|g| format!(", binding constraint group `{g}`"))
+                .unwrap_or_default()
+        ))
+        .into());
+    }
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! `trajectory.csv` and the Fig. 5 / Fig. 6 style plots of a primitive.
+use super::point::{TAU, YD};
+use super::verify::Sample;
+use crate::model::JOINT_NAMES;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Motor model for electrical power: copper losses `tau_m^2 / k_m^2` per
+/// joint (k_m the motor constant seen at the joint, through the gear) and a
+/// driver efficiency. Ours, not the paper's (which gives no motor data).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PowerModel {
+    /// Motor constant at the joint [Nm/sqrt(W)] (default 3.0).
+    pub k_m: f64,
+    /// Driver efficiency (default 0.9).
+    pub eta: f64,
+}
+
+impl Default for PowerModel {
+    fn default() -> Self {
+        PowerModel { k_m: 3.0, eta: 0.9 }
+    }
+}
+
+impl PowerModel {
+    /// (link, motor-mechanical, electrical) power of a sample [W]:
+    /// `qd^T tau`, `thetad^T tau_m`, `(thetad^T tau_m + sum tau_m^2 / k_m^2) / eta`.
+    pub fn powers(&self, s: &Sample) -> (f64, f64, f64) {
+        let link: f64 = (0..6).map(|i| s.out[YD + 3 + i] * s.out[TAU + i]).sum();
+        let mech: f64 = (0..6).map(|i| s.thetad[i] * s.tau_m[i]).sum();
+        let copper: f64 = s.tau_m.iter().map(|t| t * t / (self.k_m * self.k_m)).sum();
+        (link, mech, (mech + copper) / self.eta)
+    }
+}
+
+/// The CSV text of `trajectory.csv` (1 ms grid).
+pub fn trajectory_csv(samples: &[Sample], power: &PowerModel) -> String {
+    let mut h: Vec<String> = vec!["t".into()];
+    for (p, n) in [
+        ("y", 9),
+        ("yd", 9),
+        ("ydd", 9),
+        ("tau", 6),
+        ("theta", 6),
+        ("tau_m", 6),
+    ] {
+        h.extend((0..n).map(|i| format!("{p}_{i}")));
+    }
+    for f in ["l", "r"] {
+        h.extend((0..3).map(|i| format!("W_{f}_{i}")));
+    }
+    h.extend(["P_link".into(), "P_motor".into(), "P_elec".into()]);
+    let mut out = h.join(",") + "\n";
+    for s in samples {
+        let mut row: Vec<f64> = vec![s.t];
+        row.extend_from_slice(&s.out[..27]);
+        row.extend_from_slice(&s.out[TAU..TAU + 6]);
+        row.extend_from_slice(&s.theta);
+        row.extend_from_slice(&s.tau_m);
+        for w in s.wrenches() {
+            row.extend_from_slice(&w);
+        }
+        let (a, b, c) = power.powers(s);
+        row.extend([a, b, c]);
+        let txt: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        out += &txt.join(",");
+        out.push('\n');
+    }
+    out
+}
+
+type Curve = (String, Vec<(f64, f64)>);
+
+/// Two chained steps: the second is the first mirrored (left and right
+/// swapped), shifted by the step duration.
+fn two_steps(
+    samples: &[Sample],
+    f: impl Fn(&Sample, usize) -> f64,
+    leg_joint: usize,
+) -> [Curve; 2] {
+    let tf = samples.last().map(|s| s.t).unwrap_or(1.0);
+    std::array::from_fn(|leg| {
+        let mine = 3 * leg + leg_joint;
+        let other = 3 * (1 - leg) + leg_joint;
+        let mut pts: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, f(s, mine))).collect();
+        pts.extend(samples.iter().skip(1).map(|s| (tf + s.t, f(s, other))));
+        (JOINT_NAMES[mine].to_string(), pts)
+    })
+}
+
+fn panels(title: &str, groups: &[(String, Vec<Curve>)], out: &mut String) -> Result<(), String> {
+    let root = SVGBackend::with_string(out, (1000, 300 * groups.len() as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(title, ("sans-serif", 20))
+        .map_err(|e| e.to_string())?;
+    let colors = [
+        RGBColor(21, 101, 192),
+        RGBColor(198, 40, 40),
+        RGBColor(46, 125, 50),
+    ];
+    for (area, (ylabel, curves)) in root.split_evenly((groups.len(), 1)).iter().zip(groups) {
+        let (mut lo, mut hi, mut t1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for (_, pts) in curves {
+            for &(t, v) in pts.iter().filter(|p| p.1.is_finite()) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+                t1 = t1.max(t);
+            }
+        }
+        if !lo.is_finite() {
+            (lo, hi) = (-1.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.05).max(1e-6);
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t1.max(1e-3), (lo - pad)..(hi + pad))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(ylabel.as_str())
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (k, (name, pts)) in curves.iter().enumerate() {
+            let c = colors[k % colors.len()];
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], c));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Fig. 5: hip angle, link torque and motor torque over two chained steps.
+pub fn fig5_svg(samples: &[Sample]) -> Result<String, String> {
+    let hip = 0;
+    let groups = vec![
+        (
+            "hip angle q [rad]".to_string(),
+            two_steps(samples, |s, i| s.out[3 + i], hip).to_vec(),
+        ),
+        (
+            "link torque tau [N m]".to_string(),
+            two_steps(samples, |s, i| s.out[TAU + i], hip).to_vec(),
+        ),
+        (
+            "motor torque tau_m [N m]".to_string(),
+            two_steps(samples, |s, i| s.tau_m[i], hip).to_vec(),
+        ),
+    ];
+    let mut out = String::new();
+    panels(
+        "Hip joints over two chained steps (cf. Fig. 5)",
+        &groups,
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// Fig. 6: link, motor-mechanical and electrical power over two chained steps.
+pub fn fig6_svg(samples: &[Sample], power: &PowerModel) -> Result<String, String> {
+    let tf = samples.last().map(|s| s.t).unwrap_or(1.0);
+    let series = |k: usize, name: &str| -> Curve {
+        let p = |s: &Sample| {
+            let (a, b, c) = power.powers(s);
+            [a, b, c][k]
+        };
+        let mut pts: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, p(s))).collect();
+        pts.extend(samples.iter().skip(1).map(|s| (tf + s.t, p(s))));
+        (name.to_string(), pts)
+    };
+    let groups = vec![(
+        "power [W]".to_string(),
+        vec![
+            series(0, "link qd^T tau"),
+            series(1, "motor mechanical thetad^T tau_m"),
+            series(2, "electrical (copper losses, driver)"),
+        ],
+    )];
+    let mut out = String::new();
+    panels(
+        "Power over two chained steps (cf. Fig. 6)",
+        &groups,
+        &mut out,
+    )?;
+    Ok(out)
+}

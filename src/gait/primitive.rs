@@ -1,0 +1,205 @@
+//! A solved step primitive: what `primitive.json` holds, and how it is
+//! solved ([`optimize`]) and reloaded ([`Primitive::from_json_str`]).
+use super::curves::{Coefficients, Curves};
+use super::verify::{verify, GroupViolation, Verification};
+use super::{GaitError, GaitOcp, GaitSettings};
+use crate::model::Model;
+use crate::sqp::{HessianMode, Solver, SqpSettings, SqpStatus};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// How the optimisation of a primitive ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PrimitiveStatus {
+    /// The SQP converged and every constraint holds on the 1 ms grid.
+    Solved,
+    /// The SQP converged on its grid, but a constraint is violated between
+    /// grid points (see `violations_fine_grid`).
+    GridViolation,
+    /// No feasible point near the iterate: `binding_group` names the
+    /// constraint group violated most.
+    LocallyInfeasible,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// The solver failed otherwise (QP, line search, numerics).
+    Failed,
+}
+
+impl PrimitiveStatus {
+    /// Solved, with every constraint verified.
+    pub fn is_solved(&self) -> bool {
+        *self == PrimitiveStatus::Solved
+    }
+}
+
+/// Step timing in `primitive.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Single-support duration [s].
+    pub t_ssp: f64,
+    /// Double-support duration [s].
+    pub t_dsp: f64,
+}
+
+/// The spline coefficients, enough to reload the primitive exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Splines {
+    /// Degree of every curve.
+    pub degree: usize,
+    /// Trunk x, z, phi coefficients (clamped uniform on [0, t_ssp + t_dsp]).
+    pub trunk: [Vec<f64>; 3],
+    /// Right-sole x, z, phi coefficients (clamped uniform on [0, t_ssp]).
+    pub swing: [Vec<f64>; 3],
+}
+
+/// One optimised step primitive (the content of `primitive.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Primitive {
+    /// How it ended.
+    pub status: PrimitiveStatus,
+    /// The SQP's own status.
+    pub sqp_status: String,
+    /// Cost on the 1 ms grid [Nm^2 s]: (5) for `sea`, `∫ tau^T tau` for `rigid`.
+    pub cost: f64,
+    /// Cost on the optimiser's grid [Nm^2 s].
+    pub cost_grid: f64,
+    /// Step length L [m].
+    pub step_length: f64,
+    /// `sea` or `rigid`.
+    pub actuation: super::Actuation,
+    /// Largest violation on the 1 ms grid, relative to each group's limit.
+    pub max_violation_fine_grid: f64,
+    /// Worst violation per group on the 1 ms grid, in the group's unit.
+    pub violations_fine_grid: Vec<GroupViolation>,
+    /// Rigid variant only: SEA motor torque and speed the trajectory needs
+    /// beyond their limits (`worst` > 0 means broken).
+    pub sea_limits_broken: Vec<GroupViolation>,
+    /// Group violated most when the status is not `solved`.
+    pub binding_group: Option<String>,
+    /// Largest stance-sole pose error on the 1 ms grid [m].
+    pub stance_error: f64,
+    /// Cyclicity error of y, yd, ydd (end vs mirrored, shifted start).
+    pub cyclic_error: f64,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Scaled KKT error at the end.
+    pub kkt: f64,
+    /// Wall time of the SQP solve [s].
+    pub solve_time_s: f64,
+    /// Step timing.
+    pub timing: Timing,
+    /// The settings it was solved with.
+    pub settings: GaitSettings,
+    /// The spline coefficients.
+    pub splines: Splines,
+}
+
+impl Primitive {
+    /// Reads a `primitive.json` (e.g. for `--init`).
+    pub fn from_json_str(text: &str, file: &str) -> Result<Self, GaitError> {
+        serde_json::from_str(text).map_err(|e| GaitError::File {
+            file: file.to_string(),
+            field: format!("line {} column {}", e.line(), e.column()),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The full coefficients.
+    pub fn coefficients(&self) -> Coefficients {
+        Coefficients {
+            trunk: self.splines.trunk.clone(),
+            swing: self.splines.swing.clone(),
+        }
+    }
+
+    /// Free vector of this primitive for OCP `settings` (an initial guess);
+    /// an error when the spline sizes differ.
+    pub fn free_vector(&self, curves: &Curves) -> Result<Vec<f64>, GaitError> {
+        let (nt, ns) = (curves.trunk().n_coeffs(), curves.swing().n_coeffs());
+        let ok = self.splines.trunk.iter().all(|v| v.len() == nt)
+            && self.splines.swing.iter().all(|v| v.len() == ns)
+            && self.splines.degree == curves.trunk().degree();
+        if !ok {
+            return Err(GaitError::InvalidSetting {
+                field: "initial guess",
+                value: self.splines.trunk[0].len() as f64,
+                reason: format!(
+                    "its splines (degree {}, {} trunk / {} swing coefficients) do not match the settings (degree {}, {nt} / {ns})",
+                    self.splines.degree,
+                    self.splines.trunk[0].len(),
+                    self.splines.swing[0].len(),
+                    curves.trunk().degree()
+                ),
+            });
+        }
+        Ok(curves.free_of(&self.coefficients()))
+    }
+}
+
+/// SQP settings of the gait OCP: Gauss-Newton (the cost is a sum of
+/// squares), KKT tolerance from the gait settings.
+pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
+    SqpSettings::default()
+        .hessian(HessianMode::GaussNewton)
+        .max_iter(s.max_iter)
+        .tol(s.tol)
+        .acceptable_tol(s.tol.max(1e-12) * 10.0)
+        .acceptable_iter(5)
+        .verbose(verbose)
+}
+
+/// Solves one primitive from `init` (a free vector, or the default guess),
+/// then verifies it on the 1 ms grid. Also returns the verification
+/// (samples for trajectory.csv and the plots).
+pub fn optimize(
+    model: &Model,
+    settings: &GaitSettings,
+    init: Option<Vec<f64>>,
+    verbose: bool,
+) -> Result<(Primitive, Verification), GaitError> {
+    let ocp = GaitOcp::new(model, settings.clone(), init)?;
+    let mut solver = Solver::new(ocp, sqp_settings(settings, verbose))?;
+    let t0 = Instant::now();
+    let r = solver.solve().clone();
+    let solve_time_s = t0.elapsed().as_secs_f64();
+    let curves = solver.problem().curves().clone();
+    let c = curves.expand(&r.x);
+    let v = verify(model, settings, &curves, &c);
+    let worst = v.worst_group().map(|g| g.group.name().to_string());
+    let status = match r.status {
+        s if s.is_solved() && v.worst_group().is_none() => PrimitiveStatus::Solved,
+        s if s.is_solved() => PrimitiveStatus::GridViolation,
+        SqpStatus::LocallyInfeasible => PrimitiveStatus::LocallyInfeasible,
+        SqpStatus::MaxIterations => PrimitiveStatus::MaxIterations,
+        _ => PrimitiveStatus::Failed,
+    };
+    let p = Primitive {
+        status,
+        sqp_status: r.status.as_str().to_string(),
+        cost: v.cost,
+        cost_grid: r.f,
+        step_length: settings.step_length,
+        actuation: settings.actuation,
+        max_violation_fine_grid: v.max_relative(),
+        violations_fine_grid: v.groups.clone(),
+        sea_limits_broken: v.sea_groups.clone(),
+        binding_group: if status.is_solved() { None } else { worst },
+        stance_error: v.stance_error,
+        cyclic_error: v.cyclic_error,
+        iterations: r.iterations,
+        kkt: r.kkt.scaled,
+        solve_time_s,
+        timing: Timing {
+            t_ssp: settings.t_ssp,
+            t_dsp: settings.t_dsp,
+        },
+        settings: settings.clone(),
+        splines: Splines {
+            degree: settings.degree,
+            trunk: c.trunk,
+            swing: c.swing,
+        },
+    };
+    Ok((p, v))
+}
