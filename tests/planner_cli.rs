@@ -1,6 +1,7 @@
 //! `seawalk plan` end to end: the JSON alone is enough to check the plan
 //! (point-mass Newton-Euler and (6) per loaded foot), bad input names the
-//! file and field, an unsurvivable push exits 3 with the fallback.
+//! file and field, an unsurvivable push exits 1 (not succeeded) with the
+//! fallback.
 use serde_json::Value;
 use std::process::Command;
 
@@ -113,12 +114,12 @@ fn plan_writes_json_csv_and_svg() {
 }
 
 #[test]
-fn unsurvivable_push_exits_3_with_the_fallback() {
+fn unsurvivable_push_exits_1_with_the_fallback() {
     let (code, out, _, _d) = run(
         r#"{"phase": "ssp", "t_in_phase": 0.3, "com": [0.04, 2.5, 0.0], "stance_x": 0.0, "previous_x": -0.14, "v_des": 0.175}"#,
         &["--json"],
     );
-    assert_eq!(code, 3);
+    assert_eq!(code, 1, "not succeeded");
     let js: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(js["status"], "infeasible");
     assert_eq!(js["valid"], false);

@@ -7,6 +7,7 @@ pub mod alloc_counter;
 pub mod control;
 pub mod external;
 pub mod model;
+pub mod planner;
 pub mod sim;
 pub mod sim_output;
 pub mod stats;

@@ -16,6 +16,8 @@ pub enum BenchCmd {
     Control(BenchOpts),
     /// Writing a run's results (logs, plot, animation) against the bare closed loop.
     SimOutput(BenchOpts),
+    /// MPC step planner at touchdown, cold and warm, against Ipopt on the same NLP.
+    Planner(BenchOpts),
 }
 
 /// Options common to all benchmarks.
@@ -33,6 +35,7 @@ pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
         BenchCmd::Nlp(o) => super::nlp::bench(o),
         BenchCmd::Sim(o) => super::sim::bench(o),
         BenchCmd::Control(o) => super::control::bench(o),
+        BenchCmd::Planner(o) => super::plan::bench(o),
         BenchCmd::SimOutput(o) => super::sim::bench_output(o),
     }
 }

@@ -1,5 +1,6 @@
 //! `seawalk plan`: one MPC step-planner call on a state file.
-use super::CliError;
+use super::bench::BenchOpts;
+use super::{CliError, NotSucceeded};
 use crate::planner::report::{plan_csv, plan_json, plan_svg};
 use crate::planner::{Planner, PlannerSettings, PlannerState, WarmStart};
 use clap::Args;
@@ -22,8 +23,8 @@ pub struct PlanArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Run `seawalk plan`. Exit code 0 for a valid plan, 3 for an infeasible
-/// request (the fallback is printed), 2 for bad input.
+/// Run `seawalk plan`. Exit code 0 for a valid plan, 1 when no plan is
+/// valid (an infeasible request: the fallback is printed), 2 for bad input.
 pub fn run(a: PlanArgs) -> Result<(), CliError> {
     let file = a.state.display().to_string();
     let text = std::fs::read_to_string(&a.state).map_err(|e| format!("{file}: {e}"))?;
@@ -64,16 +65,64 @@ pub fn run(a: PlanArgs) -> Result<(), CliError> {
             plan.cost(),
         );
     }
-    let _ = so.flush();
-    if plan.status().is_infeasible() {
-        std::process::exit(3);
-    }
     if !plan.status().is_valid() {
-        return Err(format!(
-            "{file}: planner ended with status {}",
+        let what = if plan.status().is_infeasible() {
+            "no plan satisfies (6); the output is the least-violating fallback"
+        } else {
+            "no usable plan"
+        };
+        return Err(NotSucceeded(format!(
+            "{file}: planner ended `{}`: {what}",
             plan.status().as_str()
-        )
+        ))
         .into());
+    }
+    Ok(())
+}
+
+/// `seawalk bench planner`.
+pub fn bench(o: BenchOpts) -> Result<(), CliError> {
+    let bar = indicatif::ProgressBar::new_spinner();
+    let b = crate::bench::planner::run(12, 21, |msg| bar.set_message(msg.to_string()))
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    if o.json {
+        println!("{}", serde_json::to_string_pretty(&b)?);
+        return Ok(());
+    }
+    println!("step planner at touchdown ({} cases: a walk's touchdowns, pushed states; median of 21 solves each):", b.cases.len());
+    println!(
+        "  {:<28} {:>9} {:>9} {:>9} {:>10}",
+        "case", "cold ms", "warm ms", "ipopt ms", "|diff|"
+    );
+    for c in &b.cases {
+        println!(
+            "  {:<28} {:>9.3} {:>9.3} {:>9.3} {:>10.2e}",
+            c.name, c.cold_ms, c.warm_ms, c.ipopt_ms, c.max_abs_diff
+        );
+    }
+    println!(
+        "  ours: median {:.3} ms, max {:.3} ms (cold median {:.3}, warm median {:.3}); goal max <= {} ms: {}",
+        b.median_ms,
+        b.max_ms,
+        b.cold_median_ms,
+        b.warm_median_ms,
+        b.goal_max_ms,
+        if b.max_ms <= b.goal_max_ms { "met" } else { "missed" }
+    );
+    println!(
+        "  Ipopt (same NLP, built in CasADi): median {:.3} ms, max {:.3} ms; ours/Ipopt median ratio {:.3}; max |diff| {:.2e} m",
+        b.ipopt_median_ms, b.ipopt_max_ms, b.ratio_median, b.max_abs_diff_vs_ipopt
+    );
+    println!(
+        "  fallback (unsurvivable push): median {:.3} ms",
+        b.fallback_median_ms
+    );
+    match b.allocations_per_solve {
+        Some(a) => println!("  heap allocations per solve: {a}"),
+        None => println!(
+            "  heap allocations per solve: not measured (counting allocator not installed)"
+        ),
     }
     Ok(())
 }

@@ -110,6 +110,15 @@ impl Schedule {
         self.n_steps = k;
     }
 
+    /// Copy `other` into `self` without allocating (within capacity); the
+    /// derived `clone_from` would allocate new vectors.
+    pub fn copy_from(&mut self, other: &Schedule) {
+        self.segments.clone_from(&other.segments);
+        self.touchdowns.clone_from(&other.touchdowns);
+        self.n_steps = other.n_steps;
+        self.t_dsp = other.t_dsp;
+    }
+
     /// Number of future footholds (touchdowns strictly inside the horizon).
     pub fn n_steps(&self) -> usize {
         self.n_steps

@@ -93,7 +93,7 @@ impl Planner {
         let s = self.settings;
         self.plan.iterations = 0;
         self.plan.footholds_rel.clear();
-        if state.validate(s.t_ssp, s.t_dsp, "<state>").is_err() {
+        if state.first_problem(s.t_ssp, s.t_dsp).is_some() {
             self.plan.status = PlanStatus::InvalidInput;
             self.plan.max_violation = f64::INFINITY;
             self.has_prev = false;
@@ -188,7 +188,7 @@ impl Planner {
         p.coeffs[..N_FIXED].copy_from_slice(&cf);
         p.coeffs[N_FIXED..].copy_from_slice(&x[..nf]);
         p.footholds_rel.extend_from_slice(&x[nf..nf + k]);
-        p.schedule.clone_from(&self.schedule);
+        p.schedule.copy_from(&self.schedule);
         p.stance_x = state.stance_x;
         p.previous_x = state.previous_x;
         p.height = state.com_z.unwrap_or(s.com_height);

@@ -77,45 +77,55 @@ impl PlannerState {
 
     /// Check the fields against the gait timing (`t_ssp`, `t_dsp` [s]).
     pub fn validate(&self, t_ssp: f64, t_dsp: f64, file: &str) -> Result<(), PlannerError> {
-        let bad = |field, reason: String| {
-            Err(PlannerError::BadState {
-                file: file.into(),
-                field,
-                reason,
-            })
+        let Some((field, value)) = self.first_problem(t_ssp, t_dsp) else {
+            return Ok(());
         };
+        let reason = match field {
+            "t_in_phase" => {
+                let dur = if self.phase == Phase::Ssp {
+                    t_ssp
+                } else {
+                    t_dsp
+                };
+                format!("{value} is not in [0, {dur}) s for this phase")
+            }
+            "com_z" => format!("{value} is not a height in (0, 10) m"),
+            _ => format!("{value} is not a finite value below 1e3 in magnitude"),
+        };
+        Err(PlannerError::BadState {
+            file: file.into(),
+            field,
+            reason,
+        })
+    }
+
+    /// The first field out of range and its value (allocation-free; the
+    /// planner's per-solve check).
+    pub fn first_problem(&self, t_ssp: f64, t_dsp: f64) -> Option<(&'static str, f64)> {
         let dur = match self.phase {
             Phase::Ssp => t_ssp,
             Phase::Dsp => t_dsp,
         };
         if !(self.t_in_phase.is_finite() && self.t_in_phase >= 0.0 && self.t_in_phase < dur) {
-            return bad(
-                "t_in_phase",
-                format!("{} is not in [0, {dur}) s for this phase", self.t_in_phase),
-            );
+            return Some(("t_in_phase", self.t_in_phase));
         }
-        for (i, v) in self.com.iter().enumerate() {
-            if !v.is_finite() || v.abs() > 1e3 {
-                return bad(
-                    "com",
-                    format!("entry {i} = {v} is not a finite value below 1e3"),
-                );
-            }
-        }
-        for (field, v) in [
+        let fields = [
+            ("com", self.com[0]),
+            ("com", self.com[1]),
+            ("com", self.com[2]),
             ("stance_x", self.stance_x),
             ("previous_x", self.previous_x),
             ("v_des", self.v_des),
-        ] {
-            if !v.is_finite() || v.abs() > 1e3 {
-                return bad(field, format!("{v} is not a finite value below 1e3"));
-            }
+        ];
+        if let Some(&bad) = fields
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && v.abs() <= 1e3))
+        {
+            return Some(bad);
         }
-        if let Some(z) = self.com_z {
-            if !(z.is_finite() && z > 0.0 && z < 10.0) {
-                return bad("com_z", format!("{z} is not a height in (0, 10) m"));
-            }
+        match self.com_z {
+            Some(z) if !(z.is_finite() && z > 0.0 && z < 10.0) => Some(("com_z", z)),
+            _ => None,
         }
-        Ok(())
     }
 }
