@@ -6,6 +6,11 @@ A problem file defines, at module level, with CasADi SX and `nlpsol` names:
 `f = 0.5 |r|^2` (checked numerically), which add a residual-Jacobian kernel
 for Gauss-Newton. The problem's name is the file stem.
 
+A *family* file (a transcription parameterised by its grid size, e.g.
+`codegen/scaling/double_integrator.py`) instead defines `build(**kw)`,
+returning a dictionary of those definitions, and `INSTANCES`, a dictionary
+`suffix -> kw`: each instance becomes the problem `STEM_SUFFIX`.
+
 For each problem this writes `DIR/NAME.rs` with exact kernels (objective,
 gradient, constraints, the structural nonzeros of the constraint Jacobian
 and of the lower triangle of the Hessian of `sigma f + lambda^T g`, and of
@@ -33,7 +38,7 @@ from .outdir import write_files
 from .stamp import REGEN_NLP as REGEN
 from .stamp import combined_sha256, compare_trees, header, rust_consts, source_hashes
 
-DEFAULT_PROBLEMS = "codegen/hs/*.py"
+DEFAULT_PROBLEMS = ("codegen/hs/*.py", "codegen/scaling/*.py")
 DEFAULT_OUT = "generated/nlp"
 
 
@@ -139,14 +144,38 @@ def vec(v, n, what, path):
     return vals
 
 
-def load(path):
-    """Run a problem file and return its dictionary of definitions."""
+def run_file(path):
+    """Run a problem or family file and return its module dictionary."""
     if not os.path.isfile(path):
         raise CodegenError(path, "file", "does not exist")
     try:
-        ns = runpy.run_path(path)
+        return runpy.run_path(path)
     except Exception as e:
         raise CodegenError(path, "module", f"failed to run: {type(e).__name__}: {e}") from None
+
+
+def instances(path):
+    """The (name, definitions) of every problem a file defines: one for a
+    plain problem file, one per `INSTANCES` entry for a family file."""
+    ns = run_file(path)
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if "build" not in ns:
+        return [(stem, check_defs(path, ns))]
+    inst = ns.get("INSTANCES")
+    if not isinstance(inst, dict) or not inst:
+        raise CodegenError(path, "INSTANCES", "a family file (with build) needs a non-empty dict suffix -> keyword arguments")
+    out = []
+    for suffix, kw in inst.items():
+        try:
+            defs = ns["build"](**kw)
+        except Exception as e:
+            raise CodegenError(path, f"build({kw})", f"failed: {type(e).__name__}: {e}") from None
+        out.append((f"{stem}_{suffix}", check_defs(f"{path} [{suffix}]", dict(defs))))
+    return out
+
+
+def check_defs(path, ns):
+    """Check the required definitions of one problem."""
     for key in ("x", "f", "lbx", "ubx", "x0"):
         if key not in ns:
             raise CodegenError(path, key, "missing module-level definition")
@@ -191,11 +220,8 @@ def rust_array(vals):
     return "&[" + ", ".join(lit(v) for v in vals) + "]"
 
 
-def generate(path):
-    """Return (name, Rust source) for one problem file."""
-    name = os.path.splitext(os.path.basename(path))[0]
-    check_name(path, name)
-    ns = load(path)
+def generate(path, name, ns):
+    """Return the Rust source of problem `name` with definitions `ns` from `path`."""
     x = ns["x"]
     n = x.numel()
     g = ns.get("g", ca.SX(0, 1))
@@ -313,7 +339,7 @@ def generate(path):
         f"    hess,\n    hess_rows: {pattern['hess'][0]},\n    hess_cols: {pattern['hess'][1]},\n"
         f"    nr: {nr},\n    jr,\n    jr_rows: {pattern['jr'][0]},\n    jr_cols: {pattern['jr'][1]},\n}};\n"
     )
-    return name, "\n".join(out)
+    return "\n".join(out)
 
 
 def write_registry(out_dir):
@@ -351,10 +377,11 @@ def write_all(problems, out_dir):
     prepare_out(out_dir)
     texts = {}
     for path in problems:
-        name, text = generate(path)
-        if f"{name}.rs" in texts:
-            raise CodegenError(path, "file name", f"a second problem named '{name}'")
-        texts[f"{name}.rs"] = text
+        for name, ns in instances(path):
+            check_name(path, name)
+            if f"{name}.rs" in texts:
+                raise CodegenError(path, "file name", f"a second problem named '{name}'")
+            texts[f"{name}.rs"] = generate(path, name, ns)
     write_files(out_dir, texts)
     write_registry(out_dir)
 
@@ -369,13 +396,13 @@ def check(problems, out_dir):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m codegen nlp", description=__doc__.splitlines()[0])
-    ap.add_argument("problems", nargs="*", help=f"problem definition files (*.py; default {DEFAULT_PROBLEMS})")
+    ap.add_argument("problems", nargs="*", help=f"problem definition files (*.py; default {' '.join(DEFAULT_PROBLEMS)})")
     ap.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     ap.add_argument("--check", action="store_true", help="regenerate into a temporary directory and compare with --out byte for byte; exit 1 if they differ")
     a = ap.parse_args(argv)
-    problems = a.problems or sorted(glob.glob(DEFAULT_PROBLEMS))
+    problems = a.problems or [p for pat in DEFAULT_PROBLEMS for p in sorted(glob.glob(pat))]
     if not problems:
-        raise CodegenError(DEFAULT_PROBLEMS, "problems", "no problem files given or found")
+        raise CodegenError(" ".join(DEFAULT_PROBLEMS), "problems", "no problem files given or found")
     if a.check:
         diffs = check(problems, a.out)
         if diffs:

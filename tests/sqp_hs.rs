@@ -5,10 +5,41 @@
 use seawalk::sqp::{
     generated_problems, solve_generated, CscPattern, GeneratedProblem, Problem, SqpSettings,
 };
+use seawalk_generated::nlp::NlpDescriptor;
 use sha2::{Digest, Sha256};
 
 fn matches(f: f64, f_opt: f64) -> bool {
     seawalk::sqp::matches_optimum(f, Some(f_opt))
+}
+
+/// The Hock-Schittkowski problems of the set, exactly: a problem that goes
+/// missing from (or is added to) `codegen/hs` fails the test.
+const HS: [&str; 82] = [
+    "hs001", "hs002", "hs003", "hs004", "hs005", "hs006", "hs007", "hs008", "hs009", "hs010",
+    "hs011", "hs012", "hs013", "hs014", "hs015", "hs016", "hs017", "hs018", "hs019", "hs020",
+    "hs021", "hs022", "hs023", "hs024", "hs025", "hs026", "hs027", "hs028", "hs029", "hs030",
+    "hs031", "hs032", "hs033", "hs034", "hs035", "hs036", "hs037", "hs038", "hs039", "hs040",
+    "hs041", "hs042", "hs043", "hs044", "hs045", "hs046", "hs047", "hs048", "hs049", "hs050",
+    "hs051", "hs052", "hs053", "hs055", "hs056", "hs060", "hs061", "hs062", "hs063", "hs064",
+    "hs065", "hs066", "hs071", "hs072", "hs073", "hs074", "hs075", "hs076", "hs077", "hs078",
+    "hs079", "hs080", "hs081", "hs083", "hs100", "hs104", "hs106", "hs108", "hs110", "hs111",
+    "hs112", "hs113",
+];
+
+/// The generated Hock-Schittkowski problems (the scaling families are
+/// generated into the same registry).
+fn hs_problems() -> Vec<&'static NlpDescriptor> {
+    generated_problems()
+        .iter()
+        .copied()
+        .filter(|d| d.source.starts_with("codegen/hs/"))
+        .collect()
+}
+
+#[test]
+fn the_hock_schittkowski_list_is_exactly_the_expected_one() {
+    let got: Vec<&str> = hs_problems().iter().map(|d| d.name).collect();
+    assert_eq!(got, HS.to_vec());
 }
 
 /// Known misses, with the reason (see docs/sqp.md).
@@ -22,17 +53,21 @@ const KNOWN: &[(&str, &str)] = &[
         "converges to the local minimum f = 3.98 (Ipopt too)",
     ),
     (
+        "hs020",
+        "ends at the local minimum f = 40.1987 at x0 = -0.5 (published 81.5 - 25 sqrt 3 at x0 = 0.5)",
+    ),
+    (
         "hs055",
-        "the standard start is a local minimum (f = 20/3) of this nonconvex segment",
+        "the standard start is infeasible (g_0 = -1); from it we reach another KKT point, f = 20/3",
     ),
 ];
 
 #[test]
 fn hock_schittkowski_success_rate_at_least_95_percent() {
-    let all = generated_problems();
-    assert!(all.len() >= 60, "only {} problems generated", all.len());
+    let all = hs_problems();
+    assert_eq!(all.len(), HS.len());
     let mut failures = Vec::new();
-    for d in all {
+    for &d in &all {
         let f_opt = d
             .f_opt
             .expect("every HS problem carries its published optimum");
@@ -63,7 +98,7 @@ fn hock_schittkowski_success_rate_at_least_95_percent() {
 #[test]
 fn gauss_newton_solves_the_least_squares_problems() {
     let mut seen = 0;
-    for d in generated_problems().iter().filter(|d| d.nr > 0) {
+    for d in hs_problems().iter().filter(|d| d.nr > 0) {
         seen += 1;
         let set = SqpSettings::default().hessian(seawalk::sqp::HessianMode::GaussNewton);
         let mut s = seawalk::sqp::Solver::new(GeneratedProblem::new(d), set).unwrap();
@@ -118,14 +153,16 @@ fn densify(p: &CscPattern, v: &[f64], symmetric: bool) -> Vec<f64> {
 /// pattern shows up as a mismatch against its nonzero difference quotient.
 #[test]
 fn generated_derivatives_match_finite_differences() {
-    for d in generated_problems() {
+    // The scaling families come from one generator at every size: their
+    // smallest instances stand for the rest (n up to 303 here).
+    for d in generated_problems().iter().filter(|d| d.n <= 400) {
         for shift in [0.0, 0.137] {
             fd_check(d, shift);
         }
     }
 }
 
-fn fd_check(d: &'static seawalk_generated::nlp::NlpDescriptor, shift: f64) {
+fn fd_check(d: &'static NlpDescriptor, shift: f64) {
     let mut p = GeneratedProblem::new(d);
     let (n, m) = (p.n(), p.m());
     let (jp, hp) = (p.jacobian_pattern(), p.hessian_pattern());

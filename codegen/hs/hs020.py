@@ -13,4 +13,4 @@ ubg = inf
 lbx = [-0.5, -inf]
 ubx = [0.5, inf]
 x0 = [-2, 1]
-f_opt = 40.19872981
+f_opt = 81.5 - 25 * math.sqrt(3)  # 38.19872981 at x* = (0.5, sqrt(3)/2)

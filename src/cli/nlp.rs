@@ -101,6 +101,9 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     "x": r.x,
                     "iterations": r.iterations,
                     "solve_time_s": t,
+                    "timings": {"total_s": r.timings.total_s, "qp_s": r.timings.qp_s,
+                        "qp_solves": r.timings.qp_solves, "qp_max_s": r.timings.qp_max_s,
+                        "hessian_s": r.timings.hessian_s, "eval_s": r.timings.eval_s},
                     "kkt": {"primal": r.kkt.primal, "dual": r.kkt.dual, "compl": r.kkt.compl},
                 });
                 println!("{v}");
@@ -119,11 +122,16 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     "iterations  {} (QP iterations {})",
                     r.iterations, r.qp_iterations
                 );
+                let tm = &r.timings;
                 println!(
-                    "time        {:.3} ms (last solve: QP {:.3} ms, callbacks {:.3} ms)",
+                    "time        {:.3} ms (last solve: QP {:.3} ms in {} solves, mean {:.3} ms, max {:.3} ms; Hessian {:.3} ms; callbacks {:.3} ms)",
                     1e3 * t,
-                    1e3 * r.timings.qp_s,
-                    1e3 * r.timings.eval_s
+                    1e3 * tm.qp_s,
+                    tm.qp_solves,
+                    1e3 * tm.qp_mean_s(),
+                    1e3 * tm.qp_max_s,
+                    1e3 * tm.hessian_s,
+                    1e3 * tm.eval_s
                 );
             }
             if !r.status.is_solved() {

@@ -184,26 +184,34 @@ pub fn matches_optimum(f: f64, f_opt: Option<f64>) -> bool {
     }
 }
 
-/// The strategy used for the test set: damped BFGS first (cheap, robust
-/// far from the solution), then, if that does not end solved, the exact
-/// Hessian from the standard start. Returns the result and the mode that
-/// produced it; errors only on an invalid problem.
+/// The default strategy of the CLI, the benchmarks and the test set: the
+/// Hessian chosen by structure. Generated problems carry their exact
+/// (sparse) Hessian. Beyond [`DENSE_MAX_N`](super::DENSE_MAX_N) variables
+/// (transcriptions, the gait OCP) that is the model: exact Newton-SQP on
+/// the sparse path. Small dense problems take the damped BFGS first and the
+/// exact Hessian if BFGS does not end solved: on the Hock-Schittkowski set
+/// that reaches 78/82 against 77/82 exact-first (hs002, where exact
+/// converges to Ipopt's local minimum 4.94). Returns the result and the
+/// mode that produced it; errors only on an invalid problem.
 pub fn solve_generated(
     desc: &'static NlpDescriptor,
     settings: super::SqpSettings,
 ) -> Result<(super::SqpResult, super::HessianMode), SqpError> {
     use super::{HessianMode, Solver};
-    let mut s = Solver::new(
-        GeneratedProblem::new(desc),
-        settings.clone().hessian(HessianMode::Bfgs),
-    )?;
-    let r = s.solve();
-    if r.status.is_solved() {
-        return Ok((r.clone(), HessianMode::Bfgs));
+    let order: &[HessianMode] = if desc.n > super::DENSE_MAX_N {
+        &[HessianMode::Exact]
+    } else {
+        &[HessianMode::Bfgs, HessianMode::Exact]
+    };
+    let mut last = None;
+    for &mode in order {
+        let mut s = Solver::new(GeneratedProblem::new(desc), settings.clone().hessian(mode))?;
+        let r = s.solve().clone();
+        let done = r.status.is_solved();
+        last = Some((r, mode));
+        if done {
+            break;
+        }
     }
-    let mut s = Solver::new(
-        GeneratedProblem::new(desc),
-        settings.hessian(HessianMode::Exact),
-    )?;
-    Ok((s.solve().clone(), HessianMode::Exact))
+    Ok(last.expect("at least one mode"))
 }

@@ -33,6 +33,12 @@ use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
 /// Relative pivot floor of the definiteness test: a pivot below this
 /// fraction of its diagonal entry was lost to cancellation and counts as zero.
 const PIVOT_FLOOR: f64 = 1e-14;
+/// `P` counts as positive semidefinite (clarabel's requirement) when
+/// `P + PSD_SLACK (1 + max |h_jj|) I` is positive definite: zero curvature
+/// (a variable that enters only linearly, e.g. the states of a
+/// transcription) is kept rather than shifted away, which would turn the
+/// Newton step into a damped gradient step.
+const PSD_SLACK: f64 = 1e-9;
 /// Largest diagonal shift tried before the convexification gives up.
 const MAX_SHIFT: f64 = 1e20;
 
@@ -150,6 +156,9 @@ pub struct HessianWork {
     pub rho: f64,
     /// Diagonal shift used in the last convexification (0 when none).
     pub delta: f64,
+    /// Require `P` positive definite rather than semidefinite (set for a
+    /// retry after an unbounded QP).
+    pub strict: bool,
     delta_last: f64,
     bfgs_scaled: bool,
     /// Extra diagonal shift imposed after a failed line search (a
@@ -248,6 +257,7 @@ impl HessianWork {
             pu,
             rho: 0.0,
             delta: 0.0,
+            strict: false,
             delta_last: 0.0,
             bfgs_scaled: false,
             extra: 0.0,
@@ -354,9 +364,20 @@ impl HessianWork {
         true
     }
 
-    /// Whether `p` is numerically positive definite.
+    /// Whether `p` is numerically positive semidefinite (see `PSD_SLACK`).
     fn try_factor(&mut self) -> bool {
+        let eps = if self.strict {
+            0.0
+        } else {
+            PSD_SLACK * (1.0 + self.max_diag())
+        };
+        for &k in &self.diag {
+            self.p[k] += eps;
+        }
         self.ldl.update_values(&self.all, &self.p);
+        for &k in &self.diag {
+            self.p[k] -= eps;
+        }
         if self.ldl.refactor().is_err() || self.ldl.positive_inertia() < self.n {
             return false;
         }

@@ -23,8 +23,22 @@ pub struct Timings {
     pub total_s: f64,
     /// Inside clarabel (loading data and solving).
     pub qp_s: f64,
+    /// Number of QP solves (normal, elastic, second-order correction,
+    /// feasibility).
+    pub qp_solves: u64,
+    /// Slowest single QP solve.
+    pub qp_max_s: f64,
+    /// Forming and convexifying the QP Hessian (the definiteness tests).
+    pub hessian_s: f64,
     /// Inside the problem's callbacks.
     pub eval_s: f64,
+}
+
+impl Timings {
+    /// Mean time per QP solve [s] (NaN before any).
+    pub fn qp_mean_s(&self) -> f64 {
+        self.qp_s / self.qp_solves as f64
+    }
 }
 
 /// One accepted step, recorded when `SqpSettings::record_history` is on.

@@ -40,6 +40,7 @@ mod settings;
 mod setup;
 mod solver;
 mod status;
+mod step;
 mod subproblem;
 mod workspace;
 
@@ -52,5 +53,6 @@ pub use info::{IterRecord, Kkt, SqpResult, Timings};
 pub use pattern::{CscPattern, PatternError};
 pub use problem::Problem;
 pub use settings::{HessianMode, SqpSettings};
+pub use setup::DENSE_MAX_N;
 pub use solver::Solver;
 pub use status::SqpStatus;

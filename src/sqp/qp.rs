@@ -81,8 +81,21 @@ impl Bounds {
     }
 }
 
+/// Count and wall-clock time of a QP form's solves since the last reset.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct QpStats {
+    /// Number of solves.
+    pub solves: u64,
+    /// Total time inside clarabel's `solve` [s].
+    pub time_s: f64,
+    /// Slowest single solve [s].
+    pub max_s: f64,
+}
+
 /// One QP form (normal or elastic) with its live clarabel solver.
 pub struct Qp {
+    /// Solve statistics (reset by the SQP at the start of each solve).
+    pub stats: QpStats,
     n: usize,
     m: usize,
     /// Rows in clarabel order: (kind, constraint/variable/slack index).
@@ -271,6 +284,7 @@ impl Qp {
         };
         let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
         Ok(Qp {
+            stats: QpStats::default(),
             n,
             m,
             rows,
@@ -356,7 +370,12 @@ impl Qp {
         lam_g: &mut [f64],
         lam_x: &mut [f64],
     ) -> (QpOutcome, u32) {
+        let t = std::time::Instant::now();
         self.solver.solve();
+        let dt = t.elapsed().as_secs_f64();
+        self.stats.solves += 1;
+        self.stats.time_s += dt;
+        self.stats.max_s = self.stats.max_s.max(dt);
         let sol = &self.solver.solution;
         let outcome = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,

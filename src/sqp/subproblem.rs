@@ -4,6 +4,7 @@
 use super::dense;
 use super::error::Callback;
 use super::problem::Problem;
+use super::qp::QpOutcome;
 use super::settings::HessianMode;
 use super::solver::Solver;
 use super::status::SqpStatus;
@@ -14,6 +15,10 @@ use super::status::SqpStatus;
 /// active bounds; at 1e-8 those entered the augmentation and exact-Hessian
 /// SQP stalled (hs025, hs033).
 const ACTIVE_LAMBDA: f64 = 1e-4;
+/// A predicted-active row whose linearisation misses its bound by at most
+/// this much (scaled units) is on its face in the QP solution, up to the
+/// interior-point method's slack; see [`Solver::unaugment_multipliers`].
+const ON_FACE: f64 = 1e-6;
 
 impl<P: Problem> Solver<P> {
     /// Build the model Hessian at the current iterate. Returns a status on
@@ -47,6 +52,86 @@ impl<P: Problem> Solver<P> {
             HessianMode::Bfgs => self.hess.load_bfgs(),
         }
         None
+    }
+
+    /// First multiplier estimate on the sparse exact path when no warm
+    /// start gave any: those of the projected-gradient QP
+    /// `min grad^T d + 0.5 |d|^2` on the linearised constraints, so the
+    /// first exact Hessian already carries the constraints' curvature
+    /// (with zero multipliers a hanging chain's Hessian is zero, and the
+    /// first step is unbounded in every direction the constraints allow).
+    pub(super) fn initial_multipliers(&mut self) {
+        let exact = matches!(
+            self.settings.hessian,
+            HessianMode::Exact | HessianMode::GaussNewton
+        );
+        let warm = self.lam_g0.iter().chain(&self.lam_x0).any(|&v| v != 0.0);
+        if self.m == 0 || !exact || self.hess.has_bfgs() || warm {
+            return;
+        }
+        let ws = &mut self.ws;
+        let (eye, bd) = (&self.hess.eye, &self.bd);
+        if self
+            .qp
+            .load(eye, &ws.grad, &ws.jac, &ws.g, &ws.x, bd, 0.0)
+            .is_err()
+        {
+            return;
+        }
+        let (o, it) = self.qp.solve(&mut ws.d, &mut ws.qlam_g, &mut ws.qlam_x);
+        self.result.qp_iterations += it as u64;
+        let usable = matches!(o, QpOutcome::Solved | QpOutcome::Inaccurate);
+        if usable && dense::norm_inf(&ws.qlam_g) <= self.settings.penalty_max {
+            ws.lam_g.copy_from_slice(&ws.qlam_g);
+            ws.lam_x.copy_from_slice(&ws.qlam_x);
+        }
+    }
+
+    /// Multipliers of the QP without the augmentation. The augmented QP's
+    /// stationarity is `H d + grad + J^T lam + lam_x + rho A_a^T r_a = 0`
+    /// with `r_a = A_a d - t_a` the residual of each predicted-active row;
+    /// `r_a` is zero on the face but an interior-point solution keeps a
+    /// slack of ~1e-9 there, and `rho` (up to 1e4 times the Hessian's
+    /// scale) turned that into a constant dual error: the exact mode's
+    /// dual residual sat at 9.11e-6 (8.08e-6 on the N = 300 double
+    /// integrator) with the primal iterate optimal and full steps. Folding
+    /// `rho r_a` into those rows' multipliers makes the identity exact; rows
+    /// that are off their face (a wrong prediction) keep the QP's value.
+    pub(super) fn unaugment_multipliers(&mut self, soc: bool) {
+        let rho = self.hess.rho;
+        if rho == 0.0 {
+            return;
+        }
+        let (n, m) = (self.n, self.m);
+        let ws = &mut self.ws;
+        let bd = &self.bd;
+        let rv = &self.jrows;
+        let (c, d, lg, lx) = if soc {
+            (&ws.c_soc, &ws.d_soc, &mut ws.slam_g, &mut ws.slam_x)
+        } else {
+            (&ws.g, &ws.d, &mut ws.qlam_g, &mut ws.qlam_x)
+        };
+        for i in 0..m {
+            if ws.wg[i] == 0.0 {
+                continue;
+            }
+            let target = face(bd.is_eq(i) || ws.lam_g[i] > 0.0, bd.gu[i], bd.gl[i]);
+            let jd: f64 = rv.row(i).map(|e| ws.jac[rv.pos[e]] * d[rv.col[e]]).sum();
+            let r = c[i] + jd - target;
+            if r.abs() <= ON_FACE * (1.0 + target.abs()) {
+                lg[i] += rho * r;
+            }
+        }
+        for j in 0..n {
+            if ws.wx[j] == 0.0 {
+                continue;
+            }
+            let b = face(ws.lam_x[j] > 0.0, bd.xu[j], bd.xl[j]);
+            let r = ws.x[j] + d[j] - b;
+            if r.abs() <= ON_FACE * (1.0 + b.abs()) {
+                lx[j] += rho * r;
+            }
+        }
     }
 
     /// Predicted active set from the current multipliers, and the QP linear
@@ -96,15 +181,7 @@ impl<P: Problem> Solver<P> {
             if ws.wg[i] == 0.0 {
                 continue;
             }
-            let target = if bd.is_eq(i) || ws.lam_g[i] > 0.0 {
-                if bd.is_eq(i) {
-                    bd.gl[i]
-                } else {
-                    bd.gu[i]
-                }
-            } else {
-                bd.gl[i]
-            };
+            let target = face(bd.is_eq(i) || ws.lam_g[i] > 0.0, bd.gu[i], bd.gl[i]);
             let t = target - c[i];
             for e in rv.row(i) {
                 ws.q[rv.col[e]] -= rho * ws.jac[rv.pos[e]] * t;
@@ -112,13 +189,19 @@ impl<P: Problem> Solver<P> {
         }
         for j in 0..n {
             if ws.wx[j] != 0.0 {
-                let b = if ws.lam_x[j] > 0.0 {
-                    bd.xu[j]
-                } else {
-                    bd.xl[j]
-                };
+                let b = face(ws.lam_x[j] > 0.0, bd.xu[j], bd.xl[j]);
                 ws.q[j] -= rho * (b - ws.x[j]);
             }
         }
+    }
+}
+
+/// The bound a predicted-active row is held at: the upper one when its
+/// multiplier pushes up (or for an equality, where both are equal).
+fn face(upper: bool, hi: f64, lo: f64) -> f64 {
+    if upper {
+        hi
+    } else {
+        lo
     }
 }

@@ -1,0 +1,38 @@
+//! The scaling families of `codegen/scaling` (transcriptions with n in the
+//! hundreds) on the sparse exact path: every instance up to N = 300 ends
+//! solved, without the iteration limit, at the optimum known independently
+//! of any solver (the double integrator's exact bang-coast-bang time 2.5,
+//! the hanging chain's force-balance equilibrium). N = 1000 runs in
+//! `seawalk bench nlp --scaling`, against Ipopt.
+use seawalk::sqp::{
+    generated_problems, matches_optimum, solve_generated, HessianMode, SqpSettings,
+};
+
+#[test]
+fn every_family_instance_up_to_300_converges_to_its_optimum() {
+    let fams: Vec<_> = generated_problems()
+        .iter()
+        .filter(|d| d.source.starts_with("codegen/scaling/") && d.n <= 1000)
+        .collect();
+    assert_eq!(fams.len(), 6, "two families at N = 30, 100, 300");
+    for d in fams {
+        let (r, mode) = solve_generated(d, SqpSettings::default()).unwrap();
+        assert_eq!(mode, HessianMode::Exact, "{}: chosen by structure", d.name);
+        assert!(
+            r.status.is_solved(),
+            "{}: {} after {}",
+            d.name,
+            r.status,
+            r.iterations
+        );
+        assert!(r.iterations < 50, "{}: {} iterations", d.name, r.iterations);
+        assert!(
+            matches_optimum(r.f, d.f_opt),
+            "{}: f = {} vs {:?}",
+            d.name,
+            r.f,
+            d.f_opt
+        );
+        assert!(r.timings.qp_solves > 0 && r.timings.qp_mean_s() > 0.0);
+    }
+}
