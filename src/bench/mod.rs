@@ -6,6 +6,7 @@
 pub mod alloc_counter;
 pub mod control;
 pub mod external;
+pub mod gait;
 pub mod model;
 pub mod planner;
 pub mod sim;

@@ -10,6 +10,8 @@ pub enum BenchCmd {
     Model(BenchOpts),
     /// Hock-Schittkowski set, our SQP against Ipopt.
     Nlp(BenchOpts),
+    /// The 0.14 m step primitive cold and warm (Ipopt on the identical NLP: not yet).
+    Gait(BenchOpts),
     /// Real-time factor of a 10 s closed-loop standing simulation.
     Sim(BenchOpts),
     /// One full control tick: median/p99 and allocations.
@@ -33,6 +35,7 @@ pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
     match cmd {
         BenchCmd::Model(o) => super::model::bench(o),
         BenchCmd::Nlp(o) => super::nlp::bench(o),
+        BenchCmd::Gait(o) => super::optimize::bench(o),
         BenchCmd::Sim(o) => super::sim::bench(o),
         BenchCmd::Control(o) => super::control::bench(o),
         BenchCmd::Planner(o) => super::plan::bench(o),

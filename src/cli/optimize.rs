@@ -130,3 +130,29 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+/// `seawalk bench gait`.
+pub fn bench(o: super::bench::BenchOpts) -> Result<(), CliError> {
+    let model = crate::model::Model::bundled();
+    let b = crate::bench::gait::run(&model, |what| eprintln!("bench gait: solving {what} ..."))?;
+    if o.json {
+        println!("{}", serde_json::to_string(&b)?);
+        return Ok(());
+    }
+    println!(
+        "gait 0.14 m: cold {:.3} s ({}, {} it.), warm from 0.12 m {:.3} s ({}, {} it.); goals {} s / {} s",
+        b.ours_cold_s,
+        b.status[0],
+        b.iterations[0],
+        b.ours_warm_s,
+        b.status[1],
+        b.iterations[1],
+        crate::bench::gait::GOAL_COLD_S,
+        crate::bench::gait::GOAL_WARM_S
+    );
+    println!(
+        "cost cold {:.6e}, warm {:.6e} Nm^2 s; peak RSS {:.1} MB; Ipopt on the identical NLP: not measured yet",
+        b.cost_ours, b.cost_ours_warm, b.peak_rss_mb
+    );
+    Ok(())
+}

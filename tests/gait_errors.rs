@@ -1,0 +1,75 @@
+//! Bad gait settings and unreachable steps give clear errors, never a panic.
+use seawalk::gait::{GaitError, GaitOcp, GaitSettings};
+use seawalk::model::Model;
+
+#[test]
+fn bad_settings_name_the_field_and_reason() {
+    let cases: [(GaitSettings, &str); 6] = [
+        (
+            GaitSettings {
+                t_ssp: -0.6,
+                ..Default::default()
+            },
+            "t_ssp",
+        ),
+        (
+            GaitSettings {
+                t_dsp: 0.0,
+                ..Default::default()
+            },
+            "t_dsp",
+        ),
+        (
+            GaitSettings {
+                degree: 4,
+                ..Default::default()
+            },
+            "degree",
+        ),
+        (
+            GaitSettings {
+                grid_dt: 0.007,
+                ..Default::default()
+            },
+            "grid_dt",
+        ),
+        (
+            GaitSettings {
+                trunk_coeffs: 200,
+                ..Default::default()
+            },
+            "grid_dt",
+        ),
+        (
+            GaitSettings {
+                cop_fraction: 1.5,
+                ..Default::default()
+            },
+            "cop_fraction",
+        ),
+    ];
+    for (s, field) in cases {
+        match s.validate() {
+            Err(GaitError::InvalidSetting { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    let e = GaitSettings::from_toml_str("t_ssp = 0.5\nspeed = 3\n", "cfg.toml").unwrap_err();
+    assert!(
+        e.to_string().starts_with("cfg.toml:") && e.to_string().contains("speed"),
+        "{e}"
+    );
+    assert!(GaitSettings::from_toml_str("t_ssp = 0.5\n", "cfg.toml").is_ok());
+}
+
+#[test]
+fn an_unreachable_step_is_an_error_naming_the_time() {
+    let model = Model::bundled();
+    let s = GaitSettings {
+        step_length: 1.2,
+        ..Default::default()
+    };
+    let e = GaitOcp::new(&model, s, None).unwrap_err();
+    assert!(matches!(e, GaitError::Unreachable { .. }), "{e}");
+    assert!(e.to_string().contains("cannot reach"), "{e}");
+}
