@@ -46,3 +46,21 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
             .unwrap();
     assert_eq!(j["scenes"].as_array().unwrap().len(), 5);
 }
+
+#[test]
+fn a_missing_urdf_fails_the_demo_instead_of_skipping_the_check() {
+    let d = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_seawalk"))
+        .args(["demo", "--quiet", "--urdf", "no/such.urdf", "--out"])
+        .arg(d.path().join("demo"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no/such.urdf") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(!err.contains("skipped"), "{err}");
+}
