@@ -90,9 +90,14 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
         .filter(|p| p.fell)
         .map(|p| format!("{}", p.impulse_ns))
         .collect();
+    let ab = &r.ankle_bound;
     println!(
-        "push      balancing controller recovers up to {:.1} N s (fell at: {} N s)",
+        "push      balancing controller recovers forward up to {:.1} N s, backward up to {:.1} N s \
+         (ankle-strategy bound m omega d: {:.1} / {:.1} N s; fell at: {} N s)",
         r.max_impulse_survived_ns,
+        r.max_backward_impulse_survived_ns,
+        ab.forward_ns,
+        ab.backward_ns,
         if fell.is_empty() {
             "none".into()
         } else {

@@ -12,11 +12,13 @@
 //!   eigenvalue damping design.
 //! * [`design`]: `K_x,opt` (33)-(34); [`stiffness_fit`] with [`fit`]: the
 //!   constrained fits (35)-(36); [`report`]: `seawalk stiffness`.
+//! * [`capture`]: the ankle-strategy bound `m omega d` on a push.
 //! * [`sea`]: motor position cascade (30)-(31) with saturation;
 //!   [`motor_model`]: the motor-side model (4) for tests.
 //!
 //! `seawalk bench control` (the tick and the QP timed) lives in `crate::bench::control`.
 pub mod balance;
+pub mod capture;
 pub mod contact;
 pub mod damping;
 pub mod design;

@@ -27,7 +27,7 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-pub use push_sweep::{push_sweep, PushResult};
+pub use push_sweep::{best, push_sweep, sweep_bound, PushResult};
 
 /// The scenes the demo runs, read from `DemoSettings::scenes` at run time.
 pub const SCENE_NAMES: [&str; 5] = [
@@ -141,8 +141,12 @@ pub struct DemoSummary {
     pub scenes: Vec<SceneResult>,
     /// Push sweep of the balancing controller.
     pub push_sweep: Vec<PushResult>,
-    /// Largest impulse survived in the sweep [N s] (0 if none).
+    /// Largest forward impulse survived in the sweep [N s] (0 if none).
     pub max_impulse_survived_ns: f64,
+    /// Largest backward impulse survived (a magnitude) [N s].
+    pub max_backward_impulse_survived_ns: f64,
+    /// The ankle-strategy bound `m omega d` of each side.
+    pub ankle_bound: crate::control::capture::AnkleBound,
     /// Wall-clock time of the demo [s].
     pub wall_s: f64,
 }
@@ -363,14 +367,22 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
     b.finish();
 
     // 5. push sweep
-    let b = bar(s.impulses.len() as u64, "push-recovery sweep", s.progress);
-    let sweep = push_sweep(model, &s.impulses, &out.join("push_sweep"), &b)?;
+    let b = bar(
+        2 * s.impulses.len() as u64,
+        "push-recovery sweep",
+        s.progress,
+    );
+    let ankle_bound = sweep_bound(model);
+    let sweep = push_sweep(
+        model,
+        &s.impulses,
+        &ankle_bound,
+        &out.join("push_sweep"),
+        &b,
+    )?;
     b.finish();
-    let max_ok = sweep
-        .iter()
-        .filter(|r| !r.fell)
-        .map(|r| r.impulse_ns)
-        .fold(0.0, f64::max);
+    let max_ok = best(&sweep, true);
+    let max_back = best(&sweep, false);
 
     let summary = DemoSummary {
         model_check,
@@ -393,6 +405,8 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
         scenes,
         push_sweep: sweep,
         max_impulse_survived_ns: max_ok,
+        max_backward_impulse_survived_ns: max_back,
+        ankle_bound,
         wall_s: t0.elapsed().as_secs_f64(),
     };
     to_json(&summary, &out.join("summary.json"))?;

@@ -1,7 +1,11 @@
 //! Push-recovery sweep: the balancing controller standing on flat ground,
-//! pushed forward at the trunk for 0.1 s with growing impulses; which
-//! impulses it survives, and how far the CoM travels. Runs in parallel.
+//! pushed forward and backward at the trunk (hip axis) for 0.1 s with
+//! growing impulses; which impulses it survives, how far the CoM travels,
+//! and the ankle-strategy bound `m omega d` of each side beside it
+//! ([`crate::control::capture`]). Runs in parallel.
 use super::DemoError;
+use crate::control::balance::BalanceSettings;
+use crate::control::capture::{ankle_strategy_bound, AnkleBound};
 use crate::model::Model;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -18,7 +22,7 @@ const PUSH_S: f64 = 0.1;
 /// Outcome of one push.
 #[derive(Debug, Clone, Serialize)]
 pub struct PushResult {
-    /// Impulse [N s] (force x 0.1 s).
+    /// Impulse [N s] (force x 0.1 s); negative = backward.
     pub impulse_ns: f64,
     /// The robot fell.
     pub fell: bool,
@@ -33,20 +37,40 @@ pub struct PushResult {
 fn scene_text(impulse: f64) -> String {
     format!(
         "[sim]\nduration_s = 3.0\n[controller]\nkind = \"balance\"\n\
-         [[push]]\nstart_s = 0.5\nduration_s = {PUSH_S}\nforce_n = {}\noffset_m = 0.2\n\
+         [[push]]\nstart_s = 0.5\nduration_s = {PUSH_S}\nforce_n = {}\noffset_m = 0.0\n\
          [log]\nanimation = false\nplot = false\n",
         impulse / PUSH_S
     )
 }
 
-/// Run the sweep, write `dir/push_sweep.csv` and `dir/push_sweep.svg`.
+/// The ankle-strategy bound of the demo's robot: nominal posture, the
+/// controller's contact margin, the model's mass.
+pub fn sweep_bound(model: &Model) -> AnkleBound {
+    ankle_strategy_bound(
+        model,
+        &model.nominal_posture(),
+        &BalanceSettings::default().distribution.limits,
+        model.total_mass(),
+    )
+}
+
+/// Run the sweep (each impulse magnitude forward and backward, `2 n`
+/// runs), write `dir/push_sweep.csv` and `dir/push_sweep.svg` (with the
+/// bound `bound` drawn on both sides).
 pub fn push_sweep(
     model: &Model,
     impulses: &[f64],
+    bound: &AnkleBound,
     dir: &Path,
     bar: &ProgressBar,
 ) -> Result<Vec<PushResult>, DemoError> {
-    let results: Result<Vec<PushResult>, DemoError> = impulses
+    // Forward first, then backward, each in the given order.
+    let signed: Vec<f64> = impulses
+        .iter()
+        .map(|&i| i.abs())
+        .chain(impulses.iter().map(|&i| -i.abs()))
+        .collect();
+    let results: Result<Vec<PushResult>, DemoError> = signed
         .par_iter()
         .map(|&imp| {
             let name = format!("push {imp} N s");
@@ -87,16 +111,29 @@ pub fn push_sweep(
         );
     }
     write("push_sweep.csv", csv.as_bytes())?;
-    write("push_sweep.svg", plot(&results).as_bytes())?;
+    write("push_sweep.svg", plot(&results, bound).as_bytes())?;
     Ok(results)
 }
 
-fn plot(results: &[PushResult]) -> String {
+/// Largest impulse magnitude survived with the given sign (0 if none).
+pub fn best(results: &[PushResult], forward: bool) -> f64 {
+    results
+        .iter()
+        .filter(|r| !r.fell && (r.impulse_ns > 0.0) == forward)
+        .map(|r| r.impulse_ns.abs())
+        .fold(0.0, f64::max)
+}
+
+fn plot(results: &[PushResult], bound: &AnkleBound) -> String {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
         let _ = root.fill(&WHITE);
-        let xmax = results.iter().map(|r| r.impulse_ns).fold(1.0, f64::max) * 1.05;
+        let xmax = results
+            .iter()
+            .map(|r| r.impulse_ns.abs())
+            .fold(bound.forward_ns.max(bound.backward_ns), f64::max)
+            * 1.05;
         let ymax = results
             .iter()
             .map(|r| r.max_com_excursion_m.min(0.5))
@@ -104,17 +141,17 @@ fn plot(results: &[PushResult]) -> String {
             * 1.1;
         if let Ok(mut chart) = ChartBuilder::on(&root)
             .caption(
-                "Push recovery, balancing controller (0.1 s push at the trunk)",
+                "Push recovery, balancing controller (0.1 s at the trunk; dashed: m omega d)",
                 ("sans-serif", 18),
             )
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+            .build_cartesian_2d(-xmax..xmax, 0.0..ymax)
         {
             let _ = chart
                 .configure_mesh()
-                .x_desc("impulse [N s]")
+                .x_desc("impulse [N s] (negative: backward)")
                 .y_desc("max CoM excursion [m]")
                 .draw();
             let ok: Vec<(f64, f64)> = results
@@ -139,6 +176,14 @@ fn plot(results: &[PushResult]) -> String {
                     s.label("fell")
                         .legend(|(x, y)| Cross::new((x, y), 6, RED.stroke_width(2)))
                 });
+            for x in [bound.forward_ns, -bound.backward_ns] {
+                let _ = chart.draw_series(DashedLineSeries::new(
+                    [(x, 0.0), (x, ymax)],
+                    6,
+                    4,
+                    BLACK.stroke_width(1),
+                ));
+            }
             let _ = chart.configure_series_labels().border_style(BLACK).draw();
         }
         let _ = root.present();

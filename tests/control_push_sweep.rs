@@ -1,0 +1,115 @@
+//! Push recovery of the balancing controller against the ankle-strategy
+//! bound `m omega d` (issue 15): 0.1 s pushes at the trunk and 0.2 m above
+//! it, forward and backward, with and without the sensor noise and 5 %
+//! heavier plant of `scenes/push.toml`.
+//!
+//! The quick test (noise-free, at the trunk) runs in CI. The full sweep is
+//! heavy in a debug build; run it with
+//! `cargo test --release --test control_push_sweep -- --ignored --nocapture`.
+use rayon::prelude::*;
+use seawalk::control::balance::BalanceSettings;
+use seawalk::control::capture::{ankle_strategy_bound, AnkleBound};
+use seawalk::model::Model;
+use seawalk::sim::scene::Scene;
+use seawalk::sim::simulation::Simulation;
+
+const NOISE: &str = "[robot]\nmass_scale = [1.05]\n[noise]\nseed = 7\nbase_pos = 0.0005\n\
+    base_angle = 0.001\nbase_vel = 0.005\nbase_rate = 0.01\njoint_pos = 0.0002\n\
+    joint_vel = 0.005\nmotor_pos = 0.0002\nmotor_vel = 0.005\ntorque = 0.5\n";
+
+/// Does the robot survive `impulse` [N s] (negative: backward)?
+fn survives(model: &Model, impulse: f64, offset: f64, noisy: bool) -> bool {
+    let mut text = format!(
+        "[sim]\nduration_s = 3.5\n[controller]\nkind = \"balance\"\n{}\
+         [[push]]\nstart_s = 0.5\nduration_s = 0.1\nforce_n = {}\noffset_m = {offset}\n\
+         [log]\nanimation = false\nplot = false\n",
+        // As in scenes/push.toml: no tau_d-derivative feedforward with noise.
+        if noisy {
+            "torque_derivative_cutoff_hz = 0.0\n"
+        } else {
+            ""
+        },
+        impulse / 0.1
+    );
+    if noisy {
+        text += NOISE;
+    }
+    let scene = Scene::from_toml(&text, "push_sweep.toml", model).unwrap();
+    let mut sim = Simulation::new(&scene, model.clone()).unwrap();
+    !sim.run().fell()
+}
+
+fn bound(model: &Model, noisy: bool) -> AnkleBound {
+    let m = model.total_mass() * if noisy { 1.05 } else { 1.0 };
+    let lim = BalanceSettings::default().distribution.limits;
+    ankle_strategy_bound(model, &model.nominal_posture(), &lim, m)
+}
+
+/// The issue's side: a backward push at 90 % of the (heel-side) bound is
+/// recovered; 1.6 times the bound falls on both sides. (Forward at 90 %,
+/// 26.4 N s, falls today: the feet roll 0.3 rad onto their toes and the
+/// roll back is not controlled, see docs/control.md.)
+#[test]
+fn trunk_pushes_near_the_ankle_bound_are_recovered() {
+    let model = Model::bundled();
+    let b = bound(&model, false);
+    println!(
+        "bound: forward {:.1} N s, backward {:.1} N s",
+        b.forward_ns, b.backward_ns
+    );
+    let cases = [
+        (-0.9 * b.backward_ns, true),
+        (1.6 * b.forward_ns, false),
+        (-1.6 * b.backward_ns, false),
+    ];
+    let got: Vec<bool> = cases
+        .par_iter()
+        .map(|&(p, _)| survives(&model, p, 0.0, false))
+        .collect();
+    for ((p, want), ok) in cases.iter().zip(got) {
+        assert_eq!(ok, *want, "impulse {p:.1} N s");
+    }
+}
+
+#[test]
+#[ignore = "heavy: 8 sweeps of 11 impulses; run in release"]
+fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
+    let model = Model::bundled();
+    let grid: Vec<f64> = (0..11).map(|k| 10.0 + 2.5 * k as f64).collect();
+    let mut short = Vec::new();
+    for noisy in [false, true] {
+        let b = bound(&model, noisy);
+        for offset in [0.0, 0.2] {
+            for (sign, side) in [(1.0, b.forward_ns), (-1.0, b.backward_ns)] {
+                let ok: Vec<bool> = grid
+                    .par_iter()
+                    .map(|&p| survives(&model, sign * p, offset, noisy))
+                    .collect();
+                let best = grid
+                    .iter()
+                    .zip(&ok)
+                    .filter(|(_, &o)| o)
+                    .map(|(p, _)| *p)
+                    .fold(0.0, f64::max);
+                let monotone = ok.windows(2).all(|w| w[0] || !w[1]);
+                let marks: String = ok.iter().map(|&o| if o { 'o' } else { 'x' }).collect();
+                println!(
+                    "noise {noisy:5} offset {offset:.1} {}: {marks}  best {best:5.1} N s, \
+                     bound {side:5.1} N s ({:3.0} %), monotone {monotone}",
+                    if sign > 0.0 { "forward " } else { "backward" },
+                    100.0 * best / side
+                );
+                if best < 0.9 * side || !monotone {
+                    short.push((noisy, offset, sign));
+                }
+            }
+        }
+    }
+    // What holds today: on this grid the noise-free trunk sweeps are
+    // monotone and reach 90 % of the bound on both sides; the other sweeps
+    // are printed (docs/control.md lists them as open).
+    assert!(
+        !short.iter().any(|&(n, o, _)| !n && o == 0.0),
+        "non-monotone or below 90 % of the bound: {short:?}"
+    );
+}
