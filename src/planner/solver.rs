@@ -109,12 +109,22 @@ impl Planner {
         let mut status = self.run(state, Mode::Plan, true);
         let mut violation = 0.0;
         if status == QpStatus::PrimalInfeasible {
-            status = self.run(state, Mode::MinViolation(FALLBACK_COST_SCALE), false);
+            // Phase 1 starts from the rows active when infeasibility was
+            // proven (same numbering; the slack's row comes last).
+            self.warm.clear();
+            self.warm.extend_from_slice(self.qp.active_set());
+            status = self.run(state, Mode::MinViolation(FALLBACK_COST_SCALE), true);
             if status == QpStatus::Solved {
                 let sigma = self.qp.x()[s.n_free + self.schedule.n_steps()].max(0.0);
                 violation = sigma;
                 let relax = sigma * (1.0 + 1e-7) + 1e-9;
-                status = self.run(state, Mode::Relaxed(relax), false);
+                // Phase 2 starts from phase 1's active rows (same numbering;
+                // the slack's own row, the last one, dropped).
+                let sigma_row = self.rows.len() - 1;
+                self.warm.clear();
+                let active = self.qp.active_set().iter().filter(|&&i| i != sigma_row);
+                self.warm.extend(active);
+                status = self.run(state, Mode::Relaxed(relax), true);
                 if status == QpStatus::PrimalInfeasible {
                     status = QpStatus::NonConvex;
                 }
