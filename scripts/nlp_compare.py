@@ -5,6 +5,11 @@ NAME --json`), and write a side-by-side table as JSON.
 
     python3 scripts/nlp_compare.py --seawalk target/release/seawalk
     python3 scripts/nlp_compare.py --ipopt-only --stdout     # used by `seawalk bench nlp`
+    python3 scripts/nlp_compare.py --scaling --ipopt-only --stdout   # `bench nlp --scaling`
+
+A family file (`codegen/scaling/*.py`: `build(**kw)` and `INSTANCES`)
+stands for one problem per instance, named `STEM_SUFFIX` as the generator
+names them.
 
 Ipopt's time is the median wall time of `repeat` calls of the solver object
 (construction excluded), with printing off; seawalk's is the median of as
@@ -41,8 +46,16 @@ def dm(v, n):
     return vals * n if len(vals) == 1 and n != 1 else vals
 
 
-def ipopt_solve(path, repeat):
+def problems(path):
+    """(name, definitions) of every problem of a problem or family file."""
     ns = runpy.run_path(path)
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if "build" not in ns:
+        return [(stem, ns)]
+    return [(f"{stem}_{suffix}", ns["build"](**kw)) for suffix, kw in ns["INSTANCES"].items()]
+
+
+def ipopt_solve(ns, repeat):
     x = ns["x"]
     n = x.numel()
     g = ns.get("g", ca.SX(0, 1))
@@ -81,7 +94,9 @@ def seawalk_solve(exe, name, repeat):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--problems", default=os.path.join(ROOT, "codegen", "hs", "*.py"))
+    ap.add_argument("--problems", help="glob of problem files (default codegen/hs/*.py)")
+    ap.add_argument("--scaling", action="store_true", help="the scaling families, codegen/scaling/*.py")
+    ap.add_argument("--max-grid", type=int, help="only family instances with grid size N at most this")
     ap.add_argument("--seawalk", help="path of the seawalk binary to compare")
     ap.add_argument("--ipopt-only", action="store_true")
     ap.add_argument("--repeat", type=int, default=5, help="timed Ipopt runs per problem")
@@ -89,10 +104,13 @@ def main(argv=None):
     ap.add_argument("--stdout", action="store_true", help="print the JSON instead of writing it")
     a = ap.parse_args(argv)
     rows = []
-    for path in sorted(glob.glob(a.problems)):
-        name = os.path.splitext(os.path.basename(path))[0]
-        row = {"name": name}
-        ip = ipopt_solve(path, a.repeat)
+    pattern = a.problems or os.path.join(ROOT, "codegen", "scaling" if a.scaling else "hs", "*.py")
+    todo = [p for path in sorted(glob.glob(pattern)) for p in problems(path)]
+    if a.max_grid is not None:
+        todo = [(k, v) for k, v in todo if not k.rsplit("_n", 1)[-1].isdigit() or int(k.rsplit("_n", 1)[-1]) <= a.max_grid]
+    for name, ns in todo:
+        row = {"name": name, "n": ca.SX(ns["x"]).numel(), "m": ca.SX(ns.get("g", ca.SX(0, 1))).numel()}
+        ip = ipopt_solve(ns, a.repeat)
         row["f_opt"] = ip.pop("f_opt")
         ip["matches_f_opt"] = matches(ip["f"], row["f_opt"])
         row["ipopt"] = ip

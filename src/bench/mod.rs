@@ -8,6 +8,7 @@ pub mod control;
 pub mod external;
 pub mod gait;
 pub mod model;
+pub mod nlp;
 pub mod planner;
 pub mod sim;
 pub mod sim_output;

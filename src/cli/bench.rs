@@ -8,8 +8,8 @@ use clap::{Args, Subcommand};
 pub enum BenchCmd {
     /// M + h + both foot Jacobians, ours against Pinocchio (C++).
     Model(BenchOpts),
-    /// Hock-Schittkowski set, our SQP against Ipopt.
-    Nlp(BenchOpts),
+    /// Our SQP against Ipopt: the Hock-Schittkowski set, or `--scaling`.
+    Nlp(super::nlp::NlpBenchArgs),
     /// The 0.14 m step primitive cold and warm (Ipopt on the identical NLP: not yet).
     Gait(BenchOpts),
     /// Real-time factor of a 10 s closed-loop standing simulation.

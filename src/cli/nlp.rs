@@ -3,8 +3,8 @@
 use super::bench::BenchOpts;
 use super::CliError;
 use crate::sqp::{
-    find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
-    HessianMode, Solver, SqpResult, SqpSettings,
+    find_generated, generated_problems, solve_generated, GeneratedProblem, HessianMode, Solver,
+    SqpResult, SqpSettings,
 };
 use clap::{Args, Subcommand, ValueEnum};
 use std::time::Instant;
@@ -90,7 +90,7 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
             for _ in 1..a.repeat.max(1) {
                 times.push(solve_one(&a.name, s.clone().verbose(false), mode)?.1);
             }
-            let t = median(&mut times);
+            let t = crate::bench::stats::Stats::of(&mut times).map_or(f64::NAN, |s| s.median);
             let f_opt = find_generated(&a.name).and_then(|d| d.f_opt);
             if a.json {
                 let v = serde_json::json!({
@@ -148,125 +148,26 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
     }
 }
 
-/// Ipopt's results from `scripts/nlp_compare.py --ipopt-only --stdout`.
-fn ipopt_times() -> Result<serde_json::Value, CliError> {
-    let py = crate::bench::external::python();
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/nlp_compare.py");
-    let out = std::process::Command::new(&py)
-        .arg(&script)
-        .args(["--ipopt-only", "--stdout"])
-        .output()
-        .map_err(|e| {
-            format!(
-                "bench nlp: cannot run `{py}` (set SEAWALK_PYTHON to a Python with casadi): {e}"
-            )
-        })?;
-    if !out.status.success() {
-        return Err(format!(
-            "bench nlp: `{py} {}` failed (is casadi installed? set SEAWALK_PYTHON): {}",
-            script.display(),
-            String::from_utf8_lossy(&out.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-                .trim()
-        )
-        .into());
-    }
-    Ok(serde_json::from_slice(&out.stdout)?)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    let k = v.len();
-    if k == 0 {
-        f64::NAN
-    } else if k % 2 == 1 {
-        v[k / 2]
+/// `seawalk bench nlp [--scaling]`.
+pub fn bench(a: NlpBenchArgs) -> Result<(), CliError> {
+    if a.scaling {
+        Ok(crate::bench::nlp::scaling(a.opts.json, a.max_grid)?)
     } else {
-        0.5 * (v[k / 2 - 1] + v[k / 2])
+        Ok(crate::bench::nlp::hock_schittkowski(a.opts.json)?)
     }
 }
 
-/// `seawalk bench nlp`: per problem, our solve time (setup + solve, median
-/// of repeated runs) over Ipopt's measured in the same run.
-pub fn bench(o: BenchOpts) -> Result<(), CliError> {
-    let ip = ipopt_times()?;
-    let rows = ip["problems"]
-        .as_array()
-        .ok_or("bench nlp: bad JSON from the script")?;
-    let mut table = Vec::new();
-    let mut ratios = Vec::new();
-    let (mut ours_ok, mut ipopt_ok, mut t_ours, mut t_ipopt) = (0, 0, 0.0, 0.0);
-    if !o.json {
-        println!(
-            "{:8} {:>18} {:>4} {:>10} | {:>18} {:>4} {:>10} | {:>7}",
-            "problem", "ours f", "it", "ours ms", "ipopt f", "it", "ipopt ms", "ratio"
-        );
-    }
-    for row in rows {
-        let name = row["name"].as_str().unwrap_or("");
-        let Some(desc) = find_generated(name) else {
-            continue;
-        };
-        let mut times = Vec::new();
-        let mut last = None;
-        for _ in 0..7 {
-            let t = Instant::now();
-            let (r, _) = solve_generated(desc, SqpSettings::default())?;
-            times.push(t.elapsed().as_secs_f64());
-            last = Some(r);
-        }
-        let r = last.ok_or("bench nlp: no run")?;
-        let ours = median(&mut times);
-        let ti = row["ipopt"]["solve_time_s"].as_f64().unwrap_or(f64::NAN);
-        let fi = row["ipopt"]["f"].as_f64().unwrap_or(f64::NAN);
-        let ok_o = r.status.is_solved() && matches_optimum(r.f, desc.f_opt);
-        let ok_i =
-            row["ipopt"]["success"].as_bool().unwrap_or(false) && matches_optimum(fi, desc.f_opt);
-        ours_ok += ok_o as usize;
-        ipopt_ok += ok_i as usize;
-        t_ours += ours;
-        t_ipopt += ti;
-        let ratio = ours / ti;
-        ratios.push(ratio);
-        if !o.json {
-            println!(
-                "{:8} {:>18.10e} {:>4} {:>10.4} | {:>18.10e} {:>4} {:>10.4} | {:>7.4}{}{}",
-                name,
-                r.f,
-                r.iterations,
-                1e3 * ours,
-                fi,
-                row["ipopt"]["iterations"],
-                1e3 * ti,
-                ratio,
-                if ok_o { "" } else { "  ours-miss" },
-                if ok_i { "" } else { "  ipopt-miss" }
-            );
-        }
-        table.push(
-            serde_json::json!({"name": name, "ours_s": ours, "ipopt_s": ti, "ratio": ratio,
-            "ours_ok": ok_o, "ipopt_ok": ok_i, "ours_status": r.status.as_str()}),
-        );
-    }
-    let med = median(&mut ratios);
-    let summary = serde_json::json!({
-        "problems": table.len(), "ours_success": ours_ok, "ipopt_success": ipopt_ok,
-        "median_time_ratio": med, "total_time_ratio": t_ours / t_ipopt,
-        "baseline": "Ipopt (CasADi nlpsol, same machine, same run)",
-    });
-    if o.json {
-        println!(
-            "{}",
-            serde_json::json!({"summary": summary, "problems": table})
-        );
-    } else {
-        println!(
-            "success: ours {ours_ok}/{n}, ipopt {ipopt_ok}/{n}; time ours/ipopt: median {med:.4}, total {:.4}",
-            t_ours / t_ipopt,
-            n = table.len()
-        );
-    }
-    Ok(())
+/// Arguments of `bench nlp`.
+#[derive(Debug, Args)]
+pub struct NlpBenchArgs {
+    #[command(flatten)]
+    /// Output options.
+    pub opts: BenchOpts,
+    /// The scaling families (double integrator, hanging chain at N = 30,
+    /// 100, 300, 1000) instead of the Hock-Schittkowski set.
+    #[arg(long)]
+    pub scaling: bool,
+    /// With `--scaling`: only grid sizes up to this N (default: all, up to 1000).
+    #[arg(long)]
+    pub max_grid: Option<usize>,
 }
