@@ -49,6 +49,34 @@ unsafe impl GlobalAlloc for Counting {
     }
 }
 
+/// Allowed clarabel allocations per QP solve (measured: 1, its timer map).
+const CLARABEL_PER_QP: usize = 2;
+
+/// The bound can fail: setting up one clarabel solver for a 4-variable QP
+/// (what a solver rebuilt every iteration would cost per QP) exceeds it.
+/// Called from the one test of this file (the counters are global).
+fn a_rebuilt_clarabel_solver_exceeds_the_bound() {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+    let p = CscMatrix::new(4, 4, vec![0, 1, 2, 3, 4], vec![0, 1, 2, 3], vec![1.0; 4]);
+    let a = CscMatrix::new(1, 4, vec![0, 1, 2, 3, 4], vec![0; 4], vec![1.0; 4]);
+    let cones = [SupportedConeT::NonnegativeConeT(1)];
+    let set = DefaultSettings::<f64> {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    CLARABEL.store(0, Ordering::Relaxed);
+    ARMED.store(true, Ordering::Relaxed);
+    let mut s = DefaultSolver::new(&p, &[1.0; 4], &a, &[1.0], &cones, set).unwrap();
+    s.solve();
+    ARMED.store(false, Ordering::Relaxed);
+    let c = CLARABEL.load(Ordering::Relaxed);
+    assert!(
+        c > CLARABEL_PER_QP,
+        "setup + solve allocated only {c} times"
+    );
+}
+
 #[global_allocator]
 static A: Counting = Counting;
 
@@ -66,9 +94,20 @@ fn solve_allocates_nothing_after_setup() {
         let mut s = Solver::new(GeneratedProblem::new(d), set).unwrap();
         assert!(s.solve().status.is_solved());
         OURS.store(0, Ordering::Relaxed);
+        CLARABEL.store(0, Ordering::Relaxed);
         ARMED.store(true, Ordering::Relaxed);
         let st = s.solve().status;
         ARMED.store(false, Ordering::Relaxed);
+        // clarabel's solve allocates a few timer-map entries; a clarabel
+        // solver rebuilt per QP (setup: matrices, KKT, factorisation)
+        // allocates hundreds of times per QP and fails this bound.
+        let qps = s.result().timings.qp_solves.max(1) as usize;
+        let c = CLARABEL.load(Ordering::Relaxed);
+        println!("{name} {mode:?}: clarabel allocations {c} over {qps} QP solves");
+        assert!(
+            c <= CLARABEL_PER_QP * qps,
+            "{name} {mode:?}: clarabel allocated {c} times over {qps} QP solves"
+        );
         assert!(st.is_solved() && st != SqpStatus::Unsolved);
         let n = OURS.load(Ordering::Relaxed);
         assert_eq!(
@@ -76,8 +115,5 @@ fn solve_allocates_nothing_after_setup() {
             "{name} {mode:?}: {n} allocations outside clarabel inside solve()"
         );
     }
-    println!(
-        "clarabel allocations tolerated: {}",
-        CLARABEL.load(Ordering::Relaxed)
-    );
+    a_rebuilt_clarabel_solver_exceeds_the_bound();
 }
