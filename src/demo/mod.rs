@@ -336,7 +336,11 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
     to_json(&rep_json, &out.join("stiffness.json"))?;
 
     // 3. optimiser on the HS set
-    let probs = generated_problems();
+    // The HS set only: the scaling families (up to n = 3000) are `bench nlp --scaling`'s.
+    let probs: Vec<_> = generated_problems()
+        .iter()
+        .filter(|d| d.source.starts_with("codegen/hs/"))
+        .collect();
     let b = bar(probs.len() as u64, "SQP: HS test set", s.progress);
     let tn = Instant::now();
     let solved: usize = probs
