@@ -528,6 +528,11 @@ mod tests {
         // Nothing active: only a shift helps.
         assert!(!w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], false));
         assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
+        // H + delta I is semidefinite from delta = 1 on, which the default
+        // (semidefinite P accepted) takes; strict mode needs a definite P.
+        assert!(w.delta >= 1.0);
+        w.strict = true;
+        assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
         assert!(w.delta > 1.0);
     }
 
