@@ -1,6 +1,6 @@
 //! The demo pipeline end to end (small push sweep): every step runs, its
 //! files are written, and the closed-loop outcomes are the expected ones.
-use seawalk::demo::{run, DemoSettings};
+use seawalk::demo::{run, DemoSettings, StageProgress};
 use seawalk::model::Model;
 
 #[test]
@@ -11,9 +11,26 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         urdf: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/c_runner.urdf"),
         scenes: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
         impulses: vec![5.0, 60.0],
-        progress: false,
     };
-    let r = run(&s, &Model::bundled()).unwrap();
+    let events = std::sync::Mutex::new(Vec::<StageProgress>::new());
+    let r = run(&s, &Model::bundled(), &|p| events.lock().unwrap().push(p)).unwrap();
+    // Every stage reports its start and ends with all its units done.
+    let events = events.into_inner().unwrap();
+    for stage in [
+        "SQP: HS test set",
+        "closed-loop scenes",
+        "push-recovery sweep",
+    ] {
+        let of: Vec<_> = events.iter().filter(|p| p.stage == stage).collect();
+        assert_eq!(of.first().map(|p| p.done), Some(0), "{stage} start");
+        let last = of.iter().map(|p| p.done).max().unwrap();
+        assert_eq!(last, of[0].total, "{stage} end");
+        assert_eq!(
+            of.len() as u64,
+            of[0].total + 1,
+            "{stage}: one report per unit"
+        );
+    }
     assert_eq!(r.model_check, "ok");
     assert!((r.mass_kg - 67.0).abs() < 1e-9);
     assert!(r.nlp_solved[0] as f64 >= 0.95 * r.nlp_solved[1] as f64);

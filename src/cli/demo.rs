@@ -1,9 +1,11 @@
 //! `seawalk demo`: the main job on the bundled robot.
 use super::{load_model, CliError, SeaArg};
-use crate::demo::{run as run_demo, DemoSettings};
+use crate::demo::{run as run_demo, DemoSettings, StageProgress};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal as _;
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 /// Arguments of `seawalk demo`.
 #[derive(Debug, Args)]
@@ -25,6 +27,41 @@ pub struct DemoArgs {
     pub quiet: bool,
 }
 
+/// The demo's stages as indicatif bars on stderr, one after the other.
+#[derive(Default)]
+struct StageBars {
+    current: Mutex<Option<(&'static str, ProgressBar)>>,
+}
+
+impl StageBars {
+    fn show(&self, p: StageProgress) {
+        let mut cur = self.current.lock().unwrap_or_else(|e| e.into_inner());
+        if cur.as_ref().map(|(stage, _)| *stage) != Some(p.stage) {
+            if let Some((_, b)) = cur.take() {
+                b.finish();
+            }
+            let b = ProgressBar::new(p.total);
+            b.set_style(
+                ProgressStyle::with_template("{msg:>22} [{bar:30}] {pos}/{len} {elapsed}")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            b.set_message(p.stage);
+            *cur = Some((p.stage, b));
+        }
+        if let Some((_, b)) = cur.as_ref() {
+            b.set_position(p.done);
+        }
+    }
+
+    fn finish(&self) {
+        let mut cur = self.current.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, b)) = cur.take() {
+            b.finish();
+        }
+    }
+}
+
 fn fmt3(m: &[Vec<f64>]) -> String {
     m.iter()
         .map(|r| {
@@ -44,10 +81,17 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
         out: a.out.clone(),
         urdf: a.urdf,
         scenes: a.scenes,
-        progress: !a.quiet && std::io::stderr().is_terminal(),
         ..DemoSettings::default()
     };
-    let r = run_demo(&s, &model)?;
+    let bars = StageBars::default();
+    let show = !a.quiet && std::io::stderr().is_terminal();
+    let r = run_demo(&s, &model, &|p| {
+        if show {
+            bars.show(p)
+        }
+    });
+    bars.finish();
+    let r = r?;
     for n in &r.notes {
         eprintln!("note: {n}");
     }

@@ -21,10 +21,10 @@ use crate::sim::simulation::{Recording, Simulation};
 use crate::sqp::{generated_problems, matches_optimum, solve_generated, SqpSettings};
 use crate::util::out_dir::OutDir;
 use crate::util::write_atomic;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 pub use push_sweep::{best, push_sweep, sweep_bound, PushResult};
@@ -65,8 +65,6 @@ pub struct DemoSettings {
     pub scenes: PathBuf,
     /// Impulses of the push sweep [N s].
     pub impulses: Vec<f64>,
-    /// Show progress bars.
-    pub progress: bool,
 }
 
 impl Default for DemoSettings {
@@ -76,7 +74,6 @@ impl Default for DemoSettings {
             urdf: PathBuf::from("urdf/c_runner.urdf"),
             scenes: PathBuf::from("scenes"),
             impulses: (1..=16).map(|i| 2.5 * i as f64).collect(),
-            progress: true,
         }
     }
 }
@@ -180,18 +177,55 @@ pub enum DemoError {
     },
 }
 
-fn bar(n: u64, msg: &'static str, show: bool) -> ProgressBar {
-    if !show {
-        return ProgressBar::hidden();
+/// How far one stage of the demo is: `done` of `total` units finished.
+/// The demo reports it through the callback given to [`run`]; the caller
+/// decides how to show it (the CLI draws a bar).
+#[derive(Debug, Clone, Copy)]
+pub struct StageProgress {
+    /// The stage, e.g. "closed-loop scenes".
+    pub stage: &'static str,
+    /// Units finished.
+    pub done: u64,
+    /// Units in the stage.
+    pub total: u64,
+}
+
+/// A progress callback; called from worker threads, hence `Sync`.
+pub type ProgressFn<'a> = &'a (dyn Fn(StageProgress) + Sync);
+
+/// Counts finished units of one stage and reports each to the callback.
+pub struct StageCounter<'a> {
+    stage: &'static str,
+    total: u64,
+    done: AtomicU64,
+    report: ProgressFn<'a>,
+}
+
+impl<'a> StageCounter<'a> {
+    /// A stage of `total` units; reports `done = 0` at once.
+    pub fn start(stage: &'static str, total: u64, report: ProgressFn<'a>) -> Self {
+        report(StageProgress {
+            stage,
+            done: 0,
+            total,
+        });
+        StageCounter {
+            stage,
+            total,
+            done: AtomicU64::new(0),
+            report,
+        }
     }
-    let b = ProgressBar::new(n);
-    b.set_style(
-        ProgressStyle::with_template("{msg:>22} [{bar:30}] {pos}/{len} {elapsed}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    b.set_message(msg);
-    b
+
+    /// One more unit finished.
+    pub fn inc(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        (self.report)(StageProgress {
+            stage: self.stage,
+            done,
+            total: self.total,
+        });
+    }
 }
 
 /// Run one scene (TOML text) and write its outputs under `dir`, the logs
@@ -289,7 +323,11 @@ fn to_json<T: Serialize>(v: &T, path: &Path) -> Result<(), DemoError> {
 /// Everything is written into a staging directory that replaces `s.out`
 /// at the end, so a rerun leaves no stale files and a failed run leaves
 /// the last results.
-pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
+pub fn run(
+    s: &DemoSettings,
+    model: &Model,
+    progress: ProgressFn<'_>,
+) -> Result<DemoSummary, DemoError> {
     let t0 = Instant::now();
     let staging = OutDir::prepare(&s.out, "summary.json").map_err(|e| DemoError::Write {
         file: s.out.display().to_string(),
@@ -341,12 +379,12 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
         .iter()
         .filter(|d| d.source.starts_with("codegen/hs/"))
         .collect();
-    let b = bar(probs.len() as u64, "SQP: HS test set", s.progress);
+    let b = StageCounter::start("SQP: HS test set", probs.len() as u64, progress);
     let tn = Instant::now();
     let solved: usize = probs
         .iter()
         .map(|d| {
-            b.inc(1);
+            b.inc();
             match solve_generated(d, SqpSettings::default()) {
                 Ok((r, _)) => r.status.is_solved() && matches_optimum(r.f, d.f_opt),
                 Err(_) => false,
@@ -355,27 +393,21 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
         .filter(|&ok| ok)
         .count();
     let nlp_time_s = tn.elapsed().as_secs_f64();
-    b.finish();
 
     // 4. scenes, in parallel
-    let b = bar(scenes_toml.len() as u64, "closed-loop scenes", s.progress);
+    let b = StageCounter::start("closed-loop scenes", scenes_toml.len() as u64, progress);
     let scenes: Result<Vec<SceneResult>, DemoError> = scenes_toml
         .par_iter()
         .map(|(name, toml)| {
             let r = run_scene(model, name, toml, &out.join(name));
-            b.inc(1);
+            b.inc();
             r
         })
         .collect();
     let scenes = scenes?;
-    b.finish();
 
     // 5. push sweep
-    let b = bar(
-        2 * s.impulses.len() as u64,
-        "push-recovery sweep",
-        s.progress,
-    );
+    let b = StageCounter::start("push-recovery sweep", 2 * s.impulses.len() as u64, progress);
     let ankle_bound = sweep_bound(model);
     let sweep = push_sweep(
         model,
@@ -384,7 +416,6 @@ pub fn run(s: &DemoSettings, model: &Model) -> Result<DemoSummary, DemoError> {
         &out.join("push_sweep"),
         &b,
     )?;
-    b.finish();
     let max_ok = best(&sweep, true);
     let max_back = best(&sweep, false);
 

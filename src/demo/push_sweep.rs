@@ -4,13 +4,13 @@
 //! and the ankle-strategy bound `m omega d` of each side beside it
 //! ([`crate::control::capture`]). Runs in parallel.
 use super::DemoError;
+use super::StageCounter;
 use crate::control::balance::BalanceSettings;
 use crate::control::capture::{ankle_strategy_bound, AnkleBound};
 use crate::model::Model;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
 use crate::util::write_atomic;
-use indicatif::ProgressBar;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -62,7 +62,7 @@ pub fn push_sweep(
     impulses: &[f64],
     bound: &AnkleBound,
     dir: &Path,
-    bar: &ProgressBar,
+    bar: &StageCounter<'_>,
 ) -> Result<Vec<PushResult>, DemoError> {
     // Forward first, then backward, each in the given order.
     let signed: Vec<f64> = impulses
@@ -84,7 +84,7 @@ pub fn push_sweep(
                 reason: e.to_string(),
             })?;
             let out = sim.run();
-            bar.inc(1);
+            bar.inc();
             Ok(PushResult {
                 impulse_ns: imp,
                 fell: out.fell(),
