@@ -2,6 +2,7 @@
 use super::point::{TAU, YD};
 use super::verify::Sample;
 use crate::model::JOINT_NAMES;
+use crate::util::plot::{labelled_lines, padded_range};
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -100,23 +101,18 @@ fn panels(title: &str, groups: &[(String, Vec<Curve>)], out: &mut String) -> Res
         RGBColor(46, 125, 50),
     ];
     for (area, (ylabel, curves)) in root.split_evenly((groups.len(), 1)).iter().zip(groups) {
-        let (mut lo, mut hi, mut t1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        for (_, pts) in curves {
-            for &(t, v) in pts.iter().filter(|p| p.1.is_finite()) {
-                lo = lo.min(v);
-                hi = hi.max(v);
-                t1 = t1.max(t);
-            }
-        }
-        if !lo.is_finite() {
-            (lo, hi) = (-1.0, 1.0);
-        }
-        let pad = ((hi - lo) * 0.05).max(1e-6);
+        let points = || {
+            curves
+                .iter()
+                .flat_map(|(_, pts)| pts.iter().filter(|p| p.1.is_finite()))
+        };
+        let t1 = points().fold(0.0f64, |a, p| a.max(p.0));
+        let (lo, hi) = padded_range(points().map(|p| p.1));
         let mut chart = ChartBuilder::on(area)
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t1.max(1e-3), (lo - pad)..(hi + pad))
+            .build_cartesian_2d(0.0..t1.max(1e-3), lo..hi)
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
@@ -124,20 +120,14 @@ fn panels(title: &str, groups: &[(String, Vec<Curve>)], out: &mut String) -> Res
             .y_desc(ylabel.as_str())
             .draw()
             .map_err(|e| e.to_string())?;
-        for (k, (name, pts)) in curves.iter().enumerate() {
-            let c = colors[k % colors.len()];
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(|e| e.to_string())?
-                .label(name.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], c));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        labelled_lines(
+            &mut chart,
+            curves
+                .iter()
+                .map(|(name, pts)| (name.as_str(), pts.iter().copied())),
+            &colors,
+            2,
+        )?;
     }
     root.present().map_err(|e| e.to_string())
 }

@@ -1,6 +1,7 @@
 //! Summary plot of a run (plotters, SVG backend): trunk height and pitch,
 //! link torques `τ`, motor torques `τ_m`, and the normal contact forces.
 use super::simulation::Simulation;
+use crate::util::plot::{labelled_lines, padded_range};
 use plotters::prelude::*;
 
 /// Named columns of the log.
@@ -48,23 +49,13 @@ pub fn summary_svg(sim: &Simulation) -> Result<String, String> {
         let t0 = t.first().copied().unwrap_or(0.0);
         let t1 = t.last().copied().unwrap_or(1.0).max(t0 + 1e-3);
         for (area, (title, data)) in panels.iter().zip(groups.iter()) {
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for (_, v) in data {
-                for x in v.iter().filter(|x| x.is_finite()) {
-                    lo = lo.min(*x);
-                    hi = hi.max(*x);
-                }
-            }
-            if !lo.is_finite() {
-                (lo, hi) = (-1.0, 1.0);
-            }
-            let pad = ((hi - lo) * 0.05).max(1e-6);
+            let (lo, hi) = padded_range(data.iter().flat_map(|(_, v)| v.iter().copied()));
             let mut chart = ChartBuilder::on(area)
                 .caption(*title, ("sans-serif", 16))
                 .margin(8)
                 .x_label_area_size(24)
                 .y_label_area_size(60)
-                .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+                .build_cartesian_2d(t0..t1, lo..hi)
                 .map_err(|e| e.to_string())?;
             chart
                 .configure_mesh()
@@ -72,23 +63,13 @@ pub fn summary_svg(sim: &Simulation) -> Result<String, String> {
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            for (k, (name, v)) in data.iter().enumerate() {
-                let c = COLORS[k % COLORS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        t.iter().zip(v).map(|(a, b)| (*a, *b)),
-                        c.stroke_width(1),
-                    ))
-                    .map_err(|e| e.to_string())?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], c));
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            labelled_lines(
+                &mut chart,
+                data.iter()
+                    .map(|(name, v)| (name.as_str(), t.iter().copied().zip(v.iter().copied()))),
+                &COLORS,
+                1,
+            )?;
         }
         root.present().map_err(|e| e.to_string())?;
     }

@@ -3,6 +3,7 @@
 //! ([`dense`]).
 pub mod dense;
 pub mod out_dir;
+pub mod plot;
 
 use std::io::Write;
 use std::path::Path;
