@@ -1,6 +1,6 @@
 //! The planner allocates nothing per solve after setup: cold, warm,
 //! fallback and rejected inputs alike, and the heuristic (17) neither.
-use seawalk::bench::alloc_counter::{allocations, CountingAlloc};
+use seawalk::bench::alloc_counter::{thread_allocations, CountingAlloc};
 use seawalk::planner::{FootPlacement, Planner, PlannerSettings, PlannerState, WarmStart};
 
 #[global_allocator]
@@ -28,7 +28,7 @@ fn solves_allocate_nothing_after_setup() {
     bad.com[0] = f64::NAN;
     states.push(bad);
     let pass = |pl: &mut Planner| {
-        let before = allocations();
+        let before = thread_allocations();
         let mut x = 0.0;
         for st in &states {
             for w in [WarmStart::Cold, WarmStart::Shift { elapsed: 0.8 }] {
@@ -38,7 +38,7 @@ fn solves_allocate_nothing_after_setup() {
             }
         }
         std::hint::black_box(x);
-        allocations() - before
+        thread_allocations() - before
     };
     pass(&mut pl);
     assert_eq!(pass(&mut pl), 0, "heap allocations in solves after setup");
