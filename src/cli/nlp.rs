@@ -3,8 +3,8 @@
 use super::bench::BenchOpts;
 use super::CliError;
 use crate::sqp::{
-    find_generated, generated_problems, solve_generated, GeneratedProblem, HessianMode, Solver,
-    SqpResult, SqpSettings,
+    find_generated, generated_problems, solve_generated, GeneratedProblem, HessianMode, QpMethod,
+    Solver, SqpResult, SqpSettings,
 };
 use clap::{Args, Subcommand, ValueEnum};
 use std::time::Instant;
@@ -29,6 +29,27 @@ pub enum HessianArg {
     GaussNewton,
 }
 
+/// QP method on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum QpArg {
+    /// By problem size (see docs/sqp.md).
+    Auto,
+    /// clarabel's interior point only.
+    Clarabel,
+    /// Goldfarb-Idnani dual active set (dense Hessian), clarabel as fallback.
+    DenseActiveSet,
+}
+
+impl From<QpArg> for QpMethod {
+    fn from(a: QpArg) -> Self {
+        match a {
+            QpArg::Auto => QpMethod::Auto,
+            QpArg::Clarabel => QpMethod::Clarabel,
+            QpArg::DenseActiveSet => QpMethod::DenseActiveSet,
+        }
+    }
+}
+
 /// Arguments of `nlp solve`.
 #[derive(Debug, Args)]
 pub struct SolveArgs {
@@ -46,6 +67,9 @@ pub struct SolveArgs {
     /// Hessian model; default: BFGS, then exact if BFGS does not solve it.
     #[arg(long, value_enum)]
     pub hessian: Option<HessianArg>,
+    /// QP subproblem method.
+    #[arg(long, value_enum, default_value_t = QpArg::Auto)]
+    pub qp: QpArg,
 }
 
 fn solve_one(
@@ -84,7 +108,9 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                 HessianArg::Bfgs => HessianMode::Bfgs,
                 HessianArg::GaussNewton => HessianMode::GaussNewton,
             });
-            let s = SqpSettings::default().verbose(a.verbose && !a.json);
+            let s = SqpSettings::default()
+                .verbose(a.verbose && !a.json)
+                .qp_method(a.qp.into());
             let (r, t0) = solve_one(&a.name, s.clone(), mode)?;
             let mut times = vec![t0];
             for _ in 1..a.repeat.max(1) {
@@ -104,6 +130,10 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     "timings": {"total_s": r.timings.total_s, "qp_s": r.timings.qp_s,
                         "qp_solves": r.timings.qp_solves, "qp_max_s": r.timings.qp_max_s,
                         "hessian_s": r.timings.hessian_s, "eval_s": r.timings.eval_s},
+                    "qp": {"method": format!("{:?}", r.qp.method), "solves": r.qp.solves,
+                        "active_set_solves": r.qp.active_set_solves, "fallbacks": r.qp.fallbacks,
+                        "warm_hits": r.qp.warm_hits, "mean_active": r.qp.mean_active,
+                        "time_s": r.qp.time_s},
                     "kkt": {"primal": r.kkt.primal, "dual": r.kkt.dual, "compl": r.kkt.compl},
                 });
                 println!("{v}");
@@ -132,6 +162,11 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                     1e3 * tm.qp_max_s,
                     1e3 * tm.hessian_s,
                     1e3 * tm.eval_s
+                );
+                let q = &r.qp;
+                println!(
+                    "qp          {:?}: {} solves, {} active set ({} warm hits, mean working set {:.1}), {} fallbacks to clarabel",
+                    q.method, q.solves, q.active_set_solves, q.warm_hits, q.mean_active, q.fallbacks
                 );
             }
             if !r.status.is_solved() {

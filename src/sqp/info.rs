@@ -1,6 +1,7 @@
 //! What a solve returns: iterate, multipliers, KKT residuals, counters and
 //! timings. Preallocated in `Solver::new` and overwritten by each solve.
 use super::error::SqpError;
+use super::settings::QpMethod;
 use super::status::SqpStatus;
 
 /// First-order optimality residuals (unscaled, infinity norms).
@@ -39,6 +40,30 @@ impl Timings {
     pub fn qp_mean_s(&self) -> f64 {
         self.qp_s / self.qp_solves as f64
     }
+}
+
+/// How the normal QPs of a solve were answered.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct QpInfo {
+    /// The method `SqpSettings::qp_method` resolved to.
+    pub method: QpMethod,
+    /// Normal QP solves (second-order corrections and the first-multiplier
+    /// QP included; elastic and feasibility QPs are clarabel's and not here).
+    pub solves: u64,
+    /// Solves the active-set method answered, certified on the QP's KKT
+    /// conditions.
+    pub active_set_solves: u64,
+    /// Solves the active-set method failed or did not certify, answered by
+    /// clarabel instead.
+    pub fallbacks: u64,
+    /// Active-set solves that ended on their warm-start working set.
+    pub warm_hits: u64,
+    /// Mean final working-set size over the active-set solves.
+    pub mean_active: f64,
+    /// Working-set changes after the warm start, over all active-set solves.
+    pub active_set_iterations: u64,
+    /// Time in the normal QP solves [s].
+    pub time_s: f64,
 }
 
 /// One accepted step, recorded when `SqpSettings::record_history` is on.
@@ -100,6 +125,8 @@ pub struct SqpResult {
     pub penalty: f64,
     /// Timings.
     pub timings: Timings,
+    /// Which QP method answered the normal QPs, warm-start hits, fallbacks.
+    pub qp: QpInfo,
     /// Accepted steps, if recorded (capacity reserved at setup).
     pub history: Vec<IterRecord>,
     /// The callback failure behind a `NumericalError` status, if any.

@@ -24,6 +24,7 @@
 // `!(a > b)` deliberately rejects NaN as well; index loops mirror the math.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 mod dense;
+mod dense_active_set;
 mod elastic;
 mod error;
 mod fn_problem;
@@ -35,6 +36,7 @@ mod line_search;
 mod pattern;
 mod problem;
 mod qp;
+mod qp_method;
 mod scaling;
 mod settings;
 mod setup;
@@ -44,15 +46,20 @@ mod step;
 mod subproblem;
 mod workspace;
 
+pub use dense_active_set::DenseActiveSet;
 pub use error::{Callback, SqpError};
 pub use fn_problem::FnProblem;
 pub use generated::{
     find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
 };
-pub use info::{IterRecord, Kkt, SqpResult, Timings};
+pub use info::{IterRecord, Kkt, QpInfo, SqpResult, Timings};
+pub use pattern::RowView;
 pub use pattern::{CscPattern, PatternError};
 pub use problem::Problem;
-pub use settings::{HessianMode, SqpSettings};
+pub use qp_method::{
+    certify, ActiveSetQp, ActiveSetReport, ActiveSetStatus, QpData, AUTO_DENSE_MAX_N, CERTIFY_TOL,
+};
+pub use settings::{HessianMode, QpMethod, SqpSettings};
 pub use setup::DENSE_MAX_N;
 pub use solver::Solver;
 pub use status::SqpStatus;

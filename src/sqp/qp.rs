@@ -15,7 +15,14 @@
 //! overwrites the values through clarabel's `update_P/q/A/b`, so one
 //! clarabel solver lives across all SQP iterations (presolve and
 //! zero-dropping are off to keep updates legal).
-use super::pattern::CscPattern;
+//!
+//! The normal QP may instead go to an active-set method
+//! ([`super::qp_method`]): `load` keeps the data in its natural form as
+//! well, `solve` tries the method first, certifies its answer on the QP's
+//! KKT conditions, and hands clarabel the data (only then) when the answer
+//! is not certified.
+use super::pattern::{CscPattern, RowView};
+use super::qp_method::{certify, make_backend, ActiveSetQp, ActiveSetStatus, QpData};
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -90,6 +97,31 @@ pub struct QpStats {
     pub time_s: f64,
     /// Slowest single solve [s].
     pub max_s: f64,
+    /// Solves the active-set method answered (certified).
+    pub active_set: u64,
+    /// Solves where the active-set method failed or was not certified and
+    /// clarabel answered instead.
+    pub fallbacks: u64,
+    /// Active-set solves whose warm-start working set was the final one.
+    pub warm_hits: u64,
+    /// Sum over active-set solves of the final working-set size.
+    pub active_sum: u64,
+    /// Working-set changes (after the warm start) over all active-set solves.
+    pub active_set_iterations: u64,
+}
+
+/// The normal QP's data in natural form, for an active-set method.
+struct Natural {
+    backend: Box<dyn ActiveSetQp>,
+    rows: RowView,
+    pu: CscPattern,
+    jac: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    dl: Vec<f64>,
+    du: Vec<f64>,
+    r: Vec<f64>,
+    p_changed: bool,
 }
 
 /// One QP form (normal or elastic) with its live clarabel solver.
@@ -107,6 +139,11 @@ pub struct Qp {
     b: Vec<f64>,
     elastic: bool,
     solver: DefaultSolver<f64>,
+    natural: Option<Natural>,
+    /// clarabel has not been given the data of the last `load`/`reload_rhs`.
+    stale_p: bool,
+    stale_a: bool,
+    stale_rhs: bool,
 }
 
 impl std::fmt::Debug for Qp {
@@ -116,6 +153,7 @@ impl std::fmt::Debug for Qp {
             .field("m", &self.m)
             .field("rows", &self.rows.len())
             .field("elastic", &self.elastic)
+            .field("active_set", &self.natural.as_ref().map(|n| &n.backend))
             .finish()
     }
 }
@@ -283,6 +321,22 @@ impl Qp {
             ..DefaultSettings::default()
         };
         let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
+        let natural = if elastic {
+            None
+        } else {
+            make_backend(set.qp_method, n, jac, 0).map(|backend| Natural {
+                backend,
+                rows: RowView::new(jac),
+                pu: pu.clone(),
+                jac: vec![0.0; jac.nnz()],
+                lo: vec![0.0; m],
+                hi: vec![0.0; m],
+                dl: vec![0.0; n],
+                du: vec![0.0; n],
+                r: vec![0.0; n],
+                p_changed: true,
+            })
+        };
         Ok(Qp {
             stats: QpStats::default(),
             n,
@@ -295,7 +349,19 @@ impl Qp {
             b,
             elastic,
             solver,
+            natural,
+            stale_p: false,
+            stale_a: false,
+            stale_rhs: false,
         })
+    }
+
+    /// Warm start of the active-set method from multipliers (SQP
+    /// convention; all zero for a cold start).
+    pub fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]) {
+        if let Some(nat) = self.natural.as_mut() {
+            nat.backend.seed(lam_g, lam_x);
+        }
     }
 
     /// Load the data: `p` (values on the Hessian pattern given to `new`), `q_d`
@@ -325,11 +391,46 @@ impl Qp {
             *v = nu;
         }
         self.fill_b(c, x, bd);
+        if let Some(nat) = self.natural.as_mut() {
+            nat.jac.copy_from_slice(jac);
+            nat.p_changed = true;
+            Self::fill_natural(nat, c, x, bd);
+        }
+        self.stale_p = true;
+        self.stale_a = true;
+        self.stale_rhs = true;
+        Ok(())
+    }
+
+    /// Row sides and bounds in the step `d`.
+    fn fill_natural(nat: &mut Natural, c: &[f64], x: &[f64], bd: &Bounds) {
+        for i in 0..c.len() {
+            nat.lo[i] = bd.gl[i] - c[i];
+            nat.hi[i] = bd.gu[i] - c[i];
+        }
+        for j in 0..x.len() {
+            nat.dl[j] = bd.xl[j] - x[j];
+            nat.du[j] = bd.xu[j] - x[j];
+        }
+    }
+
+    /// Give clarabel whatever changed since it last solved.
+    fn push_to_clarabel(&mut self) -> Result<(), String> {
         let s = &mut self.solver;
-        s.update_P(&self.p_nz).map_err(|e| e.to_string())?;
-        s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
-        s.update_q(&self.q).map_err(|e| e.to_string())?;
-        s.update_b(&self.b).map_err(|e| e.to_string())
+        if self.stale_p {
+            s.update_P(&self.p_nz).map_err(|e| e.to_string())?;
+            self.stale_p = false;
+        }
+        if self.stale_a {
+            s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
+            self.stale_a = false;
+        }
+        if self.stale_rhs {
+            s.update_q(&self.q).map_err(|e| e.to_string())?;
+            s.update_b(&self.b).map_err(|e| e.to_string())?;
+            self.stale_rhs = false;
+        }
+        Ok(())
     }
 
     /// Replace only the linearisation constants and `q_d` (second-order
@@ -343,8 +444,11 @@ impl Qp {
     ) -> Result<(), String> {
         self.q[..self.n].copy_from_slice(q_d);
         self.fill_b(c, x, bd);
-        self.solver.update_q(&self.q).map_err(|e| e.to_string())?;
-        self.solver.update_b(&self.b).map_err(|e| e.to_string())
+        if let Some(nat) = self.natural.as_mut() {
+            Self::fill_natural(nat, c, x, bd);
+        }
+        self.stale_rhs = true;
+        Ok(())
     }
 
     fn fill_b(&mut self, c: &[f64], x: &[f64], bd: &Bounds) {
@@ -371,11 +475,51 @@ impl Qp {
         lam_x: &mut [f64],
     ) -> (QpOutcome, u32) {
         let t = std::time::Instant::now();
-        self.solver.solve();
+        let r = self.solve_timed(d, lam_g, lam_x);
         let dt = t.elapsed().as_secs_f64();
         self.stats.solves += 1;
         self.stats.time_s += dt;
         self.stats.max_s = self.stats.max_s.max(dt);
+        r
+    }
+
+    /// The active-set method if any and certified, else clarabel.
+    fn solve_timed(
+        &mut self,
+        d: &mut [f64],
+        lam_g: &mut [f64],
+        lam_x: &mut [f64],
+    ) -> (QpOutcome, u32) {
+        if let Some(nat) = self.natural.as_mut() {
+            let data = QpData {
+                pu: &nat.pu,
+                p: &self.p_nz,
+                q: &self.q[..self.n],
+                rows: &nat.rows,
+                jac: &nat.jac,
+                lo: &nat.lo,
+                hi: &nat.hi,
+                dl: &nat.dl,
+                du: &nat.du,
+                p_changed: nat.p_changed,
+            };
+            let rep = nat.backend.solve(&data, d, lam_g, lam_x);
+            nat.p_changed = false;
+            if rep.status == ActiveSetStatus::Solved && certify(&data, d, lam_g, lam_x, &mut nat.r)
+            {
+                let st = &mut self.stats;
+                st.active_set += 1;
+                st.warm_hits += u64::from(rep.warm_hit);
+                st.active_sum += rep.active as u64;
+                st.active_set_iterations += u64::from(rep.iterations);
+                return (QpOutcome::Solved, rep.iterations);
+            }
+            self.stats.fallbacks += 1;
+        }
+        if self.push_to_clarabel().is_err() {
+            return (QpOutcome::Failed, 0);
+        }
+        self.solver.solve();
         let sol = &self.solver.solution;
         let outcome = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,

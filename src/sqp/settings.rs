@@ -15,6 +15,24 @@ pub enum HessianMode {
     Bfgs,
 }
 
+/// Which method solves the SQP's (normal) QP subproblem. The elastic and
+/// feasibility QPs (slack variables, semidefinite) always go to clarabel,
+/// and so does any QP that an active-set method does not certify.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QpMethod {
+    /// Chosen by size in `Solver::new` (see `docs/sqp.md` for the rule and
+    /// the measurements behind it).
+    #[default]
+    Auto,
+    /// clarabel's interior point method only (cannot warm start).
+    Clarabel,
+    /// Goldfarb-Idnani dual active set with a dense Hessian and sparse
+    /// constraint rows, warm-started from the previous QP's active set;
+    /// every solution is certified on the QP's KKT conditions, clarabel
+    /// takes over otherwise.
+    DenseActiveSet,
+}
+
 /// Settings of the SQP solver. Defaults follow Ipopt's termination levels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpSettings {
@@ -51,6 +69,8 @@ pub struct SqpSettings {
     pub qp_tol: f64,
     /// Iteration limit of each QP solve (default 100).
     pub qp_max_iter: u32,
+    /// QP method (default `Auto`).
+    pub qp_method: QpMethod,
     /// Gradient-based scaling of objective and constraints at the start
     /// (default true, as Ipopt's `nlp_scaling_method`).
     pub scaling: bool,
@@ -81,6 +101,7 @@ impl Default for SqpSettings {
             infinity: 1e19,
             qp_tol: 1e-10,
             qp_max_iter: 100,
+            qp_method: QpMethod::Auto,
             scaling: true,
             scaling_max_gradient: 100.0,
             verbose: false,
@@ -114,6 +135,7 @@ impl SqpSettings {
     setter!(infinity, f64);
     setter!(qp_tol, f64);
     setter!(qp_max_iter, u32);
+    setter!(qp_method, QpMethod);
     setter!(scaling, bool);
     setter!(scaling_max_gradient, f64);
     setter!(verbose, bool);

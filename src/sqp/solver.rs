@@ -3,12 +3,13 @@
 //! termination. `Solver::new` validates everything; `solve` never errors.
 use super::error::{Callback, SqpError};
 use super::hessian::HessianWork;
-use super::info::{Kkt, SqpResult};
+use super::info::{Kkt, QpInfo, SqpResult};
 use super::kkt::kkt;
 use super::line_search::viol1;
 use super::pattern::{CscPattern, RowView};
 use super::problem::Problem;
 use super::qp::{Bounds, Qp};
+use super::qp_method::resolve;
 use super::scaling::Scaling;
 use super::settings::SqpSettings;
 use super::status::SqpStatus;
@@ -114,6 +115,7 @@ impl<P: Problem> Solver<P> {
         }
         self.hess.bfgs_reset();
         self.hess.extra = 0.0;
+        self.qp.seed(&self.lam_g0, &self.lam_x0);
         self.initial_multipliers();
         if self.settings.verbose {
             self.print_header();
@@ -215,6 +217,17 @@ impl<P: Problem> Solver<P> {
             r.timings.qp_solves += st.solves;
             r.timings.qp_max_s = r.timings.qp_max_s.max(st.max_s);
         }
+        let st = &self.qp.stats;
+        r.qp = QpInfo {
+            method: resolve(self.settings.qp_method, self.n),
+            solves: st.solves,
+            active_set_solves: st.active_set,
+            fallbacks: st.fallbacks,
+            warm_hits: st.warm_hits,
+            mean_active: st.active_sum as f64 / st.active_set.max(1) as f64,
+            active_set_iterations: st.active_set_iterations,
+            time_s: st.time_s,
+        };
         if self.settings.verbose {
             println!(
                 "sqp: {} after {} iterations, f = {:.10e}, kkt = {:.2e} ({:.3} ms)",

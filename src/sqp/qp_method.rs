@@ -1,0 +1,228 @@
+//! How a QP method other than clarabel plugs into the SQP's normal QP.
+//!
+//! The QP in its natural form, in the step `d` (no slacks, no cones):
+//!
+//! ```text
+//! min 0.5 d^T P d + q^T d
+//! s.t. lo_i <= J_i d <= hi_i   (lo_i = hi_i: equality; +-inf: no side)
+//!      dl_j <= d_j <= du_j
+//! ```
+//!
+//! with `P` on its upper-triangular CSC pattern and `J` on the problem's
+//! Jacobian pattern plus a row view. A method implements [`ActiveSetQp`];
+//! [`make_backend`] builds it for a resolved [`QpMethod`]. Whatever a
+//! method returns is checked by [`certify`] on the QP's own KKT
+//! conditions before the SQP uses it; a QP that fails the check (or that
+//! the method could not solve) goes to clarabel and is counted.
+//!
+//! Adding a method: a variant of [`QpMethod`], a file implementing
+//! [`ActiveSetQp`], and one arm in [`make_backend`] (and in [`resolve`] if
+//! `Auto` should pick it).
+use super::dense_active_set::DenseActiveSet;
+use super::pattern::{CscPattern, RowView};
+use super::settings::QpMethod;
+use super::setup::DENSE_MAX_N;
+
+/// `Auto` picks the dense active set from `DENSE_MAX_N` (the dense SQP
+/// path, where clarabel's QPs are cheap and its interior solutions nudge
+/// iterates off degenerate bounds: hs033) up to this many variables (its
+/// factorisations are dense, O(n^2) memory and O(n^2) per working-set
+/// change); beyond it clarabel. Measured in `docs/sqp.md`.
+pub const AUTO_DENSE_MAX_N: usize = 400;
+
+/// The natural-form QP, borrowed from the SQP's buffers for one solve.
+#[derive(Debug, Clone, Copy)]
+pub struct QpData<'a> {
+    /// Upper-triangular pattern of `P` (n x n).
+    pub pu: &'a CscPattern,
+    /// Values of `P` on `pu`.
+    pub p: &'a [f64],
+    /// Linear term (length n).
+    pub q: &'a [f64],
+    /// Row view of the Jacobian pattern (m rows).
+    pub rows: &'a RowView,
+    /// Jacobian values on the problem's CSC pattern.
+    pub jac: &'a [f64],
+    /// Row lower sides (`-inf` where absent), length m.
+    pub lo: &'a [f64],
+    /// Row upper sides (`+inf` where absent), length m.
+    pub hi: &'a [f64],
+    /// Lower bounds of `d` (length n).
+    pub dl: &'a [f64],
+    /// Upper bounds of `d` (length n).
+    pub du: &'a [f64],
+    /// `P` changed since the previous solve (else its factorisation may be
+    /// reused, as for the second-order correction).
+    pub p_changed: bool,
+}
+
+impl QpData<'_> {
+    /// Number of variables.
+    pub fn n(&self) -> usize {
+        self.q.len()
+    }
+    /// Number of constraint rows.
+    pub fn m(&self) -> usize {
+        self.lo.len()
+    }
+    /// `J_i d`.
+    pub fn row_dot(&self, i: usize, d: &[f64]) -> f64 {
+        let rv = self.rows;
+        rv.row(i).map(|e| self.jac[rv.pos[e]] * d[rv.col[e]]).sum()
+    }
+}
+
+/// How an active-set solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ActiveSetStatus {
+    /// Optimal (before certification).
+    #[default]
+    Solved,
+    /// The constraints are inconsistent (a violated constraint that no
+    /// dual step can make room for).
+    Infeasible,
+    /// `P` is not positive definite even after the regularisation.
+    NotConvex,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// Non-finite numbers appeared.
+    NumericalError,
+}
+
+/// What one active-set solve reports besides the solution.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ActiveSetReport {
+    /// How it ended.
+    pub status: ActiveSetStatus,
+    /// Constraint additions and removals after the warm start.
+    pub iterations: u32,
+    /// Constraints (rows and bounds, equalities included) active at the end.
+    pub active: usize,
+    /// Constraints of the warm start that entered the working set.
+    pub warm_added: usize,
+    /// The warm-start set was the final one: nothing added or removed.
+    pub warm_hit: bool,
+}
+
+/// A QP method for the SQP's normal QP, with its own workspace (sized at
+/// construction, no allocation per solve) and warm start.
+pub trait ActiveSetQp: std::fmt::Debug + Send {
+    /// Solve `data`, warm-started from the active set of the previous solve
+    /// (or the seed); write `d` (n), `lam_g` (m) and `lam_x` (n) in the SQP's
+    /// convention `P d + q + J^T lam_g + lam_x = 0`, `lam > 0` at an upper side.
+    fn solve(
+        &mut self,
+        data: &QpData<'_>,
+        d: &mut [f64],
+        lam_g: &mut [f64],
+        lam_x: &mut [f64],
+    ) -> ActiveSetReport;
+
+    /// Replace the warm start by the sides that multipliers in the SQP
+    /// convention mark active (nonzero `lam`, sign giving the side); all zero
+    /// is a cold start.
+    fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]);
+}
+
+/// The method `Auto` stands for at n variables.
+pub fn resolve(method: QpMethod, n: usize) -> QpMethod {
+    match method {
+        QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N => QpMethod::DenseActiveSet,
+        QpMethod::Auto => QpMethod::Clarabel,
+        m => m,
+    }
+}
+
+/// The backend of a resolved method (None for clarabel).
+pub fn make_backend(
+    method: QpMethod,
+    n: usize,
+    jac: &CscPattern,
+    max_iter: u32,
+) -> Option<Box<dyn ActiveSetQp>> {
+    match resolve(method, n) {
+        QpMethod::DenseActiveSet => Some(Box::new(DenseActiveSet::new(n, jac.nrows(), max_iter))),
+        QpMethod::Clarabel | QpMethod::Auto => None,
+    }
+}
+
+/// Relative tolerance of [`certify`].
+pub const CERTIFY_TOL: f64 = 1e-7;
+
+/// Check the QP's KKT conditions at `(d, lam_g, lam_x)`: stationarity
+/// `P d + q + J^T lam_g + lam_x = 0`, primal feasibility, multiplier signs
+/// (positive only at a finite upper side, negative only at a finite lower
+/// one) and complementarity. `r` is scratch of length n. Each residual is
+/// compared with `CERTIFY_TOL` times the size of the terms it balances.
+pub fn certify(data: &QpData<'_>, d: &[f64], lam_g: &[f64], lam_x: &[f64], r: &mut [f64]) -> bool {
+    let (n, m) = (data.n(), data.m());
+    if !d.iter().chain(lam_g).chain(lam_x).all(|v| v.is_finite()) {
+        return false;
+    }
+    // Stationarity, with the size of the largest term as its scale.
+    r.copy_from_slice(data.q);
+    let mut scale = super::dense::norm_inf(data.q);
+    for (i, j, k) in data.pu.entries() {
+        let v = data.p[k];
+        r[i] += v * d[j];
+        if i != j {
+            r[j] += v * d[i];
+        }
+    }
+    scale = scale.max(super::dense::norm_inf(r));
+    let rv = data.rows;
+    for i in 0..m {
+        let l = lam_g[i];
+        if l != 0.0 {
+            for e in rv.row(i) {
+                let t = data.jac[rv.pos[e]] * l;
+                r[rv.col[e]] += t;
+                scale = scale.max(t.abs());
+            }
+        }
+    }
+    for j in 0..n {
+        r[j] += lam_x[j];
+        scale = scale.max(lam_x[j].abs());
+    }
+    if super::dense::norm_inf(r) > CERTIFY_TOL * (1.0 + scale) {
+        return false;
+    }
+    let lmax = 1.0 + super::dense::norm_inf(lam_g).max(super::dense::norm_inf(lam_x));
+    // One side: value v within [lo, hi], multiplier l of the right sign and
+    // complementary.
+    let side_ok = |v: f64, lo: f64, hi: f64, l: f64, size: f64| {
+        let tol = CERTIFY_TOL * (1.0 + size);
+        if v < lo - tol || v > hi + tol {
+            return false;
+        }
+        if l > 0.0 {
+            hi.is_finite() && l * (hi - v).abs() <= tol * lmax
+        } else if l < 0.0 {
+            lo.is_finite() && -l * (v - lo).abs() <= tol * lmax
+        } else {
+            true
+        }
+    };
+    let dn = super::dense::norm_inf(d);
+    for i in 0..m {
+        let (lo, hi) = (data.lo[i], data.hi[i]);
+        if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+            if lam_g[i] != 0.0 {
+                return false;
+            }
+            continue;
+        }
+        let v = data.row_dot(i, d);
+        let size = v.abs().max(dn * row_norm_inf(data, i));
+        if !side_ok(v, lo, hi, lam_g[i], size) {
+            return false;
+        }
+    }
+    (0..n).all(|j| side_ok(d[j], data.dl[j], data.du[j], lam_x[j], d[j].abs()))
+}
+
+fn row_norm_inf(data: &QpData<'_>, i: usize) -> f64 {
+    let rv = data.rows;
+    rv.row(i).fold(0.0, |a, e| a.max(data.jac[rv.pos[e]].abs()))
+}
