@@ -19,6 +19,7 @@ pub mod cli;
 pub mod control;
 pub mod demo;
 pub mod gait;
+pub mod library;
 pub mod model;
 pub mod planner;
 pub mod sim;

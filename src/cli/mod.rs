@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 pub mod bench;
 pub mod control;
 pub mod demo;
+pub mod library;
 pub mod model;
 pub mod nlp;
 pub mod optimize;
@@ -144,6 +145,8 @@ pub enum Command {
     Nlp(nlp::NlpCmd),
     /// Optimal cyclic step primitive (Sec. IV): primitive.json, trajectory.csv, plots.
     Optimize(optimize::OptimizeArgs),
+    /// Primitive library over the task space: build (resume, shard), merge, eval.
+    Library(library::LibraryArgs),
     /// Run a simulation scene (TOML) and write its log.
     Simulate(sim::SimulateArgs),
     /// Intrinsic Cartesian stiffness (25)-(29) and stiffness design (33)-(37).
@@ -163,6 +166,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Model(c) => model::run(c),
         Command::Nlp(c) => nlp::run(c),
         Command::Optimize(a) => optimize::run(a),
+        Command::Library(a) => library::run(a),
         Command::Simulate(a) => sim::run(a),
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),

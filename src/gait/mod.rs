@@ -29,7 +29,9 @@ pub use error::GaitError;
 pub use initial::initial_guess;
 pub use ocp::GaitOcp;
 pub use output::{fig5_svg, fig6_svg, trajectory_csv, PowerModel};
-pub use point::{motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD};
+pub use point::{
+    eval as eval_point, motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD,
+};
 pub use primitive::{optimize, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing};
 pub use settings::{Actuation, GaitSettings};
 pub use verify::{verify, GroupViolation, Sample, Verification, FINE_DT};

@@ -1,0 +1,534 @@
+//! Building a library: every task solved in parallel (rayon), each warm-
+//! started from its nearest finished neighbour, resumable and crash-safe.
+//!
+//! Scheduling: a worker takes the pending task nearest to a solved one (so
+//! its warm start is as close as possible); while nothing is solved yet it
+//! takes the task nearest the centre of the task space, then those farthest
+//! from the tasks in flight. A task that does not solve is retried from the
+//! next-nearest solved neighbour, then from the default initial guess, and
+//! only then reported failed (its best attempt is kept).
+//!
+//! Crash safety: each task's files are written atomically into its own
+//! directory, `result.json` last; `index.json` is rewritten atomically after
+//! every task. A killed run loses at most the tasks in flight; a restart
+//! skips every task with a `result.json`.
+use super::cot::cost_of_transport;
+use super::index::{
+    scan_tasks, Attempt, Entry, Index, SeaRecord, FORMAT, RESULT_FILE, SEA_FILE, TASKS_DIR,
+};
+use super::open::GENERALISATION_FILE;
+use super::regression::Regression;
+use super::{plot, LibraryError, Task};
+use crate::gait::{
+    fig5_svg, fig6_svg, optimize, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel,
+    Primitive, Verification,
+};
+use crate::model::{Model, SeaParams};
+use crate::util::write_atomic;
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// What to build.
+#[derive(Debug, Clone)]
+pub struct BuildSpec {
+    /// Gait settings of every task (`step_length` is replaced by each task's).
+    pub settings: GaitSettings,
+    /// The tasks (already restricted to this shard).
+    pub tasks: Vec<Task>,
+    /// Text of the SEA data file (copied into the library as `sea.toml`).
+    pub sea_toml: String,
+    /// Where it was read from (for the record).
+    pub sea_file: String,
+    /// Worker threads (>= 1).
+    pub jobs: usize,
+    /// Solve again the tasks that finished unsolved in an earlier run.
+    pub retry_failed: bool,
+    /// Attempts per task before it is reported failed (default 3: nearest
+    /// neighbour, next-nearest neighbour, default guess).
+    pub max_attempts: usize,
+    /// Motor/driver model of the electrical cost of transport.
+    pub power: PowerModel,
+}
+
+impl BuildSpec {
+    /// A spec with the defaults (1 job, 3 attempts, default power model).
+    pub fn new(
+        settings: GaitSettings,
+        tasks: Vec<Task>,
+        sea_toml: String,
+        sea_file: String,
+    ) -> Self {
+        BuildSpec {
+            settings,
+            tasks,
+            sea_toml,
+            sea_file,
+            jobs: 1,
+            retry_failed: false,
+            max_attempts: 3,
+            power: PowerModel::default(),
+        }
+    }
+}
+
+/// Progress of a build, for a progress bar.
+#[derive(Debug, Clone)]
+pub enum BuildEvent {
+    /// Before the first solve.
+    Started {
+        /// Tasks of this run.
+        total: usize,
+        /// Of these, finished in an earlier run (skipped).
+        resumed: usize,
+    },
+    /// One task finished.
+    TaskDone {
+        /// Its entry.
+        entry: Box<Entry>,
+        /// Tasks finished so far (including the resumed ones).
+        done: usize,
+        /// Tasks of this run.
+        total: usize,
+        /// Failed tasks so far.
+        failures: usize,
+    },
+}
+
+/// Summary of a build.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildReport {
+    /// Tasks of this run.
+    pub total: usize,
+    /// Skipped: finished in an earlier run.
+    pub resumed: usize,
+    /// Solved in this run.
+    pub solved: usize,
+    /// Finished unsolved in this run (after every retry).
+    pub failed: Vec<Task>,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Wall time of each task solved in this run (all attempts) [s].
+    pub task_s: Vec<f64>,
+}
+
+struct State {
+    pending: Vec<Task>,
+    in_flight: Vec<Task>,
+    index: Index,
+    done: usize,
+    failures: usize,
+    report: BuildReport,
+    error: Option<LibraryError>,
+}
+
+/// The model of the spec's SEA data.
+pub fn spec_model(spec: &BuildSpec) -> Result<Model, LibraryError> {
+    let sea = SeaParams::from_toml_str(&spec.sea_toml, &spec.sea_file)?;
+    Ok(Model::with_sea(sea)?)
+}
+
+/// Settings of one task.
+pub fn task_settings(base: &GaitSettings, t: &Task) -> GaitSettings {
+    GaitSettings {
+        step_length: t.step_length,
+        ..base.clone()
+    }
+}
+
+/// Checks that every task can be set up (reach, settings) before any solve.
+fn precheck(model: &Model, spec: &BuildSpec) -> Result<(), LibraryError> {
+    if spec.tasks.is_empty() {
+        return Err(LibraryError::BadOption {
+            option: "--step-lengths",
+            text: "-".into(),
+            reason: "no task to solve (empty task space or shard)".into(),
+        });
+    }
+    if spec.jobs == 0 || spec.max_attempts == 0 {
+        return Err(LibraryError::BadOption {
+            option: "--jobs",
+            text: spec.jobs.to_string(),
+            reason: "jobs and attempts must be at least 1".into(),
+        });
+    }
+    spec.settings.validate()?;
+    for t in &spec.tasks {
+        let err = |reason: String| LibraryError::Task {
+            task: t.label(),
+            reason,
+        };
+        if t.step_height.abs() > 1e-9 {
+            return Err(err(
+                "step heights other than 0 are not supported by the step OCP yet".into(),
+            ));
+        }
+        let s = task_settings(&spec.settings, t);
+        GaitOcp::new(model, s, None).map_err(|e| err(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Creates or reopens the library directory; the index of what is there.
+fn prepare(dir: &Path, spec: &BuildSpec, model: &Model) -> Result<Index, LibraryError> {
+    std::fs::create_dir_all(dir.join(TASKS_DIR)).map_err(|e| LibraryError::io(dir, e))?;
+    let sha = model.sea().source.sha256.clone();
+    let fresh = Index {
+        format: FORMAT,
+        actuation: spec.settings.actuation,
+        settings: task_settings(&spec.settings, &Task::new(0.0, 0.0)),
+        sea: SeaRecord {
+            file: spec.sea_file.clone(),
+            sha256: sha,
+        },
+        power_model: spec.power,
+        tasks: Vec::new(),
+    };
+    let idx_path = dir.join(super::index::INDEX_FILE);
+    let mut index = if idx_path.exists() {
+        let old = Index::read(dir)?;
+        if let Some(why) = old.incompatibility(&fresh) {
+            return Err(LibraryError::Mismatch {
+                dir: dir.display().to_string(),
+                reason: format!(
+                    "holds a library built otherwise: {why}; use another --out (nothing was changed)"
+                ),
+            });
+        }
+        Index {
+            tasks: Vec::new(),
+            ..old
+        }
+    } else {
+        fresh
+    };
+    let sea_path = dir.join(SEA_FILE);
+    match std::fs::read_to_string(&sea_path) {
+        Ok(t) if SeaParams::from_toml_str(&t, SEA_FILE)?.source.sha256 != index.sea.sha256 => {
+            return Err(LibraryError::Mismatch {
+                dir: dir.display().to_string(),
+                reason: format!(
+                    "{SEA_FILE} differs from the SEA data of index.json (nothing was changed)"
+                ),
+            })
+        }
+        Ok(_) => {}
+        Err(_) => write_atomic(&sea_path, spec.sea_toml.as_bytes())
+            .map_err(|e| LibraryError::io(&sea_path, e))?,
+    }
+    for e in scan_tasks(dir)? {
+        index.upsert(e);
+    }
+    index.write(dir)?;
+    Ok(index)
+}
+
+/// Builds (or resumes) the library in `dir`; `progress` is called from the
+/// worker threads. Errors: bad input (before any solve) and I/O; a task that
+/// does not solve is a result (its status), not an error.
+pub fn build(
+    dir: &Path,
+    spec: &BuildSpec,
+    progress: &(dyn Fn(&BuildEvent) + Sync),
+) -> Result<BuildReport, LibraryError> {
+    let t0 = Instant::now();
+    let model = spec_model(spec)?;
+    precheck(&model, spec)?;
+    let index = prepare(dir, spec, &model)?;
+    let mut pending = Vec::new();
+    let mut resumed = 0;
+    for t in &spec.tasks {
+        match index.find(t) {
+            Some(e) if e.is_solved() || !spec.retry_failed => resumed += 1,
+            _ => {
+                if !pending.iter().any(|p: &Task| p.same(t)) {
+                    pending.push(*t)
+                }
+            }
+        }
+    }
+    let total = resumed + pending.len();
+    progress(&BuildEvent::Started { total, resumed });
+    let state = Mutex::new(State {
+        pending,
+        in_flight: Vec::new(),
+        index,
+        done: resumed,
+        failures: 0,
+        report: BuildReport {
+            total,
+            resumed,
+            solved: 0,
+            failed: Vec::new(),
+            wall_s: 0.0,
+            task_s: Vec::new(),
+        },
+        error: None,
+    });
+    let jobs = spec.jobs.min(total.max(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| LibraryError::io(dir, e))?;
+    pool.scope(|sc| {
+        for _ in 0..jobs {
+            sc.spawn(|_| worker(dir, spec, &model, &state, progress));
+        }
+    });
+    let st = state.into_inner().unwrap_or_else(|e| e.into_inner());
+    if let Some(e) = st.error {
+        return Err(e);
+    }
+    finish(dir, &st.index)?;
+    let mut report = st.report;
+    report.wall_s = t0.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Regression and plots of a finished index (also used by `merge`).
+pub fn finish(dir: &Path, index: &Index) -> Result<(), LibraryError> {
+    index.write(dir)?;
+    let lib = super::Library::open(dir)?;
+    let solved: Vec<Task> = lib.solved().map(|e| e.task()).collect();
+    if !solved.is_empty() {
+        let r: Regression = lib.fit(&solved)?;
+        let p = dir.join(GENERALISATION_FILE);
+        let text = serde_json::to_string(&r).map_err(|e| LibraryError::io(&p, e))?;
+        write_atomic(&p, text.as_bytes()).map_err(|e| LibraryError::io(&p, e))?;
+    }
+    for (name, svg) in [
+        ("cost.svg", plot::cost_svg(&index.tasks)),
+        ("cot.svg", plot::cot_svg(&index.tasks)),
+    ] {
+        let p = dir.join(name);
+        let svg = svg.map_err(|e| LibraryError::io(&p, e))?;
+        write_atomic(&p, svg.as_bytes()).map_err(|e| LibraryError::io(&p, e))?;
+    }
+    Ok(())
+}
+
+/// The next task and the solved neighbours to warm-start it from.
+fn pick(st: &mut State, max: usize) -> Option<(Task, Vec<Task>)> {
+    if st.pending.is_empty() || st.error.is_some() {
+        return None;
+    }
+    let solved: Vec<Task> = st
+        .index
+        .tasks
+        .iter()
+        .filter(|e| e.is_solved())
+        .map(|e| e.task())
+        .collect();
+    let nearest = |t: &Task, set: &[Task]| {
+        set.iter()
+            .map(|s| t.distance(s))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let k = if !solved.is_empty() {
+        (0..st.pending.len()).min_by(|&a, &b| {
+            nearest(&st.pending[a], &solved).total_cmp(&nearest(&st.pending[b], &solved))
+        })
+    } else if st.in_flight.is_empty() {
+        let n = st.pending.len() as f64;
+        let c = st.pending.iter().fold((0.0, 0.0), |a, t| {
+            (a.0 + t.step_length / n, a.1 + t.step_height / n)
+        });
+        let c = Task::new(c.0, c.1);
+        (0..st.pending.len()).min_by(|&a, &b| {
+            st.pending[a]
+                .distance(&c)
+                .total_cmp(&st.pending[b].distance(&c))
+        })
+    } else {
+        (0..st.pending.len()).max_by(|&a, &b| {
+            nearest(&st.pending[a], &st.in_flight)
+                .total_cmp(&nearest(&st.pending[b], &st.in_flight))
+        })
+    }?;
+    let task = st.pending.remove(k);
+    st.in_flight.push(task);
+    let mut neigh = solved;
+    neigh.sort_by(|a, b| task.distance(a).total_cmp(&task.distance(b)));
+    neigh.truncate(max.saturating_sub(1));
+    Some((task, neigh))
+}
+
+fn worker(
+    dir: &Path,
+    spec: &BuildSpec,
+    model: &Model,
+    state: &Mutex<State>,
+    progress: &(dyn Fn(&BuildEvent) + Sync),
+) {
+    loop {
+        let next = {
+            let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
+            pick(&mut st, spec.max_attempts)
+        };
+        let Some((task, neigh)) = next else { return };
+        let t0 = Instant::now();
+        let r = solve_task(dir, spec, model, task, &neigh);
+        let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
+        st.in_flight.retain(|t| !t.same(&task));
+        match r {
+            Err(e) => {
+                st.error.get_or_insert(e);
+                return;
+            }
+            Ok(entry) => {
+                st.done += 1;
+                if entry.is_solved() {
+                    st.report.solved += 1;
+                } else {
+                    st.failures += 1;
+                    st.report.failed.push(task);
+                }
+                st.report.task_s.push(t0.elapsed().as_secs_f64());
+                st.index.upsert(entry.clone());
+                if let Err(e) = st.index.write(dir) {
+                    st.error.get_or_insert(e);
+                    return;
+                }
+                progress(&BuildEvent::TaskDone {
+                    entry: Box::new(entry),
+                    done: st.done,
+                    total: st.report.total,
+                    failures: st.failures,
+                });
+            }
+        }
+    }
+}
+
+/// Free vector of a finished neighbour's primitive for `settings` (None when unreadable).
+fn neighbour_guess(dir: &Path, n: &Task, curves: &Curves) -> Option<Vec<f64>> {
+    let p = dir
+        .join(TASKS_DIR)
+        .join(n.dir_name())
+        .join("primitive.json");
+    let text = std::fs::read_to_string(&p).ok()?;
+    let prim = Primitive::from_json_str(&text, &p.display().to_string()).ok()?;
+    prim.free_vector(curves).ok()
+}
+
+/// Solves one task (with retries) and writes its directory; `result.json` last.
+fn solve_task(
+    dir: &Path,
+    spec: &BuildSpec,
+    model: &Model,
+    task: Task,
+    neigh: &[Task],
+) -> Result<Entry, LibraryError> {
+    let s = task_settings(&spec.settings, &task);
+    let curves = Curves::new(&s)?;
+    let mut starts: Vec<Option<Task>> = neigh.iter().map(|n| Some(*n)).collect();
+    starts.truncate(spec.max_attempts.saturating_sub(1));
+    starts.push(None);
+    let mut attempts = Vec::new();
+    let mut best: Option<(Primitive, Verification)> = None;
+    let mut last_err = None;
+    for from in starts {
+        let init = match from {
+            Some(n) => match neighbour_guess(dir, &n, &curves) {
+                Some(z) => Some(z),
+                None => continue,
+            },
+            None => None,
+        };
+        let t0 = Instant::now();
+        let (status, iterations) = match optimize(model, &s, init, false) {
+            Ok((p, v)) => {
+                let r = (p.status, p.iterations);
+                let better = match &best {
+                    None => true,
+                    Some((b, _)) => {
+                        (p.status.is_solved() && !b.status.is_solved())
+                            || (!b.status.is_solved()
+                                && p.max_violation_fine_grid < b.max_violation_fine_grid)
+                    }
+                };
+                if better {
+                    best = Some((p, v));
+                }
+                r
+            }
+            Err(e) => {
+                last_err = Some(e.to_string());
+                (crate::gait::PrimitiveStatus::Failed, 0)
+            }
+        };
+        attempts.push(Attempt {
+            warm_start_from: from,
+            status,
+            iterations,
+            solve_time_s: t0.elapsed().as_secs_f64(),
+        });
+        if status.is_solved() {
+            break;
+        }
+    }
+    let Some((prim, ver)) = best else {
+        return Err(LibraryError::Task {
+            task: task.label(),
+            reason: last_err.unwrap_or_else(|| "no attempt could start".into()),
+        });
+    };
+    write_task(dir, spec, model, task, prim, ver, attempts)
+}
+
+fn write_task(
+    dir: &Path,
+    spec: &BuildSpec,
+    model: &Model,
+    task: Task,
+    prim: Primitive,
+    ver: Verification,
+    attempts: Vec<Attempt>,
+) -> Result<Entry, LibraryError> {
+    let rel = format!("{TASKS_DIR}/{}", task.dir_name());
+    let tdir = dir.join(&rel);
+    std::fs::create_dir_all(&tdir).map_err(|e| LibraryError::io(&tdir, e))?;
+    let io = |p: &Path, e: &dyn std::fmt::Display| LibraryError::io(p, e);
+    let cot = cost_of_transport(
+        &ver.samples,
+        task.step_length,
+        model.total_mass(),
+        model.gravity_accel(),
+        &spec.power,
+    );
+    let entry = Entry {
+        step_length: task.step_length,
+        step_height: task.step_height,
+        status: prim.status,
+        cost: prim.cost,
+        max_violation_fine_grid: prim.max_violation_fine_grid,
+        dir: rel,
+        iterations: prim.iterations,
+        kkt: prim.kkt,
+        solve_time_s: attempts.iter().map(|a| a.solve_time_s).sum(),
+        attempts,
+        cot,
+    };
+    let files: [(&str, Result<String, String>); 5] = [
+        (
+            "primitive.json",
+            serde_json::to_string_pretty(&prim).map_err(|e| e.to_string()),
+        ),
+        (
+            "trajectory.csv",
+            Ok(trajectory_csv(&ver.samples, &spec.power)),
+        ),
+        ("fig5.svg", fig5_svg(&ver.samples)),
+        ("fig6.svg", fig6_svg(&ver.samples, &spec.power)),
+        (
+            RESULT_FILE,
+            serde_json::to_string_pretty(&entry).map_err(|e| e.to_string()),
+        ),
+    ];
+    for (name, text) in files {
+        let p = tdir.join(name);
+        let text = text.map_err(|e| io(&p, &e))?;
+        write_atomic(&p, text.as_bytes()).map_err(|e| io(&p, &e))?;
+    }
+    Ok(entry)
+}

@@ -1,0 +1,30 @@
+//! The primitive library over the task space (step length, step height):
+//! building it in parallel with warm starts, resuming, sharding and merging
+//! ([`build`], [`merge`]); querying it ([`Library`]: stored primitives,
+//! the generalisation [`Regression`], blending (14) [`Blend`]); the cost of
+//! transport of every primitive ([`cost_of_transport`]). See `docs/library.md`.
+mod blend;
+mod build;
+mod cot;
+mod error;
+mod eval;
+mod index;
+mod merge;
+mod open;
+mod plot;
+mod regression;
+mod task;
+mod trajectory;
+
+pub use blend::{check_limits, Beta, Blend, BlendSettings, GroupMargin, LimitCheck};
+pub use build::{build, finish, spec_model, task_settings, BuildEvent, BuildReport, BuildSpec};
+pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
+pub use error::LibraryError;
+pub use eval::{holdout_eval, EvalReport, EvalRow};
+pub use index::{scan_tasks, Attempt, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR};
+pub use merge::merge;
+pub use open::{Library, GENERALISATION_FILE};
+pub use plot::line_chart;
+pub use regression::Regression;
+pub use task::{parse_range, task_grid, Shard, Task, TASK_RESOLUTION};
+pub use trajectory::{StepTrajectory, Trajectory, TrajectoryPoint};
