@@ -26,3 +26,4 @@ pub mod sim;
 pub mod spline;
 pub mod sqp;
 pub mod util;
+pub mod walk;

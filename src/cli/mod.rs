@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 pub mod bench;
 pub mod control;
 pub mod demo;
+pub mod experiment;
 pub mod library;
 pub mod model;
 pub mod nlp;
@@ -155,6 +156,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// MPC step planner (15)-(16) on a state file (JSON).
     Plan(plan::PlanArgs),
+    /// Walking experiments in closed loop (flat, ...): metrics.json, logs, plots.
+    Experiment(experiment::ExperimentArgs),
     /// Benchmarks against named baselines, measured in the same run.
     #[command(subcommand)]
     Bench(bench::BenchCmd),
@@ -172,5 +175,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bench(c) => bench::run(c),
         Command::Demo(a) => demo::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Experiment(a) => experiment::run(a),
     }
 }

@@ -21,6 +21,9 @@ pub struct Sensed {
     pub thetad: Vec6,
     /// Link torques `τ` (spring deflection) \[N m\].
     pub tau: Vec6,
+    /// Normal force on each sole \[N\] (left, right): the foot load cells
+    /// that touchdown detection reads (noise-free).
+    pub contact_fz: [f64; 2],
 }
 
 /// A robot controller: sensed state in, motor torque command `τ_m` out.

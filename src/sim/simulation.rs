@@ -493,6 +493,10 @@ impl Simulation {
             theta,
             thetad,
             tau: self.robot.link_torque(q, v),
+            contact_fz: [
+                self.engine.segment_wrench(0, 0)[1],
+                self.engine.segment_wrench(0, 1)[1],
+            ],
         };
         self.scene.noise.apply(&mut self.rng, &mut s);
         s

@@ -1,0 +1,290 @@
+//! The walking controller behind [`sim::Controller`](crate::sim::controller::Controller):
+//! the pattern generator's sample tracked by the balancing controller
+//! (18)-(22) with the SEA cascade (30)-(31), the foot-placement heuristic
+//! (17) every SSP tick, and a fall detector. Every tick is allocation-free.
+use super::fall::{FallDetector, FallState};
+use super::pattern::{PatternGenerator, PatternInput, PatternOutput, WalkPhase};
+use super::record::{TraceRow, WalkRecord};
+use crate::control::balance::{BalanceController, BalanceSettings, SensedState, TaskStiffness};
+use crate::control::ControlError;
+use crate::model::{Foot, Model, Vec6};
+use crate::planner::FootPlacement;
+use crate::sim::controller::{Controller, Sensed};
+use nalgebra::{Matrix3, Vector3};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// Settings of [`WalkController`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkSettings {
+    /// Apply the foot-placement heuristic (17) during the SSP (default true).
+    pub heuristic: bool,
+    /// The heuristic's target is frozen this long before touchdown \[s\]
+    /// (default 0.1): a late change could not be reached smoothly.
+    pub heuristic_freeze_s: f64,
+    /// Largest heuristic adjustment of a step \[m\] (default 0.2).
+    pub max_adjust_m: f64,
+    /// CoM/trunk stiffness of the balancing controller `[N/m, N/m, N m/rad]`
+    /// (diagonal). Default `[1000, 10000, 400]`, close to the designed
+    /// `K_CoM,opt` (37) of docs/control.md: the intrinsic stiffness (25) of
+    /// the primitive's nearly straight legs (knees 0.25-0.35 rad) is
+    /// 2.5e5 N/m vertically, which the 1 kHz loop through the SEA cannot
+    /// realise (the robot bounces at 16 Hz with saturated motors).
+    pub com_stiffness: [f64; 3],
+    /// Swing-sole stiffness `[N/m, N/m, N m/rad]` (diagonal; default
+    /// `[3000, 3000, 150]`), fixed for the same reason.
+    pub swing_stiffness: [f64; 3],
+}
+
+impl Default for WalkSettings {
+    fn default() -> Self {
+        WalkSettings {
+            heuristic: true,
+            heuristic_freeze_s: 0.1,
+            max_adjust_m: 0.2,
+            com_stiffness: [1000.0, 10000.0, 400.0],
+            swing_stiffness: [3000.0, 3000.0, 150.0],
+        }
+    }
+}
+
+/// What the last tick did (for logs and experiments).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkTick {
+    /// Pattern output (desired sample, phase, step).
+    pub pattern: PatternOutput,
+    /// Desired CoM `(x, z)` \[m\].
+    pub com_desired: [f64; 2],
+    /// Measured CoM `(x, z)` \[m\].
+    pub com_measured: [f64; 2],
+    /// Heuristic adjustment of the current touchdown target \[m\].
+    pub adjust_x: f64,
+    /// Fall detector state.
+    pub fall: FallState,
+}
+
+/// A touchdown as it happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    /// Time \[s\].
+    pub t: f64,
+    /// Step index.
+    pub step: usize,
+    /// The foot that touched down.
+    pub foot: Foot,
+    /// Planned (nominal primitive) touchdown x \[m\].
+    pub planned_x: f64,
+    /// Target x after the heuristic \[m\].
+    pub target_x: f64,
+    /// Measured sole x at touchdown \[m\].
+    pub measured_x: f64,
+    /// Measured CoM x, velocity \[m, m/s\].
+    pub com: [f64; 2],
+}
+
+/// Walking on one primitive (module doc).
+pub struct WalkController {
+    model: Model,
+    ctl: BalanceController,
+    pattern: PatternGenerator,
+    heuristic: FootPlacement,
+    settings: WalkSettings,
+    fall: FallDetector,
+    last: Vec6,
+    failures: usize,
+    reference_failures: usize,
+    t0: Option<f64>,
+    last_tick: Option<WalkTick>,
+    record: Rc<RefCell<WalkRecord>>,
+}
+
+impl WalkController {
+    /// A walking controller (the balancing controller with default settings
+    /// and the pattern's contact ramp).
+    pub fn new(
+        model: &Model,
+        pattern: PatternGenerator,
+        settings: WalkSettings,
+    ) -> Result<WalkController, ControlError> {
+        let diag = |k: [f64; 3]| {
+            TaskStiffness::Fixed(Matrix3::from_diagonal(&Vector3::new(k[0], k[1], k[2])))
+        };
+        let bs = BalanceSettings {
+            ramp_time: pattern.settings().ramp_time,
+            com_stiffness: diag(settings.com_stiffness),
+            swing_stiffness: diag(settings.swing_stiffness),
+            ..BalanceSettings::default()
+        };
+        let ctl = BalanceController::new(model, bs)?;
+        let r = pattern.reference();
+        let p = pattern.settings();
+        let duration =
+            p.hold_s + 4.0 * r.t_dsp() + p.steps as f64 * r.duration() + p.rest_blend_s + 60.0;
+        let record = Rc::new(RefCell::new(WalkRecord::new(duration, 0.001, 10, p.steps)));
+        Ok(WalkController {
+            model: model.clone(),
+            ctl,
+            pattern,
+            heuristic: FootPlacement::new(&crate::planner::PlannerSettings::default()),
+            settings,
+            fall: FallDetector::default(),
+            last: Vec6::zeros(),
+            failures: 0,
+            reference_failures: 0,
+            t0: None,
+            last_tick: None,
+            record,
+        })
+    }
+
+    /// The pattern generator.
+    pub fn pattern(&self) -> &PatternGenerator {
+        &self.pattern
+    }
+    /// The last tick's record.
+    pub fn last_tick(&self) -> Option<&WalkTick> {
+        self.last_tick.as_ref()
+    }
+    /// The record (shared: it stays readable after the controller moved
+    /// into a simulation).
+    pub fn record(&self) -> Rc<RefCell<WalkRecord>> {
+        Rc::clone(&self.record)
+    }
+    /// Ticks the balancing controller refused (non-finite input).
+    pub fn failures(&self) -> usize {
+        self.failures
+    }
+    /// Ticks whose reference was non-finite (the last valid one was held).
+    pub fn reference_failures(&self) -> usize {
+        self.reference_failures
+    }
+    /// The fall detector.
+    pub fn fall(&self) -> &FallDetector {
+        &self.fall
+    }
+
+    /// One tick; `tau_m` and the record.
+    pub fn step(&mut self, s: &Sensed) -> Vec6 {
+        let t0 = *self.t0.get_or_insert(s.t);
+        let soles = [
+            self.model.sole_pose(Foot::Left, &s.y),
+            self.model.sole_pose(Foot::Right, &s.y),
+        ];
+        let input = PatternInput {
+            t: s.t - t0,
+            soles,
+            contact_fz: s.contact_fz,
+        };
+        let mut out = self.pattern.update(&self.model, &input);
+        // A reference the leg IK cannot reach (a target beyond the leg) is
+        // non-finite: hold the last valid sample rather than the torque.
+        if out.desired.check().is_err() {
+            self.reference_failures += 1;
+            if let Some(l) = &self.last_tick {
+                out.desired = l.pattern.desired;
+            }
+        }
+        let com_d = self.model.com(&out.desired.y);
+        let com_m = self.model.com(&s.y);
+        let jd = self.model.com_jacobian(&out.desired.y) * out.desired.yd;
+        let jm = self.model.com_jacobian(&s.y) * s.yd;
+        // Heuristic (17): move the touchdown target with the capture-point error.
+        let mut adjust = 0.0;
+        let r = self.pattern.reference();
+        let t_ssp = r.t_ssp();
+        if self.settings.heuristic
+            && out.phase == WalkPhase::Ssp
+            && out.sigma < t_ssp - self.settings.heuristic_freeze_s
+        {
+            let planned = self.pattern.nominal_touchdown_x();
+            let stance_x = self.pattern.frame().origin[0];
+            let target =
+                self.heuristic
+                    .target(planned, stance_x, [com_m[0] - com_d[0], jm[0] - jd[0]]);
+            adjust =
+                (target - planned).clamp(-self.settings.max_adjust_m, self.settings.max_adjust_m);
+            self.pattern.set_step_adjust(adjust, 0.0);
+        } else if let Some(l) = &self.last_tick {
+            adjust = l.adjust_x;
+        }
+        let sensed = SensedState {
+            y: s.y,
+            yd: s.yd,
+            theta: s.theta,
+            thetad: s.thetad,
+        };
+        match self.ctl.tick(&sensed, &out.desired) {
+            Ok(o) => self.last = o.tau_m,
+            Err(_) => self.failures += 1,
+        }
+        let fall = self.fall.update(&s.y, &soles, com_m, com_d);
+        let mut rec = self.record.borrow_mut();
+        if out.touchdown {
+            let foot = self.pattern.stance().other();
+            WalkRecord::push_bounded(
+                &mut rec.touchdowns,
+                Touchdown {
+                    t: s.t,
+                    step: out.step,
+                    foot,
+                    planned_x: self.pattern.nominal_touchdown_x(),
+                    target_x: self.pattern.nominal_touchdown_x() + adjust,
+                    measured_x: soles[foot.index()].x,
+                    com: [com_m[0], jm[0]],
+                },
+            );
+        }
+        let walking = matches!(out.phase, WalkPhase::Ssp | WalkPhase::Dsp);
+        if walking {
+            if out.new_step && out.step == 1 {
+                rec.cot_span[0] = Some(com_m[0]);
+            }
+            let dt = 0.001;
+            let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
+            rec.cot.add(dt, &qd, &s.tau, &s.thetad, &self.last);
+            rec.cot_span[1] = Some(com_m[0]);
+            let ex = (com_m[0] - com_d[0]).abs();
+            let ez = (com_m[1] - com_d[1]).abs();
+            rec.max_com_error[0] = rec.max_com_error[0].max(ex);
+            rec.max_com_error[1] = rec.max_com_error[1].max(ez);
+            rec.com_error_sq.0 += ex * ex;
+            rec.com_error_sq.1 += 1;
+        }
+        rec.max_pitch = rec.max_pitch.max(s.y[2].abs());
+        if fall.is_fall() && rec.detector.is_none() {
+            rec.detector = Some((s.t, fall));
+        }
+        if rec.ticks % rec.trace_every == 0 {
+            let row = TraceRow {
+                t: s.t,
+                phase: out.phase,
+                step: out.step,
+                com_desired: [com_d[0], com_d[1]],
+                com_measured: [com_m[0], com_m[1]],
+                com_vx: jm[0],
+                pitch: [out.desired.y[2], s.y[2]],
+                adjust_x: adjust,
+            };
+            WalkRecord::push_bounded(&mut rec.trace, row);
+        }
+        rec.ticks += 1;
+        drop(rec);
+        self.last_tick = Some(WalkTick {
+            pattern: out,
+            com_desired: [com_d[0], com_d[1]],
+            com_measured: [com_m[0], com_m[1]],
+            adjust_x: adjust,
+            fall,
+        });
+        self.last
+    }
+}
+
+impl Controller for WalkController {
+    fn name(&self) -> &str {
+        "walk"
+    }
+    fn tick(&mut self, sensed: &Sensed) -> Vec6 {
+        self.step(sensed)
+    }
+}

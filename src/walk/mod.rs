@@ -1,0 +1,31 @@
+//! Walking in closed loop (Sec. V-VII of the paper put together): the
+//! pattern generator that turns step primitives into a walk (start, cyclic
+//! mirrored steps, stop), the walking controller behind the simulator's
+//! controller interface (the balancing controller with feet switching
+//! between balancing and interaction mode on the planned contact sequence,
+//! touchdown from the measured contact, the foot-placement heuristic (17)),
+//! and a fall detector. See `docs/walking.md`.
+mod controller;
+mod cot;
+mod error;
+pub mod experiment;
+mod fall;
+mod output;
+mod pattern;
+mod ramp;
+mod record;
+mod reference;
+mod run;
+
+pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
+pub use cot::{Cot, CotAccumulator};
+pub use error::WalkError;
+pub use fall::{FallDetector, FallLimits, FallState};
+pub use output::{com_svg, footholds_svg, write_walk};
+pub use pattern::{
+    integral_smooth_step, PatternGenerator, PatternInput, PatternOutput, PatternSettings, WalkPhase,
+};
+pub use ramp::{smooth_step, Ramp};
+pub use record::{TraceRow, WalkRecord};
+pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
+pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};

@@ -1,0 +1,425 @@
+//! The pattern generator: turns a primitive into a walk, tick by tick.
+//!
+//! Timeline (Fig. 8 of the paper: start, cyclic steps, stop):
+//!
+//! 1. **stand**: at rest in the primitive's touchdown posture (rear foot =
+//!    first stance foot at the origin, front foot `L` ahead), both feet
+//!    balancing, the static wrench split;
+//! 2. **start**: the primitive's double support, time-warped: primitive
+//!    time `σ` runs from `t_ssp` to the step's end with `σ̇` rising from 0
+//!    to 1 along the C⁴ smooth step over `2 t_dsp`, so the robot leaves rest
+//!    smoothly and arrives on the cyclic gait with the primitive's own
+//!    velocity; the planned wrenches blend from the static split to the
+//!    primitive's by `σ̇`;
+//! 3. **walk**: steps mirrored left/right; each step is placed at its stance
+//!    sole as *measured* at the end of the previous step, and the jump this
+//!    would cause in the reference is taken out by a trunk and swing-sole
+//!    offset that ramps to zero over the next SSP (C⁴). The swing foot's
+//!    touchdown target moves with the foot-placement heuristic (17) and the
+//!    step planner (set by [`PatternGenerator::set_step_adjust`]);
+//! 4. **stop**: the last step's double support time-warped with `σ̇` falling
+//!    from 1 to 0 over `2 t_dsp`, then rest with the wrenches blending back
+//!    to the static split.
+//!
+//! Contact modes follow the plan with the balancing controller's ramp
+//! (`ramp_time`): the swing foot switches to balancing at touchdown — early
+//! when the measured normal force says it already touched — and the rear
+//! foot switches to interaction `ramp_time` before lift-off, so its weight
+//! reaches zero exactly at lift-off, and only if the other foot carries load.
+use super::ramp::{smooth_step, Ramp};
+use super::reference::{RefSample, StepFrame, StepReference, Warp};
+use crate::control::balance::DesiredSample;
+use crate::model::{Foot, Model, Vec9};
+use crate::sim::controller::static_balance;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// Where the walk is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WalkPhase {
+    /// Standing before the start.
+    Stand,
+    /// The start transition (double support, speeding up).
+    Start,
+    /// Single support of a step.
+    Ssp,
+    /// Double support of a step.
+    Dsp,
+    /// The stop transition (double support, slowing down).
+    Stop,
+    /// Standing after the stop.
+    Stopped,
+}
+
+/// Settings of [`PatternGenerator`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PatternSettings {
+    /// Standing time before the start \[s\] (default 0.3).
+    pub hold_s: f64,
+    /// Number of steps walked after the start transition (default 20).
+    pub steps: usize,
+    /// Contact-mode ramp of the balancing controller \[s\] (default 0.05).
+    pub ramp_time: f64,
+    /// Measured normal force above which a foot counts as touched down \[N\]
+    /// (default 60, about a tenth of the weight).
+    pub touchdown_force_n: f64,
+    /// Earliest touchdown accepted, as a fraction of the SSP (default 0.6).
+    pub early_touchdown_fraction: f64,
+    /// Standing time after the stop over which the wrenches return to the
+    /// static split \[s\] (default 0.5).
+    pub rest_blend_s: f64,
+}
+
+impl Default for PatternSettings {
+    fn default() -> Self {
+        PatternSettings {
+            hold_s: 0.3,
+            steps: 20,
+            ramp_time: 0.05,
+            touchdown_force_n: 60.0,
+            early_touchdown_fraction: 0.6,
+            rest_blend_s: 0.5,
+        }
+    }
+}
+
+/// What the generator measures each tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatternInput {
+    /// Time since the controller started \[s\].
+    pub t: f64,
+    /// Measured sole poses `(x, z, φ)` (left, right).
+    pub soles: [Vector3<f64>; 2],
+    /// Measured normal force per foot \[N\] (left, right).
+    pub contact_fz: [f64; 2],
+}
+
+/// One tick's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatternOutput {
+    /// The sample for the balancing controller.
+    pub desired: DesiredSample,
+    /// Phase.
+    pub phase: WalkPhase,
+    /// Index of the current step (0 = the start transition).
+    pub step: usize,
+    /// Primitive time `σ` in the current step \[s\].
+    pub sigma: f64,
+    /// A touchdown was registered in this tick (the swing foot entered balancing).
+    pub touchdown: bool,
+    /// A new step began in this tick (its frame is [`PatternGenerator::frame`]).
+    pub new_step: bool,
+}
+
+/// State of the current step.
+#[derive(Debug, Clone, Copy)]
+struct StepState {
+    index: usize,
+    frame: StepFrame,
+    /// Real time the step began \[s\].
+    t0: f64,
+    touched: bool,
+    /// Time of touchdown in primitive time \[s\].
+    t_touch: f64,
+}
+
+/// Builds the reference of a walk from one primitive (module doc).
+#[derive(Debug, Clone)]
+pub struct PatternGenerator {
+    reference: StepReference,
+    settings: PatternSettings,
+    origin: [f64; 2],
+    step: StepState,
+    /// Touchdown target adjustment `(x, z)` of the current swing foot \[m\].
+    adjust: [f64; 2],
+    static_wrench: [[Vector3<f64>; 2]; 2],
+    t_stop: Option<f64>,
+    phase: WalkPhase,
+}
+
+impl PatternGenerator {
+    /// A generator whose first stance (left) sole stands at `origin` `(x, z)`.
+    pub fn new(
+        model: &Model,
+        reference: StepReference,
+        settings: PatternSettings,
+        origin: [f64; 2],
+    ) -> PatternGenerator {
+        let frame = StepFrame::nominal(Foot::Left, origin);
+        let mut g = PatternGenerator {
+            step: StepState {
+                index: 0,
+                frame,
+                t0: settings.hold_s,
+                touched: true,
+                t_touch: reference.t_ssp(),
+            },
+            reference,
+            settings,
+            origin,
+            adjust: [0.0; 2],
+            static_wrench: [[Vector3::zeros(); 2]; 2],
+            t_stop: None,
+            phase: WalkPhase::Stand,
+        };
+        let y0 = g.initial_posture();
+        g.static_wrench[0] = static_balance(model, &y0).1;
+        g
+    }
+
+    /// The standing posture the walk starts from (place the robot here).
+    pub fn initial_posture(&self) -> Vec9 {
+        let f = StepFrame::nominal(Foot::Left, self.origin);
+        self.reference
+            .sample(&f, [self.reference.t_ssp(), 0.0, 0.0])
+            .y
+    }
+
+    /// The primitive.
+    pub fn reference(&self) -> &StepReference {
+        &self.reference
+    }
+    /// The settings.
+    pub fn settings(&self) -> &PatternSettings {
+        &self.settings
+    }
+    /// The current step's frame.
+    pub fn frame(&self) -> &StepFrame {
+        &self.step.frame
+    }
+    /// Current phase.
+    pub fn phase(&self) -> WalkPhase {
+        self.phase
+    }
+    /// The current step's stance foot.
+    pub fn stance(&self) -> Foot {
+        self.step.frame.stance
+    }
+    /// Nominal touchdown x of the current swing foot \[m\] (without adjustment).
+    pub fn nominal_touchdown_x(&self) -> f64 {
+        self.step.frame.origin[0] + self.reference.step_length()
+    }
+
+    /// Moves the current swing foot's touchdown target by `(dx, dz)` \[m\]
+    /// relative to the primitive (heuristic (17), step planner); takes
+    /// effect through the swing-sole offset, which reaches it at touchdown.
+    pub fn set_step_adjust(&mut self, dx: f64, dz: f64) {
+        self.adjust = [dx, dz];
+    }
+
+    /// Advances to time `input.t` and returns the desired sample.
+    pub fn update(&mut self, model: &Model, input: &PatternInput) -> PatternOutput {
+        let t = input.t;
+        let r = &self.reference;
+        let (t_ssp, t_end) = (r.t_ssp(), r.duration());
+        let t_warp = 2.0 * r.t_dsp();
+        let mut new_step = false;
+        let mut touchdown = false;
+        // Step transitions.
+        if self.step.index == 0 {
+            if t >= self.step.t0 + t_warp {
+                self.next_step(model, input, self.step.t0 + t_warp);
+                new_step = true;
+            }
+        } else if self.t_stop.is_none() && t - self.step.t0 >= t_end {
+            let t0 = self.step.t0 + t_end;
+            self.next_step(model, input, t0);
+            new_step = true;
+        }
+        // Primitive time and warp of this tick.
+        let (warp, phase, blend): (Warp, WalkPhase, f64) = if self.step.index == 0 {
+            let tau = t - self.step.t0;
+            if tau < 0.0 {
+                ([t_ssp, 0.0, 0.0], WalkPhase::Stand, 0.0)
+            } else {
+                let s = tau / t_warp;
+                let sigma = t_ssp + t_warp * integral_smooth_step(s);
+                (
+                    [sigma, smooth_step(s, 0), smooth_step(s, 1) / t_warp],
+                    WalkPhase::Start,
+                    smooth_step(s, 0),
+                )
+            }
+        } else if let Some(ts) = self.t_stop {
+            let tau = t - ts;
+            let s = tau / t_warp;
+            if s < 1.0 {
+                let sigma = t_ssp + t_warp * (s.max(0.0) - integral_smooth_step(s));
+                (
+                    [sigma, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
+                    WalkPhase::Stop,
+                    1.0 - smooth_step(s, 0),
+                )
+            } else {
+                let rest = (tau - t_warp) / self.settings.rest_blend_s;
+                (
+                    [t_end, 0.0, 0.0],
+                    WalkPhase::Stopped,
+                    1.0 - smooth_step(rest, 0),
+                )
+            }
+        } else {
+            let sigma = t - self.step.t0;
+            let last = self.step.index >= self.settings.steps;
+            if last && sigma >= t_ssp {
+                // Decelerate from this touchdown on.
+                self.t_stop = Some(self.step.t0 + t_ssp);
+                let s = (sigma - t_ssp) / t_warp;
+                let sg = t_ssp + t_warp * (s - integral_smooth_step(s));
+                (
+                    [sg, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
+                    WalkPhase::Stop,
+                    1.0 - smooth_step(s, 0),
+                )
+            } else {
+                let ph = if sigma < t_ssp {
+                    WalkPhase::Ssp
+                } else {
+                    WalkPhase::Dsp
+                };
+                ([sigma, 1.0, 0.0], ph, 1.0)
+            }
+        };
+        // Swing target of this step (the heuristic may move it every tick).
+        if self.step.index > 0 && !self.step.touched {
+            let sw = &mut self.step.frame.swing;
+            sw[0].to = self.adjust[0];
+            sw[1].to = self.adjust[1];
+        }
+        let sigma = warp[0];
+        let rs: RefSample = self.reference.sample(&self.step.frame, warp);
+        // Contact flags.
+        let st = self.step.frame.stance.index();
+        let sw = 1 - st;
+        let mut contact = [true, true];
+        if matches!(phase, WalkPhase::Ssp | WalkPhase::Dsp) {
+            if !self.step.touched {
+                let early = sigma >= self.settings.early_touchdown_fraction * t_ssp
+                    && input.contact_fz[sw] > self.settings.touchdown_force_n;
+                if sigma >= t_ssp || early {
+                    self.step.touched = true;
+                    self.step.t_touch = sigma;
+                    touchdown = true;
+                }
+            }
+            contact[sw] = self.step.touched;
+            // Release the rear (stance) foot ramp_time before lift-off, and
+            // only once the new stance foot carries weight.
+            let releasing = sigma >= t_end - self.settings.ramp_time
+                && input.contact_fz[sw] > self.settings.touchdown_force_n;
+            contact[st] = !(releasing && self.step.index < self.settings.steps);
+        } else if phase == WalkPhase::Start {
+            let releasing = sigma >= t_end - self.settings.ramp_time;
+            // The rear (left) foot lifts off at the end of the start.
+            contact[st] = !(releasing && self.settings.steps > 0);
+        }
+        // Wrench: blend with the static split at rest.
+        let w_static = self.static_wrench[if phase == WalkPhase::Stopped || phase == WalkPhase::Stop
+        {
+            1
+        } else {
+            0
+        }];
+        let wrench = [
+            rs.wrench[0] * blend + w_static[0] * (1.0 - blend),
+            rs.wrench[1] * blend + w_static[1] * (1.0 - blend),
+        ];
+        if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
+            // Static split at the final rest posture (computed once).
+            let mut f = self.step.frame;
+            f.trunk = [Ramp::constant(f.trunk[0].to), Ramp::constant(f.trunk[1].to)];
+            let y_rest = self.reference.sample(&f, [t_end, 0.0, 0.0]).y;
+            self.static_wrench[1] = static_balance(model, &y_rest).1;
+        }
+        self.phase = phase;
+        PatternOutput {
+            desired: DesiredSample {
+                y: rs.y,
+                yd: rs.yd,
+                ydd: rs.ydd,
+                wrench,
+                contact,
+            },
+            phase,
+            step: self.step.index,
+            sigma,
+            touchdown,
+            new_step,
+        }
+    }
+
+    /// Ends the current step at real time `t0` and places the next one at
+    /// the measured sole of the foot that touched down.
+    fn next_step(&mut self, _model: &Model, input: &PatternInput, t0: f64) {
+        let old = self.step.frame;
+        let l = self.reference.step_length();
+        let new_stance = old.stance.other();
+        let m = input.soles[new_stance.index()];
+        let origin = [m.x, m.y];
+        // Where the old step's trunk reference ends, relative to the new
+        // origin, minus where the new step's starts: the offset that keeps
+        // the reference continuous; it ramps to zero over the SSP.
+        let end_trunk = [old.trunk[0].to, old.trunk[1].to];
+        let dx = old.origin[0] + l + end_trunk[0] - origin[0];
+        let dz = old.origin[1] + end_trunk[1] - origin[1];
+        let t_ssp = self.reference.t_ssp();
+        let ramp = |from: f64| Ramp {
+            from,
+            to: 0.0,
+            t0: 0.0,
+            duration: t_ssp,
+        };
+        // The rear foot (old stance) relative to the new origin, against the
+        // primitive's lift-off pose at -L.
+        let rear = input.soles[old.stance.index()];
+        let sx = rear.x - origin[0] + l;
+        let sz = rear.y - origin[1];
+        self.adjust = [0.0; 2];
+        self.step = StepState {
+            index: self.step.index + 1,
+            frame: StepFrame {
+                stance: new_stance,
+                origin,
+                trunk: [ramp(dx), ramp(dz)],
+                swing: [ramp(sx), ramp(sz)],
+            },
+            t0,
+            touched: false,
+            t_touch: t_ssp,
+        };
+    }
+}
+
+/// `∫₀ˢ r(u) du` of the smooth step (`s/2`-symmetric, 1/2 at `s = 1`),
+/// continued linearly beyond 1.
+pub fn integral_smooth_step(s: f64) -> f64 {
+    if s <= 0.0 {
+        return 0.0;
+    }
+    if s >= 1.0 {
+        return 0.5 + (s - 1.0);
+    }
+    let s2 = s * s;
+    s2 * s2 * s2 * (21.0 + s * (-60.0 + s * (67.5 + s * (-35.0 + 7.0 * s))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integral_of_the_smooth_step_matches_quadrature() {
+        let n = 10_000;
+        let mut acc = 0.0;
+        for i in 0..n {
+            let s = (i as f64 + 0.5) / n as f64;
+            acc += smooth_step(s, 0) / n as f64;
+            if i % 1000 == 999 {
+                let s1 = (i + 1) as f64 / n as f64;
+                assert!((acc - integral_smooth_step(s1)).abs() < 1e-7, "s {s1}");
+            }
+        }
+        assert!((integral_smooth_step(1.0) - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,166 @@
+//! One step primitive as a reference generator: the whole-body trajectory
+//! `y, ẏ, ÿ` and the planned foot wrenches at any time of the step, placed
+//! in the world at the stance sole, mirrored for a right-foot stance, with
+//! smooth offsets of the trunk and of the swing sole and an optional time
+//! warp (start and stop).
+//!
+//! The offsets go into the generated chain kernel's input (the trunk and
+//! swing-sole curves and their derivatives 1..4), so the legs follow from
+//! the kernel's IK and the wrenches from its inverse dynamics: a step made
+//! longer by the foot-placement heuristic (17) is still a consistent
+//! whole-body motion, not a patched joint trajectory.
+use super::ramp::Ramp;
+use crate::gait::{Coefficients, Curves, GaitError, Primitive, N_END, N_U, W, Y, YD, YDD};
+use crate::model::{Foot, Vec9};
+use nalgebra::Vector3;
+
+/// Where one step is placed and how it is bent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepFrame {
+    /// The stance foot of this step (the primitive's left foot).
+    pub stance: Foot,
+    /// World `(x, z)` of the stance sole \[m\].
+    pub origin: [f64; 2],
+    /// Trunk offsets `(x, z)` relative to the primitive \[m\], over primitive time.
+    pub trunk: [Ramp; 2],
+    /// Swing-sole offsets `(x, z)` relative to the primitive \[m\]; they
+    /// must have reached their end value by touchdown (`t_ssp`).
+    pub swing: [Ramp; 2],
+}
+
+impl StepFrame {
+    /// The primitive as optimised, standing on `stance` at `origin`.
+    pub fn nominal(stance: Foot, origin: [f64; 2]) -> StepFrame {
+        StepFrame {
+            stance,
+            origin,
+            trunk: [Ramp::constant(0.0); 2],
+            swing: [Ramp::constant(0.0); 2],
+        }
+    }
+}
+
+/// Time warp of a sample: primitive time `σ` and its first two derivatives
+/// with respect to real time (`[σ, 1, 0]` is no warp).
+pub type Warp = [f64; 3];
+
+/// One reference sample in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefSample {
+    /// Desired configuration.
+    pub y: Vec9,
+    /// Desired velocity.
+    pub yd: Vec9,
+    /// Desired acceleration.
+    pub ydd: Vec9,
+    /// Planned wrench per foot `[f_x, f_z, τ_y]` at its sole, world-aligned (left, right).
+    pub wrench: [Vector3<f64>; 2],
+    /// Share `α` of the total wrench carried by the stance foot.
+    pub alpha: f64,
+}
+
+/// A primitive ready to be sampled (no allocation per sample).
+#[derive(Debug, Clone)]
+pub struct StepReference {
+    curves: Curves,
+    coeffs: Coefficients,
+    step_length: f64,
+    t_ssp: f64,
+    t_dsp: f64,
+}
+
+impl StepReference {
+    /// From a loaded primitive (its settings rebuild the splines).
+    pub fn new(p: &Primitive) -> Result<StepReference, GaitError> {
+        let curves = Curves::new(&p.settings)?;
+        let c = p.coefficients();
+        let ok = c.trunk.iter().all(|v| v.len() == curves.trunk().n_coeffs())
+            && c.swing.iter().all(|v| v.len() == curves.swing().n_coeffs());
+        if !ok {
+            return Err(GaitError::InvalidSetting {
+                field: "splines",
+                value: c.trunk[0].len() as f64,
+                reason: "the primitive's coefficient counts do not match its settings".into(),
+            });
+        }
+        Ok(StepReference {
+            curves,
+            coeffs: c,
+            step_length: p.step_length,
+            t_ssp: p.timing.t_ssp,
+            t_dsp: p.timing.t_dsp,
+        })
+    }
+
+    /// Step length L \[m\] (the stance-to-touchdown distance).
+    pub fn step_length(&self) -> f64 {
+        self.step_length
+    }
+    /// Single-support duration \[s\].
+    pub fn t_ssp(&self) -> f64 {
+        self.t_ssp
+    }
+    /// Double-support duration \[s\].
+    pub fn t_dsp(&self) -> f64 {
+        self.t_dsp
+    }
+    /// Step duration \[s\].
+    pub fn duration(&self) -> f64 {
+        self.t_ssp + self.t_dsp
+    }
+
+    /// The raw kernel outputs at primitive time `t` with the frame's offsets.
+    pub fn outputs(&self, frame: &StepFrame, t: f64) -> [f64; crate::gait::N_OUT] {
+        let t = t.clamp(0.0, self.duration());
+        let mut u: [f64; N_U] = self.curves.input(&self.coeffs, t);
+        for a in 0..2 {
+            let tr = frame.trunk[a].derivs(t);
+            let sw = frame.swing[a].derivs(t);
+            for k in 0..N_END {
+                u[3 * k + a] += tr[k];
+                if t < self.t_ssp || k == 0 {
+                    u[15 + 3 * k + a] += sw[k];
+                }
+            }
+        }
+        let mut out = [0.0; crate::gait::N_OUT];
+        seawalk_generated::gait::gait_point(&u, &mut out);
+        out
+    }
+
+    /// The world-frame sample at primitive time `warp[0]`.
+    pub fn sample(&self, frame: &StepFrame, warp: Warp) -> RefSample {
+        let out = self.outputs(frame, warp[0]);
+        let alpha = self.curves.alpha(warp[0].clamp(0.0, self.duration()))[0];
+        let v = |o: usize| Vec9::from_fn(|i, _| out[o + i]);
+        let (mut y, mut yd, mut ydd) = (v(Y), v(YD), v(YDD));
+        let (s1, s2) = (warp[1], warp[2]);
+        ydd = ydd * (s1 * s1) + yd * s2;
+        yd *= s1;
+        y[0] += frame.origin[0];
+        y[1] += frame.origin[1];
+        let w = Vector3::new(out[W], out[W + 1], out[W + 2]);
+        let mut wrench = [w * alpha, w * (1.0 - alpha)];
+        if frame.stance == Foot::Right {
+            for m in [&mut y, &mut yd, &mut ydd] {
+                mirror(m);
+            }
+            wrench.swap(0, 1);
+        }
+        RefSample {
+            y,
+            yd,
+            ydd,
+            wrench,
+            alpha,
+        }
+    }
+}
+
+/// Swaps the left and right joint angles of `y` (the map `S` of the
+/// cyclicity condition).
+pub fn mirror(y: &mut Vec9) {
+    for i in 0..3 {
+        y.swap_rows(3 + i, 6 + i);
+    }
+}
