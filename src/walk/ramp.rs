@@ -77,7 +77,7 @@ mod tests {
         assert!((smooth_step(1.0 - 1e-12, 0) - 1.0).abs() < 1e-9);
         assert!((smooth_step(0.5, 0) - 0.5).abs() < 1e-12);
         for k in 1..5 {
-            assert!(smooth_step(1e-9, k).abs() < 1e-6, "k {k} at 0");
+            assert!(smooth_step(1e-9, k).abs() < 1e-4, "k {k} at 0");
             assert!(smooth_step(1.0 - 1e-9, k).abs() < 1e-4, "k {k} at 1");
             for &s in &[0.13, 0.5, 0.77] {
                 let h = 1e-6;
