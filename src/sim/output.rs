@@ -118,12 +118,11 @@ pub fn write_outputs(
     let mut files = Vec::new();
     match sim.recording() {
         Recording::Memory => {
-            write(dir.join("log.csv"), sim.log.to_csv().as_bytes(), &mut files)?;
-            write(
-                dir.join("extra.csv"),
-                sim.extra.to_csv().as_bytes(),
-                &mut files,
-            )?;
+            let digits = sim.log_digits();
+            let log = sim.log.to_csv_with(digits);
+            write(dir.join("log.csv"), log.as_bytes(), &mut files)?;
+            let extra = sim.extra.to_csv_with(digits);
+            write(dir.join("extra.csv"), extra.as_bytes(), &mut files)?;
         }
         Recording::Stream(_) => {
             files.extend(sim.finish_streams().map_err(|e| OutputError {

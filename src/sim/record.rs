@@ -10,7 +10,7 @@
 //! [`Preview`] holds at most [`PREVIEW_ROWS`] rows and halves itself in place
 //! when full. Nothing allocates while a run records.
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -257,59 +257,285 @@ impl Table {
     /// The table as CSV text (header line, then one line per row; values in
     /// shortest round-trip form, `NaN` for a missing value).
     pub fn to_csv(&self) -> String {
+        self.to_csv_with(Digits::Exact)
+    }
+    /// The table as CSV text with numbers written to `digits`.
+    pub fn to_csv_with(&self, digits: Digits) -> String {
         let mut s = Vec::with_capacity(self.data.len() * 12 + 256);
-        let mut w = CsvWriter::new(&mut s, self.width());
+        let mut w = CsvWriter::new(&mut s, self.width(), digits, 1 << 16);
         let _ = w.header(&self.columns);
         for i in 0..self.rows() {
             let _ = w.row(self.row(i));
         }
+        let _ = w.finish();
+        drop(w);
         String::from_utf8(s).expect("CSV is ASCII")
     }
 }
 
-/// CSV formatting of `f64` rows into any writer (shortest round-trip
-/// digits; `NaN`, `inf`, `-inf` spelled out).
+/// How many significant digits a log writes per number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Digits {
+    /// The shortest form that reads back as the same `f64` (up to 17
+    /// digits): exact, and about twice the bytes of 9 digits.
+    Exact,
+    /// Rounded to this many significant digits (1..=15), trailing zeros
+    /// dropped: `%g`-like, readable by any CSV reader.
+    Significant(u8),
+}
+
+impl Digits {
+    /// From a digit count: 1..=15 rounds, 16 and 17 are [`Digits::Exact`].
+    pub fn from_count(n: u32) -> Option<Digits> {
+        match n {
+            1..=15 => Some(Digits::Significant(n as u8)),
+            16 | 17 => Some(Digits::Exact),
+            _ => None,
+        }
+    }
+}
+
+/// Room for one number (the longest is 24 bytes: sign, 15 digits, point,
+/// four leading zeros or an exponent; the rest is slack for fixed-size copies).
+const NUM_BYTES: usize = 48;
+
+/// Powers of ten `10^0 ..= 10^308`, each correctly rounded.
+fn pow10() -> &'static [f64; 309] {
+    static P: std::sync::OnceLock<[f64; 309]> = std::sync::OnceLock::new();
+    P.get_or_init(|| {
+        let mut p = [1.0; 309];
+        for (k, v) in p.iter_mut().enumerate() {
+            *v = format!("1e{k}").parse().unwrap_or(f64::INFINITY);
+        }
+        p
+    })
+}
+
+/// `"00" ..= "99"`: two digits per table read.
+const DIGIT_PAIRS: &[u8; 200] = b"\
+0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
+
+/// Integer powers of ten `10^0 ..= 10^15`.
+const POW10_INT: [u64; 16] = {
+    let mut p = [1u64; 16];
+    let mut i = 1;
+    while i < 16 {
+        p[i] = p[i - 1] * 10;
+        i += 1;
+    }
+    p
+};
+
+/// Writes the finite `x` rounded to `d` (1..=15) significant digits into
+/// `out` and returns the length, or `None` when `|x|` is outside
+/// `[1e-290, 1e300)` (the caller then writes the shortest form). Decimal
+/// notation for exponents -5..d, scientific otherwise; trailing zeros
+/// dropped; zero is `0`. The digits come from one scaling by a correctly
+/// rounded power of ten, so the last digit may differ by one from exact
+/// decimal rounding right at a tie.
+fn format_significant(x: f64, d: u8, p10: &[f64; 309], out: &mut [u8; NUM_BYTES]) -> Option<usize> {
+    if x == 0.0 {
+        out[0] = b'0';
+        return Some(1);
+    }
+    let a = x.abs();
+    if !(1e-290..1e300).contains(&a) {
+        return None;
+    }
+    let d = i32::from(d.clamp(1, 15));
+    // Decimal exponent: floor(log2(a) log10(2)), corrected by one step.
+    let e2 = ((a.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let mut e = (e2 * 78_913) >> 18;
+    let ge = |k: i32| {
+        if k >= 0 {
+            a >= p10[k as usize]
+        } else {
+            a * p10[(-k) as usize] >= 1.0
+        }
+    };
+    if ge(e + 1) {
+        e += 1;
+    } else if !ge(e) {
+        e -= 1;
+    }
+    let k = d - 1 - e;
+    let scaled = if k >= 0 {
+        a * p10[k as usize]
+    } else {
+        a / p10[(-k) as usize]
+    };
+    // Round half up (scaled > 0); a carry into a new digit is 10^(d-1).
+    let mut m = (scaled + 0.5) as u64;
+    let mut n = d as usize;
+    if m >= POW10_INT[n] {
+        m = POW10_INT[n - 1];
+        e += 1;
+    }
+    while n > 1 && m % 10 == 0 {
+        m /= 10;
+        n -= 1;
+    }
+    // The n digits of m end at dig[16]; zeros follow. Every copy below has
+    // a fixed length (no call per number); `out` has room to spare.
+    let mut dig = [b'0'; 32];
+    let mut i = 16;
+    while m >= 100 {
+        let r = (m % 100) as usize * 2;
+        m /= 100;
+        dig[i - 2..i].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+        i -= 2;
+    }
+    if m >= 10 {
+        let r = m as usize * 2;
+        dig[i - 2..i].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+    } else {
+        dig[i - 1] = b'0' + m as u8;
+    }
+    let s0 = 16 - n;
+    let put16 = |out: &mut [u8; NUM_BYTES], at: usize, from: usize| {
+        let src: [u8; 16] = dig[from..from + 16].try_into().unwrap_or([b'0'; 16]);
+        out[at..at + 16].copy_from_slice(&src);
+    };
+    let mut len = usize::from(x < 0.0);
+    out[0] = b'-';
+    if (-5..d).contains(&e) {
+        if e < 0 {
+            // 0.000ddd
+            out[len..len + 6].copy_from_slice(b"0.0000");
+            len += (-e) as usize + 1;
+            put16(out, len, s0);
+            len += n;
+        } else {
+            let int = e as usize + 1;
+            // Digits then zeros up to the point, then the remaining digits.
+            put16(out, len, s0);
+            if n <= int {
+                len += int;
+            } else {
+                out[len + int] = b'.';
+                put16(out, len + int + 1, s0 + int);
+                len += n + 1;
+            }
+        }
+    } else {
+        out[len] = dig[s0];
+        len += 1;
+        if n > 1 {
+            out[len] = b'.';
+            put16(out, len + 1, s0 + 1);
+            len += n;
+        }
+        out[len] = b'e';
+        len += 1;
+        if e < 0 {
+            out[len] = b'-';
+            len += 1;
+        }
+        let ue = e.unsigned_abs() as usize;
+        if ue >= 100 {
+            out[len] = b'0' + (ue / 100) as u8;
+            len += 1;
+        }
+        if ue >= 10 {
+            let r = (ue % 100) * 2;
+            out[len..len + 2].copy_from_slice(&DIGIT_PAIRS[r..r + 2]);
+            len += 2;
+        } else {
+            out[len] = b'0' + ue as u8;
+            len += 1;
+        }
+    }
+    Some(len)
+}
+
+/// CSV formatting of `f64` rows into any writer. Numbers are formatted
+/// straight into one large buffer (fixed-size copies, no call per number)
+/// that goes to the writer when full; `NaN`, `inf`, `-inf` are spelled out.
 struct CsvWriter<W: Write> {
     out: W,
     num: zmij::Buffer,
+    digits: Digits,
+    p10: &'static [f64; 309],
+    buf: Vec<u8>,
+    len: usize,
     width: usize,
 }
 
 impl<W: Write> CsvWriter<W> {
-    fn new(out: W, width: usize) -> Self {
+    fn new(out: W, width: usize, digits: Digits, buffer_bytes: usize) -> Self {
+        // Room for at least one row of the longest numbers.
+        let cap = buffer_bytes.max((width + 1) * (NUM_BYTES + 1));
         CsvWriter {
             out,
             num: zmij::Buffer::new(),
+            digits,
+            p10: pow10(),
+            buf: vec![0; cap],
+            len: 0,
             width,
         }
     }
+    fn flush_buf(&mut self) -> std::io::Result<()> {
+        self.out.write_all(&self.buf[..self.len])?;
+        self.len = 0;
+        Ok(())
+    }
     fn header(&mut self, columns: &[String]) -> std::io::Result<()> {
-        for (j, c) in columns.iter().enumerate() {
-            if j > 0 {
-                self.out.write_all(b",")?;
-            }
-            self.out.write_all(c.as_bytes())?;
-        }
+        let line = columns.join(",");
+        self.flush_buf()?;
+        self.out.write_all(line.as_bytes())?;
         self.out.write_all(b"\n")
+    }
+    fn put_str(&mut self, s: &str) {
+        let b = s.as_bytes();
+        self.buf[self.len..self.len + b.len()].copy_from_slice(b);
+        self.len += b.len();
     }
     fn row(&mut self, row: &[f64]) -> std::io::Result<()> {
         debug_assert_eq!(row.len(), self.width);
+        if self.buf.len() - self.len < (row.len() + 1) * (NUM_BYTES + 1) {
+            self.flush_buf()?;
+        }
         for (j, &x) in row.iter().enumerate() {
             if j > 0 {
-                self.out.write_all(b",")?;
+                self.buf[self.len] = b',';
+                self.len += 1;
             }
-            let text: &str = if x.is_finite() {
-                self.num.format_finite(x)
-            } else if x.is_nan() {
-                "NaN"
-            } else if x > 0.0 {
-                "inf"
-            } else {
-                "-inf"
-            };
-            self.out.write_all(text.as_bytes())?;
+            if !x.is_finite() {
+                self.put_str(if x.is_nan() {
+                    "NaN"
+                } else if x > 0.0 {
+                    "inf"
+                } else {
+                    "-inf"
+                });
+                continue;
+            }
+            if let Digits::Significant(d) = self.digits {
+                let mut tmp = [0u8; NUM_BYTES];
+                if let Some(n) = format_significant(x, d, self.p10, &mut tmp) {
+                    let end = self.len + NUM_BYTES;
+                    self.buf[self.len..end].copy_from_slice(&tmp);
+                    self.len += n;
+                    continue;
+                }
+            }
+            let text = self.num.format_finite(x);
+            let (start, n) = (self.len, text.len());
+            self.buf[start..start + n].copy_from_slice(text.as_bytes());
+            self.len += n;
         }
-        self.out.write_all(b"\n")
+        self.buf[self.len] = b'\n';
+        self.len += 1;
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush_buf()?;
+        self.out.flush()
     }
 }
 
@@ -335,11 +561,12 @@ pub struct CsvStream {
 }
 
 impl CsvStream {
-    /// Creates `path`, writes the header and starts the writer thread.
-    pub fn create(path: &Path, columns: &[String]) -> std::io::Result<CsvStream> {
+    /// Creates `path`, writes the header and starts the writer thread;
+    /// numbers are written to `digits`.
+    pub fn create(path: &Path, columns: &[String], digits: Digits) -> std::io::Result<CsvStream> {
         let f = File::create(path)?;
         let width = columns.len();
-        let mut w = CsvWriter::new(BufWriter::with_capacity(STREAM_BUFFER_BYTES, f), width);
+        let mut w = CsvWriter::new(f, width, digits, STREAM_BUFFER_BYTES);
         w.header(columns)?;
         let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_CHUNKS);
         let (empty_tx, empty_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(STREAM_CHUNKS);
@@ -363,7 +590,7 @@ impl CsvStream {
                     // The run may have finished and dropped its receiver.
                     let _ = empty_tx.send(chunk);
                 }
-                result.and_then(|()| w.out.flush())
+                result.and_then(|()| w.finish())
             })?;
         Ok(CsvStream {
             path: path.to_path_buf(),
@@ -513,7 +740,7 @@ mod tests {
         let cols: Vec<String> = ["t", "x", "y"].iter().map(|s| s.to_string()).collect();
         let mut t = Table::new(cols.clone(), 0);
         let p = d.path().join("s.csv");
-        let mut s = CsvStream::create(&p, &cols).unwrap();
+        let mut s = CsvStream::create(&p, &cols, Digits::Exact).unwrap();
         for i in 0..(2 * STREAM_CHUNK_ROWS + 17) {
             let x = i as f64;
             let row = [
@@ -527,6 +754,65 @@ mod tests {
         s.finish().unwrap();
         assert_eq!(s.rows(), t.rows());
         assert_eq!(std::fs::read_to_string(&p).unwrap(), t.to_csv());
+    }
+
+    /// Formats `x` to `d` digits through the log's writer.
+    fn sig(x: f64, d: u8) -> String {
+        let mut t = Table::new(vec!["x".into()], 1);
+        t.push(&[x]);
+        let csv = t.to_csv_with(Digits::Significant(d));
+        csv.lines().nth(1).unwrap().to_string()
+    }
+
+    #[test]
+    fn significant_digits_agree_with_exact_decimal_rounding() {
+        // Known spellings (decimal for exponents -5..d, scientific beyond).
+        for (x, d, want) in [
+            (0.0, 9, "0"),
+            (1.0, 9, "1"),
+            (-2.5, 9, "-2.5"),
+            (0.001, 9, "0.001"),
+            (1.998, 9, "1.998"),
+            (-0.0008449771006539311, 9, "-0.000844977101"),
+            (0.9200607707405266, 9, "0.920060771"),
+            (327.9512228442184, 9, "327.951223"),
+            (123456789.0, 9, "123456789"),
+            (1234567890.0, 9, "1.23456789e9"),
+            (9.9999999999, 9, "10"),
+            (-9.9999999999e-7, 9, "-1e-6"),
+            (1.5e-7, 3, "1.5e-7"),
+            (6.02214076e23, 4, "6.022e23"),
+            (1e-300, 9, "1e-300"),
+            (4.9e-324, 9, "5e-324"),
+            (f64::MAX, 9, "1.7976931348623157e+308"),
+            (f64::NAN, 9, "NaN"),
+            (f64::NEG_INFINITY, 9, "-inf"),
+        ] {
+            assert_eq!(sig(x, d), want, "{x:e} to {d} digits");
+        }
+        // Random magnitudes: the text reads back within half a unit of
+        // the d-th digit, and equals Rust's own exact rounding except
+        // (rarely) one unit away right at a tie.
+        let mut rng = crate::util::Rng::new(7);
+        let mut off_by_one = 0;
+        for i in 0..20_000 {
+            let d = 1 + (i % 15) as u8;
+            let x = (rng.uniform() - 0.5) * 10f64.powi((rng.uniform() * 40.0 - 20.0) as i32);
+            let text = sig(x, d);
+            let back: f64 = text.parse().unwrap();
+            let exact: f64 = format!("{:.*e}", usize::from(d) - 1, x).parse().unwrap();
+            if back != exact {
+                off_by_one += usize::from(d <= 12);
+                let ulp = 10f64.powi(x.abs().log10().floor() as i32 - i32::from(d) + 1);
+                let bound = 0.5 * ulp + 4.0 * f64::EPSILON * x.abs();
+                assert!((back - x).abs() <= bound, "{x:e} d={d}: {text}");
+            }
+            assert!(text.len() <= 24, "{text}");
+        }
+        assert!(
+            off_by_one < 5,
+            "{off_by_one} differ from exact rounding (d <= 12)"
+        );
     }
 
     #[test]

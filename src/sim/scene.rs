@@ -15,7 +15,7 @@
 //! [[push]]     # start_s, duration_s, force_n, force_z_n, offset_m
 //! [noise]      # seed and standard deviations
 //! [fall]       # min_trunk_height, max_trunk_pitch, knee_clearance, stop
-//! [log]        # rate_hz, animation, animation_fps, plot
+//! [log]        # rate_hz, digits, animation, animation_fps, plot
 //! ```
 //!
 //! Each table is checked by its own `TryFrom` into its typed spec; the
@@ -26,6 +26,7 @@ use super::actuator::ActuatorParams;
 use super::contact::ContactParams;
 use super::controller::StandGains;
 use super::engine::{Integrator, DEFAULT_DT_S, DEFAULT_MAX_PENETRATION_M, MAX_DT_S};
+use super::record::Digits;
 use super::seesaw::{Seesaw, SeesawSpec};
 use super::sensor::NoiseSpec;
 use super::terrain::{Profile, Terrain};
@@ -44,6 +45,9 @@ pub const DEFAULT_CONTROL_DT_S: f64 = 1e-3;
 pub const DEFAULT_POINTS_PER_FOOT: usize = 10;
 /// Default `log.csv` rate \[Hz\].
 pub const DEFAULT_LOG_RATE_HZ: f64 = 1000.0;
+/// Default significant digits per logged number (relative 5e-10, about
+/// half the bytes of the exact form).
+pub const DEFAULT_LOG_DIGITS: u32 = 9;
 /// Default animation frame rate \[1/s\].
 pub const DEFAULT_ANIMATION_FPS: f64 = 50.0;
 /// Default fall thresholds: hip height \[m\], trunk pitch \[rad\], knee clearance \[m\].
@@ -210,6 +214,7 @@ struct RawLog {
     animation: Option<bool>,
     animation_fps: Option<f64>,
     plot: Option<bool>,
+    digits: Option<u32>,
 }
 
 /// A horizontal (optionally also vertical) push at the trunk.
@@ -307,6 +312,9 @@ pub struct LogSpec {
     pub animation_fps: f64,
     /// Write `summary.svg`. Default true.
     pub plot: bool,
+    /// Significant digits per number in `log.csv` and `extra.csv`: 1..=15,
+    /// or 16/17 for the exact shortest round-trip form. Default 9.
+    pub digits: u32,
 }
 
 /// Simulation timing.
@@ -555,7 +563,11 @@ impl TryFrom<(RawLog, &SimSpec)> for LogSpec {
             animation: l.animation.unwrap_or(true),
             animation_fps: l.animation_fps.unwrap_or(DEFAULT_ANIMATION_FPS),
             plot: l.plot.unwrap_or(true),
+            digits: l.digits.unwrap_or(DEFAULT_LOG_DIGITS),
         };
+        if Digits::from_count(log.digits).is_none() {
+            return Err(bad("log.digits", "must be in 1..=17 (16 and 17: exact)"));
+        }
         if !(log.rate_hz > 0.0 && log.rate_hz * sim.dt_s <= 1.0 + 1e-9) {
             return Err(bad("log.rate_hz", "must be in (0, 1/dt_s]"));
         }

@@ -5,7 +5,9 @@ use super::balance_stand::BalanceStand;
 use super::body::Multibody;
 use super::controller::{Controller, Passive, Sensed, Stand};
 use super::engine::{Engine, EngineError, EngineSettings, StepStatus};
-use super::record::{log_columns, CsvStream, Extra, LogBlock, Preview, Table, EXTRA_COLUMNS};
+use super::record::{
+    log_columns, CsvStream, Digits, Extra, LogBlock, Preview, Table, EXTRA_COLUMNS,
+};
 use super::robot::{split, RobotBody, NDOF};
 use super::scene::{ControllerSpec, Scene};
 use super::seesaw::Seesaw;
@@ -410,9 +412,10 @@ impl Simulation {
     pub fn set_recording(&mut self, recording: Recording) -> Result<(), SimError> {
         self.streams = None;
         if let Recording::Stream(dir) = &recording {
+            let digits = self.log_digits();
             let open = |name: &str, cols: &[String]| {
                 let p = dir.join(name);
-                CsvStream::create(&p, cols).map_err(|e| SimError::Log {
+                CsvStream::create(&p, cols, digits).map_err(|e| SimError::Log {
                     file: p.display().to_string(),
                     reason: e.to_string(),
                 })
@@ -444,6 +447,10 @@ impl Simulation {
             }
         }
         Ok(files)
+    }
+    /// How the scene asks numbers in the logs to be written.
+    pub fn log_digits(&self) -> Digits {
+        Digits::from_count(self.scene.log.digits).unwrap_or(Digits::Exact)
     }
     /// How rows are recorded.
     pub fn recording(&self) -> &Recording {
