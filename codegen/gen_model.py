@@ -9,7 +9,7 @@ import time
 from . import GENERATOR_VERSION
 from .emit_rust import EmitError, emit_function, prepare, rust_str
 from .outdir import prepare as prepare_out
-from .outdir import write_files
+from .outdir import staged, write_files
 from .errors import CodegenError
 from .kernels import build_specs
 from .model import GRAVITY
@@ -67,10 +67,25 @@ def _consts(robot, mdl, counts, regen, hashes):
     return "\n".join(src) + "\n"
 
 
+# The directories `generate` writes under --out, replaced together.
+OUT_DIRS = ("model", "gait")
+
+
 def generate(urdf_path, out_dir, verbose=True):
+    """Every kernel of the robot into `out_dir`/model and `out_dir`/gait, all
+    or nothing: both are generated into a staging directory and replace the
+    old ones only when every generator succeeded."""
     robot = read_urdf(urdf_path)
+    prepare_out(out_dir)  # before the expensive part: a bad --out fails at once
+    with staged(out_dir, OUT_DIRS) as stage:
+        counts = _generate_into(robot, urdf_path, stage, verbose)
+    if verbose:
+        print(f"replaced {', '.join(d + '/' for d in OUT_DIRS)} in {out_dir}", file=sys.stderr)
+    return counts
+
+
+def _generate_into(robot, urdf_path, out_dir, verbose):
     mdir = os.path.join(out_dir, "model")
-    prepare_out(mdir)  # before the expensive part: a bad --out fails at once
     t0 = time.time()
     mdl, specs = build_specs(robot)
     groups = {}
@@ -101,7 +116,7 @@ def generate(urdf_path, out_dir, verbose=True):
     generate_gait(robot, os.path.basename(urdf_path), out_dir, regen, combined_sha256(hashes), verbose)
     if verbose:
         total = sum(c for _, c in counts)
-        print(f"wrote {len(files)} files to {mdir} ({total} instructions, {time.time() - t0:.1f} s)", file=sys.stderr)
+        print(f"generated {len(files)} model files ({total} instructions, {time.time() - t0:.1f} s)", file=sys.stderr)
     return counts
 
 
