@@ -53,6 +53,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         "stiffness.json",
         "push_sweep/push_sweep.csv",
         "push_sweep/push_sweep.svg",
+        "push_sweep/push_sweep.json",
         "push/log.csv",
         "push/summary.json",
     ] {
@@ -62,6 +63,20 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         serde_json::from_str(&std::fs::read_to_string(s.out.join("summary.json")).unwrap())
             .unwrap();
     assert_eq!(j["scenes"].as_array().unwrap().len(), 5);
+    // The sweep's own file carries the provenance of every result file.
+    let sweep: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(s.out.join("push_sweep/push_sweep.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(sweep["provenance"], j["provenance"]);
+    assert_eq!(
+        sweep["provenance"]["sea"]["sha256"].as_str().unwrap().len(),
+        64
+    );
+    assert_eq!(
+        sweep["results"].as_array().unwrap().len(),
+        r.push_sweep.len()
+    );
 }
 
 #[test]

@@ -55,8 +55,10 @@ pub fn sweep_bound(model: &Model) -> AnkleBound {
 }
 
 /// Run the sweep (each impulse magnitude forward and backward, `2 n`
-/// runs), write `dir/push_sweep.csv` and `dir/push_sweep.svg` (with the
-/// bound `bound` drawn on both sides).
+/// runs), write `dir/push_sweep.csv`, `dir/push_sweep.svg` (with the
+/// bound `bound` drawn on both sides) and `dir/push_sweep.json` (the same
+/// results with the provenance, the bound and the scene template, so the
+/// CSV can be traced to the robot data that produced it).
 pub fn push_sweep(
     model: &Model,
     impulses: &[f64],
@@ -112,6 +114,18 @@ pub fn push_sweep(
     }
     write("push_sweep.csv", csv.as_bytes())?;
     write("push_sweep.svg", plot(&results, bound).as_bytes())?;
+    let json = serde_json::json!({
+        "provenance": model.provenance(),
+        "push_duration_s": PUSH_S,
+        "scene_template": scene_text(0.0),
+        "ankle_strategy_bound": bound,
+        "results": &results,
+    });
+    let text = serde_json::to_string_pretty(&json).map_err(|e| DemoError::Write {
+        file: dir.join("push_sweep.json").display().to_string(),
+        reason: e.to_string(),
+    })?;
+    write("push_sweep.json", text.as_bytes())?;
     Ok(results)
 }
 
