@@ -22,7 +22,7 @@ use super::{Actuation, GaitError, GaitSettings};
 use crate::model::Model;
 use crate::sqp::{CscPattern, Problem};
 
-/// One grid point's input map and Jacobian workspace.
+/// One grid point's input map.
 #[derive(Debug, Clone)]
 struct GridPoint {
     t: f64,
@@ -35,15 +35,20 @@ struct GridPoint {
     h: [f64; N_U],
     /// Sorted global columns the point depends on.
     local: Vec<usize>,
-    /// Offset of this point's `N_OUT x local.len()` block in `dout`.
-    dout_off: usize,
+    /// This point's rows: constraint rows `rows.0`, residual rows `rows.1`.
+    rows: (usize, usize),
+    /// This point's segments in `jac_segs` and `res_segs`.
+    segs: (std::ops::Range<usize>, std::ops::Range<usize>),
 }
 
-/// A row (constraint or residual) with its fixed Jacobian pattern.
+/// A row (constraint or residual) with its fixed Jacobian pattern: at most
+/// two terms over the extended outputs (kernel outputs, then the derived
+/// combinations such as tau_m and thetad).
 #[derive(Debug, Clone)]
 struct Row {
     point: usize,
-    terms: std::ops::Range<usize>,
+    terms: [(usize, f64); 2],
+    n_terms: usize,
     /// Entries `(global column, local column)` in `pat`.
     pat: std::ops::Range<usize>,
     group: Option<Group>,
@@ -51,7 +56,22 @@ struct Row {
     hi: f64,
 }
 
+impl Row {
+    fn terms(&self) -> &[(usize, f64)] {
+        &self.terms[..self.n_terms]
+    }
+}
+
 /// The step-primitive NLP (module doc).
+///
+/// Evaluation: per grid point the kernel gives the 50 outputs, the derived
+/// outputs (rows with more than two terms: tau_m (3)-(4), thetad) are formed
+/// once from them, and every row reads one or two of these extended outputs.
+/// The Jacobian likewise: per point the block `d ext / d z_local` (dense over
+/// the point's few columns) is the kernel Jacobian times the basis map, then
+/// every row's nonzeros are written straight into the CSC value arrays.
+/// Values and Jacobian are cached by x, so constraints, cost, gradient and
+/// both Jacobians at one iterate share one kernel sweep.
 #[derive(Debug, Clone)]
 pub struct GaitOcp {
     settings: GaitSettings,
@@ -59,28 +79,46 @@ pub struct GaitOcp {
     points: Vec<GridPoint>,
     rows: Vec<Row>,
     res: Vec<Row>,
-    terms: Vec<(usize, f64)>,
+    /// Derived outputs `N_OUT + d = sum coef * out[o]`.
+    derived: Vec<Vec<(usize, f64)>>,
     pat: Vec<(usize, usize)>,
     z0: Vec<f64>,
     // workspace
-    out: Vec<[f64; N_OUT]>,
-    dout: Vec<f64>,
+    /// Extended outputs of every point, `n_ext` each.
+    ext: Vec<f64>,
+    dext: Vec<f64>,
     kjac: [f64; JAC_NNZ],
-    kpat: Vec<(usize, usize)>,
-    /// Inputs each output structurally depends on.
-    out_inputs: Vec<Vec<usize>>,
+    /// Kernel Jacobian in CSC: `kcol[i]..kcol[i+1]` are input i's nonzeros, rows in `krow`.
+    kcol: [usize; N_U + 1],
+    krow: [usize; JAC_NNZ],
+    /// Inputs each extended output structurally depends on.
+    ext_inputs: Vec<Vec<usize>>,
     x_val: Vec<f64>,
     x_jac: Vec<f64>,
     have_val: bool,
     have_jac: bool,
-    rvals: Vec<f64>,
     resid: Vec<f64>,
     /// CSC patterns of the constraint and residual Jacobians.
     jac_pat: CscPattern,
     res_pat: CscPattern,
-    /// Position in the CSC value array of each `pat` entry (constraint rows
-    /// first, then residual rows, each into its own matrix).
-    csc_pos: Vec<usize>,
+    /// Value arrays in those patterns.
+    jac_vals: Vec<f64>,
+    res_vals: Vec<f64>,
+    /// Where the CSC entries of the constraint and residual Jacobians come from.
+    jac_segs: Vec<Segment>,
+    res_segs: Vec<Segment>,
+    seg_rows: Vec<u8>,
+}
+
+/// The entries of one grid point's rows in one Jacobian column: CSC
+/// positions `k0..k0 + rows.len()` (a point's rows are consecutive, so they
+/// are too), from local column `l` of the point's block; `rows` indexes
+/// `seg_rows`, which holds each entry's row relative to the point's first.
+#[derive(Debug, Clone)]
+struct Segment {
+    k0: usize,
+    l: usize,
+    rows: std::ops::Range<usize>,
 }
 
 impl GaitOcp {
@@ -110,15 +148,60 @@ impl GaitOcp {
         };
         let limits = Limits::new(model, &settings);
         let kpat: Vec<(usize, usize)> = point::jac_pattern().collect();
-        let mut out_inputs = vec![Vec::new(); N_OUT];
-        for &(o, i) in &kpat {
-            out_inputs[o].push(i);
+        let (mut kcol, mut krow) = ([0; N_U + 1], [0; JAC_NNZ]);
+        for (k, &(o, i)) in kpat.iter().enumerate() {
+            debug_assert!(
+                k == 0 || kpat[k - 1].1 <= i,
+                "kernel Jacobian column-compressed"
+            );
+            krow[k] = o;
+            kcol[i + 1] = k + 1;
+        }
+        for i in 0..N_U {
+            kcol[i + 1] = kcol[i + 1].max(kcol[i]);
         }
         let n = settings.n_grid();
         let n_ssp = settings.n_ssp();
         let dt = settings.grid_dt;
+        // Row specs first: they decide the derived outputs.
+        let scale = (2.0 * dt).sqrt();
+        let mut derived: Vec<Vec<(usize, f64)>> = Vec::new();
+        let mut specs: Vec<RowSpecAt> = Vec::new();
+        let mut res_specs = Vec::new();
+        for j in 0..n {
+            let t = j as f64 * dt;
+            let swing = j > 0 && j < n_ssp;
+            for spec in limits.rows(model, settings.actuation, t, swing, settings.margin, dt) {
+                let terms = compress(&mut derived, spec.terms);
+                specs.push((j, terms, Some(spec.group), spec.lo, spec.hi));
+            }
+            for i in 0..6 {
+                let terms: Vec<(usize, f64)> = match settings.actuation {
+                    Actuation::Sea => motor_torque_terms(model, i),
+                    Actuation::Rigid => vec![(TAU + i, 1.0)],
+                };
+                let terms = compress(&mut derived, terms);
+                let terms: Vec<(usize, f64)> =
+                    terms.into_iter().map(|(o, c)| (o, c * scale)).collect();
+                res_specs.push((j, terms, None, f64::NEG_INFINITY, f64::INFINITY));
+            }
+        }
+        let n_ext = N_OUT + derived.len();
+        let mut ext_inputs = vec![Vec::new(); n_ext];
+        for &(o, i) in &kpat {
+            ext_inputs[o].push(i);
+        }
+        for (d, terms) in derived.iter().enumerate() {
+            let mut v: Vec<usize> = terms
+                .iter()
+                .flat_map(|(o, _)| ext_inputs[*o].iter().copied())
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            ext_inputs[N_OUT + d] = v;
+        }
         let mut points = Vec::with_capacity(n);
-        let mut dout_len = 0;
+        let mut blk_len = 0;
         for j in 0..n {
             let t = j as f64 * dt;
             let (mut ptr, mut cols, mut vals, mut h) =
@@ -139,81 +222,119 @@ impl GaitOcp {
                 vals,
                 h,
                 local,
-                dout_off: dout_len,
+                rows: (0, 0),
+                segs: (0..0, 0..0),
             });
-            dout_len += N_OUT * points[j].local.len();
+            blk_len = blk_len.max(n_ext * points[j].local.len());
         }
         let mut ocp = GaitOcp {
             curves,
             points,
             rows: Vec::new(),
             res: Vec::new(),
-            terms: Vec::new(),
+            derived,
             pat: Vec::new(),
             z0,
-            out: vec![[0.0; N_OUT]; n],
-            dout: vec![0.0; dout_len],
+            ext: vec![0.0; n * n_ext],
+            dext: vec![0.0; blk_len],
             kjac: [0.0; JAC_NNZ],
-            kpat,
-            out_inputs,
+            kcol,
+            krow,
+            ext_inputs,
             x_val: vec![f64::NAN; nz],
             x_jac: vec![f64::NAN; nz],
             have_val: false,
             have_jac: false,
-            rvals: Vec::new(),
             resid: Vec::new(),
             jac_pat: CscPattern::dense(0, 0),
             res_pat: CscPattern::dense(0, 0),
-            csc_pos: Vec::new(),
+            jac_vals: Vec::new(),
+            res_vals: Vec::new(),
+            jac_segs: Vec::new(),
+            res_segs: Vec::new(),
+            seg_rows: Vec::new(),
             settings,
         };
-        let scale = (2.0 * dt).sqrt();
-        for j in 0..n {
-            let t = j as f64 * dt;
-            let swing = j > 0 && j < n_ssp;
-            for spec in limits.rows(
-                model,
-                ocp.settings.actuation,
-                t,
-                swing,
-                ocp.settings.margin,
-                dt,
-            ) {
-                let row = ocp.make_row(j, &spec.terms, Some(spec.group), spec.lo, spec.hi);
-                ocp.rows.push(row);
-            }
-            for i in 0..6 {
-                let terms: Vec<(usize, f64)> = match ocp.settings.actuation {
-                    Actuation::Sea => motor_torque_terms(model, i),
-                    Actuation::Rigid => vec![(TAU + i, 1.0)],
-                };
-                let terms: Vec<_> = terms.into_iter().map(|(o, c)| (o, c * scale)).collect();
-                let row = ocp.make_row(j, &terms, None, f64::NEG_INFINITY, f64::INFINITY);
-                ocp.res.push(row);
-            }
+        for (j, terms, group, lo, hi) in specs {
+            let row = ocp.make_row(j, &terms, group, lo, hi);
+            ocp.rows.push(row);
         }
-        ocp.rvals = vec![0.0; ocp.pat.len()];
+        for (j, terms, group, lo, hi) in res_specs {
+            let row = ocp.make_row(j, &terms, group, lo, hi);
+            ocp.res.push(row);
+        }
         ocp.jac_pat = ocp.pattern_of(&ocp.rows);
         ocp.res_pat = ocp.pattern_of(&ocp.res);
-        ocp.csc_pos = vec![0; ocp.pat.len()];
-        for (rows, cp) in [(&ocp.rows, &ocp.jac_pat), (&ocp.res, &ocp.res_pat)] {
-            for (i, row) in rows.iter().enumerate() {
-                for k in row.pat.clone() {
-                    let c = ocp.pat[k].0;
-                    let (a, b) = (cp.colptr()[c], cp.colptr()[c + 1]);
-                    let off = cp.rowval()[a..b]
-                        .binary_search(&i)
-                        .expect("entry in its own pattern");
-                    ocp.csc_pos[k] = a + off;
+        ocp.jac_vals = vec![0.0; ocp.jac_pat.nnz()];
+        ocp.res_vals = vec![0.0; ocp.res_pat.nnz()];
+        // Segments grouped by grid point (module doc of `Segment`).
+        let (mut first, mut first_res) = (vec![usize::MAX; n + 1], vec![usize::MAX; n + 1]);
+        for (i, r) in ocp.rows.iter().enumerate().rev() {
+            first[r.point] = i;
+        }
+        for (i, r) in ocp.res.iter().enumerate().rev() {
+            first_res[r.point] = i;
+        }
+        let mut seg_rows = Vec::new();
+        for j in 0..n {
+            let mut segs = (0..0, 0..0);
+            for (which, rows, cp, fst) in [
+                (0, &ocp.rows, &ocp.jac_pat, &first),
+                (1, &ocp.res, &ocp.res_pat, &first_res),
+            ] {
+                let r0 = fst[j];
+                let out = if which == 0 {
+                    &mut ocp.jac_segs
+                } else {
+                    &mut ocp.res_segs
+                };
+                let s0 = out.len();
+                let r1 = rows[r0..]
+                    .iter()
+                    .position(|r| r.point != j)
+                    .map_or(rows.len(), |e| r0 + e);
+                // (column, local column, row) of every entry of these rows, in CSC order.
+                let mut e: Vec<(usize, usize, usize)> = (r0..r1)
+                    .flat_map(|i| {
+                        ocp.pat[rows[i].pat.clone()]
+                            .iter()
+                            .map(move |&(c, l)| (c, l, i))
+                    })
+                    .collect();
+                e.sort_unstable();
+                for grp in e.chunk_by(|a, b| a.0 == b.0) {
+                    let (c, l, i) = grp[0];
+                    let k0 = cp.find(i, c).expect("entry in its own pattern");
+                    let a = seg_rows.len();
+                    for (q, &(_, _, i)) in grp.iter().enumerate() {
+                        debug_assert_eq!(cp.find(i, c), Some(k0 + q));
+                        seg_rows.push(u8::try_from(i - r0).expect("fewer than 256 rows per point"));
+                    }
+                    out.push(Segment {
+                        k0,
+                        l,
+                        rows: a..seg_rows.len(),
+                    });
+                }
+                if which == 0 {
+                    segs.0 = s0..out.len();
+                    ocp.points[j].rows.0 = r0;
+                } else {
+                    segs.1 = s0..out.len();
+                    ocp.points[j].rows.1 = r0;
                 }
             }
+            ocp.points[j].segs = segs;
         }
+        ocp.seg_rows = seg_rows;
+        ocp.pat = Vec::new();
         ocp.resid = vec![0.0; ocp.res.len()];
         // The initial guess must be evaluable (an unreachable step shows here).
         let z0 = ocp.z0.clone();
         ocp.ensure_values(&z0);
-        for (j, o) in ocp.out.iter().enumerate() {
-            if let Some(i) = o.iter().position(|v| !v.is_finite()) {
+        for j in 0..n {
+            let o = ocp.ext_of(j);
+            if let Some(i) = o[..N_OUT].iter().position(|v| !v.is_finite()) {
                 return Err(GaitError::Unreachable {
                     t: ocp.points[j].t,
                     reason: format!(
@@ -224,6 +345,15 @@ impl GaitOcp {
             }
         }
         Ok(ocp)
+    }
+
+    fn n_ext(&self) -> usize {
+        N_OUT + self.derived.len()
+    }
+
+    fn ext_of(&self, j: usize) -> &[f64] {
+        let ne = self.n_ext();
+        &self.ext[j * ne..(j + 1) * ne]
     }
 
     fn make_row(
@@ -237,14 +367,12 @@ impl GaitOcp {
         let p = &self.points[j];
         let mut mark = vec![false; p.local.len()];
         for &(o, _) in terms {
-            for &ki in &self.out_inputs[o] {
+            for &ki in &self.ext_inputs[o] {
                 for e in p.ptr[ki]..p.ptr[ki + 1] {
                     mark[p.lcol[e]] = true;
                 }
             }
         }
-        let t0 = self.terms.len();
-        self.terms.extend_from_slice(terms);
         let p0 = self.pat.len();
         self.pat.extend(
             mark.iter()
@@ -252,9 +380,13 @@ impl GaitOcp {
                 .filter(|(_, m)| **m)
                 .map(|(l, _)| (p.local[l], l)),
         );
+        // A one-term row reads its output twice, the second time with weight 0.
+        let mut t = [(terms[0].0, 0.0); 2];
+        t[..terms.len()].copy_from_slice(terms);
         Row {
             point: j,
-            terms: t0..self.terms.len(),
+            terms: t,
+            n_terms: terms.len(),
             pat: p0..self.pat.len(),
             group,
             lo,
@@ -272,7 +404,7 @@ impl GaitOcp {
     }
     /// Number of structural Jacobian nonzeros (constraints).
     pub fn jacobian_nnz(&self) -> usize {
-        self.rows.iter().map(|r| r.pat.len()).sum()
+        self.jac_pat.nnz()
     }
     /// Group of each constraint row.
     pub fn row_groups(&self) -> Vec<Group> {
@@ -301,15 +433,19 @@ impl GaitOcp {
         if self.have_val && self.x_val == z {
             return;
         }
+        let ne = self.n_ext();
         for j in 0..self.points.len() {
             let u = self.input(j, z);
-            self.out[j] = point::eval(&u);
+            let e = &mut self.ext[j * ne..(j + 1) * ne];
+            let (base, der) = e.split_at_mut(N_OUT);
+            point::eval_into(&u, base.try_into().expect("N_OUT outputs"));
+            for (d, terms) in der.iter_mut().zip(&self.derived) {
+                *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
+            }
         }
         for (r, row) in self.resid.iter_mut().zip(&self.res) {
-            *r = self.terms[row.terms.clone()]
-                .iter()
-                .map(|(o, c)| c * self.out[row.point][*o])
-                .sum();
+            let e = &self.ext[row.point * ne..(row.point + 1) * ne];
+            *r = row.terms().iter().map(|(o, c)| c * e[*o]).sum();
         }
         self.x_val.copy_from_slice(z);
         self.have_val = true;
@@ -319,29 +455,56 @@ impl GaitOcp {
         if self.have_jac && self.x_jac == z {
             return;
         }
+        let ne = self.n_ext();
         for j in 0..self.points.len() {
             let u = self.input(j, z);
             point::eval_jac(&u, &mut self.kjac);
             let p = &self.points[j];
             let nl = p.local.len();
-            let blk = &mut self.dout[p.dout_off..p.dout_off + N_OUT * nl];
+            let blk = &mut self.dext[..ne * nl];
             blk.fill(0.0);
-            for (&(o, i), &v) in self.kpat.iter().zip(self.kjac.iter()) {
+            // d out / d z_local = (d out / d u) G_j over the kernel's nonzeros;
+            // the block is column-major (one column of ne entries per local z).
+            for i in 0..N_U {
+                let kr = self.kcol[i]..self.kcol[i + 1];
                 for e in p.ptr[i]..p.ptr[i + 1] {
-                    blk[o * nl + p.lcol[e]] += v * p.vals[e];
+                    let (g, col) = (p.vals[e], p.lcol[e] * ne);
+                    let col = &mut blk[col..col + N_OUT];
+                    for (&o, &v) in self.krow[kr.clone()].iter().zip(&self.kjac[kr.clone()]) {
+                        col[o] += v * g;
+                    }
                 }
             }
-        }
-        for row in self.rows.iter().chain(&self.res) {
-            let p = &self.points[row.point];
-            let nl = p.local.len();
-            let blk = &self.dout[p.dout_off..p.dout_off + N_OUT * nl];
-            for k in row.pat.clone() {
-                let l = self.pat[k].1;
-                self.rvals[k] = self.terms[row.terms.clone()]
-                    .iter()
-                    .map(|(o, c)| c * blk[o * nl + l])
-                    .sum();
+            // Derived outputs: fixed combinations of the kernel's rows.
+            for col in blk.chunks_exact_mut(ne) {
+                let (base, der) = col.split_at_mut(N_OUT);
+                for (d, terms) in der.iter_mut().zip(&self.derived) {
+                    *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
+                }
+            }
+            // This point's CSC entries, column by column.
+            for (vals, segs, rows, r0) in [
+                (
+                    &mut self.jac_vals,
+                    &self.jac_segs[p.segs.0.clone()],
+                    &self.rows,
+                    p.rows.0,
+                ),
+                (
+                    &mut self.res_vals,
+                    &self.res_segs[p.segs.1.clone()],
+                    &self.res,
+                    p.rows.1,
+                ),
+            ] {
+                for sg in segs {
+                    let col = &blk[sg.l * ne..(sg.l + 1) * ne];
+                    let dst = &mut vals[sg.k0..sg.k0 + sg.rows.len()];
+                    for (v, &r) in dst.iter_mut().zip(&self.seg_rows[sg.rows.clone()]) {
+                        let t = &rows[r0 + r as usize].terms;
+                        *v = t[0].1 * col[t[0].0] + t[1].1 * col[t[1].0];
+                    }
+                }
             }
         }
         self.x_jac.copy_from_slice(z);
@@ -357,19 +520,32 @@ impl GaitOcp {
             .expect("entries inside the matrix")
     }
 
-    fn scatter(&self, rows: &[Row], vals: &mut [f64]) {
-        for row in rows {
-            for k in row.pat.clone() {
-                vals[self.csc_pos[k]] = self.rvals[k];
-            }
-        }
-    }
-
     /// Kernel outputs at every grid point for z (y..ydd, tau..taudd, W, foot heights).
-    pub fn outputs(&mut self, z: &[f64]) -> &[[f64; N_OUT]] {
+    pub fn outputs(&mut self, z: &[f64]) -> Vec<[f64; N_OUT]> {
         self.ensure_values(z);
-        &self.out
+        (0..self.points.len())
+            .map(|j| self.ext_of(j)[..N_OUT].try_into().expect("N_OUT outputs"))
+            .collect()
     }
+}
+
+/// A row before its pattern is known: (point, terms, group, lo, hi).
+type RowSpecAt = (usize, Vec<(usize, f64)>, Option<Group>, f64, f64);
+
+/// Rows with more than two terms read one derived output instead (shared
+/// between all rows and points that use the same combination).
+fn compress(derived: &mut Vec<Vec<(usize, f64)>>, terms: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
+    if terms.len() <= 2 {
+        return terms;
+    }
+    let d = match derived.iter().position(|t| *t == terms) {
+        Some(d) => d,
+        None => {
+            derived.push(terms);
+            derived.len() - 1
+        }
+    };
+    vec![(N_OUT + d, 1.0)]
 }
 
 impl Problem for GaitOcp {
@@ -398,19 +574,14 @@ impl Problem for GaitOcp {
         self.ensure_values(x);
         self.ensure_jac(x);
         grad.fill(0.0);
-        for (row, r) in self.res.iter().zip(&self.resid) {
-            for k in row.pat.clone() {
-                grad[self.pat[k].0] += self.rvals[k] * r;
-            }
-        }
+        self.res_pat.tmul_add(&self.res_vals, &self.resid, grad);
     }
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) {
         self.ensure_values(x);
+        let ne = self.n_ext();
         for (gi, row) in g.iter_mut().zip(&self.rows) {
-            *gi = self.terms[row.terms.clone()]
-                .iter()
-                .map(|(o, c)| c * self.out[row.point][*o])
-                .sum();
+            let e = &self.ext[row.point * ne..(row.point + 1) * ne];
+            *gi = row.terms().iter().map(|(o, c)| c * e[*o]).sum();
         }
     }
     fn jacobian_pattern(&self) -> CscPattern {
@@ -418,7 +589,7 @@ impl Problem for GaitOcp {
     }
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         self.ensure_jac(x);
-        self.scatter(&self.rows, jac);
+        jac.copy_from_slice(&self.jac_vals);
     }
     fn n_residuals(&self) -> usize {
         self.res.len()
@@ -428,7 +599,7 @@ impl Problem for GaitOcp {
     }
     fn residual_jacobian(&mut self, x: &[f64], jr: &mut [f64]) {
         self.ensure_jac(x);
-        self.scatter(&self.res, jr);
+        jr.copy_from_slice(&self.res_vals);
     }
     fn name(&self) -> &str {
         "gait_primitive"

@@ -37,6 +37,11 @@ pub fn eval(u: &[f64; N_U]) -> [f64; N_OUT] {
     out
 }
 
+/// Kernel outputs at u, into `out`.
+pub fn eval_into(u: &[f64; N_U], out: &mut [f64; N_OUT]) {
+    k::gait_point(u, out);
+}
+
 /// Kernel Jacobian nonzeros at u (pattern [`jac_pattern`]).
 pub fn eval_jac(u: &[f64; N_U], jac: &mut [f64; JAC_NNZ]) {
     k::gait_point_jac(u, jac);
