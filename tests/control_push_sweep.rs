@@ -100,16 +100,18 @@ fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
                     100.0 * best / side
                 );
                 if best < 0.9 * side || !monotone {
-                    short.push((noisy, offset, sign));
+                    short.push((noisy, offset, sign, monotone));
                 }
             }
         }
     }
-    // What holds today: on this grid the noise-free trunk sweeps are
-    // monotone and reach 90 % of the bound on both sides; the other sweeps
-    // are printed (docs/control.md lists them as open).
+    // What holds today: on this grid every sweep is monotone, and the
+    // noise-free trunk sweeps reach 90 % of the bound on both sides; the
+    // others are printed (docs/control.md lists them as open).
     assert!(
-        !short.iter().any(|&(n, o, _)| !n && o == 0.0),
+        !short
+            .iter()
+            .any(|&(n, o, _, monotone)| !monotone || (!n && o == 0.0)),
         "non-monotone or below 90 % of the bound: {short:?}"
     );
 }

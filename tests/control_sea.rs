@@ -15,6 +15,21 @@ fn b_paper() -> Matrix6<f64> {
     Matrix6::identity() * 1.62
 }
 
+/// The cascade's input for a constant `tau_d` on every joint, derivatives
+/// zero, state from the plant.
+fn input(plant: &SeaPlant, td: f64) -> SeaInput {
+    SeaInput {
+        tau_d: Vector6::repeat(td),
+        taud_d: Vector6::zeros(),
+        taudd_d: Vector6::zeros(),
+        q: plant.q,
+        qd: plant.qd,
+        qdd: Vector6::zeros(),
+        theta: plant.theta,
+        thetad: plant.thetad,
+    }
+}
+
 struct Run {
     /// Amplitude ratio |tau| / |tau_d| at the drive frequency (hip joint).
     gain: f64,
@@ -46,16 +61,7 @@ fn run(f: f64, amp: f64, load: LinkLoad, feedforward: bool, friction: bool) -> R
     for t in 0..ticks {
         let time = t as f64 * DT;
         let td = amp * (w * time).sin();
-        let mut u = SeaInput {
-            tau_d: Vector6::repeat(td),
-            taud_d: Vector6::zeros(),
-            taudd_d: Vector6::zeros(),
-            q: plant.q,
-            qd: plant.qd,
-            qdd: Vector6::zeros(),
-            theta: plant.theta,
-            thetad: plant.thetad,
-        };
+        let mut u = input(&plant, td);
         if feedforward {
             u.taud_d = Vector6::repeat(amp * w * (w * time).cos());
             u.taudd_d = Vector6::repeat(-amp * w * w * (w * time).sin());
@@ -210,4 +216,41 @@ fn bad_input_gives_typed_errors() {
         e,
         Err(ControlError::BadSetting { field: "dt", .. })
     ));
+}
+
+/// Anti-windup: one joint pressed beyond its motor for a second
+/// (`tau_d` = 100 Nm on a 60 Nm motor, locked link), then asked for 30 Nm.
+/// The integral part stays within the torque limit and the torque settles
+/// on 30 Nm: an integrator winding up at `K_V,I thetad_max` = 135 Nm/s
+/// while saturated would hold the torque off its target for seconds.
+#[test]
+fn a_saturated_motor_stores_no_excess() {
+    let (k, b) = (k_paper(), b_paper());
+    let limits = SeaLimits {
+        tau_m_max: 60.0,
+        thetad_max: 5.2,
+    };
+    let mut ctl = SeaController::new(&k, &b, SeaGains::default(), limits, DT).unwrap();
+    let mut plant = SeaPlant::new(k, b, LinkLoad::Locked);
+    let (mut dev, mut max_integral, mut sat_ticks) = (0.0f64, 0.0f64, 0);
+    for t in 0..2000 {
+        let td = if t < 1000 { 100.0 } else { 30.0 };
+        let u = input(&plant, td);
+        let out = ctl.step(&u).unwrap();
+        if (200..1000).contains(&t) {
+            sat_ticks += usize::from(out.saturated & 1 == 1);
+        }
+        max_integral = max_integral.max(ctl.integral().abs().max());
+        plant.advance(&out.tau_m, DT, 10);
+        if t >= 1300 {
+            dev = dev.max((plant.tau()[0] - 30.0).abs());
+        }
+    }
+    println!(
+        "hip saturated in {sat_ticks} of 800 ticks asked for 100 Nm; max |integral| \
+         {max_integral:.2} Nm; max |tau - 30| from 0.3 s after the release {dev:.3} Nm"
+    );
+    assert!(sat_ticks > 700, "{sat_ticks}");
+    assert!(max_integral <= 60.0 + 1e-9);
+    assert!(dev < 0.5, "{dev}");
 }

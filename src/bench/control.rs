@@ -52,6 +52,13 @@ pub struct ControlBench {
     pub tick_p99_us: f64,
     /// Heap allocations per tick (`None` without the counting allocator).
     pub allocations_per_tick: Option<f64>,
+    /// Baseline in the same run: the same ticks without the torque-rate
+    /// rows (`torque_rate_speed_fraction = 0`), median [us].
+    pub tick_no_rate_rows_median_us: f64,
+    /// Its 99th percentile [us].
+    pub tick_no_rate_rows_p99_us: f64,
+    /// `tick_median_us / tick_no_rate_rows_median_us`.
+    pub tick_over_no_rate_rows: f64,
     /// Double-support QPs of the run timed alone.
     pub qps: usize,
     /// Our dense active-set QP, median over the QPs [us].
@@ -70,7 +77,7 @@ pub struct ControlBench {
     /// The same against the timed clarabel at its default tolerances (1e-8
     /// on the gap, so about 1e-4 N on forces of some 300 N).
     pub qp_max_abs_diff_clarabel_default: f64,
-    /// Tick budget of a 10 kHz loop [us] and whether the median meets it.
+    /// Goal for the median tick [us] (issue 15: 10 us with the SEA rows).
     pub goal_us: f64,
 }
 
@@ -78,22 +85,30 @@ fn median_p99(v: &mut [f64]) -> (f64, f64) {
     Stats::of(v).map_or((f64::NAN, f64::NAN), |s| (s.median, s.p99))
 }
 
-/// Run the benchmark for `ticks` ticks (after 500 warm-up ticks).
-pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
-    let model = Model::bundled();
-    let mut c = BalanceController::new(&model, BalanceSettings::default())?;
+/// Ticks of one controller on the schedule: times [us], allocations, and
+/// up to 64 solved double-support QPs.
+struct TickRun {
+    times: Vec<f64>,
+    allocs: u64,
+    qps: Vec<QpProblem<NV, NC>>,
+}
+
+/// Time `noise.len() - 500` ticks (after 500 warm-up ticks) of a controller
+/// with `settings` on a 0.8 s walking-like contact schedule around the
+/// nominal posture, the sensed state perturbed by the pre-generated `noise`.
+fn time_ticks(
+    model: &Model,
+    settings: BalanceSettings,
+    noise: &[[f64; 18]],
+) -> Result<TickRun, ControlBenchError> {
+    let mut c = BalanceController::new(model, settings)?;
     let y0 = model.nominal_posture();
     let mg = model.total_mass() * model.gravity_accel();
-    let mut rng = Rng::new(42);
-    // Pre-generated noise so the timed loop does no work of its own.
-    let total = ticks + 500;
-    let noise: Vec<[f64; 18]> = (0..total)
-        .map(|_| std::array::from_fn(|_| rng.normal()))
-        .collect();
-    let mut times = Vec::with_capacity(total);
-    let mut qps: Vec<QpProblem<NV, NC>> = Vec::with_capacity(64);
-    let counting = alloc_counter::installed();
-    let mut allocs = 0u64;
+    let mut run = TickRun {
+        times: Vec::with_capacity(noise.len()),
+        allocs: 0,
+        qps: Vec::with_capacity(64),
+    };
     for (k, nz) in noise.iter().enumerate() {
         // 0.8 s step cycle: 0.6 s single support, 0.2 s double support.
         let phase = (k % 1600) as f64 / 800.0;
@@ -135,18 +150,47 @@ pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
         let a1 = alloc_counter::allocations();
         std::hint::black_box(&out);
         if k >= 500 {
-            times.push(dt);
-            allocs += a1 - a0;
+            run.times.push(dt);
+            run.allocs += a1 - a0;
             // Hard QPs that solved (the torque-rate rows make some of them
             // infeasible under the noise; clarabel and ours then agree on
             // infeasibility, not on an iterate).
             let hard = matches!(&out, Ok(o) if o.distribution == DistributionStatus::Optimal);
-            if left && right && hard && qps.len() < 64 && k % 7 == 0 {
-                qps.push(c.distribution().last_problem().clone());
+            if left && right && hard && run.qps.len() < 64 && k % 7 == 0 {
+                run.qps.push(c.distribution().last_problem().clone());
             }
         }
     }
+    Ok(run)
+}
+
+/// Run the benchmark for `ticks` ticks (after 500 warm-up ticks), with the
+/// default settings and, as the baseline in the same run, without the
+/// torque-rate rows.
+pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
+    let model = Model::bundled();
+    let mut rng = Rng::new(42);
+    // Pre-generated noise so the timed loop does no work of its own.
+    let noise: Vec<[f64; 18]> = (0..ticks + 500)
+        .map(|_| std::array::from_fn(|_| rng.normal()))
+        .collect();
+    let counting = alloc_counter::installed();
+    let base = time_ticks(
+        &model,
+        BalanceSettings {
+            torque_rate_speed_fraction: 0.0,
+            ..BalanceSettings::default()
+        },
+        &noise,
+    )?;
+    let TickRun {
+        mut times,
+        allocs,
+        qps,
+    } = time_ticks(&model, BalanceSettings::default(), &noise)?;
     let (tick_median_us, tick_p99_us) = median_p99(&mut times);
+    let mut base_times = base.times;
+    let (base_median, base_p99) = median_p99(&mut base_times);
 
     // The QP alone, every solver timed alike.
     let mut solver = DenseQp::<NV, NC>::new(QpSettings::default()).map_err(ControlError::from)?;
@@ -188,6 +232,9 @@ pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
         tick_median_us,
         tick_p99_us,
         allocations_per_tick: counting.then(|| allocs as f64 / ticks as f64),
+        tick_no_rate_rows_median_us: base_median,
+        tick_no_rate_rows_p99_us: base_p99,
+        tick_over_no_rate_rows: tick_median_us / base_median,
         qps: timed.len(),
         qp_active_set_median_us,
         qp_clarabel_median_us,
@@ -195,7 +242,7 @@ pub fn run(ticks: usize) -> Result<ControlBench, ControlBenchError> {
         clarabel_over_active_set: qp_clarabel_median_us / qp_active_set_median_us,
         qp_max_abs_diff: max_diff,
         qp_max_abs_diff_clarabel_default: max_diff_default,
-        goal_us: 20.0,
+        goal_us: 10.0,
     })
 }
 

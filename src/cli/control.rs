@@ -157,6 +157,11 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
             "missed"
         }
     );
+    println!(
+        "  baseline in the same run, without the torque-rate rows: median {:.2} us, p99 {:.2} us \
+         (ratio {:.2})",
+        b.tick_no_rate_rows_median_us, b.tick_no_rate_rows_p99_us, b.tick_over_no_rate_rows
+    );
     match b.allocations_per_tick {
         Some(a) => println!("  heap allocations per tick: {a}"),
         None => {

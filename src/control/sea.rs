@@ -6,7 +6,11 @@
 //! Saturation: the commanded motor speed is clamped to `thetad_max`, the
 //! motor torque to `tau_m_max`, and the torque is further limited so that the
 //! motor (diagonal of `B`) cannot accelerate past `thetad_max` within one
-//! tick. While a joint saturates its integrator `theta_hat` stops winding up.
+//! tick (this guard also keeps the feedforward `B thetadd_d + tau_d` from
+//! driving a motor past its speed limit). Anti-windup: the integral part
+//! of the velocity loop is frozen while a joint saturates (conditional
+//! integration) and never holds more than `tau_m_max`, so a saturated
+//! motor stores no excess that it would release when the limit ends.
 use super::error::{check_finite, check_range, ControlError};
 use nalgebra::{Matrix6, Vector6};
 
@@ -94,6 +98,7 @@ pub struct SeaController {
     limits: SeaLimits,
     dt: f64,
     theta_hat: Vector6<f64>,
+    integral_next: Vector6<f64>,
     started: bool,
 }
 
@@ -124,6 +129,7 @@ impl SeaController {
             limits,
             dt,
             theta_hat: Vector6::zeros(),
+            integral_next: Vector6::zeros(),
             started: false,
         })
     }
@@ -132,6 +138,13 @@ impl SeaController {
     /// position.
     pub fn reset(&mut self) {
         self.started = false;
+    }
+
+    /// The velocity loop's integral part `K_V,I (theta_hat - theta)` [Nm]
+    /// as the next tick will see it, taking the motor to move at its last
+    /// measured speed (bounded by `tau_m_max`).
+    pub fn integral(&self) -> Vector6<f64> {
+        self.integral_next
     }
 
     /// `K^-1` [rad/Nm].
@@ -168,39 +181,53 @@ impl SeaController {
             theta_d,
             ..Default::default()
         };
-        let ff = self.b * thetadd_d + u.tau_d;
+        let bff = self.b * thetadd_d;
         let tau_link = self.k * (u.theta - u.q);
+        let tmax = self.limits.tau_m_max;
         for i in 0..6 {
             let mut sat = false;
             let mut v_hat = g.kp * (theta_d[i] - u.theta[i]) + thetad_d[i];
+            let ff = u.tau_d[i] + bff[i];
             if v_hat.abs() > vmax {
                 v_hat = v_hat.clamp(-vmax, vmax);
                 sat = true;
             }
-            let mut tm =
-                g.kvp * (v_hat - u.thetad[i]) + g.kvi * (self.theta_hat[i] - u.theta[i]) + ff[i];
+            // The integral part never holds more than the torque limit.
+            let integral = (g.kvi * (self.theta_hat[i] - u.theta[i])).clamp(-tmax, tmax);
+            let raw = g.kvp * (v_hat - u.thetad[i]) + integral + ff;
             // Speed guard: the torque that would bring the motor exactly to
             // +-vmax at the end of the tick.
             let bii = self.b[(i, i)];
             let hi = tau_link[i] + bii * (vmax - u.thetad[i]) / self.dt;
             let lo = tau_link[i] + bii * (-vmax - u.thetad[i]) / self.dt;
-            if tm > hi || tm < lo {
-                tm = tm.clamp(lo.min(hi), hi.max(lo));
-                sat = true;
-            }
-            let tmax = self.limits.tau_m_max;
-            if tm.abs() > tmax {
-                tm = tm.clamp(-tmax, tmax);
+            let tm = raw.clamp(lo.min(hi), hi.max(lo)).clamp(-tmax, tmax);
+            if tm != raw {
                 sat = true;
             }
             out.tau_m[i] = tm;
             out.thetad_hat[i] = v_hat;
+            // Integrator theta_hat (K_V,I (theta_hat - theta) is the
+            // integral of the speed error), by conditional integration:
+            // frozen while the joint saturates. (Back-calculation, which
+            // moves the integral until the unlimited command equals the
+            // applied one, is worse here: the excess comes from the
+            // proportional part and the feedforward, so it drives the
+            // integral into the opposite bound; docs/control.md has the
+            // numbers.)
+            let i_new = if sat {
+                integral
+            } else {
+                (integral + self.dt * g.kvi * (v_hat - u.thetad[i])).clamp(-tmax, tmax)
+            };
+            self.integral_next[i] = i_new;
+            // theta_hat for the next tick, which measures theta again.
+            self.theta_hat[i] = if g.kvi > 0.0 {
+                u.theta[i] + self.dt * u.thetad[i] + i_new / g.kvi
+            } else {
+                u.theta[i]
+            };
             if sat {
                 out.saturated |= 1 << i;
-                // Conditional integration: hold theta_hat - theta.
-                self.theta_hat[i] += self.dt * u.thetad[i];
-            } else {
-                self.theta_hat[i] += self.dt * v_hat;
             }
         }
         Ok(out)

@@ -40,6 +40,8 @@ pub struct BalanceController {
     settings: BalanceSettings,
     k_inv: Mat6,
     tau_max: f64,
+    /// Model weight `m g` [N].
+    weight: f64,
     ramp: ContactRamp,
     dist: ForceDistribution,
     sea: SeaController,
@@ -80,6 +82,7 @@ impl BalanceController {
             settings,
             k_inv,
             tau_max: sp.tau_max,
+            weight: model.total_mass() * model.gravity_accel(),
             ramp: ContactRamp::new(settings.ramp_time, settings.dt),
             dist: ForceDistribution::new(settings.distribution)?,
             sea,
@@ -176,11 +179,18 @@ impl BalanceController {
             .try_inverse()
             .map(|a| a.transpose())
             .unwrap_or_else(Matrix3::identity);
-        let b = a_inv_t * f.fixed_rows::<3>(0);
+        let mut b = a_inv_t * f.fixed_rows::<3>(0);
+        // The ground cannot pull: a negative vertical demand (the CoM
+        // rebounding faster than the vertical impedance allows) is the
+        // residual of (21) anyway; asking for zero keeps the L1 problem from
+        // trading it against the other two rows.
+        b[1] = b[1].max(0.0);
         // Each foot may carry at most 1.25 times the vertical load (row 2 of
         // (21) is exactly the sum of normal forces), scaled by its weight:
         // a foot being released unloads over most of its ramp.
-        let fz_cap = 1.25 * b[1];
+        // The cap never falls below a quarter of the weight: a vanishing
+        // vertical demand would pinch f_z between f_z,min and the cap.
+        let fz_cap = 1.25 * b[1].max(0.25 * self.weight);
 
         let feet: [FootInput; 2] = std::array::from_fn(|i| {
             let g = self.model.foot_of(Foot::ALL[i]);
