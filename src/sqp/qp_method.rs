@@ -159,17 +159,19 @@ pub fn certify(data: &QpData<'_>, d: &[f64], lam_g: &[f64], lam_x: &[f64], r: &m
     if !d.iter().chain(lam_g).chain(lam_x).all(|v| v.is_finite()) {
         return false;
     }
-    // Stationarity, with the size of the largest term as its scale.
+    // Stationarity against the size of its terms (a backward error:
+    // rounding in P d scales with |P| |d|, not with the cancelled sum).
     r.copy_from_slice(data.q);
     let mut scale = super::dense::norm_inf(data.q);
     for (i, j, k) in data.pu.entries() {
         let v = data.p[k];
         r[i] += v * d[j];
+        scale = scale.max((v * d[j]).abs());
         if i != j {
             r[j] += v * d[i];
+            scale = scale.max((v * d[i]).abs());
         }
     }
-    scale = scale.max(super::dense::norm_inf(r));
     let rv = data.rows;
     for i in 0..m {
         let l = lam_g[i];

@@ -61,10 +61,10 @@ impl<P: Problem> Solver<P> {
     /// (with zero multipliers a hanging chain's Hessian is zero, and the
     /// first step is unbounded in every direction the constraints allow).
     pub(super) fn initial_multipliers(&mut self) {
-        let exact = matches!(
-            self.settings.hessian,
-            HessianMode::Exact | HessianMode::GaussNewton
-        );
+        // Gauss-Newton's Hessian does not depend on the multipliers: no
+        // estimate needed (on the gait that QP, P = I against 4 878 rows,
+        // cost more than all the others together).
+        let exact = self.settings.hessian == HessianMode::Exact;
         let warm = self.lam_g0.iter().chain(&self.lam_x0).any(|&v| v != 0.0);
         if self.m == 0 || !exact || self.hess.has_bfgs() || warm {
             return;

@@ -41,10 +41,45 @@ const FEAS_TOL: f64 = 1e-10;
 /// as zero when choosing the member to remove.
 const DUAL_ZERO: f64 = 1e-13;
 
+/// Iterative-refinement steps after the solve (see `refine`).
+const REFINE_STEPS: usize = 2;
+
 /// Constraint ids: `2 k + side`, `k < m` a row, `k >= m` the bound of
 /// variable `k - m`; side 0 the lower side (normal `+a`, bound `lo`), side 1
 /// the upper one (normal `-a`, bound `-hi`).
 const UPPER: usize = 1;
+
+/// The equality-constrained QP `min 0.5 x^T P x + a^T x, N^T x = b` on the
+/// working set of `f`: `x = J_1 R^-T b - J_2 J_2^T a`,
+/// `u = R^-1 (R^-T b + J_1^T a)` (`P x + a = N u`). `w`, `t` are scratch.
+fn eqp(
+    f: &Factor,
+    a: &[f64],
+    b: &[f64],
+    w: &mut [f64],
+    t: &mut [f64],
+    x: &mut [f64],
+    u: &mut [f64],
+) {
+    let (n, q) = (x.len(), f.q);
+    for i in 0..n {
+        w[i] = f.col(i).iter().zip(a).map(|(c, v)| c * v).sum();
+    }
+    f.solve_rt(b, t);
+    x.fill(0.0);
+    for i in 0..n {
+        let c = if i < q { t[i] } else { -w[i] };
+        if c != 0.0 {
+            for (xk, jk) in x.iter_mut().zip(f.col(i)) {
+                *xk += c * jk;
+            }
+        }
+    }
+    for k in 0..q {
+        t[k] += w[k];
+    }
+    f.dual_dir(t, u);
+}
 
 /// Dense Goldfarb-Idnani solver and its workspace for n variables and m rows.
 #[derive(Debug, Clone)]
@@ -68,6 +103,7 @@ pub struct DenseActiveSet {
     rdir: Vec<f64>,
     w: Vec<f64>,
     b: Vec<f64>,
+    res: Vec<f64>,
     /// Working-set flag per row (0 none, 1 lower, 2 upper) and per bound.
     in_row: Vec<u8>,
     in_bnd: Vec<u8>,
@@ -100,6 +136,7 @@ impl DenseActiveSet {
             rdir: vec![0.0; n],
             w: vec![0.0; n],
             b: vec![0.0; n],
+            res: vec![0.0; n],
             in_row: vec![0; m],
             in_bnd: vec![0; n],
             warm: Vec::with_capacity(m + n),
@@ -219,31 +256,57 @@ impl DenseActiveSet {
         true
     }
 
-    /// Minimiser on the working set and its multipliers:
-    /// `x = J_1 R^-T b_A - J_2 J_2^T q`, `u = R^-1 (R^-T b_A + J_1^T q)`.
+    /// Minimiser on the working set and its multipliers (see [`eqp`]).
     fn equality_solution(&mut self, data: &QpData<'_>) {
-        let (n, q) = (self.n, self.fac.q);
-        for i in 0..n {
-            self.w[i] = self.fac.col(i).iter().zip(data.q).map(|(a, b)| a * b).sum();
-        }
-        for k in 0..q {
+        for k in 0..self.fac.q {
             self.b[k] = self.bound(data, self.fac.active[k]);
         }
-        self.fac.solve_rt(&self.b, &mut self.rdir);
-        self.x.fill(0.0);
-        for i in 0..n {
-            let c = if i < q { self.rdir[i] } else { -self.w[i] };
-            if c != 0.0 {
-                for (xk, jk) in self.x.iter_mut().zip(self.fac.col(i)) {
-                    *xk += c * jk;
-                }
+        let t = (&mut self.w, &mut self.rdir, &mut self.dv);
+        eqp(&self.fac, data.q, &self.b, t.0, t.1, &mut self.x, t.2);
+        let q = self.fac.q;
+        self.fac.u[..q].copy_from_slice(&self.dv[..q]);
+    }
+
+    /// One step of iterative refinement on the working set's KKT system:
+    /// the residuals `P x + q - N u` and `b - N^T x` in, the correction from
+    /// the same factorisation out. An ill-conditioned `P` (a Gauss-Newton
+    /// `J_r^T J_r`) leaves the first solution with stationarity errors of
+    /// ~1e-7 relative; one step brings them to rounding level.
+    fn refine(&mut self, data: &QpData<'_>) {
+        let (n, q) = (self.n, self.fac.q);
+        // res = P x + q - sum_k u_k n_k.
+        self.res.copy_from_slice(data.q);
+        for (i, j, k) in data.pu.entries() {
+            let v = data.p[k];
+            self.res[i] += v * self.x[j];
+            if i != j {
+                self.res[j] += v * self.x[i];
             }
         }
+        let rv = data.rows;
         for k in 0..q {
-            self.dv[k] = self.rdir[k] + self.w[k];
+            let id = self.fac.active[k];
+            let (row, u) = (id / 2, self.fac.u[k]);
+            let su = if id % 2 == UPPER { -u } else { u };
+            if row < self.m {
+                for e in rv.row(row) {
+                    self.res[rv.col[e]] -= su * data.jac[rv.pos[e]];
+                }
+            } else {
+                self.res[row - self.m] -= su;
+            }
+            self.b[k] = self.bound(data, id) - self.normal_dot(data, id, &self.x);
         }
-        self.fac.dual_dir(&self.dv, &mut self.rdir);
-        self.fac.u[..q].copy_from_slice(&self.rdir[..q]);
+        let t = (&mut self.w, &mut self.rdir, &mut self.dv);
+        eqp(&self.fac, &self.res, &self.b, t.0, t.1, &mut self.z, t.2);
+        for j in 0..n {
+            self.x[j] += self.z[j];
+        }
+        for k in 0..q {
+            let u = self.fac.u[k] + self.dv[k];
+            let eq = self.is_equality(data, self.fac.active[k]);
+            self.fac.u[k] = if eq { u } else { u.max(0.0) };
+        }
     }
 
     /// Put equalities and the warm set into the working set, then remove
@@ -467,6 +530,11 @@ impl DenseActiveSet {
             if let Err(st) = self.add_violated(data, p, &mut iter, &mut zero_steps) {
                 rep.status = st;
                 break;
+            }
+        }
+        if rep.status == ActiveSetStatus::Solved {
+            for _ in 0..REFINE_STEPS {
+                self.refine(data);
             }
         }
         rep.iterations = iter;
