@@ -148,3 +148,32 @@ fn bad_state_files_name_the_file_and_field() {
     assert_eq!(code, 2);
     assert!(err.contains("state.json") && err.contains("com_z"), "{err}");
 }
+
+#[test]
+fn a_vertical_object_plans_the_com_height_for_a_step_up() {
+    let state = |vertical: &str| {
+        format!(
+            r#"{{"phase": "ssp", "t_in_phase": 0.3, "com": [0.05, 0.175, 0.0],
+                "stance_x": 0.0, "previous_x": -0.14, "v_des": 0.175, "vertical": {vertical}}}"#
+        )
+    };
+    let (code, out, err, _d) = run(&state(r#"{"step_heights": [0.1]}"#), &["--json"]);
+    assert_eq!(code, 0, "{err}");
+    let j: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["status"], "solved");
+    assert_eq!(j["height_spline"], true);
+    let s = j["samples"].as_array().unwrap();
+    let (z0, z_end) = (num(&s[0]["com_z"]), num(&s[s.len() - 1]["com_z"]));
+    assert!(
+        (z_end - z0 - 0.1).abs() < 0.01,
+        "CoM rises with the step: {z0} -> {z_end}"
+    );
+    assert!(s.iter().any(|m| m["feet"][0]["z"].as_f64() == Some(0.1)));
+    // A misspelt key inside "vertical" is an error naming it, exit 2.
+    let (code, _, err, _d) = run(&state(r#"{"step_height": [0.1]}"#), &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("vertical") && err.contains("step_height"),
+        "{err}"
+    );
+}

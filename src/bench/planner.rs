@@ -13,7 +13,8 @@ use super::alloc_counter;
 use super::external::{python, BaselineError};
 use super::stats::Stats;
 use crate::planner::{
-    Phase, Plan, PlanStatus, Planner, PlannerError, PlannerSettings, PlannerState, WarmStart,
+    Phase, Plan, PlanStatus, Planner, PlannerError, PlannerSettings, PlannerState, VerticalPlanner,
+    VerticalSettings, VerticalState, WarmStart,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -81,6 +82,110 @@ pub struct PlannerBench {
     pub goal_max_ms: f64,
     /// Every case.
     pub cases: Vec<CaseTiming>,
+    /// The optional CoM height spline (SQP on the bilinear rows).
+    pub height_spline: HeightSplineBench,
+}
+
+/// One timed height-spline case.
+#[derive(Debug, Clone, Serialize)]
+pub struct HeightCase {
+    /// What the state and terrain are.
+    pub name: String,
+    /// Median solve [ms] (constant-height QP start + SQP).
+    pub ms: f64,
+    /// The constant-height QP alone on the same state [ms].
+    pub constant_height_ms: f64,
+    /// SQP iterations.
+    pub sqp_iterations: usize,
+    /// How the SQP ended.
+    pub sqp_status: &'static str,
+}
+
+/// Timing of [`VerticalPlanner::solve`] beside the constant-height QP on the
+/// same states (the named baseline, same run).
+#[derive(Debug, Clone, Serialize)]
+pub struct HeightSplineBench {
+    /// The baseline.
+    pub baseline: &'static str,
+    /// Median over the cases [ms].
+    pub median_ms: f64,
+    /// Largest case [ms].
+    pub max_ms: f64,
+    /// Baseline median [ms].
+    pub constant_height_median_ms: f64,
+    /// `median_ms / constant_height_median_ms`.
+    pub ratio_median: f64,
+    /// Every case (flat-ground pushes, steps up and down).
+    pub cases: Vec<HeightCase>,
+}
+
+/// Time the height-spline planner: the pushed states on flat ground and
+/// steps up and down, `repeats` cold solves each.
+fn height_bench(
+    s: &PlannerSettings,
+    repeats: usize,
+) -> Result<HeightSplineBench, PlannerBenchError> {
+    let mut cases = Vec::new();
+    let flat = VerticalState::default();
+    let step = |z: f64| VerticalState {
+        step_heights: vec![z],
+        ..Default::default()
+    };
+    let mut list = Vec::new();
+    for (t, dv) in [
+        (0.3, -0.2),
+        (0.3, 0.0),
+        (0.3, 0.2),
+        (0.7, -0.1),
+        (0.7, 0.25),
+    ] {
+        let phase = if t < s.t_ssp { "mid-SSP" } else { "DSP" };
+        list.push((format!("flat {phase} push {dv:+} m/s"), t, dv, flat.clone()));
+    }
+    for z in [0.1, -0.1, 0.05] {
+        list.push((format!("step {z:+} m mid-SSP"), 0.3, 0.0, step(z)));
+        list.push((format!("step {z:+} m DSP"), 0.7, 0.0, step(z)));
+    }
+    let mut vp = VerticalPlanner::new(*s, VerticalSettings::default())?;
+    let mut qp = Planner::new(*s)?;
+    for (name, t, dv, terrain) in list {
+        let mut st = PlannerState::nominal(s, 0.175, t);
+        st.com[1] += dv;
+        let (mut times, mut base) = (Vec::new(), Vec::new());
+        for _ in 0..repeats.max(1) {
+            let t0 = Instant::now();
+            qp.solve(&st, WarmStart::Cold);
+            base.push(t0.elapsed().as_secs_f64() * 1e3);
+            let t0 = Instant::now();
+            vp.solve(&st, &terrain, WarmStart::Cold);
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        let status = vp.plan().status();
+        if !status.is_valid() {
+            return Err(PlannerBenchError::NotSolved(name, status.as_str()));
+        }
+        let med = |v: &mut Vec<f64>| Stats::of(v).map_or(f64::NAN, |s| s.median);
+        cases.push(HeightCase {
+            name,
+            ms: med(&mut times),
+            constant_height_ms: med(&mut base),
+            sqp_iterations: vp.plan().iterations(),
+            sqp_status: vp.sqp_status().as_str(),
+        });
+    }
+    let mut ms: Vec<f64> = cases.iter().map(|c| c.ms).collect();
+    let mut base: Vec<f64> = cases.iter().map(|c| c.constant_height_ms).collect();
+    let st = Stats::of(&mut ms);
+    let median_ms = st.as_ref().map_or(f64::NAN, |s| s.median);
+    let constant_height_median_ms = Stats::of(&mut base).map_or(f64::NAN, |s| s.median);
+    Ok(HeightSplineBench {
+        baseline: "constant-height QP on the same states (same run)",
+        median_ms,
+        max_ms: ms.iter().copied().fold(0.0, f64::max),
+        constant_height_median_ms,
+        ratio_median: median_ms / constant_height_median_ms,
+        cases,
+    })
 }
 
 /// Ipopt's solution of one state.
@@ -327,6 +432,8 @@ pub fn run(
     };
     pass(false);
     let allocs = pass(true);
+    progress("timing the height spline (SQP)");
+    let height_spline = height_bench(&s, repeats.clamp(1, 7))?;
     progress("running Ipopt on the same NLP");
     let ip = ipopt_plans(&s, &states, repeats.clamp(1, 5))?;
     for ((t, p), r) in timings.iter_mut().zip(&cold_plans).zip(&ip) {
@@ -367,5 +474,6 @@ pub fn run(
             .then(|| allocs.0 as f64 / allocs.1.max(1) as f64),
         goal_max_ms: 0.5,
         cases: timings,
+        height_spline,
     })
 }

@@ -2,7 +2,10 @@
 use super::bench::BenchOpts;
 use super::{CliError, NotSucceeded};
 use crate::planner::report::{plan_csv, plan_json, plan_svg};
-use crate::planner::{Planner, PlannerSettings, PlannerState, WarmStart};
+use crate::planner::{
+    Planner, PlannerSettings, PlannerState, VerticalPlanner, VerticalSettings, VerticalState,
+    WarmStart,
+};
 use clap::Args;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -12,9 +15,14 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// State file (JSON): {"phase": "ssp"|"dsp", "t_in_phase", "com": [x, xd, xdd],
-    /// "stance_x", "previous_x", "v_des"[, "com_z"]}.
+    /// "stance_x", "previous_x", "v_des"[, "com_z"][, "vertical": {"com_z": [z, zd, zdd],
+    /// "previous_z", "step_heights": [...]}]} (heights relative to the stance sole).
     #[arg(long)]
     pub state: PathBuf,
+    /// Plan the CoM height too (a second spline; bilinear rows solved by the
+    /// SQP). On by itself when the state has a "vertical" object.
+    #[arg(long)]
+    pub height_spline: bool,
     /// Print the plan as one JSON object (samples every 10 ms).
     #[arg(long)]
     pub json: bool,
@@ -29,11 +37,24 @@ pub fn run(a: PlanArgs) -> Result<(), CliError> {
     let file = a.state.display().to_string();
     let text = std::fs::read_to_string(&a.state).map_err(|e| format!("{file}: {e}"))?;
     let settings = PlannerSettings::default();
-    let state = PlannerState::from_json(&text, &file)?;
+    let (state, vertical) = read_state(&text, &file)?;
     state.validate(settings.t_ssp, settings.t_dsp, &file)?;
+    let vertical = match vertical {
+        Some(v) => Some(v),
+        None if a.height_spline => Some(VerticalState::default()),
+        None => None,
+    };
     let mut planner = Planner::new(settings)?;
+    let mut vplanner;
     let t0 = Instant::now();
-    let plan = planner.solve(&state, WarmStart::Cold);
+    let plan = match &vertical {
+        Some(v) => {
+            v.validate(&state, &file)?;
+            vplanner = VerticalPlanner::new(settings, VerticalSettings::default())?;
+            vplanner.solve(&state, v, WarmStart::Cold)
+        }
+        None => planner.solve(&state, WarmStart::Cold),
+    };
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let js = plan_json(plan, &settings, ms, settings.grid_dt);
     if let Some(dir) = &a.out {
@@ -80,6 +101,26 @@ pub fn run(a: PlanArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The planner state and its optional `"vertical"` object from a state file.
+fn read_state(text: &str, file: &str) -> Result<(PlannerState, Option<VerticalState>), CliError> {
+    let has_vertical = matches!(
+        serde_json::from_str::<serde_json::Value>(text),
+        Ok(serde_json::Value::Object(ref o)) if o.contains_key("vertical")
+    );
+    if !has_vertical {
+        return Ok((PlannerState::from_json(text, file)?, None));
+    }
+    let mut v: serde_json::Value = serde_json::from_str(text)?;
+    let vert = v
+        .as_object_mut()
+        .and_then(|o| o.remove("vertical"))
+        .unwrap_or_default();
+    let vertical: VerticalState =
+        serde_json::from_value(vert).map_err(|e| format!("{file}: field `vertical`: {e}"))?;
+    let state = PlannerState::from_json(&v.to_string(), file)?;
+    Ok((state, Some(vertical)))
+}
+
 /// `seawalk bench planner`.
 pub fn bench(o: BenchOpts) -> Result<(), CliError> {
     let bar = indicatif::ProgressBar::new_spinner();
@@ -118,6 +159,17 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
         "  fallback (unsurvivable push): median {:.3} ms",
         b.fallback_median_ms
     );
+    let h = &b.height_spline;
+    println!(
+        "  height spline (SQP on the bilinear rows; {} cases: flat pushes, steps up/down): median {:.3} ms, max {:.3} ms; constant-height QP on the same states {:.3} ms (ratio {:.1})",
+        h.cases.len(), h.median_ms, h.max_ms, h.constant_height_median_ms, h.ratio_median
+    );
+    for c in &h.cases {
+        println!(
+            "    {:<26} {:>8.3} ms  ({} SQP iterations, {})",
+            c.name, c.ms, c.sqp_iterations, c.sqp_status
+        );
+    }
     match b.allocations_per_solve {
         Some(a) => println!("  heap allocations per solve: {a}"),
         None => println!(

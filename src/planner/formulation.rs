@@ -136,6 +136,21 @@ impl Formulation {
     pub fn row_width(&self) -> usize {
         self.width
     }
+    /// Grid point `j`: first nonzero coefficient and the basis values of
+    /// the curve and its second derivative there (`degree + 1` each).
+    pub(super) fn grid_basis(&self, j: usize) -> (usize, &[f64], &[f64]) {
+        let w = self.width;
+        (
+            self.grid_first[j],
+            &self.grid_b0[j * w..(j + 1) * w],
+            &self.grid_b2[j * w..(j + 1) * w],
+        )
+    }
+    /// Gram matrix of the second derivative, `int B_i'' B_j'' dt`
+    /// (row-major `n_coeffs x n_coeffs`).
+    pub(super) fn gram(&self) -> &[f64] {
+        &self.gram
+    }
 
     /// The fixed coefficients `c_0..c_2` matching x, xd, xdd at t = 0
     /// (x relative to the stance sole).

@@ -24,6 +24,9 @@
 //! * Solver: with constant height the problem is a strictly convex QP; a
 //!   dual active-set method on sparse rows ([`qp`]) solves it, warm-started
 //!   from the previous plan's active set shifted in time.
+//! * Optional CoM height spline ([`VerticalPlanner`]): z(t) a second spline
+//!   of the same basis; the contact rows become bilinear and the SQP solves
+//!   the NLP ([`vertical_nlp`]), for stepping up or down.
 //! * Infeasible requests: the fallback minimises the largest violation of
 //!   (6) (one slack on all rows), then (15) at that violation, and reports
 //!   [`PlanStatus::Infeasible`] with that plan.
@@ -39,14 +42,18 @@ mod settings;
 mod solver;
 mod state;
 mod status;
+mod vertical;
+pub mod vertical_nlp;
 
 pub use error::PlannerError;
 pub use formulation::{Formulation, Mode, N_FIXED, ROWS_PER_POINT};
 pub use heuristic::FootPlacement;
-pub use plan::{FootLoad, Plan, Sample};
+pub use plan::{FootLoad, Plan, Sample, SampleFoot};
 pub use rows::SparseRows;
 pub use schedule::{alpha, FootRef, Schedule, Segment};
 pub use settings::PlannerSettings;
 pub use solver::{Planner, WarmStart};
 pub use state::{Phase, PlannerState};
 pub use status::PlanStatus;
+pub use vertical::{VerticalPlanner, VerticalSettings, VerticalState};
+pub use vertical_nlp::VerticalNlp;

@@ -1,6 +1,6 @@
 //! A plan as JSON, CSV and an SVG figure, so anyone can check it without
 //! the planner's code.
-use super::{Plan, PlannerSettings};
+use super::{Plan, PlannerSettings, Sample};
 use plotters::prelude::*;
 use serde_json::{json, Value};
 
@@ -17,6 +17,7 @@ pub fn plan_json(p: &Plan, s: &PlannerSettings, solve_time_ms: f64, dt: f64) -> 
         "next_step_length": p.next_step_length(),
         "max_violation": p.max_violation(),
         "cost": p.cost(),
+        "height_spline": p.has_height_spline(),
         "tie_break": p.tie_break(),
         "mass": s.mass,
         "gravity": s.gravity,
@@ -27,26 +28,41 @@ pub fn plan_json(p: &Plan, s: &PlannerSettings, solve_time_ms: f64, dt: f64) -> 
     })
 }
 
+/// The load-weighted CoP of a sample's feet (each foot's CoP in its sole
+/// frame, weighted by its normal force) [m]: the ZMP on flat ground.
+fn zmp_x(smp: &Sample) -> f64 {
+    let fz: f64 = smp.feet.iter().map(|f| f.w[1]).sum();
+    smp.feet
+        .iter()
+        .map(|f| f.w[1] * (f.x - f.w[2] / f.w[1]))
+        .sum::<f64>()
+        / fz
+}
+
 /// Samples as CSV: t, CoM, ZMP and per foot x, f_x, f_z, tau_y, CoP
 /// (empty cells for an unloaded second foot).
-pub fn plan_csv(p: &Plan, s: &PlannerSettings, dt: f64) -> String {
-    let mut out = String::from("t,com_x,com_xdd,zmp_x,foot1_x,foot1_fx,foot1_fz,foot1_tau,foot1_cop,foot2_x,foot2_fx,foot2_fz,foot2_tau,foot2_cop\n");
+pub fn plan_csv(p: &Plan, _s: &PlannerSettings, dt: f64) -> String {
+    let mut out = String::from("t,com_x,com_z,com_xdd,com_zdd,zmp_x,foot1_x,foot1_z,foot1_fx,foot1_fz,foot1_tau,foot1_cop,foot2_x,foot2_z,foot2_fx,foot2_fz,foot2_tau,foot2_cop\n");
     for smp in p.samples(dt) {
-        let zmp = smp.com_x - p.height() * smp.com_xdd / (s.gravity + smp.com_zdd);
-        out += &format!("{},{},{},{}", smp.t, smp.com_x, smp.com_xdd, zmp);
+        let zmp = zmp_x(&smp);
+        out += &format!(
+            "{},{},{},{},{},{}",
+            smp.t, smp.com_x, smp.com_z, smp.com_xdd, smp.com_zdd, zmp
+        );
         for k in 0..2 {
             match smp.feet.get(k) {
                 Some(f) => {
                     out += &format!(
-                        ",{},{},{},{},{}",
+                        ",{},{},{},{},{},{}",
                         f.x,
+                        f.z,
                         f.w[0],
                         f.w[1],
                         f.w[2],
                         -f.w[2] / f.w[1]
                     )
                 }
-                None => out += ",,,,,",
+                None => out += ",,,,,,",
             }
         }
         out.push('\n');
@@ -66,8 +82,7 @@ pub fn plan_svg(p: &Plan, s: &PlannerSettings) -> Result<String, String> {
         let (top, bottom) = root.split_vertically(400);
         let t1 = s.horizon;
         let xs = samples.iter().flat_map(|m| {
-            let z = m.com_x - p.height() * m.com_xdd / s.gravity;
-            [m.com_x, z].into_iter().chain(
+            [m.com_x, zmp_x(m)].into_iter().chain(
                 m.feet
                     .iter()
                     .flat_map(|f| [f.x + s.foot.heel, f.x + s.foot.toe]),
@@ -107,9 +122,7 @@ pub fn plan_svg(p: &Plan, s: &PlannerSettings) -> Result<String, String> {
         .map_err(e)?
         .label("CoM x");
         c.draw_series(LineSeries::new(
-            samples
-                .iter()
-                .map(|m| (m.t, m.com_x - p.height() * m.com_xdd / s.gravity)),
+            samples.iter().map(|m| (m.t, zmp_x(m))),
             &RED,
         ))
         .map_err(e)?

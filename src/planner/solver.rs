@@ -87,6 +87,26 @@ impl Planner {
         &self.rows
     }
 
+    /// Build the exact QP of `state` on the current schedule (after a
+    /// [`Self::solve`] of the same state) and return its size; its cost is
+    /// then [`Self::qp_parts`]'s `h`, `g`. For the height-spline NLP.
+    pub(super) fn build_qp(&mut self, state: &PlannerState) -> usize {
+        self.form.build(
+            &self.settings,
+            state,
+            &self.schedule,
+            Mode::Plan,
+            &mut self.h,
+            &mut self.g,
+            &mut self.rows,
+        )
+    }
+    /// Formulation, schedule and the last QP's `h` (row-major, stride its
+    /// size) and `g`.
+    pub(super) fn qp_parts(&self) -> (&Formulation, &Schedule, &[f64], &[f64]) {
+        (&self.form, &self.schedule, &self.h, &self.g)
+    }
+
     /// Plan from `state`. Never panics and never errors: how it ended is
     /// the plan's status. Allocation-free.
     pub fn solve(&mut self, state: &PlannerState, warm: WarmStart) -> &Plan {
@@ -202,20 +222,7 @@ impl Planner {
         p.stance_x = state.stance_x;
         p.previous_x = state.previous_x;
         p.height = state.com_z.unwrap_or(s.com_height);
-        let t_end = s.horizon;
-        let xe = self.form.spline.eval(&p.coeffs, t_end, 0);
-        let ve = self.form.spline.eval(&p.coeffs, t_end, 1);
-        let x_hat = state.com[0] - state.stance_x + state.v_des * s.horizon;
-        p.cost = s.w_terminal_pos * (x_hat - xe).powi(2)
-            + s.w_terminal_vel * (state.v_des - ve).powi(2)
-            + s.w_accel * self.form.accel_integral(&p.coeffs);
-        let l_nom = state.v_des * s.step_period();
-        let mut prev = 0.0;
-        p.tie_break = 0.0;
-        for &d in &p.footholds_rel {
-            p.tie_break += s.w_tie_break * (d - prev - l_nom).powi(2);
-            prev = d;
-        }
+        set_costs(p, &self.form, &s, state);
         // The rows of the last QP hold the exact constraints when solved,
         // the relaxed ones in the fallback: re-measure against the exact ones.
         let exact_violation = if violation > 0.0 {
@@ -244,5 +251,28 @@ impl Planner {
             self.prev_steps_td
                 .extend_from_slice(self.schedule.touchdowns());
         }
+    }
+}
+
+/// (15) and the tie-break of `p`'s CoM curve and footholds, into `p`.
+pub(super) fn set_costs(
+    p: &mut Plan,
+    form: &Formulation,
+    s: &PlannerSettings,
+    state: &PlannerState,
+) {
+    let t_end = s.horizon;
+    let xe = form.spline.eval(&p.coeffs, t_end, 0);
+    let ve = form.spline.eval(&p.coeffs, t_end, 1);
+    let x_hat = state.com[0] - state.stance_x + state.v_des * s.horizon;
+    p.cost = s.w_terminal_pos * (x_hat - xe).powi(2)
+        + s.w_terminal_vel * (state.v_des - ve).powi(2)
+        + s.w_accel * form.accel_integral(&p.coeffs);
+    let l_nom = state.v_des * s.step_period();
+    let mut prev = 0.0;
+    p.tie_break = 0.0;
+    for &d in &p.footholds_rel {
+        p.tie_break += s.w_tie_break * (d - prev - l_nom).powi(2);
+        prev = d;
     }
 }
