@@ -14,6 +14,12 @@ use std::path::PathBuf;
 pub enum ExperimentName {
     /// Walk 18 m on flat ground (3 m with --quick): CoT, tracking, Fig. 7/8.
     Flat,
+    /// Largest survived push mid-SSP and in DSP, both directions, with and
+    /// without step adaptation (bisection to 0.5 N s; 2 N s with --quick).
+    Push,
+    /// The unmodelled see-saw obstacle of Fig. 1 (up 100 mm in two steps, a
+    /// plank that tips under the robot).
+    Seesaw,
 }
 
 /// Arguments of `seawalk experiment`.
@@ -62,6 +68,8 @@ pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
     };
     let mut metrics = match a.name {
         ExperimentName::Flat => experiment::flat(&model, &p, &o, out.path(), &mut progress)?,
+        ExperimentName::Push => experiment::push(&model, &p, &o, out.path(), &mut progress)?,
+        ExperimentName::Seesaw => experiment::seesaw(&model, &p, &o, out.path(), &mut progress)?,
     };
     bar.finish_and_clear();
     experiment::mark_non_finite(&mut metrics);

@@ -25,7 +25,7 @@ pub use output::{com_svg, footholds_svg, write_walk};
 pub use pattern::{
     integral_smooth_step, PatternGenerator, PatternInput, PatternOutput, PatternSettings, WalkPhase,
 };
-pub use ramp::{smooth_step, Ramp};
+pub use ramp::{bump, smooth_step, Ramp};
 pub use record::{TraceRow, WalkRecord};
 pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};

@@ -69,6 +69,9 @@ pub struct PatternSettings {
     /// Standing time after the stop over which the wrenches return to the
     /// static split \[s\] (default 0.5).
     pub rest_blend_s: f64,
+    /// Extra swing height at mid-swing \[m\] (default 0; the see-saw
+    /// experiment lifts the feet over what nobody modelled).
+    pub swing_lift_m: f64,
 }
 
 impl Default for PatternSettings {
@@ -80,6 +83,7 @@ impl Default for PatternSettings {
             touchdown_force_n: 60.0,
             early_touchdown_fraction: 0.6,
             rest_blend_s: 0.5,
+            swing_lift_m: 0.0,
         }
     }
 }
@@ -383,6 +387,7 @@ impl PatternGenerator {
                 origin,
                 trunk: [ramp(dx), ramp(dz)],
                 swing: [ramp(sx), ramp(sz)],
+                swing_lift: self.settings.swing_lift_m,
             },
             t0,
             touched: false,

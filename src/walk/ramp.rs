@@ -15,16 +15,35 @@ pub fn smooth_step(s: f64, k: usize) -> f64 {
     if s >= 1.0 {
         return if k == 0 { 1.0 } else { 0.0 };
     }
+    poly_derivative(&C, s, k)
+}
+
+/// `d^k/ds^k` of the polynomial with monomial coefficients `c` (lowest first).
+fn poly_derivative(c: &[f64], s: f64, k: usize) -> f64 {
     // Horner on the k-th derivative's coefficients.
     let mut acc = 0.0;
-    for p in (k..C.len()).rev() {
-        let mut f = C[p];
+    for p in (k..c.len()).rev() {
+        let mut f = c[p];
         for j in 0..k {
             f *= (p - j) as f64;
         }
         acc = acc * s + f;
     }
     acc
+}
+
+/// Monomial coefficients of the bump `1024 s⁵ (1 - s)⁵` (1 at s = 1/2).
+const BUMP: [f64; 11] = [
+    0.0, 0.0, 0.0, 0.0, 0.0, 1024.0, -5120.0, 10240.0, -10240.0, 5120.0, -1024.0,
+];
+
+/// `d^k b / ds^k` of the C⁴ bump `b(s) = 1024 s⁵ (1 - s)⁵`: 0 at both ends
+/// with derivatives 1..4, 1 at `s = 1/2`, 0 outside `[0, 1]`.
+pub fn bump(s: f64, k: usize) -> f64 {
+    if s <= 0.0 || s >= 1.0 {
+        return 0.0;
+    }
+    poly_derivative(&BUMP, s, k)
 }
 
 /// A value moving from `from` to `to` over `[t0, t0 + duration]` along the
@@ -97,6 +116,15 @@ mod tests {
         };
         let h = 1e-6;
         let t = 0.6;
+        assert!((bump(0.5, 0) - 1.0).abs() < 1e-12);
+        for k in 1..5 {
+            let fd = (bump(0.3 + h, k - 1) - bump(0.3 - h, k - 1)) / (2.0 * h);
+            assert!(
+                (fd - bump(0.3, k)).abs() < 1e-4 * (1.0 + fd.abs()),
+                "bump k {k}"
+            );
+            assert!(bump(1e-9, k).abs() < 1e-3, "bump k {k} at 0");
+        }
         let fd = (r.derivs(t + h)[0] - r.derivs(t - h)[0]) / (2.0 * h);
         assert!((fd - r.derivs(t)[1]).abs() < 1e-5);
         assert_eq!(r.derivs(0.0)[0], 1.0);

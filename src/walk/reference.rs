@@ -26,6 +26,9 @@ pub struct StepFrame {
     /// Swing-sole offsets `(x, z)` relative to the primitive \[m\]; they
     /// must have reached their end value by touchdown (`t_ssp`).
     pub swing: [Ramp; 2],
+    /// Extra swing-sole height at mid-swing \[m\] (a C⁴ bump over the SSP):
+    /// clearance for obstacles nobody modelled.
+    pub swing_lift: f64,
 }
 
 impl StepFrame {
@@ -36,6 +39,7 @@ impl StepFrame {
             origin,
             trunk: [Ramp::constant(0.0); 2],
             swing: [Ramp::constant(0.0); 2],
+            swing_lift: 0.0,
         }
     }
 }
@@ -113,6 +117,13 @@ impl StepReference {
     pub fn outputs(&self, frame: &StepFrame, t: f64) -> [f64; crate::gait::N_OUT] {
         let t = t.clamp(0.0, self.duration());
         let mut u: [f64; N_U] = self.curves.input(&self.coeffs, t);
+        if frame.swing_lift != 0.0 && t < self.t_ssp {
+            let mut scale = frame.swing_lift;
+            for k in 0..N_END {
+                u[15 + 3 * k + 1] += scale * super::ramp::bump(t / self.t_ssp, k);
+                scale /= self.t_ssp;
+            }
+        }
         for a in 0..2 {
             let tr = frame.trunk[a].derivs(t);
             let sw = frame.swing[a].derivs(t);
