@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod bench;
+pub mod blend;
 pub mod control;
 pub mod demo;
 pub mod experiment;
@@ -148,6 +149,8 @@ pub enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Primitive library over the task space: build (resume, shard), merge, eval.
     Library(library::LibraryArgs),
+    /// Transition (14) between two library steps: trajectory, limit margins.
+    Blend(blend::BlendArgs),
     /// Run a simulation scene (TOML) and write its log.
     Simulate(sim::SimulateArgs),
     /// Intrinsic Cartesian stiffness (25)-(29) and stiffness design (33)-(37).
@@ -170,6 +173,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Nlp(c) => nlp::run(c),
         Command::Optimize(a) => optimize::run(a),
         Command::Library(a) => library::run(a),
+        Command::Blend(a) => blend::run(a),
         Command::Simulate(a) => sim::run(a),
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),

@@ -34,4 +34,4 @@ pub use point::{
 };
 pub use primitive::{optimize, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing};
 pub use settings::{Actuation, GaitSettings};
-pub use verify::{verify, GroupViolation, Sample, Verification, FINE_DT};
+pub use verify::{limit_scale, verify, GroupViolation, Sample, Verification, FINE_DT};

@@ -85,7 +85,7 @@ impl Verification {
 }
 
 /// Size of a group's limit, to make violations relative.
-fn limit_scale(l: &Limits, g: Group, model: &Model) -> f64 {
+pub fn limit_scale(l: &Limits, g: Group, model: &Model) -> f64 {
     match g {
         Group::JointLimits => 1.0,
         Group::LinkTorque => l.tau,

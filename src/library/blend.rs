@@ -16,7 +16,7 @@
 //! continuous motor speed) needs degree 5, the default here.
 use super::trajectory::{StepTrajectory, Trajectory};
 use super::LibraryError;
-use crate::gait::{Actuation, GaitSettings, Group, Limits, Sample, N_U, W};
+use crate::gait::{limit_scale, Actuation, GaitSettings, Group, Limits, Sample, N_U, W};
 use crate::model::Model;
 use crate::spline::BSpline;
 use serde::{Deserialize, Serialize};
@@ -31,6 +31,11 @@ pub struct BlendSettings {
     pub start: f64,
     /// End of the transition as a fraction of the SSP (default 1.0: touchdown).
     pub end: f64,
+    /// Choose the window (default true): of the windows with start in
+    /// 0, 0.1, .., 0.4 and end in 0.6, 0.7, .., 1.0 (fractions of the SSP,
+    /// at least 0.3 long), the one whose blend keeps the largest smallest
+    /// relative limit margin; `start` and `end` are then ignored.
+    pub auto_window: bool,
 }
 
 impl Default for BlendSettings {
@@ -39,6 +44,19 @@ impl Default for BlendSettings {
             degree: 5,
             start: 0.0,
             end: 1.0,
+            auto_window: true,
+        }
+    }
+}
+
+impl BlendSettings {
+    /// A fixed window `[start, end]` (fractions of the SSP) of beta's `degree`.
+    pub fn fixed(degree: usize, start: f64, end: f64) -> Self {
+        BlendSettings {
+            degree,
+            start,
+            end,
+            auto_window: false,
         }
     }
 }
@@ -146,12 +164,45 @@ impl Blend {
             settings.start * t_ssp,
             settings.end * t_ssp,
         )?;
-        Ok(Blend {
+        let mut blend = Blend {
             from,
             to,
             beta,
             settings,
-        })
+        };
+        if settings.auto_window {
+            blend.choose_window()?;
+        }
+        Ok(blend)
+    }
+
+    /// The window of the candidates (see [`BlendSettings::auto_window`])
+    /// with the largest smallest relative margin over the SSP (2 ms grid).
+    fn choose_window(&mut self) -> Result<(), LibraryError> {
+        let t_ssp = self.to.t_ssp();
+        let s = self.to.settings().clone();
+        let mut best: Option<(f64, Beta, f64, f64)> = None;
+        for i in 0..5 {
+            for j in 0..5 {
+                let (a, b) = (0.1 * i as f64, 0.6 + 0.1 * j as f64);
+                if b - a < 0.3 - 1e-9 {
+                    continue;
+                }
+                self.beta = Beta::new(self.settings.degree, a * t_ssp, b * t_ssp)?;
+                let n = (t_ssp / 0.002).round() as usize;
+                let samples: Vec<Sample> = (0..=n).map(|k| self.sample(k as f64 * 0.002)).collect();
+                let m = check_limits(self.model(), &s, &samples).min_relative_margin;
+                if best.as_ref().map_or(true, |x| m > x.0 + 1e-12) {
+                    best = Some((m, self.beta.clone(), a, b));
+                }
+            }
+        }
+        if let Some((_, beta, a, b)) = best {
+            self.beta = beta;
+            self.settings.start = a;
+            self.settings.end = b;
+        }
+        Ok(())
     }
 
     /// Primitive 1.
@@ -221,6 +272,11 @@ pub struct GroupMargin {
     pub margin: f64,
     /// Time of the smallest margin [s].
     pub t: f64,
+    /// `margin` relative to the size of the group's limit (the torque and
+    /// speed limits, m g for forces, the CoP range, 1 rad for joints, the
+    /// clearance; `+inf` for a clearance that is only touched at lift-off
+    /// and touchdown, where the sole is on the ground by construction).
+    pub relative: f64,
 }
 
 /// Limits of a trajectory on the SEA robot (motor torque and speed with the
@@ -237,6 +293,10 @@ pub struct LimitCheck {
     pub peak_motor_speed: f64,
     /// Largest stance-sole pose error (left sole away from the origin) [m].
     pub stance_error: f64,
+    /// Smallest margin relative to the size of its group's limit (the
+    /// torque and speed limits, m g for forces, the CoP range, 1 rad for
+    /// joints, the clearance).
+    pub min_relative_margin: f64,
 }
 
 impl LimitCheck {
@@ -259,6 +319,7 @@ pub fn check_limits(model: &Model, settings: &GaitSettings, samples: &[Sample]) 
             unit: g.unit().to_string(),
             margin: f64::INFINITY,
             t: 0.0,
+            relative: f64::INFINITY,
         })
         .collect();
     let (mut pt, mut ps, mut stance) = (0.0f64, 0.0f64, 0.0f64);
@@ -283,8 +344,22 @@ pub fn check_limits(model: &Model, settings: &GaitSettings, samples: &[Sample]) 
         let y = crate::model::Vec9::from_fn(|i, _| s.out[i]);
         stance = stance.max(model.sole_pose(crate::model::Foot::Left, &y).norm());
     }
-    groups.retain(|g| g.margin.is_finite());
+    groups.retain(|g| g.margin.is_finite() || g.margin == f64::NEG_INFINITY);
+    for g in &mut groups {
+        // The swing sole touches the ground at lift-off and touchdown by
+        // construction: a clearance margin of 0 there is not a tight limit.
+        g.relative = if g.group == Group::Clearance && g.margin >= -1e-9 {
+            f64::INFINITY
+        } else {
+            g.margin / limit_scale(&limits, g.group, model)
+        };
+    }
+    let min_relative_margin = groups
+        .iter()
+        .map(|g| g.relative)
+        .fold(f64::INFINITY, f64::min);
     LimitCheck {
+        min_relative_margin,
         within_limits: groups.iter().all(|g| g.margin >= 0.0),
         groups,
         peak_motor_torque: pt,

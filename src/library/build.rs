@@ -307,18 +307,22 @@ pub fn finish(dir: &Path, index: &Index) -> Result<(), LibraryError> {
     Ok(())
 }
 
-/// The next task and the solved neighbours to warm-start it from.
-fn pick(st: &mut State, max: usize) -> Option<(Task, Vec<Task>)> {
-    if st.pending.is_empty() || st.error.is_some() {
-        return None;
-    }
-    let solved: Vec<Task> = st
-        .index
+/// The solved tasks of an index.
+fn solved_tasks(index: &Index) -> Vec<Task> {
+    index
         .tasks
         .iter()
         .filter(|e| e.is_solved())
         .map(|e| e.task())
-        .collect();
+        .collect()
+}
+
+/// The next task (marked in flight).
+fn pick(st: &mut State) -> Option<Task> {
+    if st.pending.is_empty() || st.error.is_some() {
+        return None;
+    }
+    let solved = solved_tasks(&st.index);
     let nearest = |t: &Task, set: &[Task]| {
         set.iter()
             .map(|s| t.distance(s))
@@ -347,10 +351,7 @@ fn pick(st: &mut State, max: usize) -> Option<(Task, Vec<Task>)> {
     }?;
     let task = st.pending.remove(k);
     st.in_flight.push(task);
-    let mut neigh = solved;
-    neigh.sort_by(|a, b| task.distance(a).total_cmp(&task.distance(b)));
-    neigh.truncate(max.saturating_sub(1));
-    Some((task, neigh))
+    Some(task)
 }
 
 fn worker(
@@ -363,11 +364,17 @@ fn worker(
     loop {
         let next = {
             let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
-            pick(&mut st, spec.max_attempts)
+            pick(&mut st)
         };
-        let Some((task, neigh)) = next else { return };
+        let Some(task) = next else { return };
         let t0 = Instant::now();
-        let r = solve_task(dir, spec, model, task, &neigh);
+        // The solved tasks nearest first, as they are when an attempt starts.
+        let solved = || {
+            let mut v = solved_tasks(&state.lock().unwrap_or_else(|e| e.into_inner()).index);
+            v.sort_by(|a, b| task.distance(a).total_cmp(&task.distance(b)));
+            v
+        };
+        let r = solve_task(dir, spec, model, task, &solved);
         let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
         st.in_flight.retain(|t| !t.same(&task));
         match r {
@@ -417,17 +424,22 @@ fn solve_task(
     spec: &BuildSpec,
     model: &Model,
     task: Task,
-    neigh: &[Task],
+    solved: &dyn Fn() -> Vec<Task>,
 ) -> Result<Entry, LibraryError> {
     let s = task_settings(&spec.settings, &task);
     let curves = Curves::new(&s)?;
-    let mut starts: Vec<Option<Task>> = neigh.iter().map(|n| Some(*n)).collect();
-    starts.truncate(spec.max_attempts.saturating_sub(1));
-    starts.push(None);
-    let mut attempts = Vec::new();
+    let mut attempts: Vec<Attempt> = Vec::new();
     let mut best: Option<(Primitive, Verification)> = None;
     let mut last_err = None;
-    for from in starts {
+    let mut tried: Vec<Option<Task>> = Vec::new();
+    while tried.len() < spec.max_attempts {
+        // The nearest solved neighbour not tried yet, else the default guess once.
+        let from = match solved().into_iter().find(|n| !tried.contains(&Some(*n))) {
+            Some(n) => Some(n),
+            None if !tried.contains(&None) => None,
+            None => break,
+        };
+        tried.push(from);
         let init = match from {
             Some(n) => match neighbour_guess(dir, &n, &curves) {
                 Some(z) => Some(z),

@@ -4,6 +4,7 @@
 //! the generalisation [`Regression`], blending (14) [`Blend`]); the cost of
 //! transport of every primitive ([`cost_of_transport`]). See `docs/library.md`.
 mod blend;
+mod blend_report;
 mod build;
 mod cot;
 mod error;
@@ -17,6 +18,7 @@ mod task;
 mod trajectory;
 
 pub use blend::{check_limits, Beta, Blend, BlendSettings, GroupMargin, LimitCheck};
+pub use blend_report::{blend_report, largest_changes, BlendReport, ChangeRow};
 pub use build::{build, finish, spec_model, task_settings, BuildEvent, BuildReport, BuildSpec};
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;

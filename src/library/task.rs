@@ -56,6 +56,11 @@ impl Task {
     }
 }
 
+/// `v` rounded to [`TASK_RESOLUTION`] (the nearest double to its 6-decimal text).
+pub fn round_task(v: f64) -> f64 {
+    format!("{v:.6}").parse().unwrap_or(v)
+}
+
 /// Parses `A:B:STEP` (inclusive of B up to rounding) or a single value `A`.
 /// An empty range, a non-positive step or a non-finite number is an error
 /// naming `option`.
@@ -86,10 +91,9 @@ pub fn parse_range(option: &'static str, text: &str) -> Result<Vec<f64>, Library
             if n > 100_000 {
                 return Err(bad("more than 100000 values"));
             }
-            // Rounded to the task resolution so that 0.1 + 0.02 * k prints cleanly.
-            Ok((0..=n)
-                .map(|k| ((a + s * k as f64) / TASK_RESOLUTION).round() * TASK_RESOLUTION)
-                .collect())
+            // Rounded to the task resolution (through its decimal text, so
+            // that 0.1 + 0.02 * k is 0.1 and not 0.09999999999999999).
+            Ok((0..=n).map(|k| round_task(a + s * k as f64)).collect())
         }
         _ => Err(bad("expected A:B:STEP or a single value")),
     }

@@ -7,14 +7,17 @@ use seawalk::model::BUNDLED_SEA_TOML;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// The coarse settings of tests/gait_solve.rs (12 coefficients per curve,
-/// 20 ms grid, 5 % margin so the motor limits hold between grid points).
+/// A shortened discretisation: half the default knots (20 trunk, 16 swing
+/// coefficients), a 10 ms grid and a 2 % margin so that the limits hold
+/// between grid points. (The 12-coefficient setting of tests/gait_solve.rs
+/// solves to a step with almost no normal force mid-swing: no room for
+/// blends.)
 pub fn coarse() -> GaitSettings {
     GaitSettings {
-        trunk_coeffs: 12,
-        swing_coeffs: 12,
-        grid_dt: 0.02,
-        margin: 0.05,
+        trunk_coeffs: 20,
+        swing_coeffs: 16,
+        grid_dt: 0.01,
+        margin: 0.02,
         actuation: Actuation::Sea,
         ..GaitSettings::default()
     }
