@@ -22,11 +22,7 @@ fn flat_experiment_writes_metrics_logs_and_plots_and_reruns_cleanly() {
             .arg(&out)
             .output()
             .unwrap();
-        assert!(
-            o.status.success(),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     };
     run();
     let m: serde_json::Value =
@@ -44,7 +40,10 @@ fn flat_experiment_writes_metrics_logs_and_plots_and_reruns_cleanly() {
     let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
     let header = log.lines().next().unwrap();
     assert!(header.starts_with("t,y_0,"), "{header}");
-    assert!(header.contains("tau_m_5") && header.ends_with("W_r_2"), "{header}");
+    assert!(
+        header.contains("tau_m_5") && header.ends_with("W_r_2"),
+        "{header}"
+    );
     for f in [
         "summary.svg",
         "animation.html",
@@ -58,6 +57,9 @@ fn flat_experiment_writes_metrics_logs_and_plots_and_reruns_cleanly() {
     // A stray file in the output is gone after a rerun.
     std::fs::write(out.join("stale.txt"), "old").unwrap();
     run();
-    assert!(!out.join("stale.txt").exists(), "the rerun kept a stale file");
+    assert!(
+        !out.join("stale.txt").exists(),
+        "the rerun kept a stale file"
+    );
     assert!(out.join("metrics.json").is_file());
 }

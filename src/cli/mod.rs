@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 pub mod bench;
 pub mod blend;
+pub mod compare;
 pub mod control;
 pub mod demo;
 pub mod experiment;
@@ -151,6 +152,8 @@ pub enum Command {
     Library(library::LibraryArgs),
     /// Transition (14) between two library steps: trajectory, limit margins.
     Blend(blend::BlendArgs),
+    /// SEA-optimal vs rigid-optimal primitives over speed: can the SEA robot track each?
+    CompareActuation(compare::CompareArgs),
     /// Run a simulation scene (TOML) and write its log.
     Simulate(sim::SimulateArgs),
     /// Intrinsic Cartesian stiffness (25)-(29) and stiffness design (33)-(37).
@@ -174,6 +177,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Optimize(a) => optimize::run(a),
         Command::Library(a) => library::run(a),
         Command::Blend(a) => blend::run(a),
+        Command::CompareActuation(a) => compare::run(a),
         Command::Simulate(a) => sim::run(a),
         Command::Stiffness(a) => control::run(a),
         Command::Bench(c) => bench::run(c),

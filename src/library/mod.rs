@@ -6,6 +6,7 @@
 mod blend;
 mod blend_report;
 mod build;
+mod compare;
 mod cot;
 mod error;
 mod eval;
@@ -20,6 +21,7 @@ mod trajectory;
 pub use blend::{check_limits, Beta, Blend, BlendSettings, GroupMargin, LimitCheck};
 pub use blend_report::{blend_report, largest_changes, BlendReport, ChangeRow};
 pub use build::{build, finish, spec_model, task_settings, BuildEvent, BuildReport, BuildSpec};
+pub use compare::{compare_actuation, comparison_csv, comparison_svg, CompareRow, Comparison};
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;
 pub use eval::{holdout_eval, EvalReport, EvalRow};
