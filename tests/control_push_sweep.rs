@@ -45,10 +45,9 @@ fn bound(model: &Model, noisy: bool) -> AnkleBound {
     ankle_strategy_bound(model, &model.nominal_posture(), &lim, m)
 }
 
-/// The side: a backward push at 90 % of the (heel-side) bound is
-/// recovered; 1.6 times the bound falls on both sides. (Forward at 90 %,
-/// 26.4 N s, falls today: the feet roll 0.3 rad onto their toes and the
-/// roll back is not controlled, see docs/control.md.)
+/// Pushes at 90 % of the ankle bound are recovered on both sides (forward
+/// 26.4 N s fell before the f_z cap fix, see docs/control.md); 1.6 times
+/// the bound falls on both sides.
 #[test]
 fn trunk_pushes_near_the_ankle_bound_are_recovered() {
     let model = Model::bundled();
@@ -58,6 +57,7 @@ fn trunk_pushes_near_the_ankle_bound_are_recovered() {
         b.forward_ns, b.backward_ns
     );
     let cases = [
+        (0.9 * b.forward_ns, true),
         (-0.9 * b.backward_ns, true),
         (1.6 * b.forward_ns, false),
         (-1.6 * b.backward_ns, false),
