@@ -12,6 +12,8 @@ pub enum BenchCmd {
     Nlp(super::nlp::NlpBenchArgs),
     /// The 0.14 m step primitive cold and warm (Ipopt on the identical NLP: not yet).
     Gait(BenchOpts),
+    /// The default primitive library from scratch (goal: under 30 s).
+    Library(BenchOpts),
     /// Real-time factor of a 10 s closed-loop standing simulation.
     Sim(BenchOpts),
     /// One full control tick: median/p99 and allocations.
@@ -36,6 +38,7 @@ pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
         BenchCmd::Model(o) => super::model::bench(o),
         BenchCmd::Nlp(o) => super::nlp::bench(o),
         BenchCmd::Gait(o) => super::optimize::bench(o),
+        BenchCmd::Library(o) => super::library::bench(o),
         BenchCmd::Sim(o) => super::sim::bench(o),
         BenchCmd::Control(o) => super::control::bench(o),
         BenchCmd::Planner(o) => super::plan::bench(o),

@@ -255,3 +255,23 @@ fn run_eval(e: EvalArgs) -> Result<(), CliError> {
     println!("  wrote {}", p.display());
     Ok(())
 }
+
+/// `seawalk bench library`.
+pub fn bench(o: super::bench::BenchOpts) -> Result<(), CliError> {
+    let pb = bar(0, o.json);
+    pb.set_prefix("bench library");
+    let b = crate::bench::library::run(&|done, total| {
+        pb.set_length(total as u64);
+        pb.set_position(done as u64);
+    })?;
+    pb.finish_and_clear();
+    if o.json {
+        println!("{}", serde_json::to_string(&b)?);
+        return Ok(());
+    }
+    println!(
+        "library (default task space, {} tasks, {} jobs): {:.1} s wall (goal {} s), median task {:.2} s, parallel speed-up {:.2}, all solved: {}",
+        b.tasks, b.jobs, b.wall_s, b.goal_s, b.median_task_s, b.speedup, b.all_solved
+    );
+    Ok(())
+}
