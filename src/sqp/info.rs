@@ -29,7 +29,8 @@ pub struct Timings {
     pub qp_solves: u64,
     /// Slowest single QP solve.
     pub qp_max_s: f64,
-    /// Forming and convexifying the QP Hessian (the definiteness tests).
+    /// Forming (Gauss-Newton's `J_r^T J_r`, not the callbacks) and
+    /// convexifying the QP Hessian (the definiteness tests).
     pub hessian_s: f64,
     /// Inside the problem's callbacks.
     pub eval_s: f64,

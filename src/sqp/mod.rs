@@ -57,7 +57,8 @@ pub use pattern::RowView;
 pub use pattern::{CscPattern, PatternError};
 pub use problem::Problem;
 pub use qp_method::{
-    certify, ActiveSetQp, ActiveSetReport, ActiveSetStatus, QpData, AUTO_DENSE_MAX_N, CERTIFY_TOL,
+    certify, ActiveSetQp, ActiveSetReport, ActiveSetStatus, QpData, AUTO_DENSE_MAX_N,
+    AUTO_DENSE_MIN_FILL, CERTIFY_TOL,
 };
 pub use settings::{HessianMode, QpMethod, SqpSettings};
 pub use setup::DENSE_MAX_N;

@@ -51,6 +51,16 @@ enum ASrc {
     Const(f64),
 }
 
+/// clarabel's `A` values from the Jacobian's.
+fn fill_a(a_nz: &mut [f64], a_src: &[ASrc], jac: &[f64]) {
+    for (v, s) in a_nz.iter_mut().zip(a_src) {
+        *v = match *s {
+            ASrc::Jac(idx, sg) => sg * jac[idx],
+            ASrc::Const(v) => v,
+        };
+    }
+}
+
 /// How clarabel's answer is usable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum QpOutcome {
@@ -380,11 +390,10 @@ impl Qp {
     ) -> Result<(), String> {
         let n = self.n;
         self.p_nz.copy_from_slice(p);
-        for (v, s) in self.a_nz.iter_mut().zip(&self.a_src) {
-            *v = match *s {
-                ASrc::Jac(idx, sg) => sg * jac[idx],
-                ASrc::Const(v) => v,
-            };
+        match self.natural.as_mut() {
+            // clarabel's A only if the active-set answer is not used.
+            Some(nat) => nat.jac.copy_from_slice(jac),
+            None => fill_a(&mut self.a_nz, &self.a_src, jac),
         }
         self.q[..n].copy_from_slice(q_d);
         for v in &mut self.q[n..] {
@@ -392,7 +401,6 @@ impl Qp {
         }
         self.fill_b(c, x, bd);
         if let Some(nat) = self.natural.as_mut() {
-            nat.jac.copy_from_slice(jac);
             nat.p_changed = true;
             Self::fill_natural(nat, c, x, bd);
         }
@@ -422,6 +430,9 @@ impl Qp {
             self.stale_p = false;
         }
         if self.stale_a {
+            if let Some(nat) = &self.natural {
+                fill_a(&mut self.a_nz, &self.a_src, &nat.jac);
+            }
             s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
             self.stale_a = false;
         }

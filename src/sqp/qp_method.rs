@@ -23,12 +23,20 @@ use super::pattern::{CscPattern, RowView};
 use super::settings::QpMethod;
 use super::setup::DENSE_MAX_N;
 
-/// `Auto` picks the dense active set from `DENSE_MAX_N` (the dense SQP
-/// path, where clarabel's QPs are cheap and its interior solutions nudge
-/// iterates off degenerate bounds: hs033) up to this many variables (its
-/// factorisations are dense, O(n^2) memory and O(n^2) per working-set
-/// change); beyond it clarabel. Measured in `docs/sqp.md`.
+/// `Auto` picks the dense active set only above `DENSE_MAX_N` variables
+/// (on the dense SQP path clarabel's QPs are cheap, and its interior
+/// solutions nudge iterates off degenerate bounds: hs033), up to this many
+/// (dense factorisations: O(n^2) memory, O(n^3) per QP, O(n^2) per
+/// working-set change), and when the Jacobian has at least
+/// `AUTO_DENSE_MIN_FILL * n^2` nonzeros: many dense rows against few
+/// variables (the gait: 130 560 nonzeros, n = 165), where clarabel's KKT
+/// factorisation fills in and the active set only passes over the rows.
+/// Sparse transcriptions with many equalities (double integrator, hanging
+/// chain: a few nonzeros per row, working sets of m) stay with clarabel.
+/// Measured in `docs/sqp.md`.
 pub const AUTO_DENSE_MAX_N: usize = 400;
+/// See [`AUTO_DENSE_MAX_N`].
+pub const AUTO_DENSE_MIN_FILL: f64 = 0.5;
 
 /// The natural-form QP, borrowed from the SQP's buffers for one solve.
 #[derive(Debug, Clone, Copy)]
@@ -124,10 +132,14 @@ pub trait ActiveSetQp: std::fmt::Debug + Send {
     fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]);
 }
 
-/// The method `Auto` stands for at n variables.
-pub fn resolve(method: QpMethod, n: usize) -> QpMethod {
+/// The method `Auto` stands for at n variables and `nnz_j` Jacobian
+/// nonzeros.
+pub fn resolve(method: QpMethod, n: usize, nnz_j: usize) -> QpMethod {
+    let dense_rows = nnz_j as f64 >= AUTO_DENSE_MIN_FILL * (n * n) as f64;
     match method {
-        QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N => QpMethod::DenseActiveSet,
+        QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N && dense_rows => {
+            QpMethod::DenseActiveSet
+        }
         QpMethod::Auto => QpMethod::Clarabel,
         m => m,
     }
@@ -140,7 +152,7 @@ pub fn make_backend(
     jac: &CscPattern,
     max_iter: u32,
 ) -> Option<Box<dyn ActiveSetQp>> {
-    match resolve(method, n) {
+    match resolve(method, n, jac.nnz()) {
         QpMethod::DenseActiveSet => Some(Box::new(DenseActiveSet::new(n, jac.nrows(), max_iter))),
         QpMethod::Clarabel | QpMethod::Auto => None,
     }

@@ -219,7 +219,7 @@ impl<P: Problem> Solver<P> {
         }
         let st = &self.qp.stats;
         r.qp = QpInfo {
-            method: resolve(self.settings.qp_method, self.n),
+            method: resolve(self.settings.qp_method, self.n, self.jp.nnz()),
             solves: st.solves,
             active_set_solves: st.active_set,
             fallbacks: st.fallbacks,

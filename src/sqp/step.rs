@@ -122,10 +122,13 @@ impl<P: Problem> Solver<P> {
     /// elastic QP gave them.
     fn qp_step(&mut self, it: &mut IterState) -> Result<bool, SqpStatus> {
         let te = Instant::now();
+        let h0 = self.result.timings.hessian_s;
         if let Some(st) = self.model_hessian() {
             return Err(st);
         }
-        self.result.timings.eval_s += te.elapsed().as_secs_f64();
+        // The model's assembly (J_r^T J_r) counts as Hessian time.
+        let assembly = self.result.timings.hessian_s - h0;
+        self.result.timings.eval_s += te.elapsed().as_secs_f64() - assembly;
         self.active_and_q();
         let tq = Instant::now();
         let mut outcome = QpOutcome::Infeasible;

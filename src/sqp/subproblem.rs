@@ -44,10 +44,12 @@ impl<P: Problem> Solver<P> {
                 if let Some(i) = ws.jr.iter().position(|v| !v.is_finite()) {
                     return Some(self.numerical_error(Callback::ResidualJacobian, i));
                 }
+                let th = std::time::Instant::now();
                 self.hess.gauss_newton(&ws.jr, self.nr);
                 // f is scaled by s_f, so is J_r^T J_r.
                 let sf = self.scale.f;
                 self.hess.h.iter_mut().for_each(|v| *v *= sf);
+                self.result.timings.hessian_s += th.elapsed().as_secs_f64();
             }
             HessianMode::Bfgs => self.hess.load_bfgs(),
         }
