@@ -11,6 +11,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         urdf: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/c_runner.urdf"),
         scenes: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
         impulses: vec![5.0, 60.0],
+        walk_quick: true,
     };
     let events = std::sync::Mutex::new(Vec::<StageProgress>::new());
     let r = run(&s, &Model::bundled(), &|p| events.lock().unwrap().push(p)).unwrap();
@@ -20,6 +21,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         "SQP: HS test set",
         "closed-loop scenes",
         "push-recovery sweep",
+        "walking",
     ] {
         let of: Vec<_> = events.iter().filter(|p| p.stage == stage).collect();
         assert_eq!(of.first().map(|p| p.done), Some(0), "{stage} start");

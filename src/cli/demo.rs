@@ -158,6 +158,30 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
         &r.provenance.sea.sha256[..12],
         r.scenes_from
     );
+    let w = &r.walking;
+    for name in ["flat", "seesaw", "push"] {
+        let m = &w[name];
+        if m.is_null() {
+            continue;
+        }
+        println!(
+            "walking   {name:<7} {:<10} {:.2} m in {:.1} s{}   ({}/walk/{name}/)",
+            m["status"].as_str().unwrap_or("?"),
+            m["distance_m"].as_f64().unwrap_or(f64::NAN),
+            m["duration_s"].as_f64().unwrap_or(f64::NAN),
+            match name {
+                "flat" => format!(
+                    ", CoT link/mech/elec {:.3}/{:.3}/{:.2} (paper 0.13/1.21/3.16)",
+                    m["cot_link"].as_f64().unwrap_or(f64::NAN),
+                    m["cot_mech"].as_f64().unwrap_or(f64::NAN),
+                    m["cot_elec"].as_f64().unwrap_or(f64::NAN)
+                ),
+                "seesaw" => format!(", crossed {}", m["crossed"]),
+                _ => String::new(),
+            },
+            a.out.display()
+        );
+    }
     println!("done in {:.1} s", r.wall_s);
     Ok(())
 }

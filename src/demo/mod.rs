@@ -65,6 +65,8 @@ pub struct DemoSettings {
     pub scenes: PathBuf,
     /// Impulses of the push sweep [N s].
     pub impulses: Vec<f64>,
+    /// Walking stage: flat 3 m instead of 18 m and no push table (tests).
+    pub walk_quick: bool,
 }
 
 impl Default for DemoSettings {
@@ -74,6 +76,7 @@ impl Default for DemoSettings {
             urdf: PathBuf::from("urdf/c_runner.urdf"),
             scenes: PathBuf::from("scenes"),
             impulses: (1..=16).map(|i| 2.5 * i as f64).collect(),
+            walk_quick: false,
         }
     }
 }
@@ -144,6 +147,9 @@ pub struct DemoSummary {
     pub max_backward_impulse_survived_ns: f64,
     /// The ankle-strategy bound `m omega d` of each side.
     pub ankle_bound: crate::control::capture::AnkleBound,
+    /// The walking stage: the primitive's status and each experiment's
+    /// `metrics.json` (files under `walk/`).
+    pub walking: serde_json::Value,
     /// Wall-clock time of the demo [s].
     pub wall_s: f64,
 }
@@ -419,6 +425,9 @@ pub fn run(
     let max_ok = best(&sweep, true);
     let max_back = best(&sweep, false);
 
+    // 6. walking: one primitive, then the flat, see-saw and push experiments.
+    let walking = walk_stage(model, s.walk_quick, &out.join("walk"), progress)?;
+
     let summary = DemoSummary {
         model_check,
         provenance: model.provenance(),
@@ -442,6 +451,7 @@ pub fn run(
         max_impulse_survived_ns: max_ok,
         max_backward_impulse_survived_ns: max_back,
         ankle_bound,
+        walking,
         wall_s: t0.elapsed().as_secs_f64(),
     };
     to_json(&summary, &out.join("summary.json"))?;
@@ -450,4 +460,62 @@ pub fn run(
         reason: e.reason,
     })?;
     Ok(summary)
+}
+
+/// The walking stage of the demo: solves the 0.14 m primitive (about 2 s),
+/// then runs `flat` (18 m; 3 m quick), `seesaw` (quick) and, unless quick,
+/// `push` (quick bisection) into `dir/{primitive,flat,seesaw,push}`.
+fn walk_stage(
+    model: &Model,
+    quick: bool,
+    dir: &std::path::Path,
+    progress: ProgressFn<'_>,
+) -> Result<serde_json::Value, DemoError> {
+    use crate::walk::experiment::{self, ExperimentOptions};
+    let names: &[&str] = if quick {
+        &["flat", "seesaw"]
+    } else {
+        &["flat", "seesaw", "push"]
+    };
+    let b = StageCounter::start("walking", 1 + names.len() as u64, progress);
+    let step = |e: &dyn std::fmt::Display| DemoError::Step {
+        step: "walking",
+        reason: e.to_string(),
+    };
+    let settings = crate::gait::GaitSettings::default();
+    let (p, _) = crate::gait::optimize(model, &settings, None, false).map_err(|e| step(&e))?;
+    to_json(&p, &dir.join("primitive").join("primitive.json"))?;
+    b.inc();
+    let mut out = serde_json::json!({
+        "primitive": {"status": p.status, "step_length_m": p.step_length, "cost": p.cost,
+                      "solve_time_s": p.solve_time_s},
+    });
+    if !p.status.is_solved() {
+        return Ok(out);
+    }
+    let o = ExperimentOptions {
+        quick: true,
+        seed: 1,
+        adaptation: true,
+    };
+    for name in names {
+        let d = dir.join(name);
+        let mut m = match *name {
+            "flat" => experiment::flat(
+                model,
+                &p,
+                &ExperimentOptions { quick, ..o },
+                &d,
+                &mut |_| {},
+            ),
+            "seesaw" => experiment::seesaw(model, &p, &o, &d, &mut |_| {}),
+            _ => experiment::push(model, &p, &o, &d, &mut |_| {}),
+        }
+        .map_err(|e| step(&e))?;
+        experiment::mark_non_finite(&mut m);
+        to_json(&m, &d.join("metrics.json"))?;
+        out[*name] = m;
+        b.inc();
+    }
+    Ok(out)
 }
