@@ -30,6 +30,42 @@ pub fn python() -> String {
     std::env::var("SEAWALK_PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
+/// Runs `scripts/<name>` with `SEAWALK_PYTHON`, `request` as JSON on stdin,
+/// and parses its stdout as JSON; the script's last stderr line is the reason
+/// when it fails.
+pub fn python_json<T: serde::de::DeserializeOwned>(
+    name: &str,
+    request: &serde_json::Value,
+) -> Result<T, BaselineError> {
+    use std::io::Write as _;
+    let py = python();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts")
+        .join(name);
+    let err = |reason: String| BaselineError::Python {
+        what: format!("Ipopt baseline: `{py} {}`", script.display()),
+        reason,
+    };
+    let mut child = Command::new(&py)
+        .arg(&script)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .map_err(|e| err(e.to_string()))?;
+    if let Some(mut stdin) = child.stdin.take() {
+        stdin
+            .write_all(request.to_string().as_bytes())
+            .map_err(|e| err(e.to_string()))?;
+    }
+    let out = child.wait_with_output().map_err(|e| err(e.to_string()))?;
+    if !out.status.success() {
+        let msg = String::from_utf8_lossy(&out.stderr);
+        return Err(err(msg.lines().last().unwrap_or("failed").trim().into()));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| err(e.to_string()))
+}
+
 /// Installation prefix of Pinocchio's PyPI wheel (`pin`): holds include/ and lib/.
 pub fn pinocchio_prefix() -> Result<PathBuf, BaselineError> {
     let code = "import os, pinocchio; p = os.path.dirname(pinocchio.__file__)\n\

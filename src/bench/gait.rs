@@ -1,12 +1,20 @@
 //! `seawalk bench gait`: the 0.14 m primitive (0.175 m/s) solved cold (from
-//! the default guess) and warm (from the 0.12 m solution), with the peak
-//! resident memory of the process.
-//!
-//! Not yet measured here: Ipopt on the identical NLP (the baseline);
-//! `ipopt_s` is reported as absent rather than invented.
-use crate::gait::{optimize, GaitError, GaitSettings};
+//! the default guess) and warm (from the 0.12 m solution), the cost of one
+//! NLP evaluation (values and both Jacobians, what an SQP iteration needs
+//! besides its QP), the peak resident memory of the process, and in the same
+//! run Ipopt on the identical NLP (`scripts/gait_ipopt.py` through
+//! `SEAWALK_PYTHON`: the same kernel graph from the codegen, the same input
+//! maps, rows and residuals exported by [`GaitOcp::export`]; f and g agree
+//! to 1e-9 at two points before it solves). Ipopt runs with the exact
+//! Hessian, then with limited-memory BFGS capped at the exact run's time
+//! (it can only be the better one by finishing sooner), and the better
+//! successful run is reported.
+use super::external::BaselineError;
+use crate::gait::{optimize, verify, Curves, GaitError, GaitOcp, GaitSettings};
 use crate::model::Model;
-use serde::Serialize;
+use crate::sqp::Problem;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// Goal for the cold solve [s].
 pub const GOAL_COLD_S: f64 = 1.0;
@@ -32,14 +40,146 @@ pub struct GaitBench {
     pub iterations: [usize; 2],
     /// Scaled KKT error of the cold and the warm solve.
     pub kkt: [f64; 2],
-    /// Ipopt on the identical NLP: not measured yet.
+    /// Ipopt on the identical NLP, the better successful run [s] (None
+    /// when Ipopt could not be run or did not succeed; see `ipopt`).
     pub ipopt_s: Option<f64>,
-    /// Ipopt's cost: not measured yet.
+    /// Cost of Ipopt's solution on the 1 ms grid [Nm^2 s].
     pub cost_ipopt: Option<f64>,
-    /// `ipopt_s / ours_cold_s`: not available without Ipopt.
+    /// `ipopt_s / ours_cold_s`.
     pub ratio_ipopt_over_ours: Option<f64>,
+    /// Both reached their KKT tolerance 1e-6 (ours: scaled KKT; Ipopt:
+    /// `Solve_Succeeded` at tol 1e-6) and the NLP costs agree to 1e-4 relative.
+    pub same_optimum: Option<bool>,
+    /// Relative difference of the NLP costs (optimiser's grid), ours cold vs Ipopt.
+    pub cost_rel_diff: Option<f64>,
+    /// Every Ipopt run, or why none ran.
+    pub ipopt: Result<IpoptRuns, String>,
+    /// One evaluation of values, cost, gradient and both Jacobians of the
+    /// default NLP at a fresh iterate (median of 20) [ms].
+    pub eval_ms: f64,
     /// Peak resident set size of this process [MB].
     pub peak_rss_mb: f64,
+}
+
+/// Ipopt on the identical NLP: the agreement check and each run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct IpoptRuns {
+    /// Largest relative (floor 1) difference of f and g at seawalk's points.
+    pub agreement: Agreement,
+    /// One entry per Hessian mode.
+    pub solves: Vec<IpoptSolve>,
+}
+
+/// How well the CasADi NLP reproduces seawalk's.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Agreement {
+    /// Objective.
+    pub f: f64,
+    /// Constraints (worst row).
+    pub g: f64,
+    /// The tolerance both must meet.
+    pub tol: f64,
+    /// Number of points compared.
+    pub points: usize,
+}
+
+/// One Ipopt run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct IpoptSolve {
+    /// `exact` or `limited-memory`.
+    pub hessian: String,
+    /// Ipopt's return status.
+    pub status: String,
+    /// Whether Ipopt reports success.
+    pub success: bool,
+    /// Ipopt iterations.
+    pub iterations: i64,
+    /// Wall time of the solver call [s].
+    pub time_s: f64,
+    /// Final objective (the grid cost) [Nm^2 s].
+    pub f: f64,
+    /// Final primal infeasibility (Ipopt's measure).
+    pub inf_pr: Option<f64>,
+    /// Final dual infeasibility (Ipopt's measure).
+    pub inf_du: Option<f64>,
+    /// Largest constraint violation of the solution, evaluated by seawalk.
+    #[serde(default)]
+    pub max_violation: f64,
+    /// The solution (free coefficients).
+    #[serde(skip_serializing)]
+    pub x: Vec<f64>,
+}
+
+/// Wall-time cap of one Ipopt run [s].
+pub const IPOPT_MAX_WALL_S: f64 = 1800.0;
+
+/// Runs `scripts/gait_ipopt.py` on this NLP (module doc): the agreement
+/// check, then one solve per entry of `hessians`, each capped at `max_wall_s`.
+pub fn ipopt(
+    ocp: &mut GaitOcp,
+    hessians: &[(&str, f64)],
+    max_iter: usize,
+) -> Result<IpoptRuns, BaselineError> {
+    let err = |reason: String| BaselineError::Python {
+        what: "Ipopt baseline: exporting the NLP".into(),
+        reason,
+    };
+    let mut z0 = vec![0.0; ocp.n()];
+    ocp.initial_point(&mut z0);
+    // A second point off the initial guess, smooth in the coefficient index.
+    let z1: Vec<f64> = z0
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + 2e-3 * (0.7 * i as f64).sin())
+        .collect();
+    let nlp = ocp.export(&[z0, z1]);
+    let mut req = serde_json::to_value(&nlp).map_err(|e| err(e.to_string()))?;
+    req["urdf"] = crate::model::stamp::DEFAULT_URDF.into();
+    req["urdf_sha256"] = seawalk_generated::gait::URDF_SHA256.into();
+    req["tol"] = ocp.settings().tol.into();
+    req["max_iter"] = max_iter.into();
+    req["hessians"] = serde_json::to_value(hessians).map_err(|e| err(e.to_string()))?;
+    let mut r: IpoptRuns = super::external::python_json("gait_ipopt.py", &req)?;
+    let (mut xl, mut xu) = (vec![0.0; ocp.n()], vec![0.0; ocp.n()]);
+    let (mut gl, mut gu, mut g) = (vec![0.0; ocp.m()], vec![0.0; ocp.m()], vec![0.0; ocp.m()]);
+    ocp.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
+    for s in &mut r.solves {
+        if s.x.len() == ocp.n() {
+            ocp.constraints(&s.x, &mut g);
+            s.max_violation = (0..g.len())
+                .map(|i| (gl[i] - g[i]).max(g[i] - gu[i]).max(0.0))
+                .fold(0.0, f64::max);
+        } else {
+            s.max_violation = f64::INFINITY;
+        }
+    }
+    Ok(r)
+}
+
+/// Median time of one full evaluation (values, cost, gradient, both
+/// Jacobians) at fresh iterates [ms].
+pub fn eval_ms(ocp: &mut GaitOcp) -> f64 {
+    let (n, m) = (ocp.n(), ocp.m());
+    let (jp, rp) = (ocp.jacobian_pattern(), ocp.residual_jacobian_pattern());
+    let mut z = vec![0.0; n];
+    ocp.initial_point(&mut z);
+    let (mut g, mut grad) = (vec![0.0; m], vec![0.0; n]);
+    let (mut jac, mut jr) = (vec![0.0; jp.nnz()], vec![0.0; rp.nnz()]);
+    let mut times = Vec::with_capacity(20);
+    for k in 0..21 {
+        z[k % n] += 1e-7;
+        let t = Instant::now();
+        let f = ocp.objective(&z);
+        ocp.constraints(&z, &mut g);
+        ocp.gradient(&z, &mut grad);
+        ocp.jacobian(&z, &mut jac);
+        ocp.residual_jacobian(&z, &mut jr);
+        std::hint::black_box((f, &g, &grad, &jac, &jr));
+        if k > 0 {
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    super::stats::Stats::of(&mut times).map_or(f64::NAN, |s| s.median)
 }
 
 /// Peak resident set size of this process [MB] (Linux `VmHWM`; 0 elsewhere).
@@ -56,7 +196,11 @@ pub fn peak_rss_mb() -> f64 {
 }
 
 /// Runs the benchmark; `progress` is told what is being solved.
-pub fn run(model: &Model, mut progress: impl FnMut(&str)) -> Result<GaitBench, GaitError> {
+pub fn run(
+    model: &Model,
+    with_ipopt: bool,
+    mut progress: impl FnMut(&str),
+) -> Result<GaitBench, GaitError> {
     let at = |l: f64| GaitSettings {
         step_length: l,
         ..GaitSettings::default()
@@ -69,6 +213,40 @@ pub fn run(model: &Model, mut progress: impl FnMut(&str)) -> Result<GaitBench, G
     let z = p012.free_vector(&curves)?;
     progress("0.14 m warm");
     let (warm, _) = optimize(model, &at(0.14), Some(z), false)?;
+    let mut ocp = GaitOcp::new(model, at(0.14), None)?;
+    let eval = eval_ms(&mut ocp);
+    let ipopt_runs = if with_ipopt {
+        progress("0.14 m with Ipopt on the identical NLP (exact Hessian)");
+        ipopt(&mut ocp, &[("exact", IPOPT_MAX_WALL_S)], 3000).and_then(|mut r| {
+            let cap = r.solves[0].time_s.min(IPOPT_MAX_WALL_S);
+            progress(&format!(
+                "0.14 m with Ipopt (limited-memory, capped at the exact run's {cap:.0} s)"
+            ));
+            let lm = ipopt(&mut ocp, &[("limited-memory", cap)], 100_000)?;
+            r.solves.extend(lm.solves);
+            Ok(r)
+        })
+    } else {
+        Err(BaselineError::Python {
+            what: "Ipopt baseline".into(),
+            reason: "skipped (--no-ipopt)".into(),
+        })
+    };
+    let best = ipopt_runs.as_ref().ok().and_then(|r| {
+        r.solves
+            .iter()
+            .filter(|s| s.success)
+            .min_by(|a, b| a.time_s.total_cmp(&b.time_s))
+            .cloned()
+    });
+    let curves = Curves::new(&at(0.14))?;
+    let cost_ipopt = best
+        .as_ref()
+        .map(|b| verify(model, &at(0.14), &curves, &curves.expand(&b.x)).cost);
+    let cost_rel_diff = best
+        .as_ref()
+        .map(|b| (b.f - cold.cost_grid).abs() / cold.cost_grid.abs().max(1e-300));
+    let ours_kkt = cold.kkt <= at(0.14).tol && cold.status.is_solved();
     Ok(GaitBench {
         ours_cold_s: cold.solve_time_s,
         ours_warm_s: warm.solve_time_s,
@@ -78,9 +256,13 @@ pub fn run(model: &Model, mut progress: impl FnMut(&str)) -> Result<GaitBench, G
         status: [format!("{:?}", cold.status), format!("{:?}", warm.status)],
         iterations: [cold.iterations, warm.iterations],
         kkt: [cold.kkt, warm.kkt],
-        ipopt_s: None,
-        cost_ipopt: None,
-        ratio_ipopt_over_ours: None,
+        ipopt_s: best.as_ref().map(|b| b.time_s),
+        cost_ipopt,
+        ratio_ipopt_over_ours: best.as_ref().map(|b| b.time_s / cold.solve_time_s),
+        same_optimum: cost_rel_diff.map(|d| d <= 1e-4 && ours_kkt),
+        cost_rel_diff,
+        ipopt: ipopt_runs.map_err(|e| e.to_string()),
+        eval_ms: eval,
         peak_rss_mb: peak_rss_mb(),
     })
 }

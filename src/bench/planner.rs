@@ -10,7 +10,7 @@
 //! `max_ms` are over all cases, cold and warm. Ipopt's time is the median
 //! wall time of repeated calls of its solver object (construction excluded).
 use super::alloc_counter;
-use super::external::{python, BaselineError};
+use super::external::BaselineError;
 use super::stats::Stats;
 use crate::planner::{
     Phase, Plan, PlanStatus, Planner, PlannerError, PlannerSettings, PlannerState, VerticalPlanner,
@@ -229,36 +229,12 @@ pub fn ipopt_plans(
     states: &[PlannerState],
     repeat: usize,
 ) -> Result<Vec<IpoptPlan>, BaselineError> {
-    use std::io::Write as _;
-    let py = python();
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/planner_ipopt.py");
-    let err = |reason: String| BaselineError::Python {
-        what: format!("Ipopt baseline: `{py} {}`", script.display()),
-        reason,
-    };
     let req = json!({"settings": settings_json(s), "states": states, "repeat": repeat});
-    let mut child = std::process::Command::new(&py)
-        .arg(&script)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .map_err(|e| err(e.to_string()))?;
-    if let Some(mut stdin) = child.stdin.take() {
-        stdin
-            .write_all(req.to_string().as_bytes())
-            .map_err(|e| err(e.to_string()))?;
-    }
-    let out = child.wait_with_output().map_err(|e| err(e.to_string()))?;
-    if !out.status.success() {
-        let msg = String::from_utf8_lossy(&out.stderr);
-        return Err(err(msg.lines().last().unwrap_or("failed").trim().into()));
-    }
     #[derive(Deserialize)]
     struct Reply {
         results: Vec<IpoptPlan>,
     }
-    let r: Reply = serde_json::from_slice(&out.stdout).map_err(|e| err(e.to_string()))?;
+    let r: Reply = super::external::python_json("planner_ipopt.py", &req)?;
     Ok(r.results)
 }
 

@@ -10,8 +10,8 @@ pub enum BenchCmd {
     Model(BenchOpts),
     /// Our SQP against Ipopt: the Hock-Schittkowski set, or `--scaling`.
     Nlp(super::nlp::NlpBenchArgs),
-    /// The 0.14 m step primitive cold and warm (Ipopt on the identical NLP: not yet).
-    Gait(BenchOpts),
+    /// The 0.14 m step primitive cold and warm, and Ipopt on the identical NLP.
+    Gait(GaitBenchArgs),
     /// The default primitive library from scratch (goal: under 30 s).
     Library(BenchOpts),
     /// Real-time factor of a 10 s closed-loop standing simulation.
@@ -30,6 +30,17 @@ pub struct BenchOpts {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Options of `bench gait`.
+#[derive(Debug, Args)]
+pub struct GaitBenchArgs {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Skip the Ipopt baseline (it takes minutes).
+    #[arg(long)]
+    pub no_ipopt: bool,
 }
 
 /// Run a benchmark.

@@ -132,18 +132,21 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
 }
 
 /// `seawalk bench gait`.
-pub fn bench(o: super::bench::BenchOpts) -> Result<(), CliError> {
+pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
     let model = crate::model::Model::bundled();
-    let b = crate::bench::gait::run(&model, |what| eprintln!("bench gait: solving {what} ..."))?;
+    let b = crate::bench::gait::run(&model, !o.no_ipopt, |what| {
+        eprintln!("bench gait: solving {what} ...")
+    })?;
     if o.json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(());
     }
     println!(
-        "gait 0.14 m: cold {:.3} s ({}, {} it.), warm from 0.12 m {:.3} s ({}, {} it.); goals {} s / {} s",
+        "gait 0.14 m: cold {:.3} s ({}, {} it., KKT {:.1e}), warm from 0.12 m {:.3} s ({}, {} it.); goals {} s / {} s",
         b.ours_cold_s,
         b.status[0],
         b.iterations[0],
+        b.kkt[0],
         b.ours_warm_s,
         b.status[1],
         b.iterations[1],
@@ -151,8 +154,31 @@ pub fn bench(o: super::bench::BenchOpts) -> Result<(), CliError> {
         crate::bench::gait::GOAL_WARM_S
     );
     println!(
-        "cost cold {:.6e}, warm {:.6e} Nm^2 s; peak RSS {:.1} MB; Ipopt on the identical NLP: not measured yet",
-        b.cost_ours, b.cost_ours_warm, b.peak_rss_mb
+        "cost cold {:.6e}, warm {:.6e} Nm^2 s; one NLP evaluation (values + Jacobians) {:.2} ms; peak RSS {:.1} MB",
+        b.cost_ours, b.cost_ours_warm, b.eval_ms, b.peak_rss_mb
     );
+    match &b.ipopt {
+        Ok(r) => {
+            println!(
+                "Ipopt on the identical NLP (f, g agree to {:.1e}, {:.1e} at {} points):",
+                r.agreement.f, r.agreement.g, r.agreement.points
+            );
+            for s in &r.solves {
+                println!(
+                    "  {:<14} {:>8.2} s  {:>5} it.  {}  f {:.6e}  max violation {:.1e}",
+                    s.hessian, s.time_s, s.iterations, s.status, s.f, s.max_violation
+                );
+            }
+            match (b.ipopt_s, b.ratio_ipopt_over_ours) {
+                (Some(t), Some(q)) => println!(
+                    "  better: {t:.2} s, cost (1 ms) {:.6e}; Ipopt / ours cold = {q:.1}; same optimum (KKT 1e-6, cost 1e-4): {}",
+                    b.cost_ipopt.unwrap_or(f64::NAN),
+                    b.same_optimum.unwrap_or(false)
+                ),
+                _ => println!("  no Ipopt run succeeded"),
+            }
+        }
+        Err(e) => println!("Ipopt on the identical NLP: not run ({e})"),
+    }
     Ok(())
 }

@@ -22,6 +22,9 @@ use super::{Actuation, GaitError, GaitSettings};
 use crate::model::Model;
 use crate::sqp::{CscPattern, Problem};
 
+mod export;
+pub use export::{CheckPoint, NlpExport, PointMap, RowExport};
+
 /// One grid point's input map.
 #[derive(Debug, Clone)]
 struct GridPoint {
