@@ -41,6 +41,7 @@ mod scaling;
 mod settings;
 mod setup;
 mod solver;
+mod sparse_qp;
 mod status;
 mod step;
 mod subproblem;
@@ -63,4 +64,5 @@ pub use qp_method::{
 pub use settings::{HessianMode, QpMethod, SqpSettings};
 pub use setup::DENSE_MAX_N;
 pub use solver::Solver;
+pub use sparse_qp::{SparseQp, SparseQpError, SparseQpInfo, SparseQpSettings, SparseQpStatus};
 pub use status::SqpStatus;

@@ -1,0 +1,185 @@
+//! The clarabel fallback: the same QP `l <= A x <= u` in clarabel's cone
+//! form (an equality row in the zero cone, each finite side of an
+//! inequality row in the nonnegative cone), one solver built at setup and
+//! updated in place (presolve and zero dropping off, so updates stay legal).
+use crate::sqp::CscPattern;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// How the fallback ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum FallbackOutcome {
+    /// Solved or almost solved.
+    Solved,
+    /// Stopped early with a finite iterate.
+    Inaccurate,
+    /// Primal infeasible.
+    PrimalInfeasible,
+    /// Dual infeasible (unbounded).
+    DualInfeasible,
+    /// Numerical failure or a non-finite iterate.
+    Failed,
+}
+
+/// clarabel on the general-form QP.
+pub(super) struct Fallback {
+    /// For each clarabel row: the QP row and the side (+1 upper or
+    /// equality, -1 lower).
+    rows: Vec<(usize, f64)>,
+    /// For each nonzero of clarabel's `A`: the nonzero of the QP's `A` and
+    /// its sign.
+    a_src: Vec<(usize, f64)>,
+    a_nz: Vec<f64>,
+    b: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+impl std::fmt::Debug for Fallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fallback")
+            .field("rows", &self.rows.len())
+            .finish()
+    }
+}
+
+impl Fallback {
+    /// Build for `P` (upper, n x n), `A` (r x n) and which sides are finite
+    /// (`eq[k]`: an equality row; `lo[k]`, `hi[k]`: finite sides).
+    pub fn new(
+        p: &CscPattern,
+        a: &CscPattern,
+        eq: &[bool],
+        lo: &[bool],
+        hi: &[bool],
+        max_iter: u32,
+        tol: f64,
+    ) -> Result<Self, String> {
+        let (n, r) = (p.ncols(), a.nrows());
+        let mut rows = Vec::new();
+        for k in 0..r {
+            if eq[k] {
+                rows.push((k, 1.0));
+            }
+        }
+        let n_zero = rows.len();
+        for k in 0..r {
+            if !eq[k] && hi[k] {
+                rows.push((k, 1.0));
+            }
+            if !eq[k] && lo[k] {
+                rows.push((k, -1.0));
+            }
+        }
+        let mut of_row: Vec<Vec<usize>> = vec![Vec::new(); r];
+        for (c, &(k, _)) in rows.iter().enumerate() {
+            of_row[k].push(c);
+        }
+        let mut colptr = vec![0usize; n + 1];
+        let (mut rowval, mut a_src) = (Vec::new(), Vec::new());
+        let mut col: Vec<(usize, usize, f64)> = Vec::new();
+        for j in 0..n {
+            col.clear();
+            for e in a.col(j) {
+                for &c in &of_row[a.rowval()[e]] {
+                    col.push((c, e, rows[c].1));
+                }
+            }
+            col.sort_by_key(|t| t.0);
+            for &(c, e, s) in &col {
+                rowval.push(c);
+                a_src.push((e, s));
+            }
+            colptr[j + 1] = rowval.len();
+        }
+        let a_nz: Vec<f64> = a_src.iter().map(|&(_, s)| s).collect();
+        let p_nz: Vec<f64> = p
+            .entries()
+            .map(|(i, j, _)| if i == j { 1.0 } else { 0.0 })
+            .collect();
+        let pm = CscMatrix::new(n, n, p.colptr().to_vec(), p.rowval().to_vec(), p_nz);
+        let am = CscMatrix::new(rows.len(), n, colptr, rowval, a_nz.clone());
+        let mut cones = Vec::new();
+        if n_zero > 0 {
+            cones.push(SupportedConeT::ZeroConeT(n_zero));
+        }
+        if rows.len() > n_zero {
+            cones.push(SupportedConeT::NonnegativeConeT(rows.len() - n_zero));
+        }
+        let b = vec![0.0; rows.len()];
+        let cs = DefaultSettings::<f64> {
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            max_iter,
+            tol_feas: tol,
+            tol_gap_abs: tol,
+            tol_gap_rel: tol,
+            tol_ktratio: 1e-7,
+            ..DefaultSettings::default()
+        };
+        let q = vec![0.0; n];
+        let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
+        Ok(Fallback {
+            rows,
+            a_src,
+            a_nz,
+            b,
+            solver,
+        })
+    }
+
+    /// Solve with the current data; on a usable outcome write the primal
+    /// `x` and the row multipliers `y` (`P x + q + A^T y = 0`). Returns the
+    /// outcome and the interior-point iterations.
+    // clarabel's update methods take a sized container, hence `&Vec`.
+    #[allow(clippy::too_many_arguments, clippy::ptr_arg)]
+    pub fn solve(
+        &mut self,
+        p: &Vec<f64>,
+        q: &Vec<f64>,
+        a: &[f64],
+        l: &[f64],
+        u: &[f64],
+        x: &mut [f64],
+        y: &mut [f64],
+    ) -> (FallbackOutcome, u32) {
+        for (v, &(e, s)) in self.a_nz.iter_mut().zip(&self.a_src) {
+            *v = s * a[e];
+        }
+        for (b, &(k, s)) in self.b.iter_mut().zip(&self.rows) {
+            *b = if s > 0.0 { u[k] } else { -l[k] };
+        }
+        let sv = &mut self.solver;
+        let ok = sv.update_P(p).is_ok()
+            && sv.update_A(&self.a_nz).is_ok()
+            && sv.update_q(q).is_ok()
+            && sv.update_b(&self.b).is_ok();
+        if !ok {
+            return (FallbackOutcome::Failed, 0);
+        }
+        sv.solve();
+        let sol = &sv.solution;
+        let out = match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => FallbackOutcome::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return (FallbackOutcome::PrimalInfeasible, sol.iterations)
+            }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                return (FallbackOutcome::DualInfeasible, sol.iterations)
+            }
+            SolverStatus::MaxIterations
+            | SolverStatus::InsufficientProgress
+            | SolverStatus::MaxTime => FallbackOutcome::Inaccurate,
+            _ => return (FallbackOutcome::Failed, sol.iterations),
+        };
+        if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
+            return (FallbackOutcome::Failed, sol.iterations);
+        }
+        x.copy_from_slice(&sol.x);
+        y.fill(0.0);
+        for (&z, &(k, s)) in sol.z.iter().zip(&self.rows) {
+            y[k] += s * z;
+        }
+        (out, sol.iterations)
+    }
+}

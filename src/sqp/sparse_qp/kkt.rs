@@ -1,0 +1,217 @@
+//! The KKT matrix of one active set on a FIXED sparsity pattern,
+//!
+//! ```text
+//! K = [ P      A^T ]     row k active:   A_k as given, K_kk = 0
+//!     [ A      -D  ]     row k inactive: A_k = 0,      K_kk = -1
+//! ```
+//!
+//! stored as its upper triangle. Every row of `A` is always present, so the
+//! AMD ordering and the symbolic factorisation (clarabel's QDLDL) are done
+//! once in `new`; a new active set only changes values and costs one numeric
+//! refactorisation. An inactive row reads `-y_k = 0`, so its multiplier is
+//! exactly zero. The factorised matrix carries a small static regularisation
+//! (`+reg` on the `P` block, `-reg` on active rows) and QDLDL's dynamic one
+//! (pivot signs fixed: `+` for variables, `-` for rows); iterative
+//! refinement against the unregularised `K` removes both.
+use crate::sqp::CscPattern;
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+
+/// Threshold below which QDLDL replaces a pivot of the expected sign.
+const DYN_EPS: f64 = 1e-13;
+/// The replacement pivot magnitude.
+const DYN_DELTA: f64 = 1e-8;
+
+/// KKT pattern, values, factorisation and refinement buffers.
+pub(super) struct Kkt {
+    n: usize,
+    pattern: CscPattern,
+    /// Position in `K` of each nonzero of `P` (its upper triangle).
+    p_pos: Vec<usize>,
+    /// Position in `K` of each nonzero of `A` (CSC order of `A`).
+    a_pos: Vec<usize>,
+    /// Row of `A` of each nonzero of `A`.
+    a_row: Vec<usize>,
+    /// Position in `K` of each diagonal entry.
+    diag: Vec<usize>,
+    /// The unregularised values (refinement's reference).
+    vals: Vec<f64>,
+    /// The factorised values.
+    fvals: Vec<f64>,
+    all: Vec<usize>,
+    ldl: QDLDLFactorisation<f64>,
+    res: Vec<f64>,
+    dx: Vec<f64>,
+}
+
+impl std::fmt::Debug for Kkt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Kkt")
+            .field("dim", &self.diag.len())
+            .field("nnz", &self.pattern.nnz())
+            .field("nnz_l", &self.ldl.nnzL())
+            .finish()
+    }
+}
+
+impl Kkt {
+    /// Pattern and symbolic factorisation for `P` (upper triangle, n x n)
+    /// and `A` (r x n).
+    pub fn new(p: &CscPattern, a: &CscPattern) -> Result<Self, String> {
+        let (n, r) = (p.ncols(), a.nrows());
+        let nk = n + r;
+        let mut e: Vec<(usize, usize)> = (0..nk).map(|k| (k, k)).collect();
+        e.extend(p.entries().map(|(i, j, _)| (i, j)));
+        e.extend(a.entries().map(|(k, j, _)| (j, n + k)));
+        let pattern = CscPattern::from_entries(nk, nk, &e).map_err(|e| e.to_string())?;
+        let pos = |i, j| pattern.find(i, j).expect("entry of the KKT pattern");
+        let p_pos = p.entries().map(|(i, j, _)| pos(i, j)).collect();
+        let a_pos = a.entries().map(|(k, j, _)| pos(j, n + k)).collect();
+        let a_row = a.entries().map(|(k, _, _)| k).collect();
+        let diag: Vec<usize> = (0..nk).map(|k| pos(k, k)).collect();
+        let nnz = pattern.nnz();
+        let mut vals = vec![0.0; nnz];
+        for (k, &d) in diag.iter().enumerate() {
+            vals[d] = if k < n { 1.0 } else { -1.0 };
+        }
+        let m = CscMatrix::new(
+            nk,
+            nk,
+            pattern.colptr().to_vec(),
+            pattern.rowval().to_vec(),
+            vals.clone(),
+        );
+        let signs: Vec<i8> = (0..nk).map(|k| if k < n { 1 } else { -1 }).collect();
+        let opts = QDLDLSettings {
+            logical: true,
+            Dsigns: Some(signs),
+            regularize_enable: true,
+            regularize_eps: DYN_EPS,
+            regularize_delta: DYN_DELTA,
+            ..QDLDLSettings::default()
+        };
+        let ldl = QDLDLFactorisation::new(&m, Some(opts)).map_err(|e| e.to_string())?;
+        Ok(Kkt {
+            n,
+            p_pos,
+            a_pos,
+            a_row,
+            diag,
+            fvals: vals.clone(),
+            vals,
+            all: (0..nnz).collect(),
+            ldl,
+            res: vec![0.0; nk],
+            dx: vec![0.0; nk],
+            pattern,
+        })
+    }
+
+    /// Nonzeros of the factor `L` (fill-in included).
+    pub fn nnz_l(&self) -> usize {
+        self.ldl.nnzL()
+    }
+
+    /// Values for `P` (`p`, on its pattern), `A` (`a`) and the rows marked
+    /// active in `active`.
+    pub fn assemble(&mut self, p: &[f64], a: &[f64], active: impl Fn(usize) -> bool) {
+        let n = self.n;
+        self.vals.fill(0.0);
+        for (k, &pos) in self.p_pos.iter().enumerate() {
+            self.vals[pos] += p[k];
+        }
+        for (e, (&pos, &row)) in self.a_pos.iter().zip(&self.a_row).enumerate() {
+            if active(row) {
+                self.vals[pos] = a[e];
+            }
+        }
+        for (k, &d) in self.diag.iter().enumerate().skip(n) {
+            if !active(k - n) {
+                self.vals[d] = -1.0;
+            }
+        }
+    }
+
+    /// Numeric factorisation of the assembled values plus the static
+    /// regularisation: `+reg` on the variables, `-dual_reg` on active rows.
+    pub fn factor(&mut self, reg: f64, dual_reg: f64) -> Result<(), String> {
+        let n = self.n;
+        self.fvals.copy_from_slice(&self.vals);
+        for (k, &d) in self.diag.iter().enumerate() {
+            if k < n {
+                self.fvals[d] += reg;
+            } else if self.vals[d] == 0.0 {
+                self.fvals[d] -= dual_reg;
+            }
+        }
+        self.ldl.update_values(&self.all, &self.fvals);
+        self.ldl.refactor().map_err(|e| e.to_string())
+    }
+
+    /// `y = K x` with the unregularised values.
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        let (cp, rv, v) = (self.pattern.colptr(), self.pattern.rowval(), &self.vals);
+        for j in 0..self.diag.len() {
+            let xj = x[j];
+            let mut s = 0.0;
+            for k in cp[j]..cp[j + 1] {
+                let i = rv[k];
+                y[i] += v[k] * xj;
+                if i != j {
+                    s += v[k] * x[i];
+                }
+            }
+            y[j] += s;
+        }
+    }
+
+    /// Solve `K sol = rhs` with iterative refinement (at most `steps`
+    /// corrections); returns `|rhs - K sol|_inf`.
+    pub fn solve(&mut self, rhs: &[f64], sol: &mut [f64], steps: u32) -> f64 {
+        sol.copy_from_slice(rhs);
+        self.ldl.solve(sol);
+        let scale = 1.0 + rhs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut res = self.residual(rhs, sol);
+        for _ in 0..steps {
+            if !(res > 1e-15 * scale) {
+                break;
+            }
+            self.dx.copy_from_slice(&self.res);
+            self.ldl.solve(&mut self.dx);
+            for (s, d) in sol.iter_mut().zip(&self.dx) {
+                *s += d;
+            }
+            let prev = res;
+            res = self.residual(rhs, sol);
+            if !(res < prev) {
+                // No progress: keep the better iterate.
+                for (s, d) in sol.iter_mut().zip(&self.dx) {
+                    *s -= d;
+                }
+                return prev;
+            }
+            if !(res < 0.5 * prev) {
+                break;
+            }
+        }
+        res
+    }
+
+    /// `res = rhs - K sol` into the buffer; returns its infinity norm.
+    fn residual(&mut self, rhs: &[f64], sol: &[f64]) -> f64 {
+        let mut r = std::mem::take(&mut self.res);
+        self.mul(sol, &mut r);
+        let mut m = 0.0f64;
+        for (ri, b) in r.iter_mut().zip(rhs) {
+            *ri = b - *ri;
+            m = m.max(ri.abs());
+        }
+        self.res = r;
+        if m.is_nan() {
+            f64::INFINITY
+        } else {
+            m
+        }
+    }
+}
