@@ -3,6 +3,7 @@
 //! equalities, two-sided inequalities and bounds (solution and
 //! multipliers), subproblems of the generated scaling families, warm
 //! starts, infeasible and unbounded QPs, and rejected input.
+#![allow(clippy::needless_range_loop)]
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use seawalk::sqp::{
@@ -181,7 +182,13 @@ fn clarabel_solve(qp: &Qp) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         qp.p.rowval().to_vec(),
         qp.pv.clone(),
     );
-    let am = CscMatrix::new(rows.len(), n, ac.colptr().to_vec(), ac.rowval().to_vec(), acv);
+    let am = CscMatrix::new(
+        rows.len(),
+        n,
+        ac.colptr().to_vec(),
+        ac.rowval().to_vec(),
+        acv,
+    );
     let mut cones = vec![];
     if nz > 0 {
         cones.push(SupportedConeT::ZeroConeT(nz));
@@ -242,14 +249,25 @@ fn agrees_with_clarabel_on_random_sparse_qps() {
             if !fallback && status != SparseQpStatus::Solved {
                 continue;
             }
-            assert_eq!(status, SparseQpStatus::Solved, "seed {seed}: {:?}", s.info());
+            assert_eq!(
+                status,
+                SparseQpStatus::Solved,
+                "seed {seed}: {:?}",
+                s.info()
+            );
             alone += usize::from(!fallback);
             let (dx, dy) = (rel_diff(s.x(), &xc), rel_diff(s.y(), &yc));
-            assert!(dx < 1e-6 && dy < 1e-6, "seed {seed} n {n} fallback {fallback}: x {dx:.1e} y {dy:.1e}");
+            assert!(
+                dx < 1e-6 && dy < 1e-6,
+                "seed {seed} n {n} fallback {fallback}: x {dx:.1e} y {dy:.1e}"
+            );
         }
     }
     eprintln!("active set alone: {alone}/{total}");
-    assert!(alone * 4 >= total, "active set alone solved only {alone}/{total}");
+    assert!(
+        alone * 4 >= total,
+        "active set alone solved only {alone}/{total}"
+    );
 }
 
 #[test]
@@ -333,7 +351,15 @@ fn bad_input_is_a_typed_error() {
     let set = SparseQpSettings::default();
     let e = SparseQp::new(lower, a.clone(), &[0.0], &[1.0], set.clone()).unwrap_err();
     assert!(
-        matches!(e, SparseQpError::Pattern { matrix: "P", row: 1, col: 0, .. }),
+        matches!(
+            e,
+            SparseQpError::Pattern {
+                matrix: "P",
+                row: 1,
+                col: 0,
+                ..
+            }
+        ),
         "{e}"
     );
     let p = CscPattern::from_entries(2, 2, &[(0, 0)]).unwrap();
@@ -356,8 +382,7 @@ fn family_subproblem(name: &str, shift: f64) -> Qp {
     let (n, m) = (prob.n(), prob.m());
     let mut x = vec![0.0; n];
     prob.initial_point(&mut x);
-    let (mut xl, mut xu, mut gl, mut gu) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
+    let (mut xl, mut xu, mut gl, mut gu) = (vec![0.0; n], vec![0.0; n], vec![0.0; m], vec![0.0; m]);
     prob.bounds(&mut xl, &mut xu, &mut gl, &mut gu);
     for j in 0..n {
         x[j] = (x[j] + shift * ((j * 7919 % 13) as f64 / 13.0 - 0.5)).clamp(xl[j], xu[j]);
@@ -445,13 +470,29 @@ fn scaling_family_subproblems_agree_with_clarabel() {
             if st != SolverStatus::Solved {
                 // An inconsistent linearisation: ours must say so too.
                 let mut s = sparse(&qp, SparseQpSettings::default());
-                assert!(!s.solve().is_solved(), "{name} shift {shift}: clarabel {st:?}");
+                assert!(
+                    !s.solve().is_solved(),
+                    "{name} shift {shift}: clarabel {st:?}"
+                );
                 continue;
             }
             let mut s = sparse(&qp, SparseQpSettings::default().fallback(false));
-            assert_eq!(s.solve(), SparseQpStatus::Solved, "{name} {shift}: {:?}", s.info());
-            assert!(rel_diff(s.x(), &xc) < 1e-6, "{name} {shift}: x {}", rel_diff(s.x(), &xc));
-            assert!(rel_diff(s.y(), &yc) < 1e-6, "{name} {shift}: y {}", rel_diff(s.y(), &yc));
+            assert_eq!(
+                s.solve(),
+                SparseQpStatus::Solved,
+                "{name} {shift}: {:?}",
+                s.info()
+            );
+            assert!(
+                rel_diff(s.x(), &xc) < 1e-6,
+                "{name} {shift}: x {}",
+                rel_diff(s.x(), &xc)
+            );
+            assert!(
+                rel_diff(s.y(), &yc) < 1e-6,
+                "{name} {shift}: y {}",
+                rel_diff(s.y(), &yc)
+            );
         }
     }
 }

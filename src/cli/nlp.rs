@@ -38,6 +38,8 @@ pub enum QpArg {
     Clarabel,
     /// Goldfarb-Idnani dual active set (dense Hessian), clarabel as fallback.
     DenseActiveSet,
+    /// Sparse primal-dual active set (fixed-pattern KKT), clarabel as fallback.
+    SparseActiveSet,
 }
 
 impl From<QpArg> for QpMethod {
@@ -46,6 +48,7 @@ impl From<QpArg> for QpMethod {
             QpArg::Auto => QpMethod::Auto,
             QpArg::Clarabel => QpMethod::Clarabel,
             QpArg::DenseActiveSet => QpMethod::DenseActiveSet,
+            QpArg::SparseActiveSet => QpMethod::SparseActiveSet,
         }
     }
 }

@@ -334,7 +334,7 @@ impl Qp {
         let natural = if elastic {
             None
         } else {
-            make_backend(set.qp_method, n, jac, 0).map(|backend| Natural {
+            make_backend(set.qp_method, n, jac, pu, bd, 0).map(|backend| Natural {
                 backend,
                 rows: RowView::new(jac),
                 pu: pu.clone(),
@@ -556,6 +556,9 @@ impl Qp {
                 RowKind::XLower => lam_x[i] -= z,
                 RowKind::Slack => {}
             }
+        }
+        if let Some(nat) = self.natural.as_mut() {
+            nat.backend.fallback_solution(lam_g, lam_x);
         }
         (outcome, sol.iterations)
     }

@@ -20,8 +20,10 @@
 //! `Auto` should pick it).
 use super::dense_active_set::DenseActiveSet;
 use super::pattern::{CscPattern, RowView};
+use super::qp::Bounds;
 use super::settings::QpMethod;
 use super::setup::DENSE_MAX_N;
+use super::sparse_qp::SparseActiveSet;
 
 /// `Auto` picks the dense active set only above `DENSE_MAX_N` variables
 /// (on the dense SQP path clarabel's QPs are cheap, and its interior
@@ -33,6 +35,9 @@ use super::setup::DENSE_MAX_N;
 /// factorisation fills in and the active set only passes over the rows.
 /// Sparse transcriptions with many equalities (double integrator, hanging
 /// chain: a few nonzeros per row, working sets of m) stay with clarabel.
+/// Beyond `AUTO_DENSE_MAX_N`, such sparse problems go to the sparse
+/// active set (fixed-pattern KKT; measured 1.8-7x faster than clarabel on
+/// the scaling families at n = 598-3003).
 /// Measured in `docs/sqp.md`.
 pub const AUTO_DENSE_MAX_N: usize = 400;
 /// See [`AUTO_DENSE_MAX_N`].
@@ -130,6 +135,11 @@ pub trait ActiveSetQp: std::fmt::Debug + Send {
     /// convention mark active (nonzero `lam`, sign giving the side); all zero
     /// is a cold start.
     fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]);
+
+    /// clarabel answered this QP instead (usable outcome, multipliers in the
+    /// SQP convention): a method may take its active set as the next warm
+    /// start. Default: nothing.
+    fn fallback_solution(&mut self, _lam_g: &[f64], _lam_x: &[f64]) {}
 }
 
 /// The method `Auto` stands for at n variables and `nnz_j` Jacobian
@@ -140,20 +150,28 @@ pub fn resolve(method: QpMethod, n: usize, nnz_j: usize) -> QpMethod {
         QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N && dense_rows => {
             QpMethod::DenseActiveSet
         }
+        QpMethod::Auto if n > AUTO_DENSE_MAX_N && !dense_rows => QpMethod::SparseActiveSet,
         QpMethod::Auto => QpMethod::Clarabel,
         m => m,
     }
 }
 
 /// The backend of a resolved method (None for clarabel).
+/// `pu` is the QP Hessian's upper pattern and `bd` the (scaled) bounds; a
+/// backend whose setup fails leaves the QP to clarabel.
 pub fn make_backend(
     method: QpMethod,
     n: usize,
     jac: &CscPattern,
+    pu: &CscPattern,
+    bd: &Bounds,
     max_iter: u32,
 ) -> Option<Box<dyn ActiveSetQp>> {
     match resolve(method, n, jac.nnz()) {
         QpMethod::DenseActiveSet => Some(Box::new(DenseActiveSet::new(n, jac.nrows(), max_iter))),
+        QpMethod::SparseActiveSet => SparseActiveSet::new(n, bd, jac, pu, max_iter)
+            .ok()
+            .map(|b| Box::new(b) as Box<dyn ActiveSetQp>),
         QpMethod::Clarabel | QpMethod::Auto => None,
     }
 }

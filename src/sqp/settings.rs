@@ -31,6 +31,10 @@ pub enum QpMethod {
     /// every solution is certified on the QP's KKT conditions, clarabel
     /// takes over otherwise.
     DenseActiveSet,
+    /// Sparse primal-dual active set on a fixed-pattern KKT system (QDLDL,
+    /// one symbolic factorisation), warm-started from the previous QP's
+    /// active set, for large sparse problems; certified, clarabel otherwise.
+    SparseActiveSet,
 }
 
 /// Settings of the SQP solver. Defaults follow Ipopt's termination levels.

@@ -30,5 +30,5 @@ mod status;
 
 pub use settings::SparseQpSettings;
 pub use solver::SparseQp;
-pub(crate) use sqp_step::SqpSparseQp;
+pub use sqp_step::SparseActiveSet;
 pub use status::{SparseQpError, SparseQpInfo, SparseQpStatus};

@@ -119,14 +119,24 @@ impl SparseQp {
                 .find(|&i| i > j)
                 .map(|i| (i, j))
         }) {
-            return bad("P", i, j, "lies below the diagonal: give the upper triangle");
+            return bad(
+                "P",
+                i,
+                j,
+                "lies below the diagonal: give the upper triangle",
+            );
         }
         if a.ncols() != n {
             return bad("A", a.nrows(), a.ncols(), "is the size: A needs n columns");
         }
         let r = a.nrows();
         if l.len() != r || u.len() != r {
-            return bad("A", l.len(), u.len(), "are the bound lengths: need one per row");
+            return bad(
+                "A",
+                l.len(),
+                u.len(),
+                "are the bound lengths: need one per row",
+            );
         }
         if let Some(k) = (0..r).find(|&k| l[k].is_nan() || u[k].is_nan() || l[k] > u[k]) {
             return bad("A", k, 0, "has inconsistent bounds (l > u or NaN)");
@@ -315,8 +325,13 @@ impl SparseQp {
         for _ in 0..max_iter {
             if !self.factored {
                 let side = &self.side;
-                self.kkt.assemble(&self.p, &self.a, |k| side[k] != Side::Off);
-                if self.kkt.factor(self.settings.static_reg, self.settings.dual_reg).is_err() {
+                self.kkt
+                    .assemble(&self.p, &self.a, |k| side[k] != Side::Off);
+                if self
+                    .kkt
+                    .factor(self.settings.static_reg, self.settings.dual_reg)
+                    .is_err()
+                {
                     return SparseQpStatus::NumericalError;
                 }
                 self.info.factorisations += 1;

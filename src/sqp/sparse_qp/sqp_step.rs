@@ -1,28 +1,16 @@
-//! The SQP's QP subproblem in [`SparseQp`]'s form: one row per constraint
-//! with a finite side (`gl - c <= J_i d <= gu - c`) and one per variable
-//! with a finite bound (`xl - x <= d_j <= xu - x`), on the Jacobian's fixed
-//! pattern; the same calls as the clarabel [`Qp`](crate::sqp::qp::Qp).
+//! The SQP's normal QP on [`SparseQp`], as an [`ActiveSetQp`] backend of
+//! the QP dispatch: one row per constraint with a finite side
+//! (`lo_i <= J_i d <= hi_i`) and one per variable with a finite bound
+//! (`dl_j <= d_j <= du_j`), on the Jacobian's fixed pattern and the QP
+//! Hessian's upper pattern. The wrapper certifies every answer and falls
+//! back to its clarabel solver; the fallback's multipliers then seed the
+//! next solve's active set ([`ActiveSetQp::fallback_solution`]).
 use super::settings::SparseQpSettings;
 use super::solver::SparseQp;
 use super::status::SparseQpStatus;
-use crate::sqp::qp::{Bounds, QpOutcome, QpStats};
-use crate::sqp::settings::SqpSettings;
+use crate::sqp::qp::Bounds;
+use crate::sqp::qp_method::{ActiveSetQp, ActiveSetReport, ActiveSetStatus, QpData};
 use crate::sqp::CscPattern;
-
-/// Counters of the active-set path since the last reset.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ActiveSetStats {
-    /// Active-set iterations (linear solves).
-    pub iterations: u64,
-    /// Numeric KKT factorisations.
-    pub factorisations: u64,
-    /// Solves that needed the clarabel fallback.
-    pub fallbacks: u64,
-    /// Solves that finished in one iteration (the kept active set was right).
-    pub warm_hits: u64,
-    /// Sum over solves of the final active-set size.
-    pub active_sum: u64,
-}
 
 /// Where a nonzero of the QP's `A` comes from.
 #[derive(Debug, Clone, Copy)]
@@ -33,40 +21,37 @@ enum Src {
     One,
 }
 
-/// The SQP's normal QP on the sparse active-set solver.
+/// The sparse primal-dual active-set backend.
 #[derive(Debug)]
-pub(crate) struct SqpSparseQp {
-    /// Count and time of the solves (reset by the SQP per solve).
-    pub stats: QpStats,
-    /// Active-set counters (reset with `stats`).
-    pub as_stats: ActiveSetStats,
-    n: usize,
+pub struct SparseActiveSet {
     /// QP row of each constraint (`usize::MAX`: both sides infinite).
     g_row: Vec<usize>,
     /// QP row of each variable's bounds (`usize::MAX`: free).
     x_row: Vec<usize>,
     a_src: Vec<Src>,
+    /// Multipliers in row order (seeding).
+    y: Vec<f64>,
     qp: SparseQp,
 }
 
-impl SqpSparseQp {
-    /// Build for n variables, the (scaled) bounds `bd`, the Jacobian's
-    /// pattern `jac` (m x n) and the QP Hessian's upper pattern `pu`.
+impl SparseActiveSet {
+    /// Build for n variables, the (scaled) bounds `bd` (which sides are
+    /// finite, which rows are equalities), the Jacobian's pattern `jac`
+    /// (m x n) and the QP Hessian's upper pattern `pu`; `max_iter` active-set
+    /// iterations per solve (0: the default).
     pub fn new(
         n: usize,
         bd: &Bounds,
-        set: &SqpSettings,
         jac: &CscPattern,
         pu: &CscPattern,
+        max_iter: u32,
     ) -> Result<Self, String> {
         let m = bd.gl.len();
-        let mut rows = 0;
         let mut g_row = vec![usize::MAX; m];
         let (mut l, mut u) = (Vec::new(), Vec::new());
         for i in 0..m {
             if bd.gl[i].is_finite() || bd.gu[i].is_finite() {
-                g_row[i] = rows;
-                rows += 1;
+                g_row[i] = l.len();
                 l.push(bd.gl[i]);
                 u.push(bd.gu[i]);
             }
@@ -74,14 +59,13 @@ impl SqpSparseQp {
         let mut x_row = vec![usize::MAX; n];
         for j in 0..n {
             if bd.xl[j].is_finite() || bd.xu[j].is_finite() {
-                x_row[j] = rows;
-                rows += 1;
+                x_row[j] = l.len();
                 l.push(bd.xl[j]);
                 u.push(bd.xu[j]);
             }
         }
-        // Column j: the Jacobian's rows (in increasing order, mapped
-        // monotonically), then the bound row, which comes after all of them.
+        // Column j: the Jacobian's rows (increasing, mapped monotonically),
+        // then the bound row, which comes after all of them.
         let mut colptr = vec![0usize; n + 1];
         let (mut rowval, mut a_src) = (Vec::new(), Vec::new());
         for j in 0..n {
@@ -98,112 +82,117 @@ impl SqpSparseQp {
             }
             colptr[j + 1] = rowval.len();
         }
+        let rows = l.len();
         let a = CscPattern::new(rows, n, colptr, rowval).map_err(|e| e.to_string())?;
-        let settings = SparseQpSettings {
-            tol: (10.0 * set.qp_tol).min(1e-6),
-            fallback_max_iter: set.qp_max_iter.max(200),
-            fallback_tol: set.qp_tol,
-            ..SparseQpSettings::default()
-        };
+        // SQP rows are mostly independent (an OCP's dynamics and bounds);
+        // a small dual regularisation keeps refinement fast on the
+        // ill-conditioned KKT systems of long chains (hanging chain N = 300:
+        // 1e-7 left a KKT residual of 1e-4 after 10 refinement steps).
+        let mut settings = SparseQpSettings::default()
+            .fallback(false)
+            .dual_reg(1e-10)
+            .refine_steps(20);
+        if max_iter > 0 {
+            settings.max_iter = max_iter;
+        }
         let qp = SparseQp::new(pu.clone(), a, &l, &u, settings).map_err(|e| e.to_string())?;
-        Ok(SqpSparseQp {
-            stats: QpStats::default(),
-            as_stats: ActiveSetStats::default(),
-            n,
+        Ok(SparseActiveSet {
             g_row,
             x_row,
             a_src,
+            y: vec![0.0; rows],
             qp,
         })
     }
 
-    /// Load `P` (values on `pu`), `q_d`, the Jacobian's values, the
-    /// linearisation constants `c` and the iterate `x` (the elastic weight
-    /// of the clarabel form has no meaning here: this is the normal QP).
-    #[allow(clippy::too_many_arguments)]
-    pub fn load(
-        &mut self,
-        p: &[f64],
-        q_d: &[f64],
-        jac: &[f64],
-        c: &[f64],
-        x: &[f64],
-        bd: &Bounds,
-        _nu: f64,
-    ) -> Result<(), String> {
-        self.qp.update_p(p);
-        for (v, s) in self.qp.a_mut().iter_mut().zip(&self.a_src) {
-            *v = match *s {
-                Src::Jac(k) => jac[k],
-                Src::One => 1.0,
-            };
+    /// Multipliers in the SQP convention to row order.
+    fn rows_from(&mut self, lam_g: &[f64], lam_x: &[f64]) {
+        for (&r, &l) in self.g_row.iter().zip(lam_g) {
+            if r != usize::MAX {
+                self.y[r] = l;
+            }
         }
-        self.reload_rhs(q_d, c, x, bd)
+        for (&r, &l) in self.x_row.iter().zip(lam_x) {
+            if r != usize::MAX {
+                self.y[r] = l;
+            }
+        }
     }
+}
 
-    /// Replace only `q_d` and the linearisation constants (second-order
-    /// correction: the factorisation is reused when the active set holds).
-    pub fn reload_rhs(
+impl ActiveSetQp for SparseActiveSet {
+    fn solve(
         &mut self,
-        q_d: &[f64],
-        c: &[f64],
-        x: &[f64],
-        bd: &Bounds,
-    ) -> Result<(), String> {
-        self.qp.q_mut().copy_from_slice(q_d);
+        data: &QpData<'_>,
+        d: &mut [f64],
+        lam_g: &mut [f64],
+        lam_x: &mut [f64],
+    ) -> ActiveSetReport {
+        if data.p_changed {
+            self.qp.update_p(data.p);
+            for (v, s) in self.qp.a_mut().iter_mut().zip(&self.a_src) {
+                *v = match *s {
+                    Src::Jac(k) => data.jac[k],
+                    Src::One => 1.0,
+                };
+            }
+        }
+        self.qp.q_mut().copy_from_slice(data.q);
         let (l, u) = self.qp.bounds_mut();
         for (i, &r) in self.g_row.iter().enumerate() {
             if r != usize::MAX {
-                l[r] = bd.gl[i] - c[i];
-                u[r] = if bd.is_eq(i) { l[r] } else { bd.gu[i] - c[i] };
+                l[r] = data.lo[i];
+                u[r] = data.hi[i];
             }
         }
         for (j, &r) in self.x_row.iter().enumerate() {
             if r != usize::MAX {
-                l[r] = bd.xl[j] - x[j];
-                u[r] = bd.xu[j] - x[j];
+                l[r] = data.dl[j];
+                u[r] = data.du[j];
             }
         }
-        Ok(())
+        let status = self.qp.solve();
+        let info = *self.qp.info();
+        let status = match status {
+            SparseQpStatus::Solved => ActiveSetStatus::Solved,
+            SparseQpStatus::PrimalInfeasible => ActiveSetStatus::Infeasible,
+            SparseQpStatus::DualInfeasible => ActiveSetStatus::NotConvex,
+            SparseQpStatus::MaxIterations => ActiveSetStatus::MaxIterations,
+            _ => ActiveSetStatus::NumericalError,
+        };
+        if status == ActiveSetStatus::Solved {
+            d.copy_from_slice(self.qp.x());
+            let y = self.qp.y();
+            for (lg, &r) in lam_g.iter_mut().zip(&self.g_row) {
+                *lg = if r == usize::MAX { 0.0 } else { y[r] };
+            }
+            for (lx, &r) in lam_x.iter_mut().zip(&self.x_row) {
+                *lx = if r == usize::MAX { 0.0 } else { y[r] };
+            }
+        }
+        ActiveSetReport {
+            status,
+            iterations: info.iterations,
+            active: info.active,
+            warm_added: info.active.saturating_sub(info.changes),
+            warm_hit: info.changes == 0,
+        }
     }
 
-    /// Solve; on a usable outcome write `d` and the multipliers in the
-    /// SQP's convention (`grad f + J^T lam_g + lam_x + P d = 0`). Returns
-    /// the outcome and the iterations (active-set plus fallback).
-    pub fn solve(
-        &mut self,
-        d: &mut [f64],
-        lam_g: &mut [f64],
-        lam_x: &mut [f64],
-    ) -> (QpOutcome, u32) {
-        let t = std::time::Instant::now();
-        let status = self.qp.solve();
-        let dt = t.elapsed().as_secs_f64();
-        self.stats.solves += 1;
-        self.stats.time_s += dt;
-        self.stats.max_s = self.stats.max_s.max(dt);
-        let info = *self.qp.info();
-        let st = &mut self.as_stats;
-        st.iterations += info.iterations as u64;
-        st.factorisations += info.factorisations as u64;
-        st.fallbacks += info.fallback as u64;
-        st.warm_hits += (info.iterations == 1 && !info.fallback) as u64;
-        st.active_sum += info.active as u64;
-        let its = info.iterations + info.fallback_iterations;
-        let outcome = match status {
-            SparseQpStatus::Solved => QpOutcome::Solved,
-            SparseQpStatus::Inaccurate => QpOutcome::Inaccurate,
-            SparseQpStatus::PrimalInfeasible => return (QpOutcome::Infeasible, its),
-            _ => return (QpOutcome::Failed, its),
-        };
-        d.copy_from_slice(&self.qp.x()[..self.n]);
-        let y = self.qp.y();
-        for (lg, &r) in lam_g.iter_mut().zip(&self.g_row) {
-            *lg = if r == usize::MAX { 0.0 } else { y[r] };
-        }
-        for (lx, &r) in lam_x.iter_mut().zip(&self.x_row) {
-            *lx = if r == usize::MAX { 0.0 } else { y[r] };
-        }
-        (outcome, its)
+    fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]) {
+        self.rows_from(lam_g, lam_x);
+        let y = std::mem::take(&mut self.y);
+        self.qp.warm_start_multipliers(&y, 0.0);
+        self.y = y;
+    }
+
+    fn fallback_solution(&mut self, lam_g: &[f64], lam_x: &[f64]) {
+        // An interior-point solution: multipliers above its complementarity
+        // level mark the active rows.
+        self.rows_from(lam_g, lam_x);
+        let thr = 1e-7 * (1.0 + self.y.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        let y = std::mem::take(&mut self.y);
+        self.qp.warm_start_multipliers(&y, thr);
+        self.y = y;
     }
 }
