@@ -1,6 +1,6 @@
 //! [`SparseQp`]: `min 0.5 x^T P x + q^T x  s.t.  l <= A x <= u` by a
 //! primal-dual active-set method on the fixed-pattern KKT system of
-//! [`Kkt`](super::kkt), warm-started from the previous solve's active set,
+//! `Kkt` (`kkt.rs`), warm-started from the previous solve's active set,
 //! certified on the QP's own KKT conditions, with clarabel as fallback.
 use super::fallback::{Fallback, FallbackOutcome};
 use super::kkt::Kkt;
