@@ -303,9 +303,52 @@ proptest! {
         prop_assert_eq!(o.status, ActiveSetStatus::Solved);
         prop_assert!(o.certified, "not certified");
         prop_assert!(close(&o.d, &d, 1e-6), "d {:?} vs clarabel {:?}", o.d, d);
-        prop_assert!(close(&o.lg, &lg, 1e-5), "lam_g {:?} vs clarabel {:?}", o.lg, lg);
-        prop_assert!(close(&o.lx, &lx, 1e-5), "lam_x {:?} vs clarabel {:?}", o.lx, lx);
+        // Multipliers are unique only where the active gradients are
+        // independent (LICQ); otherwise the certificate above is the check.
+        if licq_holds(&qp, &d) {
+            prop_assert!(close(&o.lg, &lg, 1e-5), "lam_g {:?} vs clarabel {:?}", o.lg, lg);
+            prop_assert!(close(&o.lx, &lx, 1e-5), "lam_x {:?} vs clarabel {:?}", o.lx, lx);
+        }
     }
+}
+
+/// True when the gradients of the constraints active at `d` (rows at a side,
+/// bounds at a side; 1e-7 absolute) are linearly independent.
+fn licq_holds(qp: &Qp, d: &[f64]) -> bool {
+    let (n, m) = (qp.n, qp.m());
+    let at = |v: f64, lo: f64, hi: f64| (v - lo).abs() <= 1e-7 || (v - hi).abs() <= 1e-7;
+    let mut grads: Vec<Vec<f64>> = Vec::new();
+    for i in 0..m {
+        let row = &qp.a[i * n..(i + 1) * n];
+        let v: f64 = row.iter().zip(d).map(|(a, x)| a * x).sum();
+        if at(v, qp.lo[i], qp.hi[i]) {
+            grads.push(row.to_vec());
+        }
+    }
+    for j in 0..n {
+        if at(d[j], qp.dl[j], qp.du[j]) {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            grads.push(e);
+        }
+    }
+    // Modified Gram-Schmidt: a gradient left with (relatively) nothing after
+    // removing the others' span makes the set dependent.
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for mut g in grads {
+        let norm0 = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+        for b in &basis {
+            let dot: f64 = g.iter().zip(b).map(|(x, y)| x * y).sum();
+            g.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
+        }
+        let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm <= 1e-6 * norm0.max(1e-300) {
+            return false;
+        }
+        g.iter_mut().for_each(|x| *x /= norm);
+        basis.push(g);
+    }
+    true
 }
 
 /// min 0.5 |d|^2 - 2 d0 - 2 d1 with given rows.
