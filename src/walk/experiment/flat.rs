@@ -1,0 +1,55 @@
+//! `seawalk experiment flat`: the 18 m walk on flat ground.
+use super::{base_metrics, primitive_cot, steps_for, ExperimentOptions, PAPER_COT};
+use crate::gait::Primitive;
+use crate::model::Model;
+use crate::sim::simulation::{Progress, Recording};
+use crate::walk::error::WalkError;
+use crate::walk::output::write_walk;
+use crate::walk::run::{run_walk, WalkSpec};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// `flat`: walk 18 m (3 m quick) on flat ground; CoT beside the paper's and
+/// the optimiser's, CoM tracking error, Fig. 7/8 plots.
+pub fn flat(
+    model: &Model,
+    p: &Primitive,
+    o: &ExperimentOptions,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    let distance = if o.quick { 3.0 } else { 18.0 };
+    let mut spec = WalkSpec::flat("flat", steps_for(distance, p.step_length));
+    spec.walk.heuristic = o.adaptation;
+    let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
+    write_walk(&mut r, dir)?;
+    let mut m = base_metrics(&r);
+    let own = primitive_cot(model, p)?;
+    let v = m.as_object_mut().expect("object");
+    v.insert("experiment".into(), json!("flat"));
+    v.insert(
+        "speed_m_s".into(),
+        json!(p.step_length / (p.timing.t_ssp + p.timing.t_dsp)),
+    );
+    v.insert("steps".into(), json!(spec.steps));
+    v.insert("touchdowns".into(), json!(r.metrics.touchdowns));
+    if let Some(c) = r.metrics.cot {
+        v.insert("cot_link".into(), json!(c.cot_link));
+        v.insert("cot_mech".into(), json!(c.cot_mech));
+        v.insert("cot_elec".into(), json!(c.cot_elec));
+        v.insert("cot_distance_m".into(), json!(c.distance_m));
+    }
+    v.insert(
+        "cot_paper".into(),
+        json!({"cot_link": PAPER_COT[0], "cot_mech": PAPER_COT[1], "cot_elec": PAPER_COT[2]}),
+    );
+    v.insert(
+        "cot_optimiser".into(),
+        json!({"cot_link": own.cot_link, "cot_mech": own.cot_mech, "cot_elec": own.cot_elec}),
+    );
+    v.insert("com_error_rms_m".into(), json!(r.metrics.com_error_rms_m));
+    v.insert("com_error_max_m".into(), json!(r.metrics.com_error_max_m));
+    v.insert("max_pitch_rad".into(), json!(r.metrics.max_pitch_rad));
+    v.insert("wall_s".into(), json!(r.metrics.wall_s));
+    Ok(m)
+}

@@ -1,0 +1,222 @@
+//! `seawalk experiment push`: the push-recovery table by bisection.
+use super::{base_metrics, ExperimentOptions};
+use crate::gait::Primitive;
+use crate::model::Model;
+use crate::sim::simulation::{Progress, Recording};
+use crate::walk::error::WalkError;
+use crate::walk::output::write_walk;
+use crate::walk::run::{run_walk, WalkResult, WalkSpec, WalkStatus};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// Where in the gait a push starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PushPhase {
+    /// Centred on the middle of a single support.
+    MidSsp,
+    /// Centred on the middle of a double support.
+    Dsp,
+}
+
+/// Step (1-based, after the start) whose phase is pushed.
+pub const PUSH_STEP: usize = 3;
+/// Steps walked in a push run.
+pub const PUSH_RUN_STEPS: usize = 8;
+/// Push duration \[s\] (the 0.1 s at the trunk).
+pub const PUSH_DURATION_S: f64 = 0.1;
+
+/// Start time of a push centred on `phase` of step [`PUSH_STEP`].
+pub fn push_start(
+    p: &Primitive,
+    phase: PushPhase,
+    settings: &crate::walk::pattern::PatternSettings,
+) -> f64 {
+    let step0 = settings.hold_s
+        + 2.0 * p.timing.t_dsp
+        + (PUSH_STEP - 1) as f64 * (p.timing.t_ssp + p.timing.t_dsp);
+    let centre = match phase {
+        PushPhase::MidSsp => step0 + 0.5 * p.timing.t_ssp,
+        PushPhase::Dsp => step0 + p.timing.t_ssp + 0.5 * p.timing.t_dsp,
+    };
+    centre - 0.5 * PUSH_DURATION_S
+}
+
+/// One push run: does the robot survive `impulse` \[N s\] (signed, forward positive)?
+pub fn push_run(
+    model: &Model,
+    p: &Primitive,
+    phase: PushPhase,
+    impulse: f64,
+    adaptation: bool,
+) -> Result<WalkResult, WalkError> {
+    let mut spec = WalkSpec::flat("push", PUSH_RUN_STEPS);
+    spec.walk.heuristic = adaptation;
+    spec.pushes.push(crate::sim::scene::Push {
+        start_s: push_start(p, phase, &spec.pattern),
+        duration_s: PUSH_DURATION_S,
+        force_n: impulse / PUSH_DURATION_S,
+        force_z_n: 0.0,
+        offset_m: 0.0,
+    });
+    run_walk(model, p, &spec, Recording::Off, &mut |_| {})
+}
+
+/// Largest impulse magnitude \[N s\] survived in `direction` (+1 forward,
+/// -1 backward), by bisection to `resolution` between 0 and `max`.
+pub fn max_impulse(
+    model: &Model,
+    p: &Primitive,
+    phase: PushPhase,
+    direction: f64,
+    adaptation: bool,
+    max: f64,
+    resolution: f64,
+) -> Result<f64, WalkError> {
+    let survives = |j: f64| -> Result<bool, WalkError> {
+        let r = push_run(model, p, phase, direction * j, adaptation)?;
+        Ok(r.metrics.status == WalkStatus::Completed)
+    };
+    if survives(max)? {
+        return Ok(max);
+    }
+    let (mut lo, mut hi) = (0.0, max);
+    while hi - lo > resolution {
+        let mid = 0.5 * (lo + hi);
+        if survives(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// `push`: the largest survived push (0.1 s at the trunk) mid-SSP and in
+/// DSP, forward and backward, with and without step adaptation, by
+/// bisection to 0.5 N s (2 N s quick); then the main run (the largest
+/// forward mid-SSP push survived with adaptation) is written to `dir`.
+pub fn push(
+    model: &Model,
+    p: &Primitive,
+    o: &ExperimentOptions,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    let (max, res) = if o.quick { (48.0, 2.0) } else { (64.0, 0.5) };
+    let mut rows = Vec::new();
+    let cases = [
+        (PushPhase::MidSsp, 1.0),
+        (PushPhase::MidSsp, -1.0),
+        (PushPhase::Dsp, 1.0),
+        (PushPhase::Dsp, -1.0),
+    ];
+    let total = (cases.len() * 2) as f64;
+    let mut done = 0.0;
+    for (phase, dir_sign) in cases {
+        for adaptation in [false, true] {
+            let j = max_impulse(model, p, phase, dir_sign, adaptation, max, res)?;
+            rows.push(json!({
+                "phase": phase,
+                "direction": if dir_sign > 0.0 { "forward" } else { "backward" },
+                "adaptation": adaptation,
+                "max_impulse_ns": j,
+            }));
+            done += 1.0;
+            progress(Progress {
+                t: done,
+                duration: total,
+            });
+        }
+    }
+    let best = rows
+        .iter()
+        .find(|r| {
+            r["phase"] == json!("mid_ssp") && r["direction"] == "forward" && r["adaptation"] == true
+        })
+        .and_then(|r| r["max_impulse_ns"].as_f64())
+        .unwrap_or(0.0);
+    let mut main = push_run(model, p, PushPhase::MidSsp, best, true)?;
+    write_walk(&mut main, dir)?;
+    let svg = push_svg(&rows).map_err(|e| WalkError::File {
+        file: dir.join("push.svg").display().to_string(),
+        reason: e,
+    })?;
+    crate::util::write_atomic(&dir.join("push.svg"), svg.as_bytes()).map_err(|e| {
+        WalkError::File {
+            file: dir.join("push.svg").display().to_string(),
+            reason: e.to_string(),
+        }
+    })?;
+    let mut m = base_metrics(&main);
+    let v = m.as_object_mut().expect("object");
+    v.insert("experiment".into(), json!("push"));
+    v.insert("push_duration_s".into(), json!(PUSH_DURATION_S));
+    v.insert("resolution_ns".into(), json!(res));
+    v.insert("search_max_ns".into(), json!(max));
+    v.insert("main_run_impulse_ns".into(), json!(best));
+    v.insert("rows".into(), json!(rows));
+    Ok(m)
+}
+
+/// Bar chart of the push table: one group per phase and direction, with and
+/// without adaptation.
+pub fn push_svg(rows: &[Value]) -> Result<String, String> {
+    use plotters::prelude::*;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 360)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let top = rows
+            .iter()
+            .filter_map(|r| r["max_impulse_ns"].as_f64())
+            .fold(1.0_f64, f64::max);
+        let n = rows.len();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "largest survived push, 0.1 s at the trunk [N s]",
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..n as f64, 0.0..top * 1.15)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(0)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, r) in rows.iter().enumerate() {
+            let j = r["max_impulse_ns"].as_f64().unwrap_or(0.0);
+            let adapt = r["adaptation"] == json!(true);
+            let c = if adapt { BLUE } else { RED };
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, j)],
+                    c.filled(),
+                )))
+                .map_err(|e| e.to_string())?;
+            let label = format!(
+                "{} {} {}",
+                r["phase"].as_str().unwrap_or(""),
+                if r["direction"] == "forward" {
+                    "fwd"
+                } else {
+                    "back"
+                },
+                if adapt { "adapt" } else { "bal." }
+            );
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    (i as f64 + 0.1, j + top * 0.04),
+                    ("sans-serif", 11),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,75 @@
+//! `seawalk experiment seesaw`: the unmodelled obstacle of Fig. 1.
+use super::{base_metrics, steps_for, ExperimentOptions};
+use crate::gait::Primitive;
+use crate::model::Model;
+use crate::sim::simulation::{Progress, Recording};
+use crate::walk::error::WalkError;
+use crate::walk::output::write_walk;
+use crate::walk::run::{run_walk, WalkSpec, WalkStatus};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// The see-saw obstacle of Fig. 1 (as `scenes/seesaw_obstacle.toml`): a
+/// 50 mm block at x = 0.5 m, then a plank on a pivot at 100 mm that tips
+/// forward under the robot; neither the planner nor the controller knows it.
+pub const SEESAW_SCENE: &str = r#"
+[terrain]
+points = [
+  [-5.0, 0.0], [0.5, 0.0], [0.5, 0.05], [0.85, 0.05], [0.85, 0.06],
+  [1.0, 0.06], [1.0, 0.0], [8.0, 0.0],
+]
+
+[[seesaw]]
+pivot = [1.45, 0.08]
+back = 0.55
+front = 0.45
+thickness = 0.04
+top = 0.02
+mass = 8.0
+damping = 0.5
+"#;
+
+/// Extra swing height at mid-swing on the see-saw walk \[m\]: the optimal
+/// primitive clears the ground by 20 mm, the block is 50 mm high.
+pub const SEESAW_SWING_LIFT_M: f64 = 0.07;
+
+/// x where the see-saw obstacle ends (the plank's front end) \[m\].
+pub const SEESAW_END_X: f64 = 1.9;
+
+/// `seesaw`: walk from 0.6 m before the obstacle to 1 m past its end.
+pub fn seesaw(
+    model: &Model,
+    p: &Primitive,
+    o: &ExperimentOptions,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    let start_x = -0.1;
+    let end = SEESAW_END_X + if o.quick { 0.3 } else { 1.0 };
+    let mut spec = WalkSpec::flat("seesaw", steps_for(end - start_x, p.step_length));
+    spec.scene_toml = SEESAW_SCENE.to_string();
+    spec.start_x = start_x;
+    spec.walk.heuristic = o.adaptation;
+    spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
+    let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
+    write_walk(&mut r, dir)?;
+    let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
+    let com_end = model.com(&y_end)[0];
+    let mut m = base_metrics(&r);
+    let v = m.as_object_mut().expect("object");
+    v.insert("experiment".into(), json!("seesaw"));
+    v.insert("obstacle_end_x".into(), json!(SEESAW_END_X));
+    v.insert("final_com_x".into(), json!(com_end));
+    v.insert(
+        "crossed".into(),
+        json!(r.metrics.status == WalkStatus::Completed && com_end > SEESAW_END_X),
+    );
+    v.insert("max_com_error_m".into(), json!(r.metrics.com_error_max_m));
+    v.insert("max_pitch_rad".into(), json!(r.metrics.max_pitch_rad));
+    v.insert(
+        "seesaw_angle_end_rad".into(),
+        json!(r.outcome.seesaw_angles_rad),
+    );
+    v.insert("touchdowns".into(), json!(r.metrics.touchdowns));
+    Ok(m)
+}
