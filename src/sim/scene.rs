@@ -7,8 +7,8 @@
 //!              # feet on the surface below them; or y [9] explicit. yd [9], theta [6],
 //!              # thetad [6], mass_scale [1 or 7], points_per_foot
 //! [actuator]   # motor_viscous, motor_coulomb, coulomb_speed, damping [1 or 6], saturate
-//! [controller] # kind = "passive" | "stand" | "balance"; kp, kd, motor_kp, motor_kd (stand);
-//!              # torque_derivative_cutoff_hz (balance)
+//! [controller] # kind = "passive" | "stand" | "balance" | "walk"; kp, kd, motor_kp, motor_kd (stand);
+//!              # torque_derivative_cutoff_hz (balance); primitive, steps, heuristic (walk, see walk::WalkSceneSpec)
 //! [contact]    # stiffness, exponent, damping, friction, stick_stiffness, stick_damping
 //! [terrain]    # height (flat) or points = [[x, z], ...] (profile)
 //! [[seesaw]]   # pivot, back, front, thickness, top, mass, angle, damping
@@ -250,7 +250,7 @@ impl Push {
 }
 
 /// Which controller drives the robot (`[controller] kind = ...`).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ControllerSpec {
     /// Zero motor torque (an empty struct variant, so that gains given to
@@ -266,6 +266,9 @@ pub enum ControllerSpec {
         #[serde(default)]
         torque_derivative_cutoff_hz: Option<f64>,
     },
+    /// The walking controller of `src/walk` on a step primitive
+    /// ([`WalkSceneSpec`](crate::walk::WalkSceneSpec)).
+    Walk(crate::walk::WalkSceneSpec),
 }
 
 impl ControllerSpec {
@@ -282,6 +285,9 @@ impl ControllerSpec {
                 "must be >= 0 and finite (0 = no derivative feedforward)",
             )),
             ControllerSpec::Balance { .. } => Ok(()),
+            ControllerSpec::Walk(w) => w
+                .validate()
+                .map_err(|(f, why)| bad(format!("controller.{f}"), why)),
         }
     }
 }
@@ -783,7 +789,7 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, FieldError> 
     let Some(controller) = raw.controller else {
         return Err(bad(
             "controller",
-            "missing table [controller] with kind = \"passive\", \"stand\" or \"balance\"",
+            "missing table [controller] with kind = \"passive\", \"stand\", \"balance\" or \"walk\"",
         ));
     };
     controller.validate()?;

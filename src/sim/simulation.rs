@@ -339,13 +339,24 @@ impl Simulation {
     /// The scene's own controller; `model` is the controller's model (the
     /// plant uses it too, mass-scaled if the scene says so).
     pub fn new(scene: &Scene, model: Model) -> Result<Simulation, SimError> {
-        let controller: Box<dyn Controller> = match scene.controller {
+        let controller: Box<dyn Controller> = match &scene.controller {
             ControllerSpec::Passive {} => Box::new(Passive),
-            ControllerSpec::Stand(g) => Box::new(Stand::new(&model, &scene.y, g)),
+            ControllerSpec::Stand(g) => Box::new(Stand::new(&model, &scene.y, *g)),
+            ControllerSpec::Walk(w) => {
+                // The walk places the robot at its primitive's start posture.
+                let (placed, ctl) =
+                    crate::walk::walk_controller(&model, scene, w).map_err(|(f, why)| {
+                        SimError::Controller {
+                            file: scene.file.clone(),
+                            reason: format!("{f}: {why}"),
+                        }
+                    })?;
+                return Simulation::with_controller(&placed, model, Box::new(ctl));
+            }
             ControllerSpec::Balance {
                 torque_derivative_cutoff_hz,
             } => Box::new(
-                BalanceStand::new(&model, &scene.y, torque_derivative_cutoff_hz).map_err(|e| {
+                BalanceStand::new(&model, &scene.y, *torque_derivative_cutoff_hz).map_err(|e| {
                     SimError::Controller {
                         file: scene.file.clone(),
                         reason: e.to_string(),

@@ -16,6 +16,7 @@ mod ramp;
 mod record;
 mod reference;
 mod run;
+mod scene;
 
 pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
 pub use cot::{Cot, CotAccumulator};
@@ -29,3 +30,4 @@ pub use ramp::{bump, smooth_step, Ramp};
 pub use record::{TraceRow, WalkRecord};
 pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
+pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};

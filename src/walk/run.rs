@@ -7,9 +7,9 @@ use super::error::WalkError;
 use super::pattern::{PatternGenerator, PatternSettings};
 use super::record::WalkRecord;
 use super::reference::StepReference;
+use super::scene::{place_for_walk, walk_duration};
 use crate::gait::Primitive;
-use crate::model::{Model, Vec6};
-use crate::sim::controller::static_balance;
+use crate::model::Model;
 use crate::sim::scene::{Push, Scene};
 use crate::sim::simulation::{Outcome, Progress, Recording, Simulation};
 use serde::Serialize;
@@ -120,11 +120,7 @@ pub fn walk_scene(
 ) -> Result<(Scene, PatternGenerator), WalkError> {
     let mut ps = spec.pattern;
     ps.steps = spec.steps;
-    let duration = ps.hold_s
-        + 4.0 * reference.t_dsp()
-        + spec.steps as f64 * reference.duration()
-        + ps.rest_blend_s
-        + spec.tail_s;
+    let duration = walk_duration(&reference, &ps, spec.steps, spec.tail_s);
     let mut text = spec.scene_toml.clone();
     if !text.contains("[sim]") {
         text.push_str("\n[sim]\n");
@@ -138,14 +134,7 @@ pub fn walk_scene(
     let mut scene = Scene::from_toml(&text, &spec.name, model).map_err(|e| WalkError::Scene {
         reason: e.to_string(),
     })?;
-    let ground = scene.terrain.height(spec.start_x);
-    let pattern = PatternGenerator::new(model, reference, ps, [spec.start_x, ground]);
-    let y = pattern.initial_posture();
-    scene.y = y;
-    scene.yd = crate::model::Vec9::zeros();
-    let tau: Vec6 = static_balance(model, &y).0;
-    scene.theta = y.fixed_rows::<6>(3).into_owned() + model.k_inv() * tau;
-    scene.thetad = Vec6::zeros();
+    let pattern = place_for_walk(model, &mut scene, reference, ps, spec.start_x);
     scene.pushes.extend(spec.pushes.iter().copied());
     Ok((scene, pattern))
 }
