@@ -14,6 +14,10 @@ pub struct OptimizeArgs {
     /// Step length L [m]: the right foot lifts off L behind the left and lands L ahead.
     #[arg(long)]
     pub step_length: f64,
+    /// Step height h [m]: the right foot lifts off h below and lands h above
+    /// the left (a staircase; negative steps down).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub step_height: f64,
     /// Actuator model: `sea` (cost ∫ tau_m^2, motor limits) or `rigid` (cost ∫ tau^2).
     #[arg(long, value_enum, default_value = "sea")]
     pub actuation: ActuationArg,
@@ -55,6 +59,7 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         None => GaitSettings::default(),
     };
     s.step_length = a.step_length;
+    s.step_height = a.step_height;
     s.actuation = match a.actuation {
         ActuationArg::Sea => Actuation::Sea,
         ActuationArg::Rigid => Actuation::Rigid,
@@ -93,8 +98,9 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     println!(
-        "optimize L = {} m ({}): {:?} (sqp {}), cost {:.6e} Nm^2 s on the 1 ms grid ({:.6e} on the optimiser's), max relative violation {:.2e}, cyclic error {:.1e}, {} iterations, {:.2} s",
+        "optimize L = {} m, h = {} m ({}): {:?} (sqp {}), cost {:.6e} Nm^2 s on the 1 ms grid ({:.6e} on the optimiser's), max relative violation {:.2e}, cyclic error {:.1e}, {} iterations, {:.2} s",
         s.step_length,
+        s.step_height,
         s.actuation.as_str(),
         prim.status,
         prim.sqp_status,

@@ -22,7 +22,9 @@ pub enum Group {
     Friction,
     /// CoP within cop_fraction of the foot (6) [m].
     Cop,
-    /// Swing heel and toe above the ground, >= clearance mid-swing [m].
+    /// Swing heel and toe above the ground, >= clearance mid-swing [m]
+    /// (on a staircase: above the stair it lifts off from, then >= clearance
+    /// above the highest stair mid-swing, then above the stair it lands on).
     Clearance,
 }
 
@@ -101,6 +103,14 @@ pub struct Limits {
     pub cop: (f64, f64),
     /// Swing clearance [m] and the window (start, end) [s] where it applies.
     pub clearance: (f64, f64, f64),
+    /// Step height h [m]. The swing foot crosses the edge from the stair it
+    /// lifts off from (at -h) to the stance stair (0) in the first half of
+    /// the clearance window and the edge to the stair it lands on (h) in the
+    /// second half: so its heel and toe stay above -h before the window,
+    /// clear both -h and 0 in the first half, 0 and h in the second half,
+    /// and stay above h after it. On flat ground (h = 0) this is "above the
+    /// ground, clearance inside the window".
+    pub step_height: f64,
 }
 
 impl Limits {
@@ -127,6 +137,7 @@ impl Limits {
             mu: s.friction,
             cop: (c - h, c + h),
             clearance: (s.clearance, 0.5 * s.t_ssp - w, 0.5 * s.t_ssp + w),
+            step_height: s.step_height,
         }
     }
 
@@ -195,8 +206,22 @@ impl Limits {
             // Compared with a tolerance so that a point on an end is inside on
             // every grid (0.45 vs 0.44999999999999996).
             let pad = pad.max(1e-9);
-            let inside = t >= t0 - pad && t <= t1 + pad;
-            let lo = if inside { c * (1.0 + margin) } else { 0.0 };
+            // The stairs the swing foot may be over (module doc of `Limits`):
+            // the lift-off stair (-h) until the window's middle, the stance
+            // stair (0) inside the window, the landing stair (h) from the
+            // window's middle; the clearance applies inside the window.
+            let (h, mid) = (self.step_height, 0.5 * (t0 + t1));
+            let cl = c * (1.0 + margin);
+            let mut lo = f64::NEG_INFINITY;
+            if t <= mid + pad {
+                lo = lo.max(-h + if t >= t0 - pad { cl } else { 0.0 });
+            }
+            if t >= t0 - pad && t <= t1 + pad {
+                lo = lo.max(cl);
+            }
+            if t >= mid - pad {
+                lo = lo.max(h + if t <= t1 + pad { cl } else { 0.0 });
+            }
             for o in [FOOT_Z, FOOT_Z + 1] {
                 push(Group::Clearance, vec![(o, 1.0)], lo, inf);
             }

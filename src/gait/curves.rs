@@ -3,12 +3,13 @@
 //! Curves: the trunk pose `P(t) = (x, z, phi)` over the whole step and the
 //! right (swing) sole pose `S(t) = (x_s, z_s, phi_s)` over the SSP, each a
 //! clamped B-spline. The left sole stands at the origin; during the DSP the
-//! right sole stands at `(L, 0, 0)`.
+//! right sole stands at `(L, h, 0)`.
 //!
 //! - Swing sole: its first and last 5 coefficients equal the lift-off pose
-//!   `(-L, 0, 0)` and the touchdown pose `(L, 0, 0)`, so pose (12)-(13) and
-//!   derivatives 1..4 (impact-free touchdown, C^4 lift-off) hold exactly.
-//! - Trunk: cyclicity `P(T) = P(0) + (L, 0, 0)`, `P^(k)(T) = P^(k)(0)`,
+//!   `(-L, -h, 0)` and the touchdown pose `(L, h, 0)` (h: step height), so
+//!   pose (12)-(13) and derivatives 1..4 (impact-free touchdown, C^4
+//!   lift-off) hold exactly.
+//! - Trunk: cyclicity `P(T) = P(0) + (L, h, 0)`, `P^(k)(T) = P^(k)(0)`,
 //!   k = 1..4, is linear in the coefficients; its last 5 coefficients are
 //!   solved from the first ones (the linear projector), so the free
 //!   parameters are the first `n - 5`.
@@ -28,10 +29,12 @@ pub const N_U: usize = 33;
 pub struct Curves {
     trunk: BSpline,
     swing: BSpline,
-    /// Last 5 trunk coefficients = `tail * first 5 + L * tail_off` (x only).
+    /// Last 5 trunk coefficients = `tail * first 5 + shift * tail_off`
+    /// (shift L for x, h for z, 0 for phi).
     tail: SMatrix<f64, N_END, N_END>,
     tail_off: [f64; N_END],
     step: f64,
+    rise: f64,
     t_ssp: f64,
     t_dsp: f64,
 }
@@ -87,6 +90,7 @@ impl Curves {
             tail,
             tail_off,
             step: s.step_length,
+            rise: s.step_height,
             t_ssp: s.t_ssp,
             t_dsp: s.t_dsp,
         })
@@ -125,13 +129,20 @@ impl Curves {
         3 * self.trunk_free() + c * self.swing_free()
     }
 
+    /// Step height h [m].
+    pub fn step_height(&self) -> f64 {
+        self.rise
+    }
+
+    /// Shift of trunk coordinate `c` over one step: `(L, h, 0)`.
+    pub fn trunk_shift(&self, c: usize) -> f64 {
+        [self.step, self.rise, 0.0][c]
+    }
+
     /// Lift-off (= touchdown mirrored) swing-sole pose coordinate `c` at the start and end.
     pub fn swing_ends(&self, c: usize) -> (f64, f64) {
-        if c == 0 {
-            (-self.step, self.step)
-        } else {
-            (0.0, 0.0)
-        }
+        let s = self.trunk_shift(c);
+        (-s, s)
     }
 
     /// Full coefficients from a free vector.
@@ -142,11 +153,8 @@ impl Curves {
             let mut v = vec![0.0; nt];
             v[..nft].copy_from_slice(zc);
             for k in 0..N_END {
-                let mut s: f64 = (0..N_END).map(|a| self.tail[(k, a)] * zc[a]).sum();
-                if c == 0 {
-                    s += self.step * self.tail_off[k];
-                }
-                v[nt - N_END + k] = s;
+                let s: f64 = (0..N_END).map(|a| self.tail[(k, a)] * zc[a]).sum();
+                v[nt - N_END + k] = s + self.trunk_shift(c) * self.tail_off[k];
             }
             v
         });
@@ -261,7 +269,7 @@ impl Curves {
                     row.0.push(self.trunk_col(c) + q);
                     row.1.push(dense[q]);
                 }
-                row.2 = if c == 0 { self.step * off } else { 0.0 };
+                row.2 = self.trunk_shift(c) * off;
             }
             // Swing sole.
             for c in 0..3 {

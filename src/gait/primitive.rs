@@ -66,6 +66,9 @@ pub struct Primitive {
     pub cost_grid: f64,
     /// Step length L [m].
     pub step_length: f64,
+    /// Step height h [m] (0 on flat ground; absent in older files).
+    #[serde(default)]
+    pub step_height: f64,
     /// `sea` or `rigid`.
     pub actuation: super::Actuation,
     /// Largest violation on the 1 ms grid, relative to each group's limit.
@@ -180,6 +183,7 @@ pub fn optimize(
         cost: v.cost,
         cost_grid: r.f,
         step_length: settings.step_length,
+        step_height: settings.step_height,
         actuation: settings.actuation,
         max_violation_fine_grid: v.max_relative(),
         violations_fine_grid: v.groups.clone(),

@@ -33,6 +33,11 @@ pub struct GaitSettings {
     /// Step length L [m] (default 0.14): the right foot lifts off L behind
     /// the left foot and lands L ahead of it; the trunk advances L per step.
     pub step_length: f64,
+    /// Step height h [m] (default 0, flat ground): the right foot lifts off
+    /// at height -h and lands at +h relative to the standing left foot, and
+    /// the trunk rises h per step, so the primitive is the cyclic gait on a
+    /// staircase of rise h (h < 0 steps down).
+    pub step_height: f64,
     /// Single-support duration [s] (default 0.6, paper).
     pub t_ssp: f64,
     /// Double-support duration [s] (default 0.2, paper).
@@ -75,6 +80,7 @@ impl Default for GaitSettings {
     fn default() -> Self {
         GaitSettings {
             step_length: 0.14,
+            step_height: 0.0,
             t_ssp: 0.6,
             t_dsp: 0.2,
             degree: 5,
@@ -138,6 +144,9 @@ impl GaitSettings {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !(self.step_length.is_finite() && self.step_length >= 0.0) {
             return bad("step_length", self.step_length, "must be finite and >= 0");
+        }
+        if !self.step_height.is_finite() {
+            return bad("step_height", self.step_height, "must be finite");
         }
         if !pos(self.t_ssp) {
             return bad("t_ssp", self.t_ssp, "must be positive");

@@ -64,7 +64,7 @@ pub struct Verification {
     pub cost: f64,
     /// Largest stance-sole pose error (left always, right in the DSP) [m, rad].
     pub stance_error: f64,
-    /// Largest cyclicity error of y, yd, ydd: `y(t_f) - (S y(0) + L e_x)`.
+    /// Largest cyclicity error of y, yd, ydd: `y(t_f) - (S y(0) + L e_x + h e_z)`.
     pub cyclic_error: f64,
     /// The samples (for trajectory.csv and the plots).
     pub samples: Vec<Sample>,
@@ -114,7 +114,7 @@ pub fn verify(model: &Model, s: &GaitSettings, curves: &Curves, c: &Coefficients
         })
         .collect();
     let (mut cost, mut stance) = (0.0, 0.0f64);
-    let goal_r = Vector3::new(s.step_length, 0.0, 0.0);
+    let goal_r = Vector3::new(s.step_length, s.step_height, 0.0);
     for k in 0..=k_end {
         let t = (k as f64 * FINE_DT).min(tf);
         let u = curves.input(c, t);
@@ -159,8 +159,8 @@ pub fn verify(model: &Model, s: &GaitSettings, curves: &Curves, c: &Coefficients
             let mirrored = match i {
                 0..=2 => {
                     first[base + i]
-                        + if base == Y && i == 0 {
-                            s.step_length
+                        + if base == Y {
+                            curves.trunk_shift(i)
                         } else {
                             0.0
                         }
