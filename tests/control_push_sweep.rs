@@ -1,7 +1,8 @@
 //! Push recovery of the balancing controller against the ankle-strategy
 //! bound `m omega d` (issue 15): 0.1 s pushes at the trunk and 0.2 m above
 //! it, forward and backward, with and without the sensor noise and 5 %
-//! heavier plant of `scenes/push.toml`.
+//! heavier plant of `scenes/push.toml` (and its feedforward: the first
+//! `tau_d` derivative only).
 //!
 //! The quick test (noise-free, at the trunk) runs in CI. The full sweep is
 //! heavy in a debug build; run it with
@@ -13,6 +14,10 @@ use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::Simulation;
 
+/// The feedforward of `scenes/push.toml` (with noise).
+const NOISY_FEEDFORWARD: &str =
+    "torque_derivative_cutoff_hz = 15.0\ntorque_second_derivative = false\n";
+
 const NOISE: &str = "[robot]\nmass_scale = [1.05]\n[noise]\nseed = 7\nbase_pos = 0.0005\n\
     base_angle = 0.001\nbase_vel = 0.005\nbase_rate = 0.01\njoint_pos = 0.0002\n\
     joint_vel = 0.005\nmotor_pos = 0.0002\nmotor_vel = 0.005\ntorque = 0.5\n";
@@ -23,12 +28,8 @@ fn survives(model: &Model, impulse: f64, offset: f64, noisy: bool) -> bool {
         "[sim]\nduration_s = 3.5\n[controller]\nkind = \"balance\"\n{}\
          [[push]]\nstart_s = 0.5\nduration_s = 0.1\nforce_n = {}\noffset_m = {offset}\n\
          [log]\nanimation = false\nplot = false\n",
-        // As in scenes/push.toml: no tau_d-derivative feedforward with noise.
-        if noisy {
-            "torque_derivative_cutoff_hz = 0.0\n"
-        } else {
-            ""
-        },
+        // As in scenes/push.toml: the first tau_d derivative only, at 15 Hz.
+        if noisy { NOISY_FEEDFORWARD } else { "" },
         impulse / 0.1
     );
     if noisy {
@@ -71,47 +72,111 @@ fn trunk_pushes_near_the_ankle_bound_are_recovered() {
     }
 }
 
+/// One sweep over `grid` [N s] (magnitudes, `sign` the direction): the
+/// survivals, the largest impulse survived, whether survival is monotone,
+/// and the survivals as a string of `o` and `x`.
+struct Sweep {
+    best: f64,
+    monotone: bool,
+    marks: String,
+}
+
+fn sweep(model: &Model, grid: &[f64], sign: f64, offset: f64, noisy: bool) -> Sweep {
+    let ok: Vec<bool> = grid
+        .par_iter()
+        .map(|&p| survives(model, sign * p, offset, noisy))
+        .collect();
+    Sweep {
+        best: grid
+            .iter()
+            .zip(&ok)
+            .filter(|(_, &o)| o)
+            .map(|(p, _)| *p)
+            .fold(0.0, f64::max),
+        monotone: ok.windows(2).all(|w| w[0] || !w[1]),
+        marks: ok.iter().map(|&o| if o { 'o' } else { 'x' }).collect(),
+    }
+}
+
+fn side(sign: f64) -> &'static str {
+    if sign > 0.0 {
+        "forward "
+    } else {
+        "backward"
+    }
+}
+
+/// The 2.5 N s grid of the sweeps.
+fn coarse_grid() -> Vec<f64> {
+    (0..11).map(|k| 10.0 + 2.5 * k as f64).collect()
+}
+
 #[test]
 #[ignore = "heavy: 8 sweeps of 11 impulses; run in release"]
 fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
     let model = Model::bundled();
-    let grid: Vec<f64> = (0..11).map(|k| 10.0 + 2.5 * k as f64).collect();
+    let grid = coarse_grid();
     let mut short = Vec::new();
     for noisy in [false, true] {
         let b = bound(&model, noisy);
         for offset in [0.0, 0.2] {
-            for (sign, side) in [(1.0, b.forward_ns), (-1.0, b.backward_ns)] {
-                let ok: Vec<bool> = grid
-                    .par_iter()
-                    .map(|&p| survives(&model, sign * p, offset, noisy))
-                    .collect();
-                let best = grid
-                    .iter()
-                    .zip(&ok)
-                    .filter(|(_, &o)| o)
-                    .map(|(p, _)| *p)
-                    .fold(0.0, f64::max);
-                let monotone = ok.windows(2).all(|w| w[0] || !w[1]);
-                let marks: String = ok.iter().map(|&o| if o { 'o' } else { 'x' }).collect();
+            for (sign, limit) in [(1.0, b.forward_ns), (-1.0, b.backward_ns)] {
+                let Sweep {
+                    best,
+                    monotone,
+                    marks,
+                } = sweep(&model, &grid, sign, offset, noisy);
                 println!(
                     "noise {noisy:5} offset {offset:.1} {}: {marks}  best {best:5.1} N s, \
-                     bound {side:5.1} N s ({:3.0} %), monotone {monotone}",
-                    if sign > 0.0 { "forward " } else { "backward" },
-                    100.0 * best / side
+                     bound {limit:5.1} N s ({:3.0} %), monotone {monotone}",
+                    side(sign),
+                    100.0 * best / limit
                 );
-                if best < 0.9 * side || !monotone {
+                if best < 0.9 * limit || !monotone {
                     short.push((noisy, offset, sign, monotone));
                 }
             }
         }
     }
-    // What holds today: on this grid every sweep is monotone, and the
-    // noise-free trunk sweeps reach 90 % of the bound on both sides; the
-    // others are printed (docs/control.md lists them as open).
+    // What holds today: on this grid every sweep is monotone, and the four
+    // trunk sweeps (with and without noise) reach 90 % of the bound on both
+    // sides; the 0.2 m sweeps are printed (docs/control.md lists them as
+    // open).
     assert!(
         !short
             .iter()
-            .any(|&(n, o, _, monotone)| !monotone || (!n && o == 0.0)),
+            .any(|&(_, o, _, monotone)| !monotone || o == 0.0),
         "non-monotone or below 90 % of the bound: {short:?}"
     );
+}
+
+/// Survival on a 0.5 N s grid within 5 N s of each sweep's threshold on
+/// the 2.5 N s grid (its best), printed per sweep with its monotonicity;
+/// asserts nothing (the loop at the sole's edge made the noisy fine grids
+/// non-monotone before, see docs/control.md).
+#[test]
+#[ignore = "heavy: 8 sweeps of 32 impulses; run in release"]
+fn fine_grids_near_the_thresholds() {
+    let model = Model::bundled();
+    for noisy in [false, true] {
+        for offset in [0.0, 0.2] {
+            for sign in [1.0, -1.0] {
+                let coarse = sweep(&model, &coarse_grid(), sign, offset, noisy);
+                let grid: Vec<f64> = (0..21)
+                    .map(|k| coarse.best - 5.0 + 0.5 * k as f64)
+                    .collect();
+                let fine = sweep(&model, &grid, sign, offset, noisy);
+                println!(
+                    "noise {noisy:5} offset {offset:.1} {}: {:.1}..{:.1} {}  \
+                     best {:.1} N s, monotone {}",
+                    side(sign),
+                    grid[0],
+                    grid[20],
+                    fine.marks,
+                    fine.best,
+                    fine.monotone
+                );
+            }
+        }
+    }
 }

@@ -1,7 +1,8 @@
 //! Regression: with sensor noise, the balancing controller's filtered
 //! second derivative of tau_d drove the motors into +-400 Nm chatter in
-//! scenes/push.toml (rms 201 Nm). The scene now turns that feedforward off;
-//! this keeps it so, and checks the option is validated.
+//! scenes/push.toml (rms 201 Nm). The scene now feeds only the first
+//! derivative to the SEA; this keeps it so, and checks the option is
+//! validated.
 use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::Simulation;
@@ -28,11 +29,17 @@ fn noisy_push_does_not_chatter() {
     let (status, rms) = rms_motor_torque(text);
     assert_eq!(status, "completed");
     assert!(rms < 60.0, "rms motor torque {rms} Nm");
-    // The same scene with the 30 Hz feedforward chatters: the check can fail.
-    let with_ff = text.replace(
-        "torque_derivative_cutoff_hz = 0.0",
-        "torque_derivative_cutoff_hz = 30.0",
-    );
+    // The same scene with the controller's default feedforward (both
+    // derivatives at 30 Hz) chatters: the check can fail.
+    let with_ff = text
+        .replace(
+            "torque_second_derivative = false",
+            "torque_second_derivative = true",
+        )
+        .replace(
+            "torque_derivative_cutoff_hz = 15.0",
+            "torque_derivative_cutoff_hz = 30.0",
+        );
     assert_ne!(with_ff, text);
     let (_, rms_ff) = rms_motor_torque(&with_ff);
     assert!(rms_ff > 2.0 * rms, "{rms_ff} vs {rms}");

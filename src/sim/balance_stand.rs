@@ -18,15 +18,20 @@ pub struct BalanceStand {
 
 impl BalanceStand {
     /// A balancing controller holding `y_ref` with default settings, except
-    /// the torque-derivative feedforward cut-off when given.
+    /// the torque-derivative feedforward (cut-off, and whether the second
+    /// derivative feeds the SEA) when given.
     pub fn new(
         model: &Model,
         y_ref: &Vec9,
         torque_derivative_cutoff_hz: Option<f64>,
+        torque_second_derivative: Option<bool>,
     ) -> Result<BalanceStand, ControlError> {
         let mut settings = BalanceSettings::default();
         if let Some(fc) = torque_derivative_cutoff_hz {
             settings.torque_derivative_cutoff_hz = fc;
+        }
+        if let Some(second) = torque_second_derivative {
+            settings.torque_second_derivative = second;
         }
         let ctl = BalanceController::new(model, settings)?;
         let (_, wrench) = static_balance(model, y_ref);
@@ -55,16 +60,22 @@ impl Controller for BalanceStand {
         "balance"
     }
     fn tick(&mut self, s: &Sensed) -> Vec6 {
-        let sensed = SensedState {
-            y: s.y,
-            yd: s.yd,
-            theta: s.theta,
-            thetad: s.thetad,
-        };
-        match self.ctl.tick(&sensed, &self.desired) {
+        match self.ctl.tick(&SensedState::from(s), &self.desired) {
             Ok(out) => self.last = out.tau_m,
             Err(_) => self.failures += 1,
         }
         self.last
+    }
+}
+
+/// The balancing controller's view of the simulator's sensors.
+impl From<&Sensed> for SensedState {
+    fn from(s: &Sensed) -> SensedState {
+        SensedState {
+            y: s.y,
+            yd: s.yd,
+            theta: s.theta,
+            thetad: s.thetad,
+        }
     }
 }

@@ -7,7 +7,8 @@ use plotters::prelude::*;
 /// Named columns of the log.
 type Series = Vec<(String, Vec<f64>)>;
 
-const COLORS: [RGBColor; 6] = [
+/// The line colours of the simulator's figures.
+pub const COLORS: [RGBColor; 6] = [
     RGBColor(21, 101, 192),
     RGBColor(46, 125, 50),
     RGBColor(106, 27, 154),

@@ -8,7 +8,7 @@
 //!              # thetad [6], mass_scale [1 or 7], points_per_foot
 //! [actuator]   # motor_viscous, motor_coulomb, coulomb_speed, damping [1 or 6], saturate
 //! [controller] # kind = "passive" | "stand" | "balance" | "walk"; kp, kd, motor_kp, motor_kd (stand);
-//!              # torque_derivative_cutoff_hz (balance); primitive, steps, heuristic (walk, see walk::WalkSceneSpec)
+//!              # torque_derivative_cutoff_hz, torque_second_derivative (balance); primitive, steps, heuristic (walk, see walk::WalkSceneSpec)
 //! [contact]    # stiffness, exponent, damping, friction, stick_stiffness, stick_damping
 //! [terrain]    # height (flat) or points = [[x, z], ...] (profile)
 //! [[seesaw]]   # pivot, back, front, thickness, top, mass, angle, damping
@@ -265,6 +265,10 @@ pub enum ControllerSpec {
         /// the second derivative amplifies it). Default: the controller's.
         #[serde(default)]
         torque_derivative_cutoff_hz: Option<f64>,
+        /// Feed the second derivative as well (the term that amplifies
+        /// sensor noise most). Default: the controller's (true).
+        #[serde(default)]
+        torque_second_derivative: Option<bool>,
     },
     /// The walking controller of `src/walk` on a step primitive
     /// ([`WalkSceneSpec`](crate::walk::WalkSceneSpec)).
@@ -280,6 +284,7 @@ impl ControllerSpec {
                 .map_err(|f| bad(format!("controller.{f}"), "must be >= 0 and finite")),
             ControllerSpec::Balance {
                 torque_derivative_cutoff_hz: Some(fc),
+                ..
             } if !(*fc >= 0.0 && fc.is_finite()) => Err(bad(
                 "controller.torque_derivative_cutoff_hz",
                 "must be >= 0 and finite (0 = no derivative feedforward)",

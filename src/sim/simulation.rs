@@ -355,12 +355,17 @@ impl Simulation {
             }
             ControllerSpec::Balance {
                 torque_derivative_cutoff_hz,
+                torque_second_derivative,
             } => Box::new(
-                BalanceStand::new(&model, &scene.y, *torque_derivative_cutoff_hz).map_err(|e| {
-                    SimError::Controller {
-                        file: scene.file.clone(),
-                        reason: e.to_string(),
-                    }
+                BalanceStand::new(
+                    &model,
+                    &scene.y,
+                    *torque_derivative_cutoff_hz,
+                    *torque_second_derivative,
+                )
+                .map_err(|e| SimError::Controller {
+                    file: scene.file.clone(),
+                    reason: e.to_string(),
                 })?,
             ),
         };

@@ -232,7 +232,11 @@ impl BalanceController {
         let sea_out = self.sea.step(&SeaInput {
             tau_d: tau,
             taud_d: self.taud,
-            taudd_d: self.taudd,
+            taudd_d: if self.settings.torque_second_derivative {
+                self.taudd
+            } else {
+                Vec6::zeros()
+            },
             q: s.y.fixed_rows::<6>(3).into_owned(),
             qd: s.yd.fixed_rows::<6>(3).into_owned(),
             qdd: d.ydd.fixed_rows::<6>(3).into_owned(),

@@ -37,6 +37,13 @@ pub struct BalanceSettings {
     /// `taudd_d` to the SEA cascade [Hz] (default 30). 0 disables the
     /// derivative feedforward.
     pub torque_derivative_cutoff_hz: f64,
+    /// Feed the filtered second derivative `taudd_d` to the SEA cascade as
+    /// well (default true; its motor-inertia term `B K^-1 taudd_d` is the
+    /// one that amplifies sensor noise: with the noise of
+    /// `scenes/push.toml` it alone drives the motors into +-400 Nm
+    /// chatter, while `taud_d` alone keeps the SEA's phase lead; see
+    /// `docs/control.md`).
+    pub torque_second_derivative: bool,
     /// Fraction of the motor speed limit the commanded torque rate may use
     /// (default 0.8): the force distribution keeps `thetad_d = qd + K^-1
     /// taud_d` within this fraction of `thetad_max`. 0 disables the rate
@@ -61,6 +68,7 @@ impl Default for BalanceSettings {
             ramp_time: 0.05,
             distribution: DistributionSettings::default(),
             torque_derivative_cutoff_hz: 30.0,
+            torque_second_derivative: true,
             torque_rate_speed_fraction: 0.8,
             fallback_stiffness: Vector3::new(700.0, 5000.0, 500.0),
             fallback_damping: Vector3::new(150.0, 400.0, 60.0),
