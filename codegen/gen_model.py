@@ -9,7 +9,7 @@ import time
 from . import GENERATOR_VERSION
 from .emit_rust import EmitError, emit_function, prepare, rust_str
 from .outdir import prepare as prepare_out
-from .outdir import staged, write_files
+from .outdir import JOURNAL, interrupted, staged, write_files
 from .errors import CodegenError
 from .kernels import build_specs
 from .model import GRAVITY
@@ -128,7 +128,10 @@ def check(urdf_path, out_dir):
         generate(urdf_path, tmp, verbose=False)
         diffs = compare_trees(os.path.join(tmp, "model"), os.path.join(out_dir, "model"))
         gait = compare_trees(os.path.join(tmp, "gait"), os.path.join(out_dir, "gait"))
-        return diffs + [(f"../gait/{rel}", what) for rel, what in gait]
+        diffs += [(f"../gait/{rel}", what) for rel, what in gait]
+    if interrupted(out_dir):
+        diffs.append((f"../{JOURNAL}", "an interrupted commit (the next run completes it)"))
+    return diffs
 
 
 def main(argv):

@@ -342,10 +342,12 @@ def generate(path, name, ns):
     return "\n".join(out)
 
 
-def write_registry(out_dir):
+def registry_files(out_dir, new=()):
+    """mod.rs and descriptor.rs for every problem module in `out_dir` plus
+    the file names `new` about to be written beside them."""
     mods = sorted(
-        fn[:-3] for fn in os.listdir(out_dir)
-        if fn.endswith(".rs") and fn not in ("mod.rs", "descriptor.rs")
+        {fn[:-3] for fn in os.listdir(out_dir) if fn.endswith(".rs")}.union(n[:-3] for n in new)
+        - {"mod", "descriptor"}
     )
     hashes, gen_sha = _generator()
     listing = hashlib.sha256("".join(f"{m}\n" for m in mods).encode()).hexdigest()
@@ -364,10 +366,10 @@ def write_registry(out_dir):
     ]
     lines += [f"    &{m}::DESC," for m in mods]
     lines += ["];", "", rust_consts(hashes)]
-    write_files(out_dir, {
+    return {
         "mod.rs": "\n".join(lines),
         "descriptor.rs": header("codegen/nlp.py", dict(hashes)["codegen/nlp.py"], REGEN, gen_sha) + DESCRIPTOR_RS,
-    })
+    }
 
 
 def write_all(problems, out_dir):
@@ -382,8 +384,9 @@ def write_all(problems, out_dir):
             if f"{name}.rs" in texts:
                 raise CodegenError(path, "file name", f"a second problem named '{name}'")
             texts[f"{name}.rs"] = generate(path, name, ns)
+    # One commit: the problems and the registry that lists them.
+    texts.update(registry_files(out_dir, list(texts)))
     write_files(out_dir, texts)
-    write_registry(out_dir)
 
 
 def check(problems, out_dir):

@@ -180,6 +180,20 @@ fn a_changed_generator_file_is_named() {
     );
 }
 
+/// A codegen commit that died between two renames leaves its journal; the
+/// check says so and names the command that completes it.
+#[test]
+fn an_interrupted_codegen_commit_fails_the_check() {
+    let d = scratch_checkout();
+    std::fs::write(
+        d.path().join("generated/.codegen-journal"),
+        r#"{"moves": []}"#,
+    )
+    .unwrap();
+    let out = check_in(d.path(), "urdf/c_runner.urdf");
+    assert_one_line_error(&out, &["interrupted", "python3 -m codegen model"]);
+}
+
 #[test]
 fn generated_newer_than_the_binary_asks_for_a_rebuild() {
     // The URDF and generated/ on disk agree with each other (as after a

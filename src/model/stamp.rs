@@ -255,6 +255,15 @@ pub fn check(p: &CheckPaths) -> Result<Compared, ModelError> {
         format!("python3 -m codegen model --urdf {}", p.urdf.display())
     };
     let mut findings = Vec::new();
+    // The codegen journals a commit that replaces several files; a journal
+    // left on disk means a run died midway (codegen/outdir.py).
+    let journal = p.root.join("generated/.codegen-journal");
+    if journal.exists() {
+        findings.push(format!(
+            "{} exists: a codegen run was interrupted while replacing files, generated/ may be half old, half new; run `{regen}` (it completes the interrupted commit first)",
+            journal.display()
+        ));
+    }
     if !stale.is_empty() {
         let then = if on_disk.is_some() {
             " and commit, then rebuild with `cargo build`"
