@@ -28,7 +28,7 @@ pub use curves::{Coefficients, Curves, N_END, N_U};
 pub use error::GaitError;
 pub use initial::initial_guess;
 pub use ocp::{CheckPoint, GaitOcp, NlpExport, PointMap, RowExport};
-pub use output::{fig5_svg, fig6_svg, trajectory_csv, PowerModel};
+pub use output::{fig5_svg, fig6_svg, trajectory_csv, JointPowers, PowerModel};
 pub use point::{
     eval as eval_point, motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD,
 };

@@ -27,11 +27,55 @@ impl PowerModel {
     /// (link, motor-mechanical, electrical) power of a sample [W]:
     /// `qd^T tau`, `thetad^T tau_m`, `(thetad^T tau_m + sum tau_m^2 / k_m^2) / eta`.
     pub fn powers(&self, s: &Sample) -> (f64, f64, f64) {
-        let link: f64 = (0..6).map(|i| s.out[YD + 3 + i] * s.out[TAU + i]).sum();
-        let mech: f64 = (0..6).map(|i| s.thetad[i] * s.tau_m[i]).sum();
-        let copper: f64 = s.tau_m.iter().map(|t| t * t / (self.k_m * self.k_m)).sum();
-        (link, mech, (mech + copper) / self.eta)
+        let p = self.joint_powers(
+            &s.out[YD + 3..YD + 9],
+            &s.out[TAU..TAU + 6],
+            &s.thetad,
+            &s.tau_m,
+        );
+        (p.link, p.mech, p.elec)
     }
+
+    /// The powers [W] behind every cost of transport (docs/architecture.md,
+    /// "Cost of transport") from link velocities `qd` [rad/s], link torques
+    /// `tau` [Nm], motor velocities `thetad` [rad/s] and motor torques
+    /// `tau_m` [Nm], one entry per joint: the one place the law lives.
+    pub fn joint_powers(
+        &self,
+        qd: &[f64],
+        tau: &[f64],
+        thetad: &[f64],
+        tau_m: &[f64],
+    ) -> JointPowers {
+        let mut p = JointPowers::default();
+        let mut copper = 0.0;
+        for i in 0..qd.len() {
+            let l = qd[i] * tau[i];
+            p.link += l;
+            p.link_positive += l.max(0.0);
+            p.link_absolute += l.abs();
+            p.mech += thetad[i] * tau_m[i];
+            copper += tau_m[i] * tau_m[i] / (self.k_m * self.k_m);
+        }
+        p.elec = (p.mech + copper) / self.eta;
+        p
+    }
+}
+
+/// Instantaneous powers of [`PowerModel::joint_powers`] [W].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointPowers {
+    /// Net link power `qd^T tau`.
+    pub link: f64,
+    /// Positive link power summed per joint `sum_i max(qd_i tau_i, 0)`.
+    pub link_positive: f64,
+    /// Absolute link power summed per joint `sum_i |qd_i tau_i|`.
+    pub link_absolute: f64,
+    /// Motor mechanical power `thetad^T tau_m` (signed).
+    pub mech: f64,
+    /// Electrical bus power `(thetad^T tau_m + sum_i tau_m,i^2 / k_m^2) / eta`
+    /// (signed: negative is braking the supply does not take back).
+    pub elec: f64,
 }
 
 /// The CSV text of `trajectory.csv` (1 ms grid).

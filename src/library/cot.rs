@@ -1,4 +1,5 @@
-//! Cost of transport of a primitive (DESIGN.md's definitions).
+//! Cost of transport of a primitive (the definitions of docs/architecture.md,
+//! "Cost of transport").
 //!
 //! With `m g d` the weight times the distance travelled in the step
 //! (`d = |L|`):
@@ -49,15 +50,18 @@ pub fn cost_of_transport(
         return None;
     }
     let parts = |s: &Sample| -> [f64; 4] {
-        let mut pos = 0.0;
-        let mut abs = 0.0;
-        for i in 0..6 {
-            let p = s.out[YD + 3 + i] * s.out[TAU + i];
-            pos += p.max(0.0);
-            abs += p.abs();
-        }
-        let (_, mech, el) = power.powers(s);
-        [pos, abs, mech.abs(), el.max(0.0)]
+        let p = power.joint_powers(
+            &s.out[YD + 3..YD + 9],
+            &s.out[TAU..TAU + 6],
+            &s.thetad,
+            &s.tau_m,
+        );
+        [
+            p.link_positive,
+            p.link_absolute,
+            p.mech.abs(),
+            p.elec.max(0.0),
+        ]
     };
     let mut e = [0.0; 4];
     for w in samples.windows(2) {

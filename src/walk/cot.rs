@@ -1,5 +1,6 @@
 //! Cost of transport, accumulated sample by sample, the same way for the
-//! simulated walk and for a primitive's own trajectory (DESIGN.md):
+//! simulated walk and for a primitive's own trajectory (docs/architecture.md,
+//! "Cost of transport"; the powers from [`PowerModel::joint_powers`]):
 //!
 //! - link: positive link work summed per joint, `∫ Σ max(q̇_i τ_i, 0) dt / (m g d)`
 //!   (the net link work of a cyclic gait on flat ground is zero);
@@ -51,17 +52,15 @@ impl CotAccumulator {
     /// Adds `dt` seconds at link velocity `qd`, link torque `tau`, motor
     /// velocity `thetad` and motor torque `tau_m`.
     pub fn add(&mut self, dt: f64, qd: &Vec6, tau: &Vec6, thetad: &Vec6, tau_m: &Vec6) {
-        let mut link = 0.0;
-        let mut mech = 0.0;
-        let mut copper = 0.0;
-        for i in 0..6 {
-            link += (qd[i] * tau[i]).max(0.0);
-            mech += thetad[i] * tau_m[i];
-            copper += tau_m[i] * tau_m[i] / (self.power.k_m * self.power.k_m);
-        }
-        self.link_j += dt * link;
-        self.mech_j += dt * mech.abs();
-        self.elec_j += dt * ((mech + copper) / self.power.eta).max(0.0);
+        let p = self.power.joint_powers(
+            qd.as_slice(),
+            tau.as_slice(),
+            thetad.as_slice(),
+            tau_m.as_slice(),
+        );
+        self.link_j += dt * p.link_positive;
+        self.mech_j += dt * p.mech.abs();
+        self.elec_j += dt * p.elec.max(0.0);
     }
 
     /// The figures for `distance` \[m\] walked by `mass` \[kg\] under `g` \[m/s²\].
