@@ -3,7 +3,7 @@
 //! Hock-Schittkowski set or on the scaling families of `codegen/scaling`
 //! (N = 30, 100, 300, 1000): iterations, time, ratio, same optimum, and how
 //! time grows with N.
-use super::stats::Stats;
+use super::stats::median;
 use crate::sqp::{find_generated, matches_optimum, solve_generated, SqpError, SqpSettings};
 use std::time::Instant;
 
@@ -44,10 +44,6 @@ fn ipopt_times(args: &[&str]) -> Result<serde_json::Value, NlpBenchError> {
         )));
     }
     serde_json::from_slice(&out.stdout).map_err(|e| NlpBenchError::Baseline(e.to_string()))
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    Stats::of(v).map_or(f64::NAN, |s| s.median)
 }
 
 /// `seawalk bench nlp`: per problem, our solve time (setup + solve, median

@@ -6,7 +6,7 @@
 //! streamed `log.csv`/`extra.csv` at 1 kHz, `summary.json`, `summary.svg`,
 //! `animation.html` into a staging directory that is then swapped in.
 //! Goal: end to end within 1.5x of the bare loop.
-use super::stats::Stats;
+use super::stats::{median, Stats};
 use crate::model::Model;
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
@@ -57,10 +57,6 @@ fn cpu_s() -> f64 {
     unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
     let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
     t(u.ru_utime) + t(u.ru_stime)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    Stats::of(v).map_or(f64::NAN, |s| s.median)
 }
 
 fn dir_bytes(d: &Path) -> u64 {

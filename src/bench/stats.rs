@@ -42,6 +42,12 @@ impl Stats {
     }
 }
 
+/// Median of `values` (sorted in place); NaN when empty or when a value is
+/// not finite, so a failed timing shows in the output instead of vanishing.
+pub fn median(values: &mut [f64]) -> f64 {
+    Stats::of(values).map_or(f64::NAN, |s| s.median)
+}
+
 /// Nearest-rank percentile `q` in (0, 1] of sorted, non-empty `sorted`.
 fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
     let rank = (q * sorted.len() as f64).ceil() as usize;
