@@ -98,7 +98,7 @@ pub struct HeightCase {
     /// SQP iterations.
     pub sqp_iterations: usize,
     /// How the SQP ended.
-    pub sqp_status: &'static str,
+    pub sqp_status: crate::sqp::SqpStatus,
 }
 
 /// Timing of [`VerticalPlanner::solve`] beside the constant-height QP on the
@@ -170,7 +170,7 @@ fn height_bench(
             ms: med(&mut times),
             constant_height_ms: med(&mut base),
             sqp_iterations: vp.plan().iterations(),
-            sqp_status: vp.sqp_status().as_str(),
+            sqp_status: vp.sqp_status(),
         });
     }
     let mut ms: Vec<f64> = cases.iter().map(|c| c.ms).collect();

@@ -59,7 +59,7 @@ pub struct Primitive {
     /// How it ended.
     pub status: PrimitiveStatus,
     /// The SQP's own status.
-    pub sqp_status: String,
+    pub sqp_status: crate::sqp::SqpStatus,
     /// Cost on the 1 ms grid [Nm^2 s]: (5) for `sea`, `∫ tau^T tau` for `rigid`.
     pub cost: f64,
     /// Cost on the optimiser's grid [Nm^2 s].
@@ -179,7 +179,7 @@ pub fn optimize(
     };
     let p = Primitive {
         status,
-        sqp_status: r.status.as_str().to_string(),
+        sqp_status: r.status,
         cost: v.cost,
         cost_grid: r.f,
         step_length: settings.step_length,

@@ -2,7 +2,8 @@
 use std::fmt;
 
 /// Termination status of [`Solver::solve`](super::Solver::solve).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SqpStatus {
     /// `solve` has not run yet.
     #[default]
@@ -58,5 +59,29 @@ impl SqpStatus {
 impl fmt::Display for SqpStatus {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SqpStatus::*;
+
+    /// The JSON name is `as_str` (files written before the enum stay readable).
+    #[test]
+    fn serde_names_are_the_printed_ones() {
+        for s in [
+            Unsolved,
+            Solved,
+            SolvedAcceptable,
+            MaxIterations,
+            LocallyInfeasible,
+            QpFailure,
+            LineSearchFailure,
+            NumericalError,
+        ] {
+            let j = serde_json::to_string(&s).unwrap();
+            assert_eq!(j, format!("\"{}\"", s.as_str()));
+            assert_eq!(serde_json::from_str::<super::SqpStatus>(&j).unwrap(), s);
+        }
     }
 }
