@@ -2,6 +2,9 @@
 //! (point-mass Newton-Euler and (6) per loaded foot), bad input names the
 //! file and field, an unsurvivable push exits 1 (not succeeded) with the
 //! fallback.
+mod planner_common;
+
+use planner_common::{check_instants, Instant, Params};
 use serde_json::Value;
 use std::process::Command;
 
@@ -29,41 +32,39 @@ fn num(v: &Value) -> f64 {
 }
 
 /// Max residuals (Newton-Euler [N, Nm], friction [N], CoP beyond the
-/// margin range [m]) from the samples of a `plan --json` object.
+/// margin range [m]) from the samples of a `plan --json` object alone.
 fn residuals(js: &Value) -> [f64; 4] {
-    let m = num(&js["mass"]);
-    let g = num(&js["gravity"]);
-    let mu = num(&js["mu"]);
-    let lo = num(&js["cop_range"][0]);
-    let hi = num(&js["cop_range"][1]);
-    let mut r = [0.0f64; 4];
+    let (lo, hi) = (num(&js["cop_range"][0]), num(&js["cop_range"][1]));
+    let bounds = |_t: f64| (lo, hi);
+    let p = Params {
+        mass: num(&js["mass"]),
+        gravity: num(&js["gravity"]),
+        mu: num(&js["mu"]),
+        cop_bounds: &bounds,
+        foot: (f64::NEG_INFINITY, f64::INFINITY),
+    };
     let samples = js["samples"].as_array().unwrap();
     assert_eq!(samples.len(), 201, "10 ms grid over 2 s");
-    for smp in samples {
-        let (cx, cz, xdd, zdd) = (
-            num(&smp["com_x"]),
-            num(&smp["com_z"]),
-            num(&smp["com_xdd"]),
-            num(&smp["com_zdd"]),
-        );
-        let (mut fx, mut fz, mut my) = (0.0, 0.0, 0.0);
-        for f in smp["feet"].as_array().unwrap() {
-            let x = num(&f["x"]);
-            let w: Vec<f64> = f["W"].as_array().unwrap().iter().map(num).collect();
-            fx += w[0];
-            fz += w[1];
-            my += w[2] - cz * w[0] - (x - cx) * w[1];
-            assert!(w[1] >= 0.0);
-            r[2] = r[2].max(w[0].abs() - mu * w[1]);
-            let p = -w[2] / w[1];
-            r[3] = r[3].max(lo - p).max(p - hi);
-        }
-        r[0] = r[0]
-            .max((fx - m * xdd).abs())
-            .max((fz - m * (g + zdd)).abs());
-        r[1] = r[1].max(my.abs());
-    }
-    r
+    let instants = samples.iter().map(|smp| Instant {
+        t: num(&smp["t"]),
+        com: ["com_x", "com_z", "com_xdd", "com_zdd"].map(|k| num(&smp[k])),
+        feet: smp["feet"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| {
+                let w: Vec<f64> = f["W"].as_array().unwrap().iter().map(num).collect();
+                (
+                    num(&f["x"]),
+                    f.get("z").map_or(0.0, num),
+                    [w[0], w[1], w[2]],
+                )
+            })
+            .collect(),
+    });
+    let c = check_instants(instants, &p);
+    assert!(c.fz_min >= 0.0, "{c:?}");
+    [c.newton, c.moment, c.friction, c.cop]
 }
 
 #[test]

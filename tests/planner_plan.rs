@@ -1,8 +1,11 @@
 //! Step planner (15)-(16): behaviour from nominal, pushed and standing
 //! states; every plan checked from its samples alone (Newton-Euler of the
 //! point mass and (6) per loaded foot) on the 10 ms grid and on a 1 ms grid.
+mod planner_common;
+
+use planner_common::check;
 use seawalk::planner::{
-    Phase, Plan, PlanStatus, Planner, PlannerSettings, PlannerState, Sample, WarmStart,
+    Phase, Plan, PlanStatus, Planner, PlannerSettings, PlannerState, WarmStart,
 };
 
 fn planner() -> Planner {
@@ -31,48 +34,6 @@ fn standing() -> PlannerState {
         v_des: V,
         com_z: None,
     }
-}
-
-/// Residuals of one plan's samples, computed without the planner's code
-/// (except the CoP bounds of the settings).
-#[derive(Debug, Default)]
-struct Check {
-    newton: f64,
-    moment: f64,
-    fz_min: f64,
-    friction: f64,
-    cop: f64,
-    cop_foot: f64,
-}
-
-fn check(samples: &[Sample], s: &PlannerSettings) -> Check {
-    let mut c = Check {
-        fz_min: f64::INFINITY,
-        ..Default::default()
-    };
-    let m = s.mass;
-    for smp in samples {
-        let (mut fx, mut fz, mut mom) = (0.0, 0.0, 0.0);
-        for f in &smp.feet {
-            let [wx, wz, ty] = f.w;
-            fx += wx;
-            fz += wz;
-            // Moment about +y at the CoM of the wrench at the sole (x_i, 0).
-            mom += ty - smp.com_z * wx - (f.x - smp.com_x) * wz;
-            c.fz_min = c.fz_min.min(wz);
-            c.friction = c.friction.max(wx.abs() - s.contact.mu * wz);
-            let p = -ty / wz;
-            let (lo, hi) = s.cop_bounds(smp.t);
-            c.cop = c.cop.max(lo - p).max(p - hi);
-            c.cop_foot = c.cop_foot.max(s.foot.heel - p).max(p - s.foot.toe);
-        }
-        c.newton = c
-            .newton
-            .max((fx - m * smp.com_xdd).abs())
-            .max((fz - m * (s.gravity + smp.com_zdd)).abs());
-        c.moment = c.moment.max(mom.abs());
-    }
-    c
 }
 
 fn assert_valid(p: &Plan, s: &PlannerSettings, what: &str) {

@@ -4,8 +4,11 @@
 //! spline is flat (pinned, and free on flat ground); stepping up and down,
 //! each plan checked from its samples alone (Newton-Euler of the point
 //! mass with the sole heights, (6) per loaded foot on the 10 ms grid).
+mod planner_common;
+
+use planner_common::check;
 use seawalk::planner::{
-    Plan, PlanStatus, Planner, PlannerSettings, PlannerState, Sample, VerticalNlp, VerticalPlanner,
+    Plan, PlanStatus, Planner, PlannerSettings, PlannerState, VerticalNlp, VerticalPlanner,
     VerticalSettings, VerticalState, WarmStart,
 };
 use seawalk::sqp::Problem;
@@ -34,36 +37,11 @@ fn vertical(pinned: bool) -> VerticalPlanner {
     VerticalPlanner::new(settings(), vs).expect("default settings are valid")
 }
 
-/// Worst residuals of a plan's samples, computed without the planner's
-/// code (except the settings' CoP bounds): Newton-Euler of the point mass
-/// [N, N m] and (6) per loaded foot [N, m].
-fn residuals(samples: &[Sample], s: &PlannerSettings) -> [f64; 4] {
-    let [mut newton, mut moment, mut friction, mut cop] = [0.0f64; 4];
-    for smp in samples {
-        let (mut fx, mut fz, mut mom) = (0.0, 0.0, 0.0);
-        for f in &smp.feet {
-            let [wx, wz, ty] = f.w;
-            fx += wx;
-            fz += wz;
-            // Moment about +y at the CoM of the wrench at the sole (x_i, z_i).
-            mom += ty + (f.z - smp.com_z) * wx - (f.x - smp.com_x) * wz;
-            assert!(wz > 0.0, "t = {}: f_z = {wz}", smp.t);
-            friction = friction.max(wx.abs() - s.contact.mu * wz);
-            let p = -ty / wz;
-            let (lo, hi) = s.cop_bounds(smp.t);
-            cop = cop.max(lo - p).max(p - hi);
-        }
-        newton = newton
-            .max((fx - s.mass * smp.com_xdd).abs())
-            .max((fz - s.mass * (s.gravity + smp.com_zdd)).abs());
-        moment = moment.max(mom.abs());
-    }
-    [newton, moment, friction, cop]
-}
-
 fn assert_valid(p: &Plan, s: &PlannerSettings, what: &str) {
     assert_eq!(p.status(), PlanStatus::Solved, "{what}");
-    let [newton, moment, friction, cop] = residuals(&p.samples(s.grid_dt), s);
+    let c = check(&p.samples(s.grid_dt), s);
+    let (newton, moment, friction, cop) = (c.newton, c.moment, c.friction, c.cop);
+    assert!(c.fz_min > 0.0, "{what}: f_z {c:?}");
     assert!(
         newton < 1e-9 && moment < 1e-9,
         "{what}: Newton-Euler {newton:e} N, {moment:e} N m"
