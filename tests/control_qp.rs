@@ -151,6 +151,23 @@ fn known_small_problem() {
     assert!((s.lambda()[0] + 3.0).abs() < 1e-12 && (s.lambda()[1] - 2.0).abs() < 1e-12);
 }
 
+/// Linearly dependent equalities (the shared core adds equalities
+/// directly): consistent ones are solved, inconsistent ones are infeasible.
+#[test]
+fn dependent_equalities_are_solved_or_infeasible() {
+    // min |x - (1, 2)|^2 s.t. x0 + x1 = 1 twice (once scaled), x0 >= 0.5.
+    let mut p = QpProblem::<2, 3>::new(2, 2, 1).unwrap();
+    p.h = [[2.0, 0.0], [0.0, 2.0]];
+    p.c = [-2.0, -4.0];
+    p.a = [[1.0, 1.0], [2.0, 2.0], [1.0, 0.0]];
+    p.b = [1.0, 2.0, 0.5];
+    let mut s = DenseQp::<2, 3>::new(QpSettings::default()).unwrap();
+    assert_eq!(s.solve(&p), QpStatus::Solved);
+    assert!((s.x()[0] - 0.5).abs() < 1e-14 && (s.x()[1] - 0.5).abs() < 1e-14);
+    p.b[1] = 2.1;
+    assert_eq!(s.solve(&p), QpStatus::PrimalInfeasible);
+}
+
 #[test]
 fn bad_input_is_typed_or_status() {
     assert!(QpProblem::<2, 2>::new(3, 0, 0).is_err());

@@ -85,22 +85,10 @@ impl QpData<'_> {
     }
 }
 
-/// How an active-set solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ActiveSetStatus {
-    /// Optimal (before certification).
-    #[default]
-    Solved,
-    /// The constraints are inconsistent (a violated constraint that no
-    /// dual step can make room for).
-    Infeasible,
-    /// `P` is not positive definite even after the regularisation.
-    NotConvex,
-    /// The iteration limit was reached.
-    MaxIterations,
-    /// Non-finite numbers appeared.
-    NumericalError,
-}
+/// How an active-set solve ended: the status of the crate's one
+/// Goldfarb-Idnani core (`util::active_set`), which the dense method is a
+/// front-end of; the sparse method reports in the same terms.
+pub use crate::util::active_set::Status as ActiveSetStatus;
 
 /// What one active-set solve reports besides the solution.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

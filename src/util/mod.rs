@@ -1,6 +1,7 @@
 //! Small shared helpers: a deterministic RNG, atomic file output,
-//! replaceable output directories ([`out_dir`]) and the dense Cholesky
-//! ([`dense`]).
+//! replaceable output directories ([`out_dir`]), the dense Cholesky
+//! ([`dense`]) and the one dual active-set QP solver ([`active_set`]).
+pub mod active_set;
 pub mod dense;
 pub mod out_dir;
 pub mod plot;

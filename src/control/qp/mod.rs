@@ -9,13 +9,17 @@
 //! ```
 //!
 //! `H` must be symmetric positive definite. The method is the dual active-set
-//! method of Goldfarb and Idnani: it starts at the unconstrained minimiser and
-//! adds violated constraints one at a time, so it needs no feasible start and
-//! it proves infeasibility when a violated constraint cannot be added.
+//! method of Goldfarb and Idnani, the crate's one implementation
+//! (`util::active_set`, shared with the planner's and the SQP's QPs): it
+//! starts at the unconstrained minimiser and adds violated constraints one
+//! at a time, so it needs no feasible start and it proves infeasibility
+//! when a violated constraint cannot be added.
 //!
 //! ## Memory allocation
-//! None. Every buffer is a fixed-size array inside [`QpProblem`] and
-//! [`DenseQp`]; sizes are const generics chosen by the caller.
+//! The problem is a fixed-size array ([`QpProblem`], sizes as const
+//! generics chosen by the caller); [`DenseQp::new`] allocates the solver's
+//! workspace once, and [`DenseQp::solve`] allocates nothing (the control
+//! tick's allocation test counts it).
 // Index loops mirror the matrix formulas; iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
 mod reference;
@@ -73,6 +77,20 @@ pub enum QpStatus {
     MaxIterations,
     /// `H` is not positive definite, or data are not finite.
     NonConvex,
+}
+
+impl From<crate::util::active_set::Status> for QpStatus {
+    /// The core's status in the small QPs' terms (non-finite data count as
+    /// not convex: no usable optimum, not infeasibility).
+    fn from(s: crate::util::active_set::Status) -> Self {
+        use crate::util::active_set::Status;
+        match s {
+            Status::Solved => QpStatus::Solved,
+            Status::Infeasible => QpStatus::PrimalInfeasible,
+            Status::MaxIterations => QpStatus::MaxIterations,
+            Status::NotConvex | Status::NumericalError => QpStatus::NonConvex,
+        }
+    }
 }
 
 impl QpStatus {

@@ -8,12 +8,14 @@
 //! `P` metric: no refactorisation from scratch.
 //!
 //! ## Memory allocation
-//! [`Factor::new`] allocates `J`, `R` and the working-set arrays (n each);
-//! nothing else allocates.
+//! [`Factor::new`] allocates `J`, `R` and the working-set arrays for up to
+//! `cap` variables; nothing else allocates. A problem of `n <= cap`
+//! variables uses the first `n * n` entries (row stride `n`).
 
 /// Working-set factorisation (see the module doc).
 #[derive(Debug, Clone)]
 pub struct Factor {
+    /// Variables of the current problem (`<= cap`).
     n: usize,
     /// Row `i` holds column `i` of `J` (so `J[k][i] = jt[i * n + k]`).
     pub jt: Vec<f64>,
@@ -47,22 +49,29 @@ fn rotate(x: &mut [f64], y: &mut [f64], c: f64, s: f64) {
 }
 
 impl Factor {
-    /// Buffers for n variables.
-    pub fn new(n: usize) -> Self {
+    /// Buffers for up to `cap` variables.
+    pub fn new(cap: usize) -> Self {
         Factor {
-            n,
-            jt: vec![0.0; n * n],
-            r: vec![0.0; n * n],
+            n: cap,
+            jt: vec![0.0; cap * cap],
+            r: vec![0.0; cap * cap],
             q: 0,
-            active: vec![0; n],
-            u: vec![0.0; n],
+            active: vec![0; cap],
+            u: vec![0.0; cap],
         }
     }
 
-    /// Start from the empty working set with `J = L^-T`, given `L^-1`
-    /// row-major (row i of `L^-1` is column i of `L^-T`).
-    pub fn reset(&mut self, linv: &[f64]) {
-        self.jt.copy_from_slice(linv);
+    /// Variables of the current problem.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Start from the empty working set of an `n`-variable problem with
+    /// `J = L^-T`, given `L^-1` row-major `n x n` (row i of `L^-1` is
+    /// column i of `L^-T`).
+    pub fn reset(&mut self, n: usize, linv: &[f64]) {
+        self.n = n;
+        self.jt[..n * n].copy_from_slice(&linv[..n * n]);
         self.q = 0;
     }
 
@@ -73,7 +82,7 @@ impl Factor {
 
     /// `|J_2^T n_p|^2` and `|J^T n_p|^2` for `dv = J^T n_p`.
     pub fn split_norms(&self, dv: &[f64]) -> (f64, f64) {
-        let tail: f64 = dv[self.q..].iter().map(|v| v * v).sum();
+        let tail: f64 = dv[self.q..self.n].iter().map(|v| v * v).sum();
         let head: f64 = dv[..self.q].iter().map(|v| v * v).sum();
         (tail, tail + head)
     }
@@ -173,8 +182,8 @@ mod tests {
         for i in 0..n {
             eye[i * n + i] = 1.0;
         }
-        let mut f = Factor::new(n);
-        f.reset(&eye);
+        let mut f = Factor::new(n + 2);
+        f.reset(n, &eye);
         let normals = [
             [1.0, 2.0, 0.0, -1.0],
             [0.0, 1.0, 1.0, 3.0],
