@@ -36,3 +36,25 @@ fn every_family_instance_up_to_300_converges_to_its_optimum() {
         assert!(r.timings.qp_solves > 0 && r.timings.qp_mean_s() > 0.0);
     }
 }
+
+/// N = 1000 of both families: the exact mode converges without the
+/// iteration limit, and the hanging chain's equality QPs (rows of norm
+/// ~4e-3 against a Hessian of ~1e5) are all answered by the sparse active
+/// set (row equilibration of its KKT matrix; without it every QP went to
+/// clarabel's iteration limit and the SQP did not converge in 300
+/// iterations).
+#[test]
+fn both_families_converge_at_n1000() {
+    for name in ["hanging_chain_n1000", "double_integrator_n1000"] {
+        let d = seawalk::sqp::find_generated(name).expect("generated family instance");
+        let (r, mode) = solve_generated(d, SqpSettings::default()).unwrap();
+        assert_eq!(mode, HessianMode::Exact);
+        assert!(r.status.is_solved(), "{name}: {}", r.status);
+        assert!(r.iterations < 30, "{name}: {} iterations", r.iterations);
+        assert!(matches_optimum(r.f, d.f_opt), "{name}: f = {}", r.f);
+        if name.starts_with("hanging_chain") {
+            assert_eq!(r.qp.fallbacks, 0, "{name}: clarabel fallbacks");
+            assert_eq!(r.qp.active_set_solves, r.qp.solves);
+        }
+    }
+}

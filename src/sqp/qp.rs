@@ -134,6 +134,15 @@ struct Natural {
     p_changed: bool,
 }
 
+/// The matrices (pattern; values are set at build time), cones and
+/// settings of a clarabel solver not yet built.
+struct ClarabelSetup {
+    pm: CscMatrix<f64>,
+    am: CscMatrix<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    settings: DefaultSettings<f64>,
+}
+
 /// One QP form (normal or elastic) with its live clarabel solver.
 pub struct Qp {
     /// Solve statistics (reset by the SQP at the start of each solve).
@@ -148,7 +157,12 @@ pub struct Qp {
     q: Vec<f64>,
     b: Vec<f64>,
     elastic: bool,
-    solver: DefaultSolver<f64>,
+    /// clarabel, built on first use (an active-set method may answer every
+    /// QP: its setup, a KKT pattern with AMD and symbolic factorisation,
+    /// would then be wasted; it cost ~40 % of the chain's N = 300 solve).
+    solver: Option<DefaultSolver<f64>>,
+    /// What building clarabel needs, until it is built.
+    setup: Option<Box<ClarabelSetup>>,
     natural: Option<Natural>,
     /// clarabel has not been given the data of the last `load`/`reload_rhs`.
     stale_p: bool,
@@ -330,7 +344,12 @@ impl Qp {
             tol_ktratio: 1e-7,
             ..DefaultSettings::default()
         };
-        let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
+        let setup = Some(Box::new(ClarabelSetup {
+            pm,
+            am,
+            cones,
+            settings: cs,
+        }));
         let natural = if elastic {
             None
         } else {
@@ -358,7 +377,8 @@ impl Qp {
             q,
             b,
             elastic,
-            solver,
+            solver: None,
+            setup,
             natural,
             stale_p: false,
             stale_a: false,
@@ -422,17 +442,33 @@ impl Qp {
         }
     }
 
-    /// Give clarabel whatever changed since it last solved.
+    /// Give clarabel whatever changed since it last solved (building it
+    /// with the current data on first use).
     fn push_to_clarabel(&mut self) -> Result<(), String> {
-        let s = &mut self.solver;
+        if self.stale_a {
+            if let Some(nat) = &self.natural {
+                fill_a(&mut self.a_nz, &self.a_src, &nat.jac);
+            }
+        }
+        if let Some(mut st) = self.setup.take() {
+            st.pm.nzval.copy_from_slice(&self.p_nz);
+            st.am.nzval.copy_from_slice(&self.a_nz);
+            let s = DefaultSolver::new(&st.pm, &self.q, &st.am, &self.b, &st.cones, st.settings)
+                .map_err(|e| e.to_string())?;
+            self.solver = Some(s);
+            self.stale_p = false;
+            self.stale_a = false;
+            self.stale_rhs = false;
+            return Ok(());
+        }
+        let Some(s) = self.solver.as_mut() else {
+            return Err("clarabel solver missing".into());
+        };
         if self.stale_p {
             s.update_P(&self.p_nz).map_err(|e| e.to_string())?;
             self.stale_p = false;
         }
         if self.stale_a {
-            if let Some(nat) = &self.natural {
-                fill_a(&mut self.a_nz, &self.a_src, &nat.jac);
-            }
             s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
             self.stale_a = false;
         }
@@ -530,8 +566,11 @@ impl Qp {
         if self.push_to_clarabel().is_err() {
             return (QpOutcome::Failed, 0);
         }
-        self.solver.solve();
-        let sol = &self.solver.solution;
+        let Some(solver) = self.solver.as_mut() else {
+            return (QpOutcome::Failed, 0);
+        };
+        solver.solve();
+        let sol = &solver.solution;
         let outcome = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {

@@ -203,15 +203,18 @@ impl Kkt {
         let mut r = std::mem::take(&mut self.res);
         self.mul(sol, &mut r);
         let mut m = 0.0f64;
+        let mut finite = true;
         for (ri, b) in r.iter_mut().zip(rhs) {
             *ri = b - *ri;
+            finite &= ri.is_finite();
             m = m.max(ri.abs());
         }
         self.res = r;
-        if m.is_nan() {
-            f64::INFINITY
-        } else {
+        // `max` skips NaN: a non-finite entry anywhere is no solution.
+        if finite {
             m
+        } else {
+            f64::INFINITY
         }
     }
 }

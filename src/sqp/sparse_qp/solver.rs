@@ -52,6 +52,12 @@ pub struct SparseQp {
     a_pat: CscPattern,
     p: Vec<f64>,
     a: Vec<f64>,
+    /// `A` with every row scaled to unit infinity norm (what the KKT
+    /// matrix holds), and the row scales `rs`: `y_k = rs_k yhat_k`.
+    a_s: Vec<f64>,
+    rs: Vec<f64>,
+    /// `a` changed since `a_s` was computed.
+    a_dirty: bool,
     q: Vec<f64>,
     l: Vec<f64>,
     u: Vec<f64>,
@@ -167,6 +173,9 @@ impl SparseQp {
             r,
             p: vec![0.0; p.nnz()],
             a: vec![0.0; a.nnz()],
+            a_s: vec![0.0; a.nnz()],
+            rs: vec![1.0; r],
+            a_dirty: true,
             q: vec![0.0; n],
             l: l.to_vec(),
             u: u.to_vec(),
@@ -215,6 +224,7 @@ impl SparseQp {
     pub fn update_a(&mut self, a: &[f64]) {
         self.a.copy_from_slice(a);
         self.factored = false;
+        self.a_dirty = true;
     }
     /// New linear term.
     pub fn update_q(&mut self, q: &[f64]) {
@@ -248,6 +258,7 @@ impl SparseQp {
     /// `A`'s values in place (invalidates the factorisation).
     pub(crate) fn a_mut(&mut self) -> &mut [f64] {
         self.factored = false;
+        self.a_dirty = true;
         &mut self.a
     }
 
@@ -295,6 +306,9 @@ impl SparseQp {
 
     /// Solve from the kept active set; never errors, see the status.
     pub fn solve(&mut self) -> SparseQpStatus {
+        if self.a_dirty {
+            self.scale_rows();
+        }
         self.start.copy_from_slice(&self.side);
         self.info = SparseQpInfo::default();
         let mut status = self.active_set(self.settings.max_iter);
@@ -312,12 +326,40 @@ impl SparseQp {
         status
     }
 
+    /// Row equilibration of the KKT matrix: each row of `A` scaled to unit
+    /// infinity norm. Without it a transcription whose rows are small
+    /// against `P` (hanging chain N = 1000: `|A_k| ~ 4e-3`, `|P| ~ 1e5`)
+    /// has a Schur complement `A P^-1 A^T` down to 1e-11, below the dual
+    /// regularisation, and refinement stalls at a relative residual of
+    /// 3e-6 (every QP then went to clarabel, 100 iterations each).
+    fn scale_rows(&mut self) {
+        self.rs.fill(0.0);
+        let rows = self.a_pat.rowval();
+        for (e, &v) in self.a.iter().enumerate() {
+            let k = rows[e];
+            self.rs[k] = self.rs[k].max(v.abs());
+        }
+        for s in &mut self.rs {
+            *s = if *s > 0.0 && s.is_finite() {
+                1.0 / *s
+            } else {
+                1.0
+            };
+        }
+        for (e, &v) in self.a.iter().enumerate() {
+            self.a_s[e] = v * self.rs[rows[e]];
+        }
+        self.a_dirty = false;
+        self.factored = false;
+    }
+
     /// The active-set iterations, at most `max_iter`.
     fn active_set(&mut self, max_iter: u32) -> SparseQpStatus {
         // Fewest candidate changes so far and iterations without a new low:
         // after `STALL` such iterations, one change per iteration.
         let (mut best, mut stall) = (usize::MAX, 0);
         let mut have_good = false;
+        let mut cold_tried = false;
         self.tabu.fill(false);
         // Changes allowed per iteration: all, until a stall or an
         // inconsistent set halves it; a consistent step doubles it again.
@@ -326,7 +368,7 @@ impl SparseQp {
             if !self.factored {
                 let side = &self.side;
                 self.kkt
-                    .assemble(&self.p, &self.a, |k| side[k] != Side::Off);
+                    .assemble(&self.p, &self.a_s, |k| side[k] != Side::Off);
                 if self
                     .kkt
                     .factor(self.settings.static_reg, self.settings.dual_reg)
@@ -343,20 +385,31 @@ impl SparseQp {
                 self.rhs[j] = -self.q[j];
             }
             for k in 0..self.r {
-                self.rhs[n + k] = match self.side[k] {
-                    Side::Off => 0.0,
-                    Side::Upper => self.u[k],
-                    Side::Lower | Side::Equal => self.l[k],
-                };
+                self.rhs[n + k] = self.rs[k]
+                    * match self.side[k] {
+                        Side::Off => 0.0,
+                        Side::Upper => self.u[k],
+                        Side::Lower | Side::Equal => self.l[k],
+                    };
             }
             let res = self
                 .kkt
                 .solve(&self.rhs, &mut self.sol, self.settings.refine_steps);
+            let scale = 1.0 + inf_norm(&self.rhs);
+            let bad = !(res <= INCONSISTENT * scale);
+            if bad && !have_good && !cold_tried {
+                // The warm start itself is inconsistent (dependent rows with
+                // conflicting sides, e.g. a seed from an interior-point
+                // solution that marks both a state bound and the dynamics
+                // that fix it): start over from the equalities alone.
+                cold_tried = true;
+                self.cold_start();
+                continue;
+            }
             if !res.is_finite() {
                 return SparseQpStatus::NumericalError;
             }
-            let scale = 1.0 + inf_norm(&self.rhs);
-            if res > INCONSISTENT * scale && have_good {
+            if bad && have_good {
                 // The working set is inconsistent (dependent rows with
                 // conflicting sides): back to the last consistent one, and
                 // from now on one change per iteration.
@@ -374,7 +427,9 @@ impl SparseQp {
                     limit = limit.saturating_mul(2);
                 }
                 self.x.copy_from_slice(&self.sol[..n]);
-                self.y.copy_from_slice(&self.sol[n..]);
+                for k in 0..self.r {
+                    self.y[k] = self.rs[k] * self.sol[n + k];
+                }
                 self.good_side.copy_from_slice(&self.side);
                 have_good = true;
             }
@@ -449,6 +504,10 @@ impl SparseQp {
     /// stationarity, primal feasibility, dual signs and complementarity.
     fn certify(&mut self) -> bool {
         let tol = self.settings.tol;
+        if !self.x.iter().chain(&self.y).all(|v| v.is_finite()) {
+            self.info.kkt_error = f64::INFINITY;
+            return false;
+        }
         self.ax.fill(0.0);
         self.a_pat.mul_add(&self.a, &self.x, &mut self.ax);
         // grad = P x (symmetric from the upper triangle) + q + A^T y.
