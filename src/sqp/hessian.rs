@@ -44,74 +44,117 @@ const MAX_SHIFT: f64 = 1e20;
 
 /// For each row of a sparse matrix `A`, the products `A_ia A_ib`
 /// (`col_a <= col_b`) that `A^T A` adds to the upper pattern of `P`.
+///
+/// Memory: one `u32` per pair (its position in `P`) plus the row view of
+/// `A` (three words per nonzero); the two factors of a pair are found by
+/// walking the row in the same order as when the pairs were indexed. A
+/// row with k nonzeros has k (k + 1) / 2 pairs, so this is what dominates
+/// the Hessian work of an OCP with long constraint rows (the gait OCP:
+/// 4 878 rows of ~27 nonzeros, 1.8 M pairs).
 #[derive(Debug, Clone)]
 pub struct RowPairs {
     ptr: Vec<usize>,
-    /// Position in `P`.
-    pos: Vec<usize>,
-    /// Positions of the two factors in `A`'s values.
-    a: Vec<usize>,
-    b: Vec<usize>,
+    /// Position in `P` of each pair, row by row.
+    pos: Vec<u32>,
+    /// `A` by rows (positions of the factors in `A`'s values).
+    rv: RowView,
 }
 
-impl RowPairs {
-    /// The (row-wise) upper entries of `A^T A`, as `(row, col)` of `P`.
-    fn entries(p: &CscPattern) -> Vec<(usize, usize)> {
+/// Upper-triangle entries `(row, col)` gathered with bounded memory: the
+/// buffer is sorted and deduplicated whenever it has doubled since the last
+/// time, so it holds about twice the distinct entries rather than every
+/// repeated pair.
+struct EntrySet {
+    e: Vec<(usize, usize)>,
+    compact_at: usize,
+}
+
+impl EntrySet {
+    fn new() -> Self {
+        EntrySet {
+            e: Vec::new(),
+            compact_at: 1 << 16,
+        }
+    }
+    fn push(&mut self, entry: (usize, usize)) {
+        self.e.push(entry);
+        if self.e.len() >= self.compact_at {
+            self.e.sort_unstable();
+            self.e.dedup();
+            self.compact_at = (2 * self.e.len()).max(1 << 16);
+        }
+    }
+    /// The upper entries of `A_i^T A_i` of every row `use_row` selects.
+    fn extend_row_pairs(&mut self, p: &CscPattern, use_row: impl Fn(usize) -> bool) {
         let rv = RowView::new(p);
-        let mut e = Vec::new();
-        for i in 0..p.nrows() {
+        for i in (0..p.nrows()).filter(|&i| use_row(i)) {
             for x in rv.row(i) {
                 for y in rv.row(i) {
                     if rv.col[x] <= rv.col[y] {
-                        e.push((rv.col[x], rv.col[y]));
+                        self.push((rv.col[x], rv.col[y]));
                     }
                 }
             }
         }
-        e
     }
+}
 
+impl RowPairs {
     /// Index the pairs of `p`'s rows into the upper pattern `pu`, which
     /// must contain them (only the rows `use_row` selects).
     fn new(p: &CscPattern, pu: &CscPattern, use_row: impl Fn(usize) -> bool) -> Self {
         let rv = RowView::new(p);
-        let mut s = RowPairs {
-            ptr: vec![0; p.nrows() + 1],
-            pos: Vec::new(),
-            a: Vec::new(),
-            b: Vec::new(),
-        };
+        let mut ptr = vec![0; p.nrows() + 1];
+        let n_pairs: usize = (0..p.nrows())
+            .filter(|&i| use_row(i))
+            .map(|i| {
+                let k = rv.row(i).len();
+                k * (k + 1) / 2
+            })
+            .sum();
+        let mut pos = Vec::with_capacity(n_pairs);
         for i in 0..p.nrows() {
             if use_row(i) {
                 for x in rv.row(i) {
                     for y in rv.row(i) {
                         let (ca, cb) = (rv.col[x], rv.col[y]);
                         if ca <= cb {
-                            s.pos.push(pu.find(ca, cb).expect("pair in the P pattern"));
-                            s.a.push(rv.pos[x]);
-                            s.b.push(rv.pos[y]);
+                            let k = pu.find(ca, cb).expect("pair in the P pattern");
+                            pos.push(u32::try_from(k).expect("P has fewer than 2^32 nonzeros"));
                         }
                     }
                 }
             }
-            s.ptr[i + 1] = s.pos.len();
+            ptr[i + 1] = pos.len();
         }
-        s
+        RowPairs { ptr, pos, rv }
     }
 
     /// `out += w A_i^T A_i` for row i with values `v`.
     fn add_row(&self, i: usize, w: f64, v: &[f64], out: &mut [f64]) {
-        for e in self.ptr[i]..self.ptr[i + 1] {
-            out[self.pos[e]] += w * v[self.a[e]] * v[self.b[e]];
+        let mut e = self.ptr[i];
+        if e == self.ptr[i + 1] {
+            return;
         }
+        let rv = &self.rv;
+        for x in rv.row(i) {
+            let wa = w * v[rv.pos[x]];
+            for y in rv.row(i) {
+                if rv.col[x] <= rv.col[y] {
+                    out[self.pos[e] as usize] += wa * v[rv.pos[y]];
+                    e += 1;
+                }
+            }
+        }
+        debug_assert_eq!(e, self.ptr[i + 1]);
     }
 
-    /// `|A_i|^2` from the diagonal pairs of row i.
+    /// `|A_i|^2` (0 for a row that was not selected).
     fn row_norm2(&self, i: usize, v: &[f64]) -> f64 {
-        (self.ptr[i]..self.ptr[i + 1])
-            .filter(|&e| self.a[e] == self.b[e])
-            .map(|e| v[self.a[e]] * v[self.a[e]])
-            .sum()
+        if self.ptr[i] == self.ptr[i + 1] {
+            return 0.0;
+        }
+        self.rv.row(i).map(|x| v[self.rv.pos[x]].powi(2)).sum()
     }
 }
 
@@ -191,26 +234,18 @@ impl HessianWork {
         jr: &CscPattern,
         bfgs: bool,
     ) -> Result<Self, String> {
-        let mut e: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
+        let mut e = EntrySet::new();
+        (0..n).for_each(|j| e.push((j, j)));
         match kind {
-            ModelKind::Dense => e.extend((0..n).flat_map(|j| (0..=j).map(move |i| (i, j)))),
-            ModelKind::Exact => e.extend(hess.entries().map(|(i, j, _)| (j, i))),
-            ModelKind::GaussNewton => e.extend(RowPairs::entries(jr)),
+            ModelKind::Dense => (0..n).for_each(|j| (0..=j).for_each(|i| e.push((i, j)))),
+            ModelKind::Exact => hess.entries().for_each(|(i, j, _)| e.push((j, i))),
+            ModelKind::GaussNewton => e.extend_row_pairs(jr, |_| true),
         }
         if kind != ModelKind::Dense {
-            let keep: Vec<usize> = (0..jac.nrows()).filter(|&i| can_be_active(i)).collect();
-            let rv = RowView::new(jac);
-            for &i in &keep {
-                for x in rv.row(i) {
-                    for y in rv.row(i) {
-                        if rv.col[x] <= rv.col[y] {
-                            e.push((rv.col[x], rv.col[y]));
-                        }
-                    }
-                }
-            }
+            e.extend_row_pairs(jac, can_be_active);
         }
-        let pu = CscPattern::from_entries(n, n, &e).map_err(|e| e.to_string())?;
+        let pu = CscPattern::from_entries(n, n, &e.e).map_err(|e| e.to_string())?;
+        drop(e);
         let diag: Vec<usize> = (0..n).map(|j| pu.find(j, j).expect("diagonal")).collect();
         let raw_pos = if kind == ModelKind::Exact || kind == ModelKind::Dense {
             hess.entries()
