@@ -2,7 +2,8 @@
 //! quintic beta, C^4 so that tau_m is continuous) at the seams, the
 //! Leibniz derivatives agree with finite differences, the stance sole stays
 //! put, limits hold for every pair of neighbouring entries; and the
-//! generalisation reproduces the stored primitives at the training tasks.
+//! generalisation reproduces the stored primitives at the training tasks
+//! and its hold-out prediction is bounded (error, cost, violation, warm start).
 use seawalk::gait::{verify, Sample, YD, YDD};
 use seawalk::library::{check_limits, BlendSettings, Library, Task, Trajectory};
 
@@ -162,4 +163,39 @@ fn the_regression_reproduces_the_training_tasks_and_predicts_cyclic_steps() {
     let v = verify(p.model(), p.settings(), p.curves(), p.coefficients());
     assert!(v.cyclic_error < 1e-8 && v.stance_error < 1e-10);
     assert!(lib.predict(0.30, 0.0).is_err(), "no extrapolation");
+}
+
+/// Hold-out bound on the small library: refit without 0.14 m (from 0.12
+/// and 0.16 m), predict it, and bound the prediction against the stored
+/// optimum; re-optimising from the prediction must be about as quick as
+/// from the build's own warm start (before the SQP's scaling was fixed at
+/// the default guess, a near-optimal prediction took 192 iterations where
+/// the neighbour took 35).
+#[test]
+fn holdout_prediction_error_cost_increase_and_warm_start_are_bounded() {
+    let lib = lib();
+    let r = seawalk::library::holdout_eval(&lib, 2, &|_, _| {}).unwrap();
+    assert_eq!(r.n_train, 2);
+    assert_eq!(r.rows.len(), 1);
+    let row = &r.rows[0];
+    eprintln!("{row:?}");
+    assert!((row.step_length - 0.14).abs() < 1e-12);
+    assert!(
+        row.param_error < 5e-3,
+        "parameter error {}",
+        row.param_error
+    );
+    assert!(
+        row.cost_increase.abs() < 5e-3,
+        "cost increase {}",
+        row.cost_increase
+    );
+    assert!(row.max_violation < 0.02, "violation {}", row.max_violation);
+    assert!(row.reoptimized_status.is_solved() && row.neighbour_status.is_solved());
+    assert!(
+        row.sqp_iterations <= 2 * row.sqp_iterations_from_neighbour + 5,
+        "{} iterations from the prediction, {} from the neighbour",
+        row.sqp_iterations,
+        row.sqp_iterations_from_neighbour
+    );
 }

@@ -161,8 +161,20 @@ pub fn optimize(
     init: Option<Vec<f64>>,
     verbose: bool,
 ) -> Result<(Primitive, Verification), GaitError> {
-    let ocp = GaitOcp::new(model, settings.clone(), init)?;
+    // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
+    // always at the default guess, and the warm start comes after. Scaled at
+    // the warm start itself, the KKT tolerance meant something else for
+    // every start (an infeasible neighbour's huge gradient put the objective
+    // factor at its 1e-8 floor, a near-optimal prediction at 4e-5, against
+    // 4e-7 cold), and the near-optimal starts were the ones held to the
+    // strictest test: 192 iterations at one optimum where the cold start
+    // needed 35 (docs/library.md).
+    let ocp = GaitOcp::new(model, settings.clone(), None)?;
     let mut solver = Solver::new(ocp, sqp_settings(settings, verbose))?;
+    if let Some(z) = init {
+        // A wrong length is the SQP's DimensionMismatch (x, expected n).
+        solver.warm_start(&z, None, None)?;
+    }
     let t0 = Instant::now();
     let r = solver.solve().clone();
     let solve_time_s = t0.elapsed().as_secs_f64();

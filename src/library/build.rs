@@ -18,6 +18,7 @@ use super::index::{
 };
 use super::open::GENERALISATION_FILE;
 use super::regression::Regression;
+use super::warm::{carry, shift, Carry};
 use super::{plot, LibraryError, Task};
 use crate::gait::{
     fig5_svg, fig6_svg, optimize, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel,
@@ -25,6 +26,7 @@ use crate::gait::{
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
+use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -137,7 +139,7 @@ pub fn task_settings(base: &GaitSettings, t: &Task) -> GaitSettings {
 }
 
 /// Checks that every task can be set up (reach, settings) before any solve.
-fn precheck(model: &Model, spec: &BuildSpec) -> Result<(), LibraryError> {
+fn precheck(model: &Model, spec: &BuildSpec, pool: &rayon::ThreadPool) -> Result<(), LibraryError> {
     if spec.tasks.is_empty() {
         return Err(LibraryError::BadOption {
             option: "--step-lengths",
@@ -153,7 +155,9 @@ fn precheck(model: &Model, spec: &BuildSpec) -> Result<(), LibraryError> {
         });
     }
     spec.settings.validate()?;
-    for t in &spec.tasks {
+    // Setting up every task's OCP (the reach check) costs a fraction of a
+    // solve each: in parallel, on the build's workers.
+    let check = |t: &Task| {
         let err = |reason: String| LibraryError::Task {
             task: t.label(),
             reason,
@@ -165,8 +169,20 @@ fn precheck(model: &Model, spec: &BuildSpec) -> Result<(), LibraryError> {
         }
         let s = task_settings(&spec.settings, t);
         GaitOcp::new(model, s, None).map_err(|e| err(e.to_string()))?;
+        Ok(())
+    };
+    let errors: Vec<(usize, LibraryError)> = pool.install(|| {
+        spec.tasks
+            .par_iter()
+            .enumerate()
+            .filter_map(|(k, t)| check(t).err().map(|e| (k, e)))
+            .collect()
+    });
+    // The first bad task in task order, whatever the threads' timing.
+    match errors.into_iter().min_by_key(|(k, _)| *k) {
+        Some((_, e)) => Err(e),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Creates or reopens the library directory; the index of what is there.
@@ -233,7 +249,11 @@ pub fn build(
 ) -> Result<BuildReport, LibraryError> {
     let t0 = Instant::now();
     let model = spec_model(spec)?;
-    precheck(&model, spec)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(spec.jobs.clamp(1, spec.tasks.len().max(1)))
+        .build()
+        .map_err(|e| LibraryError::io(dir, e))?;
+    precheck(&model, spec, &pool)?;
     let index = prepare(dir, spec, &model)?;
     let mut pending = Vec::new();
     let mut resumed = 0;
@@ -266,10 +286,6 @@ pub fn build(
         error: None,
     });
     let jobs = spec.jobs.min(total.max(1));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| LibraryError::io(dir, e))?;
     pool.scope(|sc| {
         for _ in 0..jobs {
             sc.spawn(|_| worker(dir, spec, &model, &state, progress));
@@ -407,8 +423,8 @@ fn worker(
     }
 }
 
-/// Free vector of a finished neighbour's primitive for `settings` (None when unreadable).
-fn neighbour_guess(dir: &Path, n: &Task, curves: &Curves) -> Option<Vec<f64>> {
+/// Free vector of a finished task's stored primitive (None when unreadable).
+fn stored_free(dir: &Path, n: &Task, curves: &Curves) -> Option<Vec<f64>> {
     let p = dir
         .join(TASKS_DIR)
         .join(n.dir_name())
@@ -416,6 +432,47 @@ fn neighbour_guess(dir: &Path, n: &Task, curves: &Curves) -> Option<Vec<f64>> {
     let text = std::fs::read_to_string(&p).ok()?;
     let prim = Primitive::from_json_str(&text, &p.display().to_string()).ok()?;
     prim.free_vector(curves).ok()
+}
+
+/// The warm start of the next attempt: from the nearest solved task not
+/// tried yet (the first attempt by the secant with a second task in line
+/// when there is one, a retry by the shift: a start as different from the
+/// first as possible), else the default guess once; None when every start
+/// was tried.
+#[allow(clippy::type_complexity)]
+fn next_start(
+    dir: &Path,
+    spec: &BuildSpec,
+    task: &Task,
+    curves: &Curves,
+    solved: &[Task],
+    tried: &[Option<Task>],
+) -> Result<Option<(Option<Carry>, Option<Vec<f64>>)>, LibraryError> {
+    let untried: Vec<Task> = solved
+        .iter()
+        .filter(|n| !tried.contains(&Some(**n)))
+        .copied()
+        .collect();
+    let mut load = |n: &Task| stored_free(dir, n, curves);
+    let found = if tried.is_empty() {
+        carry(&spec.settings, &untried, &mut load, task)?
+    } else {
+        match untried.iter().find_map(|n| load(n).map(|z| (*n, z))) {
+            Some((n, z)) => {
+                let c = Carry {
+                    from: n,
+                    with: None,
+                };
+                Some((c, shift(&spec.settings, &n, &z, task)?))
+            }
+            None => None,
+        }
+    };
+    Ok(match found {
+        Some((c, z)) => Some((Some(c), Some(z))),
+        None if tried.contains(&None) => None,
+        None => Some((None, None)),
+    })
 }
 
 /// Solves one task (with retries) and writes its directory; `result.json` last.
@@ -433,20 +490,10 @@ fn solve_task(
     let mut last_err = None;
     let mut tried: Vec<Option<Task>> = Vec::new();
     while tried.len() < spec.max_attempts {
-        // The nearest solved neighbour not tried yet, else the default guess once.
-        let from = match solved().into_iter().find(|n| !tried.contains(&Some(*n))) {
-            Some(n) => Some(n),
-            None if !tried.contains(&None) => None,
-            None => break,
+        let Some((from, init)) = next_start(dir, spec, &task, &curves, &solved(), &tried)? else {
+            break;
         };
-        tried.push(from);
-        let init = match from {
-            Some(n) => match neighbour_guess(dir, &n, &curves) {
-                Some(z) => Some(z),
-                None => continue,
-            },
-            None => None,
-        };
+        tried.push(from.map(|c| c.from));
         let t0 = Instant::now();
         let (status, iterations) = match optimize(model, &s, init, false) {
             Ok((p, v)) => {
@@ -470,7 +517,8 @@ fn solve_task(
             }
         };
         attempts.push(Attempt {
-            warm_start_from: from,
+            warm_start_from: from.map(|c| c.from),
+            secant_with: from.and_then(|c| c.with),
             status,
             iterations,
             solve_time_s: t0.elapsed().as_secs_f64(),

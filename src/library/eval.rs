@@ -1,6 +1,7 @@
 //! Hold-out evaluation of the generalisation (`seawalk library eval`):
 //! refit without every K-th solved task and judge the prediction at each
 //! held-out task against its optimum.
+use super::warm::carry;
 use super::{Library, LibraryError, Regression, StepTrajectory, Task};
 use crate::gait::{optimize, verify, PrimitiveStatus};
 use rayon::prelude::*;
@@ -24,8 +25,17 @@ pub struct EvalRow {
     /// How that re-optimisation ended.
     pub reoptimized_status: PrimitiveStatus,
     /// SQP iterations from the nearest training task instead (the baseline
-    /// warm start the regression is compared with).
+    /// warm start the regression is compared with: the one the build uses,
+    /// the secant of the nearest two tasks in line, else the nearest one
+    /// shifted to this task; see `library::warm`).
     pub sqp_iterations_from_neighbour: usize,
+    /// How that baseline re-optimisation ended.
+    pub neighbour_status: PrimitiveStatus,
+    /// The nearest training task.
+    pub neighbour: Task,
+    /// The second task of a secant baseline (None: the shift of `neighbour`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbour_secant_with: Option<Task>,
 }
 
 /// The hold-out table.
@@ -131,12 +141,18 @@ fn eval_one(
     let diff: Vec<f64> = z_pred.iter().zip(&z_opt).map(|(a, b)| a - b).collect();
     let cost_opt = lib.entry(task).map(|e| e.cost).unwrap_or(f64::NAN);
     let (p, _) = optimize(model, &s, Some(z_pred.clone()), false)?;
-    let nearest = train
-        .iter()
-        .min_by(|a, b| task.distance(a).total_cmp(&task.distance(b)))
-        .copied()
-        .expect("training tasks");
-    let zn = lib.trajectory(nearest)?.free_vector();
+    // The baseline: the warm start the build would use from the training
+    // tasks (secant of the nearest two in line, else the shifted nearest).
+    let mut by_distance = train.to_vec();
+    by_distance.sort_by(|a, b| task.distance(a).total_cmp(&task.distance(b)));
+    let mut load = |t: &Task| lib.trajectory(*t).ok().map(|x| x.free_vector());
+    let (c, zn) =
+        carry(&lib.index().settings, &by_distance, &mut load, &task)?.ok_or_else(|| {
+            LibraryError::Task {
+                task: task.label(),
+                reason: "no readable training task to warm-start from".into(),
+            }
+        })?;
     let (pn, _) = optimize(model, &s, Some(zn), false)?;
     Ok(EvalRow {
         step_length: task.step_length,
@@ -147,5 +163,8 @@ fn eval_one(
         sqp_iterations: p.iterations,
         reoptimized_status: p.status,
         sqp_iterations_from_neighbour: pn.iterations,
+        neighbour_status: pn.status,
+        neighbour: c.from,
+        neighbour_secant_with: c.with,
     })
 }

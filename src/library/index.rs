@@ -34,6 +34,10 @@ pub const SEA_FILE: &str = "sea.toml";
 pub struct Attempt {
     /// Warm start: the finished task it started from (`None`: the default guess).
     pub warm_start_from: Option<Task>,
+    /// The second task of a secant warm start (`None`: the nearest task's
+    /// primitive shifted to this task; see `library::warm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub secant_with: Option<Task>,
     /// How it ended.
     pub status: PrimitiveStatus,
     /// SQP iterations.

@@ -17,6 +17,7 @@ mod plot;
 mod regression;
 mod task;
 mod trajectory;
+mod warm;
 
 pub use blend::{check_limits, Beta, Blend, BlendSettings, GroupMargin, LimitCheck};
 pub use blend_report::{blend_report, largest_changes, BlendReport, ChangeRow};
@@ -32,3 +33,4 @@ pub use plot::line_chart;
 pub use regression::Regression;
 pub use task::{parse_range, task_grid, Shard, Task, TASK_RESOLUTION};
 pub use trajectory::{StepTrajectory, Trajectory, TrajectoryPoint};
+pub use warm::{carry, secant, secant_weight, shift, Carry};
