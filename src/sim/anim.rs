@@ -5,6 +5,30 @@ use super::simulation::Simulation;
 use super::terrain::Terrain;
 use std::fmt::Write as _;
 
+/// Appends `x` with `decimals` (<= 6) digits after the point, as
+/// `{x:.decimals$}` would, but without the exact-decimal machinery of
+/// `core::fmt` (an animation holds tens of thousands of numbers): the value
+/// is rounded once at its scaled integer, so a tie may round the other way
+/// than `core::fmt` does. Non-finite or huge values fall back to `core::fmt`.
+fn fixed(out: &mut String, x: f64, decimals: usize) {
+    const SCALE: [f64; 7] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6];
+    let d = decimals.min(6);
+    let scaled = (x * SCALE[d]).round();
+    if scaled.is_nan() || scaled.abs() >= 1e15 {
+        let _ = write!(out, "{x:.d$}");
+        return;
+    }
+    let m = scaled.abs() as u64;
+    if x < 0.0 && m != 0 {
+        out.push('-');
+    }
+    let p = 10u64.pow(d as u32);
+    let _ = write!(out, "{}", m / p);
+    if d > 0 {
+        let _ = write!(out, ".{:0d$}", m % p);
+    }
+}
+
 /// The animation page of a finished run.
 pub fn animation_html(sim: &Simulation) -> String {
     let mut frames = String::from("[");
@@ -14,19 +38,25 @@ pub fn animation_html(sim: &Simulation) -> String {
         }
         // hip, knees, ankles, soles, trunk direction, see-saw angles
         let l = &f.links;
-        let _ = write!(
-            frames,
-            "[{:.4},{:.4},{:.4},{:.4}",
-            f.t, l[0].x, l[0].y, l[0].z
-        );
+        frames.push('[');
+        fixed(&mut frames, f.t, 4);
+        for v in [l[0].x, l[0].y, l[0].z] {
+            frames.push(',');
+            fixed(&mut frames, v, 4);
+        }
         for i in [1usize, 2, 3, 4, 5, 6] {
-            let _ = write!(frames, ",{:.4},{:.4}", l[i].x, l[i].y);
+            for v in [l[i].x, l[i].y] {
+                frames.push(',');
+                fixed(&mut frames, v, 4);
+            }
         }
         for s in f.soles {
-            let _ = write!(frames, ",{s:.4}");
+            frames.push(',');
+            fixed(&mut frames, s, 4);
         }
         for i in 0..sim.seesaws().len() {
-            let _ = write!(frames, ",{:.5}", f.seesaw[i]);
+            frames.push(',');
+            fixed(&mut frames, f.seesaw[i], 5);
         }
         frames.push(']');
     }
@@ -145,3 +175,37 @@ slider.oninput = () => { k = +slider.value; draw(k); };
 draw(0); requestAnimationFrame(loop);
 </script></body></html>
 "##;
+
+#[cfg(test)]
+mod tests {
+    use super::fixed;
+    use crate::util::Rng;
+
+    /// Same text as `core::fmt` but at exact ties of the scaled value.
+    #[test]
+    fn fixed_matches_core_fmt() {
+        let mut rng = Rng::new(11);
+        let mut differ = 0;
+        for k in 0..20_000 {
+            let mag = 10f64.powi(k % 9 - 4);
+            let x = rng.range(-1.0, 1.0) * mag;
+            for d in [3usize, 4, 5] {
+                let mut s = String::new();
+                fixed(&mut s, x, d);
+                let want = format!("{x:.d$}");
+                // "-0.0000" from core::fmt is "0.0000" here (the same number).
+                if s != want && want.trim_start_matches('-') != s {
+                    differ += 1;
+                    let (a, b): (f64, f64) = (s.parse().unwrap(), want.parse().unwrap());
+                    let ulp = 10f64.powi(-(d as i32));
+                    assert!((a - b).abs() <= 1.000001 * ulp, "{x}: {s} vs {want}");
+                }
+            }
+        }
+        assert!(differ < 20, "{differ} ties");
+        let mut s = String::new();
+        fixed(&mut s, f64::NAN, 4);
+        fixed(&mut s, -1.5, 0);
+        assert_eq!(s, format!("{:.4}{:.0}", f64::NAN, -2.0));
+    }
+}

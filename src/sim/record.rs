@@ -516,10 +516,13 @@ impl<W: Write> CsvWriter<W> {
                 continue;
             }
             if let Digits::Significant(d) = self.digits {
-                let mut tmp = [0u8; NUM_BYTES];
-                if let Some(n) = format_significant(x, d, self.p10, &mut tmp) {
-                    let end = self.len + NUM_BYTES;
-                    self.buf[self.len..end].copy_from_slice(&tmp);
+                // Straight into the buffer (the room check above leaves a
+                // whole NUM_BYTES window per number): no copy per number.
+                let at = self.len;
+                let window: &mut [u8; NUM_BYTES] = (&mut self.buf[at..at + NUM_BYTES])
+                    .try_into()
+                    .expect("a NUM_BYTES window");
+                if let Some(n) = format_significant(x, d, self.p10, window) {
                     self.len += n;
                     continue;
                 }
