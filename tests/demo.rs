@@ -3,6 +3,9 @@
 use seawalk::demo::{run, DemoSettings, StageProgress};
 use seawalk::model::Model;
 
+#[path = "walk_common/mod.rs"]
+mod walk_common;
+
 #[test]
 fn demo_runs_the_pipeline_and_writes_its_results() {
     let d = tempfile::tempdir().unwrap();
@@ -12,6 +15,11 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         scenes: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
         impulses: vec![5.0, 60.0],
         walk_quick: true,
+        cache: d.path().join("cache"),
+        library_gait: walk_common::coarse_settings(0.14, seawalk::gait::Actuation::Sea),
+        sea_lengths: vec![0.12, 0.14],
+        rigid_lengths: vec![],
+        walk_experiments: vec!["flat".into(), "seesaw".into()],
     };
     let events = std::sync::Mutex::new(Vec::<StageProgress>::new());
     let r = run(&s, &Model::bundled(), &|p| events.lock().unwrap().push(p)).unwrap();
@@ -21,6 +29,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         "SQP: HS test set",
         "closed-loop scenes",
         "push-recovery sweep",
+        "primitive library",
         "walking",
     ] {
         let of: Vec<_> = events.iter().filter(|p| p.stage == stage).collect();
@@ -61,6 +70,40 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     ] {
         assert!(s.out.join(f).is_file(), "{f} missing");
     }
+    // The walking report: self-contained HTML (plots inline, no external
+    // source), the key figures beside the paper's, links to the files.
+    let html = std::fs::read_to_string(s.out.join("report.html")).unwrap();
+    for w in [
+        "Key figures beside the paper",
+        "0.13 / 1.21 / 3.16",
+        "<svg",
+        "walk/flat/metrics.json",
+        "srcdoc=",
+    ] {
+        assert!(html.contains(w), "report.html lacks {w}");
+    }
+    assert!(
+        !html.contains("src=\"http") && !html.contains("<script src"),
+        "report.html loads something"
+    );
+    let md = std::fs::read_to_string(s.out.join("report.md")).unwrap();
+    assert!(
+        md.contains("| flat walk at 0.175 m/s (closed loop) | completed"),
+        "{md}"
+    );
+    assert!(r.library.starts_with("built into"), "{}", r.library);
+    // A second demo finds both libraries in the cache: nothing is solved.
+    let c = seawalk::demo::StageCounter::start("cache", 2, &|_| {});
+    let again = seawalk::demo::demo_libraries(
+        &Model::bundled(),
+        &s.cache,
+        &s.library_gait,
+        [&s.sea_lengths, &s.rigid_lengths],
+        &c,
+    )
+    .unwrap();
+    assert_eq!(again.solved_now, 0);
+    assert_eq!(r.walking["flat"]["status"], "completed");
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(s.out.join("summary.json")).unwrap())
             .unwrap();

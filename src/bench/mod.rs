@@ -14,3 +14,4 @@ pub mod planner;
 pub mod sim;
 pub mod sim_output;
 pub mod stats;
+pub mod walk;

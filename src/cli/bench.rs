@@ -22,6 +22,8 @@ pub enum BenchCmd {
     SimOutput(BenchOpts),
     /// MPC step planner at touchdown, cold and warm, against Ipopt on the same NLP.
     Planner(BenchOpts),
+    /// One walking-controller tick against the balancing tick on the same states.
+    Walk(super::experiment::WalkBenchArgs),
 }
 
 /// Options common to all benchmarks.
@@ -54,5 +56,6 @@ pub fn run(cmd: BenchCmd) -> Result<(), CliError> {
         BenchCmd::Control(o) => super::control::bench(o),
         BenchCmd::Planner(o) => super::plan::bench(o),
         BenchCmd::SimOutput(o) => super::sim::bench_output(o),
+        BenchCmd::Walk(o) => super::experiment::bench(o),
     }
 }

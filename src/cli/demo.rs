@@ -19,12 +19,19 @@ pub struct DemoArgs {
     /// Directory of the demo's scene files.
     #[arg(long, default_value = "scenes")]
     pub scenes: PathBuf,
+    /// Cache of the primitive libraries (built on the first run, reused after).
+    #[arg(long, default_value = "out/cache")]
+    pub cache: PathBuf,
     /// SEA data.
     #[command(flatten)]
     pub sea: SeaArg,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// A shortened demo (coarse primitives, short walks, no push table or
+    /// mismatch; the browser check of scripts/checks uses it).
+    #[arg(long)]
+    pub quick: bool,
 }
 
 /// The demo's stages as indicatif bars on stderr, one after the other.
@@ -77,12 +84,16 @@ fn fmt3(m: &[Vec<f64>]) -> String {
 /// Run `seawalk demo`.
 pub fn run(a: DemoArgs) -> Result<(), CliError> {
     let model = load_model(&a.sea)?;
-    let s = DemoSettings {
+    let mut s = DemoSettings {
         out: a.out.clone(),
         urdf: a.urdf,
         scenes: a.scenes,
+        cache: a.cache,
         ..DemoSettings::default()
     };
+    if a.quick {
+        s = s.quick();
+    }
     let bars = StageBars::default();
     let show = !a.quiet && std::io::stderr().is_terminal();
     let r = run_demo(&s, &model, &|p| {
@@ -158,8 +169,9 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
         &r.provenance.sea.sha256[..12],
         r.scenes_from
     );
+    println!("library   {}", r.library);
     let w = &r.walking;
-    for name in ["flat", "seesaw", "push"] {
+    for name in ["flat", "seesaw", "push", "speed", "mismatch"] {
         let m = &w[name];
         if m.is_null() {
             continue;
@@ -177,11 +189,19 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
                     m["cot_elec"].as_f64().unwrap_or(f64::NAN)
                 ),
                 "seesaw" => format!(", crossed {}", m["crossed"]),
+                "speed" => format!(
+                    ", fastest 10 s walk: SEA-optimal {} m/s, rigid-optimal {} m/s (paper: rigid fails above 0.1)",
+                    m["fastest_sea_m_s"], m["fastest_rigid_m_s"]
+                ),
                 _ => String::new(),
             },
             a.out.display()
         );
     }
+    println!(
+        "report    {0}/report.html (self-contained), {0}/report.md",
+        a.out.display()
+    );
     println!("done in {:.1} s", r.wall_s);
     Ok(())
 }

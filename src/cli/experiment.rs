@@ -2,6 +2,7 @@
 //! of `walk::experiment` (parses, runs, prints).
 use super::{load_model, CliError, SeaArg};
 use crate::gait::Primitive;
+use crate::library::Library;
 use crate::sim::simulation::Progress;
 use crate::util::out_dir::OutDir;
 use crate::walk::experiment::{self, ExperimentOptions};
@@ -20,6 +21,11 @@ pub enum ExperimentName {
     /// The unmodelled see-saw obstacle of Fig. 1 (up 100 mm in two steps, a
     /// plank that tips under the robot).
     Seesaw,
+    /// The fastest speed walked for 10 s (4 s with --quick), SEA-optimal
+    /// against rigid-optimal primitives (needs --library and --rigid-library).
+    Speed,
+    /// The flat walk with the plant's masses +-10 % and sensor noise.
+    Mismatch,
 }
 
 /// Arguments of `seawalk experiment`.
@@ -31,9 +37,16 @@ pub struct ExperimentArgs {
     /// Shortened runs.
     #[arg(long)]
     pub quick: bool,
-    /// The step primitive (a primitive.json of `seawalk optimize`).
+    /// The step primitive (a primitive.json of `seawalk optimize`); all
+    /// but `speed`.
     #[arg(long)]
-    pub primitive: PathBuf,
+    pub primitive: Option<PathBuf>,
+    /// `speed`: the SEA-optimal library (`seawalk library`).
+    #[arg(long)]
+    pub library: Option<PathBuf>,
+    /// `speed`: the rigid-optimal library (`seawalk library --actuation rigid`).
+    #[arg(long)]
+    pub rigid_library: Option<PathBuf>,
     /// Output directory (metrics.json, log.csv, plots, animation); a rerun
     /// replaces it as a whole.
     #[arg(long)]
@@ -53,9 +66,6 @@ pub struct ExperimentArgs {
 pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
     let out = OutDir::prepare(&a.out, "metrics.json")?;
     let model = load_model(&a.sea)?;
-    let text = std::fs::read_to_string(&a.primitive)
-        .map_err(|e| format!("{}: {e}", a.primitive.display()))?;
-    let p = Primitive::from_json_str(&text, &a.primitive.display().to_string())?;
     let o = ExperimentOptions {
         quick: a.quick,
         seed: a.seed,
@@ -66,10 +76,33 @@ pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
         bar.set_length((pr.duration * 1e3) as u64);
         bar.set_position((pr.t * 1e3) as u64);
     };
+    let d = out.path();
+    let open = |f: &Option<PathBuf>, opt: &str| -> Result<Library, CliError> {
+        let f = f
+            .as_ref()
+            .ok_or_else(|| format!("experiment speed: {opt} DIR is required"))?;
+        Ok(Library::open(f)?)
+    };
+    let primitive = || -> Result<Primitive, CliError> {
+        let f = a
+            .primitive
+            .as_ref()
+            .ok_or_else(|| "experiment: --primitive FILE is required".to_string())?;
+        let text = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
+        Ok(Primitive::from_json_str(&text, &f.display().to_string())?)
+    };
     let mut metrics = match a.name {
-        ExperimentName::Flat => experiment::flat(&model, &p, &o, out.path(), &mut progress)?,
-        ExperimentName::Push => experiment::push(&model, &p, &o, out.path(), &mut progress)?,
-        ExperimentName::Seesaw => experiment::seesaw(&model, &p, &o, out.path(), &mut progress)?,
+        ExperimentName::Speed => {
+            let sea = open(&a.library, "--library")?;
+            let rigid = open(&a.rigid_library, "--rigid-library")?;
+            experiment::speed(&model, &sea, &rigid, &o, d, &mut progress)?
+        }
+        ExperimentName::Flat => experiment::flat(&model, &primitive()?, &o, d, &mut progress)?,
+        ExperimentName::Push => experiment::push(&model, &primitive()?, &o, d, &mut progress)?,
+        ExperimentName::Seesaw => experiment::seesaw(&model, &primitive()?, &o, d, &mut progress)?,
+        ExperimentName::Mismatch => {
+            experiment::mismatch(&model, &primitive()?, &o, d, &mut progress)?
+        }
     };
     bar.finish_and_clear();
     experiment::mark_non_finite(&mut metrics);
@@ -80,5 +113,74 @@ pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
     let mut so = std::io::stdout().lock();
     let _ = writeln!(so, "{text}");
     let _ = writeln!(so, "  wrote {}", a.out.display());
+    Ok(())
+}
+
+/// Arguments of `seawalk bench walk`.
+#[derive(Debug, Args)]
+pub struct WalkBenchArgs {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// The step primitive (default: the 0.14 m primitive solved first, ~2 s).
+    #[arg(long)]
+    pub primitive: Option<PathBuf>,
+    /// Steps of the flat walk whose ticks are timed.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+}
+
+/// `seawalk bench walk`.
+pub fn bench(a: WalkBenchArgs) -> Result<(), CliError> {
+    let model = crate::model::Model::bundled();
+    let p = match &a.primitive {
+        Some(f) => {
+            let text = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
+            Primitive::from_json_str(&text, &f.display().to_string())?
+        }
+        None => {
+            let s = crate::gait::GaitSettings::default();
+            crate::gait::optimize(&model, &s, None, false)?.0
+        }
+    };
+    let b = crate::bench::walk::run(&model, &p, a.steps.max(1)).map_err(|e| e.to_string())?;
+    if a.json {
+        println!("{}", serde_json::to_string(&b).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!(
+        "bench walk: {} ticks of a {}-step flat walk ({}), step length {} m, replayed",
+        b.ticks, b.steps, b.walk_status, p.step_length
+    );
+    println!(
+        "  {:<46} {:>9} {:>9} {:>9}",
+        "", "median", "p99", "max [us]"
+    );
+    println!(
+        "  {:<46} {:>9.2} {:>9.2} {:>9.1}",
+        "baseline: balancing controller, same states",
+        b.balance_us.median,
+        b.balance_us.p99,
+        b.balance_max_us
+    );
+    println!(
+        "  {:<46} {:>9.2} {:>9.2} {:>9.1}",
+        "walking tick (pattern, heuristic, balancing)",
+        b.walk_us.median,
+        b.walk_us.p99,
+        b.walk_max_us
+    );
+    println!(
+        "  ratio {:.2}; allocations over all walking ticks: {}; goal median <= {:.0} us: {}",
+        b.ratio,
+        b.walk_allocations
+            .map_or("not counted".to_string(), |n| n.to_string()),
+        b.goal_us,
+        if b.walk_us.median <= b.goal_us {
+            "met"
+        } else {
+            "NOT met"
+        }
+    );
     Ok(())
 }

@@ -8,10 +8,15 @@
 //! 4. closed loop: the bundled scenes (balancing on flat ground, a push
 //!    with noise and model mismatch, a tipping see-saw, a passive fall);
 //! 5. a push-recovery sweep of the balancing controller (impulse against
-//!    outcome), run in parallel.
-//!
-//! Walking (Sec. IV-V) is not built yet; the demo grows with the pipeline.
+//!    outcome), run in parallel;
+//! 6. the primitive libraries (SEA-optimal and rigid-optimal over step
+//!    length), built into a cache or reused from it;
+//! 7. walking: the flat walk (and Fig. 7 at 0.31 m/s, Fig. 8), the
+//!    see-saw, the push table, the speed table, the model mismatch;
+//! 8. the report: `report.html` (self-contained) and `report.md`.
+mod library_cache;
 mod push_sweep;
+mod report;
 
 use crate::control::report::stiffness_report;
 use crate::model::{stamp, Model, ModelError, Posture};
@@ -27,7 +32,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+pub use library_cache::{cache_dir, demo_libraries, DemoLibraries};
 pub use push_sweep::{best, push_sweep, sweep_bound, PushResult};
+pub use report::{key_rows, write_report, KeyRow, FIGURES, LINKS};
 
 /// The scenes the demo runs, read from `DemoSettings::scenes` at run time.
 pub const SCENE_NAMES: [&str; 5] = [
@@ -65,8 +72,23 @@ pub struct DemoSettings {
     pub scenes: PathBuf,
     /// Impulses of the push sweep [N s].
     pub impulses: Vec<f64>,
-    /// Walking stage: flat 3 m instead of 18 m and no push table (tests).
+    /// Walking stage: flat 3 m instead of 18 m, no push table, short
+    /// speed and mismatch runs (tests).
     pub walk_quick: bool,
+    /// Cache of the primitive libraries (kept between runs; not under `out`,
+    /// which is replaced as a whole).
+    pub cache: PathBuf,
+    /// Gait settings of the libraries' primitives.
+    pub library_gait: crate::gait::GaitSettings,
+    /// Step lengths of the SEA-optimal library \[m\] (0.14 m is the flat
+    /// walk's 0.175 m/s, 0.248 m Fig. 7's 0.31 m/s).
+    pub sea_lengths: Vec<f64>,
+    /// Step lengths of the rigid-optimal library \[m\] (empty: no rigid
+    /// library and no speed experiment).
+    pub rigid_lengths: Vec<f64>,
+    /// The walking experiments to run, of `flat`, `seesaw`, `push`,
+    /// `speed`, `mismatch` (default all; `push` is skipped when quick).
+    pub walk_experiments: Vec<String>,
 }
 
 impl Default for DemoSettings {
@@ -77,6 +99,36 @@ impl Default for DemoSettings {
             scenes: PathBuf::from("scenes"),
             impulses: (1..=16).map(|i| 2.5 * i as f64).collect(),
             walk_quick: false,
+            cache: PathBuf::from("out/cache"),
+            library_gait: crate::gait::GaitSettings::default(),
+            sea_lengths: vec![0.06, 0.10, 0.14, 0.18, 0.22, 0.248],
+            rigid_lengths: vec![0.06, 0.10, 0.14, 0.18, 0.22],
+            walk_experiments: ["flat", "seesaw", "push", "speed", "mismatch"]
+                .map(String::from)
+                .to_vec(),
+        }
+    }
+}
+
+impl DemoSettings {
+    /// The shortened demo (`seawalk demo --quick`): coarse primitives (12
+    /// coefficients per curve, 20 ms grid, 5 % margin), a 3-impulse sweep,
+    /// 3 m flat walk, Fig. 7 at 0.31 m/s, the see-saw and 4 s speed runs.
+    pub fn quick(self) -> DemoSettings {
+        DemoSettings {
+            impulses: vec![5.0, 20.0, 40.0],
+            walk_quick: true,
+            library_gait: crate::gait::GaitSettings {
+                trunk_coeffs: 12,
+                swing_coeffs: 12,
+                grid_dt: 0.02,
+                margin: 0.05,
+                ..crate::gait::GaitSettings::default()
+            },
+            sea_lengths: vec![0.14, 0.248],
+            rigid_lengths: vec![0.10, 0.14],
+            walk_experiments: ["flat", "seesaw", "speed"].map(String::from).to_vec(),
+            ..self
         }
     }
 }
@@ -147,6 +199,8 @@ pub struct DemoSummary {
     pub max_backward_impulse_survived_ns: f64,
     /// The ankle-strategy bound `m omega d` of each side.
     pub ankle_bound: crate::control::capture::AnkleBound,
+    /// Where the primitive libraries came from (built now or cached).
+    pub library: String,
     /// The walking stage: the primitive's status and each experiment's
     /// `metrics.json` (files under `walk/`).
     pub walking: serde_json::Value,
@@ -425,8 +479,32 @@ pub fn run(
     let max_ok = best(&sweep, true);
     let max_back = best(&sweep, false);
 
-    // 6. walking: one primitive, then the flat, see-saw and push experiments.
-    let walking = walk_stage(model, s.walk_quick, &out.join("walk"), progress)?;
+    // 6. the primitive libraries, cached.
+    let total = (s.sea_lengths.len() + s.rigid_lengths.len()) as u64;
+    let b = StageCounter::start("primitive library", total, progress);
+    let libs = demo_libraries(
+        model,
+        &s.cache,
+        &s.library_gait,
+        [&s.sea_lengths, &s.rigid_lengths],
+        &b,
+    )?;
+    let library = if libs.solved_now == 0 {
+        format!(
+            "reused from the cache {} ({total} tasks)",
+            libs.sea.dir().display()
+        )
+    } else {
+        format!(
+            "built into {}: {} of {total} tasks solved in {:.1} s",
+            s.cache.display(),
+            libs.solved_now,
+            libs.wall_s
+        )
+    };
+
+    // 7. walking: the flat, see-saw, push, speed and mismatch experiments.
+    let walking = walk_stage(model, s, &libs, &out.join("walk"), progress)?;
 
     let summary = DemoSummary {
         model_check,
@@ -451,10 +529,13 @@ pub fn run(
         max_impulse_survived_ns: max_ok,
         max_backward_impulse_survived_ns: max_back,
         ankle_bound,
+        library,
         walking,
         wall_s: t0.elapsed().as_secs_f64(),
     };
     to_json(&summary, &out.join("summary.json"))?;
+    // 8. the report.
+    write_report(&summary, &out)?;
     staging.commit().map_err(|e| DemoError::Write {
         file: s.out.display().to_string(),
         reason: e.reason,
@@ -462,54 +543,85 @@ pub fn run(
     Ok(summary)
 }
 
-/// The walking stage of the demo: solves the 0.14 m primitive (about 2 s),
-/// then runs `flat` (18 m; 3 m quick), `seesaw` (quick) and, unless quick,
-/// `push` (quick bisection) into `dir/{primitive,flat,seesaw,push}`.
+/// `speed` is filtered out of the names when there is no rigid library.
+fn unreachable_speed() -> Result<serde_json::Value, crate::walk::WalkError> {
+    Err(crate::walk::WalkError::Primitive {
+        reason: "speed: no rigid-optimal library".into(),
+    })
+}
+
+/// The walking stage of the demo: the 0.14 m primitive of the SEA
+/// library walks `flat` (18 m; 3 m quick; and Fig. 7 at 0.31 m/s with the
+/// 0.248 m primitive), `seesaw` (quick), `push` (quick bisection; not in
+/// quick), `speed` (both libraries; 4 s runs quick) and `mismatch` (3 m
+/// runs) into `dir/NAME`.
 fn walk_stage(
     model: &Model,
-    quick: bool,
+    s: &DemoSettings,
+    libs: &DemoLibraries,
     dir: &std::path::Path,
     progress: ProgressFn<'_>,
 ) -> Result<serde_json::Value, DemoError> {
+    use crate::library::Task;
     use crate::walk::experiment::{self, ExperimentOptions};
-    let names: &[&str] = if quick {
-        &["flat", "seesaw"]
-    } else {
-        &["flat", "seesaw", "push"]
-    };
-    let b = StageCounter::start("walking", 1 + names.len() as u64, progress);
+    let quick = s.walk_quick;
+    let names: Vec<&str> = ["flat", "seesaw", "push", "speed", "mismatch"]
+        .into_iter()
+        .filter(|n| s.walk_experiments.iter().any(|e| e == n))
+        .filter(|n| !((quick && *n == "push") || (libs.rigid.is_none() && *n == "speed")))
+        .collect();
+    let b = StageCounter::start("walking", names.len() as u64, progress);
     let step = |e: &dyn std::fmt::Display| DemoError::Step {
         step: "walking",
         reason: e.to_string(),
     };
-    let settings = crate::gait::GaitSettings::default();
-    let (p, _) = crate::gait::optimize(model, &settings, None, false).map_err(|e| step(&e))?;
-    to_json(&p, &dir.join("primitive").join("primitive.json"))?;
-    b.inc();
+    let p = libs
+        .sea
+        .primitive(Task::new(0.14, 0.0))
+        .map_err(|e| step(&e))?;
     let mut out = serde_json::json!({
         "primitive": {"status": p.status, "step_length_m": p.step_length, "cost": p.cost,
-                      "solve_time_s": p.solve_time_s},
+                      "solve_time_s": p.solve_time_s, "library": libs.sea.dir().display().to_string()},
     });
-    if !p.status.is_solved() {
-        return Ok(out);
-    }
     let o = ExperimentOptions {
         quick: true,
         seed: 1,
         adaptation: true,
     };
-    for name in names {
+    for name in &names {
         let d = dir.join(name);
         let mut m = match *name {
-            "flat" => experiment::flat(
-                model,
-                &p,
-                &ExperimentOptions { quick, ..o },
-                &d,
-                &mut |_| {},
-            ),
+            "flat" => {
+                let mut m = experiment::flat(
+                    model,
+                    &p,
+                    &ExperimentOptions { quick, ..o },
+                    &d,
+                    &mut |_| {},
+                )
+                .map_err(|e| step(&e))?;
+                // Fig. 7 at 0.31 m/s: the library's 0.248 m primitive.
+                if let Ok(pf) = libs.sea.primitive(Task::new(0.248, 0.0)) {
+                    m["fast"] =
+                        experiment::fast(model, &pf, &o, &d.join("fast")).map_err(|e| step(&e))?;
+                }
+                Ok(m)
+            }
             "seesaw" => experiment::seesaw(model, &p, &o, &d, &mut |_| {}),
-            _ => experiment::push(model, &p, &o, &d, &mut |_| {}),
+            "mismatch" if quick => experiment::mismatch_over(model, &p, &o, 1.0, &d, &mut |_| {}),
+            "push" => experiment::push(model, &p, &o, &d, &mut |_| {}),
+            "speed" => match &libs.rigid {
+                Some(rigid) => experiment::speed(
+                    model,
+                    &libs.sea,
+                    rigid,
+                    &ExperimentOptions { quick, ..o },
+                    &d,
+                    &mut |_| {},
+                ),
+                None => unreachable_speed(),
+            },
+            _ => experiment::mismatch(model, &p, &o, &d, &mut |_| {}),
         }
         .map_err(|e| step(&e))?;
         experiment::mark_non_finite(&mut m);

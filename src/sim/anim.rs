@@ -130,11 +130,14 @@ const G = __GROUND__;
 const P = __PLANKS__;
 const X0 = __X0__, X1 = __X1__;
 const svg = document.getElementById('v');
-const W = 960, H = 540, S = Math.min(W / (X1 - X0), H / 1.6);
+// A long run is followed by a window of at most 5 m around the hip.
+const WM = Math.min(X1 - X0, 5.0);
+const W = 960, H = 540, S = Math.min(W / WM, H / 1.6);
 const zb = -0.25;
 const sx = x => (x - X0) * S, sz = z => H - (z - zb) * S;
 const NS = 'http://www.w3.org/2000/svg';
-function el(tag, attrs) { const e = document.createElementNS(NS, tag); for (const k in attrs) e.setAttribute(k, attrs[k]); svg.appendChild(e); return e; }
+const world = document.createElementNS(NS, 'g'); svg.appendChild(world);
+function el(tag, attrs) { const e = document.createElementNS(NS, tag); for (const k in attrs) e.setAttribute(k, attrs[k]); world.appendChild(e); return e; }
 el('polyline', {points: G.map(p => sx(p[0]) + ',' + sz(p[1])).join(' '), fill: 'none', stroke: '#555', 'stroke-width': 2});
 const planks = P.map(() => el('polygon', {fill: '#c96', stroke: '#753'}));
 const trunk = el('line', {stroke: '#222', 'stroke-width': 6});
@@ -147,6 +150,8 @@ function rot(a, u, w) { return [u * Math.cos(a) + w * Math.sin(a), -u * Math.sin
 function draw(k) {
   const f = F[k]; if (!f) return;
   const [t, hx, hz, phi] = f;
+  const cx = Math.min(Math.max(hx - 0.4 * WM, X0), X1 - WM);
+  world.setAttribute('transform', 'translate(' + (-(cx - X0) * S) + ',0)');
   const top = rot(phi, 0, 0.5);
   trunk.setAttribute('x1', sx(hx)); trunk.setAttribute('y1', sz(hz));
   trunk.setAttribute('x2', sx(hx + top[0])); trunk.setAttribute('y2', sz(hz + top[1]));

@@ -22,7 +22,7 @@ pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
 pub use cot::{Cot, CotAccumulator};
 pub use error::WalkError;
 pub use fall::{FallDetector, FallLimits, FallState};
-pub use output::{com_svg, footholds_svg, write_walk};
+pub use output::{com_svg, fig8_svg, footholds_svg, write_walk};
 pub use pattern::{
     integral_smooth_step, PatternGenerator, PatternInput, PatternOutput, PatternSettings, WalkPhase,
 };

@@ -2,7 +2,8 @@
 //! `summary.json`, `summary.svg`, `animation.html`), the controller's trace
 //! (`walk.csv`), the touchdowns (`footholds.csv`) and the walking plots
 //! (`com.svg`: planned vs measured CoM and trunk pitch; `footholds.svg`:
-//! planned, targeted and measured footholds, Fig. 7).
+//! planned, targeted and measured footholds, Fig. 7; `fig8.svg`: the
+//! start from standing, Fig. 8).
 use super::error::WalkError;
 use super::run::WalkResult;
 use crate::sim::output::write_outputs;
@@ -75,6 +76,8 @@ pub fn write_walk(r: &mut WalkResult, dir: &Path) -> Result<Vec<PathBuf>, WalkEr
     write(dir.join("com.svg"), &svg, &mut files)?;
     let svg = footholds_svg(r).map_err(|e| file_err(&dir.join("footholds.svg"), e))?;
     write(dir.join("footholds.svg"), &svg, &mut files)?;
+    let svg = fig8_svg(r).map_err(|e| file_err(&dir.join("fig8.svg"), e))?;
+    write(dir.join("fig8.svg"), &svg, &mut files)?;
     let m = serde_json::to_string_pretty(&r.metrics).map_err(|e| file_err(dir, e))?;
     write(dir.join("walk_metrics.json"), &m, &mut files)?;
     Ok(files)
@@ -138,6 +141,42 @@ pub fn footholds_svg(r: &WalkResult) -> Result<String, String> {
         c(&|d| d.measured_x - d.planned_x),
     )];
     panels(&[("foothold x [m] vs step", a), ("foothold error [m]", b)])
+}
+
+/// Fig. 8: the start from standing: planned and measured CoM x, the
+/// planned and measured footholds of the first steps (at their touchdown
+/// times), and the measured CoM velocity, until the fourth touchdown.
+pub fn fig8_svg(r: &WalkResult) -> Result<String, String> {
+    let td = &r.record.touchdowns;
+    let t_end = td.get(3).or(td.last()).map_or(f64::INFINITY, |d| d.t + 0.4);
+    let tr: Vec<_> = r.record.trace.iter().filter(|t| t.t <= t_end).collect();
+    let first: Vec<_> = td.iter().filter(|d| d.t <= t_end).collect();
+    let x: Vec<Curve> = vec![
+        (
+            "CoM x planned".into(),
+            tr.iter().map(|t| (t.t, t.com_desired[0])).collect(),
+        ),
+        (
+            "CoM x measured".into(),
+            tr.iter().map(|t| (t.t, t.com_measured[0])).collect(),
+        ),
+        (
+            "foothold planned (at touchdown)".into(),
+            first.iter().map(|d| (d.t, d.planned_x)).collect(),
+        ),
+        (
+            "foothold measured".into(),
+            first.iter().map(|d| (d.t, d.measured_x)).collect(),
+        ),
+    ];
+    let v: Vec<Curve> = vec![(
+        "CoM x velocity measured".into(),
+        tr.iter().map(|t| (t.t, t.com_vx)).collect(),
+    )];
+    panels(&[
+        ("start of the walk: CoM and footholds x [m] vs t [s]", x),
+        ("CoM velocity [m/s] vs t [s]", v),
+    ])
 }
 
 fn panels(p: &[(&str, Vec<Curve>)]) -> Result<String, String> {

@@ -53,3 +53,29 @@ pub fn flat(
     v.insert("wall_s".into(), json!(r.metrics.wall_s));
     Ok(m)
 }
+
+/// Walking time of the fast run of Fig. 7 \[s\].
+pub const FAST_RUN_S: f64 = 10.0;
+
+/// The paper's second speed of Fig. 7 \[m/s\].
+pub const FAST_SPEED_M_S: f64 = 0.31;
+
+/// Fig. 7 at a second speed: `fast` (a primitive near 0.31 m/s) walked
+/// for 10 s on flat ground into `dir` (footholds, CoM, logs).
+pub fn fast(
+    model: &Model,
+    fast: &Primitive,
+    o: &ExperimentOptions,
+    dir: &Path,
+) -> Result<Value, WalkError> {
+    let steps = (FAST_RUN_S / (fast.timing.t_ssp + fast.timing.t_dsp)).ceil() as usize;
+    let mut spec = WalkSpec::flat("flat-fast", steps);
+    spec.walk.heuristic = o.adaptation;
+    let mut r = run_walk(model, fast, &spec, Recording::Memory, &mut |_| {})?;
+    write_walk(&mut r, dir)?;
+    let mut m = super::runs::run_row(&r);
+    m["speed_m_s"] = json!(super::primitive_speed(fast));
+    m["step_length_m"] = json!(fast.step_length);
+    m["com_error_max_m"] = json!(r.metrics.com_error_max_m);
+    Ok(m)
+}

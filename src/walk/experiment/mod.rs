@@ -3,15 +3,22 @@
 //! own figures), the main run's files (`log.csv` with the `simulate`
 //! columns, plots, animation) and, for several runs, one subdirectory each.
 mod flat;
+mod mismatch;
 mod push;
+pub mod runs;
 mod seesaw;
+mod speed;
 
-pub use flat::flat;
+pub use flat::{fast, flat, FAST_RUN_S, FAST_SPEED_M_S};
+pub use mismatch::{mismatch, mismatch_over, noise_toml, CASES, MAIN_CASE, MASS_ERROR};
 pub use push::{
     max_impulse, push, push_run, push_start, push_svg, PushPhase, PUSH_DURATION_S, PUSH_RUN_STEPS,
     PUSH_STEP,
 };
 pub use seesaw::{seesaw, SEESAW_END_X, SEESAW_SCENE, SEESAW_SWING_LIFT_M};
+pub use speed::{
+    primitive_speed, speed, speed_over, speed_svg, PAPER_RIGID_LIMIT_M_S, SPEED_RUN_S,
+};
 
 use super::error::WalkError;
 use super::run::{WalkResult, WalkStatus};
@@ -31,6 +38,10 @@ pub enum Experiment {
     Push,
     /// The unmodelled see-saw obstacle.
     Seesaw,
+    /// SEA-optimal vs rigid-optimal primitives over speed.
+    Speed,
+    /// Plant masses ±10 % and sensor noise.
+    Mismatch,
 }
 
 /// Options shared by the experiments.

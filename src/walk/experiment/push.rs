@@ -138,16 +138,7 @@ pub fn push(
         .unwrap_or(0.0);
     let mut main = push_run(model, p, PushPhase::MidSsp, best, true)?;
     write_walk(&mut main, dir)?;
-    let svg = push_svg(&rows).map_err(|e| WalkError::File {
-        file: dir.join("push.svg").display().to_string(),
-        reason: e,
-    })?;
-    crate::util::write_atomic(&dir.join("push.svg"), svg.as_bytes()).map_err(|e| {
-        WalkError::File {
-            file: dir.join("push.svg").display().to_string(),
-            reason: e.to_string(),
-        }
-    })?;
+    super::runs::write_svg(dir, "push.svg", push_svg(&rows))?;
     let mut m = base_metrics(&main);
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("push"));
@@ -159,45 +150,13 @@ pub fn push(
     Ok(m)
 }
 
-/// Bar chart of the push table: one group per phase and direction, with and
-/// without adaptation.
+/// Bar chart of the push table: one bar per phase, direction and
+/// adaptation (blue with, red without).
 pub fn push_svg(rows: &[Value]) -> Result<String, String> {
-    use plotters::prelude::*;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 360)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let top = rows
-            .iter()
-            .filter_map(|r| r["max_impulse_ns"].as_f64())
-            .fold(1.0_f64, f64::max);
-        let n = rows.len();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "largest survived push, 0.1 s at the trunk [N s]",
-                ("sans-serif", 16),
-            )
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..n as f64, 0.0..top * 1.15)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(0)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, r) in rows.iter().enumerate() {
-            let j = r["max_impulse_ns"].as_f64().unwrap_or(0.0);
+    let bars: Vec<super::runs::Bar> = rows
+        .iter()
+        .map(|r| {
             let adapt = r["adaptation"] == json!(true);
-            let c = if adapt { BLUE } else { RED };
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, j)],
-                    c.filled(),
-                )))
-                .map_err(|e| e.to_string())?;
             let label = format!(
                 "{} {} {}",
                 r["phase"].as_str().unwrap_or(""),
@@ -208,15 +167,8 @@ pub fn push_svg(rows: &[Value]) -> Result<String, String> {
                 },
                 if adapt { "adapt" } else { "bal." }
             );
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    label,
-                    (i as f64 + 0.1, j + top * 0.04),
-                    ("sans-serif", 11),
-                )))
-                .map_err(|e| e.to_string())?;
-        }
-        root.present().map_err(|e| e.to_string())?;
-    }
-    Ok(svg)
+            (label, r["max_impulse_ns"].as_f64().unwrap_or(0.0), adapt)
+        })
+        .collect();
+    super::runs::bars_svg("largest survived push, 0.1 s at the trunk [N s]", &bars)
 }

@@ -1,0 +1,190 @@
+//! `seawalk bench walk`: one walking-controller tick (pattern generator:
+//! trajectory evaluation through the chain kernel, contact modes, the
+//! foot-placement heuristic (17); the balancing controller (18)-(22) and
+//! the SEA cascade) against the balancing-controller tick alone on the very
+//! same sensed states and desired samples, in the same run.
+//!
+//! A flat walk is simulated once in closed loop with every sensed state
+//! recorded (untimed). The recorded states are then replayed into a fresh
+//! walking controller (deterministic: the same inputs give the same
+//! ticks), timing each tick and keeping its desired sample; the baseline
+//! replays the same sensed states and desired samples into a balancing
+//! controller with the walking controller's settings.
+use super::alloc_counter;
+use super::stats::Stats;
+use crate::control::balance::{
+    BalanceController, BalanceSettings, DesiredSample, SensedState, TaskStiffness,
+};
+use crate::gait::Primitive;
+use crate::model::Model;
+use crate::sim::controller::{Controller, Sensed};
+use crate::sim::simulation::{Recording, Simulation};
+use crate::walk::{walk_scene, StepReference, WalkController, WalkSettings, WalkSpec};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Instant;
+
+/// Goal for the median walking tick \[us\] (issue 12).
+pub const GOAL_US: f64 = 10.0;
+
+/// Measured numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct WalkBench {
+    /// Steps walked in the recorded walk.
+    pub steps: usize,
+    /// Its status (`completed`, `fell`, ...).
+    pub walk_status: String,
+    /// Ticks timed (every tick of the walk).
+    pub ticks: usize,
+    /// Walking tick \[us\]: median, p99, min.
+    pub walk_us: Stats,
+    /// Slowest walking tick \[us\] (a touchdown, where the step is re-anchored).
+    pub walk_max_us: f64,
+    /// Baseline: the balancing controller alone on the same states \[us\].
+    pub balance_us: Stats,
+    /// Slowest baseline tick \[us\].
+    pub balance_max_us: f64,
+    /// `walk_us.median / balance_us.median`.
+    pub ratio: f64,
+    /// Heap allocations over all timed walking ticks (`None` without the
+    /// counting allocator).
+    pub walk_allocations: Option<u64>,
+    /// The goal \[us\].
+    pub goal_us: f64,
+}
+
+/// Why the benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum WalkBenchError {
+    /// The walk could not be set up.
+    #[error(transparent)]
+    Walk(#[from] crate::walk::WalkError),
+    /// The simulation could not be set up.
+    #[error("{0}")]
+    Setup(String),
+    /// No tick to time.
+    #[error("the walk produced no tick")]
+    NoTicks,
+}
+
+/// Records every sensed state the simulator hands its controller.
+struct Recorder {
+    inner: WalkController,
+    sensed: Rc<RefCell<Vec<Sensed>>>,
+}
+
+impl Controller for Recorder {
+    fn name(&self) -> &str {
+        "walk"
+    }
+    fn tick(&mut self, s: &Sensed) -> crate::model::Vec6 {
+        self.sensed.borrow_mut().push(*s);
+        self.inner.step(s)
+    }
+}
+
+fn controller(
+    model: &Model,
+    p: &Primitive,
+    spec: &WalkSpec,
+) -> Result<(crate::sim::scene::Scene, WalkController), WalkBenchError> {
+    let r = StepReference::new(p).map_err(|e| WalkBenchError::Setup(e.to_string()))?;
+    let (scene, pattern) = walk_scene(model, r, spec)?;
+    let c = WalkController::new(model, pattern, spec.walk)
+        .map_err(|e| WalkBenchError::Setup(e.to_string()))?;
+    Ok((scene, c))
+}
+
+/// The balancing controller as the walking controller builds it (its
+/// contact ramp and fixed stiffnesses).
+fn balance_like_walk(model: &Model, spec: &WalkSpec) -> Result<BalanceController, WalkBenchError> {
+    let diag =
+        |k: [f64; 3]| TaskStiffness::Fixed(Matrix3::from_diagonal(&Vector3::new(k[0], k[1], k[2])));
+    let s = BalanceSettings {
+        ramp_time: spec.pattern.ramp_time,
+        com_stiffness: diag(spec.walk.com_stiffness),
+        swing_stiffness: diag(spec.walk.swing_stiffness),
+        ..BalanceSettings::default()
+    };
+    BalanceController::new(model, s).map_err(|e| WalkBenchError::Setup(e.to_string()))
+}
+
+fn stats(v: &mut [f64]) -> Result<(Stats, f64), WalkBenchError> {
+    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Stats::of(v)
+        .map(|s| (s, max))
+        .ok_or(WalkBenchError::NoTicks)
+}
+
+/// Runs the benchmark on `p` for a flat walk of `steps` steps.
+pub fn run(model: &Model, p: &Primitive, steps: usize) -> Result<WalkBench, WalkBenchError> {
+    let mut spec = WalkSpec::flat("bench-walk", steps);
+    spec.walk = WalkSettings::default();
+    // 1. The closed loop, recording the sensed states (untimed).
+    let (scene, ctl) = controller(model, p, &spec)?;
+    let ticks_max = (scene.sim.duration_s / scene.sim.control_dt_s).ceil() as usize + 2;
+    let sensed = Rc::new(RefCell::new(Vec::with_capacity(ticks_max)));
+    let rec = Recorder {
+        inner: ctl,
+        sensed: Rc::clone(&sensed),
+    };
+    let mut sim = Simulation::with_controller(&scene, model.clone(), Box::new(rec))
+        .map_err(|e| WalkBenchError::Setup(e.to_string()))?;
+    sim.set_recording(Recording::Off)
+        .map_err(|e| WalkBenchError::Setup(e.to_string()))?;
+    let outcome = sim.run();
+    drop(sim);
+    let sensed = Rc::try_unwrap(sensed)
+        .map_err(|_| WalkBenchError::Setup("sensed states still shared".into()))?
+        .into_inner();
+    if sensed.is_empty() {
+        return Err(WalkBenchError::NoTicks);
+    }
+    // 2. The walking controller replayed on them, each tick timed.
+    let (_, mut walk) = controller(model, p, &spec)?;
+    let n = sensed.len();
+    let mut t_walk = Vec::with_capacity(n);
+    let mut desired: Vec<DesiredSample> = Vec::with_capacity(n);
+    let a0 = alloc_counter::thread_allocations();
+    for s in &sensed {
+        let t0 = Instant::now();
+        let tau = walk.step(s);
+        t_walk.push(t0.elapsed().as_secs_f64() * 1e6);
+        std::hint::black_box(tau);
+        if let Some(l) = walk.last_tick() {
+            desired.push(l.pattern.desired);
+        }
+    }
+    let allocs = alloc_counter::thread_allocations() - a0;
+    // 3. The baseline: the balancing controller alone, same states and samples.
+    let mut bal = balance_like_walk(model, &spec)?;
+    let mut t_bal = Vec::with_capacity(n);
+    for (s, d) in sensed.iter().zip(&desired) {
+        let st = SensedState {
+            y: s.y,
+            yd: s.yd,
+            theta: s.theta,
+            thetad: s.thetad,
+        };
+        let t0 = Instant::now();
+        let out = bal.tick(&st, d);
+        t_bal.push(t0.elapsed().as_secs_f64() * 1e6);
+        let _ = std::hint::black_box(out);
+    }
+    let (walk_us, walk_max_us) = stats(&mut t_walk)?;
+    let (balance_us, balance_max_us) = stats(&mut t_bal)?;
+    Ok(WalkBench {
+        steps,
+        walk_status: outcome.status.label().to_string(),
+        ticks: n,
+        ratio: walk_us.median / balance_us.median,
+        walk_us,
+        walk_max_us,
+        balance_us,
+        balance_max_us,
+        walk_allocations: alloc_counter::installed().then_some(allocs),
+        goal_us: GOAL_US,
+    })
+}
