@@ -1,9 +1,10 @@
 //! What the experiments with several runs share: one run's row of figures,
 //! its files in a subdirectory (logs at a lower rate), SVG files and a bar
 //! chart.
+use super::base_metrics;
 use crate::walk::error::WalkError;
 use crate::walk::output::write_walk;
-use crate::walk::run::{WalkResult, WalkStatus};
+use crate::walk::run::WalkResult;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -11,23 +12,25 @@ use std::path::Path;
 /// 100 Hz (a tenth of the main run's), so that tens of runs stay small.
 pub const SUBRUN_LOG: &str = "\n[log]\nrate_hz = 100.0\n";
 
-/// The figures of one run, for a table row.
+/// The figures of one run, for a table row: [`base_metrics`] and the CoT,
+/// touchdowns, tracking error and pitch.
 pub fn run_row(r: &WalkResult) -> Value {
     let m = &r.metrics;
     let cot = m.cot;
-    json!({
-        "status": m.status,
-        "fell": m.status != WalkStatus::Completed,
-        "reason": m.reason,
-        "distance_m": m.distance_m,
-        "duration_s": m.duration_s,
-        "touchdowns": m.touchdowns,
-        "cot_link": cot.map(|c| c.cot_link),
-        "cot_mech": cot.map(|c| c.cot_mech),
-        "cot_elec": cot.map(|c| c.cot_elec),
-        "com_error_rms_m": m.com_error_rms_m,
-        "max_pitch_rad": m.max_pitch_rad,
-    })
+    let mut row = base_metrics(r);
+    if let Some(o) = row.as_object_mut() {
+        o.insert("touchdowns".into(), json!(m.touchdowns));
+        o.insert("com_error_rms_m".into(), json!(m.com_error_rms_m));
+        o.insert("max_pitch_rad".into(), json!(m.max_pitch_rad));
+        // No CoT (a fall before the first step) is an absent field, not a
+        // null: a null marks a non-finite number (`mark_non_finite`).
+        if let Some(c) = cot {
+            o.insert("cot_link".into(), json!(c.cot_link));
+            o.insert("cot_mech".into(), json!(c.cot_mech));
+            o.insert("cot_elec".into(), json!(c.cot_elec));
+        }
+    }
+    row
 }
 
 /// Writes `svg` (or the plotting error) to `dir/name`.
