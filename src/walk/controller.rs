@@ -5,13 +5,14 @@
 use super::fall::{FallDetector, FallState};
 use super::pattern::{PatternGenerator, PatternInput, PatternOutput, WalkPhase};
 use super::record::{TraceRow, WalkRecord};
+use super::replan::{ReplanSettings, ReplanStats};
 use crate::control::balance::{BalanceController, BalanceSettings, SensedState, TaskStiffness};
 use crate::control::ControlError;
 use crate::model::{Foot, Model, Vec6};
 use crate::planner::FootPlacement;
 use crate::sim::controller::{Controller, Sensed};
 use nalgebra::{Matrix3, Vector3};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
 /// Settings of [`WalkController`].
@@ -19,6 +20,12 @@ use std::rc::Rc;
 pub struct WalkSettings {
     /// Apply the foot-placement heuristic (17) during the SSP (default true).
     pub heuristic: bool,
+    /// Re-plan with the MPC step planner from the measured CoM state at
+    /// every touchdown and on a detected push, and re-base the reference
+    /// on the plan (default true; [`StepReplanner`](super::StepReplanner)).
+    pub replan: bool,
+    /// Settings of the planner coupling.
+    pub replan_settings: ReplanSettings,
     /// The heuristic's target is frozen this long before touchdown \[s\]
     /// (default 0.1): a late change could not be reached smoothly.
     pub heuristic_freeze_s: f64,
@@ -36,10 +43,21 @@ pub struct WalkSettings {
     pub swing_stiffness: [f64; 3],
 }
 
+impl WalkSettings {
+    /// Step adaptation on or off: the heuristic (17) and the MPC re-plan
+    /// together (the experiments' `--no-adaptation`).
+    pub fn set_adaptation(&mut self, on: bool) {
+        self.heuristic = on;
+        self.replan = on;
+    }
+}
+
 impl Default for WalkSettings {
     fn default() -> Self {
         WalkSettings {
             heuristic: true,
+            replan: true,
+            replan_settings: ReplanSettings::default(),
             heuristic_freeze_s: 0.1,
             max_adjust_m: 0.2,
             com_stiffness: [1000.0, 10000.0, 400.0],
@@ -96,6 +114,10 @@ pub struct WalkController {
     t0: Option<f64>,
     last_tick: Option<WalkTick>,
     record: Rc<RefCell<WalkRecord>>,
+    planner_stats: Rc<Cell<Option<ReplanStats>>>,
+    mass: f64,
+    /// `sqrt(g / h)` of the planner's point mass \[1/s\].
+    omega: f64,
 }
 
 impl WalkController {
@@ -103,9 +125,18 @@ impl WalkController {
     /// and the pattern's contact ramp).
     pub fn new(
         model: &Model,
-        pattern: PatternGenerator,
+        mut pattern: PatternGenerator,
         settings: WalkSettings,
     ) -> Result<WalkController, ControlError> {
+        if settings.replan {
+            pattern
+                .enable_replan(model, settings.replan_settings)
+                .map_err(|_| ControlError::BadSetting {
+                    field: "replan",
+                    value: pattern.reference().t_ssp(),
+                    reason: "the step planner refused the primitive's timing or CoM height",
+                })?;
+        }
         let diag = |k: [f64; 3]| {
             TaskStiffness::Fixed(Matrix3::from_diagonal(&Vector3::new(k[0], k[1], k[2])))
         };
@@ -121,11 +152,16 @@ impl WalkController {
         let duration =
             p.hold_s + 4.0 * r.t_dsp() + p.steps as f64 * r.duration() + p.rest_blend_s + 60.0;
         let record = Rc::new(RefCell::new(WalkRecord::new(duration, 0.001, 10, p.steps)));
+        let heuristic = FootPlacement::new(&crate::planner::PlannerSettings::default());
+        let omega = 1.0 / heuristic.b1;
         Ok(WalkController {
+            planner_stats: Rc::new(Cell::new(None)),
+            mass: model.total_mass(),
+            omega,
             model: model.clone(),
             ctl,
             pattern,
-            heuristic: FootPlacement::new(&crate::planner::PlannerSettings::default()),
+            heuristic,
             settings,
             fall: FallDetector::default(),
             last: Vec6::zeros(),
@@ -149,6 +185,11 @@ impl WalkController {
     /// into a simulation).
     pub fn record(&self) -> Rc<RefCell<WalkRecord>> {
         Rc::clone(&self.record)
+    }
+    /// What the step planner's calls did (shared, like [`Self::record`];
+    /// `None` until the first plan, or without re-planning).
+    pub fn planner_stats(&self) -> Rc<Cell<Option<ReplanStats>>> {
+        Rc::clone(&self.planner_stats)
     }
     /// Ticks the balancing controller refused (non-finite input).
     pub fn failures(&self) -> usize {
@@ -188,7 +229,33 @@ impl WalkController {
         let com_m = self.model.com(&s.y);
         let jd = self.model.com_jacobian(&out.desired.y) * out.desired.yd;
         let jm = self.model.com_jacobian(&s.y) * s.yd;
-        // Heuristic (17): move the touchdown target with the capture-point error.
+        // Step planner: at a touchdown, or when the capture-point error
+        // against the plan says the robot was pushed, plan from the
+        // measured CoM state (the new plan applies from the next tick).
+        let lag = self.pattern.blend_lag();
+        let err = [com_m[0] - com_d[0] - lag[0], jm[0] - jd[0] - lag[1]];
+        if self.settings.replan {
+            // The reference's CoM acceleration (sum of the planned f_x over
+            // m), bounded by what friction allows.
+            let mu_g = 0.5 * 9.81;
+            let xdd = ((out.desired.wrench[0][0] + out.desired.wrench[1][0]) / self.mass)
+                .clamp(-mu_g, mu_g);
+            let cp = err[0] + err[1] / self.omega;
+            let push = self.pattern.replanner().is_some_and(|r| {
+                let rs = r.settings();
+                rs.mid_step && cp.abs() > rs.push_threshold_m
+            });
+            if out.touchdown || push {
+                let com = [com_m[0], jm[0], xdd];
+                self.pattern
+                    .replan(&self.model, com, &soles, !out.touchdown);
+                if let Some(r) = self.pattern.replanner() {
+                    self.planner_stats.set(Some(r.stats()));
+                }
+            }
+        }
+        // Heuristic (17): move the touchdown target with the capture-point
+        // error against the plan.
         let mut adjust = 0.0;
         let r = self.pattern.reference();
         let t_ssp = r.t_ssp();
@@ -196,11 +263,9 @@ impl WalkController {
             && out.phase == WalkPhase::Ssp
             && out.sigma < t_ssp - self.settings.heuristic_freeze_s
         {
-            let planned = self.pattern.nominal_touchdown_x();
+            let planned = self.pattern.nominal_touchdown_x() + self.pattern.plan_adjust();
             let stance_x = self.pattern.frame().origin[0];
-            let target =
-                self.heuristic
-                    .target(planned, stance_x, [com_m[0] - com_d[0], jm[0] - jd[0]]);
+            let target = self.heuristic.target(planned, stance_x, err);
             adjust =
                 (target - planned).clamp(-self.settings.max_adjust_m, self.settings.max_adjust_m);
             self.pattern.set_step_adjust(adjust, 0.0);
@@ -228,7 +293,9 @@ impl WalkController {
                     step: out.step,
                     foot,
                     planned_x: self.pattern.nominal_touchdown_x(),
-                    target_x: self.pattern.nominal_touchdown_x() + adjust,
+                    target_x: self.pattern.nominal_touchdown_x()
+                        + self.pattern.plan_adjust()
+                        + adjust,
                     measured_x: soles[foot.index()].x,
                     com: [com_m[0], jm[0]],
                 },

@@ -15,6 +15,7 @@ mod pattern;
 mod ramp;
 mod record;
 mod reference;
+mod replan;
 mod run;
 mod scene;
 
@@ -29,5 +30,6 @@ pub use pattern::{
 pub use ramp::{bump, smooth_step, Ramp};
 pub use record::{TraceRow, WalkRecord};
 pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
+pub use replan::{ReplanInput, ReplanSettings, ReplanStats, StepReplanner, SwingRetarget};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
 pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};

@@ -28,8 +28,11 @@
 //! reaches zero exactly at lift-off, and only if the other foot carries load.
 use super::ramp::{smooth_step, Ramp};
 use super::reference::{RefSample, StepFrame, StepReference, Warp};
+use super::replan::{ReplanInput, ReplanSettings, StepReplanner, SwingRetarget};
 use crate::control::balance::DesiredSample;
+use crate::gait::N_END;
 use crate::model::{Foot, Model, Vec9};
+use crate::planner::{Phase, PlannerError, PlannerSettings};
 use crate::sim::controller::static_balance;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -72,6 +75,10 @@ pub struct PatternSettings {
     /// Extra swing height at mid-swing \[m\] (default 0; the see-saw
     /// experiment lifts the feet over what nobody modelled).
     pub swing_lift_m: f64,
+    /// On an early touchdown, start the load transfer to the landed foot
+    /// there instead of at `t_ssp` (default false: measured worse in the
+    /// push table, balancing-only forward mid-SSP 15.5 -> 7.5 N s).
+    pub early_load_transfer: bool,
 }
 
 impl Default for PatternSettings {
@@ -84,6 +91,7 @@ impl Default for PatternSettings {
             early_touchdown_fraction: 0.6,
             rest_blend_s: 0.5,
             swing_lift_m: 0.0,
+            early_load_transfer: false,
         }
     }
 }
@@ -140,6 +148,17 @@ pub struct PatternGenerator {
     static_wrench: [[Vector3<f64>; 2]; 2],
     t_stop: Option<f64>,
     phase: WalkPhase,
+    /// The step planner coupling (None: the primitive alone).
+    replan: Option<StepReplanner>,
+    /// CoM x moved per metre of trunk x offset (feet fixed) \[-\].
+    com_per_trunk: f64,
+    /// Planned foothold difference of the current swing foot, re-targeted
+    /// smoothly \[m\].
+    swing_plan: SwingRetarget,
+    /// Planned foothold difference for the next step \[m\].
+    next_plan: f64,
+    /// Primitive time of the last update \[s\].
+    last_sigma: f64,
 }
 
 impl PatternGenerator {
@@ -151,6 +170,7 @@ impl PatternGenerator {
         origin: [f64; 2],
     ) -> PatternGenerator {
         let frame = StepFrame::nominal(Foot::Left, origin);
+        let t_ssp0 = reference.t_ssp();
         let mut g = PatternGenerator {
             step: StepState {
                 index: 0,
@@ -166,10 +186,169 @@ impl PatternGenerator {
             static_wrench: [[Vector3::zeros(); 2]; 2],
             t_stop: None,
             phase: WalkPhase::Stand,
+            replan: None,
+            com_per_trunk: 1.0,
+            swing_plan: SwingRetarget::new(t_ssp0),
+            next_plan: 0.0,
+            last_sigma: 0.0,
         };
         let y0 = g.initial_posture();
         g.static_wrench[0] = static_balance(model, &y0).1;
+        // CoM x per trunk x offset at mid-SSP (feet fixed): the trunk offset
+        // that moves the CoM by the planned difference.
+        let mut f = StepFrame::nominal(Foot::Left, origin);
+        let t_mid = [0.5 * g.reference.t_ssp(), 0.0, 0.0];
+        let c0 = model.com(&g.reference.sample(&f, t_mid).y)[0];
+        f.trunk_extra[0] = 0.01;
+        let c1 = model.com(&g.reference.sample(&f, t_mid).y)[0];
+        let r = (c1 - c0) / 0.01;
+        if r.is_finite() && r > 0.2 {
+            g.com_per_trunk = r;
+        }
         g
+    }
+
+    /// Couples the MPC step planner ([`StepReplanner`](super::StepReplanner)): from now on
+    /// [`Self::replan`] re-bases the reference on plans from the measured
+    /// CoM state. The planner gets the primitive's timing, speed and CoM
+    /// height.
+    pub fn enable_replan(
+        &mut self,
+        model: &Model,
+        settings: ReplanSettings,
+    ) -> Result<(), PlannerError> {
+        let r = &self.reference;
+        let mut ps = PlannerSettings::for_model(model);
+        ps.t_ssp = r.t_ssp();
+        ps.t_dsp = r.t_dsp();
+        let f = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+        let y = r.sample(&f, [0.5 * r.t_ssp(), 0.0, 0.0]).y;
+        ps.com_height = model.com(&y)[1];
+        let v_des = r.step_length() / r.duration();
+        self.replan = Some(StepReplanner::new(ps, settings, v_des)?);
+        Ok(())
+    }
+
+    /// The planner coupling, when enabled.
+    pub fn replanner(&self) -> Option<&StepReplanner> {
+        self.replan.as_ref()
+    }
+
+    /// CoM x moved per metre of trunk x offset \[-\].
+    pub fn com_per_trunk(&self) -> f64 {
+        self.com_per_trunk
+    }
+
+    /// Planned foothold difference of the current swing foot (the target
+    /// of its blend) \[m\].
+    pub fn plan_adjust(&self) -> f64 {
+        self.swing_plan.target()
+    }
+
+    /// The part of a CoM error `[e, ė]` that is only the blend toward the
+    /// current plan (the reference is on its way there): subtract it to
+    /// measure the error against the plan.
+    pub fn blend_lag(&self) -> [f64; 2] {
+        match &self.replan {
+            Some(rp) if self.walking() => {
+                let t = self.step.t0 + self.last_sigma;
+                let c = rp.target(t);
+                let o = rp.offset(t);
+                [c[0] - o[0], c[1] - o[1]]
+            }
+            _ => [0.0; 2],
+        }
+    }
+
+    fn walking(&self) -> bool {
+        self.step.index > 0 && matches!(self.phase, WalkPhase::Ssp | WalkPhase::Dsp)
+    }
+
+    /// Plans from the measured CoM state `[x, ẋ, ẍ]` with the measured
+    /// soles (at a touchdown, or on a detected push when `push`): the new
+    /// plan's CoM difference blends into the trunk reference and its
+    /// foothold difference moves the swing target (SSP) or the next
+    /// step's (DSP). False when no plan was made (not walking, the last
+    /// step, too close to touchdown, or no usable plan).
+    pub fn replan(
+        &mut self,
+        model: &Model,
+        com: [f64; 3],
+        soles: &[Vector3<f64>; 2],
+        push: bool,
+    ) -> bool {
+        if !self.walking() || self.step.index >= self.settings.steps || self.t_stop.is_some() {
+            return false;
+        }
+        let Some(rp) = self.replan.as_mut() else {
+            return false;
+        };
+        let r = &self.reference;
+        let (t_ssp, t_dsp, l) = (r.t_ssp(), r.t_dsp(), r.step_length());
+        let sigma = self.last_sigma;
+        let t = self.step.t0 + sigma;
+        if push && !rp.may_plan(t) {
+            return false;
+        }
+        let f = self.step.frame;
+        let st = f.stance.index();
+        let o = f.origin[0];
+        let (phase, t_in, measured, nominal) = if self.step.touched {
+            let t_in = (sigma - t_ssp).clamp(0.0, t_dsp - 1e-6);
+            (Phase::Dsp, t_in, [soles[1 - st].x, soles[st].x], [o + l, o])
+        } else {
+            if sigma > t_ssp - rp.settings().freeze_s {
+                return false;
+            }
+            (Phase::Ssp, sigma, [soles[st].x, o - l], [o, o - l])
+        };
+        let nf = StepFrame::nominal(f.stance, f.origin);
+        let ns = r.sample(&nf, [sigma, 1.0, 0.0]);
+        let m = model.total_mass();
+        let com_n = [
+            model.com(&ns.y)[0],
+            (model.com_jacobian(&ns.y) * ns.yd)[0],
+            (ns.wrench[0][0] + ns.wrench[1][0]) / m,
+        ];
+        let input = ReplanInput {
+            t,
+            phase,
+            t_in_phase: t_in,
+            com_measured: com,
+            com_nominal: com_n,
+            soles_measured: measured,
+            soles_nominal: nominal,
+            push,
+        };
+        let Some(foothold) = rp.plan(&input) else {
+            return false;
+        };
+        if phase == Phase::Ssp {
+            self.swing_plan.retarget(sigma, foothold);
+        } else {
+            // The next step is anchored at the measured front sole, so its
+            // target moves by the difference of the planned steps, not of
+            // the world footholds.
+            self.next_plan = foothold - (measured[0] - nominal[0]);
+        }
+        true
+    }
+
+    /// The plan's trunk and swing-sole x offsets (derivatives 0..4) at
+    /// primitive time `sigma` of the current step.
+    fn plan_offsets(&self, sigma: f64) -> ([f64; N_END], [f64; N_END]) {
+        let Some(rp) = &self.replan else {
+            return ([0.0; N_END], [0.0; N_END]);
+        };
+        if self.step.index == 0 {
+            return ([0.0; N_END], [0.0; N_END]);
+        }
+        let t = self.step.t0 + sigma;
+        let mut trunk = rp.offset(t);
+        for v in trunk.iter_mut() {
+            *v /= self.com_per_trunk;
+        }
+        (trunk, self.swing_plan.derivs(sigma))
     }
 
     /// The standing posture the walk starts from (place the robot here).
@@ -292,6 +471,10 @@ impl PatternGenerator {
             sw[1].to = self.adjust[1];
         }
         let sigma = warp[0];
+        let (trunk_extra, swing_extra) = self.plan_offsets(sigma);
+        self.step.frame.trunk_extra = trunk_extra;
+        self.step.frame.swing_extra = swing_extra;
+        self.last_sigma = sigma;
         let rs: RefSample = self.reference.sample(&self.step.frame, warp);
         // Contact flags.
         let st = self.step.frame.stance.index();
@@ -304,6 +487,9 @@ impl PatternGenerator {
                 if sigma >= t_ssp || early {
                     self.step.touched = true;
                     self.step.t_touch = sigma;
+                    if self.settings.early_load_transfer {
+                        self.step.frame.touch = sigma;
+                    }
                     touchdown = true;
                 }
             }
@@ -333,6 +519,9 @@ impl PatternGenerator {
             // Static split at the final rest posture (computed once).
             let mut f = self.step.frame;
             f.trunk = [Ramp::constant(f.trunk[0].to), Ramp::constant(f.trunk[1].to)];
+            let (trunk_end, swing_end) = self.plan_offsets(t_end);
+            f.trunk_extra = [trunk_end[0], 0.0, 0.0, 0.0, 0.0];
+            f.swing_extra = [swing_end[0], 0.0, 0.0, 0.0, 0.0];
             let y_rest = self.reference.sample(&f, [t_end, 0.0, 0.0]).y;
             self.static_wrench[1] = static_balance(model, &y_rest).1;
         }
@@ -365,7 +554,18 @@ impl PatternGenerator {
         // origin, minus where the new step's starts: the offset that keeps
         // the reference continuous; it ramps to zero over the SSP.
         let end_trunk = [old.trunk[0].to, old.trunk[1].to];
-        let dx = old.origin[0] + l + end_trunk[0] - origin[0];
+        let mut dx = old.origin[0] + l + end_trunk[0] - origin[0];
+        // The plan's CoM difference is relative to the anchored primitive:
+        // it drops by the anchor's shift, which the continuity offset
+        // takes back (in trunk units) so the reference does not jump.
+        let shift = origin[0] - (old.origin[0] + l);
+        if let Some(rp) = self.replan.as_mut() {
+            if rp.shift_anchor(shift) {
+                dx += shift / self.com_per_trunk;
+            }
+        }
+        self.swing_plan.reset(self.next_plan);
+        self.next_plan = 0.0;
         let dz = old.origin[1] + end_trunk[1] - origin[1];
         let t_ssp = self.reference.t_ssp();
         let ramp = |from: f64| Ramp {
@@ -388,6 +588,9 @@ impl PatternGenerator {
                 trunk: [ramp(dx), ramp(dz)],
                 swing: [ramp(sx), ramp(sz)],
                 swing_lift: self.settings.swing_lift_m,
+                trunk_extra: [0.0; N_END],
+                swing_extra: [0.0; N_END],
+                touch: f64::INFINITY,
             },
             t0,
             touched: false,

@@ -29,6 +29,19 @@ pub struct StepFrame {
     /// Extra swing-sole height at mid-swing \[m\] (a C⁴ bump over the SSP):
     /// clearance for obstacles nobody modelled.
     pub swing_lift: f64,
+    /// Extra trunk x offset and its time derivatives 1..4 at the sampled
+    /// instant \[m, m/s, ..\]: the step planner's CoM re-plan
+    /// ([`StepReplanner`](super::StepReplanner)), set by the pattern generator every tick.
+    pub trunk_extra: [f64; N_END],
+    /// Extra swing-sole x offset and its derivatives 1..4 at the sampled
+    /// instant (the re-planned foothold); held at its value after `t_ssp`.
+    pub swing_extra: [f64; N_END],
+    /// Primitive time at which the measured touchdown happened \[s\]
+    /// (`INFINITY`: at the primitive's own `t_ssp`). An earlier touchdown
+    /// starts the load transfer `α: 1 → 0` there and stretches it over
+    /// what is left of the step, so a foot that has landed is loaded
+    /// rather than held off the ground until `t_ssp`.
+    pub touch: f64,
 }
 
 impl StepFrame {
@@ -40,6 +53,9 @@ impl StepFrame {
             trunk: [Ramp::constant(0.0); 2],
             swing: [Ramp::constant(0.0); 2],
             swing_lift: 0.0,
+            trunk_extra: [0.0; N_END],
+            swing_extra: [0.0; N_END],
+            touch: f64::INFINITY,
         }
     }
 }
@@ -134,15 +150,41 @@ impl StepReference {
                 }
             }
         }
+        for k in 0..N_END {
+            u[3 * k] += frame.trunk_extra[k];
+            if t < self.t_ssp || k == 0 {
+                u[15 + 3 * k] += frame.swing_extra[k];
+            }
+        }
+        u[30..].copy_from_slice(&self.alpha(frame, t));
         let mut out = [0.0; crate::gait::N_OUT];
         seawalk_generated::gait::gait_point(&u, &mut out);
         out
     }
 
+    /// The stance foot's load share `[α, α̇, α̈]` at primitive time `t`:
+    /// the primitive's, or after an early touchdown (`frame.touch <
+    /// t_ssp`) the same profile moved to start at the touchdown and
+    /// stretched to end at lift-off.
+    pub fn alpha(&self, frame: &StepFrame, t: f64) -> [f64; 3] {
+        let a = frame.touch;
+        let t_end = self.duration();
+        if !(a < self.t_ssp && a < t_end) {
+            return self.curves.alpha(t.clamp(0.0, t_end));
+        }
+        if t <= a {
+            return [1.0, 0.0, 0.0];
+        }
+        let c = self.t_dsp / (t_end - a);
+        let tau = (self.t_ssp + (t.min(t_end) - a) * c).min(t_end);
+        let al = self.curves.alpha(tau);
+        [al[0], al[1] * c, al[2] * c * c]
+    }
+
     /// The world-frame sample at primitive time `warp[0]`.
     pub fn sample(&self, frame: &StepFrame, warp: Warp) -> RefSample {
         let out = self.outputs(frame, warp[0]);
-        let alpha = self.curves.alpha(warp[0].clamp(0.0, self.duration()))[0];
+        let alpha = self.alpha(frame, warp[0])[0];
         let v = |o: usize| Vec9::from_fn(|i, _| out[o + i]);
         let (mut y, mut yd, mut ydd) = (v(Y), v(YD), v(YDD));
         let (s1, s2) = (warp[1], warp[2]);

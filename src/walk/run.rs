@@ -92,6 +92,9 @@ pub struct WalkMetrics {
     pub max_pitch_rad: f64,
     /// The controller's own fall detector fired: time \[s\] and first reason.
     pub detector: Option<(f64, super::fall::FallState)>,
+    /// The MPC step planner's calls (count, longest and mean solve); `None`
+    /// without step adaptation.
+    pub planner: Option<super::replan::ReplanStats>,
     /// Wall time \[s\].
     pub wall_s: f64,
 }
@@ -167,6 +170,7 @@ fn run_scene(
             reason: e.to_string(),
         })?;
     let record = ctl.record();
+    let planner = ctl.planner_stats();
     let mut sim =
         Simulation::with_controller(&scene, model.clone(), Box::new(ctl)).map_err(|e| {
             WalkError::Scene {
@@ -206,6 +210,7 @@ fn run_scene(
         com_error_max_m: record.max_com_error,
         max_pitch_rad: record.max_pitch,
         detector: record.detector,
+        planner: planner.get(),
         wall_s,
     };
     Ok(WalkResult {

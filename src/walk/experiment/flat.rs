@@ -20,7 +20,7 @@ pub fn flat(
 ) -> Result<Value, WalkError> {
     let distance = if o.quick { 3.0 } else { 18.0 };
     let mut spec = WalkSpec::flat("flat", steps_for(distance, p.step_length));
-    spec.walk.heuristic = o.adaptation;
+    spec.walk.set_adaptation(o.adaptation);
     let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
     write_walk(&mut r, dir)?;
     let mut m = base_metrics(&r);
@@ -47,6 +47,14 @@ pub fn flat(
         "cot_optimiser".into(),
         json!({"cot_link": own.cot_link, "cot_mech": own.cot_mech, "cot_elec": own.cot_elec}),
     );
+    if let Some(ps) = r.metrics.planner {
+        v.insert("planner_max_solve_ms".into(), json!(ps.max_solve_ms));
+        v.insert(
+            "planner_max_solve_cpu_ms".into(),
+            json!(ps.max_solve_cpu_ms),
+        );
+        v.insert("planner".into(), json!(ps));
+    }
     v.insert("com_error_rms_m".into(), json!(r.metrics.com_error_rms_m));
     v.insert("com_error_max_m".into(), json!(r.metrics.com_error_max_m));
     v.insert("max_pitch_rad".into(), json!(r.metrics.max_pitch_rad));

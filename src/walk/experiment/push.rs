@@ -51,7 +51,7 @@ pub fn push_run(
     adaptation: bool,
 ) -> Result<WalkResult, WalkError> {
     let mut spec = WalkSpec::flat("push", PUSH_RUN_STEPS);
-    spec.walk.heuristic = adaptation;
+    spec.walk.set_adaptation(adaptation);
     spec.pushes.push(crate::sim::scene::Push {
         start_s: push_start(p, phase, &spec.pattern),
         duration_s: PUSH_DURATION_S,

@@ -49,7 +49,7 @@ pub fn seesaw(
     let mut spec = WalkSpec::flat("seesaw", steps_for(end - start_x, p.step_length));
     spec.scene_toml = SEESAW_SCENE.to_string();
     spec.start_x = start_x;
-    spec.walk.heuristic = o.adaptation;
+    spec.walk.set_adaptation(o.adaptation);
     spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
     let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
     write_walk(&mut r, dir)?;
