@@ -199,3 +199,58 @@ fn bad_input_is_refused_before_any_solve_with_the_task_named() {
     let e = build(&d, &s, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("clearance"), "{e}");
 }
+
+/// The task space step length x step height: every task of a 2 x 2 grid
+/// solves warm-started, and the generalisation over both predicts a cyclic
+/// step inside it that lifts off and lands where its task says.
+#[test]
+fn a_length_by_height_task_space_solves_and_generalises_over_both() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("lib2d");
+    let mut s = spec(&[]);
+    s.tasks = task_grid(&[0.12, 0.16], &[0.0, 0.03]);
+    let r = build(&dir, &s, &|_| {}).unwrap();
+    assert_eq!(r.solved, 4, "{r:?}");
+    let lib = Library::open(&dir).unwrap();
+    for e in lib.entries() {
+        assert!(e.is_solved() && e.max_violation_fine_grid == 0.0, "{e:?}");
+        let p = lib.primitive(e.task()).unwrap();
+        assert_eq!(
+            (p.step_length, p.step_height),
+            (e.step_length, e.step_height)
+        );
+    }
+    let reg = lib.regression().unwrap();
+    assert!(
+        reg.scale[1] > 0.029,
+        "the height is a regression coordinate"
+    );
+    for e in lib.entries() {
+        let stored = lib.trajectory(e.task()).unwrap().free_vector();
+        let pred = lib
+            .predict(e.step_length, e.step_height)
+            .unwrap()
+            .free_vector();
+        let err = stored
+            .iter()
+            .zip(&pred)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-6, "{:?}: {err}", e.task());
+    }
+    let p = lib.predict(0.14, 0.015).unwrap();
+    assert_eq!(p.settings().step_height, 0.015);
+    let v = seawalk::gait::verify(lib.model(), p.settings(), p.curves(), p.coefficients());
+    assert!(
+        v.cyclic_error < 1e-8 && v.stance_error < 1e-10,
+        "{} {}",
+        v.cyclic_error,
+        v.stance_error
+    );
+    let (s0, s1) = p.curves().swing_ends(1);
+    assert!((s0 + 0.015).abs() < 1e-12 && (s1 - 0.015).abs() < 1e-12);
+    assert!(
+        lib.predict(0.14, 0.05).is_err(),
+        "no extrapolation in height"
+    );
+}

@@ -130,10 +130,11 @@ pub fn spec_model(spec: &BuildSpec) -> Result<Model, LibraryError> {
     Ok(Model::with_sea(sea)?)
 }
 
-/// Settings of one task.
+/// Settings of one task: the base settings with its step length and height.
 pub fn task_settings(base: &GaitSettings, t: &Task) -> GaitSettings {
     GaitSettings {
         step_length: t.step_length,
+        step_height: t.step_height,
         ..base.clone()
     }
 }
@@ -162,11 +163,6 @@ fn precheck(model: &Model, spec: &BuildSpec, pool: &rayon::ThreadPool) -> Result
             task: t.label(),
             reason,
         };
-        if t.step_height.abs() > 1e-9 {
-            return Err(err(
-                "step heights other than 0 are not supported by the step OCP yet".into(),
-            ));
-        }
         let s = task_settings(&spec.settings, t);
         GaitOcp::new(model, s, None).map_err(|e| err(e.to_string()))?;
         Ok(())

@@ -84,12 +84,9 @@ impl Library {
     pub fn model(&self) -> &Model {
         &self.model
     }
-    /// The gait settings of `task` (the library's with its step length).
+    /// The gait settings of `task` (the library's with its step length and height).
     pub fn settings_for(&self, task: Task) -> GaitSettings {
-        GaitSettings {
-            step_length: task.step_length,
-            ..self.index.settings.clone()
-        }
+        super::build::task_settings(&self.index.settings, &task)
     }
     /// The entry of `task`, if it is finished.
     pub fn entry(&self, task: Task) -> Option<&Entry> {
