@@ -78,7 +78,7 @@ pub fn fast(
 ) -> Result<Value, WalkError> {
     let steps = (FAST_RUN_S / (fast.timing.t_ssp + fast.timing.t_dsp)).ceil() as usize;
     let mut spec = WalkSpec::flat("flat-fast", steps);
-    spec.walk.heuristic = o.adaptation;
+    spec.walk.set_adaptation(o.adaptation);
     let mut r = run_walk(model, fast, &spec, Recording::Memory, &mut |_| {})?;
     write_walk(&mut r, dir)?;
     let mut m = super::runs::run_row(&r);

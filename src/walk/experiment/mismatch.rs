@@ -46,7 +46,7 @@ fn spec(
     sub: bool,
 ) -> WalkSpec {
     let mut s = WalkSpec::flat("mismatch", steps_for(distance, p.step_length));
-    s.walk.heuristic = o.adaptation;
+    s.walk.set_adaptation(o.adaptation);
     if sub {
         s.scene_toml.push_str(SUBRUN_LOG);
     }

@@ -85,7 +85,7 @@ pub fn speed_over(
                 let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
                 let mut spec = WalkSpec::flat("speed", steps);
                 spec.scene_toml = SUBRUN_LOG.to_string();
-                spec.walk.heuristic = o.adaptation;
+                spec.walk.set_adaptation(o.adaptation);
                 let mut r = run_walk(model, &p, &spec, Recording::Memory, &mut |_| {})?;
                 let sub = format!("{}_L{l:.3}", a.as_str());
                 row = merge(row, write_run(&mut r, dir, &sub)?);
@@ -117,7 +117,7 @@ pub fn speed_over(
         Some((_, p)) => {
             let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
             let mut spec = WalkSpec::flat("speed", steps);
-            spec.walk.heuristic = o.adaptation;
+            spec.walk.set_adaptation(o.adaptation);
             let mut r = run_walk(model, &p, &spec, Recording::Memory, progress)?;
             write_walk(&mut r, dir)?;
             base_metrics(&r)
