@@ -44,7 +44,7 @@ for page in report.html walk/flat/animation.html walk/seesaw/animation.html; do
     # The animation's script ran: the time label is set, the legs have points.
     timeout 120 "$CHROME" --headless --no-sandbox --disable-gpu --virtual-time-budget=2000 \
       --dump-dom "file://$f" 2>/dev/null >"$tmp/$name.dom" || true
-    grep -q 't = [0-9]' "$tmp/$name.dom" && grep -q 'stroke="#c62828" points="[0-9]' "$tmp/$name.dom" || {
+    grep -q 't = [0-9]' "$tmp/$name.dom" && grep -q 'stroke="#c62828"[^>]*points="[0-9]' "$tmp/$name.dom" || {
       echo "browser check: $page did not draw (script did not run)" >&2
       status=1
     }

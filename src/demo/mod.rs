@@ -113,7 +113,7 @@ impl Default for DemoSettings {
 impl DemoSettings {
     /// The shortened demo (`seawalk demo --quick`): coarse primitives (12
     /// coefficients per curve, 20 ms grid, 5 % margin), a 3-impulse sweep,
-    /// 3 m flat walk, Fig. 7 at 0.31 m/s, the see-saw and 4 s speed runs.
+    /// the 3 m flat walk and the see-saw.
     pub fn quick(self) -> DemoSettings {
         DemoSettings {
             impulses: vec![5.0, 20.0, 40.0],
@@ -125,9 +125,11 @@ impl DemoSettings {
                 margin: 0.05,
                 ..crate::gait::GaitSettings::default()
             },
-            sea_lengths: vec![0.14, 0.248],
-            rigid_lengths: vec![0.10, 0.14],
-            walk_experiments: ["flat", "seesaw", "speed"].map(String::from).to_vec(),
+            // Both solve on the coarse grid (a library needs two solved
+            // tasks for its generalisation); no rigid library, no speed.
+            sea_lengths: vec![0.12, 0.14],
+            rigid_lengths: vec![],
+            walk_experiments: ["flat", "seesaw"].map(String::from).to_vec(),
             ..self
         }
     }
