@@ -141,14 +141,18 @@ impl Primitive {
 }
 
 /// SQP settings of the gait OCP: Gauss-Newton (the cost is a sum of
-/// squares), KKT tolerance from the gait settings.
+/// squares), KKT tolerance from the gait settings. Gauss-Newton converges
+/// linearly here (about x0.7 per iteration near the optimum: the residual
+/// and constraint curvature are missing), so the acceptable level (10 tol)
+/// must persist for 15 iterations before it stops the solve: enough to
+/// reach `tol` itself (`solved`) rather than stop at `solved_acceptable`.
 pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
     SqpSettings::default()
         .hessian(HessianMode::GaussNewton)
         .max_iter(s.max_iter)
         .tol(s.tol)
         .acceptable_tol(s.tol.max(1e-12) * 10.0)
-        .acceptable_iter(5)
+        .acceptable_iter(15)
         .verbose(verbose)
 }
 
