@@ -485,15 +485,36 @@ fn solve_task(
     let mut best: Option<(Primitive, Verification)> = None;
     let mut last_err = None;
     let mut tried: Vec<Option<Task>> = Vec::new();
+    let mut resume: Option<Vec<f64>> = None;
     while tried.len() < spec.max_attempts {
-        let Some((from, init)) = next_start(dir, spec, &task, &curves, &solved(), &tried)? else {
-            break;
+        // An attempt that ran out of iterations with a clean fine grid is
+        // at the optimum but not yet certified (the Gauss-Newton SQP
+        // converges linearly: 0.20 m needs ~200 iterations from any start):
+        // the next attempt continues from its iterate.
+        let (from, init) = match resume.take() {
+            Some(z) => (
+                Some(Carry {
+                    from: task,
+                    with: None,
+                }),
+                Some(z),
+            ),
+            None => match next_start(dir, spec, &task, &curves, &solved(), &tried)? {
+                Some(x) => x,
+                None => break,
+            },
         };
         tried.push(from.map(|c| c.from));
         let t0 = Instant::now();
         let (status, iterations) = match optimize(model, &s, init, false) {
             Ok((p, v)) => {
                 let r = (p.status, p.iterations);
+                if p.status == crate::gait::PrimitiveStatus::MaxIterations
+                    && p.max_violation_fine_grid == 0.0
+                    && !tried.contains(&Some(task))
+                {
+                    resume = p.free_vector(&curves).ok();
+                }
                 let better = match &best {
                     None => true,
                     Some((b, _)) => {

@@ -32,7 +32,8 @@ pub const SEA_FILE: &str = "sea.toml";
 /// One solve attempt of a task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Attempt {
-    /// Warm start: the finished task it started from (`None`: the default guess).
+    /// Warm start: the finished task it started from (`None`: the default
+    /// guess; the task itself: continued from its previous attempt's iterate).
     pub warm_start_from: Option<Task>,
     /// The second task of a secant warm start (`None`: the nearest task's
     /// primitive shifted to this task; see `library::warm`).
