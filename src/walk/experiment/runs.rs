@@ -12,7 +12,7 @@ use std::path::Path;
 /// 100 Hz (a tenth of the main run's), so that tens of runs stay small.
 pub const SUBRUN_LOG: &str = "\n[log]\nrate_hz = 100.0\n";
 
-/// The figures of one run, for a table row: [`base_metrics`] and the CoT,
+/// The figures of one run, for a table row: `base_metrics` and the CoT,
 /// touchdowns, tracking error and pitch.
 pub fn run_row(r: &WalkResult) -> Value {
     let m = &r.metrics;
