@@ -2,6 +2,14 @@
 //! along a QP step, and the adaptive penalty `nu`.
 use super::qp::Bounds;
 
+/// Linear violation reductions at or below this are rounding, not progress:
+/// the penalty is then not raised on their account.
+const MIN_VIOLATION_REDUCTION: f64 = 1e-14;
+
+/// Relative rounding allowance of the Armijo test (about 5 ulp of `phi_0`),
+/// so a converged iterate whose merit only changes by rounding can move.
+const ARMIJO_ROUNDING: f64 = 1e-15;
+
 /// l1 constraint violation of the values `g` (bounds on x hold exactly).
 pub fn viol1(g: &[f64], bd: &Bounds) -> f64 {
     g.iter().enumerate().map(|(i, &c)| bd.viol(i, c)).sum()
@@ -22,7 +30,7 @@ pub fn viol1_lin(g: &[f64], jd: &[f64], bd: &Bounds) -> f64 {
 /// `grad^T d + 0.5 d^T P d` (Byrd-Nocedal). `red = viol - viol_lin`.
 pub fn penalty_needed(lam_inf: f64, gd: f64, dpd: f64, red: f64) -> f64 {
     let mut nu = lam_inf;
-    if red > 1e-14 {
+    if red > MIN_VIOLATION_REDUCTION {
         nu = nu.max((gd + 0.5 * dpd.max(0.0)) / (0.9 * red));
     }
     nu
@@ -46,7 +54,7 @@ pub fn update_penalty(nu: f64, needed: f64, nu_max: f64) -> f64 {
 /// Armijo test `phi_t <= phi_0 + eta alpha D`, with a rounding allowance
 /// so a converged iterate can still move.
 pub fn armijo(phi_t: f64, phi_0: f64, eta: f64, alpha: f64, dd: f64) -> bool {
-    phi_t.is_finite() && phi_t <= phi_0 + eta * alpha * dd + 1e-15 * phi_0.abs()
+    phi_t.is_finite() && phi_t <= phi_0 + eta * alpha * dd + ARMIJO_ROUNDING * phi_0.abs()
 }
 
 #[cfg(test)]
