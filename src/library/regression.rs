@@ -40,8 +40,10 @@ pub struct Regression {
     pub mean: Vec<Vec<f64>>,
     /// GP weights `K^-1 R`: one row per training task.
     pub weights: Vec<Vec<f64>>,
-    /// Leave-one-out RMS parameter error of the chosen length scale.
-    pub loo_rms: f64,
+    /// Leave-one-out RMS parameter error of the chosen length scale; `None`
+    /// for a single training task, which has nothing to leave out (a NaN here
+    /// would be written as `null` and make the file unreadable).
+    pub loo_rms: Option<f64>,
     /// Smallest and largest training step length and height [m].
     pub bounds: [[f64; 2]; 2],
 }
@@ -122,7 +124,7 @@ impl Regression {
             nugget: NUGGET,
             mean,
             weights: (0..n).map(|i| w.row(i).iter().copied().collect()).collect(),
-            loo_rms: if n == 1 { f64::NAN } else { loo_rms },
+            loo_rms: (n > 1).then_some(loo_rms),
             bounds: [[l0, l1], [h0, h1]],
         })
     }
@@ -184,4 +186,38 @@ fn kernel_matrix(x: &[[f64; 2]], ell: f64) -> DMatrix<f64> {
     DMatrix::from_fn(n, n, |i, j| {
         se(&x[i], &x[j], ell) + if i == j { NUGGET } else { 0.0 }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A library with one solved task must still write a generalisation that
+    /// reads back (it predicts that task's parameters everywhere).
+    #[test]
+    fn a_single_task_fit_round_trips_through_json() {
+        let tasks = [Task::new(0.14, 0.0)];
+        let params = vec![vec![0.5, -1.25, 3.0]];
+        let fit = Regression::fit(&tasks, &params).expect("one task fits");
+        assert_eq!(fit.loo_rms, None);
+        let text = serde_json::to_string(&fit).unwrap();
+        let back: Regression = serde_json::from_str(&text).expect("reads back");
+        assert_eq!(back, fit);
+        let p = back.predict(&Task::new(0.14, 0.0));
+        for (a, b) in p.iter().zip(&params[0]) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn several_tasks_report_a_leave_one_out_error() {
+        let tasks = [
+            Task::new(0.10, 0.0),
+            Task::new(0.14, 0.0),
+            Task::new(0.18, 0.0),
+        ];
+        let params = vec![vec![1.0], vec![1.4], vec![1.8]];
+        let fit = Regression::fit(&tasks, &params).unwrap();
+        assert!(fit.loo_rms.is_some_and(f64::is_finite));
+    }
 }
