@@ -1,11 +1,11 @@
 //! `seawalk experiment flat`: the 18 m walk on flat ground.
+use super::runs::walk_into;
 use super::{base_metrics, primitive_cot, steps_for, ExperimentOptions, PAPER_COT};
 use crate::gait::Primitive;
 use crate::model::Model;
-use crate::sim::simulation::{Progress, Recording};
+use crate::sim::simulation::Progress;
 use crate::walk::error::WalkError;
-use crate::walk::output::write_walk;
-use crate::walk::run::{run_walk, WalkSpec};
+use crate::walk::run::WalkSpec;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -19,10 +19,9 @@ pub fn flat(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Value, WalkError> {
     let distance = if o.quick { 3.0 } else { 18.0 };
-    let mut spec = WalkSpec::flat("flat", steps_for(distance, p.step_length));
-    spec.walk.set_adaptation(o.adaptation);
-    let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
-    write_walk(&mut r, dir)?;
+    let steps = steps_for(distance, p.step_length);
+    let spec = WalkSpec::flat("flat", steps);
+    let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let mut m = base_metrics(&r);
     let own = primitive_cot(model, p)?;
     let v = m.as_object_mut().expect("object");
@@ -31,7 +30,7 @@ pub fn flat(
         "speed_m_s".into(),
         json!(p.step_length / (p.timing.t_ssp + p.timing.t_dsp)),
     );
-    v.insert("steps".into(), json!(spec.steps));
+    v.insert("steps".into(), json!(steps));
     v.insert("touchdowns".into(), json!(r.metrics.touchdowns));
     if let Some(c) = r.metrics.cot {
         v.insert("cot_link".into(), json!(c.cot_link));
@@ -77,10 +76,8 @@ pub fn fast(
     dir: &Path,
 ) -> Result<Value, WalkError> {
     let steps = (FAST_RUN_S / (fast.timing.t_ssp + fast.timing.t_dsp)).ceil() as usize;
-    let mut spec = WalkSpec::flat("flat-fast", steps);
-    spec.walk.set_adaptation(o.adaptation);
-    let mut r = run_walk(model, fast, &spec, Recording::Memory, &mut |_| {})?;
-    write_walk(&mut r, dir)?;
+    let spec = WalkSpec::flat("flat-fast", steps);
+    let r = walk_into(model, fast, spec, o.adaptation, dir, &mut |_| {})?;
     let mut m = super::runs::run_row(&r);
     m["speed_m_s"] = json!(super::primitive_speed(fast));
     m["step_length_m"] = json!(fast.step_length);

@@ -1,14 +1,13 @@
 //! `seawalk experiment mismatch`: the flat walk with the plant's masses
 //! 10 % above and below the controller's model, with and without sensor
 //! noise (seeded): distance and cost of transport of each run.
-use super::runs::{bars_svg, write_run, write_svg, Bar, SUBRUN_LOG};
+use super::runs::{bars_svg, walk_into, walk_into_sub, write_svg, Bar};
 use super::{base_metrics, steps_for, ExperimentOptions};
 use crate::gait::Primitive;
 use crate::model::Model;
-use crate::sim::simulation::{Progress, Recording};
+use crate::sim::simulation::Progress;
 use crate::walk::error::WalkError;
-use crate::walk::output::write_walk;
-use crate::walk::run::{run_walk, WalkSpec};
+use crate::walk::run::WalkSpec;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -43,13 +42,8 @@ fn spec(
     o: &ExperimentOptions,
     distance: f64,
     (mass, noise): (f64, bool),
-    sub: bool,
 ) -> WalkSpec {
     let mut s = WalkSpec::flat("mismatch", steps_for(distance, p.step_length));
-    s.walk.set_adaptation(o.adaptation);
-    if sub {
-        s.scene_toml.push_str(SUBRUN_LOG);
-    }
     if noise {
         s.scene_toml.push_str(&noise_toml(o.seed));
     }
@@ -84,9 +78,8 @@ pub fn mismatch_over(
 ) -> Result<Value, WalkError> {
     let mut rows = Vec::new();
     for (k, (name, mass, noise)) in CASES.iter().enumerate() {
-        let s = spec(p, o, distance, (*mass, *noise), true);
-        let mut r = run_walk(model, p, &s, Recording::Memory, &mut |_| {})?;
-        let mut row = write_run(&mut r, dir, name)?;
+        let s = spec(p, o, distance, (*mass, *noise));
+        let (_, mut row) = walk_into_sub(model, p, s, o.adaptation, dir, name)?;
         row["case"] = json!(name);
         row["mass_scale"] = json!(mass);
         row["noise"] = json!(noise);
@@ -128,14 +121,8 @@ pub fn mismatch_over(
         .find(|c| c.0 == MAIN_CASE)
         .copied()
         .unwrap_or(CASES[0]);
-    let mut main = run_walk(
-        model,
-        p,
-        &spec(p, o, distance, (mass, noise), false),
-        Recording::Memory,
-        progress,
-    )?;
-    write_walk(&mut main, dir)?;
+    let s = spec(p, o, distance, (mass, noise));
+    let main = walk_into(model, p, s, o.adaptation, dir, progress)?;
     let mut m = base_metrics(&main);
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("mismatch"));

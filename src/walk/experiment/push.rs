@@ -1,10 +1,10 @@
 //! `seawalk experiment push`: the push-recovery table by bisection.
+use super::runs::walk_into;
 use super::{base_metrics, ExperimentOptions};
 use crate::gait::Primitive;
 use crate::model::Model;
 use crate::sim::simulation::{Progress, Recording};
 use crate::walk::error::WalkError;
-use crate::walk::output::write_walk;
 use crate::walk::run::{run_walk, WalkResult, WalkSpec, WalkStatus};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -42,6 +42,20 @@ pub fn push_start(
     centre - 0.5 * PUSH_DURATION_S
 }
 
+/// The walk of a push run: `impulse` \[N s\] (signed, forward positive)
+/// in `phase` of step [`PUSH_STEP`].
+pub fn push_spec(p: &Primitive, phase: PushPhase, impulse: f64) -> WalkSpec {
+    let mut spec = WalkSpec::flat("push", PUSH_RUN_STEPS);
+    spec.pushes.push(crate::sim::scene::Push {
+        start_s: push_start(p, phase, &spec.pattern),
+        duration_s: PUSH_DURATION_S,
+        force_n: impulse / PUSH_DURATION_S,
+        force_z_n: 0.0,
+        offset_m: 0.0,
+    });
+    spec
+}
+
 /// One push run: does the robot survive `impulse` \[N s\] (signed, forward positive)?
 pub fn push_run(
     model: &Model,
@@ -50,15 +64,8 @@ pub fn push_run(
     impulse: f64,
     adaptation: bool,
 ) -> Result<WalkResult, WalkError> {
-    let mut spec = WalkSpec::flat("push", PUSH_RUN_STEPS);
+    let mut spec = push_spec(p, phase, impulse);
     spec.walk.set_adaptation(adaptation);
-    spec.pushes.push(crate::sim::scene::Push {
-        start_s: push_start(p, phase, &spec.pattern),
-        duration_s: PUSH_DURATION_S,
-        force_n: impulse / PUSH_DURATION_S,
-        force_z_n: 0.0,
-        offset_m: 0.0,
-    });
     run_walk(model, p, &spec, Recording::Off, &mut |_| {})
 }
 
@@ -136,8 +143,8 @@ pub fn push(
         })
         .and_then(|r| r["max_impulse_ns"].as_f64())
         .unwrap_or(0.0);
-    let mut main = push_run(model, p, PushPhase::MidSsp, best, true)?;
-    write_walk(&mut main, dir)?;
+    let spec = push_spec(p, PushPhase::MidSsp, best);
+    let main = walk_into(model, p, spec, true, dir, &mut |_| {})?;
     super::runs::write_svg(dir, "push.svg", push_svg(&rows))?;
     let mut m = base_metrics(&main);
     let v = m.as_object_mut().expect("object");

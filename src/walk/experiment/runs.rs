@@ -2,9 +2,12 @@
 //! its files in a subdirectory (logs at a lower rate), SVG files and a bar
 //! chart.
 use super::base_metrics;
+use crate::gait::Primitive;
+use crate::model::Model;
+use crate::sim::simulation::{Progress, Recording};
 use crate::walk::error::WalkError;
 use crate::walk::output::write_walk;
-use crate::walk::run::WalkResult;
+use crate::walk::run::{run_walk, WalkResult, WalkSpec};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -31,6 +34,40 @@ pub fn run_row(r: &WalkResult) -> Value {
         }
     }
     row
+}
+
+/// The run-and-write sequence every experiment's main run shares: `spec`
+/// with step adaptation on or off, walked with the log in memory, its files
+/// written to `dir`.
+pub fn walk_into(
+    model: &Model,
+    p: &Primitive,
+    mut spec: WalkSpec,
+    adaptation: bool,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<WalkResult, WalkError> {
+    spec.walk.set_adaptation(adaptation);
+    let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
+    write_walk(&mut r, dir)?;
+    Ok(r)
+}
+
+/// [`walk_into`] for a run of several: its files and `metrics.json` in
+/// `dir/sub` (logs at [`SUBRUN_LOG`]'s rate); returns the run and its row.
+pub fn walk_into_sub(
+    model: &Model,
+    p: &Primitive,
+    mut spec: WalkSpec,
+    adaptation: bool,
+    dir: &Path,
+    sub: &str,
+) -> Result<(WalkResult, Value), WalkError> {
+    spec.scene_toml.push_str(SUBRUN_LOG);
+    spec.walk.set_adaptation(adaptation);
+    let mut r = run_walk(model, p, &spec, Recording::Memory, &mut |_| {})?;
+    let row = write_run(&mut r, dir, sub)?;
+    Ok((r, row))
 }
 
 /// Writes `svg` (or the plotting error) to `dir/name`.

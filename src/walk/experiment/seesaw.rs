@@ -1,11 +1,11 @@
 //! `seawalk experiment seesaw`: the unmodelled obstacle of Fig. 1.
+use super::runs::walk_into;
 use super::{base_metrics, steps_for, ExperimentOptions};
 use crate::gait::Primitive;
 use crate::model::Model;
-use crate::sim::simulation::{Progress, Recording};
+use crate::sim::simulation::Progress;
 use crate::walk::error::WalkError;
-use crate::walk::output::write_walk;
-use crate::walk::run::{run_walk, WalkSpec, WalkStatus};
+use crate::walk::run::{WalkSpec, WalkStatus};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -49,10 +49,8 @@ pub fn seesaw(
     let mut spec = WalkSpec::flat("seesaw", steps_for(end - start_x, p.step_length));
     spec.scene_toml = SEESAW_SCENE.to_string();
     spec.start_x = start_x;
-    spec.walk.set_adaptation(o.adaptation);
     spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
-    let mut r = run_walk(model, p, &spec, Recording::Memory, progress)?;
-    write_walk(&mut r, dir)?;
+    let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
     let com_end = model.com(&y_end)[0];
     let mut m = base_metrics(&r);

@@ -3,15 +3,14 @@
 //! (each from its own library over step length), both tracked by the same
 //! SEA robot and walking controller. The paper: the rigid-optimal
 //! trajectories fail on the SEA robot above 0.1 m/s.
-use super::runs::{write_run, write_svg, SUBRUN_LOG};
+use super::runs::{walk_into, walk_into_sub, write_svg};
 use super::{base_metrics, ExperimentOptions};
 use crate::gait::{Actuation, Primitive};
 use crate::library::{Library, Task};
 use crate::model::Model;
-use crate::sim::simulation::{Progress, Recording};
+use crate::sim::simulation::Progress;
 use crate::walk::error::WalkError;
-use crate::walk::output::write_walk;
-use crate::walk::run::{run_walk, WalkSpec, WalkStatus};
+use crate::walk::run::{WalkSpec, WalkStatus};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -83,12 +82,10 @@ pub fn speed_over(
                 let p = lib.primitive(Task::new(l, 0.0)).map_err(lib_err)?;
                 let v = primitive_speed(&p);
                 let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
-                let mut spec = WalkSpec::flat("speed", steps);
-                spec.scene_toml = SUBRUN_LOG.to_string();
-                spec.walk.set_adaptation(o.adaptation);
-                let mut r = run_walk(model, &p, &spec, Recording::Memory, &mut |_| {})?;
+                let spec = WalkSpec::flat("speed", steps);
                 let sub = format!("{}_L{l:.3}", a.as_str());
-                row = merge(row, write_run(&mut r, dir, &sub)?);
+                let (r, sub_row) = walk_into_sub(model, &p, spec, o.adaptation, dir, &sub)?;
+                row = merge(row, sub_row);
                 row["speed_m_s"] = json!(v);
                 row["dir"] = json!(sub);
                 let ok = r.metrics.status == WalkStatus::Completed;
@@ -116,11 +113,8 @@ pub fn speed_over(
     let mut m = match best {
         Some((_, p)) => {
             let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
-            let mut spec = WalkSpec::flat("speed", steps);
-            spec.walk.set_adaptation(o.adaptation);
-            let mut r = run_walk(model, &p, &spec, Recording::Memory, progress)?;
-            write_walk(&mut r, dir)?;
-            base_metrics(&r)
+            let spec = WalkSpec::flat("speed", steps);
+            base_metrics(&walk_into(model, &p, spec, o.adaptation, dir, progress)?)
         }
         None => json!({"status": "fell", "fell": true, "reason": "no SEA primitive walked",
                        "distance_m": 0.0, "duration_s": 0.0}),
