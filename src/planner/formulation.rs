@@ -184,25 +184,52 @@ impl Formulation {
         g: &mut [f64],
         rows: &mut SparseRows,
     ) -> usize {
-        let nf = s.n_free;
-        let k_steps = schedule.n_steps();
         let with_sigma = matches!(mode, Mode::MinViolation(_));
-        let n = nf + k_steps + with_sigma as usize;
-        let sig = n - 1;
-        let nc = self.n_coeffs;
-        let height = state.com_z.unwrap_or(s.com_height);
-        let grav = s.gravity;
-        let cf = self.fixed_coeffs([state.com[0] - state.stance_x, state.com[1], state.com[2]]);
-        let x_hat = state.com[0] - state.stance_x + state.v_des * s.horizon;
-        let targets = [x_hat, state.v_des];
-        let weights = [s.w_terminal_pos, s.w_terminal_vel];
-        let scale = match mode {
-            Mode::MinViolation(d) => d,
-            _ => 1.0,
+        let n = s.n_free + schedule.n_steps() + with_sigma as usize;
+        let b = Build {
+            nf: s.n_free,
+            k_steps: schedule.n_steps(),
+            n,
+            sig: n - 1,
+            with_sigma,
+            scale: match mode {
+                Mode::MinViolation(d) => d,
+                _ => 1.0,
+            },
+            relax: match mode {
+                Mode::Relaxed(r) => r,
+                _ => 0.0,
+            },
+            cf: self.fixed_coeffs([state.com[0] - state.stance_x, state.com[1], state.com[2]]),
         };
         h[..n * n].fill(0.0);
         g[..n].fill(0.0);
-        // Cost (15): terminal terms and the acceleration integral.
+        self.spline_cost(s, state, &b, h, g);
+        tie_break_cost(s, state, &b, h, g);
+        if with_sigma {
+            h[b.sig * n + b.sig] = 2.0;
+        }
+        rows.clear();
+        let height = state.com_z.unwrap_or(s.com_height);
+        self.grid_rows(s, schedule, height, &b, rows);
+        step_rows(s, &b, rows);
+        n
+    }
+
+    /// Cost (15): the terminal position and velocity terms and the
+    /// acceleration integral, in the free spline coefficients.
+    fn spline_cost(
+        &self,
+        s: &PlannerSettings,
+        state: &PlannerState,
+        b: &Build,
+        h: &mut [f64],
+        g: &mut [f64],
+    ) {
+        let (nf, n, nc, cf, scale) = (b.nf, b.n, self.n_coeffs, &b.cf, b.scale);
+        let x_hat = state.com[0] - state.stance_x + state.v_des * s.horizon;
+        let targets = [x_hat, state.v_des];
+        let weights = [s.w_terminal_pos, s.w_terminal_vel];
         for k in 0..2 {
             let e = &self.end_b[k];
             let kappa: f64 = (0..N_FIXED).map(|j| e[j] * cf[j]).sum::<f64>() - targets[k];
@@ -225,31 +252,20 @@ impl Formulation {
             let gx: f64 = (0..N_FIXED).map(|j| gi[j] * cf[j]).sum();
             g[i] += 2.0 * s.w_accel * gx * scale;
         }
-        // Tie-break: steps toward v_des times the step period.
-        let l_nom = state.v_des * s.step_period();
-        let wt = 2.0 * s.w_tie_break * scale;
-        for k in 0..k_steps {
-            let a = nf + k;
-            h[a * n + a] += wt;
-            g[a] -= wt * l_nom;
-            if k > 0 {
-                let b = a - 1;
-                h[b * n + b] += wt;
-                h[a * n + b] -= wt;
-                h[b * n + a] -= wt;
-                g[b] += wt * l_nom;
-            }
-        }
-        if with_sigma {
-            h[sig * n + sig] = 2.0;
-        }
-        let relax = match mode {
-            Mode::Relaxed(r) => r,
-            _ => 0.0,
-        };
-        // Constraint rows (6) on the grid.
-        rows.clear();
+    }
+
+    /// Rows (6) on the grid: CoP low and high, friction + and -.
+    fn grid_rows(
+        &self,
+        s: &PlannerSettings,
+        schedule: &Schedule,
+        height: f64,
+        b: &Build,
+        rows: &mut SparseRows,
+    ) {
+        let (nf, sig, cf, relax) = (b.nf, b.sig, &b.cf, b.relax);
         let w = self.width;
+        let grav = s.gravity;
         let hg = height / grav;
         for (j, &t) in self.grid_t.iter().enumerate() {
             let first = self.grid_first[j];
@@ -277,7 +293,7 @@ impl Formulation {
                 }
             }
             let (lo, hi) = s.cop_bounds(t);
-            let sig_cop = if with_sigma { 1.0 } else { 0.0 };
+            let sig_cop = if b.with_sigma { 1.0 } else { 0.0 };
             let fr = s.contact.mu * grav;
             // Band columns in variable space: the fixed coefficients drop out.
             let skip = N_FIXED.saturating_sub(first);
@@ -303,16 +319,62 @@ impl Formulation {
                 base_acc - fr - relax / hg,
             );
         }
-        // Step length bounds.
-        for k in 0..k_steps {
-            let a = nf + k;
-            let prev = if k > 0 { (a - 1, -1.0) } else { (0, 0.0) };
-            rows.push(0, &[], 1.0, &[(a, 1.0), prev], s.step_min);
-            rows.push(0, &[], -1.0, &[(a, 1.0), prev], -s.step_max);
+    }
+}
+
+/// What one `build` shares between its steps.
+struct Build {
+    /// Free spline coefficients.
+    nf: usize,
+    /// Future footholds.
+    k_steps: usize,
+    /// Variables.
+    n: usize,
+    /// Index of the slack (meaningful only `with_sigma`).
+    sig: usize,
+    with_sigma: bool,
+    /// Cost factor (fallback phase 1), else 1.
+    scale: f64,
+    /// CoP relaxation [m] (fallback phase 2), else 0.
+    relax: f64,
+    /// The fixed coefficients `c_0..c_2`.
+    cf: [f64; N_FIXED],
+}
+
+/// Tie-break cost: steps toward `v_des` times the step period.
+fn tie_break_cost(
+    s: &PlannerSettings,
+    state: &PlannerState,
+    b: &Build,
+    h: &mut [f64],
+    g: &mut [f64],
+) {
+    let (nf, n) = (b.nf, b.n);
+    let l_nom = state.v_des * s.step_period();
+    let wt = 2.0 * s.w_tie_break * b.scale;
+    for k in 0..b.k_steps {
+        let a = nf + k;
+        h[a * n + a] += wt;
+        g[a] -= wt * l_nom;
+        if k > 0 {
+            let p = a - 1;
+            h[p * n + p] += wt;
+            h[a * n + p] -= wt;
+            h[p * n + a] -= wt;
+            g[p] += wt * l_nom;
         }
-        if with_sigma {
-            rows.push(0, &[], 1.0, &[(sig, 1.0)], 0.0);
-        }
-        n
+    }
+}
+
+/// Step length bounds, and `sigma >= 0` in fallback phase 1.
+fn step_rows(s: &PlannerSettings, b: &Build, rows: &mut SparseRows) {
+    for k in 0..b.k_steps {
+        let a = b.nf + k;
+        let prev = if k > 0 { (a - 1, -1.0) } else { (0, 0.0) };
+        rows.push(0, &[], 1.0, &[(a, 1.0), prev], s.step_min);
+        rows.push(0, &[], -1.0, &[(a, 1.0), prev], -s.step_max);
+    }
+    if b.with_sigma {
+        rows.push(0, &[], 1.0, &[(b.sig, 1.0)], 0.0);
     }
 }
