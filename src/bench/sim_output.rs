@@ -11,6 +11,7 @@ use crate::model::Model;
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::{Recording, Simulation};
+use crate::util::cpu_clock::CpuClock;
 use crate::util::out_dir::OutDir;
 use serde::Serialize;
 use std::path::Path;
@@ -49,16 +50,6 @@ pub struct SimOutputBench {
     pub bytes_written: u64,
 }
 
-/// CPU time of this process so far (all threads, user + system) [s].
-fn cpu_s() -> f64 {
-    // SAFETY: an all-zero rusage is valid; getrusage fills it in.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: RUSAGE_SELF with a valid pointer.
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
-    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
-    t(u.ru_utime) + t(u.ru_stime)
-}
-
 fn dir_bytes(d: &Path) -> u64 {
     std::fs::read_dir(d)
         .map(|it| {
@@ -78,17 +69,17 @@ pub fn run(model: &Model, reps: usize, tmp: &Path) -> Result<SimOutputBench, Str
     let mut bytes = 0;
     let target = tmp.join("out");
     for _ in 0..reps.max(1) {
-        let (t, c) = (Instant::now(), cpu_s());
+        let (t, c) = (Instant::now(), CpuClock::Process.now_s());
         let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| e.to_string())?;
         sim.set_recording(Recording::Off)
             .map_err(|e| e.to_string())?;
         let o = sim.run();
         bare.push(t.elapsed().as_secs_f64());
-        bare_cpu.push(cpu_s() - c);
+        bare_cpu.push(CpuClock::Process.now_s() - c);
         if o.status.label() != "completed" {
             return Err(format!("bench scene ended {}", o.status));
         }
-        let (t, c) = (Instant::now(), cpu_s());
+        let (t, c) = (Instant::now(), CpuClock::Process.now_s());
         let out = OutDir::prepare(&target, "summary.json").map_err(|e| e.to_string())?;
         let mut sim = Simulation::new(&scene, model.clone()).map_err(|e| e.to_string())?;
         sim.set_recording(Recording::Stream(out.path().to_path_buf()))
@@ -99,7 +90,7 @@ pub fn run(model: &Model, reps: usize, tmp: &Path) -> Result<SimOutputBench, Str
         write_outputs(&mut sim, &o, wall, out.path()).map_err(|e| e.to_string())?;
         out.commit().map_err(|e| e.to_string())?;
         full.push(t.elapsed().as_secs_f64());
-        full_cpu.push(cpu_s() - c);
+        full_cpu.push(CpuClock::Process.now_s() - c);
         bytes = dir_bytes(&target);
     }
     let bare_s = Stats::of(&mut bare).ok_or("no timings")?;

@@ -1,7 +1,9 @@
 //! Small shared helpers: a deterministic RNG, atomic file output,
 //! replaceable output directories ([`out_dir`]), the dense Cholesky
-//! ([`dense`]) and the one dual active-set QP solver ([`active_set`]).
+//! ([`dense`]), the one dual active-set QP solver ([`active_set`]) and the
+//! CPU-time clocks ([`cpu_clock`]).
 pub mod active_set;
+pub mod cpu_clock;
 pub mod dense;
 pub mod out_dir;
 pub mod plot;

@@ -20,6 +20,7 @@ use super::ramp::smooth_step;
 use crate::gait::N_END;
 use crate::planner::{Phase, PlanStatus, Planner, PlannerSettings, PlannerState, WarmStart};
 use crate::spline::BSpline;
+use crate::util::cpu_clock::CpuClock;
 use serde::Serialize;
 
 /// Settings of the planner coupling.
@@ -217,12 +218,18 @@ impl StepReplanner {
             },
             None => WarmStart::Cold,
         };
-        let (t, c) = (std::time::Instant::now(), thread_cpu_s());
+        let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
         let pm = self.measured.solve(&sm, warm);
-        let (dt_m, cpu_m) = (t.elapsed().as_secs_f64() * 1e3, (thread_cpu_s() - c) * 1e3);
-        let (t, c) = (std::time::Instant::now(), thread_cpu_s());
+        let (dt_m, cpu_m) = (
+            t.elapsed().as_secs_f64() * 1e3,
+            (CpuClock::Thread.now_s() - c) * 1e3,
+        );
+        let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
         let pn = self.nominal.solve(&sn, warm);
-        let (dt_n, cpu_n) = (t.elapsed().as_secs_f64() * 1e3, (thread_cpu_s() - c) * 1e3);
+        let (dt_n, cpu_n) = (
+            t.elapsed().as_secs_f64() * 1e3,
+            (CpuClock::Thread.now_s() - c) * 1e3,
+        );
         self.stats.solves += 2;
         self.total_solve_ms += dt_m + dt_n;
         self.stats.max_solve_ms = self.stats.max_solve_ms.max(dt_m).max(dt_n);
@@ -314,21 +321,6 @@ impl StepReplanner {
     pub fn target(&self, t: f64) -> [f64; 2] {
         let c = self.eval(&self.cur, t);
         [c[0], c[1]]
-    }
-}
-
-/// This thread's CPU time \[s\] (NaN where the clock is unavailable).
-fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc == 0 {
-        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-    } else {
-        f64::NAN
     }
 }
 
