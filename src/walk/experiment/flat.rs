@@ -18,7 +18,7 @@ pub fn flat(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Value, WalkError> {
-    let distance = if o.quick { 3.0 } else { 18.0 };
+    let distance = o.walk_distance();
     let steps = steps_for(distance, p.step_length);
     let spec = WalkSpec::flat("flat", steps);
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;

@@ -63,7 +63,7 @@ pub fn mismatch(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Value, WalkError> {
-    let distance = if o.quick { 3.0 } else { 18.0 };
+    let distance = o.walk_distance();
     mismatch_over(model, p, o, distance, dir, progress)
 }
 

@@ -55,6 +55,22 @@ pub struct ExperimentOptions {
     pub adaptation: bool,
 }
 
+/// Distance of the flat and mismatch walks \[m\] (the paper's 18 m).
+pub const WALK_DISTANCE_M: f64 = 18.0;
+/// The same with `quick` \[m\]: a few steps past the start transient.
+pub const QUICK_WALK_DISTANCE_M: f64 = 3.0;
+
+impl ExperimentOptions {
+    /// Distance of the flat and mismatch walks under these options \[m\].
+    pub fn walk_distance(&self) -> f64 {
+        if self.quick {
+            QUICK_WALK_DISTANCE_M
+        } else {
+            WALK_DISTANCE_M
+        }
+    }
+}
+
 /// Steps for `distance` \[m\] with step length `l` \[m\].
 pub fn steps_for(distance: f64, l: f64) -> usize {
     (distance / l).ceil().max(1.0) as usize
