@@ -2,9 +2,9 @@
 //! nothing after construction: counted on the calling thread, after one
 //! warm-up pass, at iterates that miss the caches.
 use seawalk::bench::alloc_counter::{thread_allocations, CountingAlloc};
+use seawalk::bench::gait::OcpEval;
 use seawalk::gait::{GaitOcp, GaitSettings};
 use seawalk::model::Model;
-use seawalk::sqp::Problem;
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
@@ -19,28 +19,19 @@ fn callbacks_allocate_nothing_after_construction() {
         ..GaitSettings::default()
     };
     let mut ocp = GaitOcp::new(&model, s, None).unwrap();
-    let (n, m) = (ocp.n(), ocp.m());
-    let (jp, rp) = (ocp.jacobian_pattern(), ocp.residual_jacobian_pattern());
-    let mut z = vec![0.0; n];
-    ocp.initial_point(&mut z);
-    let (mut g, mut grad) = (vec![0.0; m], vec![0.0; n]);
-    let (mut jac, mut jr) = (vec![0.0; jp.nnz()], vec![0.0; rp.nnz()]);
-    let mut pass = |ocp: &mut GaitOcp, z: &mut [f64]| {
+    let mut e = OcpEval::new(&mut ocp);
+    let pass = |ocp: &mut GaitOcp, e: &mut OcpEval| {
         let mut acc = 0.0;
         for k in 0..3 {
-            z[k] += 1e-6;
-            acc += ocp.objective(z);
-            ocp.constraints(z, &mut g);
-            ocp.gradient(z, &mut grad);
-            ocp.jacobian(z, &mut jac);
-            ocp.residual_jacobian(z, &mut jr);
-            acc += g[0] + grad[0] + jac[0] + jr[0];
+            e.z[k] += 1e-6;
+            acc += e.eval(ocp);
+            acc += e.g[0] + e.grad[0] + e.jac[0] + e.jr[0];
         }
         std::hint::black_box(acc);
     };
-    pass(&mut ocp, &mut z);
+    pass(&mut ocp, &mut e);
     let before = thread_allocations();
-    pass(&mut ocp, &mut z);
+    pass(&mut ocp, &mut e);
     assert_eq!(thread_allocations() - before, 0);
-    assert!(jac.iter().any(|v| *v != 0.0) && jr.iter().all(|v| v.is_finite()));
+    assert!(e.jac.iter().any(|v| *v != 0.0) && e.jr.iter().all(|v| v.is_finite()));
 }

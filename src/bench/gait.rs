@@ -156,25 +156,61 @@ pub fn ipopt(
     Ok(r)
 }
 
+/// The iterate and output buffers of one full evaluation of the gait NLP
+/// (values, cost, gradient, both Jacobians: what an SQP iteration asks of
+/// it besides the QP), shared by [`eval_ms`] and the allocation test.
+#[derive(Debug, Clone)]
+pub struct OcpEval {
+    /// The iterate, starting at the OCP's initial point.
+    pub z: Vec<f64>,
+    /// Constraint values.
+    pub g: Vec<f64>,
+    /// Cost gradient.
+    pub grad: Vec<f64>,
+    /// Constraint Jacobian values (the OCP's pattern).
+    pub jac: Vec<f64>,
+    /// Residual Jacobian values (the OCP's pattern).
+    pub jr: Vec<f64>,
+}
+
+impl OcpEval {
+    /// Buffers sized for `ocp`, the iterate at its initial point (allocates).
+    pub fn new(ocp: &mut GaitOcp) -> Self {
+        let (n, m) = (ocp.n(), ocp.m());
+        let (jp, rp) = (ocp.jacobian_pattern(), ocp.residual_jacobian_pattern());
+        let mut z = vec![0.0; n];
+        ocp.initial_point(&mut z);
+        OcpEval {
+            z,
+            g: vec![0.0; m],
+            grad: vec![0.0; n],
+            jac: vec![0.0; jp.nnz()],
+            jr: vec![0.0; rp.nnz()],
+        }
+    }
+
+    /// Every callback at `self.z`; returns the objective.
+    pub fn eval(&mut self, ocp: &mut GaitOcp) -> f64 {
+        let f = ocp.objective(&self.z);
+        ocp.constraints(&self.z, &mut self.g);
+        ocp.gradient(&self.z, &mut self.grad);
+        ocp.jacobian(&self.z, &mut self.jac);
+        ocp.residual_jacobian(&self.z, &mut self.jr);
+        f
+    }
+}
+
 /// Median time of one full evaluation (values, cost, gradient, both
 /// Jacobians) at fresh iterates [ms].
 pub fn eval_ms(ocp: &mut GaitOcp) -> f64 {
-    let (n, m) = (ocp.n(), ocp.m());
-    let (jp, rp) = (ocp.jacobian_pattern(), ocp.residual_jacobian_pattern());
-    let mut z = vec![0.0; n];
-    ocp.initial_point(&mut z);
-    let (mut g, mut grad) = (vec![0.0; m], vec![0.0; n]);
-    let (mut jac, mut jr) = (vec![0.0; jp.nnz()], vec![0.0; rp.nnz()]);
+    let mut e = OcpEval::new(ocp);
+    let n = e.z.len();
     let mut times = Vec::with_capacity(20);
     for k in 0..21 {
-        z[k % n] += 1e-7;
+        e.z[k % n] += 1e-7;
         let t = Instant::now();
-        let f = ocp.objective(&z);
-        ocp.constraints(&z, &mut g);
-        ocp.gradient(&z, &mut grad);
-        ocp.jacobian(&z, &mut jac);
-        ocp.residual_jacobian(&z, &mut jr);
-        std::hint::black_box((f, &g, &grad, &jac, &jr));
+        let f = e.eval(ocp);
+        std::hint::black_box((f, &e));
         if k > 0 {
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
