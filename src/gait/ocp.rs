@@ -135,107 +135,20 @@ impl GaitOcp {
         settings.validate()?;
         let curves = Curves::new(&settings)?;
         let nz = curves.n_free();
-        let z0 = match z0 {
-            Some(z) if z.len() != nz => {
-                return Err(GaitError::InvalidSetting {
-                    field: "initial guess",
-                    value: z.len() as f64,
-                    reason: format!(
-                        "has {} free coefficients, these settings need {nz}",
-                        z.len()
-                    ),
-                })
-            }
-            Some(z) => z,
-            None => super::initial::initial_guess(&curves, &settings),
-        };
-        let limits = Limits::new(model, &settings);
-        let kpat: Vec<(usize, usize)> = point::jac_pattern().collect();
-        let (mut kcol, mut krow) = ([0; N_U + 1], [0; JAC_NNZ]);
-        for (k, &(o, i)) in kpat.iter().enumerate() {
-            debug_assert!(
-                k == 0 || kpat[k - 1].1 <= i,
-                "kernel Jacobian column-compressed"
-            );
-            krow[k] = o;
-            kcol[i + 1] = k + 1;
-        }
-        for i in 0..N_U {
-            kcol[i + 1] = kcol[i + 1].max(kcol[i]);
-        }
+        let z0 = checked_guess(&curves, &settings, z0)?;
+        let (kpat, kcol, krow) = kernel_csc();
         let n = settings.n_grid();
-        let n_ssp = settings.n_ssp();
-        let dt = settings.grid_dt;
         // Row specs first: they decide the derived outputs.
-        let scale = (2.0 * dt).sqrt();
-        let mut derived: Vec<Vec<(usize, f64)>> = Vec::new();
-        let mut specs: Vec<RowSpecAt> = Vec::new();
-        let mut res_specs = Vec::new();
-        for j in 0..n {
-            let t = j as f64 * dt;
-            let swing = j > 0 && j < n_ssp;
-            for spec in limits.rows(model, settings.actuation, t, swing, settings.margin, dt) {
-                let terms = compress(&mut derived, spec.terms);
-                specs.push((j, terms, Some(spec.group), spec.lo, spec.hi));
-            }
-            for i in 0..6 {
-                let terms: Vec<(usize, f64)> = match settings.actuation {
-                    Actuation::Sea => motor_torque_terms(model, i),
-                    Actuation::Rigid => vec![(TAU + i, 1.0)],
-                };
-                let terms = compress(&mut derived, terms);
-                let terms: Vec<(usize, f64)> =
-                    terms.into_iter().map(|(o, c)| (o, c * scale)).collect();
-                res_specs.push((j, terms, None, f64::NEG_INFINITY, f64::INFINITY));
-            }
-        }
-        let n_ext = N_OUT + derived.len();
-        let mut ext_inputs = vec![Vec::new(); n_ext];
-        for &(o, i) in &kpat {
-            ext_inputs[o].push(i);
-        }
-        for (d, terms) in derived.iter().enumerate() {
-            let mut v: Vec<usize> = terms
-                .iter()
-                .flat_map(|(o, _)| ext_inputs[*o].iter().copied())
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            ext_inputs[N_OUT + d] = v;
-        }
-        let mut points = Vec::with_capacity(n);
-        let mut blk_len = 0;
-        for j in 0..n {
-            let t = j as f64 * dt;
-            let (mut ptr, mut cols, mut vals, mut h) =
-                (Vec::new(), Vec::new(), Vec::new(), [0.0; N_U]);
-            curves.input_map(t, &mut ptr, &mut cols, &mut vals, &mut h);
-            let mut local = cols.clone();
-            local.sort_unstable();
-            local.dedup();
-            let lcol = cols
-                .iter()
-                .map(|c| local.binary_search(c).expect("own column"))
-                .collect();
-            points.push(GridPoint {
-                t,
-                ptr,
-                cols,
-                lcol,
-                vals,
-                h,
-                local,
-                rows: (0, 0),
-                segs: (0..0, 0..0),
-            });
-            blk_len = blk_len.max(n_ext * points[j].local.len());
-        }
+        let specs = RowSpecs::new(model, &settings);
+        let n_ext = N_OUT + specs.derived.len();
+        let ext_inputs = ext_inputs_of(&kpat, &specs.derived);
+        let (points, blk_len) = grid_points(&curves, n, settings.grid_dt, n_ext);
         let mut ocp = GaitOcp {
             curves,
             points,
             rows: Vec::new(),
             res: Vec::new(),
-            derived,
+            derived: specs.derived,
             pat: Vec::new(),
             z0,
             ext: vec![0.0; n * n_ext],
@@ -258,11 +171,11 @@ impl GaitOcp {
             seg_rows: Vec::new(),
             settings,
         };
-        for (j, terms, group, lo, hi) in specs {
+        for (j, terms, group, lo, hi) in specs.rows {
             let row = ocp.make_row(j, &terms, group, lo, hi);
             ocp.rows.push(row);
         }
-        for (j, terms, group, lo, hi) in res_specs {
+        for (j, terms, group, lo, hi) in specs.res {
             let row = ocp.make_row(j, &terms, group, lo, hi);
             ocp.res.push(row);
         }
@@ -270,84 +183,56 @@ impl GaitOcp {
         ocp.res_pat = ocp.pattern_of(&ocp.res);
         ocp.jac_vals = vec![0.0; ocp.jac_pat.nnz()];
         ocp.res_vals = vec![0.0; ocp.res_pat.nnz()];
-        // Segments grouped by grid point (module doc of `Segment`).
+        ocp.build_segments();
+        ocp.pat = Vec::new();
+        ocp.resid = vec![0.0; ocp.res.len()];
+        ocp.check_initial_guess()?;
+        Ok(ocp)
+    }
+
+    /// Segments grouped by grid point (doc of [`Segment`]), and each
+    /// point's first constraint and residual row.
+    fn build_segments(&mut self) {
+        let n = self.points.len();
         let (mut first, mut first_res) = (vec![usize::MAX; n + 1], vec![usize::MAX; n + 1]);
-        for (i, r) in ocp.rows.iter().enumerate().rev() {
+        for (i, r) in self.rows.iter().enumerate().rev() {
             first[r.point] = i;
         }
-        for (i, r) in ocp.res.iter().enumerate().rev() {
+        for (i, r) in self.res.iter().enumerate().rev() {
             first_res[r.point] = i;
         }
         let mut seg_rows = Vec::new();
         for j in 0..n {
-            let mut segs = (0..0, 0..0);
-            for (which, rows, cp, fst) in [
-                (0, &ocp.rows, &ocp.jac_pat, &first),
-                (1, &ocp.res, &ocp.res_pat, &first_res),
-            ] {
-                let r0 = fst[j];
-                let out = if which == 0 {
-                    &mut ocp.jac_segs
-                } else {
-                    &mut ocp.res_segs
-                };
+            let p = &mut self.points[j];
+            p.rows = (first[j], first_res[j]);
+            let jac = (&self.rows, &self.jac_pat, &mut self.jac_segs, &mut p.segs.0);
+            let res = (&self.res, &self.res_pat, &mut self.res_segs, &mut p.segs.1);
+            for (r0, (rows, cp, out, segs)) in [(first[j], jac), (first_res[j], res)] {
                 let s0 = out.len();
-                let r1 = rows[r0..]
-                    .iter()
-                    .position(|r| r.point != j)
-                    .map_or(rows.len(), |e| r0 + e);
-                // (column, local column, row) of every entry of these rows, in CSC order.
-                let mut e: Vec<(usize, usize, usize)> = (r0..r1)
-                    .flat_map(|i| {
-                        ocp.pat[rows[i].pat.clone()]
-                            .iter()
-                            .map(move |&(c, l)| (c, l, i))
-                    })
-                    .collect();
-                e.sort_unstable();
-                for grp in e.chunk_by(|a, b| a.0 == b.0) {
-                    let (c, l, i) = grp[0];
-                    let k0 = cp.find(i, c).expect("entry in its own pattern");
-                    let a = seg_rows.len();
-                    for (q, &(_, _, i)) in grp.iter().enumerate() {
-                        debug_assert_eq!(cp.find(i, c), Some(k0 + q));
-                        seg_rows.push(u8::try_from(i - r0).expect("fewer than 256 rows per point"));
-                    }
-                    out.push(Segment {
-                        k0,
-                        l,
-                        rows: a..seg_rows.len(),
-                    });
-                }
-                if which == 0 {
-                    segs.0 = s0..out.len();
-                    ocp.points[j].rows.0 = r0;
-                } else {
-                    segs.1 = s0..out.len();
-                    ocp.points[j].rows.1 = r0;
-                }
+                push_segments(j, r0, (rows, cp, &self.pat), out, &mut seg_rows);
+                *segs = s0..out.len();
             }
-            ocp.points[j].segs = segs;
         }
-        ocp.seg_rows = seg_rows;
-        ocp.pat = Vec::new();
-        ocp.resid = vec![0.0; ocp.res.len()];
-        // The initial guess must be evaluable (an unreachable step shows here).
-        let z0 = ocp.z0.clone();
-        ocp.ensure_values(&z0);
-        for j in 0..n {
-            let o = ocp.ext_of(j);
+        self.seg_rows = seg_rows;
+    }
+
+    /// The initial guess must be evaluable (an unreachable step shows here).
+    fn check_initial_guess(&mut self) -> Result<(), GaitError> {
+        let z0 = self.z0.clone();
+        self.ensure_values(&z0);
+        for j in 0..self.points.len() {
+            let o = self.ext_of(j);
             if let Some(i) = o[..N_OUT].iter().position(|v| !v.is_finite()) {
                 return Err(GaitError::Unreachable {
-                    t: ocp.points[j].t,
+                    t: self.points[j].t,
                     reason: format!(
                         "output {i} is not finite: the legs cannot reach the soles (step length {} m)",
-                        ocp.settings.step_length
+                        self.settings.step_length
                     ),
                 });
             }
         }
-        Ok(ocp)
+        Ok(())
     }
 
     fn n_ext(&self) -> usize {
@@ -533,6 +418,179 @@ impl GaitOcp {
 }
 
 /// A row before its pattern is known: (point, terms, group, lo, hi).
+/// `z0` when its length fits these settings, else the default guess.
+fn checked_guess(
+    curves: &Curves,
+    settings: &GaitSettings,
+    z0: Option<Vec<f64>>,
+) -> Result<Vec<f64>, GaitError> {
+    let nz = curves.n_free();
+    match z0 {
+        Some(z) if z.len() != nz => Err(GaitError::InvalidSetting {
+            field: "initial guess",
+            value: z.len() as f64,
+            reason: format!(
+                "has {} free coefficients, these settings need {nz}",
+                z.len()
+            ),
+        }),
+        Some(z) => Ok(z),
+        None => Ok(super::initial::initial_guess(curves, settings)),
+    }
+}
+
+/// The kernel Jacobian's pattern `(output, input)` and its CSC form:
+/// `kcol[i]..kcol[i+1]` are input i's nonzeros, their outputs in `krow`.
+type KernelCsc = (Vec<(usize, usize)>, [usize; N_U + 1], [usize; JAC_NNZ]);
+
+fn kernel_csc() -> KernelCsc {
+    let kpat: Vec<(usize, usize)> = point::jac_pattern().collect();
+    let (mut kcol, mut krow) = ([0; N_U + 1], [0; JAC_NNZ]);
+    for (k, &(o, i)) in kpat.iter().enumerate() {
+        debug_assert!(
+            k == 0 || kpat[k - 1].1 <= i,
+            "kernel Jacobian column-compressed"
+        );
+        krow[k] = o;
+        kcol[i + 1] = k + 1;
+    }
+    for i in 0..N_U {
+        kcol[i + 1] = kcol[i + 1].max(kcol[i]);
+    }
+    (kpat, kcol, krow)
+}
+
+/// Every constraint and residual row of the grid, before patterns, and the
+/// derived outputs they share.
+struct RowSpecs {
+    derived: Vec<Vec<(usize, f64)>>,
+    rows: Vec<RowSpecAt>,
+    res: Vec<RowSpecAt>,
+}
+
+impl RowSpecs {
+    fn new(model: &Model, settings: &GaitSettings) -> Self {
+        let limits = Limits::new(model, settings);
+        let (n, n_ssp, dt) = (settings.n_grid(), settings.n_ssp(), settings.grid_dt);
+        let scale = (2.0 * dt).sqrt();
+        let mut derived: Vec<Vec<(usize, f64)>> = Vec::new();
+        let mut specs: Vec<RowSpecAt> = Vec::new();
+        let mut res_specs = Vec::new();
+        for j in 0..n {
+            let t = j as f64 * dt;
+            let swing = j > 0 && j < n_ssp;
+            for spec in limits.rows(model, settings.actuation, t, swing, settings.margin, dt) {
+                let terms = compress(&mut derived, spec.terms);
+                specs.push((j, terms, Some(spec.group), spec.lo, spec.hi));
+            }
+            for i in 0..6 {
+                let terms: Vec<(usize, f64)> = match settings.actuation {
+                    Actuation::Sea => motor_torque_terms(model, i),
+                    Actuation::Rigid => vec![(TAU + i, 1.0)],
+                };
+                let terms = compress(&mut derived, terms);
+                let terms: Vec<(usize, f64)> =
+                    terms.into_iter().map(|(o, c)| (o, c * scale)).collect();
+                res_specs.push((j, terms, None, f64::NEG_INFINITY, f64::INFINITY));
+            }
+        }
+        RowSpecs {
+            derived,
+            rows: specs,
+            res: res_specs,
+        }
+    }
+}
+
+/// Inputs each extended output (kernel outputs, then derived) structurally
+/// depends on.
+fn ext_inputs_of(kpat: &[(usize, usize)], derived: &[Vec<(usize, f64)>]) -> Vec<Vec<usize>> {
+    let mut ext_inputs = vec![Vec::new(); N_OUT + derived.len()];
+    for &(o, i) in kpat {
+        ext_inputs[o].push(i);
+    }
+    for (d, terms) in derived.iter().enumerate() {
+        let mut v: Vec<usize> = terms
+            .iter()
+            .flat_map(|(o, _)| ext_inputs[*o].iter().copied())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        ext_inputs[N_OUT + d] = v;
+    }
+    ext_inputs
+}
+
+/// The input map of every grid point, and the largest Jacobian block.
+fn grid_points(curves: &Curves, n: usize, dt: f64, n_ext: usize) -> (Vec<GridPoint>, usize) {
+    let mut points = Vec::with_capacity(n);
+    let mut blk_len = 0;
+    for j in 0..n {
+        let t = j as f64 * dt;
+        let (mut ptr, mut cols, mut vals, mut h) = (Vec::new(), Vec::new(), Vec::new(), [0.0; N_U]);
+        curves.input_map(t, &mut ptr, &mut cols, &mut vals, &mut h);
+        let mut local = cols.clone();
+        local.sort_unstable();
+        local.dedup();
+        let lcol = cols
+            .iter()
+            .map(|c| local.binary_search(c).expect("own column"))
+            .collect();
+        blk_len = blk_len.max(n_ext * local.len());
+        points.push(GridPoint {
+            t,
+            ptr,
+            cols,
+            lcol,
+            vals,
+            h,
+            local,
+            rows: (0, 0),
+            segs: (0..0, 0..0),
+        });
+    }
+    (points, blk_len)
+}
+
+/// Appends to `out` the segments of grid point `j`'s rows (from `r0`) of
+/// one Jacobian (`rows`, its CSC pattern, the rows' entries `pat`), and their
+/// relative rows to `seg_rows`.
+fn push_segments(
+    j: usize,
+    r0: usize,
+    (rows, cp, pat): (&[Row], &CscPattern, &[(usize, usize)]),
+    out: &mut Vec<Segment>,
+    seg_rows: &mut Vec<u8>,
+) {
+    let r1 = rows[r0..]
+        .iter()
+        .position(|r| r.point != j)
+        .map_or(rows.len(), |e| r0 + e);
+    // (column, local column, row) of every entry of these rows, in CSC order.
+    let mut e: Vec<(usize, usize, usize)> = (r0..r1)
+        .flat_map(|i| {
+            pat[rows[i].pat.clone()]
+                .iter()
+                .map(move |&(c, l)| (c, l, i))
+        })
+        .collect();
+    e.sort_unstable();
+    for grp in e.chunk_by(|a, b| a.0 == b.0) {
+        let (c, l, i) = grp[0];
+        let k0 = cp.find(i, c).expect("entry in its own pattern");
+        let a = seg_rows.len();
+        for (q, &(_, _, i)) in grp.iter().enumerate() {
+            debug_assert_eq!(cp.find(i, c), Some(k0 + q));
+            seg_rows.push(u8::try_from(i - r0).expect("fewer than 256 rows per point"));
+        }
+        out.push(Segment {
+            k0,
+            l,
+            rows: a..seg_rows.len(),
+        });
+    }
+}
+
 type RowSpecAt = (usize, Vec<(usize, f64)>, Option<Group>, f64, f64);
 
 /// Rows with more than two terms read one derived output instead (shared
