@@ -1,11 +1,14 @@
-//! The step-height task parameter: a cyclic step up (and down) a staircase
-//! of rise h solves, lands the swing sole at (L, h), raises the trunk by h
-//! per step, and clears the highest stair mid-swing.
+//! The step's task parameters beyond the default forward step: a cyclic
+//! step up (and down) a staircase of rise h solves, lands the swing sole at
+//! (L, h), raises the trunk by h per step, and clears the highest stair
+//! mid-swing; a backward step (L < 0) lifts off |L| ahead of the stance foot,
+//! lands |L| behind it and moves the trunk back by |L| per step.
 use seawalk::gait::{optimize, GaitSettings, PrimitiveStatus, FOOT_Z, Y};
 use seawalk::model::{Foot, Model, Vec9};
 
-fn coarse(h: f64) -> GaitSettings {
+fn coarse(l: f64, h: f64) -> GaitSettings {
     GaitSettings {
+        step_length: l,
         step_height: h,
         // Coarser than the default, finer than gait_solve's: with 2 free
         // coefficients per swing curve the swing foot cannot rise 7 cm
@@ -18,9 +21,9 @@ fn coarse(h: f64) -> GaitSettings {
     }
 }
 
-fn check(h: f64) {
+fn check(l: f64, h: f64) {
     let model = Model::bundled();
-    let s = coarse(h);
+    let s = coarse(l, h);
     let (p, v) = optimize(&model, &s, None, false).unwrap();
     assert_eq!(
         p.status,
@@ -29,7 +32,7 @@ fn check(h: f64) {
         p.sqp_status,
         p.violations_fine_grid
     );
-    assert_eq!(p.step_height, h);
+    assert_eq!((p.step_length, p.step_height), (l, h));
     for g in &p.violations_fine_grid {
         assert_eq!(g.worst, 0.0, "h {h}: {g:?}");
     }
@@ -58,10 +61,15 @@ fn check(h: f64) {
 
 #[test]
 fn step_up_solves_and_lands_at_the_step_height() {
-    check(0.05);
+    check(0.14, 0.05);
 }
 
 #[test]
 fn step_down_solves_and_lands_at_the_step_height() {
-    check(-0.05);
+    check(0.14, -0.05);
+}
+
+#[test]
+fn backward_step_solves_lifting_off_ahead_and_landing_behind() {
+    check(-0.06, 0.0);
 }

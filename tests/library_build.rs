@@ -254,3 +254,23 @@ fn a_length_by_height_task_space_solves_and_generalises_over_both() {
         "no extrapolation in height"
     );
 }
+
+/// Backward steps are ordinary tasks: a range through zero parses, and a
+/// two-task library with one negative length solves both, storing the
+/// backward primitive with its own step length and a positive speed.
+#[test]
+fn a_task_space_with_a_backward_step_solves() {
+    let lengths = parse_range("--step-lengths", "-0.10:0.30:0.02").unwrap();
+    assert_eq!(lengths.len(), 21);
+    assert_eq!((lengths[0], lengths[5], lengths[20]), (-0.10, 0.0, 0.30));
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("back");
+    let r = build(&dir, &spec(&[-0.06, 0.06]), &|_| {}).unwrap();
+    assert_eq!(r.solved, 2, "{r:?}");
+    let lib = Library::open(&dir).unwrap();
+    let e = lib.entry(Task::new(-0.06, 0.0)).unwrap();
+    assert!(e.is_solved() && e.max_violation_fine_grid == 0.0, "{e:?}");
+    let c = e.cot.expect("cost of transport of a moving step");
+    assert!((c.speed - 0.06 / 0.8).abs() < 1e-9);
+    assert_eq!(lib.primitive(e.task()).unwrap().step_length, -0.06);
+}

@@ -11,8 +11,9 @@ use std::path::PathBuf;
 /// Arguments of `seawalk optimize`.
 #[derive(Debug, Args)]
 pub struct OptimizeArgs {
-    /// Step length L [m]: the right foot lifts off L behind the left and lands L ahead.
-    #[arg(long)]
+    /// Step length L [m]: the right foot lifts off L behind the left and lands L ahead
+    /// (negative: a backward step).
+    #[arg(long, allow_negative_numbers = true)]
     pub step_length: f64,
     /// Step height h [m]: the right foot lifts off h below and lands h above
     /// the left (a staircase; negative steps down).

@@ -31,7 +31,8 @@ impl Actuation {
 #[serde(deny_unknown_fields, default)]
 pub struct GaitSettings {
     /// Step length L [m] (default 0.14): the right foot lifts off L behind
-    /// the left foot and lands L ahead of it; the trunk advances L per step.
+    /// the left foot and lands L ahead of it; the trunk advances L per step
+    /// (L < 0 is a backward step: lift-off |L| ahead, touchdown |L| behind).
     pub step_length: f64,
     /// Step height h [m] (default 0, flat ground): the right foot lifts off
     /// at height -h and lands at +h relative to the standing left foot, and
@@ -142,8 +143,8 @@ impl GaitSettings {
             })
         };
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !(self.step_length.is_finite() && self.step_length >= 0.0) {
-            return bad("step_length", self.step_length, "must be finite and >= 0");
+        if !self.step_length.is_finite() {
+            return bad("step_length", self.step_length, "must be finite");
         }
         if !self.step_height.is_finite() {
             return bad("step_height", self.step_height, "must be finite");
