@@ -23,7 +23,9 @@ use super::io::{ControlOutput, DesiredSample, OutputFlags, SensedState};
 use super::ramp::ContactRamp;
 use super::settings::{BalanceSettings, TaskStiffness};
 use crate::control::damping::damping_design;
-use crate::control::distribution::{DistributionStatus, FootInput, ForceDistribution, TorqueRows};
+use crate::control::distribution::{
+    Distribution, DistributionStatus, FootInput, ForceDistribution, TorqueRows,
+};
 use crate::control::error::ControlError;
 use crate::control::intrinsic::{task_jacobian, task_position};
 use crate::control::sea::{SeaController, SeaGains, SeaInput, SeaLimits};
@@ -53,6 +55,18 @@ pub struct BalanceController {
     taud: Vec6,
     taudd: Vec6,
     ticks: u64,
+}
+
+/// Kinematics and dynamics at the sensed state, shared by a tick's steps.
+struct Sensed {
+    /// Task Jacobian `J_X` (CoM x, z, trunk angle).
+    jx: crate::control::stiffness::Mat3x9,
+    /// Mass matrix.
+    m: crate::model::Mat9,
+    /// Bias forces.
+    h: Vec9,
+    /// Sole Jacobians, left and right.
+    js: [crate::model::Mat3x9; 2],
 }
 
 impl BalanceController {
@@ -131,104 +145,18 @@ impl BalanceController {
 
         // Kinematics and dynamics at the sensed state.
         let (m, h, js) = self.model.mass_bias_sole_jacobians(&s.y, &s.yd);
-        let jx = task_jacobian(&self.model, &s.y);
-        let jx_d = task_jacobian(&self.model, &d.y);
-        let dx = task_position(&self.model, &d.y) - task_position(&self.model, &s.y);
-        let dv = jx_d * d.yd - jx * s.yd;
-
-        // Primary stance foot: the most loaded one.
-        let primary = if w[0] >= w[1] { 0 } else { 1 };
-        let any_contact = w[primary] > 0.0;
-        let mut t_primary = None;
-        if any_contact {
-            match self.intrinsic_com(&js, &jx, &m, &w, primary) {
-                Ok(t) => t_primary = Some(t),
-                Err(_) => flags.stiffness_held = true,
-            }
-        }
-        let w_x = self.k_com * dx + self.d_com * dv;
-
-        // Swing soles (interaction mode, weight 1 - s).
-        let mut w_int = [Vector3::zeros(); 2];
-        for (i, foot) in Foot::ALL.into_iter().enumerate() {
-            let a = 1.0 - w[i];
-            if a <= 0.0 {
-                continue;
-            }
-            if let Some(t) = t_primary.as_ref().filter(|_| i != primary) {
-                if self.swing_impedance(&js[i], t, &m).is_err() {
-                    flags.stiffness_held = true;
-                }
-            }
-            let e = self.model.sole_pose(foot, &d.y) - self.model.sole_pose(foot, &s.y);
-            let ev = self.model.sole_jacobian(foot, &d.y) * d.yd - js[i] * s.yd;
-            w_int[i] = (self.k_sf * e + self.d_sf * ev) * a;
-        }
-
-        // Generalized force the closed loop asks for.
-        let c_dyd = self.model.coriolis_product(&s.y, &s.yd, &(d.yd - s.yd));
-        let mut f: Vec9 = m * d.ydd + h + c_dyd + jx.transpose() * w_x;
-        for (j, w_i) in js.iter().zip(w_int.iter()) {
-            f += j.transpose() * w_i;
-        }
-
-        // (21) in CoM/trunk coordinates.
-        let a_inv_t = jx
-            .fixed_view::<3, 3>(0, 0)
-            .into_owned()
-            .try_inverse()
-            .map(|a| a.transpose())
-            .unwrap_or_else(Matrix3::identity);
-        let mut b = a_inv_t * f.fixed_rows::<3>(0);
-        // The ground cannot pull: a negative vertical demand (the CoM
-        // rebounding faster than the vertical impedance allows) is the
-        // residual of (21) anyway; asking for zero keeps the L1 problem from
-        // trading it against the other two rows.
-        b[1] = b[1].max(0.0);
-        // Each foot may carry at most 1.25 times the vertical load (row 2 of
-        // (21) is exactly the sum of normal forces), scaled by its weight:
-        // a foot being released unloads over most of its ramp.
-        // The cap never falls below a quarter of the weight: a vanishing
-        // vertical demand would pinch f_z between f_z,min and the cap.
-        let fz_cap = 1.25 * b[1].max(0.25 * self.weight);
-
-        let feet: [FootInput; 2] = std::array::from_fn(|i| {
-            let g = self.model.foot_of(Foot::ALL[i]);
-            FootInput {
-                weight: w[i],
-                g: a_inv_t * js[i].fixed_view::<3, 3>(0, 0).transpose(),
-                w_des: d.wrench[i],
-                heel: g.heel,
-                toe: g.toe,
-                fz_cap,
-                torque: self.torque_rows(i, &js[i], &f, &s.yd),
-            }
-        });
-        let dist = self.dist.solve(&feet, &b);
+        let k = Sensed {
+            jx: task_jacobian(&self.model, &s.y),
+            m,
+            h,
+            js,
+        };
+        let (w_x, w_int, any_contact) = self.task_wrenches(s, d, &k, &w, &mut flags);
+        let f = self.closed_loop_force(s, d, &k, &w_x, &w_int);
+        let dist = self.distribute(s, d, &k, &w, &f);
         flags.torque_limited = dist.torque_limited;
-
-        // (22).
-        let mut tau: Vec6 = f.fixed_rows::<6>(3).into_owned();
-        for (j, w_i) in js.iter().zip(dist.w.iter()) {
-            tau -= j.fixed_view::<3, 6>(0, 3).transpose() * w_i;
-        }
-        for t in tau.iter_mut() {
-            if t.abs() > self.tau_max {
-                *t = t.clamp(-self.tau_max, self.tau_max);
-                flags.torque_clamped = true;
-            }
-        }
-
-        // Filtered derivatives of tau_d for the SEA feedforward.
-        let fc = self.settings.torque_derivative_cutoff_hz;
-        if fc > 0.0 && self.ticks > 0 {
-            let dt = self.settings.dt;
-            let al = (-std::f64::consts::TAU * fc * dt).exp();
-            let v = (tau - self.tau_prev) / dt;
-            let v_new = self.taud * al + v * (1.0 - al);
-            self.taudd = self.taudd * al + (v_new - self.taud) / dt * (1.0 - al);
-            self.taud = v_new;
-        }
+        let tau = self.joint_torque(&k, &f, &dist.w, &mut flags);
+        self.filter_torque_derivatives(&tau);
         let sea_out = self.sea.step(&SeaInput {
             tau_d: tau,
             taud_d: self.taud,
@@ -265,6 +193,145 @@ impl BalanceController {
             residual_21: dist.residual,
             flags,
         })
+    }
+
+    /// The impedance (18): the CoM/trunk wrench `W_x` and each swing sole's
+    /// interaction wrench (weight 1 - s), after the intrinsic stiffness and
+    /// damping of the primary stance foot (the most loaded one) and the
+    /// swing soles are updated; also whether any foot is in contact.
+    fn task_wrenches(
+        &mut self,
+        s: &SensedState,
+        d: &DesiredSample,
+        k: &Sensed,
+        w: &[f64; 2],
+        flags: &mut OutputFlags,
+    ) -> (Vector3<f64>, [Vector3<f64>; 2], bool) {
+        let (jx, js) = (&k.jx, &k.js);
+        let jx_d = task_jacobian(&self.model, &d.y);
+        let dx = task_position(&self.model, &d.y) - task_position(&self.model, &s.y);
+        let dv = jx_d * d.yd - jx * s.yd;
+        let primary = if w[0] >= w[1] { 0 } else { 1 };
+        let any_contact = w[primary] > 0.0;
+        let mut t_primary = None;
+        if any_contact {
+            match self.intrinsic_com(js, jx, &k.m, w, primary) {
+                Ok(t) => t_primary = Some(t),
+                Err(_) => flags.stiffness_held = true,
+            }
+        }
+        let w_x = self.k_com * dx + self.d_com * dv;
+        let mut w_int = [Vector3::zeros(); 2];
+        for (i, foot) in Foot::ALL.into_iter().enumerate() {
+            let a = 1.0 - w[i];
+            if a <= 0.0 {
+                continue;
+            }
+            if let Some(t) = t_primary.as_ref().filter(|_| i != primary) {
+                if self.swing_impedance(&js[i], t, &k.m).is_err() {
+                    flags.stiffness_held = true;
+                }
+            }
+            let e = self.model.sole_pose(foot, &d.y) - self.model.sole_pose(foot, &s.y);
+            let ev = self.model.sole_jacobian(foot, &d.y) * d.yd - js[i] * s.yd;
+            w_int[i] = (self.k_sf * e + self.d_sf * ev) * a;
+        }
+        (w_x, w_int, any_contact)
+    }
+
+    /// The generalized force `F` the closed loop asks for (module doc).
+    fn closed_loop_force(
+        &self,
+        s: &SensedState,
+        d: &DesiredSample,
+        k: &Sensed,
+        w_x: &Vector3<f64>,
+        w_int: &[Vector3<f64>; 2],
+    ) -> Vec9 {
+        let c_dyd = self.model.coriolis_product(&s.y, &s.yd, &(d.yd - s.yd));
+        let mut f: Vec9 = k.m * d.ydd + k.h + c_dyd + k.jx.transpose() * w_x;
+        for (j, w_i) in k.js.iter().zip(w_int.iter()) {
+            f += j.transpose() * w_i;
+        }
+        f
+    }
+
+    /// (20)-(21) in CoM/trunk coordinates: the balancing wrenches of the
+    /// loaded feet.
+    fn distribute(
+        &mut self,
+        s: &SensedState,
+        d: &DesiredSample,
+        k: &Sensed,
+        w: &[f64; 2],
+        f: &Vec9,
+    ) -> Distribution {
+        let a_inv_t =
+            k.jx.fixed_view::<3, 3>(0, 0)
+                .into_owned()
+                .try_inverse()
+                .map(|a| a.transpose())
+                .unwrap_or_else(Matrix3::identity);
+        let mut b = a_inv_t * f.fixed_rows::<3>(0);
+        // The ground cannot pull: a negative vertical demand (the CoM
+        // rebounding faster than the vertical impedance allows) is the
+        // residual of (21) anyway; asking for zero keeps the L1 problem from
+        // trading it against the other two rows.
+        b[1] = b[1].max(0.0);
+        // Each foot may carry at most 1.25 times the vertical load (row 2 of
+        // (21) is exactly the sum of normal forces), scaled by its weight:
+        // a foot being released unloads over most of its ramp.
+        // The cap never falls below a quarter of the weight: a vanishing
+        // vertical demand would pinch f_z between f_z,min and the cap.
+        let fz_cap = 1.25 * b[1].max(0.25 * self.weight);
+        let feet: [FootInput; 2] = std::array::from_fn(|i| {
+            let g = self.model.foot_of(Foot::ALL[i]);
+            FootInput {
+                weight: w[i],
+                g: a_inv_t * k.js[i].fixed_view::<3, 3>(0, 0).transpose(),
+                w_des: d.wrench[i],
+                heel: g.heel,
+                toe: g.toe,
+                fz_cap,
+                torque: self.torque_rows(i, &k.js[i], f, &s.yd),
+            }
+        });
+        self.dist.solve(&feet, &b)
+    }
+
+    /// (22): the joint rows of `F` less the balancing wrenches, clamped to
+    /// the torque limit.
+    fn joint_torque(
+        &self,
+        k: &Sensed,
+        f: &Vec9,
+        w_bal: &[Vector3<f64>; 2],
+        flags: &mut OutputFlags,
+    ) -> Vec6 {
+        let mut tau: Vec6 = f.fixed_rows::<6>(3).into_owned();
+        for (j, w_i) in k.js.iter().zip(w_bal.iter()) {
+            tau -= j.fixed_view::<3, 6>(0, 3).transpose() * w_i;
+        }
+        for t in tau.iter_mut() {
+            if t.abs() > self.tau_max {
+                *t = t.clamp(-self.tau_max, self.tau_max);
+                flags.torque_clamped = true;
+            }
+        }
+        tau
+    }
+
+    /// Filtered first and second derivatives of tau_d for the SEA feedforward.
+    fn filter_torque_derivatives(&mut self, tau: &Vec6) {
+        let fc = self.settings.torque_derivative_cutoff_hz;
+        if fc > 0.0 && self.ticks > 0 {
+            let dt = self.settings.dt;
+            let al = (-std::f64::consts::TAU * fc * dt).exp();
+            let v = (tau - self.tau_prev) / dt;
+            let v_new = self.taud * al + v * (1.0 - al);
+            self.taudd = self.taudd * al + (v_new - self.taud) / dt * (1.0 - al);
+            self.taud = v_new;
+        }
     }
 
     /// Link-torque bounds of leg `i` for the next tick: `|tau| <= tau_max`
