@@ -60,52 +60,59 @@ pub struct RowPairs {
     rv: RowView,
 }
 
-/// Upper-triangle entries `(row, col)` gathered with bounded memory: the
-/// buffer is sorted and deduplicated whenever it has doubled since the last
-/// time, so it holds about twice the distinct entries rather than every
-/// repeated pair.
-struct EntrySet {
-    e: Vec<(usize, usize)>,
-    compact_at: usize,
-}
+/// One term `A_S^T A_S` of [`upper_product_pattern`]: `A`, its row view
+/// and which rows `S` it keeps.
+type ProductTerm<'a> = (&'a CscPattern, &'a RowView, &'a dyn Fn(usize) -> bool);
 
-impl EntrySet {
-    fn new() -> Self {
-        EntrySet {
-            e: Vec::new(),
-            compact_at: 1 << 16,
-        }
-    }
-    fn push(&mut self, entry: (usize, usize)) {
-        self.e.push(entry);
-        if self.e.len() >= self.compact_at {
-            self.e.sort_unstable();
-            self.e.dedup();
-            self.compact_at = (2 * self.e.len()).max(1 << 16);
-        }
-    }
-    /// The upper entries of `A_i^T A_i` of every row `use_row` selects.
-    fn extend_row_pairs(&mut self, p: &CscPattern, use_row: impl Fn(usize) -> bool) {
-        let rv = RowView::new(p);
-        for i in (0..p.nrows()).filter(|&i| use_row(i)) {
-            for x in rv.row(i) {
-                for y in rv.row(i) {
-                    if rv.col[x] <= rv.col[y] {
-                        self.push((rv.col[x], rv.col[y]));
-                    }
+/// Upper pattern of `I + M + sum_t A_t,S^T A_t,S` (n x n) by a column-wise
+/// symbolic product: column c holds c, the rows of `M`'s column c (an
+/// upper pattern) and, for every kept row i of `A_t` touching column c,
+/// the columns r <= c of row i. Marking each column's rows once costs the
+/// distinct entries plus one visit per (row, column <= c) pair, and needs
+/// no buffer of all pairs (the gait OCP has 1.8 M of them, ~99 % repeats).
+fn upper_product_pattern(n: usize, m: &CscPattern, terms: &[ProductTerm<'_>]) -> CscPattern {
+    let mut mark = vec![usize::MAX; n];
+    let mut colptr = Vec::with_capacity(n + 1);
+    colptr.push(0);
+    let mut rowval = Vec::new();
+    let mut col = Vec::new();
+    for c in 0..n {
+        col.clear();
+        let mut add = |r: usize| {
+            if mark[r] != c {
+                mark[r] = c;
+                col.push(r);
+            }
+        };
+        add(c);
+        m.col(c).for_each(|k| add(m.rowval()[k]));
+        for &(a, rv, keep) in terms {
+            for k in a.col(c) {
+                let i = a.rowval()[k];
+                if keep(i) {
+                    // A row's columns are increasing: stop past the diagonal.
+                    rv.row(i)
+                        .map(|x| rv.col[x])
+                        .take_while(|&r| r <= c)
+                        .for_each(&mut add);
                 }
             }
         }
+        col.sort_unstable();
+        rowval.extend_from_slice(&col);
+        colptr.push(rowval.len());
     }
+    CscPattern::new(n, n, colptr, rowval).expect("sorted upper columns form a valid pattern")
 }
 
 impl RowPairs {
-    /// Index the pairs of `p`'s rows into the upper pattern `pu`, which
-    /// must contain them (only the rows `use_row` selects).
-    fn new(p: &CscPattern, pu: &CscPattern, use_row: impl Fn(usize) -> bool) -> Self {
-        let rv = RowView::new(p);
-        let mut ptr = vec![0; p.nrows() + 1];
-        let n_pairs: usize = (0..p.nrows())
+    /// Index the pairs of the rows of `A` (given by its row view `rv`)
+    /// into the upper pattern `pu`, which must contain them (only the rows
+    /// `use_row` selects).
+    fn new(rv: RowView, pu: &CscPattern, use_row: impl Fn(usize) -> bool) -> Self {
+        let nrows = rv.ptr.len() - 1;
+        let mut ptr = vec![0; nrows + 1];
+        let n_pairs: usize = (0..nrows)
             .filter(|&i| use_row(i))
             .map(|i| {
                 let k = rv.row(i).len();
@@ -113,7 +120,7 @@ impl RowPairs {
             })
             .sum();
         let mut pos = Vec::with_capacity(n_pairs);
-        for i in 0..p.nrows() {
+        for i in 0..nrows {
             if use_row(i) {
                 for x in rv.row(i) {
                     for y in rv.row(i) {
@@ -234,18 +241,24 @@ impl HessianWork {
         jr: &CscPattern,
         bfgs: bool,
     ) -> Result<Self, String> {
-        let mut e = EntrySet::new();
-        (0..n).for_each(|j| e.push((j, j)));
-        match kind {
-            ModelKind::Dense => (0..n).for_each(|j| (0..=j).for_each(|i| e.push((i, j)))),
-            ModelKind::Exact => hess.entries().for_each(|(i, j, _)| e.push((j, i))),
-            ModelKind::GaussNewton => e.extend_row_pairs(jr, |_| true),
+        let model = match kind {
+            ModelKind::Dense => CscPattern::dense_lower(n).transpose().0,
+            ModelKind::Exact => hess.transpose().0,
+            ModelKind::GaussNewton => {
+                CscPattern::from_entries(n, n, &[]).map_err(|e| e.to_string())?
+            }
+        };
+        let (jac_rows, jr_rows) = (RowView::new(jac), RowView::new(jr));
+        let all_rows = |_: usize| true;
+        let mut terms: Vec<ProductTerm<'_>> = Vec::new();
+        if kind == ModelKind::GaussNewton {
+            terms.push((jr, &jr_rows, &all_rows));
         }
         if kind != ModelKind::Dense {
-            e.extend_row_pairs(jac, can_be_active);
+            terms.push((jac, &jac_rows, &can_be_active));
         }
-        let pu = CscPattern::from_entries(n, n, &e.e).map_err(|e| e.to_string())?;
-        drop(e);
+        let pu = upper_product_pattern(n, &model, &terms);
+        drop((model, terms));
         let diag: Vec<usize> = (0..n).map(|j| pu.find(j, j).expect("diagonal")).collect();
         let raw_pos = if kind == ModelKind::Exact || kind == ModelKind::Dense {
             hess.entries()
@@ -254,8 +267,11 @@ impl HessianWork {
         } else {
             Vec::new()
         };
-        let jac_pairs = RowPairs::new(jac, &pu, can_be_active);
-        let gn_pairs = (jr.nrows() > 0).then(|| RowPairs::new(jr, &pu, |_| true));
+        let jac_pairs = RowPairs::new(jac_rows, &pu, can_be_active);
+        // `P` holds `J_r^T J_r` only for the models that use it (an exact
+        // model of a problem that also has residuals does not).
+        let gn_pairs = (kind != ModelKind::Exact && jr.nrows() > 0)
+            .then(|| RowPairs::new(jr_rows, &pu, |_| true));
         let nnz = pu.nnz();
         let mut eye = vec![0.0; nnz];
         for &k in &diag {
@@ -569,6 +585,80 @@ mod tests {
         w.strict = true;
         assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
         assert!(w.delta > 1.0);
+    }
+
+    /// The upper pattern by brute force: every pair of every kept row.
+    fn brute_force_pattern(
+        n: usize,
+        kind: ModelKind,
+        hess: &CscPattern,
+        jac: &CscPattern,
+        keep: &[bool],
+        jr: &CscPattern,
+    ) -> CscPattern {
+        fn pairs(e: &mut Vec<(usize, usize)>, a: &CscPattern, keep: &dyn Fn(usize) -> bool) {
+            let rv = RowView::new(a);
+            for i in (0..a.nrows()).filter(|&i| keep(i)) {
+                for x in rv.row(i) {
+                    for y in rv.row(i) {
+                        if rv.col[x] <= rv.col[y] {
+                            e.push((rv.col[x], rv.col[y]));
+                        }
+                    }
+                }
+            }
+        }
+        let mut e: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
+        match kind {
+            ModelKind::Dense => (0..n).for_each(|j| (0..=j).for_each(|i| e.push((i, j)))),
+            ModelKind::Exact => e.extend(hess.entries().map(|(i, j, _)| (j, i))),
+            ModelKind::GaussNewton => pairs(&mut e, jr, &|_| true),
+        }
+        if kind != ModelKind::Dense {
+            pairs(&mut e, jac, &|i| keep[i]);
+        }
+        CscPattern::from_entries(n, n, &e).unwrap()
+    }
+
+    /// A random `rows x cols` pattern (lower triangle only if `lower`).
+    fn random_pattern(
+        rng: &mut Rng,
+        rows: usize,
+        cols: usize,
+        density: f64,
+        lower: bool,
+    ) -> CscPattern {
+        let mut e = Vec::new();
+        for j in 0..cols {
+            for i in 0..rows {
+                if (!lower || i >= j) && rng.uniform() < density {
+                    e.push((i, j));
+                }
+            }
+        }
+        CscPattern::from_entries(rows, cols, &e).unwrap()
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn column_wise_pattern_equals_the_brute_force_one(
+            seed in 0u64..1_000_000,
+            n in 1usize..24,
+            m in 0usize..30,
+            nr in 0usize..12,
+            density in 0.02f64..0.5,
+        ) {
+            let mut rng = Rng::new(seed);
+            let hess = random_pattern(&mut rng, n, n, density, true);
+            let jac = random_pattern(&mut rng, m, n, density, false);
+            let jr = random_pattern(&mut rng, nr, n, density, false);
+            let keep: Vec<bool> = (0..m).map(|_| rng.uniform() < 0.7).collect();
+            for kind in [ModelKind::Dense, ModelKind::Exact, ModelKind::GaussNewton] {
+                let w = HessianWork::new(n, kind, &hess, &jac, |i| keep[i], &jr, false).unwrap();
+                let want = brute_force_pattern(n, kind, &hess, &jac, &keep, &jr);
+                proptest::prop_assert_eq!(&w.pu, &want, "kind {:?}", kind);
+            }
+        }
     }
 
     #[test]
