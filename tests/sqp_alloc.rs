@@ -1,23 +1,32 @@
 //! The SQP iteration loop allocates nothing after setup. A counting global
 //! allocator records every heap allocation during a whole `solve`; each one
 //! is attributed by its backtrace, and only clarabel's own (its timer map,
-//! outside our control) are tolerated.
+//! outside our control) are tolerated. Only the armed thread counts: the
+//! solve is single-threaded, and the test harness's main thread allocates
+//! concurrently (its map of running tests), which made a global switch
+//! fail about one run in two.
 use seawalk::sqp::{find_generated, GeneratedProblem, HessianMode, Solver, SqpSettings, SqpStatus};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
-static ARMED: AtomicBool = AtomicBool::new(false);
 static OURS: AtomicUsize = AtomicUsize::new(0);
 static CLARABEL: AtomicUsize = AtomicUsize::new(0);
 
 thread_local! {
     static INSIDE: Cell<bool> = const { Cell::new(false) };
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Count this thread's allocations from now on (`true`) or stop (`false`).
+fn arm(on: bool) {
+    ARMED.with(|a| a.set(on));
 }
 
 fn record() {
-    if !ARMED.load(Ordering::Relaxed) {
+    // `try_with`: an allocation during thread teardown is not ours.
+    if !ARMED.try_with(Cell::get).unwrap_or(false) {
         return;
     }
     INSIDE.with(|inside| {
@@ -66,10 +75,10 @@ fn a_rebuilt_clarabel_solver_exceeds_the_bound() {
         ..DefaultSettings::default()
     };
     CLARABEL.store(0, Ordering::Relaxed);
-    ARMED.store(true, Ordering::Relaxed);
+    arm(true);
     let mut s = DefaultSolver::new(&p, &[1.0; 4], &a, &[1.0], &cones, set).unwrap();
     s.solve();
-    ARMED.store(false, Ordering::Relaxed);
+    arm(false);
     let c = CLARABEL.load(Ordering::Relaxed);
     assert!(
         c > CLARABEL_PER_QP,
@@ -95,9 +104,9 @@ fn solve_allocates_nothing_after_setup() {
         assert!(s.solve().status.is_solved());
         OURS.store(0, Ordering::Relaxed);
         CLARABEL.store(0, Ordering::Relaxed);
-        ARMED.store(true, Ordering::Relaxed);
+        arm(true);
         let st = s.solve().status;
-        ARMED.store(false, Ordering::Relaxed);
+        arm(false);
         // clarabel's solve allocates a few timer-map entries; a clarabel
         // solver rebuilt per QP (setup: matrices, KKT, factorisation)
         // allocates hundreds of times per QP and fails this bound.
