@@ -9,7 +9,7 @@
 //! `cargo test --release --test control_push_sweep -- --ignored --nocapture`.
 use rayon::prelude::*;
 use seawalk::control::balance::BalanceSettings;
-use seawalk::control::capture::{ankle_strategy_bound, AnkleBound};
+use seawalk::control::capture::{ankle_strategy_bound, push_height, AnkleBound};
 use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::Simulation;
@@ -40,10 +40,17 @@ fn survives(model: &Model, impulse: f64, offset: f64, noisy: bool) -> bool {
     !sim.run().fell()
 }
 
+/// `m omega d`: the bound for a push without angular impulse.
 fn bound(model: &Model, noisy: bool) -> AnkleBound {
     let m = model.total_mass() * if noisy { 1.05 } else { 1.0 };
     let lim = BalanceSettings::default().distribution.limits;
     ankle_strategy_bound(model, &model.nominal_posture(), &lim, m)
+}
+
+/// The ankle-strategy bound for the push `offset` [m] up the trunk: its
+/// angular impulse about the CoM counted (`m omega d h / H`).
+fn bound_at(model: &Model, noisy: bool, offset: f64) -> AnkleBound {
+    bound(model, noisy).for_push_height(push_height(model, &model.nominal_posture(), offset))
 }
 
 /// Pushes at 90 % of the ankle bound are recovered on both sides (forward
@@ -118,9 +125,14 @@ fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
     let grid = coarse_grid();
     let mut short = Vec::new();
     for noisy in [false, true] {
-        let b = bound(&model, noisy);
+        let plain = bound(&model, noisy);
         for offset in [0.0, 0.2] {
-            for (sign, limit) in [(1.0, b.forward_ns), (-1.0, b.backward_ns)] {
+            let b = bound_at(&model, noisy, offset);
+            let sides = [
+                (1.0, b.forward_ns, plain.forward_ns),
+                (-1.0, b.backward_ns, plain.backward_ns),
+            ];
+            for (sign, limit, lin) in sides {
                 let Sweep {
                     best,
                     monotone,
@@ -128,9 +140,12 @@ fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
                 } = sweep(&model, &grid, sign, offset, noisy);
                 println!(
                     "noise {noisy:5} offset {offset:.1} {}: {marks}  best {best:5.1} N s, \
-                     bound {limit:5.1} N s ({:3.0} %), monotone {monotone}",
+                     ankle bound {limit:5.1} N s ({:3.0} %, push {:.2} m up), \
+                     m omega d {lin:5.1} N s ({:3.0} %), monotone {monotone}",
                     side(sign),
-                    100.0 * best / limit
+                    100.0 * best / limit,
+                    b.push_height_m,
+                    100.0 * best / lin,
                 );
                 if best < 0.9 * limit || !monotone {
                     short.push((noisy, offset, sign, monotone));
@@ -138,10 +153,9 @@ fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
             }
         }
     }
-    // What holds today: on this grid every sweep is monotone, and the four
-    // trunk sweeps (with and without noise) reach 90 % of the bound on both
-    // sides; the 0.2 m sweeps are printed (docs/control.md lists them as
-    // open).
+    // On this grid every sweep is monotone and the four trunk sweeps reach
+    // 90 % of their bound on both sides; a 2.5 N s step is a tenth of the
+    // 0.2 m bounds, so those are asserted on the fine grid below.
     assert!(
         !short
             .iter()
@@ -151,16 +165,24 @@ fn push_sweeps_are_monotone_and_reach_the_ankle_bound() {
 }
 
 /// Survival on a 0.5 N s grid within 5 N s of each sweep's threshold on
-/// the 2.5 N s grid (its best), printed per sweep with its monotonicity;
-/// asserts nothing (the loop at the sole's edge made the noisy fine grids
-/// non-monotone before, see docs/control.md).
+/// the 2.5 N s grid (its best): every sweep monotone and at least 90 % of
+/// its ankle-strategy bound (the push's angular impulse counted), printed
+/// beside `m omega d` (the 0.2 m sweeps stay below 90 % of that, see
+/// docs/control.md).
 #[test]
 #[ignore = "heavy: 8 sweeps of 32 impulses; run in release"]
 fn fine_grids_near_the_thresholds() {
     let model = Model::bundled();
+    let mut short = Vec::new();
     for noisy in [false, true] {
+        let plain = bound(&model, noisy);
         for offset in [0.0, 0.2] {
-            for sign in [1.0, -1.0] {
+            let b = bound_at(&model, noisy, offset);
+            let sides = [
+                (1.0, b.forward_ns, plain.forward_ns),
+                (-1.0, b.backward_ns, plain.backward_ns),
+            ];
+            for (sign, limit, lin) in sides {
                 let coarse = sweep(&model, &coarse_grid(), sign, offset, noisy);
                 let grid: Vec<f64> = (0..21)
                     .map(|k| coarse.best - 5.0 + 0.5 * k as f64)
@@ -168,15 +190,22 @@ fn fine_grids_near_the_thresholds() {
                 let fine = sweep(&model, &grid, sign, offset, noisy);
                 println!(
                     "noise {noisy:5} offset {offset:.1} {}: {:.1}..{:.1} {}  \
-                     best {:.1} N s, monotone {}",
+                     best {:.1} N s, ankle bound {limit:.1} ({:.0} %), m omega d {lin:.1} \
+                     ({:.0} %), monotone {}",
                     side(sign),
                     grid[0],
                     grid[20],
                     fine.marks,
                     fine.best,
+                    100.0 * fine.best / limit,
+                    100.0 * fine.best / lin,
                     fine.monotone
                 );
+                if fine.best < 0.9 * limit || !fine.monotone {
+                    short.push((noisy, offset, sign, fine.best, limit));
+                }
             }
         }
     }
+    assert!(short.is_empty(), "non-monotone or below 90 %: {short:?}");
 }
