@@ -126,139 +126,96 @@ impl PlannerSettings {
         (mid - half, mid + half)
     }
 
-    /// Check every field; called by [`super::Planner::new`].
+    /// Check every field; called by [`super::Planner::new`]. The first
+    /// failing row of the table (in field order) is the error.
     pub fn validate(&self) -> Result<(), PlannerError> {
-        let check = |field, value: f64, ok: bool, reason| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(PlannerError::BadSetting {
+        let (f, dt) = (self.contact.cop_fraction, self.grid_dt);
+        let steps = self.horizon / dt;
+        let convex = "must be positive (the QP must be strictly convex)";
+        let positive = |field, value: f64, reason| (field, value, value > 0.0, reason);
+        let rows: [(&'static str, f64, bool, &'static str); 22] = [
+            positive("mass", self.mass, "must be positive [kg]"),
+            positive("gravity", self.gravity, "must be positive [m/s^2]"),
+            positive("com_height", self.com_height, "must be positive [m]"),
+            (
+                "foot.heel",
+                self.foot.heel,
+                self.foot.heel < self.foot.toe,
+                "heel must lie behind toe",
+            ),
+            positive("contact.mu", self.contact.mu, "must be positive"),
+            (
+                "contact.cop_fraction",
+                f,
+                f > 0.0 && f <= 1.0,
+                "must be in (0, 1]",
+            ),
+            positive("t_ssp", self.t_ssp, "must be positive [s]"),
+            positive("t_dsp", self.t_dsp, "must be positive [s]"),
+            positive("horizon", self.horizon, "must be positive [s]"),
+            (
+                "grid_dt",
+                dt,
+                dt > 0.0 && dt <= self.horizon,
+                "must be in (0, horizon] [s]",
+            ),
+            (
+                "grid_dt",
+                dt,
+                (steps - steps.round()).abs() < 1e-9 && steps <= 1e5,
+                "must divide the horizon into at most 1e5 intervals",
+            ),
+            (
+                "degree",
+                self.degree as f64,
+                (3..=7).contains(&self.degree),
+                "must be in 3..=7 (xdd must be continuous)",
+            ),
+            (
+                "n_free",
+                self.n_free as f64,
+                self.n_free > self.degree && self.n_free <= 200,
+                "must be in degree+1..=200",
+            ),
+            positive("w_terminal_pos", self.w_terminal_pos, convex),
+            positive("w_terminal_vel", self.w_terminal_vel, convex),
+            positive("w_accel", self.w_accel, convex),
+            positive("w_tie_break", self.w_tie_break, convex),
+            (
+                "step_min",
+                self.step_min,
+                self.step_min < self.step_max,
+                "must be below step_max [m]",
+            ),
+            (
+                "step_max",
+                self.step_max,
+                self.step_max > self.step_min,
+                "must exceed step_min [m]",
+            ),
+            (
+                "margin_ramp",
+                self.margin_ramp,
+                self.margin_ramp >= 0.0,
+                "must be non-negative [s]",
+            ),
+            positive("max_iter", self.max_iter as f64, "must be positive"),
+            (
+                "feas_tol",
+                self.feas_tol,
+                self.feas_tol > 0.0 && self.feas_tol < 1e-3,
+                "must be in (0, 1e-3)",
+            ),
+        ];
+        for (field, value, ok, reason) in rows {
+            if !(value.is_finite() && ok) {
+                return Err(PlannerError::BadSetting {
                     field,
                     value,
                     reason,
-                })
+                });
             }
-        };
-        check("mass", self.mass, self.mass > 0.0, "must be positive [kg]")?;
-        check(
-            "gravity",
-            self.gravity,
-            self.gravity > 0.0,
-            "must be positive [m/s^2]",
-        )?;
-        check(
-            "com_height",
-            self.com_height,
-            self.com_height > 0.0,
-            "must be positive [m]",
-        )?;
-        check(
-            "foot.heel",
-            self.foot.heel,
-            self.foot.heel < self.foot.toe,
-            "heel must lie behind toe",
-        )?;
-        check(
-            "contact.mu",
-            self.contact.mu,
-            self.contact.mu > 0.0,
-            "must be positive",
-        )?;
-        let f = self.contact.cop_fraction;
-        check(
-            "contact.cop_fraction",
-            f,
-            f > 0.0 && f <= 1.0,
-            "must be in (0, 1]",
-        )?;
-        check(
-            "t_ssp",
-            self.t_ssp,
-            self.t_ssp > 0.0,
-            "must be positive [s]",
-        )?;
-        check(
-            "t_dsp",
-            self.t_dsp,
-            self.t_dsp > 0.0,
-            "must be positive [s]",
-        )?;
-        check(
-            "horizon",
-            self.horizon,
-            self.horizon > 0.0,
-            "must be positive [s]",
-        )?;
-        let dt = self.grid_dt;
-        check(
-            "grid_dt",
-            dt,
-            dt > 0.0 && dt <= self.horizon,
-            "must be in (0, horizon] [s]",
-        )?;
-        let steps = self.horizon / dt;
-        check(
-            "grid_dt",
-            dt,
-            (steps - steps.round()).abs() < 1e-9 && steps <= 1e5,
-            "must divide the horizon into at most 1e5 intervals",
-        )?;
-        check(
-            "degree",
-            self.degree as f64,
-            (3..=7).contains(&self.degree),
-            "must be in 3..=7 (xdd must be continuous)",
-        )?;
-        check(
-            "n_free",
-            self.n_free as f64,
-            self.n_free > self.degree && self.n_free <= 200,
-            "must be in degree+1..=200",
-        )?;
-        let w = [
-            ("w_terminal_pos", self.w_terminal_pos),
-            ("w_terminal_vel", self.w_terminal_vel),
-            ("w_accel", self.w_accel),
-            ("w_tie_break", self.w_tie_break),
-        ];
-        for (field, v) in w {
-            check(
-                field,
-                v,
-                v > 0.0,
-                "must be positive (the QP must be strictly convex)",
-            )?;
         }
-        check(
-            "step_min",
-            self.step_min,
-            self.step_min < self.step_max,
-            "must be below step_max [m]",
-        )?;
-        check(
-            "step_max",
-            self.step_max,
-            self.step_max > self.step_min,
-            "must exceed step_min [m]",
-        )?;
-        check(
-            "margin_ramp",
-            self.margin_ramp,
-            self.margin_ramp >= 0.0,
-            "must be non-negative [s]",
-        )?;
-        check(
-            "max_iter",
-            self.max_iter as f64,
-            self.max_iter > 0,
-            "must be positive",
-        )?;
-        check(
-            "feas_tol",
-            self.feas_tol,
-            self.feas_tol > 0.0 && self.feas_tol < 1e-3,
-            "must be in (0, 1e-3)",
-        )?;
         Ok(())
     }
 }
