@@ -227,15 +227,18 @@ impl VerticalPlanner {
         let prev_rel = state.previous_x - state.stance_x;
         let heights = &vertical.step_heights;
         let foot_z = |f| sole_height(f, heights, prev_rel, vertical.previous_z);
-        let e0: f64 = schedule
-            .support(0.0)
-            .iter()
-            .map(|(f, a)| a * foot_z(*f))
-            .sum();
         let z0 = match (self.vs.pinned, vertical.com_z) {
             (false, Some(c)) => c,
             (true, Some(c)) => [c[0], 0.0, 0.0],
-            (_, None) => [h_ref + e0, 0.0, 0.0],
+            (_, None) => {
+                // Start at h_ref above the support's load-weighted sole height.
+                let e0: f64 = schedule
+                    .support(0.0)
+                    .iter()
+                    .map(|(f, a)| a * foot_z(*f))
+                    .sum();
+                [h_ref + e0, 0.0, 0.0]
+            }
         };
         let cfx = form.fixed_coeffs([state.com[0] - state.stance_x, state.com[1], state.com[2]]);
         let cfz = form.fixed_coeffs(z0);
@@ -284,40 +287,63 @@ impl VerticalPlanner {
         };
         self.sqp_status = status;
         self.nlp = Some(nlp);
-        // What to report: the SQP's plan when it converged and holds;
-        // the least-violating of it and the flat-z QP plan when the
-        // request is infeasible; otherwise a non-valid status.
         let infeasible = status.is_infeasible() || qp_status.is_infeasible();
-        let (plan_status, u, violation, flat) = if status.is_solved() && violation <= SELF_CHECK_TOL
-        {
-            (PlanStatus::Solved, u, violation, false)
-        } else if infeasible {
-            if qp_candidate.0 < violation {
-                (PlanStatus::Infeasible, qp_candidate.1, qp_candidate.0, true)
-            } else {
-                (PlanStatus::Infeasible, u, violation, false)
-            }
-        } else if status == SqpStatus::MaxIterations {
-            (PlanStatus::MaxIterations, u, f64::INFINITY, false)
-        } else {
-            (PlanStatus::NumericalError, u, f64::INFINITY, false)
-        };
+        let chosen = choose(status, infeasible, (u, violation), qp_candidate);
         let p = &mut self.plan;
-        p.coeffs[N_FIXED..].copy_from_slice(&u[..nf]);
-        p.footholds_rel.clear();
-        p.footholds_rel.extend_from_slice(&u[nf..n1]);
-        p.vertical = true;
-        let flat_z = [z0[0]; N_FIXED];
-        p.zcoeffs[..N_FIXED].copy_from_slice(if flat { &flat_z } else { &cfz });
-        p.zcoeffs[N_FIXED..].copy_from_slice(&u[n1..]);
-        p.foot_heights.clear();
-        p.foot_heights.extend_from_slice(heights);
-        p.previous_z = vertical.previous_z;
-        p.height = z0[0];
-        p.status = plan_status;
-        p.max_violation = violation;
+        write_vertical(p, chosen, (nf, n1), z0[0], &cfz, vertical);
         p.iterations = iterations;
         set_costs(p, form, &s, state);
         &self.plan
     }
+}
+
+/// What to report: the SQP's plan `(u, violation)` when it converged and
+/// holds; the least-violating of it and the flat-z QP plan when the request
+/// is infeasible; otherwise a non-valid status. The flag says the flat plan
+/// was taken.
+fn choose(
+    status: SqpStatus,
+    infeasible: bool,
+    (u, violation): (Vec<f64>, f64),
+    qp_candidate: (f64, Vec<f64>),
+) -> (PlanStatus, Vec<f64>, f64, bool) {
+    if status.is_solved() && violation <= SELF_CHECK_TOL {
+        (PlanStatus::Solved, u, violation, false)
+    } else if infeasible {
+        if qp_candidate.0 < violation {
+            (PlanStatus::Infeasible, qp_candidate.1, qp_candidate.0, true)
+        } else {
+            (PlanStatus::Infeasible, u, violation, false)
+        }
+    } else if status == SqpStatus::MaxIterations {
+        (PlanStatus::MaxIterations, u, f64::INFINITY, false)
+    } else {
+        (PlanStatus::NumericalError, u, f64::INFINITY, false)
+    }
+}
+
+/// Writes the chosen variables `u` (x coefficients, `n1 - nf` footholds,
+/// then z coefficients) into the plan, with the fixed z coefficients `cfz`
+/// (or `height` throughout for the flat plan).
+fn write_vertical(
+    p: &mut Plan,
+    (plan_status, u, violation, flat): (PlanStatus, Vec<f64>, f64, bool),
+    (nf, n1): (usize, usize),
+    height: f64,
+    cfz: &[f64; N_FIXED],
+    vertical: &VerticalState,
+) {
+    p.coeffs[N_FIXED..].copy_from_slice(&u[..nf]);
+    p.footholds_rel.clear();
+    p.footholds_rel.extend_from_slice(&u[nf..n1]);
+    p.vertical = true;
+    let flat_z = [height; N_FIXED];
+    p.zcoeffs[..N_FIXED].copy_from_slice(if flat { &flat_z } else { cfz });
+    p.zcoeffs[N_FIXED..].copy_from_slice(&u[n1..]);
+    p.foot_heights.clear();
+    p.foot_heights.extend_from_slice(&vertical.step_heights);
+    p.previous_z = vertical.previous_z;
+    p.height = height;
+    p.status = plan_status;
+    p.max_violation = violation;
 }
