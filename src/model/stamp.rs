@@ -187,12 +187,76 @@ pub fn check(p: &CheckPaths) -> Result<Compared, ModelError> {
             )
         }
     };
+    let r = Reference {
+        stamp: reference,
+        label,
+        was,
+    };
+    compare_urdf(p, &urdf_sha, &r, &mut compared, &mut stale)?;
+    compare_generator(p, &r, &mut compared, &mut stale);
+    let relative = p.urdf.strip_prefix(&p.root).unwrap_or(&p.urdf);
+    let regen = if relative == Path::new(DEFAULT_URDF) {
+        k::REGENERATE.to_string()
+    } else {
+        format!("python3 -m codegen model --urdf {}", p.urdf.display())
+    };
+    let mut findings = Vec::new();
+    // The codegen journals a commit that replaces several files; a journal
+    // left on disk means a run died midway (codegen/outdir.py).
+    let journal = p.root.join("generated/.codegen-journal");
+    if journal.exists() {
+        findings.push(format!(
+            "{} exists: a codegen run was interrupted while replacing files, generated/ may be half old, half new; run `{regen}` (it completes the interrupted commit first)",
+            journal.display()
+        ));
+    }
+    if !stale.is_empty() {
+        let then = if on_disk.is_some() {
+            " and commit, then rebuild with `cargo build`"
+        } else {
+            ", then rebuild with `cargo build`"
+        };
+        findings.push(format!(
+            "{label} {is} stale: {}; regenerate with `{regen}`{then}",
+            stale.join(", ")
+        ));
+    }
+    if let Some(d) = &on_disk {
+        compare_binary(d, &compiled, stale.is_empty(), &mut compared, &mut findings);
+    }
+    if findings.is_empty() {
+        Ok(compared)
+    } else {
+        Err(ModelError::Stale {
+            findings: findings.join("; "),
+        })
+    }
+}
+
+/// What the sources are compared with, and how to name it.
+struct Reference<'a> {
+    stamp: &'a Stamp,
+    label: &'static str,
+    /// "was" or "were", to agree with `label`.
+    was: &'static str,
+}
+
+/// The URDF against the reference stamp; when it matches, urdf-rs's reading
+/// of it against the numbers the codegen emitted.
+fn compare_urdf(
+    p: &CheckPaths,
+    urdf_sha: &str,
+    r: &Reference,
+    compared: &mut Compared,
+    stale: &mut Vec<String>,
+) -> Result<(), ModelError> {
+    let (reference, label, was) = (r.stamp, r.label, r.was);
     let short = |s: &str| s.chars().take(12).collect::<String>();
     if urdf_sha == reference.urdf_sha256 {
         compared.push(format!(
             "URDF {}: SHA-256 {} is the one {label} {was} generated from",
             p.urdf.display(),
-            short(&urdf_sha)
+            short(urdf_sha)
         ));
         // The same file read by urdf-rs: its joint limits and foot geometry
         // must be the numbers the codegen emitted (two readers agree).
@@ -227,10 +291,21 @@ pub fn check(p: &CheckPaths) -> Result<Compared, ModelError> {
         stale.push(format!(
             "{} changed (SHA-256 {}, {label} {was} generated from {}){detail}",
             p.urdf.display(),
-            short(&urdf_sha),
+            short(urdf_sha),
             short(&reference.urdf_sha256)
         ));
     }
+    Ok(())
+}
+
+/// The generator's sources under `codegen/` against the reference stamp.
+fn compare_generator(
+    p: &CheckPaths,
+    r: &Reference,
+    compared: &mut Compared,
+    stale: &mut Vec<String>,
+) {
+    let (reference, label, was) = (r.stamp, r.label, r.was);
     let codegen = p.root.join("codegen");
     if codegen.is_dir() {
         let changed = changed_sources(&p.root, &reference.sources);
@@ -248,54 +323,27 @@ pub fn check(p: &CheckPaths) -> Result<Compared, ModelError> {
             codegen.display()
         ));
     }
-    let relative = p.urdf.strip_prefix(&p.root).unwrap_or(&p.urdf);
-    let regen = if relative == Path::new(DEFAULT_URDF) {
-        k::REGENERATE.to_string()
+}
+
+/// `generated/` on disk (stamp `on_disk`) against the compiled kernels.
+fn compare_binary(
+    on_disk: &Stamp,
+    compiled: &Stamp,
+    sources_fresh: bool,
+    compared: &mut Compared,
+    findings: &mut Vec<String>,
+) {
+    if on_disk == compiled {
+        compared
+            .push("binary: the compiled kernels carry the same stamp as generated/".to_string());
+    } else if sources_fresh {
+        findings.push(
+            "generated/ is newer than this binary (its stamp differs from the compiled kernels'): rebuild with `cargo build`"
+                .to_string(),
+        );
     } else {
-        format!("python3 -m codegen model --urdf {}", p.urdf.display())
-    };
-    let mut findings = Vec::new();
-    // The codegen journals a commit that replaces several files; a journal
-    // left on disk means a run died midway (codegen/outdir.py).
-    let journal = p.root.join("generated/.codegen-journal");
-    if journal.exists() {
-        findings.push(format!(
-            "{} exists: a codegen run was interrupted while replacing files, generated/ may be half old, half new; run `{regen}` (it completes the interrupted commit first)",
-            journal.display()
-        ));
-    }
-    if !stale.is_empty() {
-        let then = if on_disk.is_some() {
-            " and commit, then rebuild with `cargo build`"
-        } else {
-            ", then rebuild with `cargo build`"
-        };
-        findings.push(format!(
-            "{label} {is} stale: {}; regenerate with `{regen}`{then}",
-            stale.join(", ")
-        ));
-    }
-    if let Some(d) = &on_disk {
-        if *d == compiled {
-            compared.push(
-                "binary: the compiled kernels carry the same stamp as generated/".to_string(),
-            );
-        } else if stale.is_empty() {
-            findings.push(
-                "generated/ is newer than this binary (its stamp differs from the compiled kernels'): rebuild with `cargo build`"
-                    .to_string(),
-            );
-        } else {
-            findings.push(
-                "this binary was also built from other kernels than generated/ holds".to_string(),
-            );
-        }
-    }
-    if findings.is_empty() {
-        Ok(compared)
-    } else {
-        Err(ModelError::Stale {
-            findings: findings.join("; "),
-        })
+        findings.push(
+            "this binary was also built from other kernels than generated/ holds".to_string(),
+        );
     }
 }
