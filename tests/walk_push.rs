@@ -36,3 +36,53 @@ fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
     assert_eq!(ps.failed, 0);
     assert!(ps.max_solve_cpu_ms.is_finite() && ps.max_solve_cpu_ms > 0.0);
 }
+
+/// The push table for variants of step adaptation (which part helps, which
+/// hurts), on the primitive in `SEAWALK_PUSH_PRIMITIVE` (a `primitive.json`)
+/// or the coarse one; prints the table. Ignored: ~300 walks.
+#[test]
+#[ignore]
+fn push_table_of_adaptation_variants() {
+    use seawalk::walk::experiment::{bisect_impulse, push_spec};
+    let model = Model::bundled();
+    let p = match std::env::var("SEAWALK_PUSH_PRIMITIVE") {
+        Ok(f) => {
+            let text = std::fs::read_to_string(&f).unwrap();
+            seawalk::gait::Primitive::from_json_str(&text, &f).unwrap()
+        }
+        Err(_) => walk_common::coarse_primitive(&model),
+    };
+    // (name, heuristic, replan, early load transfer)
+    let variants = [
+        ("balancing only", false, false, false),
+        ("heuristic only", true, false, false),
+        ("planner only", false, true, false),
+        ("planner + heuristic", true, true, false),
+        ("both + early load", true, true, true),
+    ];
+    let rows = [
+        (PushPhase::MidSsp, 1.0),
+        (PushPhase::MidSsp, -1.0),
+        (PushPhase::Dsp, 1.0),
+        (PushPhase::Dsp, -1.0),
+    ];
+    let only: Option<usize> = std::env::var("SEAWALK_PUSH_ROW")
+        .ok()
+        .map(|v| v.parse().unwrap());
+    for (i, (phase, sign)) in rows.into_iter().enumerate() {
+        if only.is_some_and(|o| o != i) {
+            continue;
+        }
+        for (name, h, r, early) in variants {
+            let j = bisect_impulse(&model, &p, 48.0, 0.5, &|j| {
+                let mut s = push_spec(&p, phase, sign * j);
+                s.walk.heuristic = h;
+                s.walk.replan = r;
+                s.pattern.early_load_transfer = early;
+                s
+            })
+            .unwrap();
+            eprintln!("| {phase:?} | {sign:+} | {name} | {j:.1} |");
+        }
+    }
+}

@@ -14,6 +14,13 @@
 //! primitive. The switch from the previous `Δ` to the new one is blended
 //! by the C⁴ smooth step over `blend_s`, so the reference stays C⁴ in time.
 //!
+//! The nominal plan depends only on the nominal state relative to the
+//! stance sole (the planner works in stance-relative coordinates), and at
+//! every regular touchdown that state is the same: it is solved once and
+//! reused while the relative state repeats (a cyclic primitive's steps
+//! differ only by translation and mirroring, and the planner is
+//! sagittal), which halves the planner's cost per touchdown.
+//!
 //! ## Memory allocation
 //! [`StepReplanner::new`] allocates (the planners); everything else does not.
 use super::ramp::smooth_step;
@@ -59,8 +66,10 @@ impl Default for ReplanSettings {
 /// What the walk's planner calls did (for `metrics.json`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ReplanStats {
-    /// Planner solves (two per plan: measured and nominal state).
+    /// Planner solves (measured state, and nominal state unless cached).
     pub solves: usize,
+    /// Plans that reused the cached nominal plan instead of solving it.
+    pub nominal_cached: usize,
     /// Plans made (at touchdowns and on detected pushes).
     pub plans: usize,
     /// Of which mid-step, on a detected push.
@@ -104,6 +113,40 @@ impl Offset {
     }
 }
 
+/// The last solved nominal plan: its stance-relative problem (the key)
+/// and its stance-relative CoM coefficients and next step length.
+#[derive(Debug, Clone)]
+struct NominalCache {
+    /// `[phase is DSP, t_in_phase, x - stance, ẋ, ẍ, previous - stance]`.
+    key: Option<[f64; 6]>,
+    coeffs: Vec<f64>,
+    step: f64,
+    /// Time of the nominal planner's last solve \[s\] (its warm start).
+    solved_t: Option<f64>,
+}
+
+impl NominalCache {
+    /// Two requests closer than this (each key entry) share the plan.
+    const TOL: f64 = 1e-9;
+
+    fn key(input: &ReplanInput) -> [f64; 6] {
+        let (c, s) = (input.com_nominal, input.soles_nominal);
+        [
+            f64::from(u8::from(input.phase == Phase::Dsp)),
+            input.t_in_phase,
+            c[0] - s[0],
+            c[1],
+            c[2],
+            s[1] - s[0],
+        ]
+    }
+
+    fn hit(&self, key: &[f64; 6]) -> bool {
+        self.key
+            .is_some_and(|k| k.iter().zip(key).all(|(a, b)| (a - b).abs() <= Self::TOL))
+    }
+}
+
 /// Where the walk is when a plan is requested.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplanInput {
@@ -140,6 +183,7 @@ pub struct StepReplanner {
     last_plan_t: Option<f64>,
     stats: ReplanStats,
     total_solve_ms: f64,
+    cache: NominalCache,
 }
 
 impl StepReplanner {
@@ -173,6 +217,12 @@ impl StepReplanner {
             last_plan_t: None,
             stats: ReplanStats::default(),
             total_solve_ms: 0.0,
+            cache: NominalCache {
+                key: None,
+                coeffs: vec![0.0; n],
+                step: 0.0,
+                solved_t: None,
+            },
         })
     }
 
@@ -220,30 +270,39 @@ impl StepReplanner {
         };
         let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
         let pm = self.measured.solve(&sm, warm);
-        let (dt_m, cpu_m) = (
-            t.elapsed().as_secs_f64() * 1e3,
-            (CpuClock::Thread.now_s() - c) * 1e3,
-        );
-        let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
-        let pn = self.nominal.solve(&sn, warm);
-        let (dt_n, cpu_n) = (
-            t.elapsed().as_secs_f64() * 1e3,
-            (CpuClock::Thread.now_s() - c) * 1e3,
-        );
-        self.stats.solves += 2;
-        self.total_solve_ms += dt_m + dt_n;
-        self.stats.max_solve_ms = self.stats.max_solve_ms.max(dt_m).max(dt_n);
-        self.stats.max_solve_cpu_ms = self.stats.max_solve_cpu_ms.max(cpu_m).max(cpu_n);
-        self.stats.mean_solve_ms = self.total_solve_ms / self.stats.solves as f64;
-        let usable_m = matches!(pm.status(), PlanStatus::Solved | PlanStatus::Infeasible);
-        let (Some(dm), Some(dn)) = (pm.next_step_length(), pn.next_step_length()) else {
-            self.stats.failed += 1;
-            return None;
-        };
-        if !usable_m || pn.status() != PlanStatus::Solved {
-            self.stats.failed += 1;
-            return None;
+        note_solve(&mut self.stats, &mut self.total_solve_ms, t, c);
+        let key = NominalCache::key(input);
+        if self.cache.hit(&key) {
+            self.stats.nominal_cached += 1;
+        } else {
+            // The nominal planner's own warm start: shifted from its last solve.
+            let warm_n = match self.cache.solved_t {
+                Some(t0) => WarmStart::Shift {
+                    elapsed: input.t - t0,
+                },
+                None => WarmStart::Cold,
+            };
+            let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
+            let pn = self.nominal.solve(&sn, warm_n);
+            note_solve(&mut self.stats, &mut self.total_solve_ms, t, c);
+            self.cache.solved_t = Some(input.t);
+            self.cache.key = None;
+            if let (PlanStatus::Solved, Some(dn)) = (pn.status(), pn.next_step_length()) {
+                for (c, b) in self.cache.coeffs.iter_mut().zip(pn.coefficients()) {
+                    *c = *b;
+                }
+                self.cache.step = dn;
+                self.cache.key = Some(key);
+            }
         }
+        let usable_m = matches!(pm.status(), PlanStatus::Solved | PlanStatus::Infeasible);
+        let dm = match pm.next_step_length() {
+            Some(d) if usable_m && self.cache.key.is_some() => d,
+            _ => {
+                self.stats.failed += 1;
+                return None;
+            }
+        };
         if pm.status() == PlanStatus::Infeasible {
             self.stats.infeasible += 1;
         }
@@ -255,10 +314,11 @@ impl StepReplanner {
             .coeffs
             .iter_mut()
             .zip(pm.coefficients())
-            .zip(pn.coefficients())
+            .zip(&self.cache.coeffs)
         {
             *c = a - b + shift;
         }
+        let dn = self.cache.step;
         self.cur.t0 = input.t;
         self.cur.bias = 0.0;
         self.cur.foothold = (sm.stance_x + dm) - (sn.stance_x + dn);
@@ -322,6 +382,19 @@ impl StepReplanner {
         let c = self.eval(&self.cur, t);
         [c[0], c[1]]
     }
+}
+
+/// Counts one solve begun at wall time `t` and thread CPU time `cpu` \[s\].
+fn note_solve(stats: &mut ReplanStats, total_ms: &mut f64, t: std::time::Instant, cpu: f64) {
+    let (dt, dcpu) = (
+        t.elapsed().as_secs_f64() * 1e3,
+        (CpuClock::Thread.now_s() - cpu) * 1e3,
+    );
+    stats.solves += 1;
+    *total_ms += dt;
+    stats.max_solve_ms = stats.max_solve_ms.max(dt);
+    stats.max_solve_cpu_ms = stats.max_solve_cpu_ms.max(dcpu);
+    stats.mean_solve_ms = *total_ms / stats.solves as f64;
 }
 
 /// Most swing re-targets kept per step (further ones are dropped).
@@ -402,6 +475,57 @@ impl ReplanSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A touchdown (start of DSP) with the front sole at `o + 0.14` and
+    /// the measured CoM `err` ahead of the nominal one.
+    fn touchdown(o: f64, t: f64, err: f64) -> ReplanInput {
+        ReplanInput {
+            t,
+            phase: Phase::Dsp,
+            t_in_phase: 0.0,
+            com_measured: [o + 0.07 + err, 0.2 + 2.0 * err, 0.0],
+            com_nominal: [o + 0.07, 0.18, 0.0],
+            soles_measured: [o + 0.14, o],
+            soles_nominal: [o + 0.14, o],
+            push: false,
+        }
+    }
+
+    fn replanner() -> StepReplanner {
+        let mut ps = PlannerSettings::for_model(&crate::model::Model::bundled());
+        ps.t_ssp = 0.6;
+        ps.t_dsp = 0.2;
+        StepReplanner::new(ps, ReplanSettings::default(), 0.175).expect("planner")
+    }
+
+    #[test]
+    fn the_nominal_plan_is_reused_translated_and_equals_a_fresh_solve() {
+        let mut a = replanner();
+        a.plan(&touchdown(0.0, 1.5, 0.01)).expect("first plan");
+        let fa = a.plan(&touchdown(2.8, 2.3, 0.02)).expect("second plan");
+        assert_eq!((a.stats().solves, a.stats().nominal_cached), (3, 1));
+        let mut b = replanner();
+        let fb = b.plan(&touchdown(2.8, 2.3, 0.02)).expect("fresh plan");
+        assert!((fa - fb).abs() < 1e-8, "foothold {fa} vs {fb}");
+        // The plan starts from the measured state: Δ is the CoM error there.
+        assert!(
+            (a.target(2.3)[0] - 0.02).abs() < 1e-6,
+            "{:?}",
+            a.target(2.3)
+        );
+        for dt in [0.0, 0.3, 0.9, 1.7] {
+            let (x, y) = (a.target(2.3 + dt), b.target(2.3 + dt));
+            for k in 0..2 {
+                assert!((x[k] - y[k]).abs() < 1e-8, "dt {dt} k {k}: {x:?} vs {y:?}");
+            }
+        }
+        // Another nominal instant is solved, not reused.
+        let mut other = touchdown(5.0, 3.1, 0.0);
+        other.t_in_phase = 0.05;
+        other.com_nominal[0] += 0.01;
+        a.plan(&other).expect("third plan");
+        assert_eq!((a.stats().solves, a.stats().nominal_cached), (5, 1));
+    }
 
     #[test]
     fn swing_retargets_are_c4_and_reach_the_newest_target() {

@@ -80,8 +80,25 @@ pub fn max_impulse(
     max: f64,
     resolution: f64,
 ) -> Result<f64, WalkError> {
+    bisect_impulse(model, p, max, resolution, &|j| {
+        let mut spec = push_spec(p, phase, direction * j);
+        spec.walk.set_adaptation(adaptation);
+        spec
+    })
+}
+
+/// Largest `j` in `[0, max]` (to `resolution`) whose walk `spec(j)` is
+/// completed, by bisection: the search behind [`max_impulse`], open to
+/// other controller settings.
+pub fn bisect_impulse(
+    model: &Model,
+    p: &Primitive,
+    max: f64,
+    resolution: f64,
+    spec: &dyn Fn(f64) -> WalkSpec,
+) -> Result<f64, WalkError> {
     let survives = |j: f64| -> Result<bool, WalkError> {
-        let r = push_run(model, p, phase, direction * j, adaptation)?;
+        let r = run_walk(model, p, &spec(j), Recording::Off, &mut |_| {})?;
         Ok(r.metrics.status == WalkStatus::Completed)
     };
     if survives(max)? {
