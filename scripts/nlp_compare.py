@@ -12,7 +12,11 @@ stands for one problem per instance, named `STEM_SUFFIX` as the generator
 names them.
 
 Ipopt's time is the median wall time of `repeat` calls of the solver object
-(construction excluded), with printing off; seawalk's is the median of as
+(construction excluded), with printing off; `--ipopt-max-cpu` and
+`--ipopt-max-iter` cap each call (Ipopt's `max_cpu_time`, `max_iter`), and
+a call that hits a cap is not repeated: its row reports Ipopt's status
+(`Maximum_CpuTime_Exceeded`, ...) with `capped` true, so its time is a
+lower bound on Ipopt's; seawalk's is the median of as
 many in-process solves (setup included). A result counts as a success
 when the solver reports success and the objective matches the published
 optimum to 1e-6 relative (absolute near zero).
@@ -55,13 +59,21 @@ def problems(path):
     return [(f"{stem}_{suffix}", ns["build"](**kw)) for suffix, kw in ns["INSTANCES"].items()]
 
 
-def ipopt_solve(ns, repeat):
+# Ipopt's return statuses of a run stopped by a limit rather than by convergence.
+CAPPED = {"Maximum_CpuTime_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_Iterations_Exceeded"}
+
+
+def ipopt_solve(ns, repeat, max_cpu=None, max_iter=None):
     x = ns["x"]
     n = x.numel()
     g = ns.get("g", ca.SX(0, 1))
     m = ca.SX(g).numel()
     nlp = {"x": x, "f": ns["f"], "g": g}
     opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+    if max_cpu is not None:
+        opts["ipopt.max_cpu_time"] = float(max_cpu)
+    if max_iter is not None:
+        opts["ipopt.max_iter"] = int(max_iter)
     solver = ca.nlpsol("s", "ipopt", nlp, opts)
     args = {"x0": dm(ns["x0"], n), "lbx": dm(ns["lbx"], n), "ubx": dm(ns["ubx"], n)}
     if m:
@@ -72,11 +84,14 @@ def ipopt_solve(ns, repeat):
         t = time.perf_counter()
         sol = solver(**args)
         times.append(time.perf_counter() - t)
-    st = solver.stats()
+        st = solver.stats()
+        if st["return_status"] in CAPPED:
+            break
     f = float(sol["f"])
     return {
         "status": st["return_status"],
         "success": bool(st["success"]),
+        "capped": st["return_status"] in CAPPED,
         "f": f,
         "iterations": int(st["iter_count"]),
         "solve_time_s": statistics.median(times),
@@ -100,6 +115,8 @@ def main(argv=None):
     ap.add_argument("--seawalk", help="path of the seawalk binary to compare")
     ap.add_argument("--ipopt-only", action="store_true")
     ap.add_argument("--repeat", type=int, default=5, help="timed Ipopt runs per problem")
+    ap.add_argument("--ipopt-max-cpu", type=float, help="Ipopt's max_cpu_time per call [s]")
+    ap.add_argument("--ipopt-max-iter", type=int, help="Ipopt's max_iter per call")
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "nlp-compare.json"))
     ap.add_argument("--stdout", action="store_true", help="print the JSON instead of writing it")
     a = ap.parse_args(argv)
@@ -110,7 +127,7 @@ def main(argv=None):
         todo = [(k, v) for k, v in todo if not k.rsplit("_n", 1)[-1].isdigit() or int(k.rsplit("_n", 1)[-1]) <= a.max_grid]
     for name, ns in todo:
         row = {"name": name, "n": ca.SX(ns["x"]).numel(), "m": ca.SX(ns.get("g", ca.SX(0, 1))).numel()}
-        ip = ipopt_solve(ns, a.repeat)
+        ip = ipopt_solve(ns, a.repeat, a.ipopt_max_cpu, a.ipopt_max_iter)
         row["f_opt"] = ip.pop("f_opt")
         ip["matches_f_opt"] = matches(ip["f"], row["f_opt"])
         row["ipopt"] = ip

@@ -146,12 +146,17 @@ pub struct ScalingRow {
     pub ours_s: f64,
     /// Ipopt's solver call, median [s].
     pub ipopt_s: f64,
-    /// `ours_s / ipopt_s`.
+    /// `ours_s / ipopt_s`; an upper bound when Ipopt was capped.
     pub ratio: f64,
     /// Our SQP iterations.
     pub ours_iterations: usize,
     /// Ipopt's iterations.
     pub ipopt_iterations: i64,
+    /// Ipopt's return status (`Solve_Succeeded`, `Maximum_CpuTime_Exceeded`, ...).
+    pub ipopt_status: String,
+    /// Ipopt stopped at the CPU-time or iteration cap: `ipopt_s` is a lower
+    /// bound on its time and `ratio` an upper bound on ours over it.
+    pub ipopt_capped: bool,
     /// Both solved and the objectives agree to 1e-6 relative.
     pub same_optimum: bool,
     /// Our status.
@@ -181,15 +186,47 @@ fn growth(
     }
 }
 
+/// Limits of each Ipopt call in `bench nlp --scaling`, so that one run
+/// gives the whole table (Ipopt on the hanging chain at N = 1000 ran for
+/// over 1500 s without finishing).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IpoptCap {
+    /// Ipopt's `max_cpu_time` [s].
+    pub cpu_s: f64,
+    /// Ipopt's `max_iter`.
+    pub iterations: u32,
+}
+
+impl Default for IpoptCap {
+    fn default() -> Self {
+        IpoptCap {
+            cpu_s: 60.0,
+            iterations: 3000,
+        }
+    }
+}
+
 /// `seawalk bench nlp --scaling`: every family instance, ours (median of
-/// 3 setup + solve) against Ipopt (median of 3 solver calls) in the same
-/// run; `progress` hears of each instance.
+/// 3 setup + solve) against Ipopt (median of 3 solver calls, one if it hit
+/// `cap`) in the same run; `progress` hears of each instance.
 pub fn scaling_rows(
     max_grid: Option<usize>,
+    cap: IpoptCap,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<ScalingRow>, NlpBenchError> {
     let g = max_grid.unwrap_or(usize::MAX).to_string();
-    let ip = ipopt_times(&["--scaling", "--repeat", "3", "--max-grid", &g])?;
+    let (cpu, it) = (cap.cpu_s.to_string(), cap.iterations.to_string());
+    let ip = ipopt_times(&[
+        "--scaling",
+        "--repeat",
+        "3",
+        "--max-grid",
+        &g,
+        "--ipopt-max-cpu",
+        &cpu,
+        "--ipopt-max-iter",
+        &it,
+    ])?;
     let rows = ip["problems"]
         .as_array()
         .ok_or(NlpBenchError::Baseline("bad JSON from the script".into()))?;
@@ -228,6 +265,8 @@ pub fn scaling_rows(
             ratio: ours / ti,
             ours_iterations: r.iterations,
             ipopt_iterations: row["ipopt"]["iterations"].as_i64().unwrap_or(-1),
+            ipopt_status: row["ipopt"]["status"].as_str().unwrap_or("?").to_string(),
+            ipopt_capped: row["ipopt"]["capped"].as_bool().unwrap_or(false),
             same_optimum: ok_i && r.status.is_solved() && matches_optimum(r.f, Some(fi)),
             ours_status: r.status.as_str().to_string(),
             qp_mean_s: r.timings.qp_mean_s(),
@@ -239,8 +278,10 @@ pub fn scaling_rows(
 
 /// Print the scaling table (or its JSON) with the growth exponents from
 /// N = 100 to 1000 (to the largest N run) for ours and Ipopt.
-pub fn scaling(json: bool, max_grid: Option<usize>) -> Result<(), NlpBenchError> {
-    let rows = scaling_rows(max_grid, |name| eprintln!("bench nlp --scaling: {name}"))?;
+pub fn scaling(json: bool, max_grid: Option<usize>, cap: IpoptCap) -> Result<(), NlpBenchError> {
+    let rows = scaling_rows(max_grid, cap, |name| {
+        eprintln!("bench nlp --scaling: {name}")
+    })?;
     let mut families: Vec<&str> = rows.iter().map(|r| r.family.as_str()).collect();
     families.dedup();
     let top = rows.iter().map(|r| r.grid).max().unwrap_or(1000);
@@ -254,17 +295,23 @@ pub fn scaling(json: bool, max_grid: Option<usize>) -> Result<(), NlpBenchError>
         .collect();
     if json {
         let v = serde_json::json!({"rows": rows, "growth": growth_rows,
-            "baseline": "Ipopt (CasADi nlpsol, same machine, same run)"});
+            "baseline": "Ipopt (CasADi nlpsol, same machine, same run)",
+            "ipopt_cap": {"max_cpu_time_s": cap.cpu_s, "max_iter": cap.iterations}});
         println!("{v}");
         return Ok(());
     }
     println!(
-        "{:26} {:>5} {:>5} | {:>9} {:>4} {:>8} | {:>9} {:>4} | {:>7} same optimum",
+        "Ipopt capped at {} s CPU and {} iterations per call; a capped row's ratio is an upper bound (<=)",
+        cap.cpu_s, cap.iterations
+    );
+    println!(
+        "{:26} {:>5} {:>5} | {:>9} {:>4} {:>8} | {:>9} {:>4} | {:>8} same optimum",
         "problem", "n", "m", "ours ms", "it", "QP ms", "ipopt ms", "it", "ratio"
     );
     for r in &rows {
+        let bound = if r.ipopt_capped { "<=" } else { "" };
         println!(
-            "{:26} {:>5} {:>5} | {:>9.2} {:>4} {:>8.3} | {:>9.2} {:>4} | {:>7.3} {}{}",
+            "{:26} {:>5} {:>5} | {:>9.2} {:>4} {:>8.3} | {:>9.2} {:>4} | {:>2}{:>6.3} {}{}{}",
             r.name,
             r.n,
             r.m,
@@ -273,12 +320,18 @@ pub fn scaling(json: bool, max_grid: Option<usize>) -> Result<(), NlpBenchError>
             1e3 * r.qp_mean_s,
             1e3 * r.ipopt_s,
             r.ipopt_iterations,
+            bound,
             r.ratio,
             r.same_optimum,
             if r.ours_status == "solved" {
                 String::new()
             } else {
-                format!(" ({})", r.ours_status)
+                format!(" (ours {})", r.ours_status)
+            },
+            if r.ipopt_capped {
+                format!(" (ipopt {})", r.ipopt_status)
+            } else {
+                String::new()
             }
         );
     }

@@ -189,7 +189,11 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
 /// `seawalk bench nlp [--scaling]`.
 pub fn bench(a: NlpBenchArgs) -> Result<(), CliError> {
     if a.scaling {
-        Ok(crate::bench::nlp::scaling(a.opts.json, a.max_grid)?)
+        let cap = crate::bench::nlp::IpoptCap {
+            cpu_s: a.ipopt_max_cpu,
+            iterations: a.ipopt_max_iter,
+        };
+        Ok(crate::bench::nlp::scaling(a.opts.json, a.max_grid, cap)?)
     } else {
         Ok(crate::bench::nlp::hock_schittkowski(a.opts.json)?)
     }
@@ -208,4 +212,19 @@ pub struct NlpBenchArgs {
     /// With `--scaling`: only grid sizes up to this N (default: all, up to 1000).
     #[arg(long)]
     pub max_grid: Option<usize>,
+    /// With `--scaling`: Ipopt's CPU-time limit per call [s]; a capped row
+    /// says so (`ipopt_status`) and its ratio is an upper bound.
+    #[arg(long, default_value_t = 60.0, value_parser = positive_seconds)]
+    pub ipopt_max_cpu: f64,
+    /// With `--scaling`: Ipopt's iteration limit per call.
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(1..))]
+    pub ipopt_max_iter: u32,
+}
+
+/// A finite, positive number of seconds.
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
+    }
 }
