@@ -132,17 +132,32 @@ impl GaitOcp {
         settings: GaitSettings,
         z0: Option<Vec<f64>>,
     ) -> Result<Self, GaitError> {
+        Self::with_extra_points(model, settings, z0, &[])
+    }
+
+    /// The NLP of [`GaitOcp::new`] plus the constraint rows (no cost) at the
+    /// times `extra` between grid points: the refinement that makes a
+    /// primitive hold on the fine grid where it dipped between grid points
+    /// ([`crate::gait::optimize`]). Their rows follow the grid's, so a
+    /// solution's multipliers extend by appending zeros.
+    pub fn with_extra_points(
+        model: &Model,
+        settings: GaitSettings,
+        z0: Option<Vec<f64>>,
+        extra: &[f64],
+    ) -> Result<Self, GaitError> {
         settings.validate()?;
         let curves = Curves::new(&settings)?;
         let nz = curves.n_free();
         let z0 = checked_guess(&curves, &settings, z0)?;
         let (kpat, kcol, krow) = kernel_csc();
-        let n = settings.n_grid();
+        let at = constraint_points(&settings, extra)?;
+        let n = at.len();
         // Row specs first: they decide the derived outputs.
-        let specs = RowSpecs::new(model, &settings);
+        let specs = RowSpecs::new(model, &settings, &at);
         let n_ext = N_OUT + specs.derived.len();
         let ext_inputs = ext_inputs_of(&kpat, &specs.derived);
-        let (points, blk_len) = grid_points(&curves, n, settings.grid_dt, n_ext);
+        let (points, blk_len) = grid_points(&curves, &at, n_ext);
         let mut ocp = GaitOcp {
             curves,
             points,
@@ -204,10 +219,12 @@ impl GaitOcp {
         let mut seg_rows = Vec::new();
         for j in 0..n {
             let p = &mut self.points[j];
-            p.rows = (first[j], first_res[j]);
+            // An extra point has no residual rows: an empty range at the end.
+            let (r0, r0_res) = (first[j], first_res[j].min(self.res.len()));
+            p.rows = (r0, r0_res);
             let jac = (&self.rows, &self.jac_pat, &mut self.jac_segs, &mut p.segs.0);
             let res = (&self.res, &self.res_pat, &mut self.res_segs, &mut p.segs.1);
-            for (r0, (rows, cp, out, segs)) in [(first[j], jac), (first_res[j], res)] {
+            for (r0, (rows, cp, out, segs)) in [(r0, jac), (r0_res, res)] {
                 let s0 = out.len();
                 push_segments(j, r0, (rows, cp, &self.pat), out, &mut seg_rows);
                 *segs = s0..out.len();
@@ -468,20 +485,61 @@ struct RowSpecs {
     res: Vec<RowSpecAt>,
 }
 
+/// A constraint point: the grid's (with the cost's residuals and the
+/// clearance window padded by the grid step) or a refinement point (rows
+/// only, the exact window, as the fine-grid check has it).
+#[derive(Debug, Clone, Copy)]
+struct PointAt {
+    t: f64,
+    swing: bool,
+    pad: f64,
+    cost: bool,
+}
+
+/// The grid points, then the refinement points `extra` (each inside the step).
+fn constraint_points(settings: &GaitSettings, extra: &[f64]) -> Result<Vec<PointAt>, GaitError> {
+    let tf = settings.duration();
+    if let Some(&t) = extra
+        .iter()
+        .find(|t| !(t.is_finite() && **t >= 0.0 && **t <= tf))
+    {
+        return Err(GaitError::InvalidSetting {
+            field: "refinement point",
+            value: t,
+            reason: format!("must lie in the step [0, {tf}] s"),
+        });
+    }
+    let (n_ssp, dt) = (settings.n_ssp(), settings.grid_dt);
+    let grid = (0..settings.n_grid()).map(|j| PointAt {
+        t: j as f64 * dt,
+        swing: j > 0 && j < n_ssp,
+        pad: dt,
+        cost: true,
+    });
+    let refined = extra.iter().map(|&t| PointAt {
+        t,
+        swing: t > 0.0 && t < settings.t_ssp,
+        pad: 0.0,
+        cost: false,
+    });
+    Ok(grid.chain(refined).collect())
+}
+
 impl RowSpecs {
-    fn new(model: &Model, settings: &GaitSettings) -> Self {
+    fn new(model: &Model, settings: &GaitSettings, at: &[PointAt]) -> Self {
         let limits = Limits::new(model, settings);
-        let (n, n_ssp, dt) = (settings.n_grid(), settings.n_ssp(), settings.grid_dt);
-        let scale = (2.0 * dt).sqrt();
+        let scale = (2.0 * settings.grid_dt).sqrt();
         let mut derived: Vec<Vec<(usize, f64)>> = Vec::new();
         let mut specs: Vec<RowSpecAt> = Vec::new();
         let mut res_specs = Vec::new();
-        for j in 0..n {
-            let t = j as f64 * dt;
-            let swing = j > 0 && j < n_ssp;
-            for spec in limits.rows(model, settings.actuation, t, swing, settings.margin, dt) {
+        for (j, p) in at.iter().enumerate() {
+            let (a, m) = (settings.actuation, settings.margin);
+            for spec in limits.rows(model, a, p.t, p.swing, m, p.pad) {
                 let terms = compress(&mut derived, spec.terms);
                 specs.push((j, terms, Some(spec.group), spec.lo, spec.hi));
+            }
+            if !p.cost {
+                continue;
             }
             for i in 0..6 {
                 let terms: Vec<(usize, f64)> = match settings.actuation {
@@ -521,12 +579,11 @@ fn ext_inputs_of(kpat: &[(usize, usize)], derived: &[Vec<(usize, f64)>]) -> Vec<
     ext_inputs
 }
 
-/// The input map of every grid point, and the largest Jacobian block.
-fn grid_points(curves: &Curves, n: usize, dt: f64, n_ext: usize) -> (Vec<GridPoint>, usize) {
-    let mut points = Vec::with_capacity(n);
+/// The input map of every constraint point, and the largest Jacobian block.
+fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>, usize) {
+    let mut points = Vec::with_capacity(at.len());
     let mut blk_len = 0;
-    for j in 0..n {
-        let t = j as f64 * dt;
+    for &PointAt { t, .. } in at {
         let (mut ptr, mut cols, mut vals, mut h) = (Vec::new(), Vec::new(), Vec::new(), [0.0; N_U]);
         curves.input_map(t, &mut ptr, &mut cols, &mut vals, &mut h);
         let mut local = cols.clone();

@@ -12,10 +12,11 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PrimitiveStatus {
-    /// The SQP converged and every constraint holds on the 1 ms grid.
+    /// The SQP converged and every constraint holds on the 1 ms grid (to
+    /// the SQP's tolerance relative to the limit, `Verification::tol`).
     Solved,
-    /// The SQP converged on its grid, but a constraint is violated between
-    /// grid points (see `violations_fine_grid`).
+    /// The SQP converged on its grid, but a constraint is still violated
+    /// between grid points after the refinement (see `violations_fine_grid`).
     GridViolation,
     /// No feasible point near the iterate: `binding_group` names the
     /// constraint group violated most.
@@ -84,8 +85,12 @@ pub struct Primitive {
     pub stance_error: f64,
     /// Cyclicity error of y, yd, ydd (end vs mirrored, shifted start).
     pub cyclic_error: f64,
-    /// SQP iterations.
+    /// SQP iterations (all refinement rounds).
     pub iterations: usize,
+    /// Times [s] between grid points added as constraint points because the
+    /// 1 ms check failed there (empty: the grid sufficed; absent in older files).
+    #[serde(default)]
+    pub refinement_points: Vec<f64>,
     /// Scaled KKT error at the end.
     pub kkt: f64,
     /// Wall time of the SQP solve [s].
@@ -156,35 +161,102 @@ pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
         .verbose(verbose)
 }
 
+/// Rounds of grid refinement ([`optimize`]) before a primitive that still
+/// dips between grid points is reported `grid_violation`.
+pub const MAX_REFINEMENTS: usize = 4;
+
+/// The last solve of [`solve_refined`] and what the refinement added.
+struct Refined {
+    r: crate::sqp::SqpResult,
+    curves: Curves,
+    v: Verification,
+    extra: Vec<f64>,
+    iterations: usize,
+    solve_time_s: f64,
+}
+
+/// Solves the OCP, and while the SQP converges but the 1 ms check finds a
+/// constraint violated between grid points, adds those fine-grid times as
+/// constraint points and re-solves from the solution (its multipliers
+/// extended by zeros), at most [`MAX_REFINEMENTS`] times. A fixed margin
+/// cannot do this: a bound at exactly the ground (the swing heel outside
+/// the clearance window) has no size to scale a margin by, and a solution
+/// resting on it at two grid points dips between them.
+fn solve_refined(
+    model: &Model,
+    settings: &GaitSettings,
+    init: Option<Vec<f64>>,
+    verbose: bool,
+) -> Result<Refined, GaitError> {
+    use crate::sqp::Problem;
+    let dt = settings.grid_dt;
+    let on_grid = |t: f64| ((t / dt).round() * dt - t).abs() < 1e-9;
+    let (mut extra, mut start, mut lambda) = (Vec::<f64>::new(), init, None::<Vec<f64>>);
+    let (mut iterations, mut solve_time_s) = (0, 0.0);
+    for round in 0.. {
+        // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
+        // always at the default guess, and the warm start comes after. Scaled at
+        // the warm start itself, the KKT tolerance meant something else for
+        // every start (an infeasible neighbour's huge gradient put the objective
+        // factor at its 1e-8 floor, a near-optimal prediction at 4e-5, against
+        // 4e-7 cold), and the near-optimal starts were the ones held to the
+        // strictest test: 192 iterations at one optimum where the cold start
+        // needed 35 (docs/library.md).
+        let ocp = GaitOcp::with_extra_points(model, settings.clone(), None, &extra)?;
+        let m = ocp.m();
+        let mut solver = Solver::new(ocp, sqp_settings(settings, verbose))?;
+        if let Some(z) = &start {
+            if let Some(l) = &mut lambda {
+                l.resize(m, 0.0);
+            }
+            // A wrong length is the SQP's DimensionMismatch (x, expected n).
+            solver.warm_start(z, lambda.as_deref(), None)?;
+        }
+        let t0 = Instant::now();
+        let r = solver.solve().clone();
+        solve_time_s += t0.elapsed().as_secs_f64();
+        iterations += r.iterations;
+        let curves = solver.problem().curves().clone();
+        let v = verify(model, settings, &curves, &curves.expand(&r.x));
+        let new: Vec<f64> = (v.violated_at.iter().copied())
+            .filter(|&t| !on_grid(t) && !extra.contains(&t))
+            .collect();
+        if !r.status.is_solved() || new.is_empty() || round == MAX_REFINEMENTS {
+            return Ok(Refined {
+                r,
+                curves,
+                v,
+                extra,
+                iterations,
+                solve_time_s,
+            });
+        }
+        extra.extend(new);
+        start = Some(r.x.clone());
+        lambda = Some(r.lambda_g.clone());
+    }
+    unreachable!("the loop returns")
+}
+
 /// Solves one primitive from `init` (a free vector, or the default guess),
-/// then verifies it on the 1 ms grid. Also returns the verification
-/// (samples for trajectory.csv and the plots).
+/// refining the grid where the 1 ms check fails ([`solve_refined`]), then
+/// verifies it on the 1 ms grid. Also returns the verification (samples
+/// for trajectory.csv and the plots).
 pub fn optimize(
     model: &Model,
     settings: &GaitSettings,
     init: Option<Vec<f64>>,
     verbose: bool,
 ) -> Result<(Primitive, Verification), GaitError> {
-    // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
-    // always at the default guess, and the warm start comes after. Scaled at
-    // the warm start itself, the KKT tolerance meant something else for
-    // every start (an infeasible neighbour's huge gradient put the objective
-    // factor at its 1e-8 floor, a near-optimal prediction at 4e-5, against
-    // 4e-7 cold), and the near-optimal starts were the ones held to the
-    // strictest test: 192 iterations at one optimum where the cold start
-    // needed 35 (docs/library.md).
-    let ocp = GaitOcp::new(model, settings.clone(), None)?;
-    let mut solver = Solver::new(ocp, sqp_settings(settings, verbose))?;
-    if let Some(z) = init {
-        // A wrong length is the SQP's DimensionMismatch (x, expected n).
-        solver.warm_start(&z, None, None)?;
-    }
-    let t0 = Instant::now();
-    let r = solver.solve().clone();
-    let solve_time_s = t0.elapsed().as_secs_f64();
-    let curves = solver.problem().curves().clone();
+    let Refined {
+        r,
+        curves,
+        v,
+        extra,
+        iterations,
+        solve_time_s,
+    } = solve_refined(model, settings, init, verbose)?;
     let c = curves.expand(&r.x);
-    let v = verify(model, settings, &curves, &c);
     let worst = v.worst_group().map(|g| g.group.name().to_string());
     let status = match r.status {
         s if s.is_solved() && v.worst_group().is_none() => PrimitiveStatus::Solved,
@@ -207,7 +279,8 @@ pub fn optimize(
         binding_group: if status.is_solved() { None } else { worst },
         stance_error: v.stance_error,
         cyclic_error: v.cyclic_error,
-        iterations: r.iterations,
+        iterations,
+        refinement_points: extra,
         kkt: r.kkt.scaled,
         solve_time_s,
         timing: Timing {

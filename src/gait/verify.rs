@@ -68,6 +68,15 @@ pub struct Verification {
     pub cyclic_error: f64,
     /// The samples (for trajectory.csv and the plots).
     pub samples: Vec<Sample>,
+    /// Times of the samples where one of the OCP's groups is violated by
+    /// more than `tol` (the points a refinement adds, [`crate::gait::optimize`]).
+    pub violated_at: Vec<f64>,
+    /// Relative violation below which a group counts as holding: the SQP's
+    /// tolerance ([`GaitSettings::tol`]). The optimiser meets its constraints
+    /// only to that level, which matters where a bound has no margin: the
+    /// swing heel and toe on the ground near lift-off and touchdown, and
+    /// refinement points resting on it (measured: 1e-16 to 6e-11 m).
+    pub tol: f64,
 }
 
 impl Verification {
@@ -75,11 +84,12 @@ impl Verification {
     pub fn max_relative(&self) -> f64 {
         self.groups.iter().map(|g| g.relative).fold(0.0, f64::max)
     }
-    /// The group with the largest relative violation, if any is violated.
+    /// The group with the largest relative violation, if any is violated
+    /// beyond `tol`.
     pub fn worst_group(&self) -> Option<&GroupViolation> {
         self.groups
             .iter()
-            .filter(|g| g.worst > 0.0)
+            .filter(|g| g.relative > self.tol)
             .max_by(|a, b| a.relative.total_cmp(&b.relative))
     }
 }
@@ -115,18 +125,25 @@ pub fn verify(model: &Model, s: &GaitSettings, curves: &Curves, c: &Coefficients
         .collect();
     let (mut cost, mut stance) = (0.0, 0.0f64);
     let goal_r = Vector3::new(s.step_length, s.step_height, 0.0);
+    let mut violated_at = Vec::new();
+    let scale = Group::ALL.map(|g| limit_scale(&limits, g, model));
     for k in 0..=k_end {
         let t = (k as f64 * FINE_DT).min(tf);
         let u = curves.input(c, t);
         let out = point::eval(&u);
         let (theta, thetad, tau_m) = motor_side(model, &out);
         let swing = t > 0.0 && t < s.t_ssp;
+        let mut violated = false;
         for (g, v) in limits.violations(model, Actuation::Sea, t, swing, &out) {
+            violated |= v > s.tol * scale[g as usize] && g.applies(s.actuation);
             let w = &mut worst[g as usize];
             if v > w.worst {
                 w.worst = v;
                 w.t = t;
             }
+        }
+        if violated {
+            violated_at.push(t);
         }
         let y = Vec9::from_fn(|i, _| out[Y + i]);
         stance = stance.max(model.sole_pose(Foot::Left, &y).norm());
@@ -150,7 +167,7 @@ pub fn verify(model: &Model, s: &GaitSettings, curves: &Curves, c: &Coefficients
         });
     }
     for w in &mut worst {
-        w.relative = w.worst / limit_scale(&limits, w.group, model);
+        w.relative = w.worst / scale[w.group as usize];
     }
     let (first, last) = (&samples[0].out, &samples[samples.len() - 1].out);
     let mut cyclic = 0.0f64;
@@ -186,5 +203,7 @@ pub fn verify(model: &Model, s: &GaitSettings, curves: &Curves, c: &Coefficients
         stance_error: stance,
         cyclic_error: cyclic,
         samples,
+        violated_at,
+        tol: s.tol,
     }
 }

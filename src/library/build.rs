@@ -486,7 +486,10 @@ fn solve_task(
     let mut last_err = None;
     let mut tried: Vec<Option<Task>> = Vec::new();
     let mut resume: Option<Vec<f64>> = None;
-    while tried.len() < spec.max_attempts {
+    // Warm starts that cannot be evaluated (a neighbour shifted out of the
+    // legs' reach) give no primitive: then the default guess gets a last try.
+    while tried.len() < spec.max_attempts || (best.is_none() && !tried.contains(&None)) {
+        let cold_now = best.is_none() && !tried.is_empty() && tried.len() + 1 >= spec.max_attempts;
         // An attempt that ran out of iterations with a clean fine grid is
         // at the optimum but not yet certified (the Gauss-Newton SQP
         // converges linearly: 0.20 m needs ~200 iterations from any start):
@@ -499,6 +502,7 @@ fn solve_task(
                 }),
                 Some(z),
             ),
+            None if cold_now && !tried.contains(&None) => (None, None),
             None => match next_start(dir, spec, &task, &curves, &solved(), &tried)? {
                 Some(x) => x,
                 None => break,
@@ -510,7 +514,7 @@ fn solve_task(
             Ok((p, v)) => {
                 let r = (p.status, p.iterations);
                 if p.status == crate::gait::PrimitiveStatus::MaxIterations
-                    && p.max_violation_fine_grid == 0.0
+                    && p.max_violation_fine_grid <= s.tol
                     && !tried.contains(&Some(task))
                 {
                     resume = p.free_vector(&curves).ok();
