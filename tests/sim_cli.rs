@@ -244,3 +244,50 @@ fn out_is_checked_first_and_a_rerun_replaces_the_directory() {
         .collect();
     assert!(staging.is_empty(), "staging directories left behind");
 }
+
+/// Issue 14: a long run (over 5 s simulated) shows its progress on stderr
+/// when that is a terminal, and not with `--quiet` or when piped.
+#[test]
+fn progress_shows_on_a_terminal_only_and_never_with_quiet() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("long.toml");
+    std::fs::write(
+        &scene,
+        "[sim]\nduration_s = 6.0\n[controller]\nkind = \"stand\"\n[log]\nanimation = false\nplot = false\n",
+    )
+    .unwrap();
+    let bar = "simulating [";
+    let piped = Command::new(env!("CARGO_BIN_EXE_seawalk"))
+        .args(["simulate", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(d.path().join("piped"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&piped.stderr);
+    assert_eq!(piped.status.code(), Some(0), "{err}");
+    assert!(!err.contains(bar), "a bar on a pipe: {err}");
+    // util-linux `script` runs the command on a pseudo-terminal.
+    let on_tty = |extra: &str, out: &str| {
+        let cmd = format!(
+            "'{}' simulate {extra} --scene '{}' --out '{}'",
+            env!("CARGO_BIN_EXE_seawalk"),
+            scene.display(),
+            d.path().join(out).display()
+        );
+        Command::new("script")
+            .args(["-qec", &cmd, "/dev/null"])
+            .output()
+    };
+    let Ok(shown) = on_tty("", "tty") else {
+        eprintln!("no `script` command: the terminal half of this test did not run");
+        return;
+    };
+    let text = String::from_utf8_lossy(&shown.stdout);
+    assert_eq!(shown.status.code(), Some(0), "{text}");
+    assert!(text.contains(bar), "no bar on a terminal: {text}");
+    let quiet = on_tty("--quiet", "tty_quiet").unwrap();
+    let text = String::from_utf8_lossy(&quiet.stdout);
+    assert_eq!(quiet.status.code(), Some(0), "{text}");
+    assert!(!text.contains(bar), "a bar despite --quiet: {text}");
+}
