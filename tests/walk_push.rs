@@ -45,13 +45,7 @@ fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
 fn push_table_of_adaptation_variants() {
     use seawalk::walk::experiment::{bisect_impulse, push_spec};
     let model = Model::bundled();
-    let p = match std::env::var("SEAWALK_PUSH_PRIMITIVE") {
-        Ok(f) => {
-            let text = std::fs::read_to_string(&f).unwrap();
-            seawalk::gait::Primitive::from_json_str(&text, &f).unwrap()
-        }
-        Err(_) => walk_common::coarse_primitive(&model),
-    };
+    let p = primitive(&model);
     // (name, heuristic, replan, early load transfer)
     let variants = [
         ("balancing only", false, false, false),
@@ -84,5 +78,39 @@ fn push_table_of_adaptation_variants() {
             .unwrap();
             eprintln!("| {phase:?} | {sign:+} | {name} | {j:.1} |");
         }
+    }
+}
+
+/// Survival over a grid of impulses (is survival monotone, so that the
+/// bisection's answer means something?), mid-SSP forward and DSP
+/// backward, balancing alone and with adaptation; primitive as above.
+/// Ignored: ~160 walks.
+#[test]
+#[ignore]
+fn push_survival_scan() {
+    let model = Model::bundled();
+    let p = primitive(&model);
+    for (phase, sign) in [(PushPhase::MidSsp, 1.0), (PushPhase::Dsp, -1.0)] {
+        for adaptation in [false, true] {
+            let mut line = String::new();
+            for k in 1..=40 {
+                let j = 0.5 * k as f64;
+                let r = push_run(&model, &p, phase, sign * j, adaptation).unwrap();
+                let ok = r.metrics.status == WalkStatus::Completed;
+                line.push(if ok { '+' } else { '.' });
+            }
+            eprintln!("{phase:?} {sign:+} adaptation {adaptation:5}: 0.5..20 N s {line}");
+        }
+    }
+}
+
+/// The primitive in `SEAWALK_PUSH_PRIMITIVE` (a `primitive.json`), or the coarse one.
+fn primitive(model: &Model) -> seawalk::gait::Primitive {
+    match std::env::var("SEAWALK_PUSH_PRIMITIVE") {
+        Ok(f) => {
+            let text = std::fs::read_to_string(&f).unwrap();
+            seawalk::gait::Primitive::from_json_str(&text, &f).unwrap()
+        }
+        Err(_) => walk_common::coarse_primitive(model),
     }
 }
