@@ -23,6 +23,7 @@
 //! ```
 // `!(a > b)` deliberately rejects NaN as well; index loops mirror the math.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+mod clarabel_qp;
 mod dense;
 mod dense_active_set;
 mod elastic;

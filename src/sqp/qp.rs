@@ -21,11 +21,12 @@
 //! well, `solve` tries the method first, certifies its answer on the QP's
 //! KKT conditions, and hands clarabel the data (only then) when the answer
 //! is not certified.
+use super::clarabel_qp::{self, ClarabelOutcome};
 use super::pattern::{CscPattern, RowView};
 use super::qp_method::{certify, make_backend, ActiveSetQp, ActiveSetStatus, QpData};
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
 
 /// What a QP row constrains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -326,24 +327,8 @@ impl Qp {
         let am = CscMatrix::new(nr, nv, colptr, rowval, a_nz.clone());
         let q = vec![0.0; nv];
         let b = vec![0.0; nr];
-        let mut cones = Vec::new();
-        if n_zero > 0 {
-            cones.push(SupportedConeT::ZeroConeT(n_zero));
-        }
-        if nr > n_zero {
-            cones.push(SupportedConeT::NonnegativeConeT(nr - n_zero));
-        }
-        let cs = DefaultSettings::<f64> {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            max_iter: set.qp_max_iter,
-            tol_feas: set.qp_tol,
-            tol_gap_abs: set.qp_tol,
-            tol_gap_rel: set.qp_tol,
-            tol_ktratio: 1e-7,
-            ..DefaultSettings::default()
-        };
+        let cones = clarabel_qp::cones(n_zero, nr);
+        let cs = clarabel_qp::settings(set.qp_max_iter, set.qp_tol);
         let setup = Some(Box::new(ClarabelSetup {
             pm,
             am,
@@ -571,19 +556,14 @@ impl Qp {
         };
         solver.solve();
         let sol = &solver.solution;
-        let outcome = match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return (QpOutcome::Infeasible, sol.iterations)
+        let outcome = match clarabel_qp::outcome(sol) {
+            ClarabelOutcome::Solved => QpOutcome::Solved,
+            ClarabelOutcome::Inaccurate => QpOutcome::Inaccurate,
+            ClarabelOutcome::PrimalInfeasible => return (QpOutcome::Infeasible, sol.iterations),
+            ClarabelOutcome::DualInfeasible | ClarabelOutcome::Failed => {
+                return (QpOutcome::Failed, sol.iterations)
             }
-            SolverStatus::MaxIterations
-            | SolverStatus::InsufficientProgress
-            | SolverStatus::MaxTime => QpOutcome::Inaccurate,
-            _ => return (QpOutcome::Failed, sol.iterations),
         };
-        if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
-            return (QpOutcome::Failed, sol.iterations);
-        }
         d.copy_from_slice(&sol.x[..self.n]);
         lam_g.fill(0.0);
         lam_x.fill(0.0);

@@ -2,24 +2,13 @@
 //! form (an equality row in the zero cone, each finite side of an
 //! inequality row in the nonnegative cone), one solver built at setup and
 //! updated in place (presolve and zero dropping off, so updates stay legal).
+use crate::sqp::clarabel_qp::{self, ClarabelOutcome};
 use crate::sqp::CscPattern;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSolver, IPSolver};
 
 /// How the fallback ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum FallbackOutcome {
-    /// Solved or almost solved.
-    Solved,
-    /// Stopped early with a finite iterate.
-    Inaccurate,
-    /// Primal infeasible.
-    PrimalInfeasible,
-    /// Dual infeasible (unbounded).
-    DualInfeasible,
-    /// Numerical failure or a non-finite iterate.
-    Failed,
-}
+pub(super) type FallbackOutcome = ClarabelOutcome;
 
 /// clarabel on the general-form QP.
 pub(super) struct Fallback {
@@ -98,25 +87,9 @@ impl Fallback {
             .collect();
         let pm = CscMatrix::new(n, n, p.colptr().to_vec(), p.rowval().to_vec(), p_nz);
         let am = CscMatrix::new(rows.len(), n, colptr, rowval, a_nz.clone());
-        let mut cones = Vec::new();
-        if n_zero > 0 {
-            cones.push(SupportedConeT::ZeroConeT(n_zero));
-        }
-        if rows.len() > n_zero {
-            cones.push(SupportedConeT::NonnegativeConeT(rows.len() - n_zero));
-        }
+        let cones = clarabel_qp::cones(n_zero, rows.len());
         let b = vec![0.0; rows.len()];
-        let cs = DefaultSettings::<f64> {
-            verbose: false,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            max_iter,
-            tol_feas: tol,
-            tol_gap_abs: tol,
-            tol_gap_rel: tol,
-            tol_ktratio: 1e-7,
-            ..DefaultSettings::default()
-        };
+        let cs = clarabel_qp::settings(max_iter, tol);
         let q = vec![0.0; n];
         let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
         Ok(Fallback {
@@ -159,21 +132,9 @@ impl Fallback {
         }
         sv.solve();
         let sol = &sv.solution;
-        let out = match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => FallbackOutcome::Solved,
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return (FallbackOutcome::PrimalInfeasible, sol.iterations)
-            }
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                return (FallbackOutcome::DualInfeasible, sol.iterations)
-            }
-            SolverStatus::MaxIterations
-            | SolverStatus::InsufficientProgress
-            | SolverStatus::MaxTime => FallbackOutcome::Inaccurate,
-            _ => return (FallbackOutcome::Failed, sol.iterations),
-        };
-        if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
-            return (FallbackOutcome::Failed, sol.iterations);
+        let out = clarabel_qp::outcome(sol);
+        if !matches!(out, ClarabelOutcome::Solved | ClarabelOutcome::Inaccurate) {
+            return (out, sol.iterations);
         }
         x.copy_from_slice(&sol.x);
         y.fill(0.0);
