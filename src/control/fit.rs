@@ -45,25 +45,7 @@ pub fn bounded_lsq<F>(
 where
     F: FnMut(&[f64], &mut [f64], &mut [f64]) -> bool,
 {
-    let np = p0.len();
-    if np == 0 || np > MAX_PARAMS {
-        return Err(ControlError::WrongSize {
-            field: "parameters",
-            expected: MAX_PARAMS,
-            got: np,
-        });
-    }
-    for (field, v) in [("lo", lo), ("hi", hi)] {
-        if v.len() != np {
-            return Err(ControlError::WrongSize {
-                field,
-                expected: np,
-                got: v.len(),
-            });
-        }
-        check_finite(field, v)?;
-    }
-    check_finite("p0", p0)?;
+    let np = check_inputs(p0, lo, hi)?;
     let mut p: Vec<f64> = (0..np).map(|i| p0[i].clamp(lo[i], hi[i])).collect();
     let mut r = vec![0.0; n_res];
     let mut jac = vec![0.0; n_res * np];
@@ -87,37 +69,14 @@ where
     for it in 0..max_iter {
         iterations = it + 1;
         // Normal equations of the linearised problem.
-        let mut jtj = [[0.0; MAX_PARAMS]; MAX_PARAMS];
-        for a in 0..np {
-            grad[a] = (0..n_res).map(|k| jac[k * np + a] * r[k]).sum();
-            for bb in 0..np {
-                jtj[a][bb] = (0..n_res).map(|k| jac[k * np + a] * jac[k * np + bb]).sum();
-            }
-        }
+        let jtj = normal_equations(&jac, &r, np, &mut grad);
         if con.is_none() && proj_grad(&p, &grad, lo, hi) <= 1e-10 * (1.0 + cost) {
             break;
         }
         let scale: f64 = (0..np).map(|a| jtj[a][a]).fold(0.0, f64::max).max(1e-300);
         let mut accepted = false;
         for _ in 0..30 {
-            let _ = prob.resize(np, 0, n_in);
-            for a in 0..np {
-                for bb in 0..np {
-                    prob.h[a][bb] = jtj[a][bb];
-                }
-                prob.h[a][a] += mu * (jtj[a][a] + 1e-12 * scale);
-                prob.c[a] = grad[a];
-                prob.a[2 * a][a] = 1.0;
-                prob.b[2 * a] = lo[a] - p[a];
-                prob.a[2 * a + 1][a] = -1.0;
-                prob.b[2 * a + 1] = p[a] - hi[a];
-            }
-            if let Some(c) = &con {
-                // Linearised c(p) + grad c . dp >= 0.
-                let (cv, cg) = c(&p);
-                prob.a[2 * np][..np].copy_from_slice(&cg[..np]);
-                prob.b[2 * np] = -cv;
-            }
+            step_qp(&mut prob, &jtj, &grad, mu, scale, (&p, lo, hi), con, n_in);
             if qp.solve(&prob) != QpStatus::Solved {
                 mu *= 10.0;
                 continue;
@@ -126,21 +85,7 @@ where
                 .map(|a| (p[a] + qp.x()[a]).clamp(lo[a], hi[a]))
                 .collect();
             if let Some(c) = &con {
-                // The constraint may curve away from its linearisation:
-                // Newton steps back onto c = 0 along its gradient.
-                for _ in 0..3 {
-                    let (cv, cg) = c(&pt);
-                    if cv >= 0.0 {
-                        break;
-                    }
-                    let g2: f64 = (0..np).map(|a| cg[a] * cg[a]).sum();
-                    if g2 <= 0.0 {
-                        break;
-                    }
-                    for a in 0..np {
-                        pt[a] = (pt[a] - 1.000001 * cv / g2 * cg[a]).clamp(lo[a], hi[a]);
-                    }
-                }
+                back_onto_constraint(c, &mut pt, lo, hi);
             }
             if feasible(&pt) && rj(&pt, &mut rt, &mut jt) && cost_of(&rt) < cost {
                 let step: f64 = (0..np).map(|a| (pt[a] - p[a]).abs()).fold(0.0, f64::max);
@@ -173,6 +118,102 @@ where
         iterations,
         at_bound,
     })
+}
+
+/// The parameter count, after checking the sizes and finiteness of the
+/// start and the box.
+fn check_inputs(p0: &[f64], lo: &[f64], hi: &[f64]) -> Result<usize, ControlError> {
+    let np = p0.len();
+    if np == 0 || np > MAX_PARAMS {
+        return Err(ControlError::WrongSize {
+            field: "parameters",
+            expected: MAX_PARAMS,
+            got: np,
+        });
+    }
+    for (field, v) in [("lo", lo), ("hi", hi)] {
+        if v.len() != np {
+            return Err(ControlError::WrongSize {
+                field,
+                expected: np,
+                got: v.len(),
+            });
+        }
+        check_finite(field, v)?;
+    }
+    check_finite("p0", p0)?;
+    Ok(np)
+}
+
+/// `J^T J` and the gradient `J^T r` (into `grad`) of the linearised problem.
+fn normal_equations(
+    jac: &[f64],
+    r: &[f64],
+    np: usize,
+    grad: &mut [f64],
+) -> [[f64; MAX_PARAMS]; MAX_PARAMS] {
+    let n_res = r.len();
+    let mut jtj = [[0.0; MAX_PARAMS]; MAX_PARAMS];
+    for a in 0..np {
+        grad[a] = (0..n_res).map(|k| jac[k * np + a] * r[k]).sum();
+        for bb in 0..np {
+            jtj[a][bb] = (0..n_res).map(|k| jac[k * np + a] * jac[k * np + bb]).sum();
+        }
+    }
+    jtj
+}
+
+/// The damped step's QP: `J^T J` plus `mu` times its diagonal, the box
+/// as rows around `p`, and the linearised constraint when given.
+#[allow(clippy::too_many_arguments)]
+fn step_qp(
+    prob: &mut QpProblem<MAX_PARAMS, { 2 * MAX_PARAMS + 1 }>,
+    jtj: &[[f64; MAX_PARAMS]; MAX_PARAMS],
+    grad: &[f64],
+    mu: f64,
+    scale: f64,
+    (p, lo, hi): (&[f64], &[f64], &[f64]),
+    con: Option<Constraint<'_>>,
+    n_in: usize,
+) {
+    let np = p.len();
+    let _ = prob.resize(np, 0, n_in);
+    for a in 0..np {
+        for bb in 0..np {
+            prob.h[a][bb] = jtj[a][bb];
+        }
+        prob.h[a][a] += mu * (jtj[a][a] + 1e-12 * scale);
+        prob.c[a] = grad[a];
+        prob.a[2 * a][a] = 1.0;
+        prob.b[2 * a] = lo[a] - p[a];
+        prob.a[2 * a + 1][a] = -1.0;
+        prob.b[2 * a + 1] = p[a] - hi[a];
+    }
+    if let Some(c) = &con {
+        // Linearised c(p) + grad c . dp >= 0.
+        let (cv, cg) = c(p);
+        prob.a[2 * np][..np].copy_from_slice(&cg[..np]);
+        prob.b[2 * np] = -cv;
+    }
+}
+
+/// The constraint may curve away from its linearisation: Newton steps
+/// back onto `c = 0` along its gradient, within the box.
+fn back_onto_constraint(c: Constraint<'_>, pt: &mut [f64], lo: &[f64], hi: &[f64]) {
+    let np = pt.len();
+    for _ in 0..3 {
+        let (cv, cg) = c(pt);
+        if cv >= 0.0 {
+            break;
+        }
+        let g2: f64 = (0..np).map(|a| cg[a] * cg[a]).sum();
+        if g2 <= 0.0 {
+            break;
+        }
+        for a in 0..np {
+            pt[a] = (pt[a] - 1.000001 * cv / g2 * cg[a]).clamp(lo[a], hi[a]);
+        }
+    }
 }
 
 /// Largest entry of the gradient projected on the box's tangent cone.
