@@ -76,13 +76,6 @@ pub fn demo_libraries(
         if ls.is_empty() && a == Actuation::Rigid {
             continue;
         }
-        if ls.len() < 2 {
-            // The library's generalisation is fitted over at least two tasks.
-            return Err(step(format!(
-                "{} library: need at least two step lengths, got {ls:?}",
-                a.as_str()
-            )));
-        }
         let settings = GaitSettings {
             actuation: a,
             ..gait.clone()
