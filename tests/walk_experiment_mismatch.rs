@@ -72,3 +72,70 @@ fn mismatch_runs_every_case_deterministically_by_seed() {
     assert_eq!(b.walk_allocations, Some(0));
     assert!(b.ticks > 3000 && b.walk_us.median > 0.0 && b.balance_us.median > 0.0);
 }
+
+/// Mean measured-minus-desired CoM height over the second half of the
+/// walking steps \[m\].
+fn steady_height_error(r: &seawalk::walk::WalkResult) -> f64 {
+    let rows: Vec<_> = r
+        .record
+        .trace
+        .iter()
+        .filter(|t| {
+            matches!(
+                t.phase,
+                seawalk::walk::WalkPhase::Ssp | seawalk::walk::WalkPhase::Dsp
+            )
+        })
+        .collect();
+    let tail = &rows[rows.len() / 2..];
+    tail.iter()
+        .map(|t| t.com_measured[1] - t.com_desired[1])
+        .sum::<f64>()
+        / tail.len() as f64
+}
+
+#[test]
+fn a_lighter_plant_is_carried_by_the_weight_estimate_without_a_height_error() {
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let walk = |estimate_s: f64| {
+        let mut s = seawalk::walk::WalkSpec::flat("mass_minus10", 12);
+        s.mass_scale = Some(vec![1.0 - experiment::MASS_ERROR]);
+        s.walk.weight_estimate_s = estimate_s;
+        seawalk::walk::run_walk(
+            &model,
+            &p,
+            &s,
+            seawalk::sim::simulation::Recording::Off,
+            &mut |_| {},
+        )
+        .unwrap()
+    };
+    // Proportional CoM feedback alone leaves the plant high by about
+    // 0.1 m g / K_z (K_z = 1e4 N/m).
+    let without = walk(0.0);
+    let e0 = steady_height_error(&without);
+    let expected = experiment::MASS_ERROR * model.total_mass() * model.gravity_accel() / 1e4;
+    eprintln!(
+        "without estimate: {:?} {:.2} m, height error {:.2} mm (0.1 m g / K_z = {:.2} mm)",
+        without.metrics.status,
+        without.metrics.distance_m,
+        e0 * 1e3,
+        expected * 1e3
+    );
+    assert!(e0 > 0.5 * expected, "{e0} vs {expected}");
+    // With the integral weight estimate (integral time 1 s here, so that
+    // it settles within the short walk; the default is slower) the error
+    // goes and the walk completes.
+    let with = walk(1.0);
+    let e1 = steady_height_error(&with);
+    eprintln!(
+        "with estimate: {:?} {:.2} m, height error {:.2} mm",
+        with.metrics.status,
+        with.metrics.distance_m,
+        e1 * 1e3
+    );
+    assert_eq!(with.metrics.status, seawalk::walk::WalkStatus::Completed);
+    assert!(with.metrics.distance_m > 1.5);
+    assert!(e1.abs() < 0.25 * expected, "{e1} vs {expected}");
+}

@@ -6,7 +6,9 @@ use super::fall::{FallDetector, FallState};
 use super::pattern::{PatternGenerator, PatternInput, PatternOutput, WalkPhase};
 use super::record::{TraceRow, WalkRecord};
 use super::replan::{ReplanSettings, ReplanStats};
-use crate::control::balance::{BalanceController, BalanceSettings, SensedState, TaskStiffness};
+use crate::control::balance::{
+    BalanceController, BalanceSettings, DesiredSample, SensedState, TaskStiffness,
+};
 use crate::control::ControlError;
 use crate::model::{Foot, Model, Vec6};
 use crate::planner::FootPlacement;
@@ -14,6 +16,14 @@ use crate::sim::controller::{Controller, Sensed};
 use nalgebra::{Matrix3, Vector3};
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
+
+/// Control period \[s\] (the 1 kHz loop).
+const DT: f64 = 0.001;
+
+/// The vertical CoM error the weight estimate integrates is clipped to
+/// this \[m\]: the steady error of a ±10 % mass is 6-7 mm, a push's
+/// transient dip is larger and must not wind the estimate up.
+const WEIGHT_ERROR_CLIP_M: f64 = 0.01;
 
 /// Settings of [`WalkController`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +51,17 @@ pub struct WalkSettings {
     /// Swing-sole stiffness `[N/m, N/m, N m/rad]` (diagonal; default
     /// `[3000, 3000, 150]`), fixed for the same reason.
     pub swing_stiffness: [f64; 3],
+    /// Integral time of the weight estimate \[s\] (default 4; 0 off): the
+    /// vertical CoM error (clipped to ±`WEIGHT_ERROR_CLIP_M`, 10 mm) integrated
+    /// into the ratio `ρ` of plant to model weight, which scales the
+    /// feedforward gravity and the planned wrenches. Slow against a step
+    /// (0.8 s) and a push recovery, so it takes only the steady part (at 1 s
+    /// the CoM dip of a push moved `ρ` by ~9 % and halved the mid-SSP
+    /// forward push survived). Without it a plant heavier or lighter than the model
+    /// walks with the steady height error `Δm g / K_z` (5-6 mm at ±10 %,
+    /// which at -10 % straightens the knees into motor saturation and a
+    /// fall).
+    pub weight_estimate_s: f64,
 }
 
 impl WalkSettings {
@@ -62,6 +83,7 @@ impl Default for WalkSettings {
             max_adjust_m: 0.2,
             com_stiffness: [1000.0, 10000.0, 400.0],
             swing_stiffness: [3000.0, 3000.0, 150.0],
+            weight_estimate_s: 4.0,
         }
     }
 }
@@ -118,6 +140,8 @@ pub struct WalkController {
     mass: f64,
     /// `sqrt(g / h)` of the planner's point mass \[1/s\].
     omega: f64,
+    /// Estimated plant weight over the model's \[-\].
+    weight_ratio: f64,
 }
 
 impl WalkController {
@@ -158,6 +182,7 @@ impl WalkController {
             planner_stats: Rc::new(Cell::new(None)),
             mass: model.total_mass(),
             omega,
+            weight_ratio: 1.0,
             model: model.clone(),
             ctl,
             pattern,
@@ -203,6 +228,34 @@ impl WalkController {
     pub fn fall(&self) -> &FallDetector {
         &self.fall
     }
+    /// Estimated plant weight over the model's (1 until measured).
+    pub fn weight_ratio(&self) -> f64 {
+        self.weight_ratio
+    }
+
+    /// Integrates the clipped vertical CoM error `e_z` (measured - desired) into
+    /// the weight ratio `ρ` (PI on the CoM height: `ρ̇ = -K_z e_z / (m g
+    /// T_i)`) and applies it to the sample: the base's vertical
+    /// acceleration gets `(ρ - 1) g`, which in `M ÿ_d + h` is exactly
+    /// gravity scaled by `ρ` for every link (the base z column of `M` is
+    /// `Σ m_i J_i,z^T`), and the planned wrenches are scaled by `ρ`.
+    fn apply_weight_estimate(&mut self, e_z: f64, d: &mut DesiredSample) {
+        let t_i = self.settings.weight_estimate_s;
+        if t_i <= 0.0 {
+            return;
+        }
+        let g = self.model.gravity_accel();
+        if e_z.is_finite() {
+            let k = self.settings.com_stiffness[1] / (self.mass * g * t_i);
+            let e = e_z.clamp(-WEIGHT_ERROR_CLIP_M, WEIGHT_ERROR_CLIP_M);
+            self.weight_ratio = (self.weight_ratio - DT * k * e).clamp(0.7, 1.3);
+        }
+        let rho = self.weight_ratio;
+        d.ydd[1] += (rho - 1.0) * g;
+        for w in d.wrench.iter_mut() {
+            *w *= rho;
+        }
+    }
 
     /// One tick; `tau_m` and the record.
     pub fn step(&mut self, s: &Sensed) -> Vec6 {
@@ -227,6 +280,8 @@ impl WalkController {
         }
         let com_d = self.model.com(&out.desired.y);
         let com_m = self.model.com(&s.y);
+        let mut desired = out.desired;
+        self.apply_weight_estimate(com_m[1] - com_d[1], &mut desired);
         let jd = self.model.com_jacobian(&out.desired.y) * out.desired.yd;
         let jm = self.model.com_jacobian(&s.y) * s.yd;
         // Step planner: at a touchdown, or when the capture-point error
@@ -278,7 +333,7 @@ impl WalkController {
             theta: s.theta,
             thetad: s.thetad,
         };
-        match self.ctl.tick(&sensed, &out.desired) {
+        match self.ctl.tick(&sensed, &desired) {
             Ok(o) => self.last = o.tau_m,
             Err(_) => self.failures += 1,
         }
@@ -306,7 +361,7 @@ impl WalkController {
             if out.new_step && out.step == 1 {
                 rec.cot_span[0] = Some(com_m[0]);
             }
-            let dt = 0.001;
+            let dt = DT;
             let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
             rec.cot.add(dt, &qd, &s.tau, &s.thetad, &self.last);
             rec.cot_span[1] = Some(com_m[0]);

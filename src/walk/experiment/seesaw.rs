@@ -9,22 +9,30 @@ use crate::walk::run::{WalkSpec, WalkStatus};
 use serde_json::{json, Value};
 use std::path::Path;
 
-/// The see-saw obstacle of Fig. 1 (as `scenes/seesaw_obstacle.toml`): a
-/// 50 mm block at x = 0.5 m, then a plank on a pivot at 100 mm that tips
-/// forward under the robot; neither the planner nor the controller knows it.
+/// The see-saw obstacle of Fig. 1 (as `scenes/seesaw_obstacle.toml`).
+///
+/// Our reading of the paper ("the 100 mm high obstacle which rises in two
+/// steps ... after traversing the front part of the obstacle, the obstacle
+/// tips over") and of the issue ("up 100 mm in two steps, then a plank that
+/// tips under the robot"): two equal 50 mm rises, a block whose top is at
+/// 50 mm from x = 0.5 m, then at x = 0.9 m the top of a 1 m see-saw plank
+/// at 100 mm. The plank's rear end rests on the block (its centre of mass
+/// is 50 mm behind the pivot at x = 1.45 m, so it stays there); once the
+/// load passes the pivot it tips forward until its front end (x = 1.9 m)
+/// lands on the ground, and the robot steps down from it. Neither the
+/// planner nor the controller knows any of it.
 pub const SEESAW_SCENE: &str = r#"
 [terrain]
 points = [
-  [-5.0, 0.0], [0.5, 0.0], [0.5, 0.05], [0.85, 0.05], [0.85, 0.06],
-  [1.0, 0.06], [1.0, 0.0], [8.0, 0.0],
+  [-5.0, 0.0], [0.5, 0.0], [0.5, 0.05], [1.0, 0.05], [1.0, 0.0], [8.0, 0.0],
 ]
 
 [[seesaw]]
-pivot = [1.45, 0.08]
+pivot = [1.45, 0.075]
 back = 0.55
 front = 0.45
-thickness = 0.04
-top = 0.02
+thickness = 0.05
+top = 0.025
 mass = 8.0
 damping = 0.5
 "#;
