@@ -1,10 +1,10 @@
 //! `seawalk demo`: the main job on the bundled robot.
 use super::{load_model, CliError, SeaArg};
-use crate::demo::{run as run_demo, DemoSettings, StageProgress};
+use crate::demo::{run as run_demo, DemoSettings, DemoSummary, StageProgress};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Arguments of `seawalk demo`.
@@ -106,10 +106,20 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
     for n in &r.notes {
         eprintln!("note: {n}");
     }
+    print_foundations(&r, &a.out);
+    print_push(&r, &a.out);
+    print_walking(&r, &a.out);
     println!(
-        "seawalk demo: bundled robot, results in {}",
+        "report    {0}/report.html (self-contained), {0}/report.md",
         a.out.display()
     );
+    println!("done in {:.1} s", r.wall_s);
+    Ok(())
+}
+
+/// The model, stiffness, SQP and scene lines of the summary.
+fn print_foundations(r: &DemoSummary, out: &Path) {
+    println!("seawalk demo: bundled robot, results in {}", out.display());
     println!("model     kernels vs URDF: {}", r.model_check);
     println!(
         "          {} kg, CoM height {:.3} m, hip inertia {:.2} kg m^2, {} kernel instructions",
@@ -139,6 +149,10 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
             sc.realtime_factor
         );
     }
+}
+
+/// The push-sweep lines.
+fn print_push(r: &DemoSummary, out: &Path) {
     let fell: Vec<String> = r
         .push_sweep
         .iter()
@@ -161,7 +175,7 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
     );
     println!(
         "          {}/push_sweep/push_sweep.svg, summary.json, stiffness.json",
-        a.out.display()
+        out.display()
     );
     println!(
         "          SEA data {} (sha256 {}), scenes from {}",
@@ -169,6 +183,10 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
         &r.provenance.sea.sha256[..12],
         r.scenes_from
     );
+}
+
+/// The library and walking lines.
+fn print_walking(r: &DemoSummary, out: &Path) {
     println!("library   {}", r.library);
     let w = &r.walking;
     for name in ["flat", "seesaw", "push", "speed", "mismatch"] {
@@ -195,13 +213,7 @@ pub fn run(a: DemoArgs) -> Result<(), CliError> {
                 ),
                 _ => String::new(),
             },
-            a.out.display()
+            out.display()
         );
     }
-    println!(
-        "report    {0}/report.html (self-contained), {0}/report.md",
-        a.out.display()
-    );
-    println!("done in {:.1} s", r.wall_s);
-    Ok(())
 }
