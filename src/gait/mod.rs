@@ -33,5 +33,5 @@ pub use point::{
     eval as eval_point, motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD,
 };
 pub use primitive::{optimize, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing};
-pub use settings::{Actuation, GaitSettings};
+pub use settings::{Actuation, GaitSettings, HessianModel};
 pub use verify::{limit_scale, verify, GroupViolation, Sample, Verification, FINE_DT};

@@ -23,6 +23,7 @@ use crate::model::Model;
 use crate::sqp::{CscPattern, Problem};
 
 mod export;
+mod hessian;
 pub use export::{CheckPoint, NlpExport, PointMap, RowExport};
 
 /// One grid point's input map.
@@ -90,7 +91,9 @@ pub struct GaitOcp {
     /// Extended outputs of every point, `n_ext` each.
     ext: Vec<f64>,
     dext: Vec<f64>,
-    kjac: [f64; JAC_NNZ],
+    /// Kernel Jacobian nonzeros of every point (`JAC_NNZ` each), kept for
+    /// the curvature's secant pairs.
+    kjac: Vec<f64>,
     /// Kernel Jacobian in CSC: `kcol[i]..kcol[i+1]` are input i's nonzeros, rows in `krow`.
     kcol: [usize; N_U + 1],
     krow: [usize; JAC_NNZ],
@@ -111,6 +114,9 @@ pub struct GaitOcp {
     jac_segs: Vec<Segment>,
     res_segs: Vec<Segment>,
     seg_rows: Vec<u8>,
+    /// The Lagrangian Hessian's model (`hessian` module); `None` only while
+    /// it is being updated.
+    curv: Option<hessian::Curvature>,
 }
 
 /// The entries of one grid point's rows in one Jacobian column: CSC
@@ -168,7 +174,7 @@ impl GaitOcp {
             z0,
             ext: vec![0.0; n * n_ext],
             dext: vec![0.0; blk_len],
-            kjac: [0.0; JAC_NNZ],
+            kjac: vec![0.0; n * JAC_NNZ],
             kcol,
             krow,
             ext_inputs,
@@ -184,6 +190,7 @@ impl GaitOcp {
             jac_segs: Vec::new(),
             res_segs: Vec::new(),
             seg_rows: Vec::new(),
+            curv: None,
             settings,
         };
         for (j, terms, group, lo, hi) in specs.rows {
@@ -201,6 +208,7 @@ impl GaitOcp {
         ocp.build_segments();
         ocp.pat = Vec::new();
         ocp.resid = vec![0.0; ocp.res.len()];
+        ocp.curv = Some(hessian::Curvature::new(&ocp.points, nz));
         ocp.check_initial_guess()?;
         Ok(ocp)
     }
@@ -363,7 +371,9 @@ impl GaitOcp {
         let ne = self.n_ext();
         for j in 0..self.points.len() {
             let u = self.input(j, z);
-            point::eval_jac(&u, &mut self.kjac);
+            let kj = &mut self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
+            point::eval_jac(&u, kj.try_into().expect("JAC_NNZ entries"));
+            let kj = &self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
             let p = &self.points[j];
             let nl = p.local.len();
             let blk = &mut self.dext[..ne * nl];
@@ -375,7 +385,7 @@ impl GaitOcp {
                 for e in p.ptr[i]..p.ptr[i + 1] {
                     let (g, col) = (p.vals[e], p.lcol[e] * ne);
                     let col = &mut blk[col..col + N_OUT];
-                    for (&o, &v) in self.krow[kr.clone()].iter().zip(&self.kjac[kr.clone()]) {
+                    for (&o, &v) in self.krow[kr.clone()].iter().zip(&kj[kr.clone()]) {
                         col[o] += v * g;
                     }
                 }
@@ -423,6 +433,18 @@ impl GaitOcp {
         }
         CscPattern::from_entries(rows.len(), self.curves.n_free(), &e)
             .expect("entries inside the matrix")
+    }
+
+    /// Least-squares residuals `r` at z (`f = 0.5 |r|^2`).
+    pub fn residuals(&mut self, z: &[f64]) -> &[f64] {
+        self.ensure_values(z);
+        &self.resid
+    }
+
+    /// SR1 updates of the curvature blocks made and skipped so far.
+    pub fn curvature_updates(&self) -> (usize, usize) {
+        let c = self.curv.as_ref().expect("curvature present");
+        (c.updates, c.skipped)
     }
 
     /// Kernel outputs at every grid point for z (y..ydd, tau..taudd, W, foot heights).
@@ -718,6 +740,25 @@ impl Problem for GaitOcp {
     fn residual_jacobian(&mut self, x: &[f64], jr: &mut [f64]) {
         self.ensure_jac(x);
         jr.copy_from_slice(&self.res_vals);
+    }
+    /// Gauss-Newton plus the partitioned SR1 correction (`hessian` module):
+    /// used by [`HessianModel::PartitionedSr1`](super::HessianModel).
+    fn has_hessian(&self) -> bool {
+        true
+    }
+    fn hessian_pattern(&self) -> CscPattern {
+        self.curv
+            .as_ref()
+            .expect("curvature present")
+            .pattern
+            .clone()
+    }
+    fn hessian(&mut self, x: &[f64], sigma: f64, lambda: &[f64], h: &mut [f64]) {
+        self.lagrangian_hessian(x, sigma, lambda, h);
+    }
+    /// The first Hessian is Gauss-Newton, whatever the multipliers.
+    fn hessian_needs_initial_multipliers(&self) -> bool {
+        false
     }
     fn name(&self) -> &str {
         "gait_primitive"

@@ -2,7 +2,7 @@
 //! solved ([`optimize`]) and reloaded ([`Primitive::from_json_str`]).
 use super::curves::{Coefficients, Curves};
 use super::verify::{verify, GroupViolation, Verification};
-use super::{GaitError, GaitOcp, GaitSettings};
+use super::{GaitError, GaitOcp, GaitSettings, HessianModel};
 use crate::model::Model;
 use crate::sqp::{HessianMode, Solver, SqpSettings, SqpStatus};
 use serde::{Deserialize, Serialize};
@@ -152,8 +152,12 @@ impl Primitive {
 /// must persist for 15 iterations before it stops the solve: enough to
 /// reach `tol` itself (`solved`) rather than stop at `solved_acceptable`.
 pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
+    let hessian = match s.hessian {
+        HessianModel::GaussNewton => HessianMode::GaussNewton,
+        HessianModel::PartitionedSr1 => HessianMode::Exact,
+    };
     SqpSettings::default()
-        .hessian(HessianMode::GaussNewton)
+        .hessian(hessian)
         .max_iter(s.max_iter)
         .tol(s.tol)
         .acceptable_tol(s.tol.max(1e-12) * 10.0)

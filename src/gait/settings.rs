@@ -23,6 +23,21 @@ impl Actuation {
     }
 }
 
+/// The SQP's Hessian model for the step NLP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum HessianModel {
+    /// `J_r^T J_r` of the cost's residuals: no constraint curvature, so
+    /// the SQP converges linearly.
+    #[default]
+    GaussNewton,
+    /// Gauss-Newton plus a per-grid-point SR1 block learnt from the steps
+    /// (the Lagrangian's second-order terms). Experimental: on the 0.14 m
+    /// step the blocks make the QP Hessian so indefinite that the SQP
+    /// stalls behind a 1e4 diagonal shift (docs/gait.md, "Not done yet").
+    PartitionedSr1,
+}
+
 /// Settings of the step-primitive OCP (Sec. IV). Plain fields with
 /// defaults from the paper where it gives them; [`GaitSettings::validate`]
 /// is called by the OCP constructor. A TOML file with any subset of these
@@ -75,6 +90,8 @@ pub struct GaitSettings {
     pub max_iter: usize,
     /// SQP KKT tolerance (default 1e-6).
     pub tol: f64,
+    /// SQP Hessian model (default `gauss_newton`).
+    pub hessian: HessianModel,
 }
 
 impl Default for GaitSettings {
@@ -99,6 +116,7 @@ impl Default for GaitSettings {
             actuation: Actuation::Sea,
             max_iter: 200,
             tol: 1e-6,
+            hessian: HessianModel::GaussNewton,
         }
     }
 }

@@ -55,6 +55,13 @@ pub trait Problem {
     /// [`Problem::hessian_pattern`]'s order. Only called when
     /// [`Problem::has_hessian`] is true.
     fn hessian(&mut self, _x: &[f64], _sigma: f64, _lambda: &[f64], _h: &mut [f64]) {}
+    /// Whether the first [`Problem::hessian`] needs a multiplier estimate:
+    /// without warm-start multipliers the solver then computes one by a
+    /// projected-gradient QP. A model that starts from Gauss-Newton and
+    /// learns the constraints' curvature from steps does not need it.
+    fn hessian_needs_initial_multipliers(&self) -> bool {
+        true
+    }
     /// Number of least-squares residuals `r` with `f = 0.5 |r|^2`, or 0 when
     /// the objective is not given in that form (Gauss-Newton needs it).
     fn n_residuals(&self) -> usize {
@@ -123,6 +130,9 @@ impl<T: Problem + ?Sized> Problem for &mut T {
     }
     fn hessian(&mut self, x: &[f64], sigma: f64, lambda: &[f64], h: &mut [f64]) {
         (**self).hessian(x, sigma, lambda, h)
+    }
+    fn hessian_needs_initial_multipliers(&self) -> bool {
+        (**self).hessian_needs_initial_multipliers()
     }
     fn n_residuals(&self) -> usize {
         (**self).n_residuals()

@@ -68,7 +68,8 @@ impl<P: Problem> Solver<P> {
         // cost more than all the others together).
         let exact = self.settings.hessian == HessianMode::Exact;
         let warm = self.lam_g0.iter().chain(&self.lam_x0).any(|&v| v != 0.0);
-        if self.m == 0 || !exact || self.hess.has_bfgs() || warm {
+        let needed = self.problem.hessian_needs_initial_multipliers();
+        if self.m == 0 || !exact || self.hess.has_bfgs() || warm || !needed {
             return;
         }
         let ws = &mut self.ws;

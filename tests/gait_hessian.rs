@@ -1,0 +1,126 @@
+//! The structured Lagrangian Hessian of the gait NLP (Gauss-Newton plus a
+//! partitioned SR1 block per grid point): at the first call it is exactly
+//! Gauss-Newton, after a step every block satisfies its secant equation, so
+//! that the assembled correction maps the step to the change of the
+//! Lagrangian gradient's second-order part.
+use seawalk::gait::{GaitOcp, GaitSettings};
+use seawalk::model::Model;
+use seawalk::sqp::{CscPattern, Problem};
+
+mod gait_common;
+
+/// Dense column-major matrix of CSC values (`sym`: the lower triangle of a symmetric one).
+fn dense(p: &CscPattern, v: &[f64], sym: bool) -> Vec<f64> {
+    let (m, n) = (p.nrows(), p.ncols());
+    let mut a = vec![0.0; m * n];
+    for (i, j, k) in p.entries() {
+        a[i + j * m] = v[k];
+        if sym {
+            a[j + i * m] = v[k];
+        }
+    }
+    a
+}
+
+/// `y = A^T x` for a dense column-major m x n matrix.
+fn tmul(a: &[f64], m: usize, x: &[f64]) -> Vec<f64> {
+    a.chunks_exact(m)
+        .map(|c| c.iter().zip(x).map(|(p, q)| p * q).sum())
+        .collect()
+}
+
+struct At {
+    h: Vec<f64>,
+    jac: Vec<f64>,
+    jr: Vec<f64>,
+    r: Vec<f64>,
+}
+
+fn at(ocp: &mut GaitOcp, z: &[f64], sigma: f64, lambda: &[f64]) -> At {
+    let (hp, jp, rp) = (
+        ocp.hessian_pattern(),
+        ocp.jacobian_pattern(),
+        ocp.residual_jacobian_pattern(),
+    );
+    let (mut h, mut jac, mut jr) = (
+        vec![0.0; hp.nnz()],
+        vec![0.0; jp.nnz()],
+        vec![0.0; rp.nnz()],
+    );
+    ocp.jacobian(z, &mut jac);
+    ocp.residual_jacobian(z, &mut jr);
+    ocp.hessian(z, sigma, lambda, &mut h);
+    At {
+        h: dense(&hp, &h, true),
+        jac: dense(&jp, &jac, false),
+        jr: dense(&rp, &jr, false),
+        r: ocp.residuals(z).to_vec(),
+    }
+}
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let d = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
+    let s = b.iter().map(|y| y * y).sum::<f64>();
+    (d / s).sqrt()
+}
+
+#[test]
+fn first_hessian_is_gauss_newton_and_every_block_then_satisfies_its_secant() {
+    let model = Model::bundled();
+    let mut ocp = GaitOcp::new(&model, GaitSettings::default(), None).unwrap();
+    let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
+    assert!(!ocp.hessian_needs_initial_multipliers());
+    let z0 = gait_common::perturbed_guess(&ocp);
+    let z1: Vec<f64> = z0
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v + 2e-3 * (0.7 * k as f64).sin())
+        .collect();
+    let lambda: Vec<f64> = (0..m)
+        .map(|i| 0.1 * ((i * 7919 % 13) as f64 - 6.0))
+        .collect();
+    let sigma = 0.7;
+    let gn = |a: &At| -> Vec<f64> {
+        let mut g = vec![0.0; n * n];
+        for b in 0..n {
+            let cb = &a.jr[b * nr..(b + 1) * nr];
+            for c in 0..n {
+                let cc = &a.jr[c * nr..(c + 1) * nr];
+                g[c + b * n] = sigma * cb.iter().zip(cc).map(|(p, q)| p * q).sum::<f64>();
+            }
+        }
+        g
+    };
+    let a0 = at(&mut ocp, &z0, sigma, &lambda);
+    let e0 = rel(&a0.h, &gn(&a0));
+    assert!(e0 < 1e-12, "first Hessian vs sigma J_r^T J_r: {e0}");
+    let a1 = at(&mut ocp, &z1, sigma, &lambda);
+    let (updates, skipped) = ocp.curvature_updates();
+    // SR1 may skip a point where `(y - C s)^T s` vanishes against the
+    // norms (its guard); its pair then does not enter the secant below.
+    assert!(skipped <= 1, "{skipped} skipped, {updates} SR1 updates");
+    // An update per grid point, but where `C s = y` already holds.
+    let n_grid = ocp.settings().n_grid();
+    assert!(
+        updates + 2 >= n_grid,
+        "{updates} updates on {n_grid} points"
+    );
+    let s: Vec<f64> = z1.iter().zip(&z0).map(|(a, b)| a - b).collect();
+    // (H1 - sigma J_r1^T J_r1) s ...
+    let c1: Vec<f64> = a1.h.iter().zip(gn(&a1)).map(|(h, g)| h - g).collect();
+    let lhs = tmul(&c1, n, &s);
+    // ... = (J1 - J0)^T lambda + sigma (J_r1 - J_r0)^T r1.
+    let dj: Vec<f64> = a1.jac.iter().zip(&a0.jac).map(|(a, b)| a - b).collect();
+    let djr: Vec<f64> = a1.jr.iter().zip(&a0.jr).map(|(a, b)| a - b).collect();
+    let rhs: Vec<f64> = tmul(&dj, m, &lambda)
+        .iter()
+        .zip(tmul(&djr, nr, &a1.r))
+        .map(|(a, b)| a + sigma * b)
+        .collect();
+    let e1 = rel(&lhs, &rhs);
+    assert!(
+        e1 < 1e-8,
+        "secant equation of the assembled correction: {e1}"
+    );
+    assert!(rhs.iter().any(|v| v.abs() > 1e-3), "a step with curvature");
+}
