@@ -59,6 +59,12 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     // A small push is recovered, a 60 N s one (0.9 m/s on 67 kg) is not.
     assert!(!r.push_sweep[0].fell && r.push_sweep[1].fell);
     assert_eq!(r.max_impulse_survived_ns, 5.0);
+    // The bound printed beside the sweep is the one for the height the
+    // sweep pushes at (the hip axis), not the plain `m omega d`.
+    let m = Model::bundled();
+    let h_push = seawalk::control::capture::push_height(&m, &m.nominal_posture(), 0.0);
+    assert!((r.ankle_bound.push_height_m - h_push).abs() < 1e-12);
+    assert!((r.ankle_bound.push_height_m - r.ankle_bound.com_height_m).abs() > 1e-3);
     for f in [
         "summary.json",
         "stiffness.json",

@@ -162,7 +162,7 @@ fn print_push(r: &DemoSummary, out: &Path) {
     let ab = &r.ankle_bound;
     println!(
         "push      balancing controller recovers forward up to {:.1} N s, backward up to {:.1} N s \
-         (ankle-strategy bound m omega d: {:.1} / {:.1} N s; fell at: {} N s)",
+         (ankle-strategy bound m omega d h / H: {:.1} / {:.1} N s; fell at: {} N s)",
         r.max_impulse_survived_ns,
         r.max_backward_impulse_survived_ns,
         ab.forward_ns,

@@ -199,7 +199,8 @@ pub struct DemoSummary {
     pub max_impulse_survived_ns: f64,
     /// Largest backward impulse survived (a magnitude) [N s].
     pub max_backward_impulse_survived_ns: f64,
-    /// The ankle-strategy bound `m omega d` of each side.
+    /// The ankle-strategy bound of each side at the sweep's push height
+    /// (`m omega d h / H`).
     pub ankle_bound: crate::control::capture::AnkleBound,
     /// Where the primitive libraries came from (built now or cached).
     pub library: String,

@@ -1,12 +1,13 @@
 //! Push-recovery sweep: the balancing controller standing on flat ground,
 //! pushed forward and backward at the trunk (hip axis) for 0.1 s with
 //! growing impulses; which impulses it survives, how far the CoM travels,
-//! and the ankle-strategy bound `m omega d` of each side beside it
-//! ([`crate::control::capture`]). Runs in parallel.
+//! and the ankle-strategy bound of each side beside it, for the height
+//! at which the push acts (`m omega d h / H`, [`crate::control::capture`]).
+//! Runs in parallel.
 use super::DemoError;
 use super::StageCounter;
 use crate::control::balance::BalanceSettings;
-use crate::control::capture::{ankle_strategy_bound, AnkleBound};
+use crate::control::capture::{ankle_strategy_bound, push_height, AnkleBound};
 use crate::model::Model;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -37,21 +38,28 @@ pub struct PushResult {
 fn scene_text(impulse: f64) -> String {
     format!(
         "[sim]\nduration_s = 3.0\n[controller]\nkind = \"balance\"\n\
-         [[push]]\nstart_s = 0.5\nduration_s = {PUSH_S}\nforce_n = {}\noffset_m = 0.0\n\
+         [[push]]\nstart_s = 0.5\nduration_s = {PUSH_S}\nforce_n = {}\noffset_m = {PUSH_OFFSET_M:?}\n\
          [log]\nanimation = false\nplot = false\n",
         impulse / PUSH_S
     )
 }
 
+/// Where the sweep pushes: `offset_m` up the trunk axis from the base
+/// origin (the hip axis).
+const PUSH_OFFSET_M: f64 = 0.0;
+
 /// The ankle-strategy bound of the demo's robot: nominal posture, the
-/// controller's contact margin, the model's mass.
+/// controller's contact margin, the model's mass, and the height the
+/// sweep's push acts at (its angular impulse about the CoM counts).
 pub fn sweep_bound(model: &Model) -> AnkleBound {
+    let y = model.nominal_posture();
     ankle_strategy_bound(
         model,
-        &model.nominal_posture(),
+        &y,
         &BalanceSettings::default().distribution.limits,
         model.total_mass(),
     )
+    .for_push_height(push_height(model, &y, PUSH_OFFSET_M))
 }
 
 /// Run the sweep (each impulse magnitude forward and backward, `2 n`
@@ -155,7 +163,7 @@ fn plot(results: &[PushResult], bound: &AnkleBound) -> String {
             * 1.1;
         if let Ok(mut chart) = ChartBuilder::on(&root)
             .caption(
-                "Push recovery, balancing controller (0.1 s at the trunk; dashed: m omega d)",
+                "Push recovery, balancing controller (0.1 s at the trunk; dashed: ankle-strategy bound m omega d h / H)",
                 ("sans-serif", 18),
             )
             .margin(12)
