@@ -243,7 +243,7 @@ fn solve_refined(
 }
 
 /// Solves one primitive from `init` (a free vector, or the default guess),
-/// refining the grid where the 1 ms check fails ([`solve_refined`]), then
+/// refining the grid where the 1 ms check fails (`solve_refined`), then
 /// verifies it on the 1 ms grid. Also returns the verification (samples
 /// for trajectory.csv and the plots).
 pub fn optimize(
