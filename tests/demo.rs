@@ -110,6 +110,11 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     .unwrap();
     assert_eq!(again.solved_now, 0);
     assert_eq!(r.walking["flat"]["status"], "completed");
+    // A figure that does not exist (no run walked) is absent, never a null
+    // that marks the experiment's numbers as non-finite.
+    for (name, m) in r.walking.as_object().unwrap() {
+        assert!(m.get("non_finite").is_none(), "{name}: {m}");
+    }
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(s.out.join("summary.json")).unwrap())
             .unwrap();

@@ -208,12 +208,18 @@ fn print_walking(r: &DemoSummary, out: &Path) {
                 ),
                 "seesaw" => format!(", crossed {}", m["crossed"]),
                 "speed" => format!(
-                    ", fastest 10 s walk: SEA-optimal {} m/s, rigid-optimal {} m/s (paper: rigid fails above 0.1)",
-                    m["fastest_sea_m_s"], m["fastest_rigid_m_s"]
+                    ", fastest 10 s walk: SEA-optimal {}, rigid-optimal {} (paper: rigid fails above 0.1)",
+                    speed_or_none(&m["fastest_sea_m_s"]),
+                    speed_or_none(&m["fastest_rigid_m_s"])
                 ),
                 _ => String::new(),
             },
             out.display()
         );
     }
+}
+
+/// A fastest speed of the speed experiment, or `none` when no run walked.
+fn speed_or_none(v: &serde_json::Value) -> String {
+    v.as_f64().map_or("none".into(), |x| format!("{x} m/s"))
 }

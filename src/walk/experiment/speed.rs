@@ -122,8 +122,16 @@ pub fn speed_over(
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("speed"));
     v.insert("run_s".into(), json!(run_s));
-    v.insert("fastest_sea_m_s".into(), json!(fastest_sea));
-    v.insert("fastest_rigid_m_s".into(), json!(fastest_rigid));
+    // No run of an actuation walked: the field is absent, not a null (a
+    // null marks a non-finite number, `mark_non_finite`).
+    for (key, fastest) in [
+        ("fastest_sea_m_s", fastest_sea),
+        ("fastest_rigid_m_s", fastest_rigid),
+    ] {
+        if let Some(x) = fastest {
+            v.insert(key.into(), json!(x));
+        }
+    }
     v.insert("paper_rigid_limit_m_s".into(), json!(PAPER_RIGID_LIMIT_M_S));
     v.insert("sea_library".into(), json!(sea.dir().display().to_string()));
     v.insert(
