@@ -262,12 +262,7 @@ impl StepReplanner {
         };
         let sm = mk(input.com_measured, input.soles_measured);
         let sn = mk(input.com_nominal, input.soles_nominal);
-        let warm = match self.last_plan_t {
-            Some(t0) => WarmStart::Shift {
-                elapsed: input.t - t0,
-            },
-            None => WarmStart::Cold,
-        };
+        let warm = warm_since(self.last_plan_t, input.t);
         let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
         let pm = self.measured.solve(&sm, warm);
         note_solve(&mut self.stats, &mut self.total_solve_ms, t, c);
@@ -276,12 +271,7 @@ impl StepReplanner {
             self.stats.nominal_cached += 1;
         } else {
             // The nominal planner's own warm start: shifted from its last solve.
-            let warm_n = match self.cache.solved_t {
-                Some(t0) => WarmStart::Shift {
-                    elapsed: input.t - t0,
-                },
-                None => WarmStart::Cold,
-            };
+            let warm_n = warm_since(self.cache.solved_t, input.t);
             let (t, c) = (std::time::Instant::now(), CpuClock::Thread.now_s());
             let pn = self.nominal.solve(&sn, warm_n);
             note_solve(&mut self.stats, &mut self.total_solve_ms, t, c);
@@ -381,6 +371,15 @@ impl StepReplanner {
     pub fn target(&self, t: f64) -> [f64; 2] {
         let c = self.eval(&self.cur, t);
         [c[0], c[1]]
+    }
+}
+
+/// A planner's warm start at time `t`: shifted by the time since its last
+/// solve at `last`, or cold before the first.
+fn warm_since(last: Option<f64>, t: f64) -> WarmStart {
+    match last {
+        Some(t0) => WarmStart::Shift { elapsed: t - t0 },
+        None => WarmStart::Cold,
     }
 }
 
