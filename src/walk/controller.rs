@@ -17,9 +17,6 @@ use nalgebra::{Matrix3, Vector3};
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
-/// Control period \[s\] (the 1 kHz loop).
-const DT: f64 = 0.001;
-
 /// The vertical CoM error the weight estimate integrates is clipped to
 /// this \[m\]: the steady error of a ±10 % mass is 6-7 mm, a push's
 /// transient dip is larger and must not wind the estimate up.
@@ -248,7 +245,8 @@ impl WalkController {
         if e_z.is_finite() {
             let k = self.settings.com_stiffness[1] / (self.mass * g * t_i);
             let e = e_z.clamp(-WEIGHT_ERROR_CLIP_M, WEIGHT_ERROR_CLIP_M);
-            self.weight_ratio = (self.weight_ratio - DT * k * e).clamp(0.7, 1.3);
+            let dt = self.ctl.settings().dt;
+            self.weight_ratio = (self.weight_ratio - dt * k * e).clamp(0.7, 1.3);
         }
         let rho = self.weight_ratio;
         d.ydd[1] += (rho - 1.0) * g;
@@ -361,7 +359,7 @@ impl WalkController {
             if out.new_step && out.step == 1 {
                 rec.cot_span[0] = Some(com_m[0]);
             }
-            let dt = DT;
+            let dt = self.ctl.settings().dt;
             let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
             rec.cot.add(dt, &qd, &s.tau, &s.thetad, &self.last);
             rec.cot_span[1] = Some(com_m[0]);
