@@ -13,7 +13,7 @@ use crate::control::ControlError;
 use crate::model::{Foot, Model, Vec6};
 use crate::planner::FootPlacement;
 use crate::sim::controller::{Controller, Sensed};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
@@ -21,6 +21,20 @@ use std::rc::Rc;
 /// this \[m\]: the steady error of a ±10 % mass is 6-7 mm, a push's
 /// transient dip is larger and must not wind the estimate up.
 const WEIGHT_ERROR_CLIP_M: f64 = 0.01;
+
+/// Bounds of the estimated plant-to-model weight ratio `ρ` \[-\]: ±30 %
+/// is three times the ±10 % mass mismatch the experiments walk with, so a
+/// real mismatch is never clipped, while a run of saturated errors (a
+/// fall, a stuck foot) cannot scale gravity and the wrenches without bound.
+const WEIGHT_RATIO_BOUNDS: (f64, f64) = (0.7, 1.3);
+
+/// Bound of the reference CoM acceleration handed to the step planner
+/// \[m/s²\]: `μ g` with the friction coefficient 0.5 the planner assumes
+/// and standard gravity.
+const REPLAN_XDD_BOUND: f64 = 0.5 * 9.81;
+
+/// Ticks between rows of the walk record's trace (10 ms at the 1 kHz loop).
+const TRACE_EVERY_TICKS: usize = 10;
 
 /// Settings of [`WalkController`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,12 +181,14 @@ impl WalkController {
             swing_stiffness: diag(settings.swing_stiffness),
             ..BalanceSettings::default()
         };
-        let ctl = BalanceController::new(model, bs)?;
         let r = pattern.reference();
         let p = pattern.settings();
         let duration =
             p.hold_s + 4.0 * r.t_dsp() + p.steps as f64 * r.duration() + p.rest_blend_s + 60.0;
-        let record = Rc::new(RefCell::new(WalkRecord::new(duration, 0.001, 10, p.steps)));
+        // The record ticks with the balancing controller.
+        let record = WalkRecord::new(duration, bs.dt, TRACE_EVERY_TICKS, p.steps);
+        let record = Rc::new(RefCell::new(record));
+        let ctl = BalanceController::new(model, bs)?;
         let heuristic = FootPlacement::new(&crate::planner::PlannerSettings::default());
         let omega = 1.0 / heuristic.b1;
         Ok(WalkController {
@@ -246,7 +262,8 @@ impl WalkController {
             let k = self.settings.com_stiffness[1] / (self.mass * g * t_i);
             let e = e_z.clamp(-WEIGHT_ERROR_CLIP_M, WEIGHT_ERROR_CLIP_M);
             let dt = self.ctl.settings().dt;
-            self.weight_ratio = (self.weight_ratio - dt * k * e).clamp(0.7, 1.3);
+            self.weight_ratio = (self.weight_ratio - dt * k * e)
+                .clamp(WEIGHT_RATIO_BOUNDS.0, WEIGHT_RATIO_BOUNDS.1);
         }
         let rho = self.weight_ratio;
         d.ydd[1] += (rho - 1.0) * g;
@@ -257,6 +274,41 @@ impl WalkController {
 
     /// One tick; `tau_m` and the record.
     pub fn step(&mut self, s: &Sensed) -> Vec6 {
+        let (soles, out) = self.pattern_sample(s);
+        let com_d = self.model.com(&out.desired.y);
+        let com_m = self.model.com(&s.y);
+        let mut desired = out.desired;
+        self.apply_weight_estimate(com_m[1] - com_d[1], &mut desired);
+        let jd = self.model.com_jacobian(&out.desired.y) * out.desired.yd;
+        let jm = self.model.com_jacobian(&s.y) * s.yd;
+        let lag = self.pattern.blend_lag();
+        let com = TickCom {
+            desired: com_d,
+            measured: com_m,
+            vx: jm[0],
+            err: [com_m[0] - com_d[0] - lag[0], jm[0] - jd[0] - lag[1]],
+        };
+        if self.settings.replan {
+            self.replan_if_due(&out, &com, &soles);
+        }
+        let adjust = self.heuristic_adjust(&out, com.err);
+        self.balance_tick(s, &desired);
+        let fall = self.fall.update(&s.y, &soles, com_m, com_d);
+        self.record_tick(s, &out, &soles, &com, adjust, fall);
+        self.last_tick = Some(WalkTick {
+            pattern: out,
+            com_desired: [com_d[0], com_d[1]],
+            com_measured: [com_m[0], com_m[1]],
+            adjust_x: adjust,
+            fall,
+        });
+        self.last
+    }
+
+    /// The measured soles and the pattern's sample at this tick. A reference
+    /// the leg IK cannot reach (a target beyond the leg) is non-finite: the
+    /// last valid sample is held rather than the torque.
+    fn pattern_sample(&mut self, s: &Sensed) -> ([Vector3<f64>; 2], PatternOutput) {
         let t0 = *self.t0.get_or_insert(s.t);
         let soles = [
             self.model.sole_pose(Foot::Left, &s.y),
@@ -268,50 +320,43 @@ impl WalkController {
             contact_fz: s.contact_fz,
         };
         let mut out = self.pattern.update(&self.model, &input);
-        // A reference the leg IK cannot reach (a target beyond the leg) is
-        // non-finite: hold the last valid sample rather than the torque.
         if out.desired.check().is_err() {
             self.reference_failures += 1;
             if let Some(l) = &self.last_tick {
                 out.desired = l.pattern.desired;
             }
         }
-        let com_d = self.model.com(&out.desired.y);
-        let com_m = self.model.com(&s.y);
-        let mut desired = out.desired;
-        self.apply_weight_estimate(com_m[1] - com_d[1], &mut desired);
-        let jd = self.model.com_jacobian(&out.desired.y) * out.desired.yd;
-        let jm = self.model.com_jacobian(&s.y) * s.yd;
-        // Step planner: at a touchdown, or when the capture-point error
-        // against the plan says the robot was pushed, plan from the
-        // measured CoM state (the new plan applies from the next tick).
-        let lag = self.pattern.blend_lag();
-        let err = [com_m[0] - com_d[0] - lag[0], jm[0] - jd[0] - lag[1]];
-        if self.settings.replan {
-            // The reference's CoM acceleration (sum of the planned f_x over
-            // m), bounded by what friction allows.
-            let mu_g = 0.5 * 9.81;
-            let xdd = ((out.desired.wrench[0][0] + out.desired.wrench[1][0]) / self.mass)
-                .clamp(-mu_g, mu_g);
-            let cp = err[0] + err[1] / self.omega;
-            let push = self.pattern.replanner().is_some_and(|r| {
-                let rs = r.settings();
-                rs.mid_step && cp.abs() > rs.push_threshold_m
-            });
-            if out.touchdown || push {
-                let com = [com_m[0], jm[0], xdd];
-                self.pattern
-                    .replan(&self.model, com, &soles, !out.touchdown);
-                if let Some(r) = self.pattern.replanner() {
-                    self.planner_stats.set(Some(r.stats()));
-                }
+        (soles, out)
+    }
+
+    /// Step planner: at a touchdown, or when the capture-point error
+    /// against the plan says the robot was pushed, plan from the measured
+    /// CoM state (the new plan applies from the next tick).
+    fn replan_if_due(&mut self, out: &PatternOutput, com: &TickCom, soles: &[Vector3<f64>; 2]) {
+        // The reference's CoM acceleration (sum of the planned f_x over m),
+        // bounded by what friction allows.
+        let xdd = ((out.desired.wrench[0][0] + out.desired.wrench[1][0]) / self.mass)
+            .clamp(-REPLAN_XDD_BOUND, REPLAN_XDD_BOUND);
+        let cp = com.err[0] + com.err[1] / self.omega;
+        let push = self.pattern.replanner().is_some_and(|r| {
+            let rs = r.settings();
+            rs.mid_step && cp.abs() > rs.push_threshold_m
+        });
+        if out.touchdown || push {
+            let state = [com.measured[0], com.vx, xdd];
+            self.pattern
+                .replan(&self.model, state, soles, !out.touchdown);
+            if let Some(r) = self.pattern.replanner() {
+                self.planner_stats.set(Some(r.stats()));
             }
         }
-        // Heuristic (17): move the touchdown target with the capture-point
-        // error against the plan.
-        let mut adjust = 0.0;
-        let r = self.pattern.reference();
-        let t_ssp = r.t_ssp();
+    }
+
+    /// Heuristic (17): moves the touchdown target with the capture-point
+    /// error `err` against the plan during the SSP (until the freeze); the
+    /// adjustment in force otherwise.
+    fn heuristic_adjust(&mut self, out: &PatternOutput, err: [f64; 2]) -> f64 {
+        let t_ssp = self.pattern.reference().t_ssp();
         if self.settings.heuristic
             && out.phase == WalkPhase::Ssp
             && out.sigma < t_ssp - self.settings.heuristic_freeze_s
@@ -319,56 +364,65 @@ impl WalkController {
             let planned = self.pattern.nominal_touchdown_x() + self.pattern.plan_adjust();
             let stance_x = self.pattern.frame().origin[0];
             let target = self.heuristic.target(planned, stance_x, err);
-            adjust =
-                (target - planned).clamp(-self.settings.max_adjust_m, self.settings.max_adjust_m);
+            let max = self.settings.max_adjust_m;
+            let adjust = (target - planned).clamp(-max, max);
             self.pattern.set_step_adjust(adjust, 0.0);
+            adjust
         } else if let Some(l) = &self.last_tick {
-            adjust = l.adjust_x;
+            l.adjust_x
+        } else {
+            0.0
         }
+    }
+
+    /// The balancing controller's tick; a refused tick keeps the last torque.
+    fn balance_tick(&mut self, s: &Sensed, desired: &DesiredSample) {
         let sensed = SensedState {
             y: s.y,
             yd: s.yd,
             theta: s.theta,
             thetad: s.thetad,
         };
-        match self.ctl.tick(&sensed, &desired) {
+        match self.ctl.tick(&sensed, desired) {
             Ok(o) => self.last = o.tau_m,
             Err(_) => self.failures += 1,
         }
-        let fall = self.fall.update(&s.y, &soles, com_m, com_d);
+    }
+
+    /// Adds this tick to the record: the touchdown, the walking steps'
+    /// CoT and tracking figures, the first fall and the decimated trace.
+    fn record_tick(
+        &mut self,
+        s: &Sensed,
+        out: &PatternOutput,
+        soles: &[Vector3<f64>; 2],
+        com: &TickCom,
+        adjust: f64,
+        fall: FallState,
+    ) {
         let mut rec = self.record.borrow_mut();
         if out.touchdown {
             let foot = self.pattern.stance().other();
-            WalkRecord::push_bounded(
-                &mut rec.touchdowns,
-                Touchdown {
-                    t: s.t,
-                    step: out.step,
-                    foot,
-                    planned_x: self.pattern.nominal_touchdown_x(),
-                    target_x: self.pattern.nominal_touchdown_x()
-                        + self.pattern.plan_adjust()
-                        + adjust,
-                    measured_x: soles[foot.index()].x,
-                    com: [com_m[0], jm[0]],
-                },
-            );
+            let planned_x = self.pattern.nominal_touchdown_x();
+            let touchdown = Touchdown {
+                t: s.t,
+                step: out.step,
+                foot,
+                planned_x,
+                target_x: planned_x + self.pattern.plan_adjust() + adjust,
+                measured_x: soles[foot.index()].x,
+                com: [com.measured[0], com.vx],
+            };
+            WalkRecord::push_bounded(&mut rec.touchdowns, touchdown);
         }
-        let walking = matches!(out.phase, WalkPhase::Ssp | WalkPhase::Dsp);
-        if walking {
+        if matches!(out.phase, WalkPhase::Ssp | WalkPhase::Dsp) {
             if out.new_step && out.step == 1 {
-                rec.cot_span[0] = Some(com_m[0]);
+                rec.cot_span[0] = Some(com.measured[0]);
             }
-            let dt = self.ctl.settings().dt;
             let qd: Vec6 = s.yd.fixed_rows::<6>(3).into();
-            rec.cot.add(dt, &qd, &s.tau, &s.thetad, &self.last);
-            rec.cot_span[1] = Some(com_m[0]);
-            let ex = (com_m[0] - com_d[0]).abs();
-            let ez = (com_m[1] - com_d[1]).abs();
-            rec.max_com_error[0] = rec.max_com_error[0].max(ex);
-            rec.max_com_error[1] = rec.max_com_error[1].max(ez);
-            rec.com_error_sq.0 += ex * ex;
-            rec.com_error_sq.1 += 1;
+            rec.cot
+                .add(self.ctl.settings().dt, &qd, &s.tau, &s.thetad, &self.last);
+            rec.add_walking_tick(com.measured, com.desired);
         }
         rec.max_pitch = rec.max_pitch.max(s.y[2].abs());
         if fall.is_fall() && rec.detector.is_none() {
@@ -379,25 +433,28 @@ impl WalkController {
                 t: s.t,
                 phase: out.phase,
                 step: out.step,
-                com_desired: [com_d[0], com_d[1]],
-                com_measured: [com_m[0], com_m[1]],
-                com_vx: jm[0],
+                com_desired: [com.desired[0], com.desired[1]],
+                com_measured: [com.measured[0], com.measured[1]],
+                com_vx: com.vx,
                 pitch: [out.desired.y[2], s.y[2]],
                 adjust_x: adjust,
             };
             WalkRecord::push_bounded(&mut rec.trace, row);
         }
         rec.ticks += 1;
-        drop(rec);
-        self.last_tick = Some(WalkTick {
-            pattern: out,
-            com_desired: [com_d[0], com_d[1]],
-            com_measured: [com_m[0], com_m[1]],
-            adjust_x: adjust,
-            fall,
-        });
-        self.last
     }
+}
+
+/// The CoM figures one tick computes once and its steps share.
+struct TickCom {
+    /// Desired CoM `(x, z)` \[m\].
+    desired: Vector2<f64>,
+    /// Measured CoM `(x, z)` \[m\].
+    measured: Vector2<f64>,
+    /// Measured CoM x velocity \[m/s\].
+    vx: f64,
+    /// CoM x error `[e, ė]` against the plan (the blend lag taken out).
+    err: [f64; 2],
 }
 
 impl Controller for WalkController {

@@ -393,77 +393,8 @@ impl PatternGenerator {
 
     /// Advances to time `input.t` and returns the desired sample.
     pub fn update(&mut self, model: &Model, input: &PatternInput) -> PatternOutput {
-        let t = input.t;
-        let r = &self.reference;
-        let (t_ssp, t_end) = (r.t_ssp(), r.duration());
-        let t_warp = 2.0 * r.t_dsp();
-        let mut new_step = false;
-        let mut touchdown = false;
-        // Step transitions.
-        if self.step.index == 0 {
-            if t >= self.step.t0 + t_warp {
-                self.next_step(model, input, self.step.t0 + t_warp);
-                new_step = true;
-            }
-        } else if self.t_stop.is_none() && t - self.step.t0 >= t_end {
-            let t0 = self.step.t0 + t_end;
-            self.next_step(model, input, t0);
-            new_step = true;
-        }
-        // Primitive time and warp of this tick.
-        let (warp, phase, blend): (Warp, WalkPhase, f64) = if self.step.index == 0 {
-            let tau = t - self.step.t0;
-            if tau < 0.0 {
-                ([t_ssp, 0.0, 0.0], WalkPhase::Stand, 0.0)
-            } else {
-                let s = tau / t_warp;
-                let sigma = t_ssp + t_warp * integral_smooth_step(s);
-                (
-                    [sigma, smooth_step(s, 0), smooth_step(s, 1) / t_warp],
-                    WalkPhase::Start,
-                    smooth_step(s, 0),
-                )
-            }
-        } else if let Some(ts) = self.t_stop {
-            let tau = t - ts;
-            let s = tau / t_warp;
-            if s < 1.0 {
-                let sigma = t_ssp + t_warp * (s.max(0.0) - integral_smooth_step(s));
-                (
-                    [sigma, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
-                    WalkPhase::Stop,
-                    1.0 - smooth_step(s, 0),
-                )
-            } else {
-                let rest = (tau - t_warp) / self.settings.rest_blend_s;
-                (
-                    [t_end, 0.0, 0.0],
-                    WalkPhase::Stopped,
-                    1.0 - smooth_step(rest, 0),
-                )
-            }
-        } else {
-            let sigma = t - self.step.t0;
-            let last = self.step.index >= self.settings.steps;
-            if last && sigma >= t_ssp {
-                // Decelerate from this touchdown on.
-                self.t_stop = Some(self.step.t0 + t_ssp);
-                let s = (sigma - t_ssp) / t_warp;
-                let sg = t_ssp + t_warp * (s - integral_smooth_step(s));
-                (
-                    [sg, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
-                    WalkPhase::Stop,
-                    1.0 - smooth_step(s, 0),
-                )
-            } else {
-                let ph = if sigma < t_ssp {
-                    WalkPhase::Ssp
-                } else {
-                    WalkPhase::Dsp
-                };
-                ([sigma, 1.0, 0.0], ph, 1.0)
-            }
-        };
+        let new_step = self.advance_step(model, input);
+        let (warp, phase, blend) = self.warp_at(input.t);
         // Swing target of this step (the heuristic may move it every tick).
         if self.step.index > 0 && !self.step.touched {
             let sw = &mut self.step.frame.swing;
@@ -476,10 +407,121 @@ impl PatternGenerator {
         self.step.frame.swing_extra = swing_extra;
         self.last_sigma = sigma;
         let rs: RefSample = self.reference.sample(&self.step.frame, warp);
-        // Contact flags.
+        let (contact, touchdown) = self.contacts(phase, sigma, input);
+        let wrench = self.blended_wrench(phase, blend, &rs);
+        if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
+            self.freeze_rest_wrench(model);
+        }
+        self.phase = phase;
+        PatternOutput {
+            desired: DesiredSample {
+                y: rs.y,
+                yd: rs.yd,
+                ydd: rs.ydd,
+                wrench,
+                contact,
+            },
+            phase,
+            step: self.step.index,
+            sigma,
+            touchdown,
+            new_step,
+        }
+    }
+
+    /// Step transitions: the start ends after `2 t_dsp`, a step after the
+    /// primitive's duration (none once stopping). True when a new step began.
+    fn advance_step(&mut self, model: &Model, input: &PatternInput) -> bool {
+        let t = input.t;
+        let t_warp = 2.0 * self.reference.t_dsp();
+        let t_end = self.reference.duration();
+        if self.step.index == 0 {
+            if t >= self.step.t0 + t_warp {
+                self.next_step(model, input, self.step.t0 + t_warp);
+                return true;
+            }
+        } else if self.t_stop.is_none() && t - self.step.t0 >= t_end {
+            let t0 = self.step.t0 + t_end;
+            self.next_step(model, input, t0);
+            return true;
+        }
+        false
+    }
+
+    /// Primitive time and warp `[σ, σ̇, σ̈]` at time `t`, the phase, and the
+    /// blend of the planned wrenches against the static split (1: planned).
+    /// Starts the stop at the last step's touchdown.
+    fn warp_at(&mut self, t: f64) -> (Warp, WalkPhase, f64) {
+        let r = &self.reference;
+        let (t_ssp, t_end) = (r.t_ssp(), r.duration());
+        let t_warp = 2.0 * r.t_dsp();
+        if self.step.index == 0 {
+            let tau = t - self.step.t0;
+            if tau < 0.0 {
+                return ([t_ssp, 0.0, 0.0], WalkPhase::Stand, 0.0);
+            }
+            let s = tau / t_warp;
+            let sigma = t_ssp + t_warp * integral_smooth_step(s);
+            return (
+                [sigma, smooth_step(s, 0), smooth_step(s, 1) / t_warp],
+                WalkPhase::Start,
+                smooth_step(s, 0),
+            );
+        }
+        if let Some(ts) = self.t_stop {
+            let tau = t - ts;
+            let s = tau / t_warp;
+            if s < 1.0 {
+                let sigma = t_ssp + t_warp * (s.max(0.0) - integral_smooth_step(s));
+                return (
+                    [sigma, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
+                    WalkPhase::Stop,
+                    1.0 - smooth_step(s, 0),
+                );
+            }
+            let rest = (tau - t_warp) / self.settings.rest_blend_s;
+            return (
+                [t_end, 0.0, 0.0],
+                WalkPhase::Stopped,
+                1.0 - smooth_step(rest, 0),
+            );
+        }
+        let sigma = t - self.step.t0;
+        let last = self.step.index >= self.settings.steps;
+        if last && sigma >= t_ssp {
+            // Decelerate from this touchdown on.
+            self.t_stop = Some(self.step.t0 + t_ssp);
+            let s = (sigma - t_ssp) / t_warp;
+            let sg = t_ssp + t_warp * (s - integral_smooth_step(s));
+            return (
+                [sg, 1.0 - smooth_step(s, 0), -smooth_step(s, 1) / t_warp],
+                WalkPhase::Stop,
+                1.0 - smooth_step(s, 0),
+            );
+        }
+        let ph = if sigma < t_ssp {
+            WalkPhase::Ssp
+        } else {
+            WalkPhase::Dsp
+        };
+        ([sigma, 1.0, 0.0], ph, 1.0)
+    }
+
+    /// Contact flags (left, right) at primitive time `sigma`, and whether the
+    /// swing foot touched down in this tick (at `t_ssp`, or early when the
+    /// measured normal force says so).
+    fn contacts(
+        &mut self,
+        phase: WalkPhase,
+        sigma: f64,
+        input: &PatternInput,
+    ) -> ([bool; 2], bool) {
+        let t_ssp = self.reference.t_ssp();
+        let t_end = self.reference.duration();
         let st = self.step.frame.stance.index();
         let sw = 1 - st;
         let mut contact = [true, true];
+        let mut touchdown = false;
         if matches!(phase, WalkPhase::Ssp | WalkPhase::Dsp) {
             if !self.step.touched {
                 let early = sigma >= self.settings.early_touchdown_fraction * t_ssp
@@ -504,42 +546,31 @@ impl PatternGenerator {
             // The rear (left) foot lifts off at the end of the start.
             contact[st] = !(releasing && self.settings.steps > 0);
         }
-        // Wrench: blend with the static split at rest.
-        let w_static = self.static_wrench[if phase == WalkPhase::Stopped || phase == WalkPhase::Stop
-        {
-            1
-        } else {
-            0
-        }];
-        let wrench = [
+        (contact, touchdown)
+    }
+
+    /// The planned wrenches blended with the static split (the initial one,
+    /// or the final rest posture's once stopping) by `blend`.
+    fn blended_wrench(&self, phase: WalkPhase, blend: f64, rs: &RefSample) -> [Vector3<f64>; 2] {
+        let stopping = phase == WalkPhase::Stopped || phase == WalkPhase::Stop;
+        let w_static = self.static_wrench[usize::from(stopping)];
+        [
             rs.wrench[0] * blend + w_static[0] * (1.0 - blend),
             rs.wrench[1] * blend + w_static[1] * (1.0 - blend),
-        ];
-        if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
-            // Static split at the final rest posture (computed once).
-            let mut f = self.step.frame;
-            f.trunk = [Ramp::constant(f.trunk[0].to), Ramp::constant(f.trunk[1].to)];
-            let (trunk_end, swing_end) = self.plan_offsets(t_end);
-            f.trunk_extra = [trunk_end[0], 0.0, 0.0, 0.0, 0.0];
-            f.swing_extra = [swing_end[0], 0.0, 0.0, 0.0, 0.0];
-            let y_rest = self.reference.sample(&f, [t_end, 0.0, 0.0]).y;
-            self.static_wrench[1] = static_balance(model, &y_rest).1;
-        }
-        self.phase = phase;
-        PatternOutput {
-            desired: DesiredSample {
-                y: rs.y,
-                yd: rs.yd,
-                ydd: rs.ydd,
-                wrench,
-                contact,
-            },
-            phase,
-            step: self.step.index,
-            sigma,
-            touchdown,
-            new_step,
-        }
+        ]
+    }
+
+    /// The static split at the final rest posture (computed once, as the
+    /// stop begins).
+    fn freeze_rest_wrench(&mut self, model: &Model) {
+        let t_end = self.reference.duration();
+        let mut f = self.step.frame;
+        f.trunk = [Ramp::constant(f.trunk[0].to), Ramp::constant(f.trunk[1].to)];
+        let (trunk_end, swing_end) = self.plan_offsets(t_end);
+        f.trunk_extra = [trunk_end[0], 0.0, 0.0, 0.0, 0.0];
+        f.swing_extra = [swing_end[0], 0.0, 0.0, 0.0, 0.0];
+        let y_rest = self.reference.sample(&f, [t_end, 0.0, 0.0]).y;
+        self.static_wrench[1] = static_balance(model, &y_rest).1;
     }
 
     /// Ends the current step at real time `t0` and places the next one at

@@ -6,6 +6,7 @@ use super::controller::Touchdown;
 use super::cot::CotAccumulator;
 use super::pattern::WalkPhase;
 use crate::gait::PowerModel;
+use nalgebra::Vector2;
 use serde::Serialize;
 
 /// One trace row.
@@ -89,6 +90,18 @@ impl WalkRecord {
             [Some(a), Some(b)] => Some(b - a),
             _ => None,
         }
+    }
+
+    /// Adds a walking tick's CoM tracking (measured and desired `(x, z)`):
+    /// the CoT span's end, the worst errors and the RMS sums.
+    pub(crate) fn add_walking_tick(&mut self, com_m: Vector2<f64>, com_d: Vector2<f64>) {
+        self.cot_span[1] = Some(com_m[0]);
+        let ex = (com_m[0] - com_d[0]).abs();
+        let ez = (com_m[1] - com_d[1]).abs();
+        self.max_com_error[0] = self.max_com_error[0].max(ex);
+        self.max_com_error[1] = self.max_com_error[1].max(ez);
+        self.com_error_sq.0 += ex * ex;
+        self.com_error_sq.1 += 1;
     }
 
     /// Pushes `x` if there is room (never reallocates).
