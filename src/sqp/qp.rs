@@ -21,29 +21,12 @@
 //! well, `solve` tries the method first, certifies its answer on the QP's
 //! KKT conditions, and hands clarabel the data (only then) when the answer
 //! is not certified.
-use super::clarabel_qp::{self, ClarabelOutcome};
+use super::clarabel_qp::{self, ClarabelOutcome, ConeRows};
 use super::pattern::{CscPattern, RowView};
 use super::qp_method::{certify, make_backend, ActiveSetQp, ActiveSetStatus, QpData};
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
-
-/// What a QP row constrains.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RowKind {
-    /// `c_i + J_i d = gl_i` (zero cone).
-    Eq,
-    /// `c_i + J_i d <= gu_i`.
-    GUpper,
-    /// `c_i + J_i d >= gl_i`.
-    GLower,
-    /// `x_j + d_j <= xu_j`.
-    XUpper,
-    /// `x_j + d_j >= xl_j`.
-    XLower,
-    /// Elastic slack `>= 0` (index of the slack variable).
-    Slack,
-}
 
 /// Source of one nonzero of `A`: an entry of `J` times a sign, or a constant.
 #[derive(Debug, Clone, Copy)]
@@ -127,10 +110,6 @@ struct Natural {
     rows: RowView,
     pu: CscPattern,
     jac: Vec<f64>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
-    dl: Vec<f64>,
-    du: Vec<f64>,
     r: Vec<f64>,
     p_changed: bool,
 }
@@ -150,8 +129,14 @@ pub struct Qp {
     pub stats: QpStats,
     n: usize,
     m: usize,
-    /// Rows in clarabel order: (kind, constraint/variable/slack index).
-    pub rows: Vec<(RowKind, usize)>,
+    /// clarabel's rows over the two-sided rows (constraints, then variable
+    /// bounds); the elastic slack rows follow them.
+    cr: ConeRows,
+    /// Sides of the two-sided rows in the step `d` (`g - c`, `x_bound - x`).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// Multipliers of the two-sided rows (clarabel's answer).
+    y: Vec<f64>,
     a_src: Vec<ASrc>,
     a_nz: Vec<f64>,
     p_nz: Vec<f64>,
@@ -176,16 +161,17 @@ impl std::fmt::Debug for Qp {
         f.debug_struct("Qp")
             .field("n", &self.n)
             .field("m", &self.m)
-            .field("rows", &self.rows.len())
+            .field("rows", &self.cr.rows.len())
             .field("elastic", &self.elastic)
             .field("active_set", &self.natural.as_ref().map(|n| &n.backend))
             .finish()
     }
 }
 
-/// The rows of the QP in clarabel order (equalities first, for the zero
-/// cone), the number of equality rows, and each constraint's slack index.
-fn qp_rows(n: usize, bd: &Bounds, elastic: bool) -> (Vec<(RowKind, usize)>, usize, Vec<usize>) {
+/// The rows of the QP in clarabel order over the two-sided rows `k < m`
+/// (constraints) and `m + j` (variable bounds), the number of elastic slack
+/// pairs, and each constraint's slack index.
+fn qp_rows(n: usize, bd: &Bounds, elastic: bool) -> (ConeRows, usize, Vec<usize>) {
     let m = bd.gl.len();
     let mut slack_of = vec![usize::MAX; m];
     let mut nc = 0;
@@ -198,55 +184,35 @@ fn qp_rows(n: usize, bd: &Bounds, elastic: bool) -> (Vec<(RowKind, usize)>, usiz
         }
     }
     let nslack = if elastic { nc } else { 0 };
-    let mut rows = Vec::new();
-    for i in 0..m {
-        if bd.is_eq(i) && bd.gl[i].is_finite() {
-            rows.push((RowKind::Eq, i));
-        }
-    }
-    let n_zero = rows.len();
-    for i in 0..m {
-        if !bd.is_eq(i) && bd.gu[i].is_finite() {
-            rows.push((RowKind::GUpper, i));
-        }
-        if !bd.is_eq(i) && bd.gl[i].is_finite() {
-            rows.push((RowKind::GLower, i));
-        }
-    }
-    for j in 0..n {
-        if bd.xu[j].is_finite() {
-            rows.push((RowKind::XUpper, j));
-        }
-        if bd.xl[j].is_finite() {
-            rows.push((RowKind::XLower, j));
-        }
-    }
-    for k in 0..2 * nslack {
-        rows.push((RowKind::Slack, k));
-    }
-    (rows, n_zero, slack_of)
+    let cr = ConeRows::new(
+        m + n,
+        |k| k < m && bd.is_eq(k) && bd.gl[k].is_finite(),
+        |k| if k < m { bd.gl[k] } else { bd.xl[k - m] }.is_finite(),
+        |k| if k < m { bd.gu[k] } else { bd.xu[k - m] }.is_finite(),
+    );
+    (cr, nslack, slack_of)
 }
 
 /// `A` in CSC: for each QP variable (d, then the slacks p and n), its rows
-/// and where each value comes from.
+/// and where each value comes from. The slack rows (`p, n >= 0`) follow
+/// the rows of `cr`.
 fn a_matrix(
     n: usize,
-    rows: &[(RowKind, usize)],
+    cr: &ConeRows,
+    nslack: usize,
     slack_of: &[usize],
     jac: &CscPattern,
 ) -> (Vec<usize>, Vec<usize>, Vec<ASrc>) {
     let m = slack_of.len();
-    let nslack = rows.iter().filter(|r| r.0 == RowKind::Slack).count() / 2;
     let nv = n + 2 * nslack;
+    let base = cr.rows.len();
     // QP rows of each constraint and bound.
     let (mut g_rows, mut x_rows) = (vec![Vec::new(); m], vec![Vec::new(); n]);
-    for (r, &(kind, idx)) in rows.iter().enumerate() {
-        match kind {
-            RowKind::Eq | RowKind::GUpper => g_rows[idx].push((r, 1.0)),
-            RowKind::GLower => g_rows[idx].push((r, -1.0)),
-            RowKind::XUpper => x_rows[idx].push((r, 1.0)),
-            RowKind::XLower => x_rows[idx].push((r, -1.0)),
-            RowKind::Slack => {}
+    for (r, &(k, sg)) in cr.rows.iter().enumerate() {
+        if k < m {
+            g_rows[k].push((r, sg));
+        } else {
+            x_rows[k - m].push((r, sg));
         }
     }
     let mut colptr = vec![0usize; nv + 1];
@@ -269,17 +235,12 @@ fn a_matrix(
             let k = c - n;
             let sc = k % nslack.max(1);
             let sign_p = if k < nslack { 1.0 } else { -1.0 };
-            for (r, &(kind, idx)) in rows.iter().enumerate() {
-                let src = match kind {
-                    RowKind::Eq | RowKind::GUpper if slack_of[idx] == sc => Some(sign_p),
-                    RowKind::GLower if slack_of[idx] == sc => Some(-sign_p),
-                    RowKind::Slack if idx == k => Some(-1.0),
-                    _ => None,
-                };
-                if let Some(v) = src {
-                    col.push((r, ASrc::Const(v)));
+            for (r, &(idx, sg)) in cr.rows.iter().enumerate() {
+                if idx < m && slack_of[idx] == sc {
+                    col.push((r, ASrc::Const(sg * sign_p)));
                 }
             }
+            col.push((base + k, ASrc::Const(-1.0)));
         }
         col.sort_by_key(|e| e.0);
         for &(r, s) in &col {
@@ -305,10 +266,10 @@ impl Qp {
         pu: &CscPattern,
     ) -> Result<Self, String> {
         let m = bd.gl.len();
-        let (rows, n_zero, slack_of) = qp_rows(n, bd, elastic);
-        let (colptr, rowval, a_src) = a_matrix(n, &rows, &slack_of, jac);
+        let (cr, nslack, slack_of) = qp_rows(n, bd, elastic);
+        let (colptr, rowval, a_src) = a_matrix(n, &cr, nslack, &slack_of, jac);
         let nv = colptr.len() - 1;
-        let nr = rows.len();
+        let nr = cr.rows.len() + 2 * nslack;
         let a_nz: Vec<f64> = a_src
             .iter()
             .map(|s| match *s {
@@ -327,7 +288,7 @@ impl Qp {
         let am = CscMatrix::new(nr, nv, colptr, rowval, a_nz.clone());
         let q = vec![0.0; nv];
         let b = vec![0.0; nr];
-        let cones = clarabel_qp::cones(n_zero, nr);
+        let cones = cr.cones(2 * nslack);
         let cs = clarabel_qp::settings(set.qp_max_iter, set.qp_tol);
         let setup = Some(Box::new(ClarabelSetup {
             pm,
@@ -343,10 +304,6 @@ impl Qp {
                 rows: RowView::new(jac),
                 pu: pu.clone(),
                 jac: vec![0.0; jac.nnz()],
-                lo: vec![0.0; m],
-                hi: vec![0.0; m],
-                dl: vec![0.0; n],
-                du: vec![0.0; n],
                 r: vec![0.0; n],
                 p_changed: true,
             })
@@ -355,7 +312,10 @@ impl Qp {
             stats: QpStats::default(),
             n,
             m,
-            rows,
+            cr,
+            lo: vec![0.0; m + n],
+            hi: vec![0.0; m + n],
+            y: vec![0.0; m + n],
             a_src,
             a_nz,
             p_nz,
@@ -404,27 +364,14 @@ impl Qp {
         for v in &mut self.q[n..] {
             *v = nu;
         }
-        self.fill_b(c, x, bd);
+        self.fill_sides(c, x, bd);
         if let Some(nat) = self.natural.as_mut() {
             nat.p_changed = true;
-            Self::fill_natural(nat, c, x, bd);
         }
         self.stale_p = true;
         self.stale_a = true;
         self.stale_rhs = true;
         Ok(())
-    }
-
-    /// Row sides and bounds in the step `d`.
-    fn fill_natural(nat: &mut Natural, c: &[f64], x: &[f64], bd: &Bounds) {
-        for i in 0..c.len() {
-            nat.lo[i] = bd.gl[i] - c[i];
-            nat.hi[i] = bd.gu[i] - c[i];
-        }
-        for j in 0..x.len() {
-            nat.dl[j] = bd.xl[j] - x[j];
-            nat.du[j] = bd.xu[j] - x[j];
-        }
     }
 
     /// Give clarabel whatever changed since it last solved (building it
@@ -475,25 +422,24 @@ impl Qp {
         bd: &Bounds,
     ) -> Result<(), String> {
         self.q[..self.n].copy_from_slice(q_d);
-        self.fill_b(c, x, bd);
-        if let Some(nat) = self.natural.as_mut() {
-            Self::fill_natural(nat, c, x, bd);
-        }
+        self.fill_sides(c, x, bd);
         self.stale_rhs = true;
         Ok(())
     }
 
-    fn fill_b(&mut self, c: &[f64], x: &[f64], bd: &Bounds) {
-        for (b, &(kind, i)) in self.b.iter_mut().zip(&self.rows) {
-            *b = match kind {
-                RowKind::Eq => bd.gl[i] - c[i],
-                RowKind::GUpper => bd.gu[i] - c[i],
-                RowKind::GLower => c[i] - bd.gl[i],
-                RowKind::XUpper => bd.xu[i] - x[i],
-                RowKind::XLower => x[i] - bd.xl[i],
-                RowKind::Slack => 0.0,
-            };
+    /// The sides of the two-sided rows in the step `d` and clarabel's
+    /// right-hand sides from them (the slack rows' stay zero).
+    fn fill_sides(&mut self, c: &[f64], x: &[f64], bd: &Bounds) {
+        let m = self.m;
+        for i in 0..m {
+            self.lo[i] = bd.gl[i] - c[i];
+            self.hi[i] = bd.gu[i] - c[i];
         }
+        for j in 0..self.n {
+            self.lo[m + j] = bd.xl[j] - x[j];
+            self.hi[m + j] = bd.xu[j] - x[j];
+        }
+        self.cr.rhs(&self.lo, &self.hi, &mut self.b);
     }
 
     /// Solve; on a usable outcome write the step `d` (length n) and the
@@ -529,10 +475,10 @@ impl Qp {
                 q: &self.q[..self.n],
                 rows: &nat.rows,
                 jac: &nat.jac,
-                lo: &nat.lo,
-                hi: &nat.hi,
-                dl: &nat.dl,
-                du: &nat.du,
+                lo: &self.lo[..self.m],
+                hi: &self.hi[..self.m],
+                dl: &self.lo[self.m..],
+                du: &self.hi[self.m..],
                 p_changed: nat.p_changed,
             };
             let rep = nat.backend.solve(&data, d, lam_g, lam_x);
@@ -565,17 +511,9 @@ impl Qp {
             }
         };
         d.copy_from_slice(&sol.x[..self.n]);
-        lam_g.fill(0.0);
-        lam_x.fill(0.0);
-        for (&z, &(kind, i)) in sol.z.iter().zip(&self.rows) {
-            match kind {
-                RowKind::Eq | RowKind::GUpper => lam_g[i] += z,
-                RowKind::GLower => lam_g[i] -= z,
-                RowKind::XUpper => lam_x[i] += z,
-                RowKind::XLower => lam_x[i] -= z,
-                RowKind::Slack => {}
-            }
-        }
+        self.cr.multipliers(&sol.z, &mut self.y);
+        lam_g.copy_from_slice(&self.y[..self.m]);
+        lam_x.copy_from_slice(&self.y[self.m..]);
         if let Some(nat) = self.natural.as_mut() {
             nat.backend.fallback_solution(lam_g, lam_x);
         }

@@ -62,6 +62,136 @@ fn check_finite(problem: &str, cb: Callback, v: &[f64]) -> Result<(), SqpError> 
     }
 }
 
+/// The Hessian `settings.hessian` needs is one the problem provides.
+fn check_hessian_available<P: Problem>(
+    problem: &P,
+    settings: &SqpSettings,
+    name: &str,
+) -> Result<(), SqpError> {
+    let missing = |needs| {
+        Err(SqpError::HessianUnavailable {
+            problem: name.to_string(),
+            mode: settings.hessian,
+            needs,
+        })
+    };
+    match settings.hessian {
+        HessianMode::Exact if !problem.has_hessian() => {
+            missing("Problem::hessian (has_hessian() is false)")
+        }
+        HessianMode::GaussNewton if problem.n_residuals() == 0 => {
+            missing("least-squares residuals (n_residuals() is 0)")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The problem's bounds, checked (no NaN, lower <= upper, not infinite on
+/// the wrong side), with sides beyond `settings.infinity` made infinite.
+fn read_bounds<P: Problem>(
+    problem: &mut P,
+    settings: &SqpSettings,
+    name: &str,
+) -> Result<Bounds, SqpError> {
+    let (n, m) = (problem.n(), problem.m());
+    let mut bd = Bounds {
+        xl: vec![0.0; n],
+        xu: vec![0.0; n],
+        gl: vec![0.0; m],
+        gu: vec![0.0; m],
+    };
+    problem.bounds(&mut bd.xl, &mut bd.xu, &mut bd.gl, &mut bd.gu);
+    let inf = settings.infinity;
+    for (kind, lo, hi) in [("x", &mut bd.xl, &mut bd.xu), ("g", &mut bd.gl, &mut bd.gu)] {
+        for i in 0..lo.len() {
+            let (l, u) = (lo[i], hi[i]);
+            if l.is_nan() || u.is_nan() || l > u || l >= inf || u <= -inf {
+                return Err(SqpError::InconsistentBounds {
+                    problem: name.to_string(),
+                    kind,
+                    index: i,
+                    lower: l,
+                    upper: u,
+                });
+            }
+            if l <= -inf {
+                lo[i] = f64::NEG_INFINITY;
+            }
+            if u >= inf {
+                hi[i] = f64::INFINITY;
+            }
+        }
+    }
+    Ok(bd)
+}
+
+/// The problem's Jacobian, Hessian and residual-Jacobian patterns, each
+/// checked against the problem's sizes.
+fn read_patterns<P: Problem>(
+    problem: &P,
+    name: &str,
+) -> Result<(CscPattern, CscPattern, CscPattern), SqpError> {
+    let (n, m, nr) = (problem.n(), problem.m(), problem.n_residuals());
+    let jp = problem.jacobian_pattern();
+    check_pattern(name, "jacobian", &jp, m, n, false)?;
+    let hp = problem.hessian_pattern();
+    if problem.has_hessian() {
+        check_pattern(name, "hessian", &hp, n, n, true)?;
+    }
+    let jrp = problem.residual_jacobian_pattern();
+    if nr > 0 {
+        check_pattern(name, "residual_jacobian", &jrp, nr, n, false)?;
+    }
+    Ok((jp, hp, jrp))
+}
+
+/// First derivatives at the start projected into the bounds (checked
+/// finite, and the problem's own check there), and the scaling from them.
+fn start_scaling<P: Problem>(
+    problem: &mut P,
+    settings: &SqpSettings,
+    name: &str,
+    x0: &[f64],
+    bd: &Bounds,
+    jp: &CscPattern,
+) -> Result<Scaling, SqpError> {
+    let n = x0.len();
+    let xs: Vec<f64> = (0..n).map(|j| x0[j].max(bd.xl[j]).min(bd.xu[j])).collect();
+    let mut grad = vec![0.0; n];
+    let mut jac = vec![0.0; jp.nnz()];
+    problem.gradient(&xs, &mut grad);
+    check_finite(name, Callback::Gradient, &grad)?;
+    problem.jacobian(&xs, &mut jac);
+    check_finite(name, Callback::Jacobian, &jac)?;
+    problem.validate_at(&xs)?;
+    Ok(if settings.scaling {
+        Scaling::gradient_based(&grad, jp, &jac, settings.scaling_max_gradient)
+    } else {
+        Scaling::unit(problem.m())
+    })
+}
+
+/// The Hessian work (dense path for BFGS or up to `DENSE_MAX_N`
+/// variables, else the exact or Gauss-Newton pattern) and the normal QP.
+fn qp_buffers(
+    n: usize,
+    settings: &SqpSettings,
+    bd: &Bounds,
+    (jp, hp, jrp): (&CscPattern, &CscPattern, &CscPattern),
+) -> Result<(HessianWork, Qp), SqpError> {
+    let dense = settings.hessian == HessianMode::Bfgs || n <= DENSE_MAX_N;
+    let kind = match settings.hessian {
+        _ if dense => ModelKind::Dense,
+        HessianMode::GaussNewton => ModelKind::GaussNewton,
+        _ => ModelKind::Exact,
+    };
+    let can_be_active = |i: usize| bd.gl[i].is_finite() || bd.gu[i].is_finite();
+    let hess =
+        HessianWork::new(n, kind, hp, jp, can_be_active, jrp, dense).map_err(SqpError::QpSetup)?;
+    let qp = Qp::new(n, bd, false, settings, jp, &hess.pu).map_err(SqpError::QpSetup)?;
+    Ok((hess, qp))
+}
+
 impl<P: Problem> Solver<P> {
     /// Validate settings and problem data (sizes, bounds, callbacks finite
     /// at the starting point) and allocate everything the solve needs.
@@ -69,101 +199,22 @@ impl<P: Problem> Solver<P> {
         settings.validate()?;
         problem.validate()?;
         let name = problem.name().to_string();
-        let (n, m) = (problem.n(), problem.m());
+        let (n, m, nr) = (problem.n(), problem.m(), problem.n_residuals());
         if n == 0 {
             return Err(SqpError::EmptyProblem { problem: name });
         }
-        let nr = problem.n_residuals();
-        match settings.hessian {
-            HessianMode::Exact if !problem.has_hessian() => {
-                return Err(SqpError::HessianUnavailable {
-                    problem: name,
-                    mode: settings.hessian,
-                    needs: "Problem::hessian (has_hessian() is false)",
-                })
-            }
-            HessianMode::GaussNewton if nr == 0 => {
-                return Err(SqpError::HessianUnavailable {
-                    problem: name,
-                    mode: settings.hessian,
-                    needs: "least-squares residuals (n_residuals() is 0)",
-                })
-            }
-            _ => {}
-        }
-        let mut bd = Bounds {
-            xl: vec![0.0; n],
-            xu: vec![0.0; n],
-            gl: vec![0.0; m],
-            gu: vec![0.0; m],
-        };
-        problem.bounds(&mut bd.xl, &mut bd.xu, &mut bd.gl, &mut bd.gu);
-        let inf = settings.infinity;
-        for (kind, lo, hi) in [("x", &mut bd.xl, &mut bd.xu), ("g", &mut bd.gl, &mut bd.gu)] {
-            for i in 0..lo.len() {
-                let (l, u) = (lo[i], hi[i]);
-                if l.is_nan() || u.is_nan() || l > u || l >= inf || u <= -inf {
-                    return Err(SqpError::InconsistentBounds {
-                        problem: name,
-                        kind,
-                        index: i,
-                        lower: l,
-                        upper: u,
-                    });
-                }
-                if l <= -inf {
-                    lo[i] = f64::NEG_INFINITY;
-                }
-                if u >= inf {
-                    hi[i] = f64::INFINITY;
-                }
-            }
-        }
+        check_hessian_available(&problem, &settings, &name)?;
+        let mut bd = read_bounds(&mut problem, &settings, &name)?;
         let mut x0 = vec![0.0; n];
         problem.initial_point(&mut x0);
         check_finite(&name, Callback::InitialPoint, &x0)?;
-        // First derivatives at the (projected) start: scaling and the check
-        // of the declared Jacobian pattern.
-        let mut xs = x0.clone();
-        for j in 0..n {
-            xs[j] = xs[j].max(bd.xl[j]).min(bd.xu[j]);
-        }
-        let jp = problem.jacobian_pattern();
-        check_pattern(&name, "jacobian", &jp, m, n, false)?;
-        let hp = problem.hessian_pattern();
-        if problem.has_hessian() {
-            check_pattern(&name, "hessian", &hp, n, n, true)?;
-        }
-        let jrp = problem.residual_jacobian_pattern();
-        if nr > 0 {
-            check_pattern(&name, "residual_jacobian", &jrp, nr, n, false)?;
-        }
-        let mut grad = vec![0.0; n];
-        let mut jac = vec![0.0; jp.nnz()];
-        problem.gradient(&xs, &mut grad);
-        check_finite(&name, Callback::Gradient, &grad)?;
-        problem.jacobian(&xs, &mut jac);
-        check_finite(&name, Callback::Jacobian, &jac)?;
-        problem.validate_at(&xs)?;
-        let scale = if settings.scaling {
-            Scaling::gradient_based(&grad, &jp, &jac, settings.scaling_max_gradient)
-        } else {
-            Scaling::unit(m)
-        };
+        let (jp, hp, jrp) = read_patterns(&problem, &name)?;
+        let scale = start_scaling(&mut problem, &settings, &name, &x0, &bd, &jp)?;
         for i in 0..m {
             bd.gl[i] *= scale.g[i];
             bd.gu[i] *= scale.g[i];
         }
-        let dense = settings.hessian == HessianMode::Bfgs || n <= DENSE_MAX_N;
-        let kind = match settings.hessian {
-            _ if dense => ModelKind::Dense,
-            HessianMode::GaussNewton => ModelKind::GaussNewton,
-            _ => ModelKind::Exact,
-        };
-        let can_be_active = |i: usize| bd.gl[i].is_finite() || bd.gu[i].is_finite();
-        let hess = HessianWork::new(n, kind, &hp, &jp, can_be_active, &jrp, dense)
-            .map_err(SqpError::QpSetup)?;
-        let qp = Qp::new(n, &bd, false, &settings, &jp, &hess.pu).map_err(SqpError::QpSetup)?;
+        let (hess, qp) = qp_buffers(n, &settings, &bd, (&jp, &hp, &jrp))?;
         let (record, max_iter) = (settings.record_history, settings.max_iter);
         let mut s = Solver {
             problem,

@@ -2,7 +2,7 @@
 //! form (an equality row in the zero cone, each finite side of an
 //! inequality row in the nonnegative cone), one solver built at setup and
 //! updated in place (presolve and zero dropping off, so updates stay legal).
-use crate::sqp::clarabel_qp::{self, ClarabelOutcome};
+use crate::sqp::clarabel_qp::{self, ClarabelOutcome, ConeRows};
 use crate::sqp::CscPattern;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver};
@@ -12,9 +12,8 @@ pub(super) type FallbackOutcome = ClarabelOutcome;
 
 /// clarabel on the general-form QP.
 pub(super) struct Fallback {
-    /// For each clarabel row: the QP row and the side (+1 upper or
-    /// equality, -1 lower).
-    rows: Vec<(usize, f64)>,
+    /// clarabel's rows.
+    rows: ConeRows,
     /// For each nonzero of clarabel's `A`: the nonzero of the QP's `A` and
     /// its sign.
     a_src: Vec<(usize, f64)>,
@@ -26,7 +25,7 @@ pub(super) struct Fallback {
 impl std::fmt::Debug for Fallback {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Fallback")
-            .field("rows", &self.rows.len())
+            .field("rows", &self.rows.rows.len())
             .finish()
     }
 }
@@ -44,23 +43,9 @@ impl Fallback {
         tol: f64,
     ) -> Result<Self, String> {
         let (n, r) = (p.ncols(), a.nrows());
-        let mut rows = Vec::new();
-        for k in 0..r {
-            if eq[k] {
-                rows.push((k, 1.0));
-            }
-        }
-        let n_zero = rows.len();
-        for k in 0..r {
-            if !eq[k] && hi[k] {
-                rows.push((k, 1.0));
-            }
-            if !eq[k] && lo[k] {
-                rows.push((k, -1.0));
-            }
-        }
+        let cr = ConeRows::new(r, |k| eq[k], |k| lo[k], |k| hi[k]);
         let mut of_row: Vec<Vec<usize>> = vec![Vec::new(); r];
-        for (c, &(k, _)) in rows.iter().enumerate() {
+        for (c, &(k, _)) in cr.rows.iter().enumerate() {
             of_row[k].push(c);
         }
         let mut colptr = vec![0usize; n + 1];
@@ -70,7 +55,7 @@ impl Fallback {
             col.clear();
             for e in a.col(j) {
                 for &c in &of_row[a.rowval()[e]] {
-                    col.push((c, e, rows[c].1));
+                    col.push((c, e, cr.rows[c].1));
                 }
             }
             col.sort_by_key(|t| t.0);
@@ -86,14 +71,14 @@ impl Fallback {
             .map(|(i, j, _)| if i == j { 1.0 } else { 0.0 })
             .collect();
         let pm = CscMatrix::new(n, n, p.colptr().to_vec(), p.rowval().to_vec(), p_nz);
-        let am = CscMatrix::new(rows.len(), n, colptr, rowval, a_nz.clone());
-        let cones = clarabel_qp::cones(n_zero, rows.len());
-        let b = vec![0.0; rows.len()];
+        let am = CscMatrix::new(cr.rows.len(), n, colptr, rowval, a_nz.clone());
+        let cones = cr.cones(0);
+        let b = vec![0.0; cr.rows.len()];
         let cs = clarabel_qp::settings(max_iter, tol);
         let q = vec![0.0; n];
         let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, cs).map_err(|e| e.to_string())?;
         Ok(Fallback {
-            rows,
+            rows: cr,
             a_src,
             a_nz,
             b,
@@ -119,9 +104,7 @@ impl Fallback {
         for (v, &(e, s)) in self.a_nz.iter_mut().zip(&self.a_src) {
             *v = s * a[e];
         }
-        for (b, &(k, s)) in self.b.iter_mut().zip(&self.rows) {
-            *b = if s > 0.0 { u[k] } else { -l[k] };
-        }
+        self.rows.rhs(l, u, &mut self.b);
         let sv = &mut self.solver;
         let ok = sv.update_P(p).is_ok()
             && sv.update_A(&self.a_nz).is_ok()
@@ -137,10 +120,7 @@ impl Fallback {
             return (out, sol.iterations);
         }
         x.copy_from_slice(&sol.x);
-        y.fill(0.0);
-        for (&z, &(k, s)) in sol.z.iter().zip(&self.rows) {
-            y[k] += s * z;
-        }
+        self.rows.multipliers(&sol.z, y);
         (out, sol.iterations)
     }
 }
