@@ -37,13 +37,37 @@ fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
     assert!(ps.max_solve_cpu_ms.is_finite() && ps.max_solve_cpu_ms > 0.0);
 }
 
+/// The scan's figure is what it claims: every grid impulse up to it walks,
+/// the next one falls; and a scan that cannot run is an error, not a panic.
+#[test]
+fn the_push_scan_stops_at_the_first_fall_and_every_impulse_below_survives() {
+    use seawalk::walk::experiment::max_impulse;
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let step = 4.0;
+    let scan = max_impulse(&model, &p, PushPhase::Dsp, -1.0, false, 40.0, step).unwrap();
+    let fall = scan.first_fall.expect("balancing alone falls below 40 N s");
+    assert!((fall - scan.survived_to - step).abs() < 1e-12, "{scan:?}");
+    assert!(scan.survived_to >= step, "{scan:?}");
+    let mut j = step;
+    while j <= scan.survived_to + 1e-9 {
+        let r = push_run(&model, &p, PushPhase::Dsp, -j, false).unwrap();
+        assert_eq!(r.metrics.status, WalkStatus::Completed, "{j} N s");
+        j += step;
+    }
+    let r = push_run(&model, &p, PushPhase::Dsp, -fall, false).unwrap();
+    assert_ne!(r.metrics.status, WalkStatus::Completed, "{fall} N s");
+    assert!(max_impulse(&model, &p, PushPhase::Dsp, -1.0, false, 1.0, 2.0).is_err());
+    assert!(max_impulse(&model, &p, PushPhase::Dsp, -1.0, false, 10.0, 0.0).is_err());
+}
+
 /// The push table for variants of step adaptation (which part helps, which
-/// hurts), on the primitive in `SEAWALK_PUSH_PRIMITIVE` (a `primitive.json`)
-/// or the coarse one; prints the table. Ignored: ~300 walks.
+/// hurts: every impulse up to the figure survives, on a 0.5 N s grid), on the primitive in `SEAWALK_PUSH_PRIMITIVE` (a `primitive.json`)
+/// or the coarse one; prints the table. Ignored: ~600 walks.
 #[test]
 #[ignore]
 fn push_table_of_adaptation_variants() {
-    use seawalk::walk::experiment::{bisect_impulse, push_spec};
+    use seawalk::walk::experiment::{push_spec, scan_impulse};
     let model = Model::bundled();
     let p = primitive(&model);
     // (name, heuristic, replan, early load transfer)
@@ -68,21 +92,22 @@ fn push_table_of_adaptation_variants() {
             continue;
         }
         for (name, h, r, early) in variants {
-            let j = bisect_impulse(&model, &p, 48.0, 0.5, &|j| {
+            let j = scan_impulse(&model, &p, 48.0, 0.5, &|j| {
                 let mut s = push_spec(&p, phase, sign * j);
                 s.walk.heuristic = h;
                 s.walk.replan = r;
                 s.pattern.early_load_transfer = early;
                 s
             })
-            .unwrap();
+            .unwrap()
+            .survived_to;
             eprintln!("| {phase:?} | {sign:+} | {name} | {j:.1} |");
         }
     }
 }
 
-/// Survival over a grid of impulses (is survival monotone, so that the
-/// bisection's answer means something?), mid-SSP forward and DSP
+/// Survival over a grid of impulses (it is not monotone, which is why the
+/// experiment scans instead of bisecting), mid-SSP forward and DSP
 /// backward, balancing alone and with adaptation; primitive as above.
 /// Ignored: ~160 walks.
 #[test]

@@ -15,8 +15,9 @@ use std::path::PathBuf;
 pub enum ExperimentName {
     /// Walk 18 m on flat ground (3 m with --quick): CoT, tracking, Fig. 7/8.
     Flat,
-    /// Largest survived push mid-SSP and in DSP, both directions, with and
-    /// without step adaptation (bisection to 0.5 N s; 2 N s with --quick).
+    /// Largest push up to which every push survives, mid-SSP and in DSP,
+    /// both directions, with and without step adaptation (a scan every
+    /// 0.5 N s; every 2 N s with --quick).
     Push,
     /// The unmodelled see-saw obstacle of Fig. 1 (up 100 mm in two steps, a
     /// plank that tips under the robot).

@@ -555,7 +555,7 @@ fn unreachable_speed() -> Result<serde_json::Value, crate::walk::WalkError> {
 
 /// The walking stage of the demo: the 0.14 m primitive of the SEA
 /// library walks `flat` (18 m; 3 m quick; and Fig. 7 at 0.31 m/s with the
-/// 0.248 m primitive), `seesaw` (quick), `push` (quick bisection; not in
+/// 0.248 m primitive), `seesaw` (quick), `push` (quick 2 N s scan; not in
 /// quick), `speed` (both libraries; 4 s runs quick) and `mismatch` (3 m
 /// runs) into `dir/NAME`.
 fn walk_stage(

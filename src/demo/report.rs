@@ -104,7 +104,7 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
                 };
                 row(
                     &format!(
-                        "largest push survived, {phase} {dir}: balancing only / with adaptation"
+                        "every push survived up to, {phase} {dir}: balancing only / with adaptation"
                     ),
                     format!("{} / {} N s", get(false), get(true)),
                     "adaptation >= 2x balancing",

@@ -1,4 +1,4 @@
-//! `seawalk experiment push`: the push-recovery table by bisection.
+//! `seawalk experiment push`: the push-recovery table, by a scan of impulses.
 use super::runs::walk_into;
 use super::{base_metrics, ExperimentOptions};
 use crate::gait::Primitive;
@@ -69,8 +69,21 @@ pub fn push_run(
     run_walk(model, p, &spec, Recording::Off, &mut |_| {})
 }
 
-/// Largest impulse magnitude \[N s\] survived in `direction` (+1 forward,
-/// -1 backward), by bisection to `resolution` between 0 and `max`.
+/// What a scan of push impulses found: survival is not monotone in the
+/// impulse (a larger push can be survived where a smaller one falls), so
+/// the figure is the largest impulse up to which *every* scanned impulse
+/// survives, and a bisection would land on whichever island it meets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpulseScan {
+    /// Every impulse `step, 2 step, ..` up to this one survived \[N s\]
+    /// (0 when the first fell; `max` when none fell).
+    pub survived_to: f64,
+    /// The first scanned impulse that fell \[N s\], if any up to `max`.
+    pub first_fall: Option<f64>,
+}
+
+/// [`scan_impulse`] of the push row `phase` and `direction` (+1 forward,
+/// -1 backward), with step adaptation on or off.
 pub fn max_impulse(
     model: &Model,
     p: &Primitive,
@@ -78,48 +91,61 @@ pub fn max_impulse(
     direction: f64,
     adaptation: bool,
     max: f64,
-    resolution: f64,
-) -> Result<f64, WalkError> {
-    bisect_impulse(model, p, max, resolution, &|j| {
+    step: f64,
+) -> Result<ImpulseScan, WalkError> {
+    scan_impulse(model, p, max, step, &|j| {
         let mut spec = push_spec(p, phase, direction * j);
         spec.walk.set_adaptation(adaptation);
         spec
     })
 }
 
-/// Largest `j` in `[0, max]` (to `resolution`) whose walk `spec(j)` is
-/// completed, by bisection: the search behind [`max_impulse`], open to
+/// Walks `spec(j)` for `j = step, 2 step, ..` up to `max` and stops at the
+/// first that is not completed: the scan behind [`max_impulse`], open to
 /// other controller settings.
-pub fn bisect_impulse(
+pub fn scan_impulse(
     model: &Model,
     p: &Primitive,
     max: f64,
-    resolution: f64,
+    step: f64,
     spec: &dyn Fn(f64) -> WalkSpec,
-) -> Result<f64, WalkError> {
-    let survives = |j: f64| -> Result<bool, WalkError> {
-        let r = run_walk(model, p, &spec(j), Recording::Off, &mut |_| {})?;
-        Ok(r.metrics.status == WalkStatus::Completed)
-    };
-    if survives(max)? {
-        return Ok(max);
+) -> Result<ImpulseScan, WalkError> {
+    if !(step > 0.0 && max >= step) {
+        return Err(WalkError::Scene {
+            reason: format!(
+                "push scan: step {step} N s must be positive and at most max {max} N s"
+            ),
+        });
     }
-    let (mut lo, mut hi) = (0.0, max);
-    while hi - lo > resolution {
-        let mid = 0.5 * (lo + hi);
-        if survives(mid)? {
-            lo = mid;
-        } else {
-            hi = mid;
+    let n = (max / step + 1e-9).floor() as usize;
+    for k in 1..=n {
+        let j = k as f64 * step;
+        let r = run_walk(model, p, &spec(j), Recording::Off, &mut |_| {})?;
+        if r.metrics.status != WalkStatus::Completed {
+            return Ok(ImpulseScan {
+                survived_to: j - step,
+                first_fall: Some(j),
+            });
         }
     }
-    Ok(lo)
+    Ok(ImpulseScan {
+        survived_to: n as f64 * step,
+        first_fall: None,
+    })
 }
 
-/// `push`: the largest survived push (0.1 s at the trunk) mid-SSP and in
-/// DSP, forward and backward, with and without step adaptation, by
-/// bisection to 0.5 N s (2 N s quick); then the main run (the largest
-/// forward mid-SSP push survived with adaptation) is written to `dir`.
+/// Scan step of the push table \[N s\] (the 0.5 N s) and of the
+/// quick variant (the demo's; coarser, so its figure is a lower bound of
+/// the full scan's only where the two grids agree).
+pub const SCAN_STEP_NS: [f64; 2] = [0.5, 2.0];
+/// Largest impulse scanned \[N s\] (full, quick).
+pub const SCAN_MAX_NS: [f64; 2] = [64.0, 48.0];
+
+/// `push`: for each of mid-SSP and DSP, forward and backward, with and
+/// without step adaptation, the largest push (0.1 s at the trunk) up to
+/// which every impulse on a 0.5 N s grid is survived (2 N s quick; a scan,
+/// because survival is not monotone); then the main run (that figure for
+/// the forward mid-SSP push with adaptation) is written to `dir`.
 pub fn push(
     model: &Model,
     p: &Primitive,
@@ -127,7 +153,8 @@ pub fn push(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Value, WalkError> {
-    let (max, res) = if o.quick { (48.0, 2.0) } else { (64.0, 0.5) };
+    let q = usize::from(o.quick);
+    let (max, res) = (SCAN_MAX_NS[q], SCAN_STEP_NS[q]);
     let mut rows = Vec::new();
     let cases = [
         (PushPhase::MidSsp, 1.0),
@@ -139,13 +166,17 @@ pub fn push(
     let mut done = 0.0;
     for (phase, dir_sign) in cases {
         for adaptation in [false, true] {
-            let j = max_impulse(model, p, phase, dir_sign, adaptation, max, res)?;
-            rows.push(json!({
+            let scan = max_impulse(model, p, phase, dir_sign, adaptation, max, res)?;
+            let mut row = json!({
                 "phase": phase,
                 "direction": if dir_sign > 0.0 { "forward" } else { "backward" },
                 "adaptation": adaptation,
-                "max_impulse_ns": j,
-            }));
+                "max_impulse_ns": scan.survived_to,
+            });
+            if let Some(f) = scan.first_fall {
+                row["first_fall_ns"] = json!(f);
+            }
+            rows.push(row);
             done += 1.0;
             progress(Progress {
                 t: done,
@@ -167,6 +198,7 @@ pub fn push(
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("push"));
     v.insert("push_duration_s".into(), json!(PUSH_DURATION_S));
+    v.insert("search".into(), json!("scan"));
     v.insert("resolution_ns".into(), json!(res));
     v.insert("search_max_ns".into(), json!(max));
     v.insert("main_run_impulse_ns".into(), json!(best));
@@ -194,5 +226,8 @@ pub fn push_svg(rows: &[Value]) -> Result<String, String> {
             (label, r["max_impulse_ns"].as_f64().unwrap_or(0.0), adapt)
         })
         .collect();
-    super::runs::bars_svg("largest survived push, 0.1 s at the trunk [N s]", &bars)
+    super::runs::bars_svg(
+        "every push up to this survived, 0.1 s at the trunk [N s]",
+        &bars,
+    )
 }
