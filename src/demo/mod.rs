@@ -18,7 +18,7 @@ mod library_cache;
 mod push_sweep;
 mod report;
 
-use crate::control::report::stiffness_report;
+use crate::control::report::{stiffness_report, StiffnessReport};
 use crate::model::{stamp, Model, ModelError, Posture};
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
@@ -408,36 +408,95 @@ pub fn run(
         s.scenes.display().to_string()
     };
     notes.extend(note);
-
-    // 1. model
-    // A missing or unreadable URDF fails the demo; stale kernels are
-    // reported (the results below are then those of the compiled kernels).
-    let model_check = match stamp::check(&stamp::CheckPaths::new(&s.urdf)) {
-        Ok(_) => "ok".to_string(),
-        Err(e @ ModelError::Stale { .. }) => e.to_string(),
-        Err(e) => {
-            return Err(DemoError::Step {
-                step: "model check",
-                reason: e.to_string(),
-            })
-        }
-    };
+    let model_check = model_check(&s.urdf)?;
+    let rep = stiffness_stage(model, &out)?;
+    let (nlp_solved, nlp_time_s) = nlp_stage(progress);
+    let scenes = scene_stage(model, &scenes_toml, &out, progress)?;
+    // 5. the push sweep of the balancing controller.
+    let b = StageCounter::start("push-recovery sweep", 2 * s.impulses.len() as u64, progress);
+    let ankle_bound = sweep_bound(model);
+    let sweep = push_sweep(
+        model,
+        &s.impulses,
+        &ankle_bound,
+        &out.join("push_sweep"),
+        &b,
+    )?;
+    let (libs, library) = library_stage(model, s, progress)?;
+    // 7. walking: the flat, see-saw, push, speed and mismatch experiments.
+    let walking = walk_stage(model, s, &libs, &out.join("walk"), progress)?;
     let y0 = model.nominal_posture();
+    let summary = DemoSummary {
+        model_check,
+        provenance: model.provenance(),
+        scenes_from,
+        notes,
+        mass_kg: model.total_mass(),
+        com_height_m: model.com(&y0)[1] - model.sole_pose(crate::model::Foot::Left, &y0)[1],
+        hip_inertia_kgm2: model.mass_matrix(&y0)[(3, 3)],
+        kernel_instructions: crate::model::kernels::KERNEL_INSTRUCTIONS
+            .iter()
+            .map(|(_, c)| c)
+            .sum(),
+        k_com_ssp: rep.k_com_ssp,
+        k_com_ssp_paper: rep.k_com_ssp_paper,
+        k_x_opt: rep.k_x_opt,
+        k_opt: rep.k_opt,
+        nlp_solved,
+        nlp_time_s,
+        scenes,
+        max_impulse_survived_ns: best(&sweep, true),
+        max_backward_impulse_survived_ns: best(&sweep, false),
+        push_sweep: sweep,
+        ankle_bound,
+        library,
+        walking,
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    to_json(&summary, &out.join("summary.json"))?;
+    // 8. the report.
+    write_report(&summary, &out)?;
+    staging.commit().map_err(|e| DemoError::Write {
+        file: s.out.display().to_string(),
+        reason: e.reason,
+    })?;
+    Ok(summary)
+}
 
-    // 2. stiffness
-    let rep = stiffness_report(model, Posture::Nominal).map_err(|e| DemoError::Step {
-        step: "stiffness",
+/// A failed demo step, named, with its error's text.
+fn step_error(step: &'static str) -> impl Fn(&dyn std::fmt::Display) -> DemoError {
+    move |e| DemoError::Step {
+        step,
         reason: e.to_string(),
-    })?;
-    let mut rep_json = serde_json::to_value(&rep).map_err(|e| DemoError::Step {
-        step: "stiffness",
-        reason: e.to_string(),
-    })?;
+    }
+}
+
+/// Stage 1, the kernel stamp against `urdf`: "ok" or the staleness message.
+/// A missing or unreadable URDF fails the demo; stale kernels are reported
+/// (the results are then those of the compiled kernels).
+fn model_check(urdf: &Path) -> Result<String, DemoError> {
+    match stamp::check(&stamp::CheckPaths::new(urdf)) {
+        Ok(_) => Ok("ok".to_string()),
+        Err(e @ ModelError::Stale { .. }) => Ok(e.to_string()),
+        Err(e) => Err(step_error("model check")(&e)),
+    }
+}
+
+/// Stage 2, the stiffness report in the nominal posture, written with the
+/// model's provenance to `out/stiffness.json`.
+fn stiffness_stage(model: &Model, out: &Path) -> Result<StiffnessReport, DemoError> {
+    let err = step_error("stiffness");
+    let rep = stiffness_report(model, Posture::Nominal).map_err(|e| err(&e))?;
+    let mut rep_json = serde_json::to_value(&rep).map_err(|e| err(&e))?;
     rep_json["provenance"] = serde_json::json!(model.provenance());
     to_json(&rep_json, &out.join("stiffness.json"))?;
+    Ok(rep)
+}
 
-    // 3. optimiser on the HS set
-    // The HS set only: the scaling families (up to n = 3000) are `bench nlp --scaling`'s.
+/// Stage 3, the SQP on the HS set only (the scaling families, up to n = 3000,
+/// are `bench nlp --scaling`'s): `[solved to the published optimum,
+/// total]` and the wall time \[s\].
+fn nlp_stage(progress: ProgressFn<'_>) -> ([usize; 2], f64) {
     let probs: Vec<_> = generated_problems()
         .iter()
         .filter(|d| d.source.starts_with("codegen/hs/"))
@@ -455,34 +514,33 @@ pub fn run(
         })
         .filter(|&ok| ok)
         .count();
-    let nlp_time_s = tn.elapsed().as_secs_f64();
+    ([solved, probs.len()], tn.elapsed().as_secs_f64())
+}
 
-    // 4. scenes, in parallel
+/// Stage 4, the closed-loop scenes, in parallel, each into `out/NAME`.
+fn scene_stage(
+    model: &Model,
+    scenes_toml: &[NamedScene],
+    out: &Path,
+    progress: ProgressFn<'_>,
+) -> Result<Vec<SceneResult>, DemoError> {
     let b = StageCounter::start("closed-loop scenes", scenes_toml.len() as u64, progress);
-    let scenes: Result<Vec<SceneResult>, DemoError> = scenes_toml
+    scenes_toml
         .par_iter()
         .map(|(name, toml)| {
             let r = run_scene(model, name, toml, &out.join(name));
             b.inc();
             r
         })
-        .collect();
-    let scenes = scenes?;
+        .collect()
+}
 
-    // 5. push sweep
-    let b = StageCounter::start("push-recovery sweep", 2 * s.impulses.len() as u64, progress);
-    let ankle_bound = sweep_bound(model);
-    let sweep = push_sweep(
-        model,
-        &s.impulses,
-        &ankle_bound,
-        &out.join("push_sweep"),
-        &b,
-    )?;
-    let max_ok = best(&sweep, true);
-    let max_back = best(&sweep, false);
-
-    // 6. the primitive libraries, cached.
+/// Stage 6, the primitive libraries, cached, and where they came from.
+fn library_stage(
+    model: &Model,
+    s: &DemoSettings,
+    progress: ProgressFn<'_>,
+) -> Result<(DemoLibraries, String), DemoError> {
     let total = (s.sea_lengths.len() + s.rigid_lengths.len()) as u64;
     let b = StageCounter::start("primitive library", total, progress);
     let libs = demo_libraries(
@@ -505,45 +563,7 @@ pub fn run(
             libs.wall_s
         )
     };
-
-    // 7. walking: the flat, see-saw, push, speed and mismatch experiments.
-    let walking = walk_stage(model, s, &libs, &out.join("walk"), progress)?;
-
-    let summary = DemoSummary {
-        model_check,
-        provenance: model.provenance(),
-        scenes_from,
-        notes,
-        mass_kg: model.total_mass(),
-        com_height_m: model.com(&y0)[1] - model.sole_pose(crate::model::Foot::Left, &y0)[1],
-        hip_inertia_kgm2: model.mass_matrix(&y0)[(3, 3)],
-        kernel_instructions: crate::model::kernels::KERNEL_INSTRUCTIONS
-            .iter()
-            .map(|(_, c)| c)
-            .sum(),
-        k_com_ssp: rep.k_com_ssp.clone(),
-        k_com_ssp_paper: rep.k_com_ssp_paper.clone(),
-        k_x_opt: rep.k_x_opt,
-        k_opt: rep.k_opt.clone(),
-        nlp_solved: [solved, probs.len()],
-        nlp_time_s,
-        scenes,
-        push_sweep: sweep,
-        max_impulse_survived_ns: max_ok,
-        max_backward_impulse_survived_ns: max_back,
-        ankle_bound,
-        library,
-        walking,
-        wall_s: t0.elapsed().as_secs_f64(),
-    };
-    to_json(&summary, &out.join("summary.json"))?;
-    // 8. the report.
-    write_report(&summary, &out)?;
-    staging.commit().map_err(|e| DemoError::Write {
-        file: s.out.display().to_string(),
-        reason: e.reason,
-    })?;
-    Ok(summary)
+    Ok((libs, library))
 }
 
 /// `speed` is filtered out of the names when there is no rigid library.
@@ -574,10 +594,7 @@ fn walk_stage(
         .filter(|n| !((quick && *n == "push") || (libs.rigid.is_none() && *n == "speed")))
         .collect();
     let b = StageCounter::start("walking", names.len() as u64, progress);
-    let step = |e: &dyn std::fmt::Display| DemoError::Step {
-        step: "walking",
-        reason: e.to_string(),
-    };
+    let step = step_error("walking");
     let p = libs
         .sea
         .primitive(Task::new(0.14, 0.0))

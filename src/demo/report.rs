@@ -22,14 +22,31 @@ fn status(m: &Value) -> String {
 pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
     let w = &s.walking;
     let mut rows: Vec<KeyRow> = Vec::new();
-    let mut row = |a: &str, b: String, c: &str| rows.push((a.into(), b, c.into()));
-    let f = &w["flat"];
+    flat_rows(&mut rows, &w["flat"]);
+    seesaw_row(&mut rows, &w["seesaw"]);
+    push_rows(&mut rows, &w["push"]);
+    speed_row(&mut rows, &w["speed"]);
+    mismatch_row(&mut rows, &w["mismatch"]);
+    foundation_rows(&mut rows, s);
+    rows
+}
+
+/// Appends a row: figure, seawalk's value, the paper's.
+fn row(rows: &mut Vec<KeyRow>, a: &str, b: String, c: &str) {
+    rows.push((a.into(), b, c.into()));
+}
+
+/// The flat walk `f`: distance, CoT simulated and of the primitive,
+/// tracking, the planner's slowest solve, and Fig. 7 at 0.31 m/s.
+fn flat_rows(rows: &mut Vec<KeyRow>, f: &Value) {
     row(
+        rows,
         "flat walk at 0.175 m/s (closed loop)",
         format!("{}, {} m", status(f), num(&f["distance_m"], 2)),
         "18 m",
     );
     row(
+        rows,
         "cost of transport link / mech / elec (simulated)",
         format!(
             "{} / {} / {}",
@@ -41,6 +58,7 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
     );
     let o = &f["cot_optimiser"];
     row(
+        rows,
         "cost of transport of the optimal primitive (1 ms grid)",
         format!(
             "{} / {} / {}",
@@ -51,6 +69,7 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
         "0.13 / 1.21 / 3.16",
     );
     row(
+        rows,
         "CoM x tracking error RMS / max",
         format!(
             "{} / {} mm",
@@ -66,6 +85,7 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
         if let Some(x) = f[key].as_f64() {
             let ms = if key.ends_with("_s") { x * 1e3 } else { x };
             row(
+                rows,
                 "MPC step planner, slowest solve over the flat walk",
                 format!("{ms:.3} ms"),
                 "goal <= 0.5 ms",
@@ -75,13 +95,18 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
     let fast = &f["fast"];
     if !fast.is_null() {
         row(
+            rows,
             "flat walk at 0.31 m/s (Fig. 7)",
             format!("{}, {} m", status(fast), num(&fast["distance_m"], 2)),
             "walked",
         );
     }
-    let ss = &w["seesaw"];
+}
+
+/// The see-saw obstacle `ss` (Fig. 1).
+fn seesaw_row(rows: &mut Vec<KeyRow>, ss: &Value) {
     row(
+        rows,
         "unmodelled see-saw obstacle (Fig. 1)",
         format!(
             "{}; crossed: {}; CoM x at the end {} m (obstacle ends at {} m)",
@@ -92,63 +117,86 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
         ),
         "crossed",
     );
-    if let Some(rs) = w["push"]["rows"].as_array() {
-        for phase in ["mid_ssp", "dsp"] {
-            for dir in ["forward", "backward"] {
-                let get = |a: bool| {
-                    rs.iter()
-                        .find(|r| {
-                            r["phase"] == phase && r["direction"] == dir && r["adaptation"] == a
-                        })
-                        .map_or("—".into(), |r| num(&r["max_impulse_ns"], 1))
-                };
-                row(
-                    &format!(
-                        "every push survived up to, {phase} {dir}: balancing only / with adaptation"
-                    ),
-                    format!("{} / {} N s", get(false), get(true)),
-                    "adaptation >= 2x balancing",
-                );
-            }
+}
+
+/// The push table `push`: per phase and direction, balancing only against
+/// with step adaptation.
+fn push_rows(rows: &mut Vec<KeyRow>, push: &Value) {
+    let Some(rs) = push["rows"].as_array() else {
+        return;
+    };
+    for phase in ["mid_ssp", "dsp"] {
+        for dir in ["forward", "backward"] {
+            let get = |a: bool| {
+                rs.iter()
+                    .find(|r| r["phase"] == phase && r["direction"] == dir && r["adaptation"] == a)
+                    .map_or("—".into(), |r| num(&r["max_impulse_ns"], 1))
+            };
+            row(
+                rows,
+                &format!(
+                    "every push survived up to, {phase} {dir}: balancing only / with adaptation"
+                ),
+                format!("{} / {} N s", get(false), get(true)),
+                "adaptation >= 2x balancing",
+            );
         }
     }
-    let sp = &w["speed"];
-    if !sp.is_null() {
-        row(
-            "fastest speed walked for 10 s: SEA-optimal / rigid-optimal primitives",
-            format!(
-                "{} / {} m/s",
-                num(&sp["fastest_sea_m_s"], 3),
-                num(&sp["fastest_rigid_m_s"], 3)
-            ),
-            "rigid fails above 0.1 m/s",
-        );
-    }
-    if let Some(rs) = w["mismatch"]["rows"].as_array() {
-        let cells: Vec<String> = rs
-            .iter()
-            .map(|r| {
-                format!(
-                    "{}: {} {} m, CoT elec {}",
-                    r["case"].as_str().unwrap_or(""),
-                    status(r),
-                    num(&r["distance_m"], 2),
-                    num(&r["cot_elec"], 2)
-                )
-            })
-            .collect();
-        row(
-            "model mismatch (plant masses ±10 %, sensor noise)",
-            cells.join("; "),
-            "—",
-        );
+}
+
+/// The speed table `sp`: SEA-optimal against rigid-optimal primitives.
+fn speed_row(rows: &mut Vec<KeyRow>, sp: &Value) {
+    if sp.is_null() {
+        return;
     }
     row(
+        rows,
+        "fastest speed walked for 10 s: SEA-optimal / rigid-optimal primitives",
+        format!(
+            "{} / {} m/s",
+            num(&sp["fastest_sea_m_s"], 3),
+            num(&sp["fastest_rigid_m_s"], 3)
+        ),
+        "rigid fails above 0.1 m/s",
+    );
+}
+
+/// The model-mismatch cases `mm`, one cell each.
+fn mismatch_row(rows: &mut Vec<KeyRow>, mm: &Value) {
+    let Some(rs) = mm["rows"].as_array() else {
+        return;
+    };
+    let cells: Vec<String> = rs
+        .iter()
+        .map(|r| {
+            format!(
+                "{}: {} {} m, CoT elec {}",
+                r["case"].as_str().unwrap_or(""),
+                status(r),
+                num(&r["distance_m"], 2),
+                num(&r["cot_elec"], 2)
+            )
+        })
+        .collect();
+    row(
+        rows,
+        "model mismatch (plant masses ±10 %, sensor noise)",
+        cells.join("; "),
+        "—",
+    );
+}
+
+/// The figures below walking: K_x,opt, the SQP on the HS set, the
+/// balancing controller's push sweep.
+fn foundation_rows(rows: &mut Vec<KeyRow>, s: &DemoSummary) {
+    row(
+        rows,
         "K_x,opt (33)-(34)",
         format!("{:.1} N/m", s.k_x_opt),
         "about 700 N/m",
     );
     row(
+        rows,
         "SQP on Hock-Schittkowski",
         format!(
             "{}/{} at the published optimum",
@@ -157,6 +205,7 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
         "—",
     );
     row(
+        rows,
         "balancing controller alone, standing: largest push fwd / bwd",
         format!(
             "{:.1} / {:.1} N s",
@@ -164,7 +213,6 @@ pub fn key_rows(s: &DemoSummary) -> Vec<KeyRow> {
         ),
         "—",
     );
-    rows
 }
 
 /// The figures of the report: (title, file relative to the demo directory).
