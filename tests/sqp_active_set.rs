@@ -80,6 +80,7 @@ impl Qp {
             dl: &self.dl,
             du: &self.du,
             p_changed: true,
+            low_rank: None,
         }
     }
 }

@@ -96,6 +96,9 @@ fn solve_allocates_nothing_after_setup() {
         ("hs071", HessianMode::Bfgs),
         ("hs043", HessianMode::Exact),
         ("hs020", HessianMode::Bfgs),
+        ("hs071", HessianMode::Lbfgs),
+        // The sparse L-BFGS path: low-rank KKT slots of the sparse active set.
+        ("hanging_chain_n30", HessianMode::Lbfgs),
     ];
     for (name, mode) in cases {
         let d = find_generated(name).expect("generated problem");

@@ -3,8 +3,8 @@
 //! of the generated modules and finite-difference checks of their kernels.
 #![allow(clippy::needless_range_loop)]
 use seawalk::sqp::{
-    generated_problems, solve_generated, CscPattern, GeneratedProblem, Problem, QpMethod,
-    SqpSettings,
+    generated_problems, solve_generated, CscPattern, GeneratedProblem, HessianMode, Problem,
+    QpMethod, Solver, SqpSettings,
 };
 use seawalk_generated::nlp::NlpDescriptor;
 use sha2::{Digest, Sha256};
@@ -84,6 +84,27 @@ fn hock_schittkowski_with_the_active_set_qp() {
         SqpSettings::default().qp_method(QpMethod::DenseActiveSet),
         &known,
     );
+}
+
+/// Limited-memory BFGS alone (10 pairs; on these n <= 15 problems the
+/// dense path forms its matrix): measured 78/82 at the published optimum,
+/// as many as the dense BFGS alone.
+#[test]
+fn hock_schittkowski_with_lbfgs() {
+    let all = hs_problems();
+    let mut misses = Vec::new();
+    for &d in &all {
+        let set = SqpSettings::default().hessian(HessianMode::Lbfgs);
+        let mut s = Solver::new(GeneratedProblem::new(d), set).expect("valid problem");
+        let r = s.solve();
+        let f_opt = d.f_opt.expect("published optimum");
+        if !(r.status.is_solved() && matches(r.f, f_opt)) {
+            misses.push(format!("{}: {} f = {}", d.name, r.status, r.f));
+        }
+    }
+    let ok = all.len() - misses.len();
+    println!("HS with L-BFGS: {ok}/{}; misses {misses:?}", all.len());
+    assert!(ok >= 78, "L-BFGS solved {ok}/{}: {misses:#?}", all.len());
 }
 
 fn hs_success(settings: SqpSettings, known: &[(&str, &str)]) {

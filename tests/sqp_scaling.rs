@@ -5,7 +5,8 @@
 //! the hanging chain's force-balance equilibrium). N = 1000 runs in
 //! `seawalk bench nlp --scaling`, against Ipopt.
 use seawalk::sqp::{
-    generated_problems, matches_optimum, solve_generated, HessianMode, SqpSettings,
+    find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
+    HessianMode, QpMethod, Solver, SqpSettings,
 };
 
 #[test]
@@ -56,5 +57,33 @@ fn both_families_converge_at_n1000() {
             assert_eq!(r.qp.fallbacks, 0, "{name}: clarabel fallbacks");
             assert_eq!(r.qp.active_set_solves, r.qp.solves);
         }
+    }
+}
+
+/// Limited-memory BFGS on the sparse path (no n x n matrix; the low-rank
+/// part as KKT slots of the sparse active set) reaches the families'
+/// known optima at N = 30 and 100 (measured: double integrator 14 and 50
+/// iterations, hanging chain 43 and 197), every QP answered by the sparse
+/// active set.
+#[test]
+fn lbfgs_reaches_the_family_optima() {
+    for name in [
+        "double_integrator_n30",
+        "hanging_chain_n30",
+        "double_integrator_n100",
+        "hanging_chain_n100",
+    ] {
+        let d = find_generated(name).expect("generated family instance");
+        let set = SqpSettings::default().hessian(HessianMode::Lbfgs);
+        let mut s = Solver::new(GeneratedProblem::new(d), set).unwrap();
+        let r = s.solve();
+        assert!(r.status.is_solved(), "{name}: {}", r.status);
+        assert!(r.iterations < 300, "{name}: {} iterations", r.iterations);
+        assert!(matches_optimum(r.f, d.f_opt), "{name}: f = {}", r.f);
+        assert_eq!(r.qp.method, QpMethod::SparseActiveSet, "{name}");
+        println!(
+            "{name}: {} iterations, {} QP fallbacks",
+            r.iterations, r.qp.fallbacks
+        );
     }
 }

@@ -496,3 +496,107 @@ fn scaling_family_subproblems_agree_with_clarabel() {
         }
     }
 }
+
+/// A low-rank term for `random_qp`'s `P` (smallest eigenvalue >= 0.1):
+/// three positive columns and two negative ones of squared norm 0.02, so
+/// `P - sum_neg l l^T` stays positive definite (the lifting's condition).
+fn low_rank_term(seed: u64, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut rng = Rng(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) | 1);
+    let sign = [1.0, 1.0, 1.0, -1.0, -1.0];
+    let mut cols = vec![0.0; n * sign.len()];
+    for (c, &sg) in sign.iter().enumerate() {
+        let l = &mut cols[c * n..(c + 1) * n];
+        l.iter_mut().for_each(|v| *v = rng.sym());
+        if sg < 0.0 {
+            let norm2: f64 = l.iter().map(|v| v * v).sum();
+            let f = (0.02 / norm2).sqrt();
+            l.iter_mut().for_each(|v| *v *= f);
+        }
+    }
+    (cols, sign.to_vec())
+}
+
+/// The same QP with `P + sum_i sign_i l_i l_i^T` as one dense upper `P`.
+fn with_dense_low_rank(qp: &Qp, cols: &[f64], sign: &[f64]) -> Qp {
+    let n = qp.q.len();
+    let mut dense = vec![0.0; n * n];
+    for (i, j, k) in qp.p.entries() {
+        dense[i + n * j] += qp.pv[k];
+    }
+    for (c, &sg) in sign.iter().enumerate() {
+        let l = &cols[c * n..(c + 1) * n];
+        for j in 0..n {
+            for i in 0..=j {
+                dense[i + n * j] += sg * l[i] * l[j];
+            }
+        }
+    }
+    let e: Vec<(usize, usize)> = (0..n).flat_map(|j| (0..=j).map(move |i| (i, j))).collect();
+    let p = CscPattern::from_entries(n, n, &e).unwrap();
+    let pv = p.entries().map(|(i, j, _)| dense[i + n * j]).collect();
+    Qp {
+        p,
+        pv,
+        q: qp.q.clone(),
+        a: qp.a.clone(),
+        av: qp.av.clone(),
+        l: qp.l.clone(),
+        u: qp.u.clone(),
+    }
+}
+
+/// The L-BFGS lifting: `P` sparse plus a low-rank term with positive and
+/// negative columns, held as extra KKT slots, gives clarabel's solution
+/// of the same QP with the dense `P + sum sign l l^T` (1e-6), whenever the
+/// active set (alone, no fallback: it cannot take the term) reports
+/// solved; and the low-rank term changes the solution (it is not ignored).
+#[test]
+fn low_rank_slots_solve_the_qp_with_the_dense_hessian() {
+    let (mut solved, total) = (0, 30);
+    for seed in 0..total as u64 {
+        let n = 6 + (seed as usize * 29) % 50;
+        let qp = random_qp(seed, n);
+        let (cols, sign) = low_rank_term(seed, n);
+        let dq = with_dense_low_rank(&qp, &cols, &sign);
+        let (st, xc, yc) = clarabel_solve(&dq);
+        assert_eq!(st, SolverStatus::Solved, "seed {seed}");
+        let set = SparseQpSettings::default().fallback(false);
+        let mut s =
+            SparseQp::with_low_rank(qp.p.clone(), qp.a.clone(), &qp.l, &qp.u, &sign, set).unwrap();
+        s.update_p(&qp.pv);
+        s.update_a(&qp.av);
+        s.update_q(&qp.q);
+        s.update_low_rank(&cols);
+        if s.solve() != SparseQpStatus::Solved {
+            continue;
+        }
+        solved += 1;
+        let (dx, dy) = (rel_diff(s.x(), &xc), rel_diff(s.y(), &yc));
+        assert!(
+            dx < 1e-6 && dy < 1e-6,
+            "seed {seed} n {n}: x {dx:.1e} y {dy:.1e}"
+        );
+        let (_, x0, _) = clarabel_solve(&qp);
+        assert!(
+            rel_diff(&x0, &xc) > 1e-4,
+            "seed {seed}: term without effect"
+        );
+    }
+    eprintln!("lifted active set solved {solved}/{total}");
+    assert!(solved * 4 >= total, "solved only {solved}/{total}");
+}
+
+#[test]
+fn a_low_rank_term_with_the_clarabel_fallback_is_rejected() {
+    let qp = random_qp(1, 8);
+    let (_, sign) = low_rank_term(1, 8);
+    let e = SparseQp::with_low_rank(
+        qp.p.clone(),
+        qp.a.clone(),
+        &qp.l,
+        &qp.u,
+        &sign,
+        SparseQpSettings::default(),
+    );
+    assert!(matches!(e, Err(SparseQpError::Setup(_))));
+}

@@ -4,7 +4,10 @@
 //! (N = 30, 100, 300, 1000): iterations, time, ratio, same optimum, and how
 //! time grows with N.
 use super::stats::median;
-use crate::sqp::{find_generated, matches_optimum, solve_generated, SqpError, SqpSettings};
+use crate::sqp::{
+    find_generated, matches_optimum, solve_generated, GeneratedProblem, HessianMode, Solver,
+    SqpError, SqpSettings,
+};
 use std::time::Instant;
 
 /// Why the NLP benchmark could not run.
@@ -165,6 +168,45 @@ pub struct ScalingRow {
     pub qp_mean_s: f64,
     /// Our QP solves.
     pub qp_solves: u64,
+    /// With `--lbfgs`: the same instance with `--hessian lbfgs` (one run).
+    pub lbfgs: Option<LbfgsColumns>,
+}
+
+/// The L-BFGS columns of a scaling row.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LbfgsColumns {
+    /// Setup + solve, one run [s].
+    pub s: f64,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Status.
+    pub status: String,
+    /// Solved at Ipopt's optimum (1e-6 relative).
+    pub same_optimum: bool,
+    /// `s / ipopt_s`.
+    pub ratio: f64,
+    /// QP fallbacks to clarabel.
+    pub qp_fallbacks: u64,
+}
+
+/// One L-BFGS solve of `name` against Ipopt's `fi` and time `ti`.
+fn lbfgs_columns(name: &str, fi: f64, ti: f64) -> Result<Option<LbfgsColumns>, NlpBenchError> {
+    let Some(desc) = find_generated(name) else {
+        return Ok(None);
+    };
+    let t = Instant::now();
+    let set = SqpSettings::default().hessian(HessianMode::Lbfgs);
+    let mut sv = Solver::new(GeneratedProblem::new(desc), set)?;
+    let r = sv.solve();
+    let s = t.elapsed().as_secs_f64();
+    Ok(Some(LbfgsColumns {
+        s,
+        iterations: r.iterations,
+        status: r.status.as_str().to_string(),
+        same_optimum: r.status.is_solved() && matches_optimum(r.f, Some(fi)),
+        ratio: s / ti,
+        qp_fallbacks: r.qp.fallbacks,
+    }))
 }
 
 /// `log(t2 / t1) / log(N2 / N1)`: the exponent of the time's growth.
@@ -212,6 +254,7 @@ impl Default for IpoptCap {
 pub fn scaling_rows(
     max_grid: Option<usize>,
     cap: IpoptCap,
+    lbfgs: bool,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<ScalingRow>, NlpBenchError> {
     let g = max_grid.unwrap_or(usize::MAX).to_string();
@@ -254,6 +297,11 @@ pub fn scaling_rows(
         let ti = row["ipopt"]["solve_time_s"].as_f64().unwrap_or(f64::NAN);
         let fi = row["ipopt"]["f"].as_f64().unwrap_or(f64::NAN);
         let ok_i = row["ipopt"]["success"].as_bool().unwrap_or(false);
+        let lb = if lbfgs {
+            lbfgs_columns(name, fi, ti)?
+        } else {
+            None
+        };
         out.push(ScalingRow {
             family,
             name: name.to_string(),
@@ -271,6 +319,7 @@ pub fn scaling_rows(
             ours_status: r.status.as_str().to_string(),
             qp_mean_s: r.timings.qp_mean_s(),
             qp_solves: r.timings.qp_solves,
+            lbfgs: lb,
         });
     }
     Ok(out)
@@ -278,8 +327,13 @@ pub fn scaling_rows(
 
 /// Print the scaling table (or its JSON) with the growth exponents from
 /// N = 100 to 1000 (to the largest N run) for ours and Ipopt.
-pub fn scaling(json: bool, max_grid: Option<usize>, cap: IpoptCap) -> Result<(), NlpBenchError> {
-    let rows = scaling_rows(max_grid, cap, |name| {
+pub fn scaling(
+    json: bool,
+    max_grid: Option<usize>,
+    cap: IpoptCap,
+    lbfgs: bool,
+) -> Result<(), NlpBenchError> {
+    let rows = scaling_rows(max_grid, cap, lbfgs, |name| {
         eprintln!("bench nlp --scaling: {name}")
     })?;
     let mut families: Vec<&str> = rows.iter().map(|r| r.family.as_str()).collect();
@@ -334,6 +388,18 @@ pub fn scaling(json: bool, max_grid: Option<usize>, cap: IpoptCap) -> Result<(),
                 String::new()
             }
         );
+        if let Some(l) = &r.lbfgs {
+            println!(
+                "{:26} L-BFGS: {:.2} ms, {} it, ratio {:.3}, {}, same optimum {}, {} QP fallbacks",
+                "",
+                1e3 * l.s,
+                l.iterations,
+                l.ratio,
+                l.status,
+                l.same_optimum,
+                l.qp_fallbacks
+            );
+        }
     }
     for g in &growth_rows {
         println!(

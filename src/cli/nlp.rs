@@ -27,6 +27,8 @@ pub enum HessianArg {
     Bfgs,
     /// Gauss-Newton (problems that define residuals `r`).
     GaussNewton,
+    /// Limited-memory damped BFGS (no n x n matrix).
+    Lbfgs,
 }
 
 /// QP method on the command line.
@@ -110,6 +112,7 @@ pub fn run(cmd: NlpCmd) -> Result<(), CliError> {
                 HessianArg::Exact => HessianMode::Exact,
                 HessianArg::Bfgs => HessianMode::Bfgs,
                 HessianArg::GaussNewton => HessianMode::GaussNewton,
+                HessianArg::Lbfgs => HessianMode::Lbfgs,
             });
             let s = SqpSettings::default()
                 .verbose(a.verbose && !a.json)
@@ -193,7 +196,12 @@ pub fn bench(a: NlpBenchArgs) -> Result<(), CliError> {
             cpu_s: a.ipopt_max_cpu,
             iterations: a.ipopt_max_iter,
         };
-        Ok(crate::bench::nlp::scaling(a.opts.json, a.max_grid, cap)?)
+        Ok(crate::bench::nlp::scaling(
+            a.opts.json,
+            a.max_grid,
+            cap,
+            a.lbfgs,
+        )?)
     } else {
         Ok(crate::bench::nlp::hock_schittkowski(a.opts.json)?)
     }
@@ -219,6 +227,11 @@ pub struct NlpBenchArgs {
     /// With `--scaling`: Ipopt's iteration limit per call.
     #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(1..))]
     pub ipopt_max_iter: u32,
+    /// With `--scaling`: also solve each instance with limited-memory BFGS
+    /// (`--hessian lbfgs`, one run each) and print its columns next to the
+    /// default (exact) ones.
+    #[arg(long)]
+    pub lbfgs: bool,
 }
 
 /// A finite, positive number of seconds.

@@ -20,6 +20,7 @@ impl<P: Problem> Solver<P> {
                 &self.settings,
                 &self.jp,
                 &self.hess.pu,
+                &self.hess.low_rank_signs(),
             ) {
                 Ok(q) => self.qp_el = Some(q),
                 Err(_) => return false,
@@ -36,6 +37,7 @@ impl<P: Problem> Solver<P> {
         }
         let qp = self.qp_el.as_mut()?;
         let ws = &mut self.ws;
+        qp.set_low_rank(None);
         qp.load(
             &self.hess.eye,
             &ws.zero,
@@ -78,6 +80,7 @@ impl<P: Problem> Solver<P> {
                 break;
             };
             let ws = &mut self.ws;
+            qp.set_low_rank(self.hess.low_rank());
             if qp
                 .load(&self.hess.p, &ws.q, &ws.jac, &ws.g, &ws.x, &self.bd, nu_e)
                 .is_err()

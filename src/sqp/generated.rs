@@ -198,11 +198,8 @@ pub fn solve_generated(
     settings: super::SqpSettings,
 ) -> Result<(super::SqpResult, super::HessianMode), SqpError> {
     use super::{HessianMode, Solver};
-    let order: &[HessianMode] = if desc.n > super::DENSE_MAX_N {
-        &[HessianMode::Exact]
-    } else {
-        &[HessianMode::Bfgs, HessianMode::Exact]
-    };
+    // Generated problems always carry their exact Hessian.
+    let order = HessianMode::by_structure(true, desc.nr > 0, desc.n);
     let mut last = None;
     for &mode in order {
         let mut s = Solver::new(GeneratedProblem::new(desc), settings.clone().hessian(mode))?;

@@ -26,6 +26,7 @@
 //! Everything is sized in [`HessianWork::new`]; the dense BFGS matrix
 //! (n x n) exists only on the dense path ([`HessianWork::has_bfgs`]).
 use super::dense;
+use super::lbfgs::Lbfgs;
 use super::pattern::{CscPattern, RowView};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
@@ -174,6 +175,10 @@ pub enum ModelKind {
     Exact,
     /// `J_r^T J_r`.
     GaussNewton,
+    /// The diagonal only: limited-memory BFGS on the sparse path (`sigma I`
+    /// on `P`, the low-rank part lifted in the QP; positive definite, so
+    /// no augmentation is ever needed).
+    Diagonal,
 }
 
 /// Buffers and state of the Hessian model, sized once.
@@ -214,6 +219,10 @@ pub struct HessianWork {
     /// Extra diagonal shift imposed after a failed line search (a
     /// trust-region-like shortening of the next step); 0 normally.
     pub extra: f64,
+    /// Limited-memory BFGS (`HessianMode::Lbfgs`): on the dense path its
+    /// matrix is written into `b`, on the sparse path `h = sigma I` and the
+    /// low-rank part goes to the QP ([`HessianWork::low_rank`]).
+    lbfgs: Option<Lbfgs>,
 }
 
 impl std::fmt::Debug for HessianWork {
@@ -244,10 +253,12 @@ impl HessianWork {
         let model = match kind {
             ModelKind::Dense => CscPattern::dense_lower(n).transpose().0,
             ModelKind::Exact => hess.transpose().0,
-            ModelKind::GaussNewton => {
+            ModelKind::GaussNewton | ModelKind::Diagonal => {
                 CscPattern::from_entries(n, n, &[]).map_err(|e| e.to_string())?
             }
         };
+        let diagonal = kind == ModelKind::Diagonal;
+        let can_be_active = move |i| !diagonal && can_be_active(i);
         let (jac_rows, jr_rows) = (RowView::new(jac), RowView::new(jr));
         let all_rows = |_: usize| true;
         let mut terms: Vec<ProductTerm<'_>> = Vec::new();
@@ -270,7 +281,8 @@ impl HessianWork {
         let jac_pairs = RowPairs::new(jac_rows, &pu, can_be_active);
         // `P` holds `J_r^T J_r` only for the models that use it (an exact
         // model of a problem that also has residuals does not).
-        let gn_pairs = (kind != ModelKind::Exact && jr.nrows() > 0)
+        let gn_pairs = (matches!(kind, ModelKind::Dense | ModelKind::GaussNewton)
+            && jr.nrows() > 0)
             .then(|| RowPairs::new(jr_rows, &pu, |_| true));
         let nnz = pu.nnz();
         let mut eye = vec![0.0; nnz];
@@ -312,9 +324,16 @@ impl HessianWork {
             delta_last: 0.0,
             bfgs_scaled: false,
             extra: 0.0,
+            lbfgs: None,
         };
         w.bfgs_reset();
         Ok(w)
+    }
+
+    /// Use limited-memory BFGS with `mem` pairs (see `lbfgs`).
+    pub fn with_lbfgs(mut self, mem: usize) -> Self {
+        self.lbfgs = Some(Lbfgs::new(self.n, mem));
+        self
     }
 
     /// Whether the dense BFGS matrix is kept (the dense path).
@@ -322,9 +341,66 @@ impl HessianWork {
         !self.b.is_empty()
     }
 
+    /// Whether a quasi-Newton model wants the secant pair of each step.
+    pub fn wants_secant(&self) -> bool {
+        self.lbfgs.is_some() || self.has_bfgs()
+    }
+
+    /// The secant update of the quasi-Newton model in use.
+    pub fn secant_update(&mut self, s: &[f64], y: &[f64]) -> bool {
+        match self.lbfgs.as_mut() {
+            Some(l) => l.update(s, y),
+            None => self.bfgs_update(s, y),
+        }
+    }
+
+    /// Signs of the low-rank slots the QP must hold (sparse L-BFGS path;
+    /// empty otherwise).
+    pub fn low_rank_signs(&self) -> Vec<f64> {
+        match &self.lbfgs {
+            Some(l) if !self.has_bfgs() => {
+                let mut s = vec![1.0; 2 * l.memory()];
+                s[l.memory()..].fill(-1.0);
+                s
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// `h` from the limited-memory BFGS state: the dense matrix on the
+    /// dense path, else `sigma I` with the low-rank columns refreshed for
+    /// [`HessianWork::low_rank`].
+    pub fn load_lbfgs(&mut self) {
+        let Some(l) = self.lbfgs.as_mut() else {
+            return;
+        };
+        if !self.b.is_empty() {
+            l.dense(&mut self.b);
+            self.load_bfgs();
+            return;
+        }
+        self.h.fill(0.0);
+        for &k in &self.diag {
+            self.h[k] = l.sigma();
+        }
+        l.lift_cols();
+    }
+
+    /// The low-rank columns of the sparse L-BFGS model (n per slot, signs
+    /// [`HessianWork::low_rank_signs`]), as of the last `load_lbfgs`.
+    pub fn low_rank(&self) -> Option<&[f64]> {
+        match &self.lbfgs {
+            Some(l) if self.b.is_empty() => Some(l.lifted()),
+            _ => None,
+        }
+    }
+
     /// Reset the BFGS matrix to the identity.
     pub fn bfgs_reset(&mut self) {
         let n = self.n;
+        if let Some(l) = self.lbfgs.as_mut() {
+            l.reset();
+        }
         if !self.has_bfgs() {
             return;
         }
@@ -361,9 +437,13 @@ impl HessianWork {
         }
     }
 
-    /// `d^T h d` (the model's curvature along d).
+    /// `d^T h d` (the model's curvature along d; with sparse L-BFGS
+    /// `d^T B d`, low-rank part included).
     pub fn model_quad(&self, d: &[f64]) -> f64 {
-        self.pu.sym_quad(&self.h, d)
+        match &self.lbfgs {
+            Some(l) if self.b.is_empty() => l.quad(d),
+            _ => self.pu.sym_quad(&self.h, d),
+        }
     }
 
     /// Powell-damped BFGS update of `b` with step `s` and Lagrangian
@@ -613,8 +693,9 @@ mod tests {
             ModelKind::Dense => (0..n).for_each(|j| (0..=j).for_each(|i| e.push((i, j)))),
             ModelKind::Exact => e.extend(hess.entries().map(|(i, j, _)| (j, i))),
             ModelKind::GaussNewton => pairs(&mut e, jr, &|_| true),
+            ModelKind::Diagonal => {}
         }
-        if kind != ModelKind::Dense {
+        if kind != ModelKind::Dense && kind != ModelKind::Diagonal {
             pairs(&mut e, jac, &|i| keep[i]);
         }
         CscPattern::from_entries(n, n, &e).unwrap()
@@ -653,7 +734,7 @@ mod tests {
             let jac = random_pattern(&mut rng, m, n, density, false);
             let jr = random_pattern(&mut rng, nr, n, density, false);
             let keep: Vec<bool> = (0..m).map(|_| rng.uniform() < 0.7).collect();
-            for kind in [ModelKind::Dense, ModelKind::Exact, ModelKind::GaussNewton] {
+            for kind in [ModelKind::Dense, ModelKind::Exact, ModelKind::GaussNewton, ModelKind::Diagonal] {
                 let w = HessianWork::new(n, kind, &hess, &jac, |i| keep[i], &jr, false).unwrap();
                 let want = brute_force_pattern(n, kind, &hess, &jac, &keep, &jr);
                 proptest::prop_assert_eq!(&w.pu, &want, "kind {:?}", kind);

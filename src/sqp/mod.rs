@@ -33,6 +33,7 @@ mod generated;
 mod hessian;
 mod info;
 mod kkt;
+mod lbfgs;
 mod line_search;
 mod pattern;
 mod problem;

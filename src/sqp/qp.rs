@@ -16,6 +16,15 @@
 //! clarabel solver lives across all SQP iterations (presolve and
 //! zero-dropping are off to keep updates legal).
 //!
+//! With limited-memory BFGS on the sparse path the Hessian is
+//! `P + sum_i sign_i l_i l_i^T` ([`Qp::set_low_rank`]). The sparse active
+//! set takes it exactly (lifted KKT slots). clarabel needs one positive
+//! semidefinite sparse `P`: it gets the convex majorant
+//! `P + max_i |l_i|^2 I` over the positive slots (the negative terms
+//! dropped), which bounds the true Hessian from above, so its step is a
+//! shorter, still descending step of the same merit function (used only
+//! when the active set is not certified, and for the elastic QP).
+//!
 //! The normal QP may instead go to an active-set method
 //! ([`super::qp_method`]): `load` keeps the data in its natural form as
 //! well, `solve` tries the method first, certifies its answer on the QP's
@@ -23,7 +32,7 @@
 //! is not certified.
 use super::clarabel_qp::{self, ClarabelOutcome, ConeRows};
 use super::pattern::{CscPattern, RowView};
-use super::qp_method::{certify, make_backend, ActiveSetQp, ActiveSetStatus, QpData};
+use super::qp_method::{certify, make_backend, ActiveSetQp, ActiveSetStatus, LowRank, QpData};
 use super::settings::SqpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
@@ -140,6 +149,13 @@ pub struct Qp {
     a_src: Vec<ASrc>,
     a_nz: Vec<f64>,
     p_nz: Vec<f64>,
+    /// Low-rank Hessian columns (n per slot), their signs, whether the
+    /// term is on, clarabel's majorant `P` and the diagonal of `P`.
+    lr: Vec<f64>,
+    lr_sign: Vec<f64>,
+    lr_on: bool,
+    p_cl: Vec<f64>,
+    p_diag: Vec<usize>,
     q: Vec<f64>,
     b: Vec<f64>,
     elastic: bool,
@@ -256,7 +272,8 @@ impl Qp {
     /// Build the pattern and a clarabel solver for n variables and the
     /// bounds `bd`; `elastic` adds the slack pairs. `jac` is the Jacobian's
     /// pattern (m x n) and `pu` the upper-triangular pattern of the QP
-    /// Hessian (n x n).
+    /// Hessian (n x n); one low-rank Hessian slot per entry of
+    /// `slot_sign` (empty: none).
     pub fn new(
         n: usize,
         bd: &Bounds,
@@ -264,6 +281,7 @@ impl Qp {
         set: &SqpSettings,
         jac: &CscPattern,
         pu: &CscPattern,
+        slot_sign: &[f64],
     ) -> Result<Self, String> {
         let m = bd.gl.len();
         let (cr, nslack, slack_of) = qp_rows(n, bd, elastic);
@@ -299,7 +317,7 @@ impl Qp {
         let natural = if elastic {
             None
         } else {
-            make_backend(set.qp_method, n, jac, pu, bd, 0).map(|backend| Natural {
+            make_backend(set.qp_method, n, jac, pu, bd, 0, slot_sign).map(|backend| Natural {
                 backend,
                 rows: RowView::new(jac),
                 pu: pu.clone(),
@@ -318,7 +336,14 @@ impl Qp {
             y: vec![0.0; m + n],
             a_src,
             a_nz,
+            p_cl: p_nz.clone(),
             p_nz,
+            lr: vec![0.0; n * slot_sign.len()],
+            lr_sign: slot_sign.to_vec(),
+            lr_on: false,
+            p_diag: (0..n)
+                .map(|j| pu.find(j, j).unwrap_or(usize::MAX))
+                .collect(),
             q,
             b,
             elastic,
@@ -374,6 +399,41 @@ impl Qp {
         Ok(())
     }
 
+    /// The low-rank Hessian term of the next `load` (`cols`: n per slot of
+    /// `new`'s `slot_sign`), or none.
+    pub fn set_low_rank(&mut self, cols: Option<&[f64]>) {
+        if self.lr.is_empty() {
+            return;
+        }
+        self.lr_on = cols.is_some();
+        match cols {
+            Some(c) => self.lr.copy_from_slice(c),
+            None => self.lr.fill(0.0),
+        }
+    }
+
+    /// clarabel's `P`: `P`, plus the majorant of the low-rank term (module
+    /// doc) when it is on.
+    fn clarabel_p(&mut self) -> &Vec<f64> {
+        if !self.lr_on {
+            return &self.p_nz;
+        }
+        let n = self.n;
+        let shift = self
+            .lr
+            .chunks_exact(n)
+            .zip(&self.lr_sign)
+            .filter(|(_, &sg)| sg > 0.0)
+            .fold(0.0f64, |m, (l, _)| m.max(super::dense::dot(l, l)));
+        self.p_cl.copy_from_slice(&self.p_nz);
+        for &k in &self.p_diag {
+            if k != usize::MAX {
+                self.p_cl[k] += shift;
+            }
+        }
+        &self.p_cl
+    }
+
     /// Give clarabel whatever changed since it last solved (building it
     /// with the current data on first use).
     fn push_to_clarabel(&mut self) -> Result<(), String> {
@@ -383,7 +443,7 @@ impl Qp {
             }
         }
         if let Some(mut st) = self.setup.take() {
-            st.pm.nzval.copy_from_slice(&self.p_nz);
+            st.pm.nzval.copy_from_slice(self.clarabel_p());
             st.am.nzval.copy_from_slice(&self.a_nz);
             let s = DefaultSolver::new(&st.pm, &self.q, &st.am, &self.b, &st.cones, st.settings)
                 .map_err(|e| e.to_string())?;
@@ -393,13 +453,20 @@ impl Qp {
             self.stale_rhs = false;
             return Ok(());
         }
+        if self.solver.is_none() {
+            return Err("clarabel solver missing".into());
+        }
+        if self.stale_p {
+            self.clarabel_p();
+            let p = if self.lr_on { &self.p_cl } else { &self.p_nz };
+            if let Some(s) = self.solver.as_mut() {
+                s.update_P(p).map_err(|e| e.to_string())?;
+            }
+            self.stale_p = false;
+        }
         let Some(s) = self.solver.as_mut() else {
             return Err("clarabel solver missing".into());
         };
-        if self.stale_p {
-            s.update_P(&self.p_nz).map_err(|e| e.to_string())?;
-            self.stale_p = false;
-        }
         if self.stale_a {
             s.update_A(&self.a_nz).map_err(|e| e.to_string())?;
             self.stale_a = false;
@@ -480,6 +547,10 @@ impl Qp {
                 dl: &self.lo[self.m..],
                 du: &self.hi[self.m..],
                 p_changed: nat.p_changed,
+                low_rank: self.lr_on.then_some(LowRank {
+                    cols: &self.lr,
+                    sign: &self.lr_sign,
+                }),
             };
             let rep = nat.backend.solve(&data, d, lam_g, lam_x);
             nat.p_changed = false;

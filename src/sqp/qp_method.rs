@@ -67,6 +67,33 @@ pub struct QpData<'a> {
     /// `P` changed since the previous solve (else its factorisation may be
     /// reused, as for the second-order correction).
     pub p_changed: bool,
+    /// A low-rank term of the QP Hessian besides `P` (limited-memory
+    /// BFGS): the Hessian is `P + sum_i sign_i l_i l_i^T`.
+    pub low_rank: Option<LowRank<'a>>,
+}
+
+/// The low-rank term `sum_i sign_i l_i l_i^T` of a QP Hessian.
+#[derive(Debug, Clone, Copy)]
+pub struct LowRank<'a> {
+    /// Columns `l_i`, n each, slot by slot (zero where unused).
+    pub cols: &'a [f64],
+    /// `sign_i` (+1 or -1) of each slot.
+    pub sign: &'a [f64],
+}
+
+impl LowRank<'_> {
+    /// `out += sum_i sign_i l_i (l_i^T d)`; returns the largest term's size.
+    pub fn add_mul(&self, d: &[f64], out: &mut [f64]) -> f64 {
+        let mut size = 0.0f64;
+        for (l, &sg) in self.cols.chunks_exact(d.len()).zip(self.sign) {
+            let t = sg * super::dense::dot(l, d);
+            for (o, v) in out.iter_mut().zip(l) {
+                *o += t * v;
+                size = size.max((t * v).abs());
+            }
+        }
+        size
+    }
 }
 
 impl QpData<'_> {
@@ -131,10 +158,12 @@ pub trait ActiveSetQp: std::fmt::Debug + Send {
 }
 
 /// The method `Auto` stands for at n variables and `nnz_j` Jacobian
-/// nonzeros.
-pub fn resolve(method: QpMethod, n: usize, nnz_j: usize) -> QpMethod {
+/// nonzeros; with a low-rank Hessian term (`low_rank`, the sparse L-BFGS
+/// path) the sparse active set, the one method that takes it exactly.
+pub fn resolve(method: QpMethod, n: usize, nnz_j: usize, low_rank: bool) -> QpMethod {
     let dense_rows = nnz_j as f64 >= AUTO_DENSE_MIN_FILL * (n * n) as f64;
     match method {
+        QpMethod::Auto if low_rank => QpMethod::SparseActiveSet,
         QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N && dense_rows => {
             QpMethod::DenseActiveSet
         }
@@ -145,8 +174,10 @@ pub fn resolve(method: QpMethod, n: usize, nnz_j: usize) -> QpMethod {
 }
 
 /// The backend of a resolved method (None for clarabel).
-/// `pu` is the QP Hessian's upper pattern and `bd` the (scaled) bounds; a
-/// backend whose setup fails leaves the QP to clarabel.
+/// `pu` is the QP Hessian's upper pattern, `bd` the (scaled) bounds and
+/// `slot_sign` the signs of the low-rank slots (empty: none); a backend
+/// whose setup fails leaves the QP to clarabel. The dense active set does
+/// not take a low-rank term (`Solver::new` refuses that combination).
 pub fn make_backend(
     method: QpMethod,
     n: usize,
@@ -154,10 +185,14 @@ pub fn make_backend(
     pu: &CscPattern,
     bd: &Bounds,
     max_iter: u32,
+    slot_sign: &[f64],
 ) -> Option<Box<dyn ActiveSetQp>> {
-    match resolve(method, n, jac.nnz()) {
-        QpMethod::DenseActiveSet => Some(Box::new(DenseActiveSet::new(n, jac.nrows(), max_iter))),
-        QpMethod::SparseActiveSet => SparseActiveSet::new(n, bd, jac, pu, max_iter)
+    match resolve(method, n, jac.nnz(), !slot_sign.is_empty()) {
+        QpMethod::DenseActiveSet if slot_sign.is_empty() => {
+            Some(Box::new(DenseActiveSet::new(n, jac.nrows(), max_iter)))
+        }
+        QpMethod::DenseActiveSet => None,
+        QpMethod::SparseActiveSet => SparseActiveSet::new(n, bd, jac, pu, max_iter, slot_sign)
             .ok()
             .map(|b| Box::new(b) as Box<dyn ActiveSetQp>),
         QpMethod::Clarabel | QpMethod::Auto => None,
@@ -189,6 +224,9 @@ pub fn certify(data: &QpData<'_>, d: &[f64], lam_g: &[f64], lam_x: &[f64], r: &m
             r[j] += v * d[i];
             scale = scale.max((v * d[i]).abs());
         }
+    }
+    if let Some(lr) = data.low_rank {
+        scale = scale.max(lr.add_mul(d, r));
     }
     let rv = data.rows;
     for i in 0..m {

@@ -13,6 +13,29 @@ pub enum HessianMode {
     GaussNewton,
     /// Damped (Powell) BFGS approximation, positive definite by design.
     Bfgs,
+    /// Limited-memory damped BFGS (the last `lbfgs_memory` pairs): no
+    /// n x n matrix; on the sparse path its low-rank part is lifted into
+    /// the QP's KKT system. The default where the problem has neither an
+    /// exact nor a Gauss-Newton Hessian and n exceeds `DENSE_MAX_N`.
+    Lbfgs,
+}
+
+impl HessianMode {
+    /// The modes to try, in order, for a problem with or without an exact
+    /// Hessian and least-squares residuals at n variables: beyond
+    /// `DENSE_MAX_N`, exact if available, else Gauss-Newton, else L-BFGS
+    /// (no n x n matrix); on the dense path damped BFGS first, then exact
+    /// if BFGS does not end solved (78/82 on the Hock-Schittkowski set).
+    pub fn by_structure(has_hessian: bool, has_residuals: bool, n: usize) -> &'static [Self] {
+        use HessianMode::*;
+        match (n > super::setup::DENSE_MAX_N, has_hessian, has_residuals) {
+            (true, true, _) => &[Exact],
+            (true, false, true) => &[GaussNewton],
+            (true, false, false) => &[Lbfgs],
+            (false, true, _) => &[Bfgs, Exact],
+            (false, false, _) => &[Bfgs],
+        }
+    }
 }
 
 /// Which method solves the SQP's (normal) QP subproblem. The elastic and
@@ -52,6 +75,8 @@ pub struct SqpSettings {
     pub acceptable_iter: usize,
     /// Hessian model (default `Exact`; `Bfgs` when no Hessian is supplied).
     pub hessian: HessianMode,
+    /// Secant pairs kept by `HessianMode::Lbfgs` (default 10).
+    pub lbfgs_memory: usize,
     /// Try a second-order correction when the full step is rejected
     /// (default true): cures the Maratos effect near the solution.
     pub second_order_correction: bool,
@@ -96,6 +121,7 @@ impl Default for SqpSettings {
             acceptable_tol: 1e-6,
             acceptable_iter: 15,
             hessian: HessianMode::Exact,
+            lbfgs_memory: 10,
             second_order_correction: true,
             elastic_mode: true,
             penalty_max: 1e8,
@@ -130,6 +156,7 @@ impl SqpSettings {
     setter!(acceptable_tol, f64);
     setter!(acceptable_iter, usize);
     setter!(hessian, HessianMode);
+    setter!(lbfgs_memory, usize);
     setter!(second_order_correction, bool);
     setter!(elastic_mode, bool);
     setter!(penalty_max, f64);
@@ -191,6 +218,13 @@ impl SqpSettings {
                 "scaling_max_gradient",
                 self.scaling_max_gradient,
                 "must be finite and positive",
+            );
+        }
+        if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
+            return bad(
+                "lbfgs_memory",
+                self.lbfgs_memory as f64,
+                "must lie in 1..=100",
             );
         }
         if self.qp_max_iter == 0 {

@@ -7,7 +7,7 @@ use super::pattern::{CscPattern, RowView};
 use super::problem::Problem;
 use super::qp::{Bounds, Qp};
 use super::scaling::Scaling;
-use super::settings::{HessianMode, SqpSettings};
+use super::settings::{HessianMode, QpMethod, SqpSettings};
 use super::solver::Solver;
 use super::workspace::Workspace;
 
@@ -172,7 +172,8 @@ fn start_scaling<P: Problem>(
 }
 
 /// The Hessian work (dense path for BFGS or up to `DENSE_MAX_N`
-/// variables, else the exact or Gauss-Newton pattern) and the normal QP.
+/// variables, else the exact or Gauss-Newton pattern, or the diagonal for
+/// L-BFGS with its low-rank slots in the QP) and the normal QP.
 fn qp_buffers(
     n: usize,
     settings: &SqpSettings,
@@ -183,12 +184,24 @@ fn qp_buffers(
     let kind = match settings.hessian {
         _ if dense => ModelKind::Dense,
         HessianMode::GaussNewton => ModelKind::GaussNewton,
+        HessianMode::Lbfgs => ModelKind::Diagonal,
         _ => ModelKind::Exact,
     };
     let can_be_active = |i: usize| bd.gl[i].is_finite() || bd.gu[i].is_finite();
-    let hess =
+    let mut hess =
         HessianWork::new(n, kind, hp, jp, can_be_active, jrp, dense).map_err(SqpError::QpSetup)?;
-    let qp = Qp::new(n, bd, false, settings, jp, &hess.pu).map_err(SqpError::QpSetup)?;
+    if settings.hessian == HessianMode::Lbfgs {
+        hess = hess.with_lbfgs(settings.lbfgs_memory);
+    }
+    let signs = hess.low_rank_signs();
+    if !signs.is_empty() && settings.qp_method == QpMethod::DenseActiveSet {
+        return Err(SqpError::QpSetup(
+            "qp_method DenseActiveSet cannot take the L-BFGS low-rank term on the sparse path; \
+             use Auto or SparseActiveSet"
+                .into(),
+        ));
+    }
+    let qp = Qp::new(n, bd, false, settings, jp, &hess.pu, &signs).map_err(SqpError::QpSetup)?;
     Ok((hess, qp))
 }
 

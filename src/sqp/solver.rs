@@ -219,7 +219,12 @@ impl<P: Problem> Solver<P> {
         }
         let st = &self.qp.stats;
         r.qp = QpInfo {
-            method: resolve(self.settings.qp_method, self.n, self.jp.nnz()),
+            method: resolve(
+                self.settings.qp_method,
+                self.n,
+                self.jp.nnz(),
+                self.hess.low_rank().is_some(),
+            ),
             solves: st.solves,
             active_set_solves: st.active_set,
             fallbacks: st.fallbacks,

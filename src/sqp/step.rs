@@ -142,6 +142,7 @@ impl<P: Problem> Solver<P> {
                 break;
             }
             let ws = &mut self.ws;
+            self.qp.set_low_rank(self.hess.low_rank());
             if self
                 .qp
                 .load(&self.hess.p, &ws.q, &ws.jac, &ws.g, &ws.x, &self.bd, 0.0)
@@ -388,7 +389,7 @@ impl<P: Problem> Solver<P> {
         }
         {
             // y = grad L(x+, lam+) - grad L(x, lam+), bounds drop out.
-            if self.hess.has_bfgs() {
+            if self.hess.wants_secant() {
                 ws.r.fill(0.0);
                 self.jp.tmul_add(&ws.jac, &ws.lam_g, &mut ws.r);
                 for j in 0..n {
@@ -396,7 +397,7 @@ impl<P: Problem> Solver<P> {
                     ws.y[j] = ws.grad_t[j] - ws.grad[j] - ws.r[j];
                 }
                 self.jp.tmul_add(&ws.jac_t, &ws.lam_g, &mut ws.y);
-                self.hess.bfgs_update(&ws.s, &ws.y);
+                self.hess.secant_update(&ws.s, &ws.y);
             }
         }
         std::mem::swap(&mut ws.x, &mut ws.x_t);

@@ -52,6 +52,11 @@ impl<P: Problem> Solver<P> {
                 self.result.timings.hessian_s += th.elapsed().as_secs_f64();
             }
             HessianMode::Bfgs => self.hess.load_bfgs(),
+            HessianMode::Lbfgs => {
+                let th = std::time::Instant::now();
+                self.hess.load_lbfgs();
+                self.result.timings.hessian_s += th.elapsed().as_secs_f64();
+            }
         }
         None
     }

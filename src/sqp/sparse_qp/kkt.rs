@@ -13,6 +13,14 @@
 //! (`+reg` on the `P` block, `-reg` on active rows) and QDLDL's dynamic one
 //! (pivot signs fixed: `+` for variables, `-` for rows); iterative
 //! refinement against the unregularised `K` removes both.
+//!
+//! An optional low-rank term of `P`, `sum_i sign_i l_i l_i^T` (limited-
+//! memory BFGS), is lifted as one extra unknown `t_i` per column:
+//! `P d + sum_i l_i t_i + ... = rhs`, `l_i^T d - sign_i t_i = 0`, i.e. the
+//! slot's diagonal is `-sign_i` and its pivot sign too. With `P` positive
+//! definite on the variables plus the negative slots (the caller's
+//! guarantee), the matrix stays quasi-definite and QDLDL's fixed signs
+//! hold for any ordering. An unused slot has `l_i = 0`, so `t_i = 0`.
 use crate::sqp::CscPattern;
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
@@ -34,6 +42,12 @@ pub(super) struct Kkt {
     a_row: Vec<usize>,
     /// Position in `K` of each diagonal entry.
     diag: Vec<usize>,
+    /// Rows of `A` (the low-rank slots come after them).
+    r: usize,
+    /// Sign of each low-rank slot.
+    slot_sign: Vec<f64>,
+    /// Position in `K` of entry (j, slot i), at `i * n + j`.
+    slot_pos: Vec<usize>,
     /// The unregularised values (refinement's reference).
     vals: Vec<f64>,
     /// The factorised values.
@@ -55,24 +69,36 @@ impl std::fmt::Debug for Kkt {
 }
 
 impl Kkt {
-    /// Pattern and symbolic factorisation for `P` (upper triangle, n x n)
-    /// and `A` (r x n).
-    pub fn new(p: &CscPattern, a: &CscPattern) -> Result<Self, String> {
+    /// Pattern and symbolic factorisation for `P` (upper triangle, n x n),
+    /// `A` (r x n) and one low-rank slot per entry of `slot_sign`.
+    pub fn new(p: &CscPattern, a: &CscPattern, slot_sign: &[f64]) -> Result<Self, String> {
         let (n, r) = (p.ncols(), a.nrows());
-        let nk = n + r;
+        let nk = n + r + slot_sign.len();
         let mut e: Vec<(usize, usize)> = (0..nk).map(|k| (k, k)).collect();
         e.extend(p.entries().map(|(i, j, _)| (i, j)));
         e.extend(a.entries().map(|(k, j, _)| (j, n + k)));
+        for i in 0..slot_sign.len() {
+            e.extend((0..n).map(|j| (j, n + r + i)));
+        }
         let pattern = CscPattern::from_entries(nk, nk, &e).map_err(|e| e.to_string())?;
         let pos = |i, j| pattern.find(i, j).expect("entry of the KKT pattern");
         let p_pos = p.entries().map(|(i, j, _)| pos(i, j)).collect();
         let a_pos = a.entries().map(|(k, j, _)| pos(j, n + k)).collect();
         let a_row = a.entries().map(|(k, _, _)| k).collect();
         let diag: Vec<usize> = (0..nk).map(|k| pos(k, k)).collect();
+        let slot_pos = (0..slot_sign.len())
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| pos(j, n + r + i))
+            .collect();
         let nnz = pattern.nnz();
         let mut vals = vec![0.0; nnz];
+        let sign_of = |k: usize| match k {
+            _ if k < n => 1.0,
+            _ if k < n + r => -1.0,
+            _ => -slot_sign[k - n - r],
+        };
         for (k, &d) in diag.iter().enumerate() {
-            vals[d] = if k < n { 1.0 } else { -1.0 };
+            vals[d] = sign_of(k);
         }
         let m = CscMatrix::new(
             nk,
@@ -81,7 +107,7 @@ impl Kkt {
             pattern.rowval().to_vec(),
             vals.clone(),
         );
-        let signs: Vec<i8> = (0..nk).map(|k| if k < n { 1 } else { -1 }).collect();
+        let signs: Vec<i8> = (0..nk).map(|k| sign_of(k) as i8).collect();
         let opts = QDLDLSettings {
             logical: true,
             Dsigns: Some(signs),
@@ -97,6 +123,9 @@ impl Kkt {
             a_pos,
             a_row,
             diag,
+            r,
+            slot_sign: slot_sign.to_vec(),
+            slot_pos,
             fvals: vals.clone(),
             vals,
             all: (0..nnz).collect(),
@@ -112,9 +141,9 @@ impl Kkt {
         self.ldl.nnzL()
     }
 
-    /// Values for `P` (`p`, on its pattern), `A` (`a`) and the rows marked
-    /// active in `active`.
-    pub fn assemble(&mut self, p: &[f64], a: &[f64], active: impl Fn(usize) -> bool) {
+    /// Values for `P` (`p`, on its pattern), `A` (`a`), the rows marked
+    /// active in `active` and the low-rank columns `lr` (n per slot).
+    pub fn assemble(&mut self, p: &[f64], a: &[f64], lr: &[f64], active: impl Fn(usize) -> bool) {
         let n = self.n;
         self.vals.fill(0.0);
         for (k, &pos) in self.p_pos.iter().enumerate() {
@@ -125,10 +154,16 @@ impl Kkt {
                 self.vals[pos] = a[e];
             }
         }
-        for (k, &d) in self.diag.iter().enumerate().skip(n) {
+        for (k, &d) in self.diag.iter().enumerate().skip(n).take(self.r) {
             if !active(k - n) {
                 self.vals[d] = -1.0;
             }
+        }
+        for (i, &sg) in self.slot_sign.iter().enumerate() {
+            self.vals[self.diag[n + self.r + i]] = -sg;
+        }
+        for (&pos, &v) in self.slot_pos.iter().zip(lr) {
+            self.vals[pos] = v;
         }
     }
 
@@ -140,7 +175,7 @@ impl Kkt {
         for (k, &d) in self.diag.iter().enumerate() {
             if k < n {
                 self.fvals[d] += reg;
-            } else if self.vals[d] == 0.0 {
+            } else if k < n + self.r && self.vals[d] == 0.0 {
                 self.fvals[d] -= dual_reg;
             }
         }

@@ -81,6 +81,9 @@ pub struct SparseQp {
     y_fb: Vec<f64>,
     fallback: Option<Fallback>,
     info: SparseQpInfo,
+    /// Low-rank columns of `P` (n per slot) and their signs.
+    lr: Vec<f64>,
+    lr_sign: Vec<f64>,
 }
 
 impl std::fmt::Debug for SparseQp {
@@ -106,7 +109,28 @@ impl SparseQp {
         u: &[f64],
         settings: SparseQpSettings,
     ) -> Result<Self, SparseQpError> {
+        Self::with_low_rank(p, a, l, u, &[], settings)
+    }
+
+    /// As [`SparseQp::new`], with a low-rank term `sum_i sign_i l_i l_i^T`
+    /// of `P` in `slot_sign.len()` slots (values by
+    /// [`SparseQp::update_low_rank`], zero until then). `P` plus the
+    /// negative-sign terms must stay positive definite. The clarabel
+    /// fallback does not take the term: it must be off.
+    pub fn with_low_rank(
+        p: CscPattern,
+        a: CscPattern,
+        l: &[f64],
+        u: &[f64],
+        slot_sign: &[f64],
+        settings: SparseQpSettings,
+    ) -> Result<Self, SparseQpError> {
         settings.validate()?;
+        if !slot_sign.is_empty() && settings.fallback {
+            return Err(SparseQpError::Setup(
+                "a low-rank term of P needs the clarabel fallback off".into(),
+            ));
+        }
         let bad = |matrix, row, col, reason| {
             Err(SparseQpError::Pattern {
                 matrix,
@@ -150,7 +174,8 @@ impl SparseQp {
         let side: Vec<Side> = (0..r)
             .map(|k| if l[k] == u[k] { Side::Equal } else { Side::Off })
             .collect();
-        let kkt = Kkt::new(&p, &a).map_err(SparseQpError::Setup)?;
+        let kkt = Kkt::new(&p, &a, slot_sign).map_err(SparseQpError::Setup)?;
+        let k = slot_sign.len();
         let fallback = if settings.fallback {
             let eq: Vec<bool> = side.iter().map(|&s| s == Side::Equal).collect();
             let lo: Vec<bool> = l.iter().map(|v| v.is_finite()).collect();
@@ -186,8 +211,10 @@ impl SparseQp {
             side,
             kkt,
             factored: false,
-            rhs: vec![0.0; n + r],
-            sol: vec![0.0; n + r],
+            rhs: vec![0.0; n + r + k],
+            sol: vec![0.0; n + r + k],
+            lr: vec![0.0; n * k],
+            lr_sign: slot_sign.to_vec(),
             x: vec![0.0; n],
             y: vec![0.0; r],
             ax: vec![0.0; r],
@@ -225,6 +252,12 @@ impl SparseQp {
         self.a.copy_from_slice(a);
         self.factored = false;
         self.a_dirty = true;
+    }
+    /// New low-rank columns (n per slot, slot by slot; zero for an
+    /// unused slot).
+    pub fn update_low_rank(&mut self, cols: &[f64]) {
+        self.lr.copy_from_slice(cols);
+        self.factored = false;
     }
     /// New linear term.
     pub fn update_q(&mut self, q: &[f64]) {
@@ -368,7 +401,7 @@ impl SparseQp {
             if !self.factored {
                 let side = &self.side;
                 self.kkt
-                    .assemble(&self.p, &self.a_s, |k| side[k] != Side::Off);
+                    .assemble(&self.p, &self.a_s, &self.lr, |k| side[k] != Side::Off);
                 if self
                     .kkt
                     .factor(self.settings.static_reg, self.settings.dual_reg)
@@ -518,6 +551,11 @@ impl SparseQp {
             if i != j {
                 self.grad[j] += self.p[k] * self.x[i];
             }
+        }
+        let n = self.n;
+        for (l, &sg) in self.lr.chunks_exact(n).zip(&self.lr_sign) {
+            let t = sg * l.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>();
+            self.grad.iter_mut().zip(l).for_each(|(g, v)| *g += t * v);
         }
         scale = scale.max(inf_norm(&self.grad));
         let mut aty_max = 0.0f64;

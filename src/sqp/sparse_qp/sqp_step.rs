@@ -38,13 +38,15 @@ impl SparseActiveSet {
     /// Build for n variables, the (scaled) bounds `bd` (which sides are
     /// finite, which rows are equalities), the Jacobian's pattern `jac`
     /// (m x n) and the QP Hessian's upper pattern `pu`; `max_iter` active-set
-    /// iterations per solve (0: the default).
+    /// iterations per solve (0: the default); one low-rank slot of `P` per
+    /// entry of `slot_sign` (limited-memory BFGS, see `QpData::low_rank`).
     pub fn new(
         n: usize,
         bd: &Bounds,
         jac: &CscPattern,
         pu: &CscPattern,
         max_iter: u32,
+        slot_sign: &[f64],
     ) -> Result<Self, String> {
         let m = bd.gl.len();
         let mut g_row = vec![usize::MAX; m];
@@ -95,7 +97,8 @@ impl SparseActiveSet {
         if max_iter > 0 {
             settings.max_iter = max_iter;
         }
-        let qp = SparseQp::new(pu.clone(), a, &l, &u, settings).map_err(|e| e.to_string())?;
+        let qp = SparseQp::with_low_rank(pu.clone(), a, &l, &u, slot_sign, settings)
+            .map_err(|e| e.to_string())?;
         Ok(SparseActiveSet {
             g_row,
             x_row,
@@ -130,6 +133,9 @@ impl ActiveSetQp for SparseActiveSet {
     ) -> ActiveSetReport {
         if data.p_changed {
             self.qp.update_p(data.p);
+            if let Some(lr) = data.low_rank {
+                self.qp.update_low_rank(lr.cols);
+            }
             for (v, s) in self.qp.a_mut().iter_mut().zip(&self.a_src) {
                 *v = match *s {
                     Src::Jac(k) => data.jac[k],
