@@ -1,12 +1,14 @@
 //! `seawalk bench sim`: real-time factor of the closed loop users run —
-//! standing under the balancing controller of `control` (walking, once it
-//! exists) — with the joint-PD `stand` controller beside it, against the
-//! named baseline "real time" (a factor of 1 by definition: simulated
-//! seconds per wall-clock second).
+//! a flat walk under the walking controller of `walk` — with standing
+//! under the balancing controller of `control` and under the joint-PD
+//! `stand` controller beside it, against the named baseline "real time"
+//! (a factor of 1 by definition: simulated seconds per wall-clock second).
 use super::stats::Stats;
+use crate::gait::Primitive;
 use crate::model::Model;
 use crate::sim::scene::{Scene, SceneError};
 use crate::sim::simulation::{Recording, RunStatus, SimError, Simulation};
+use crate::walk::{walk_scene, StepReference, WalkController, WalkError, WalkSettings, WalkSpec};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -20,6 +22,9 @@ fn standing_scene(kind: &str) -> String {
 /// Goal for the closed loop [x real time].
 pub const GOAL_REALTIME_FACTOR: f64 = 200.0;
 
+/// Steps of the timed flat walk (as `bench walk`'s default).
+pub const WALK_STEPS: usize = 10;
+
 /// Why the benchmark could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SimBenchError {
@@ -29,6 +34,9 @@ pub enum SimBenchError {
     /// The simulation could not be set up.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The walk could not be set up.
+    #[error(transparent)]
+    Walk(#[from] WalkError),
     /// A run did not complete (a benchmark of a fall means nothing).
     #[error("bench sim: the {controller} run ended `{status}`: {reason}")]
     NotCompleted {
@@ -60,22 +68,61 @@ pub struct SimCase {
     pub us_per_step: f64,
 }
 
-/// Both closed loops.
+/// The three closed loops.
 #[derive(Debug, Clone, Serialize)]
 pub struct SimBench {
-    /// The closed loop users run (balancing controller).
+    /// The closed loop users run: the flat walk (walking controller).
     pub closed_loop: SimCase,
+    /// Standing under the balancing controller.
+    pub balance: SimCase,
     /// The joint-PD stand, for comparison with earlier figures.
     pub pd: SimCase,
 }
 
-/// Time `runs` runs of `scene` (plus one untimed warm-up), no recording.
+/// Time `runs` runs of `scene` under its own controller.
 fn time_scene(model: &Model, kind: &str, runs: usize) -> Result<SimCase, SimBenchError> {
     let scene = Scene::from_toml(&standing_scene(kind), &format!("bench-{kind}"), model)?;
+    time_runs(&scene, runs, || Ok(Simulation::new(&scene, model.clone())?))
+}
+
+/// Time `runs` flat walks of [`WALK_STEPS`] steps on the primitive `p`
+/// under the walking controller with default settings.
+fn time_walk(model: &Model, p: &Primitive, runs: usize) -> Result<SimCase, SimBenchError> {
+    let spec = WalkSpec::flat("bench-sim-walk", WALK_STEPS);
+    let build = || {
+        let reference = StepReference::new(p).map_err(|e| WalkError::Primitive {
+            reason: e.to_string(),
+        })?;
+        let (scene, pattern) = walk_scene(model, reference, &spec)?;
+        let ctl = WalkController::new(model, pattern, WalkSettings::default()).map_err(|e| {
+            WalkError::Controller {
+                reason: e.to_string(),
+            }
+        })?;
+        Ok::<_, SimBenchError>((scene, ctl))
+    };
+    let (scene, _) = build()?;
+    time_runs(&scene, runs, || {
+        let (scene, ctl) = build()?;
+        Ok(Simulation::with_controller(
+            &scene,
+            model.clone(),
+            Box::new(ctl),
+        )?)
+    })
+}
+
+/// Time `runs` runs (plus one untimed warm-up) of the simulations `sim`
+/// builds (on `scene`), no recording; the build is not timed.
+fn time_runs(
+    scene: &Scene,
+    runs: usize,
+    mut sim: impl FnMut() -> Result<Simulation, SimBenchError>,
+) -> Result<SimCase, SimBenchError> {
     let mut walls = Vec::with_capacity(runs);
     let mut last = None;
     for r in 0..=runs.max(1) {
-        let mut sim = Simulation::new(&scene, model.clone())?;
+        let mut sim = sim()?;
         sim.set_recording(Recording::Off)?;
         let start = Instant::now();
         let out = sim.run();
@@ -105,11 +152,13 @@ fn time_scene(model: &Model, kind: &str, runs: usize) -> Result<SimCase, SimBenc
     })
 }
 
-/// Run the benchmark: `runs` timed runs of each closed loop, on one thread.
-pub fn run(runs: usize) -> Result<SimBench, SimBenchError> {
+/// Run the benchmark: `runs` timed runs of each closed loop, on one
+/// thread; the walk on the primitive `walk`.
+pub fn run(runs: usize, walk: &Primitive) -> Result<SimBench, SimBenchError> {
     let model = Model::bundled();
     Ok(SimBench {
-        closed_loop: time_scene(&model, "balance", runs)?,
+        closed_loop: time_walk(&model, walk, runs)?,
+        balance: time_scene(&model, "balance", runs)?,
         pd: time_scene(&model, "stand", runs)?,
     })
 }

@@ -14,8 +14,8 @@ pub enum BenchCmd {
     Gait(GaitBenchArgs),
     /// The default primitive library from scratch (goal: under 30 s).
     Library(BenchOpts),
-    /// Real-time factor of a 10 s closed-loop standing simulation.
-    Sim(BenchOpts),
+    /// Real-time factor of the walking closed loop, standing beside it.
+    Sim(super::sim::SimBenchArgs),
     /// One full control tick: median/p99 and allocations.
     Control(BenchOpts),
     /// Writing a run's results (logs, plot, animation) against the bare closed loop.

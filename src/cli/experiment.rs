@@ -131,19 +131,28 @@ pub struct WalkBenchArgs {
     pub steps: usize,
 }
 
-/// `seawalk bench walk`.
-pub fn bench(a: WalkBenchArgs) -> Result<(), CliError> {
-    let model = crate::model::Model::bundled();
-    let p = match &a.primitive {
+/// The primitive a walking benchmark runs on: the file `path` (a
+/// `primitive.json`), or the 0.14 m primitive solved now (~2 s).
+pub(super) fn bench_primitive(
+    model: &crate::model::Model,
+    path: Option<&std::path::Path>,
+) -> Result<Primitive, CliError> {
+    Ok(match path {
         Some(f) => {
             let text = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
             Primitive::from_json_str(&text, &f.display().to_string())?
         }
         None => {
             let s = crate::gait::GaitSettings::default();
-            crate::gait::optimize(&model, &s, None, false)?.0
+            crate::gait::optimize(model, &s, None, false)?.0
         }
-    };
+    })
+}
+
+/// `seawalk bench walk`.
+pub fn bench(a: WalkBenchArgs) -> Result<(), CliError> {
+    let model = crate::model::Model::bundled();
+    let p = bench_primitive(&model, a.primitive.as_deref())?;
     let b = crate::bench::walk::run(&model, &p, a.steps.max(1)).map_err(|e| e.to_string())?;
     if a.json {
         println!("{}", serde_json::to_string(&b).map_err(|e| e.to_string())?);

@@ -11,6 +11,18 @@ use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Arguments of `seawalk bench sim`.
+#[derive(Debug, Args)]
+pub struct SimBenchArgs {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// The step primitive of the timed walk (default: the 0.14 m primitive
+    /// solved first, ~2 s).
+    #[arg(long)]
+    pub primitive: Option<PathBuf>,
+}
+
 /// Simulated durations above this \[s\] show a progress bar on stderr.
 pub const PROGRESS_ABOVE_S: f64 = 5.0;
 
@@ -104,9 +116,11 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
 
 /// `seawalk bench sim`: the balancing closed loop and the joint-PD stand,
 /// 10 s each, median of 5 runs against "real time".
-pub fn bench(o: BenchOpts) -> Result<(), CliError> {
+pub fn bench(o: SimBenchArgs) -> Result<(), CliError> {
+    let model = crate::model::Model::bundled();
+    let p = super::experiment::bench_primitive(&model, o.primitive.as_deref())?;
     // A benchmark run that falls or diverges ran but did not succeed.
-    let b = crate::bench::sim::run(5).map_err(|e| match e {
+    let b = crate::bench::sim::run(5, &p).map_err(|e| match e {
         e @ crate::bench::sim::SimBenchError::NotCompleted { .. } => {
             CliError::from(NotSucceeded(e.to_string()))
         }
@@ -132,12 +146,17 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
         v["baseline"] = "real time".into();
         v["baseline_factor"] = 1.0.into();
         v["goal"] = goal.into();
+        v["step_length_m"] = p.step_length.into();
+        v["balance"] = case(&b.balance);
         v["pd"] = case(&b.pd);
         println!("{v}");
         return Ok(());
     }
     println!(
-        "bench sim: 10 s standing on flat ground, dt {} ms, controller 1 kHz, median of {} runs",
+        "bench sim: a {}-step flat walk ({} m steps, {:.1} s), and 10 s standing; dt {} ms, controller 1 kHz, median of {} runs",
+        crate::bench::sim::WALK_STEPS,
+        p.step_length,
+        c.simulated_s,
         c.dt_s * 1e3,
         c.wall_s.n
     );
@@ -145,13 +164,11 @@ pub fn bench(o: BenchOpts) -> Result<(), CliError> {
         "  {:<34} {:>10} {:>12} {:>12}",
         "", "wall [s]", "x real time", "us/step"
     );
-    println!(
-        "  {:<34} {:>10.3} {:>12.1}",
-        "baseline: real time", c.simulated_s, 1.0
-    );
+    println!("  {:<34} {:>10} {:>12.1}", "baseline: real time", "", 1.0);
     for (label, k) in [
-        ("closed loop: balance controller", c),
-        ("joint PD (stand)", &b.pd),
+        ("closed loop: walking controller", c),
+        ("standing: balancing controller", &b.balance),
+        ("standing: joint PD (stand)", &b.pd),
     ] {
         println!(
             "  {:<34} {:>10.4} {:>12.1} {:>12.2}",
