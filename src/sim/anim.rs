@@ -18,15 +18,27 @@ fn fixed(out: &mut String, x: f64, decimals: usize) {
         let _ = write!(out, "{x:.d$}");
         return;
     }
-    let m = scaled.abs() as u64;
-    if x < 0.0 && m != 0 {
+    let mut m = scaled.abs() as u64;
+    // Digits from the last, into a buffer that holds the longest (15
+    // digits, the point, a leading zero).
+    let mut buf = [b'0'; 24];
+    let mut i = buf.len();
+    for k in 0.. {
+        if k == d && d > 0 {
+            i -= 1;
+            buf[i] = b'.';
+        }
+        if k > d && m == 0 {
+            break;
+        }
+        i -= 1;
+        buf[i] = b'0' + (m % 10) as u8;
+        m /= 10;
+    }
+    if x < 0.0 && scaled != 0.0 {
         out.push('-');
     }
-    let p = 10u64.pow(d as u32);
-    let _ = write!(out, "{}", m / p);
-    if d > 0 {
-        let _ = write!(out, ".{:0d$}", m % p);
-    }
+    out.extend(buf[i..].iter().map(|&b| char::from(b)));
 }
 
 /// The animation page of a finished run.

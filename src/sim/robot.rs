@@ -12,7 +12,7 @@
 //! and the motor friction are handed to the integrator as stiff terms.
 use super::actuator::ActuatorParams;
 use super::body::{Energy, Multibody, Segment};
-use crate::model::{Foot, Mat3x9, Model, Vec6, Vec9, N_LINKS};
+use crate::model::{Foot, Mat3x9, Mat9, Model, Vec6, Vec9, N_LINKS};
 use nalgebra::{Vector2, Vector3};
 use std::cell::Cell;
 
@@ -32,6 +32,10 @@ pub struct RobotBody {
     push_offset: f64,
     // Sole Jacobians of the last `dynamics` call, reused by `frame`.
     cache: Cell<Option<(Vec9, [Mat3x9; 2])>>,
+    // Set by `keep_next_mass_matrix`: the next `dynamics` call keeps its
+    // mass matrix in `kept_mass` (for the logged energy of that state).
+    keep_mass: Cell<bool>,
+    kept_mass: Cell<Option<(Vec9, Mat9)>>,
 }
 
 /// Link side of a robot state.
@@ -73,6 +77,8 @@ impl RobotBody {
             push: Vector2::zeros(),
             push_offset: 0.0,
             cache: Cell::new(None),
+            keep_mass: Cell::new(false),
+            kept_mass: Cell::new(None),
         }
     }
     /// The plant's model (unscaled kinematics).
@@ -118,8 +124,8 @@ impl RobotBody {
         damper + fric
     }
 
-    fn mh(&self, y: &Vec9, yd: &Vec9) -> (nalgebra::SMatrix<f64, 9, 9>, Vec9) {
-        match &self.scale {
+    fn mh(&self, y: &Vec9, yd: &Vec9) -> (Mat9, Vec9) {
+        let (m, h) = match &self.scale {
             None => {
                 let (m, h, j) = self.model.mass_bias_sole_jacobians(y, yd);
                 self.cache.set(Some((*y, j)));
@@ -129,6 +135,48 @@ impl RobotBody {
                 self.model.mass_matrix_scaled(y, s),
                 self.model.bias_scaled(y, yd, s),
             ),
+        };
+        if self.keep_mass.replace(false) {
+            self.kept_mass.set(Some((*y, m)));
+        }
+        (m, h)
+    }
+
+    /// Asks the next dynamics evaluation to keep its mass matrix, so that
+    /// [`RobotBody::energy_with_com`] of that state costs no second
+    /// evaluation (the recorder logs the energy of every pre-step state,
+    /// and the step evaluates the dynamics there anyway).
+    pub fn keep_next_mass_matrix(&self) {
+        self.keep_mass.set(true);
+    }
+
+    /// Energy at `(q, v)` given the CoM of `q` (`com_z` \[m\], from
+    /// [`Model::com`]): the same numbers as [`Multibody::energy`], with the
+    /// kept mass matrix when it was evaluated at exactly this configuration.
+    pub fn energy_with_com(&self, q: &[f64], v: &[f64], com_z: f64) -> Energy {
+        let (y, th) = split(q);
+        let (yd, thd) = split(v);
+        let same = |c: &Vec9| {
+            c.iter()
+                .zip(y.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        let mm = match self.kept_mass.take() {
+            Some((c, m)) if same(&c) => m,
+            _ => self.mh(&y, &yd).0,
+        };
+        let sea = self.model.sea();
+        let stretch = th - y.fixed_rows::<6>(3);
+        // Gravity potential from the CoM: exact for a uniform mass scale.
+        let s = self
+            .scale
+            .map(|s| s.iter().sum::<f64>() / N_LINKS as f64)
+            .unwrap_or(1.0);
+        let g = self.model.gravity_accel();
+        Energy {
+            kinetic: 0.5 * yd.dot(&(mm * yd)) + 0.5 * thd.dot(&(sea.B * thd)),
+            gravity: s * self.model.total_mass() * g * com_z,
+            elastic: 0.5 * stretch.dot(&(sea.K * stretch)),
         }
     }
 }
@@ -223,21 +271,7 @@ impl Multibody for RobotBody {
         &self.segs
     }
     fn energy(&self, q: &[f64], v: &[f64]) -> Energy {
-        let (y, th) = split(q);
-        let (yd, thd) = split(v);
-        let (mm, _) = self.mh(&y, &yd);
-        let sea = self.model.sea();
-        let stretch = th - y.fixed_rows::<6>(3);
-        // Gravity potential from the CoM: exact for a uniform mass scale.
-        let s = self
-            .scale
-            .map(|s| s.iter().sum::<f64>() / N_LINKS as f64)
-            .unwrap_or(1.0);
-        let g = self.model.gravity_accel();
-        Energy {
-            kinetic: 0.5 * yd.dot(&(mm * yd)) + 0.5 * thd.dot(&(sea.B * thd)),
-            gravity: s * self.model.total_mass() * g * self.model.com(&y).y,
-            elastic: 0.5 * stretch.dot(&(sea.K * stretch)),
-        }
+        let (y, _) = split(q);
+        self.energy_with_com(q, v, self.model.com(&y).y)
     }
 }

@@ -690,14 +690,13 @@ impl Simulation {
                 r[LogBlock::Thetad.range()].copy_from_slice(&v[9..15]);
                 r[LogBlock::Tau.range()].copy_from_slice(tau.as_slice());
                 r[LogBlock::TauM.range()].copy_from_slice(tm.as_slice());
-                let e = self.robot.energy(q, v);
+                // The energy of this state is computed after the step,
+                // from the mass matrix the step evaluates here anyway.
+                self.robot.keep_next_mass_matrix();
                 let x = &mut self.xrow;
                 x[Extra::T as usize] = t;
                 x[Extra::PowerLink as usize] = qd.dot(&tau);
                 x[Extra::PowerMotor as usize] = thd.dot(&tm);
-                x[Extra::EnergyKinetic as usize] = e.kinetic;
-                x[Extra::EnergyGravity as usize] = e.gravity;
-                x[Extra::EnergyElastic as usize] = e.elastic;
                 x[Extra::PushX as usize] = push.x;
                 x[Extra::TauMCmdNorm as usize] = self.robot.motor_command().norm();
                 x[Extra::SeesawAngle as usize] = if self.seesaws.is_empty() {
@@ -724,6 +723,18 @@ impl Simulation {
             self.xrow[Extra::ComZ as usize] = com.y;
         }
         if want_row {
+            let r = &self.row;
+            let (q, v) = (&r[LogBlock::Y.range()], &r[LogBlock::Yd.range()]);
+            let (th, thd) = (&r[LogBlock::Theta.range()], &r[LogBlock::Thetad.range()]);
+            let e = self.robot.energy_with_com(
+                &pre_state(q, th),
+                &pre_state(v, thd),
+                self.xrow[Extra::ComZ as usize],
+            );
+            let x = &mut self.xrow;
+            x[Extra::EnergyKinetic as usize] = e.kinetic;
+            x[Extra::EnergyGravity as usize] = e.gravity;
+            x[Extra::EnergyElastic as usize] = e.elastic;
             let wl = self.engine.segment_wrench(0, 0);
             let wr = self.engine.segment_wrench(0, 1);
             self.row[LogBlock::WL.range()].copy_from_slice(wl.as_slice());
@@ -843,6 +854,14 @@ fn build_engine(scene: &Scene, robot: &RobotBody, seesaws: &[Seesaw]) -> Result<
         file: scene.file.clone(),
         source,
     })
+}
+
+/// The 15 robot coordinates `[link (9), motor (6)]` from their log blocks.
+fn pre_state(link: &[f64], motor: &[f64]) -> [f64; 15] {
+    let mut q = [0.0; 15];
+    q[..9].copy_from_slice(link);
+    q[9..].copy_from_slice(motor);
+    q
 }
 
 /// The directory a streamed run writes into, if any.
