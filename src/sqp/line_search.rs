@@ -1,5 +1,7 @@
 //! The l1 merit function `phi(x) = f(x) + nu |viol(g(x))|_1`, its model
-//! along a QP step, and the adaptive penalty `nu`.
+//! along a QP step, the adaptive penalty `nu`, and the rounding noise of
+//! the violation below which the merit counts a point as feasible.
+use super::pattern::RowView;
 use super::qp::Bounds;
 
 /// Linear violation reductions at or below this are rounding, not progress:
@@ -22,6 +24,50 @@ pub fn viol1_lin(g: &[f64], jd: &[f64], bd: &Bounds) -> f64 {
         .enumerate()
         .map(|(i, (&c, &e))| bd.viol(i, c + e))
         .sum()
+}
+
+/// Rounding noise of `viol1(g(x))`: the l1 sum, over the rows that sit on
+/// a bound, of each row's first-order rounding error `eps sum_j |J_ij x_j|`
+/// (how much `g_i` moves when every `x_j` moves by one ulp). A row sits on
+/// a bound when it is an equality, predicted active (`wg`), violated, or
+/// within its own noise of a finite bound; rows away from their bounds add
+/// no violation whatever their rounding.
+///
+/// Why the merit needs it: near the optimum the noise, not the model,
+/// decided the Armijo test. On the rigid 0.12 m gait step the violation at
+/// the trial points scattered over 5e-15..1.3e-13 (this estimate: 1.8e-13
+/// over 26 rows) while the predicted decrease was 1e-14, so every step
+/// length failed and the SQP stalled at a KKT error of 2.6e-5.
+pub fn violation_noise(
+    rows: &RowView,
+    jac: &[f64],
+    x: &[f64],
+    g: &[f64],
+    wg: &[f64],
+    bd: &Bounds,
+) -> f64 {
+    let mut noise = 0.0;
+    for (i, &gi) in g.iter().enumerate() {
+        let row: f64 = rows
+            .row(i)
+            .map(|e| (jac[rows.pos[e]] * x[rows.col[e]]).abs())
+            .sum();
+        let e_i = f64::EPSILON * row;
+        let near = |b: f64| b.is_finite() && (gi - b).abs() <= e_i;
+        let on_bound = bd.is_eq(i) || wg[i] != 0.0 || bd.viol(i, gi) > 0.0;
+        if on_bound || near(bd.gl[i]) || near(bd.gu[i]) {
+            noise += e_i;
+        }
+    }
+    noise
+}
+
+/// The merit's violation term: the part of `viol` above the rounding
+/// `noise` ([`violation_noise`]). Within the noise a point is feasible, so
+/// the Armijo test compares objectives there, which carry far less
+/// rounding (1e-15 relative against 1e-11 on the gait step).
+pub fn beyond_noise(viol: f64, noise: f64) -> f64 {
+    (viol - noise).max(0.0)
 }
 
 /// Penalty the step needs: at least the largest QP multiplier (exact
@@ -74,6 +120,37 @@ mod tests {
     fn violation_counts_both_sides() {
         assert_eq!(viol1(&[2.0, -3.0], &bd()), 4.0);
         assert_eq!(viol1_lin(&[2.0, -3.0], &[-2.0, 2.0], &bd()), 0.0);
+    }
+
+    #[test]
+    fn noise_counts_only_rows_on_a_bound() {
+        // Rows: 2 x0 - x1 (equality), x0 + 3 x1 (>= -1, far from it).
+        let p = super::super::pattern::CscPattern::dense(2, 2);
+        let rows = RowView::new(&p);
+        let jac = [2.0, 1.0, -1.0, 3.0]; // column-major
+        let x = [1e3, -2e3];
+        let g = [4e3, -5e3];
+        let bd = bd();
+        let eq_row = f64::EPSILON * (2e3 + 2e3);
+        let noise = violation_noise(&rows, &jac, &x, &g, &[0.0, 0.0], &bd);
+        // Row 1 is violated by 4999: it counts, so both rows do.
+        assert_eq!(noise, eq_row + f64::EPSILON * (1e3 + 6e3));
+        let g_in = [4e3, 7e3];
+        let noise = violation_noise(&rows, &jac, &x, &g_in, &[0.0, 0.0], &bd);
+        assert_eq!(noise, eq_row);
+        let active = violation_noise(&rows, &jac, &x, &g_in, &[0.0, 1.0], &bd);
+        assert!(active > eq_row);
+        let near = [4e3, -1.0 + 0.5 * f64::EPSILON * 7e3];
+        assert_eq!(
+            violation_noise(&rows, &jac, &x, &near, &[0.0, 0.0], &bd),
+            active
+        );
+    }
+
+    #[test]
+    fn violation_within_the_noise_is_none() {
+        assert_eq!(beyond_noise(1e-13, 2e-13), 0.0);
+        assert_eq!(beyond_noise(0.75, 0.25), 0.5);
     }
 
     #[test]

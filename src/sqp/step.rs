@@ -4,7 +4,9 @@
 use super::dense;
 use super::error::Callback;
 use super::info::{IterRecord, Kkt};
-use super::line_search::{armijo, penalty_needed, update_penalty, viol1, viol1_lin};
+use super::line_search::{
+    armijo, beyond_noise, penalty_needed, update_penalty, viol1, viol1_lin, violation_noise,
+};
 use super::problem::Problem;
 use super::qp::QpOutcome;
 use super::settings::HessianMode;
@@ -74,6 +76,8 @@ struct Model {
     dd: f64,
     /// Merit function at x.
     phi0: f64,
+    /// Rounding noise of the violation at x (`violation_noise`).
+    noise: f64,
     /// `|d|_inf`.
     dnorm: f64,
     /// The elastic QP gave the step.
@@ -219,18 +223,22 @@ impl<P: Problem> Solver<P> {
         let gd = dense::dot(&ws.grad, &ws.d);
         // Curvature of the model Hessian (not of the augmentation).
         let dpd = self.hess.model_quad(&ws.d) + self.hess.delta * dense::dot(&ws.d, &ws.d);
+        let noise = violation_noise(&self.jrows, &ws.jac, &ws.x, &ws.g, &ws.wg, &self.bd);
+        // Within the noise x is feasible: nothing to reduce.
+        let red = if viol > noise { viol - viol_lin } else { 0.0 };
         if !elastic {
             let lam_inf = dense::norm_inf(&ws.qlam_g);
             it.nu = update_penalty(
                 it.nu,
-                penalty_needed(lam_inf, gd, dpd, viol - viol_lin),
+                penalty_needed(lam_inf, gd, dpd, red),
                 self.settings.penalty_max,
             );
         }
         Model {
             viol,
-            dd: gd - it.nu * (viol - viol_lin),
-            phi0: ws.f + it.nu * viol,
+            dd: gd - it.nu * red,
+            phi0: ws.f + it.nu * beyond_noise(viol, noise),
+            noise,
             dnorm: dense::norm_inf(&ws.d),
             elastic,
         }
@@ -246,12 +254,18 @@ impl<P: Problem> Solver<P> {
         loop {
             self.set_trial(it.alpha, false);
             if let Some((ft, vt)) = self.eval_trial() {
-                if armijo(ft + it.nu * vt, md.phi0, eta, it.alpha, md.dd) {
+                if armijo(
+                    ft + it.nu * beyond_noise(vt, md.noise),
+                    md.phi0,
+                    eta,
+                    it.alpha,
+                    md.dd,
+                ) {
                     return Some((ft, false));
                 }
                 if !soc_tried && it.alpha == 1.0 && self.m > 0 && vt > 0.0 {
                     soc_tried = true;
-                    if let Some(fs) = self.try_soc(md.elastic, it.nu, md.phi0, md.dd) {
+                    if let Some(fs) = self.try_soc(md, it.nu) {
                         return Some((fs, true));
                     }
                 }
@@ -308,7 +322,7 @@ impl<P: Problem> Solver<P> {
                 viol: md.viol,
                 penalty: it.nu,
                 merit_before: md.phi0,
-                merit_after: f_new + it.nu * vt,
+                merit_after: f_new + it.nu * beyond_noise(vt, md.noise),
                 slope: md.dd,
                 alpha: it.alpha,
                 elastic: md.elastic,
@@ -321,8 +335,8 @@ impl<P: Problem> Solver<P> {
     /// Second-order correction: re-solve the QP with the constraints
     /// linearised through `g(x + d)`, i.e. constants `g(x + d) - J d`.
     /// Returns the objective at the corrected point if it passes Armijo.
-    pub(super) fn try_soc(&mut self, elastic: bool, nu: f64, phi0: f64, dd: f64) -> Option<f64> {
-        let m = self.m;
+    fn try_soc(&mut self, md: &Model, nu: f64) -> Option<f64> {
+        let (m, elastic) = (self.m, md.elastic);
         {
             let ws = &mut self.ws;
             for i in 0..m {
@@ -349,7 +363,8 @@ impl<P: Problem> Solver<P> {
         }
         self.set_trial(1.0, true);
         let (fs, vs) = self.eval_trial()?;
-        if armijo(fs + nu * vs, phi0, self.settings.armijo, 1.0, dd) {
+        let phi_s = fs + nu * beyond_noise(vs, md.noise);
+        if armijo(phi_s, md.phi0, self.settings.armijo, 1.0, md.dd) {
             Some(fs)
         } else {
             None

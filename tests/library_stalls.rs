@@ -1,0 +1,66 @@
+//! Tasks of the library's task space whose SQP used to stall at the optimum
+//! (`max_iterations`, KKT error ~2e-5 with line-search steps of 1e-10): the
+//! merit function's violation term was rounding noise (~1e-13) larger than
+//! the predicted decrease, so no step length passed the Armijo test. With
+//! violations within their rounding noise counted as feasible
+//! (`sqp::line_search::violation_noise`) each solves on the first attempt
+//! and holds on the 1 ms grid.
+use seawalk::gait::{optimize, Actuation, GaitSettings, PrimitiveStatus};
+use seawalk::model::{Model, SeaParams};
+
+/// Solves `s` from the default guess and checks that it converged within
+/// `max_iterations` (the limit is 200) and holds on the fine grid.
+fn assert_solves(model: &Model, s: &GaitSettings, max_iterations: usize) {
+    let (p, v) = optimize(model, s, None, false).unwrap();
+    let what = format!("{} m ({:?})", s.step_length, s.actuation);
+    assert_eq!(p.status, PrimitiveStatus::Solved, "{what}: {p:?}");
+    assert!(p.sqp_status.is_solved(), "{what}: {:?}", p.sqp_status);
+    assert!(
+        p.iterations <= max_iterations,
+        "{what}: {} iterations",
+        p.iterations
+    );
+    for g in &p.violations_fine_grid {
+        assert!(g.relative <= s.tol, "{what}: {g:?}");
+    }
+    assert!(v.violated_at.is_empty(), "{what}: {:?}", v.violated_at);
+}
+
+#[test]
+fn rigid_tasks_that_stalled_solve() {
+    let model = Model::bundled();
+    // Measured (release): 0.12 m 42 iterations, 0.18 m 56, 0.22 m 145.
+    for (l, max_it) in [(0.12, 80), (0.18, 100)] {
+        let s = GaitSettings {
+            step_length: l,
+            actuation: Actuation::Rigid,
+            ..GaitSettings::default()
+        };
+        assert_solves(&model, &s, max_it);
+    }
+}
+
+#[test]
+fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
+    // K_opt of (36) per leg as `seawalk stiffness` prints it (hip, knee, ankle).
+    let leg = [
+        [200.0, 53.0, 0.0],
+        [53.0, 200.0, 149.0],
+        [0.0, 149.0, 410.0],
+    ];
+    let mut sea = SeaParams::bundled();
+    for b in [0, 3] {
+        for (i, row) in leg.iter().enumerate() {
+            for (j, &k) in row.iter().enumerate() {
+                sea.K[(b + i, b + j)] = k;
+            }
+        }
+    }
+    let model = Model::with_sea(sea).unwrap();
+    // Measured (release): 44 iterations.
+    let s = GaitSettings {
+        step_length: 0.16,
+        ..GaitSettings::default()
+    };
+    assert_solves(&model, &s, 80);
+}
