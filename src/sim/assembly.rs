@@ -70,6 +70,9 @@ pub(super) struct Core {
     pub(super) pairs: Vec<Pair>,
     pub(super) anchors: Vec<Anchor>,
     pub(super) seg_wrench: Vec<Vector3<f64>>,
+    /// Range `[u_min, u_max]` of each segment's points in contact in the
+    /// last force evaluation (`[INF, -INF]`: none).
+    pub(super) seg_extent: Vec<[f64; 2]>,
     pub(super) stats: ContactStats,
     pub(super) m: Vec<f64>,
     pub(super) f: Vec<f64>,
@@ -325,6 +328,9 @@ impl Core {
         for w in self.seg_wrench.iter_mut() {
             *w = Vector3::zeros();
         }
+        for e in self.seg_extent.iter_mut() {
+            *e = [f64::INFINITY, f64::NEG_INFINITY];
+        }
         self.stats = ContactStats::default();
         for p in 0..self.pairs.len() {
             self.eval_pair(p, lin, update);
@@ -354,6 +360,8 @@ impl Core {
                 continue;
             };
             self.stats.points_in_contact += 1;
+            let e = &mut self.seg_extent[pair.seg_index];
+            *e = [e[0].min(u), e[1].max(u)];
             self.stats.max_depth = self.stats.max_depth.max(hit.depth);
             let surface_pose = (target.n > 0).then(|| self.frames[target.frames[hit.slot]].pose);
             let f = self.point_force(ip, &hit, &pt, surface_pose, update);

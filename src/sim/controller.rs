@@ -24,6 +24,10 @@ pub struct Sensed {
     /// Normal force on each sole \[N\] (left, right): the foot load cells
     /// that touchdown detection reads (noise-free).
     pub contact_fz: [f64; 2],
+    /// The part `[x_min, x_max]` of each sole (its frame's x, heel to toe)
+    /// that touches, from pressure-sensing soles (noise-free; `None`: no
+    /// contact) \[m\]: a foot overhanging an edge touches only in part.
+    pub contact_extent: [Option<[f64; 2]>; 2],
 }
 
 /// A robot controller: sensed state in, motor torque command `τ_m` out.

@@ -334,6 +334,7 @@ impl Core {
             pairs,
             anchors: vec![Anchor::default(); npoints],
             seg_wrench: vec![Vector3::zeros(); layout.nseg],
+            seg_extent: vec![[f64::INFINITY, f64::NEG_INFINITY]; layout.nseg],
             stats: ContactStats::default(),
             m: vec![0.0; n * n],
             f: vec![0.0; n],
@@ -422,6 +423,13 @@ impl Engine {
     /// last force evaluation (the start of the last step).
     pub fn segment_wrench(&self, body: usize, seg: usize) -> Vector3<f64> {
         self.core.seg_wrench[self.core.seg_first[body] + seg]
+    }
+    /// The part `[u_min, u_max]` of segment `seg` of body `body` (along
+    /// the segment, frame `x`) whose points touched in the last force
+    /// evaluation; `None` when none did.
+    pub fn segment_contact_extent(&self, body: usize, seg: usize) -> Option<[f64; 2]> {
+        let e = self.core.seg_extent[self.core.seg_first[body] + seg];
+        (e[0] <= e[1]).then_some(e)
     }
     /// Contact summary of the last force evaluation.
     pub fn contact_stats(&self) -> ContactStats {

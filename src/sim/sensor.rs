@@ -117,6 +117,7 @@ mod tests {
                 thetad: Vec6::zeros(),
                 tau: Vec6::zeros(),
                 contact_fz: [0.0; 2],
+                contact_extent: [None; 2],
             };
             spec.apply(&mut rng, &mut s);
             assert_eq!(s.y[0], 0.0, "base untouched");

@@ -520,6 +520,10 @@ impl Simulation {
                 self.engine.segment_wrench(0, 0)[1],
                 self.engine.segment_wrench(0, 1)[1],
             ],
+            contact_extent: [
+                self.engine.segment_contact_extent(0, 0),
+                self.engine.segment_contact_extent(0, 1),
+            ],
         };
         self.scene.noise.apply(&mut self.rng, &mut s);
         s

@@ -55,6 +55,9 @@ pub struct BalanceController {
     taud: Vec6,
     taudd: Vec6,
     ticks: u64,
+    /// CoP range `[heel, toe]` of each foot along its sole \[m\]: the
+    /// foot's geometry unless [`Self::set_support`] narrowed it.
+    support: [[f64; 2]; 2],
 }
 
 /// Kinematics and dynamics at the sensed state, shared by a tick's steps.
@@ -108,12 +111,25 @@ impl BalanceController {
             taud: Vec6::zeros(),
             taudd: Vec6::zeros(),
             ticks: 0,
+            support: Foot::ALL.map(|f| {
+                let g = model.foot_of(f);
+                [g.heel, g.toe]
+            }),
         })
     }
 
     /// The settings.
     pub fn settings(&self) -> &BalanceSettings {
         &self.settings
+    }
+
+    /// The CoP range `[lo, hi]` foot `i` (0 left) may use from the next
+    /// tick on, clipped to the foot's heel..toe: the part of the sole that
+    /// is actually supported (a foot overhanging an edge).
+    pub fn set_support(&mut self, i: usize, range: [f64; 2]) {
+        let g = self.model.foot_of(Foot::ALL[i]);
+        let lo = range[0].clamp(g.heel, g.toe);
+        self.support[i] = [lo, range[1].clamp(lo, g.toe)];
     }
 
     /// The force-distribution workspace (its last QP).
@@ -284,17 +300,14 @@ impl BalanceController {
         // The cap never falls below a quarter of the weight: a vanishing
         // vertical demand would pinch f_z between f_z,min and the cap.
         let fz_cap = 1.25 * b[1].max(0.25 * self.weight);
-        let feet: [FootInput; 2] = std::array::from_fn(|i| {
-            let g = self.model.foot_of(Foot::ALL[i]);
-            FootInput {
-                weight: w[i],
-                g: a_inv_t * k.js[i].fixed_view::<3, 3>(0, 0).transpose(),
-                w_des: d.wrench[i],
-                heel: g.heel,
-                toe: g.toe,
-                fz_cap,
-                torque: self.torque_rows(i, &k.js[i], f, &s.yd),
-            }
+        let feet: [FootInput; 2] = std::array::from_fn(|i| FootInput {
+            weight: w[i],
+            g: a_inv_t * k.js[i].fixed_view::<3, 3>(0, 0).transpose(),
+            w_des: d.wrench[i],
+            heel: self.support[i][0],
+            toe: self.support[i][1],
+            fz_cap,
+            torque: self.torque_rows(i, &k.js[i], f, &s.yd),
         });
         self.dist.solve(&feet, &b)
     }
