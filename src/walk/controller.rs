@@ -36,6 +36,15 @@ const REPLAN_XDD_BOUND: f64 = 0.5 * 9.81;
 /// Ticks between rows of the walk record's trace (10 ms at the 1 kHz loop).
 const TRACE_EVERY_TICKS: usize = 10;
 
+/// The measured support of a foot is widened by this beyond its outermost
+/// touching points \[m\]. Zero: a foot landed on an edge between two
+/// points rotated about it with a 10 mm margin (the CoP asked for lay
+/// past the edge).
+const SUPPORT_MARGIN_M: f64 = 0.0;
+
+/// Below this normal force \[N\] a foot's measured support is not used.
+const SUPPORT_MIN_FORCE_N: f64 = 30.0;
+
 /// Settings of [`WalkController`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkSettings {
@@ -73,6 +82,14 @@ pub struct WalkSettings {
     /// which at -10 % straightens the knees into motor saturation and a
     /// fall).
     pub weight_estimate_s: f64,
+    /// Limit each loaded foot's CoP to the part of its sole the
+    /// pressure-sensing sole has seen touching since the foot was loaded
+    /// (the union: it only grows while the contact lasts), widened by
+    /// `SUPPORT_MARGIN_M` (default false: heel to toe). A foot overhanging
+    /// an edge cannot take a CoP over the void, and asking for one rotates
+    /// it about the edge. Only growing: a flat foot whose heel lifts
+    /// because its CoP moved to the toe keeps its heel in the range.
+    pub measured_support: bool,
 }
 
 impl WalkSettings {
@@ -95,6 +112,7 @@ impl Default for WalkSettings {
             com_stiffness: [1000.0, 10000.0, 400.0],
             swing_stiffness: [3000.0, 3000.0, 150.0],
             weight_estimate_s: 4.0,
+            measured_support: false,
         }
     }
 }
@@ -153,6 +171,8 @@ pub struct WalkController {
     omega: f64,
     /// Estimated plant weight over the model's \[-\].
     weight_ratio: f64,
+    /// Sole range seen touching since each foot was loaded \[m\].
+    support: [Option<[f64; 2]>; 2],
 }
 
 impl WalkController {
@@ -196,6 +216,7 @@ impl WalkController {
             mass: model.total_mass(),
             omega,
             weight_ratio: 1.0,
+            support: [None; 2],
             model: model.clone(),
             ctl,
             pattern,
@@ -269,6 +290,25 @@ impl WalkController {
         d.ydd[1] += (rho - 1.0) * g;
         for w in d.wrench.iter_mut() {
             *w *= rho;
+        }
+    }
+
+    /// Narrows each loaded foot's CoP range to its measured contact.
+    fn apply_measured_support(&mut self, s: &Sensed) {
+        for i in 0..2 {
+            let seen = &mut self.support[i];
+            match s.contact_extent[i] {
+                Some(e) if s.contact_fz[i] > SUPPORT_MIN_FORCE_N => {
+                    let u = seen.map_or(e, |o| [o[0].min(e[0]), o[1].max(e[1])]);
+                    *seen = Some(u);
+                }
+                _ => *seen = None,
+            }
+            let g = self.model.foot_of(Foot::ALL[i]);
+            let range = seen.map_or([g.heel, g.toe], |u| {
+                [u[0] - SUPPORT_MARGIN_M, u[1] + SUPPORT_MARGIN_M]
+            });
+            self.ctl.set_support(i, range);
         }
     }
 
@@ -383,6 +423,9 @@ impl WalkController {
             theta: s.theta,
             thetad: s.thetad,
         };
+        if self.settings.measured_support {
+            self.apply_measured_support(s);
+        }
         match self.ctl.tick(&sensed, desired) {
             Ok(o) => self.last = o.tau_m,
             Err(_) => self.failures += 1,

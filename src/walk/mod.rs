@@ -18,6 +18,7 @@ mod reference;
 mod replan;
 mod run;
 mod scene;
+mod swing;
 
 pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
 pub use cot::{Cot, CotAccumulator};
@@ -33,3 +34,4 @@ pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
 pub use replan::{ReplanInput, ReplanSettings, ReplanStats, StepReplanner, SwingRetarget};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
 pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};
+pub use swing::SwingLift;

@@ -29,6 +29,7 @@
 use super::ramp::{smooth_step, Ramp};
 use super::reference::{RefSample, StepFrame, StepReference, Warp};
 use super::replan::{ReplanInput, ReplanSettings, StepReplanner, SwingRetarget};
+use super::swing::SwingLift;
 use crate::control::balance::DesiredSample;
 use crate::gait::N_END;
 use crate::model::{Foot, Model, Vec9};
@@ -69,12 +70,22 @@ pub struct PatternSettings {
     pub touchdown_force_n: f64,
     /// Earliest touchdown accepted, as a fraction of the SSP (default 0.6).
     pub early_touchdown_fraction: f64,
+    /// An early touchdown counts only with the swing sole this close to
+    /// its target \[m\] (default infinite: anywhere; on ground nobody
+    /// modelled, contact short of the target is a stub).
+    pub touchdown_window_m: f64,
     /// Standing time after the stop over which the wrenches return to the
     /// static split \[s\] (default 0.5).
     pub rest_blend_s: f64,
     /// Extra swing height at mid-swing \[m\] (default 0; the see-saw
     /// experiment lifts the feet over what nobody modelled).
     pub swing_lift_m: f64,
+    /// Descent of the swing lift as a fraction of the SSP (default 0: a
+    /// C⁴ bump peaking at mid-swing; > 0: the clearance shape of
+    /// [`SwingLift`], up over `swing_rise`, held, down over this last part).
+    pub swing_fall: f64,
+    /// Rise of the clearance shape as a fraction of the SSP (default 0.5).
+    pub swing_rise: f64,
     /// On an early touchdown, start the load transfer to the landed foot
     /// there instead of at `t_ssp` (default false: measured worse in the
     /// push table, balancing-only forward mid-SSP 15.5 -> 7.5 N s).
@@ -89,8 +100,11 @@ impl Default for PatternSettings {
             ramp_time: 0.05,
             touchdown_force_n: 60.0,
             early_touchdown_fraction: 0.6,
+            touchdown_window_m: f64::INFINITY,
             rest_blend_s: 0.5,
             swing_lift_m: 0.0,
+            swing_fall: 0.0,
+            swing_rise: 0.5,
             early_load_transfer: false,
         }
     }
@@ -384,6 +398,13 @@ impl PatternGenerator {
         self.step.frame.origin[0] + self.reference.step_length()
     }
 
+    /// Whether a swing sole at `x` is within the touchdown window of its
+    /// target: contact farther away is a stub, not a landing.
+    fn near_target(&self, x: f64) -> bool {
+        let target = self.nominal_touchdown_x() + self.plan_adjust() + self.adjust[0];
+        (x - target).abs() <= self.settings.touchdown_window_m
+    }
+
     /// Moves the current swing foot's touchdown target by `(dx, dz)` \[m\]
     /// relative to the primitive (heuristic (17), step planner); takes
     /// effect through the swing-sole offset, which reaches it at touchdown.
@@ -408,6 +429,9 @@ impl PatternGenerator {
         self.last_sigma = sigma;
         let rs: RefSample = self.reference.sample(&self.step.frame, warp);
         let (contact, touchdown) = self.contacts(phase, sigma, input);
+        if touchdown {
+            self.land_swing(model, input, sigma, &rs);
+        }
         let wrench = self.blended_wrench(phase, blend, &rs);
         if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
             self.freeze_rest_wrench(model);
@@ -426,6 +450,17 @@ impl PatternGenerator {
             sigma,
             touchdown,
             new_step,
+        }
+    }
+
+    /// A touchdown with a swing lift: the lift holds the landed sole where
+    /// it touched (`rs`, this tick's sample, says where the reference had it).
+    fn land_swing(&mut self, model: &Model, input: &PatternInput, sigma: f64, rs: &RefSample) {
+        if self.step.frame.swing_lift.height > 0.0 {
+            let foot = self.step.frame.stance.other();
+            let dz = input.soles[foot.index()].y - model.sole_pose(foot, &rs.y).y;
+            let t_ssp = self.reference.t_ssp();
+            self.step.frame.swing_lift.land(sigma, t_ssp, dz);
         }
     }
 
@@ -525,7 +560,8 @@ impl PatternGenerator {
         if matches!(phase, WalkPhase::Ssp | WalkPhase::Dsp) {
             if !self.step.touched {
                 let early = sigma >= self.settings.early_touchdown_fraction * t_ssp
-                    && input.contact_fz[sw] > self.settings.touchdown_force_n;
+                    && input.contact_fz[sw] > self.settings.touchdown_force_n
+                    && self.near_target(input.soles[sw].x);
                 if sigma >= t_ssp || early {
                     self.step.touched = true;
                     self.step.t_touch = sigma;
@@ -618,7 +654,11 @@ impl PatternGenerator {
                 origin,
                 trunk: [ramp(dx), ramp(dz)],
                 swing: [ramp(sx), ramp(sz)],
-                swing_lift: self.settings.swing_lift_m,
+                swing_lift: SwingLift::new(
+                    self.settings.swing_lift_m,
+                    self.settings.swing_rise,
+                    self.settings.swing_fall,
+                ),
                 trunk_extra: [0.0; N_END],
                 swing_extra: [0.0; N_END],
                 touch: f64::INFINITY,

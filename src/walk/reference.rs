@@ -10,6 +10,7 @@
 //! longer by the foot-placement heuristic (17) is still a consistent
 //! whole-body motion, not a patched joint trajectory.
 use super::ramp::Ramp;
+use super::swing::SwingLift;
 use crate::gait::{Coefficients, Curves, GaitError, Primitive, N_END, N_U, W, Y, YD, YDD};
 use crate::model::{Foot, Vec9};
 use nalgebra::Vector3;
@@ -26,9 +27,9 @@ pub struct StepFrame {
     /// Swing-sole offsets `(x, z)` relative to the primitive \[m\]; they
     /// must have reached their end value by touchdown (`t_ssp`).
     pub swing: [Ramp; 2],
-    /// Extra swing-sole height at mid-swing \[m\] (a C⁴ bump over the SSP):
-    /// clearance for obstacles nobody modelled.
-    pub swing_lift: f64,
+    /// Extra swing-sole height (clearance for ground nobody modelled; a
+    /// landing on it holds the sole there through the double support).
+    pub swing_lift: SwingLift,
     /// Extra trunk x offset and its time derivatives 1..4 at the sampled
     /// instant \[m, m/s, ..\]: the step planner's CoM re-plan
     /// ([`StepReplanner`](super::StepReplanner)), set by the pattern generator every tick.
@@ -52,7 +53,7 @@ impl StepFrame {
             origin,
             trunk: [Ramp::constant(0.0); 2],
             swing: [Ramp::constant(0.0); 2],
-            swing_lift: 0.0,
+            swing_lift: SwingLift::NONE,
             trunk_extra: [0.0; N_END],
             swing_extra: [0.0; N_END],
             touch: f64::INFINITY,
@@ -133,12 +134,9 @@ impl StepReference {
     pub fn outputs(&self, frame: &StepFrame, t: f64) -> [f64; crate::gait::N_OUT] {
         let t = t.clamp(0.0, self.duration());
         let mut u: [f64; N_U] = self.curves.input(&self.coeffs, t);
-        if frame.swing_lift != 0.0 && t < self.t_ssp {
-            let mut scale = frame.swing_lift;
-            for k in 0..N_END {
-                u[15 + 3 * k + 1] += scale * super::ramp::bump(t / self.t_ssp, k);
-                scale /= self.t_ssp;
-            }
+        let lift = frame.swing_lift.derivs(t, self.t_ssp);
+        for (k, v) in lift.iter().enumerate() {
+            u[15 + 3 * k + 1] += v;
         }
         for a in 0..2 {
             let tr = frame.trunk[a].derivs(t);

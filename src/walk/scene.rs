@@ -9,7 +9,11 @@
 //! steps = 10          # default: as many as fit in [sim] duration_s
 //! heuristic = true    # foot-placement heuristic (17); default true
 //! start_x = 0.0       # x of the first stance (rear) sole [m]
-//! swing_lift_m = 0.0  # extra swing height at mid-swing [m]
+//! swing_lift_m = 0.0  # extra swing height [m]
+//! swing_fall = 0.0    # its descent, fraction of the SSP (0: a mid-swing bump)
+//! swing_rise = 0.5    # its rise, fraction of the SSP (with swing_fall > 0)
+//! touchdown_window_m = 0.05  # early contact farther from the target is a stub (default: none)
+//! measured_support = false   # CoP limited to the sole's measured contact
 //! ```
 //!
 //! The robot starts at rest in the primitive's touchdown posture with its
@@ -51,6 +55,24 @@ pub struct WalkSceneSpec {
     /// Extra swing height at mid-swing \[m\] (default 0).
     #[serde(default)]
     pub swing_lift_m: f64,
+    /// Descent of the swing lift as a fraction of the SSP (default 0: a
+    /// mid-swing bump; see [`SwingLift`](super::SwingLift)).
+    #[serde(default)]
+    pub swing_fall: f64,
+    /// Rise of the swing lift as a fraction of the SSP (default 0.5).
+    #[serde(default = "half")]
+    pub swing_rise: f64,
+    /// Early contact farther than this from the target is not a touchdown
+    /// \[m\] (default: none).
+    #[serde(default)]
+    pub touchdown_window_m: Option<f64>,
+    /// CoP limited to the part of each sole that touches (default false).
+    #[serde(default)]
+    pub measured_support: bool,
+}
+
+fn half() -> f64 {
+    0.5
 }
 
 fn yes() -> bool {
@@ -85,6 +107,18 @@ impl WalkSceneSpec {
         }
         if !(self.swing_lift_m.is_finite() && (0.0..=0.2).contains(&self.swing_lift_m)) {
             return Err(("swing_lift_m", "must be in [0, 0.2]".into()));
+        }
+        if !(self.swing_fall.is_finite() && (0.0..=0.7).contains(&self.swing_fall)) {
+            return Err(("swing_fall", "must be in [0, 0.7]".into()));
+        }
+        if !(self.swing_rise.is_finite() && (0.05..=0.9).contains(&self.swing_rise)) {
+            return Err(("swing_rise", "must be in [0.05, 0.9]".into()));
+        }
+        if self
+            .touchdown_window_m
+            .is_some_and(|w| !(w.is_finite() && w > 0.0))
+        {
+            return Err(("touchdown_window_m", "must be finite and > 0".into()));
         }
         Ok(())
     }
@@ -150,6 +184,9 @@ pub fn walk_controller(
     let reference = StepReference::new(&p).map_err(|e| ("primitive", e.to_string()))?;
     let mut ps = PatternSettings {
         swing_lift_m: spec.swing_lift_m,
+        swing_fall: spec.swing_fall,
+        swing_rise: spec.swing_rise,
+        touchdown_window_m: spec.touchdown_window_m.unwrap_or(f64::INFINITY),
         ..PatternSettings::default()
     };
     let per_step = reference.duration();
@@ -184,6 +221,7 @@ pub fn walk_controller(
     let pattern = place_for_walk(model, &mut placed, reference, ps, spec.start_x);
     let settings = WalkSettings {
         heuristic: spec.heuristic,
+        measured_support: spec.measured_support,
         ..WalkSettings::default()
     };
     let ctl = WalkController::new(model, pattern, settings)

@@ -41,6 +41,12 @@ damping = 0.5
 /// primitive clears the ground by 20 mm, the block is 50 mm high.
 pub const SEESAW_SWING_LIFT_M: f64 = 0.07;
 
+/// On the see-saw walk an early contact counts as a touchdown only this
+/// close to the target \[m\]: the toe meeting the block top 36 mm short
+/// is a stub (with it accepted the foot, loaded on its front 58 mm, fell
+/// off the edge at 0.49 m; rejected, the CoM reaches 0.85 m).
+pub const SEESAW_TOUCHDOWN_WINDOW_M: f64 = 0.03;
+
 /// x where the see-saw obstacle ends (the plank's front end) \[m\].
 pub const SEESAW_END_X: f64 = 1.9;
 
@@ -58,6 +64,8 @@ pub fn seesaw(
     spec.scene_toml = SEESAW_SCENE.to_string();
     spec.start_x = start_x;
     spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
+    spec.pattern.touchdown_window_m = SEESAW_TOUCHDOWN_WINDOW_M;
+    spec.walk.measured_support = true;
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
     let com_end = model.com(&y_end)[0];

@@ -1,0 +1,71 @@
+//! Issue 12, the see-saw's first rise: what the walking controller needs to
+//! step onto ground nobody modelled. The pressure-sensing soles report the
+//! part of a foot that touches (a foot overhanging an edge touches only in
+//! part), and the measured-support option of the walking controller, which
+//! limits the CoP to it, leaves a flat walk unchanged in outcome.
+use seawalk::model::Model;
+use seawalk::sim::scene::Scene;
+use seawalk::sim::simulation::{Recording, Simulation};
+use seawalk::walk::{run_walk, WalkSpec, WalkStatus};
+
+mod walk_common;
+
+/// The robot standing (joint PD) with its sole frames at `feet_x` on a
+/// 50 mm block whose edge is at x = 0; the sensed contact extent of the
+/// left sole after 30 ms.
+fn extent_on_block(feet_x: f64) -> Option<[f64; 2]> {
+    let model = Model::bundled();
+    let text = format!(
+        "[sim]\nduration_s = 0.03\n[controller]\nkind = \"stand\"\n\
+         [robot]\nposture = \"nominal\"\nfeet_x = {feet_x}\n\
+         [terrain]\npoints = [[-5.0, 0.0], [0.0, 0.0], [0.0, 0.05], [5.0, 0.05]]\n"
+    );
+    let scene = Scene::from_toml(&text, "edge.toml", &model).unwrap();
+    let mut sim = Simulation::new(&scene, model).unwrap();
+    sim.set_recording(Recording::Off).unwrap();
+    let out = sim.run();
+    assert!(!out.fell(), "{}", out.status.reason());
+    sim.engine().segment_contact_extent(0, 0)
+}
+
+#[test]
+fn a_sole_overhanging_an_edge_senses_only_the_part_on_the_block() {
+    let g = Model::bundled().foot();
+    // Fully on the block: heel to toe.
+    let full = extent_on_block(0.12).expect("the sole touches");
+    assert!((full[0] - g.heel).abs() < 1e-12 && (full[1] - g.toe).abs() < 1e-12);
+    // Sole frame 40 mm past the edge: the heel (90 mm behind it) overhangs
+    // by 50 mm; the first touching point lies within one point spacing
+    // (26 cm / 9) in front of the edge.
+    let part = extent_on_block(0.04).expect("the front touches");
+    let edge = -0.04;
+    let spacing = (g.toe - g.heel) / 9.0;
+    assert!(
+        part[0] > edge && part[0] < edge + spacing + 1e-9,
+        "extent {part:?} against the edge at {edge}"
+    );
+    assert!((part[1] - g.toe).abs() < 1e-12, "{part:?}");
+}
+
+#[test]
+fn a_flat_walk_with_measured_support_and_the_swing_lift_completes() {
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let mut spec = WalkSpec::flat("flat-measured-support", 8);
+    spec.walk.measured_support = true;
+    spec.pattern.swing_lift_m = 0.07;
+    spec.pattern.touchdown_window_m = 0.03;
+    let r = run_walk(&model, &p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let m = &r.metrics;
+    eprintln!(
+        "flat with measured support: {:?} {:.3} m, {} touchdowns, CoM max {:?}",
+        m.status, m.distance_m, m.touchdowns, m.com_error_max_m
+    );
+    assert_eq!(m.status, WalkStatus::Completed, "{}", m.reason);
+    assert_eq!(m.touchdowns, 7);
+    assert!(
+        m.distance_m > 7.0 * 0.9 * p.step_length,
+        "{} m",
+        m.distance_m
+    );
+}
