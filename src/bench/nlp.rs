@@ -189,6 +189,11 @@ pub struct LbfgsColumns {
     pub qp_fallbacks: u64,
 }
 
+/// Largest N of the `--lbfgs` columns: the double integrator at N = 1000
+/// ran beyond 300 s with L-BFGS (a quasi-Newton model needs many more
+/// iterations than the exact one), too long for one benchmark run.
+const LBFGS_MAX_GRID: usize = 300;
+
 /// One L-BFGS solve of `name` against Ipopt's `fi` and time `ti`.
 fn lbfgs_columns(name: &str, fi: f64, ti: f64) -> Result<Option<LbfgsColumns>, NlpBenchError> {
     let Some(desc) = find_generated(name) else {
@@ -297,7 +302,7 @@ pub fn scaling_rows(
         let ti = row["ipopt"]["solve_time_s"].as_f64().unwrap_or(f64::NAN);
         let fi = row["ipopt"]["f"].as_f64().unwrap_or(f64::NAN);
         let ok_i = row["ipopt"]["success"].as_bool().unwrap_or(false);
-        let lb = if lbfgs {
+        let lb = if lbfgs && grid <= LBFGS_MAX_GRID {
             lbfgs_columns(name, fi, ti)?
         } else {
             None

@@ -227,9 +227,9 @@ pub struct NlpBenchArgs {
     /// With `--scaling`: Ipopt's iteration limit per call.
     #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(1..))]
     pub ipopt_max_iter: u32,
-    /// With `--scaling`: also solve each instance with limited-memory BFGS
-    /// (`--hessian lbfgs`, one run each) and print its columns next to the
-    /// default (exact) ones.
+    /// With `--scaling`: also solve each instance up to N = 300 with
+    /// limited-memory BFGS (`--hessian lbfgs`, one run each) and print its
+    /// columns next to the default (exact) ones.
     #[arg(long)]
     pub lbfgs: bool,
 }
