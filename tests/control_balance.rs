@@ -12,29 +12,11 @@ use seawalk::control::contact::violation;
 use seawalk::control::distribution::DistributionStatus;
 use seawalk::control::intrinsic::{stance_stiffness, task_jacobian};
 use seawalk::control::ControlError;
-use seawalk::model::{Foot, Model, Vec6, Vec9};
+use seawalk::model::{Foot, Model, Vec9};
 use seawalk::util::Rng;
 
-fn standing(model: &Model) -> (SensedState, DesiredSample) {
-    let y = model.nominal_posture();
-    let q = y.fixed_rows::<6>(3).into_owned();
-    let mg = model.total_mass() * model.gravity_accel();
-    (
-        SensedState {
-            y,
-            yd: Vec9::zeros(),
-            theta: q,
-            thetad: Vec6::zeros(),
-        },
-        DesiredSample {
-            y,
-            yd: Vec9::zeros(),
-            ydd: Vec9::zeros(),
-            wrench: [Vector3::new(0.0, 0.5 * mg, 0.0); 2],
-            contact: [true, true],
-        },
-    )
-}
+mod control_common;
+use control_common::standing;
 
 /// The generalized force the controller should realise, recomputed here.
 fn requested_force(model: &Model, s: &SensedState, d: &DesiredSample, o: &ControlOutput) -> Vec9 {

@@ -4,31 +4,13 @@
 //! motors (4) and friction in the loop it still settles and tracks tau_d.
 #![allow(clippy::needless_range_loop)]
 use nalgebra::{DMatrix, DVector, Vector3};
-use seawalk::control::balance::{BalanceController, BalanceSettings, DesiredSample, SensedState};
+use seawalk::control::balance::{BalanceController, BalanceSettings, SensedState};
 use seawalk::control::contact::violation;
 use seawalk::control::intrinsic::task_jacobian;
 use seawalk::model::{Foot, Model, Vec6, Vec9};
 
-fn standing(model: &Model) -> (SensedState, DesiredSample) {
-    let y = model.nominal_posture();
-    let q = y.fixed_rows::<6>(3).into_owned();
-    let mg = model.total_mass() * model.gravity_accel();
-    (
-        SensedState {
-            y,
-            yd: Vec9::zeros(),
-            theta: q,
-            thetad: Vec6::zeros(),
-        },
-        DesiredSample {
-            y,
-            yd: Vec9::zeros(),
-            ydd: Vec9::zeros(),
-            wrench: [Vector3::new(0.0, 0.5 * mg, 0.0); 2],
-            contact: [true, true],
-        },
-    )
-}
+mod control_common;
+use control_common::standing;
 
 /// Constrained forward dynamics with both soles welded (Baumgarte-stabilised)
 /// and ideal link torques tau = tau_d.

@@ -222,41 +222,20 @@ fn infeasible_problems_end_locally_infeasible() {
     assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{r:?}");
     assert!((r.x[0] - 1.0).abs() < 1e-6);
     // Disc x0^2 + x1^2 <= 1 against the half-plane x0 + x1 >= 3.
-    let p = FnProblem::new(2, 2)
-        .objective(|x| x[0] + 2.0 * x[1])
-        .gradient(|_, g| {
-            g[0] = 1.0;
-            g[1] = 2.0;
-        })
-        .constraints(|x, g| {
-            g[0] = x[0] * x[0] + x[1] * x[1];
-            g[1] = x[0] + x[1];
-        })
-        .jacobian(|x, j| {
-            j[0] = 2.0 * x[0];
-            j[1] = 1.0;
-            j[2] = 2.0 * x[1];
-            j[3] = 1.0;
-        })
-        .hessian(|_, _, l, h| {
-            h[0] = 2.0 * l[0];
-            h[1] = 0.0;
-            h[2] = 0.0;
-            h[3] = 2.0 * l[0];
-        })
-        .constraint_bounds(vec![-INF, 3.0], vec![1.0, INF])
-        .start(vec![0.1, -0.3]);
     for mode in [HessianMode::Exact, HessianMode::Bfgs] {
-        let r = solve(p_clone_disc(), SqpSettings::default().hessian(mode));
+        let r = solve(
+            disc_against_half_plane(),
+            SqpSettings::default().hessian(mode),
+        );
         assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{mode:?}: {r:?}");
         // The least-violation point is (1, 1)/sqrt(2) scaled to the circle... any
         // stationary point of the l1 violation lies on the diagonal.
         assert!((r.x[0] - r.x[1]).abs() < 1e-4, "{:?}", r.x);
     }
-    drop(p);
 }
 
-fn p_clone_disc() -> FnProblem {
+/// The disc `x0^2 + x1^2 <= 1` against the half-plane `x0 + x1 >= 3`.
+fn disc_against_half_plane() -> FnProblem {
     FnProblem::new(2, 2)
         .objective(|x| x[0] + 2.0 * x[1])
         .gradient(|_, g| {
