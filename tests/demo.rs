@@ -23,25 +23,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     };
     let events = std::sync::Mutex::new(Vec::<StageProgress>::new());
     let r = run(&s, &Model::bundled(), &|p| events.lock().unwrap().push(p)).unwrap();
-    // Every stage reports its start and ends with all its units done.
-    let events = events.into_inner().unwrap();
-    for stage in [
-        "SQP: HS test set",
-        "closed-loop scenes",
-        "push-recovery sweep",
-        "primitive library",
-        "walking",
-    ] {
-        let of: Vec<_> = events.iter().filter(|p| p.stage == stage).collect();
-        assert_eq!(of.first().map(|p| p.done), Some(0), "{stage} start");
-        let last = of.iter().map(|p| p.done).max().unwrap();
-        assert_eq!(last, of[0].total, "{stage} end");
-        assert_eq!(
-            of.len() as u64,
-            of[0].total + 1,
-            "{stage}: one report per unit"
-        );
-    }
+    stages_report_every_unit(&events.into_inner().unwrap());
     assert_eq!(r.model_check, "ok");
     assert!((r.mass_kg - 67.0).abs() < 1e-9);
     assert!(r.nlp_solved[0] as f64 >= 0.95 * r.nlp_solved[1] as f64);
@@ -76,39 +58,9 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
     ] {
         assert!(s.out.join(f).is_file(), "{f} missing");
     }
-    // The walking report: self-contained HTML (plots inline, no external
-    // source), the key figures beside the paper's, links to the files.
-    let html = std::fs::read_to_string(s.out.join("report.html")).unwrap();
-    for w in [
-        "Key figures beside the paper",
-        "0.13 / 1.21 / 3.16",
-        "<svg",
-        "walk/flat/metrics.json",
-        "srcdoc=",
-    ] {
-        assert!(html.contains(w), "report.html lacks {w}");
-    }
-    assert!(
-        !html.contains("src=\"http") && !html.contains("<script src"),
-        "report.html loads something"
-    );
-    let md = std::fs::read_to_string(s.out.join("report.md")).unwrap();
-    assert!(
-        md.contains("| flat walk at 0.175 m/s (closed loop) | completed"),
-        "{md}"
-    );
+    report_is_self_contained(&s.out);
     assert!(r.library.starts_with("built into"), "{}", r.library);
-    // A second demo finds both libraries in the cache: nothing is solved.
-    let c = seawalk::demo::StageCounter::start("cache", 2, &|_| {});
-    let again = seawalk::demo::demo_libraries(
-        &Model::bundled(),
-        &s.cache,
-        &s.library_gait,
-        [&s.sea_lengths, &s.rigid_lengths],
-        &c,
-    )
-    .unwrap();
-    assert_eq!(again.solved_now, 0);
+    second_run_solves_nothing(&s);
     assert_eq!(r.walking["flat"]["status"], "completed");
     // A figure that does not exist (no run walked) is absent, never a null
     // that marks the experiment's numbers as non-finite.
@@ -133,6 +85,65 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
         sweep["results"].as_array().unwrap().len(),
         r.push_sweep.len()
     );
+}
+
+/// Every stage reports its start and ends with all its units done.
+fn stages_report_every_unit(events: &[StageProgress]) {
+    for stage in [
+        "SQP: HS test set",
+        "closed-loop scenes",
+        "push-recovery sweep",
+        "primitive library",
+        "walking",
+    ] {
+        let of: Vec<_> = events.iter().filter(|p| p.stage == stage).collect();
+        assert_eq!(of.first().map(|p| p.done), Some(0), "{stage} start");
+        let last = of.iter().map(|p| p.done).max().unwrap();
+        assert_eq!(last, of[0].total, "{stage} end");
+        assert_eq!(
+            of.len() as u64,
+            of[0].total + 1,
+            "{stage}: one report per unit"
+        );
+    }
+}
+
+/// The walking report: self-contained HTML (plots inline, no external
+/// source), the key figures beside the paper's, links to the files.
+fn report_is_self_contained(out: &std::path::Path) {
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for w in [
+        "Key figures beside the paper",
+        "0.13 / 1.21 / 3.16",
+        "<svg",
+        "walk/flat/metrics.json",
+        "srcdoc=",
+    ] {
+        assert!(html.contains(w), "report.html lacks {w}");
+    }
+    assert!(
+        !html.contains("src=\"http") && !html.contains("<script src"),
+        "report.html loads something"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("| flat walk at 0.175 m/s (closed loop) | completed"),
+        "{md}"
+    );
+}
+
+/// A second demo finds both libraries in the cache: nothing is solved.
+fn second_run_solves_nothing(s: &DemoSettings) {
+    let c = seawalk::demo::StageCounter::start("cache", 2, &|_| {});
+    let again = seawalk::demo::demo_libraries(
+        &Model::bundled(),
+        &s.cache,
+        &s.library_gait,
+        [&s.sea_lengths, &s.rigid_lengths],
+        &c,
+    )
+    .unwrap();
+    assert_eq!(again.solved_now, 0);
 }
 
 #[test]
