@@ -67,7 +67,11 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn first_hessian_is_gauss_newton_and_every_block_then_satisfies_its_secant() {
     let model = Model::bundled();
-    let mut ocp = GaitOcp::new(&model, GaitSettings::default(), None).unwrap();
+    let settings = GaitSettings {
+        hessian: seawalk::gait::HessianModel::PartitionedSr1,
+        ..GaitSettings::default()
+    };
+    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
     let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
     assert!(!ocp.hessian_needs_initial_multipliers());
     let z0 = gait_common::perturbed_guess(&ocp);
@@ -123,4 +127,109 @@ fn first_hessian_is_gauss_newton_and_every_block_then_satisfies_its_secant() {
         "secant equation of the assembled correction: {e1}"
     );
     assert!(rhs.iter().any(|v| v.abs() > 1e-3), "a step with curvature");
+}
+
+/// Gradient of `sigma f + lambda^T g` at z.
+fn lagrangian_gradient(ocp: &mut GaitOcp, z: &[f64], sigma: f64, lambda: &[f64]) -> Vec<f64> {
+    let (n, m) = (ocp.n(), ocp.m());
+    let jp = ocp.jacobian_pattern();
+    let mut jac = vec![0.0; jp.nnz()];
+    ocp.jacobian(z, &mut jac);
+    let mut g = vec![0.0; n];
+    ocp.gradient(z, &mut g);
+    let jd = dense(&jp, &jac, false);
+    let jl = tmul(&jd, m, lambda);
+    g.iter().zip(jl).map(|(a, b)| sigma * a + b).collect()
+}
+
+#[test]
+fn finite_difference_curvature_is_the_lagrangian_hessian() {
+    let model = Model::bundled();
+    let settings = GaitSettings {
+        hessian: seawalk::gait::HessianModel::FiniteDifference,
+        ..GaitSettings::default()
+    };
+    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let (n, m) = (ocp.n(), ocp.m());
+    let z = gait_common::perturbed_guess(&ocp);
+    let lambda: Vec<f64> = (0..m)
+        .map(|i| 0.1 * ((i * 7919 % 13) as f64 - 6.0))
+        .collect();
+    let sigma = 0.7;
+    let a = at(&mut ocp, &z, sigma, &lambda);
+    // Every column of H against central differences of the Lagrangian gradient.
+    let mut worst = 0.0f64;
+    for c in 0..n {
+        let h = 1e-6 * z[c].abs().max(1.0);
+        let (mut zp, mut zm) = (z.clone(), z.clone());
+        zp[c] += h;
+        zm[c] -= h;
+        let gp = lagrangian_gradient(&mut ocp, &zp, sigma, &lambda);
+        let gm = lagrangian_gradient(&mut ocp, &zm, sigma, &lambda);
+        let fd: Vec<f64> = gp
+            .iter()
+            .zip(&gm)
+            .map(|(p, q)| (p - q) / (2.0 * h))
+            .collect();
+        let col = &a.h[c * n..(c + 1) * n];
+        let scale = fd.iter().fold(1.0f64, |s, v| s.max(v.abs()));
+        for (r, (x, y)) in col.iter().zip(&fd).enumerate() {
+            let e = (x - y).abs() / scale;
+            assert!(
+                e < 1e-4,
+                "H[{r}, {c}] = {x}, differences {y} (scale {scale})"
+            );
+            worst = worst.max(e);
+        }
+    }
+    eprintln!("worst relative error of H against differences of the gradient: {worst:.2e}");
+}
+
+#[test]
+fn curvature_after_step_keeps_gauss_newton_until_the_step_is_small() {
+    let model = Model::bundled();
+    let settings = GaitSettings {
+        hessian: seawalk::gait::HessianModel::FiniteDifference,
+        curvature_after_step: Some(1e-4),
+        ..GaitSettings::default()
+    };
+    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
+    let z0 = gait_common::perturbed_guess(&ocp);
+    let lambda: Vec<f64> = (0..m).map(|i| 0.1 * ((i % 5) as f64 - 2.0)).collect();
+    let sigma = 0.7;
+    let gn = |a: &At| -> Vec<f64> {
+        let mut g = vec![0.0; n * n];
+        for b in 0..n {
+            for c in 0..n {
+                let (cb, cc) = (&a.jr[b * nr..(b + 1) * nr], &a.jr[c * nr..(c + 1) * nr]);
+                g[c + b * n] = sigma * cb.iter().zip(cc).map(|(p, q)| p * q).sum::<f64>();
+            }
+        }
+        g
+    };
+    // A large step: still Gauss-Newton.
+    let z1: Vec<f64> = z0.iter().map(|v| v + 1e-3).collect();
+    for z in [&z0, &z1] {
+        let a = at(&mut ocp, z, sigma, &lambda);
+        let e = rel(&a.h, &gn(&a));
+        assert!(e < 1e-12, "Gauss-Newton before the step is small: {e}");
+    }
+    // A step of 5e-5: the curvature is on, exactly as without the switch.
+    let z2: Vec<f64> = z1.iter().map(|v| v + 5e-5).collect();
+    let a = at(&mut ocp, &z2, sigma, &lambda);
+    let mut always = GaitOcp::new(
+        &model,
+        GaitSettings {
+            hessian: seawalk::gait::HessianModel::FiniteDifference,
+            ..GaitSettings::default()
+        },
+        None,
+    )
+    .unwrap();
+    let b = at(&mut always, &z2, sigma, &lambda);
+    let e = rel(&a.h, &b.h);
+    assert!(e < 1e-12, "the curvature after a small step: {e}");
+    let e = rel(&b.h, &gn(&b));
+    assert!(e > 1e-9, "the curvature is not Gauss-Newton: {e}");
 }

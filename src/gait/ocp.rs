@@ -18,7 +18,7 @@
 use super::constraints::{Group, Limits};
 use super::curves::{Curves, N_U};
 use super::point::{self, motor_torque_terms, JAC_NNZ, N_OUT, TAU};
-use super::{Actuation, GaitError, GaitSettings};
+use super::{Actuation, GaitError, GaitSettings, HessianModel};
 use crate::model::Model;
 use crate::sqp::{CscPattern, Problem};
 

@@ -154,7 +154,7 @@ impl Primitive {
 pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
     let hessian = match s.hessian {
         HessianModel::GaussNewton => HessianMode::GaussNewton,
-        HessianModel::PartitionedSr1 => HessianMode::Exact,
+        HessianModel::PartitionedSr1 | HessianModel::FiniteDifference => HessianMode::Exact,
     };
     SqpSettings::default()
         .hessian(hessian)

@@ -36,6 +36,10 @@ pub enum HessianModel {
     /// step the blocks make the QP Hessian so indefinite that the SQP
     /// stalls behind a 1e4 diagonal shift (docs/gait.md, "Not done yet").
     PartitionedSr1,
+    /// Gauss-Newton plus the exact per-point curvature `sum_o w_o d^2 out_o / du^2`
+    /// by central differences of the compiled kernel Jacobian (two Jacobian
+    /// sweeps per z-dependent input per point: slow, for measuring Newton's rate).
+    FiniteDifference,
 }
 
 /// Settings of the step-primitive OCP (Sec. IV). Plain fields with
@@ -92,6 +96,11 @@ pub struct GaitSettings {
     pub tol: f64,
     /// SQP Hessian model (default `gauss_newton`).
     pub hessian: HessianModel,
+    /// With a curvature model: Gauss-Newton until the SQP step's largest
+    /// coefficient change falls to this [m, rad], the curvature after that
+    /// (far from the optimum the exact Lagrangian Hessian is so indefinite
+    /// that the SQP shifts it by 1e10). Absent: the curvature from the start.
+    pub curvature_after_step: Option<f64>,
 }
 
 impl Default for GaitSettings {
@@ -117,6 +126,7 @@ impl Default for GaitSettings {
             max_iter: 200,
             tol: 1e-6,
             hessian: HessianModel::GaussNewton,
+            curvature_after_step: None,
         }
     }
 }
@@ -256,6 +266,12 @@ impl GaitSettings {
         }
         if !pos(self.tol) {
             return bad("tol", self.tol, "must be positive");
+        }
+        if let Some(v) = self
+            .curvature_after_step
+            .filter(|v| !(*v >= 0.0 && v.is_finite()))
+        {
+            return bad("curvature_after_step", v, "must be finite and >= 0");
         }
         Ok(())
     }

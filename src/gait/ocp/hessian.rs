@@ -18,9 +18,15 @@
 //! The blocks start at 0 (the first iteration is plain Gauss-Newton); SR1
 //! rather than BFGS because `C_j` is indefinite (the SQP convexifies `P`).
 //!
+//! `HessianModel::FiniteDifference` computes `C_j` itself, by central
+//! differences of the compiled kernel Jacobian along every z-dependent
+//! input (about 60 Jacobian sweeps per point: slow, it measures what
+//! Newton's rate would be). `curvature_after_step` keeps either model at
+//! Gauss-Newton until the step is small (docs/gait.md, "Not done yet").
+//!
 //! ## Memory allocation
 //! Sized in [`Curvature::new`]; [`GaitOcp::lagrangian_hessian`] allocates nothing.
-use super::{GaitOcp, GridPoint, Row, N_U};
+use super::{point, GaitOcp, GridPoint, HessianModel, Row, N_U};
 use crate::gait::point::{JAC_NNZ, N_OUT};
 use crate::sqp::CscPattern;
 
@@ -40,10 +46,14 @@ pub(super) struct Curvature {
     pos_ptr: Vec<usize>,
     /// `C_j`, column-major `N_U x N_U`, one after another.
     c: Vec<f64>,
+    /// The iterate of the last Hessian evaluation.
+    x_prev: Vec<f64>,
     /// Inputs and kernel Jacobians at the last Hessian evaluation.
     u_prev: Vec<f64>,
     k_prev: Vec<f64>,
     have_prev: bool,
+    /// The step has fallen to `curvature_after_step` (the curvature is on).
+    near: bool,
     /// SR1 updates made and skipped so far.
     pub updates: usize,
     /// See `updates`.
@@ -53,6 +63,9 @@ pub(super) struct Curvature {
     ag: Vec<f64>,
     m: Vec<f64>,
     w: Vec<f64>,
+    /// Kernel Jacobians at u +- h e_i (finite-difference curvature).
+    kp: Vec<f64>,
+    km: Vec<f64>,
 }
 
 impl Curvature {
@@ -84,15 +97,19 @@ impl Curvature {
             pos,
             pos_ptr,
             c: vec![0.0; np * N_U * N_U],
+            x_prev: vec![0.0; n],
             u_prev: vec![0.0; np * N_U],
             k_prev: vec![0.0; np * JAC_NNZ],
             have_prev: false,
+            near: false,
             updates: 0,
             skipped: 0,
             a: vec![0.0; N_U * N_U],
             ag: vec![0.0; N_U * nl_max],
             m: vec![0.0; nl_max * nl_max],
             w: vec![0.0; N_OUT],
+            kp: vec![0.0; JAC_NNZ],
+            km: vec![0.0; JAC_NNZ],
         }
     }
 }
@@ -165,41 +182,96 @@ impl GaitOcp {
         self.ensure_values(x);
         self.ensure_jac(x);
         let mut cv = self.curv.take().expect("curvature present");
+        let mut kind = self.settings.hessian;
+        if let Some(limit) = self.settings.curvature_after_step {
+            let ds = if cv.have_prev {
+                (x.iter().zip(&cv.x_prev)).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()))
+            } else {
+                f64::INFINITY
+            };
+            cv.near |= ds <= limit;
+            if !cv.near {
+                kind = HessianModel::GaussNewton;
+            }
+        }
         h.fill(0.0);
         for j in 0..self.points.len() {
             let u = self.input(j, x);
             self.point_weights(j, sigma, lambda, &mut cv.w);
-            let kj = &self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
-            let cj = &mut cv.c[j * N_U * N_U..(j + 1) * N_U * N_U];
-            if cv.have_prev {
-                let up = &cv.u_prev[j * N_U..(j + 1) * N_U];
-                let kp = &cv.k_prev[j * JAC_NNZ..(j + 1) * JAC_NNZ];
-                let s: [f64; N_U] = std::array::from_fn(|i| u[i] - up[i]);
-                // Inputs that do not depend on z (alpha; the swing sole in
-                // the DSP) never enter G_j^T C_j G_j: their rows of y are dropped.
-                let p = &self.points[j];
-                let y: [f64; N_U] = std::array::from_fn(|i| {
-                    if p.ptr[i] == p.ptr[i + 1] {
-                        return 0.0;
+            match kind {
+                HessianModel::GaussNewton => cv.a.fill(0.0),
+                HessianModel::PartitionedSr1 => {
+                    if cv.have_prev {
+                        let y = self.secant_y(j, &cv);
+                        let up = &cv.u_prev[j * N_U..(j + 1) * N_U];
+                        let s: [f64; N_U] = std::array::from_fn(|i| u[i] - up[i]);
+                        let cj = &mut cv.c[j * N_U * N_U..(j + 1) * N_U * N_U];
+                        match sr1(cj, &s, &y) {
+                            Some(true) => cv.updates += 1,
+                            Some(false) => cv.skipped += 1,
+                            None => {}
+                        }
                     }
-                    (self.kcol[i]..self.kcol[i + 1])
-                        .map(|e| cv.w[self.krow[e]] * (kj[e] - kp[e]))
-                        .sum()
-                });
-                match sr1(cj, &s, &y) {
-                    Some(true) => cv.updates += 1,
-                    Some(false) => cv.skipped += 1,
-                    None => {}
+                    cv.a.copy_from_slice(&cv.c[j * N_U * N_U..(j + 1) * N_U * N_U]);
                 }
+                HessianModel::FiniteDifference => self.fd_curvature(j, &u, &mut cv),
             }
-            cv.a.copy_from_slice(cj);
             self.add_gauss_newton(j, sigma, &mut cv);
             self.scatter_block(j, &mut cv, h);
             cv.u_prev[j * N_U..(j + 1) * N_U].copy_from_slice(&u);
         }
         cv.k_prev.copy_from_slice(&self.kjac);
+        cv.x_prev.copy_from_slice(x);
         cv.have_prev = true;
         self.curv = Some(cv);
+    }
+
+    /// The secant image of point j in u: `(K_j(z+) - K_j(z))^T w_j(z+)`;
+    /// inputs that do not depend on z (alpha; the swing sole in the DSP)
+    /// never enter `G_j^T C_j G_j`, their entries are dropped.
+    fn secant_y(&self, j: usize, cv: &Curvature) -> [f64; N_U] {
+        let kj = &self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
+        let kp = &cv.k_prev[j * JAC_NNZ..(j + 1) * JAC_NNZ];
+        let p = &self.points[j];
+        std::array::from_fn(|i| {
+            if p.ptr[i] == p.ptr[i + 1] {
+                return 0.0;
+            }
+            (self.kcol[i]..self.kcol[i + 1])
+                .map(|e| cv.w[self.krow[e]] * (kj[e] - kp[e]))
+                .sum()
+        })
+    }
+
+    /// `cv.a = sum_o w_o d^2 out_o / du^2` of point j by central differences
+    /// of the kernel Jacobian along every z-dependent input, symmetrised.
+    fn fd_curvature(&self, j: usize, u: &[f64; N_U], cv: &mut Curvature) {
+        let p = &self.points[j];
+        cv.a.fill(0.0);
+        for i in 0..N_U {
+            if p.ptr[i] == p.ptr[i + 1] {
+                continue;
+            }
+            let hi = 6e-6 * u[i].abs().max(1.0);
+            let (mut up, mut um) = (*u, *u);
+            up[i] += hi;
+            um[i] -= hi;
+            point::eval_jac(&up, (&mut cv.kp[..]).try_into().expect("JAC_NNZ"));
+            point::eval_jac(&um, (&mut cv.km[..]).try_into().expect("JAC_NNZ"));
+            for k in 0..N_U {
+                cv.a[i * N_U + k] = (self.kcol[k]..self.kcol[k + 1])
+                    .map(|e| cv.w[self.krow[e]] * (cv.kp[e] - cv.km[e]))
+                    .sum::<f64>()
+                    / (2.0 * hi);
+            }
+        }
+        for i in 0..N_U {
+            for k in 0..i {
+                let v = 0.5 * (cv.a[i * N_U + k] + cv.a[k * N_U + i]);
+                cv.a[i * N_U + k] = v;
+                cv.a[k * N_U + i] = v;
+            }
+        }
     }
 
     /// Base-output weights of point j's Lagrangian: the multipliers of its
