@@ -3,13 +3,14 @@
 //! merit function's violation term was rounding noise (~1e-13) larger than
 //! the predicted decrease, so no step length passed the Armijo test. With
 //! violations within their rounding noise counted as feasible
-//! (`sqp::line_search::violation_noise`) each solves on the first attempt
-//! and holds on the 1 ms grid.
+//! (`sqp::line_search::violation_noise`), and the Armijo test tolerating
+//! the objective's rounding (`objective_noise`), each solves from the
+//! default guess and holds on the 1 ms grid.
 use seawalk::gait::{optimize, Actuation, GaitSettings, PrimitiveStatus};
 use seawalk::model::{Model, SeaParams};
 
 /// Solves `s` from the default guess and checks that it converged within
-/// `max_iterations` (the limit is 200) and holds on the fine grid.
+/// `max_iterations` (all refinement rounds) and holds on the fine grid.
 fn assert_solves(model: &Model, s: &GaitSettings, max_iterations: usize) {
     let (p, v) = optimize(model, s, None, false).unwrap();
     let what = format!("{} m ({:?})", s.step_length, s.actuation);
@@ -29,8 +30,9 @@ fn assert_solves(model: &Model, s: &GaitSettings, max_iterations: usize) {
 #[test]
 fn rigid_tasks_that_stalled_solve() {
     let model = Model::bundled();
-    // Measured (release): 0.12 m 42 iterations, 0.18 m 56, 0.22 m 145.
-    for (l, max_it) in [(0.12, 80), (0.18, 100)] {
+    // Measured (release, all refinement rounds): 0.12 m 31 iterations,
+    // 0.18 m 139, 0.22 m 312 (not run here: 12 s).
+    for (l, max_it) in [(0.12, 60), (0.18, 170)] {
         let s = GaitSettings {
             step_length: l,
             actuation: Actuation::Rigid,

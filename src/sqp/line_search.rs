@@ -97,10 +97,23 @@ pub fn update_penalty(nu: f64, needed: f64, nu_max: f64) -> f64 {
     }
 }
 
-/// Armijo test `phi_t <= phi_0 + eta alpha D`, with a rounding allowance
-/// so a converged iterate can still move.
-pub fn armijo(phi_t: f64, phi_0: f64, eta: f64, alpha: f64, dd: f64) -> bool {
-    phi_t.is_finite() && phi_t <= phi_0 + eta * alpha * dd + ARMIJO_ROUNDING * phi_0.abs()
+/// Rounding noise of the objective, by the same first-order model as
+/// [`violation_noise`]: `eps (|f| + sum_j |grad_j x_j|)`. Once the
+/// violation's noise was out of the merit, the objective's was the next
+/// floor: SEA with K_opt at 0.04 m stalled at a KKT error of 9.5e-6 with
+/// line-search steps of 2e-10 (f = 3.8e-4 scaled).
+pub fn objective_noise(f: f64, grad: &[f64], x: &[f64]) -> f64 {
+    let s: f64 = grad.iter().zip(x).map(|(g, x)| (g * x).abs()).sum();
+    f64::EPSILON * (f.abs() + s)
+}
+
+/// Noise-tolerant Armijo test `phi_t <= phi_0 + eta alpha D + 2 noise_f`
+/// (both merit values carry the objective's rounding `noise_f`, see
+/// [`objective_noise`]), with a relative rounding allowance besides, so a
+/// converged iterate can still move.
+pub fn armijo(phi_t: f64, phi_0: f64, eta: f64, alpha: f64, dd: f64, noise_f: f64) -> bool {
+    let rounding = (ARMIJO_ROUNDING * phi_0.abs()).max(2.0 * noise_f);
+    phi_t.is_finite() && phi_t <= phi_0 + eta * alpha * dd + rounding
 }
 
 #[cfg(test)]
@@ -145,6 +158,15 @@ mod tests {
             violation_noise(&rows, &jac, &x, &near, &[0.0, 0.0], &bd),
             active
         );
+    }
+
+    #[test]
+    fn armijo_tolerates_twice_the_objective_noise() {
+        let noise = objective_noise(1.0, &[2.0, -1.0], &[1e3, 1e3]);
+        assert_eq!(noise, f64::EPSILON * 3001.0);
+        assert!(armijo(1.0 + 1.9 * noise, 1.0, 1e-4, 1.0, 0.0, noise));
+        assert!(!armijo(1.0 + 2.1 * noise, 1.0, 1e-4, 1.0, 0.0, noise));
+        assert!(!armijo(f64::NAN, 1.0, 1e-4, 1.0, 0.0, noise));
     }
 
     #[test]

@@ -5,7 +5,8 @@ use super::dense;
 use super::error::Callback;
 use super::info::{IterRecord, Kkt};
 use super::line_search::{
-    armijo, beyond_noise, penalty_needed, update_penalty, viol1, viol1_lin, violation_noise,
+    armijo, beyond_noise, objective_noise, penalty_needed, update_penalty, viol1, viol1_lin,
+    violation_noise,
 };
 use super::problem::Problem;
 use super::qp::QpOutcome;
@@ -78,6 +79,8 @@ struct Model {
     phi0: f64,
     /// Rounding noise of the violation at x (`violation_noise`).
     noise: f64,
+    /// Rounding noise of the objective at x (`objective_noise`).
+    noise_f: f64,
     /// `|d|_inf`.
     dnorm: f64,
     /// The elastic QP gave the step.
@@ -239,6 +242,7 @@ impl<P: Problem> Solver<P> {
             dd: gd - it.nu * red,
             phi0: ws.f + it.nu * beyond_noise(viol, noise),
             noise,
+            noise_f: objective_noise(ws.f, &ws.grad, &ws.x),
             dnorm: dense::norm_inf(&ws.d),
             elastic,
         }
@@ -260,6 +264,7 @@ impl<P: Problem> Solver<P> {
                     eta,
                     it.alpha,
                     md.dd,
+                    md.noise_f,
                 ) {
                     return Some((ft, false));
                 }
@@ -364,7 +369,7 @@ impl<P: Problem> Solver<P> {
         self.set_trial(1.0, true);
         let (fs, vs) = self.eval_trial()?;
         let phi_s = fs + nu * beyond_noise(vs, md.noise);
-        if armijo(phi_s, md.phi0, self.settings.armijo, 1.0, md.dd) {
+        if armijo(phi_s, md.phi0, self.settings.armijo, 1.0, md.dd, md.noise_f) {
             Some(fs)
         } else {
             None
