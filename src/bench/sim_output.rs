@@ -44,6 +44,9 @@ pub struct SimOutputBench {
     pub end_to_end_cpu_s: f64,
     /// `end_to_end_cpu_s / bare_cpu_s`.
     pub cpu_ratio: f64,
+    /// Median over the runs of each end-to-end run's CPU time over the bare
+    /// run just before it: under a drifting load, neighbours share the load.
+    pub cpu_ratio_pairs: f64,
     /// The goal on `ratio`.
     pub goal: f64,
     /// Bytes written per run.
@@ -95,11 +98,14 @@ pub fn run(model: &Model, reps: usize, tmp: &Path) -> Result<SimOutputBench, Str
     }
     let bare_s = Stats::of(&mut bare).ok_or("no timings")?;
     let end_to_end_s = Stats::of(&mut full).ok_or("no timings")?;
+    let mut pairs: Vec<f64> = full_cpu.iter().zip(&bare_cpu).map(|(f, b)| f / b).collect();
+    let cpu_ratio_pairs = median(&mut pairs);
     let (bare_cpu_s, end_to_end_cpu_s) = (median(&mut bare_cpu), median(&mut full_cpu));
     Ok(SimOutputBench {
         bare_cpu_s,
         end_to_end_cpu_s,
         cpu_ratio: end_to_end_cpu_s / bare_cpu_s,
+        cpu_ratio_pairs,
         baseline: "bare closed loop (recording off)",
         simulated_s: scene.sim.duration_s,
         ratio: end_to_end_s.median / bare_s.median,

@@ -188,12 +188,12 @@ pub fn bench(o: SimBenchArgs) -> Result<(), CliError> {
 }
 
 /// `seawalk bench sim-output`: end-to-end `simulate` of 30 s of the PD
-/// stand scene against the bare closed loop (median of 5 each).
+/// stand scene against the bare closed loop (median of 7 each).
 pub fn bench_output(o: BenchOpts) -> Result<(), CliError> {
     let model = crate::model::Model::bundled();
     let tmp = std::env::temp_dir().join(format!("seawalk-bench-output-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
-    let r = crate::bench::sim_output::run(&model, 5, &tmp);
+    let r = crate::bench::sim_output::run(&model, 7, &tmp);
     let _ = std::fs::remove_dir_all(&tmp);
     let r = r.map_err(|e| NotSucceeded(format!("bench sim-output: {e}")))?;
     if o.json {
@@ -210,14 +210,16 @@ pub fn bench_output(o: BenchOpts) -> Result<(), CliError> {
             r.bytes_written as f64 / 1e6
         );
         println!(
-            "  ratio {:.2} (goal <= {:.1}: {}); CPU time {:.3} s vs {:.3} s, ratio {:.2} \
-             (the CSV writer thread overlaps the loop when a core is free)",
+            "  ratio {:.2} (goal <= {:.1}: {}); CPU time {:.3} s vs {:.3} s, ratio {:.2}, \
+             per pair {:.2} (goal: {}; the CSV writer thread overlaps the loop when a core is free)",
             r.ratio,
             r.goal,
             if r.ratio <= r.goal { "met" } else { "NOT met" },
             r.end_to_end_cpu_s,
             r.bare_cpu_s,
-            r.cpu_ratio
+            r.cpu_ratio,
+            r.cpu_ratio_pairs,
+            if r.cpu_ratio_pairs <= r.goal { "met" } else { "NOT met" },
         );
     }
     Ok(())

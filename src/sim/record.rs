@@ -295,6 +295,9 @@ impl Digits {
     }
 }
 
+/// The digit count of the default log (`[log] digits`).
+const DEFAULT_DIGITS: u8 = super::scene::DEFAULT_LOG_DIGITS as u8;
+
 /// Room for one number (the longest is 24 bytes: sign, 15 digits, point,
 /// four leading zeros or an exponent; the rest is slack for fixed-size copies).
 const NUM_BYTES: usize = 48;
@@ -336,7 +339,9 @@ const POW10_INT: [u64; 16] = {
 /// notation for exponents -5..d, scientific otherwise; trailing zeros
 /// dropped; zero is `0`. The digits come from one scaling by a correctly
 /// rounded power of ten, so the last digit may differ by one from exact
-/// decimal rounding right at a tie.
+/// decimal rounding right at a tie. Inlined, so that the call for the
+/// default digit count is compiled with `d` a constant.
+#[inline(always)]
 fn format_significant(x: f64, d: u8, p10: &[f64; 309], out: &mut [u8; NUM_BYTES]) -> Option<usize> {
     if x == 0.0 {
         out[0] = b'0';
@@ -522,7 +527,13 @@ impl<W: Write> CsvWriter<W> {
                 let window: &mut [u8; NUM_BYTES] = (&mut self.buf[at..at + NUM_BYTES])
                     .try_into()
                     .expect("a NUM_BYTES window");
-                if let Some(n) = format_significant(x, d, self.p10, window) {
+                // The default digit count gets its own constant-folded copy.
+                let n = if d == DEFAULT_DIGITS {
+                    format_significant(x, DEFAULT_DIGITS, self.p10, window)
+                } else {
+                    format_significant(x, d, self.p10, window)
+                };
+                if let Some(n) = n {
                     self.len += n;
                     continue;
                 }
