@@ -37,6 +37,53 @@ fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
     assert!(ps.max_solve_cpu_ms.is_finite() && ps.max_solve_cpu_ms > 0.0);
 }
 
+/// A trunk offset beyond the legs' reach (late in the DSP the rear leg
+/// cannot follow a trunk far ahead with its sole flat) is cut to the
+/// largest reached fraction instead of leaving a non-finite reference; a
+/// reached offset is left alone.
+#[test]
+fn a_trunk_offset_beyond_reach_is_cut_to_the_largest_reached_fraction() {
+    use seawalk::model::Foot;
+    use seawalk::walk::{StepFrame, StepReference};
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let r = StepReference::new(&p).unwrap();
+    let warp = [r.duration() - 0.01, 1.0, 0.0];
+    let mut f = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+    // The first trunk offset (growing by half) the legs do not reach.
+    let mut off = 0.02;
+    loop {
+        f.trunk_extra = [off, 0.1, 0.0, 0.0, 0.0];
+        if !r.sample(&f, warp).is_finite() {
+            break;
+        }
+        off *= 1.5;
+        assert!(off < 3.0, "every trunk offset up to 3 m is reached");
+    }
+    let (s, scale) = r.reachable_sample(&mut f, warp);
+    assert!(s.is_finite());
+    assert!(scale > 0.0 && scale < 1.0, "{scale}");
+    assert_eq!(f.trunk_extra[0], off * scale);
+    assert_eq!(f.trunk_extra[1], 0.1 * scale);
+    assert_eq!(r.sample(&f, warp), s);
+    // The largest to 1/256: a little more is out of reach.
+    f.trunk_extra = [
+        off * (scale + 1.0 / 256.0),
+        0.1 * (scale + 1.0 / 256.0),
+        0.0,
+        0.0,
+        0.0,
+    ];
+    assert!(!r.sample(&f, warp).is_finite());
+    // Within reach nothing changes.
+    let mut g = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+    g.trunk_extra = [0.01, 0.0, 0.0, 0.0, 0.0];
+    let (s, scale) = r.reachable_sample(&mut g, warp);
+    assert_eq!(scale, 1.0);
+    assert_eq!(g.trunk_extra[0], 0.01);
+    assert_eq!(s, r.sample(&g, warp));
+}
+
 /// The scan's figure is what it claims: every grid impulse up to it walks,
 /// the next one falls; and a scan that cannot run is an error, not a panic.
 #[test]

@@ -87,8 +87,9 @@ pub struct PatternSettings {
     /// Rise of the clearance shape as a fraction of the SSP (default 0.5).
     pub swing_rise: f64,
     /// On an early touchdown, start the load transfer to the landed foot
-    /// there instead of at `t_ssp` (default false: measured worse in the
-    /// push table, balancing-only forward mid-SSP 15.5 -> 7.5 N s).
+    /// there instead of at `t_ssp` (default false; the push experiment's
+    /// step adaptation switches it on,
+    /// [`set_push_adaptation`](super::experiment::set_push_adaptation)).
     pub early_load_transfer: bool,
 }
 
@@ -173,6 +174,11 @@ pub struct PatternGenerator {
     next_plan: f64,
     /// Primitive time of the last update \[s\].
     last_sigma: f64,
+    /// The part of the plan's trunk x offset left out of the last sample
+    /// because the legs could not reach it \[m, trunk units\].
+    reach_deficit: f64,
+    /// Samples whose trunk offset was cut to the legs' reach.
+    reach_bounded: usize,
 }
 
 impl PatternGenerator {
@@ -205,6 +211,8 @@ impl PatternGenerator {
             swing_plan: SwingRetarget::new(t_ssp0),
             next_plan: 0.0,
             last_sigma: 0.0,
+            reach_deficit: 0.0,
+            reach_bounded: 0,
         };
         let y0 = g.initial_posture();
         g.static_wrench[0] = static_balance(model, &y0).1;
@@ -427,7 +435,7 @@ impl PatternGenerator {
         self.step.frame.trunk_extra = trunk_extra;
         self.step.frame.swing_extra = swing_extra;
         self.last_sigma = sigma;
-        let rs: RefSample = self.reference.sample(&self.step.frame, warp);
+        let rs = self.reachable_sample(warp);
         let (contact, touchdown) = self.contacts(phase, sigma, input);
         if touchdown {
             self.land_swing(model, input, sigma, &rs);
@@ -462,6 +470,27 @@ impl PatternGenerator {
             let t_ssp = self.reference.t_ssp();
             self.step.frame.swing_lift.land(sigma, t_ssp, dz);
         }
+    }
+
+    /// Samples so far whose plan trunk offset was cut to the legs' reach.
+    pub fn reach_bounded(&self) -> usize {
+        self.reach_bounded
+    }
+
+    /// The sample at `warp` with the plan's trunk offset cut to the legs'
+    /// reach ([`StepReference::reachable_sample`]): late in a DSP after a
+    /// push the rear leg cannot follow a trunk 5-6 cm ahead with its sole
+    /// flat, and holding the last valid sample froze the reference and made
+    /// it jump at the next step. The cut part is carried into the next
+    /// step's continuity offset.
+    fn reachable_sample(&mut self, warp: Warp) -> RefSample {
+        let full = self.step.frame.trunk_extra[0];
+        let (rs, scale) = self.reference.reachable_sample(&mut self.step.frame, warp);
+        self.reach_deficit = full * (1.0 - scale);
+        if scale < 1.0 {
+            self.reach_bounded += 1;
+        }
+        rs
     }
 
     /// Step transitions: the start ends after `2 t_dsp`, a step after the
@@ -621,7 +650,10 @@ impl PatternGenerator {
         // origin, minus where the new step's starts: the offset that keeps
         // the reference continuous; it ramps to zero over the SSP.
         let end_trunk = [old.trunk[0].to, old.trunk[1].to];
-        let mut dx = old.origin[0] + l + end_trunk[0] - origin[0];
+        // A trunk offset cut to the legs' reach at the old step's end goes on
+        // from where the cut left it.
+        let mut dx = old.origin[0] + l + end_trunk[0] - origin[0] - self.reach_deficit;
+        self.reach_deficit = 0.0;
         // The plan's CoM difference is relative to the anchored primitive:
         // it drops by the anchor's shift, which the continuity offset
         // takes back (in trunk units) so the reference does not jump.

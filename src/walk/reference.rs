@@ -208,6 +208,53 @@ impl StepReference {
     }
 }
 
+impl RefSample {
+    /// Every number is finite (the kernel's leg IK reached its targets).
+    pub fn is_finite(&self) -> bool {
+        let v = |m: &Vec9| m.iter().all(|x| x.is_finite());
+        v(&self.y)
+            && v(&self.yd)
+            && v(&self.ydd)
+            && self.wrench.iter().all(|w| w.iter().all(|x| x.is_finite()))
+    }
+}
+
+impl StepReference {
+    /// The sample at `warp` with the frame's extra trunk offset scaled to
+    /// the largest fraction (to 1/256, by bisection) whose sample is finite,
+    /// and that fraction; `frame.trunk_extra` is left scaled. Fraction 1
+    /// when the full offset is reached, or when even none is (then the
+    /// non-finite sample is returned for the caller to refuse).
+    pub fn reachable_sample(&self, frame: &mut StepFrame, warp: Warp) -> (RefSample, f64) {
+        let full = frame.trunk_extra;
+        let rs = self.sample(frame, warp);
+        if rs.is_finite() || full == [0.0; N_END] {
+            return (rs, 1.0);
+        }
+        let mut at = |scale: f64| {
+            frame.trunk_extra = full.map(|v| v * scale);
+            self.sample(frame, warp)
+        };
+        let mut best = at(0.0);
+        if !best.is_finite() {
+            frame.trunk_extra = full;
+            return (rs, 1.0);
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..8 {
+            let mid = 0.5 * (lo + hi);
+            let s = at(mid);
+            if s.is_finite() {
+                (lo, best) = (mid, s);
+            } else {
+                hi = mid;
+            }
+        }
+        frame.trunk_extra = full.map(|v| v * lo);
+        (best, lo)
+    }
+}
+
 /// Swaps the left and right joint angles of `y` (the map `S` of the
 /// cyclicity condition).
 pub fn mirror(y: &mut Vec9) {

@@ -12,8 +12,9 @@ mod speed;
 pub use flat::{fast, flat, FAST_RUN_S, FAST_SPEED_M_S};
 pub use mismatch::{mismatch, mismatch_over, noise_toml, CASES, MAIN_CASE, MASS_ERROR};
 pub use push::{
-    max_impulse, push, push_run, push_spec, push_start, push_svg, scan_impulse, ImpulseScan,
-    PushPhase, PUSH_DURATION_S, PUSH_RUN_STEPS, PUSH_STEP, SCAN_MAX_NS, SCAN_STEP_NS,
+    max_impulse, push, push_run, push_spec, push_start, push_svg, scan_impulse,
+    set_push_adaptation, ImpulseScan, PushPhase, PUSH_DURATION_S, PUSH_RUN_STEPS, PUSH_STEP,
+    SCAN_MAX_NS, SCAN_STEP_NS,
 };
 pub use seesaw::{seesaw, SEESAW_END_X, SEESAW_SCENE, SEESAW_SWING_LIFT_M};
 pub use speed::{

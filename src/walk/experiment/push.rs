@@ -56,6 +56,18 @@ pub fn push_spec(p: &Primitive, phase: PushPhase, impulse: f64) -> WalkSpec {
     spec
 }
 
+/// Step adaptation of a push run on or off: the heuristic (17), the MPC
+/// re-plan and the load transfer from the measured touchdown (an adapted
+/// step often lands early, and the primitive would keep the load on the
+/// rear foot until `t_ssp`; measured with the planner and the heuristic:
+/// mid-SSP forward 8.5 -> 11.5 N s, DSP backward 9.5 -> 11.5). The other
+/// experiments leave the load transfer at the primitive's (the see-saw
+/// with it fell earlier, CoM x 0.63 m instead of 0.76).
+pub fn set_push_adaptation(spec: &mut WalkSpec, on: bool) {
+    spec.walk.set_adaptation(on);
+    spec.pattern.early_load_transfer = on;
+}
+
 /// One push run: does the robot survive `impulse` \[N s\] (signed, forward positive)?
 pub fn push_run(
     model: &Model,
@@ -65,7 +77,7 @@ pub fn push_run(
     adaptation: bool,
 ) -> Result<WalkResult, WalkError> {
     let mut spec = push_spec(p, phase, impulse);
-    spec.walk.set_adaptation(adaptation);
+    set_push_adaptation(&mut spec, adaptation);
     run_walk(model, p, &spec, Recording::Off, &mut |_| {})
 }
 
@@ -95,7 +107,7 @@ pub fn max_impulse(
 ) -> Result<ImpulseScan, WalkError> {
     scan_impulse(model, p, max, step, &|j| {
         let mut spec = push_spec(p, phase, direction * j);
-        spec.walk.set_adaptation(adaptation);
+        set_push_adaptation(&mut spec, adaptation);
         spec
     })
 }
