@@ -81,3 +81,51 @@ pub fn cost_of_transport(
         electrical: e[3] / mgd,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::N_OUT;
+
+    /// A sample at `t` with joint 0 doing +2 W and joint 1 -3 W of link
+    /// work, and the motors `thetad = (1, 1)`, `tau_m = (2, -3)`.
+    fn sample(t: f64) -> Sample {
+        let mut out = [0.0; N_OUT];
+        out[YD + 3] = 1.0;
+        out[YD + 4] = 1.0;
+        out[TAU] = 2.0;
+        out[TAU + 1] = -3.0;
+        let mut s = Sample {
+            t,
+            out,
+            theta: [0.0; 6],
+            thetad: [0.0; 6],
+            tau_m: [0.0; 6],
+            alpha: 1.0,
+        };
+        s.thetad[..2].copy_from_slice(&[1.0, 1.0]);
+        s.tau_m[..2].copy_from_slice(&[2.0, -3.0]);
+        s
+    }
+
+    #[test]
+    fn constant_powers_give_the_hand_computed_costs_of_transport() {
+        let samples: Vec<Sample> = [0.0, 0.25, 1.0].map(sample).to_vec();
+        let pm = PowerModel { k_m: 3.0, eta: 0.9 };
+        // m g d = 10 kg * 10 m/s^2 * 0.5 m = 50 J over 1 s.
+        let c = cost_of_transport(&samples, -0.5, 10.0, 10.0, &pm).unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(c.speed, 0.5));
+        // Positive work per joint: 2 W (the -3 W joint adds nothing), absolute 5 W.
+        assert!(close(c.link_positive, 2.0 / 50.0), "{c:?}");
+        assert!(close(c.link_absolute, 5.0 / 50.0), "{c:?}");
+        // |thetad^T tau_m| = |2 - 3| = 1 W.
+        assert!(close(c.mechanical, 1.0 / 50.0), "{c:?}");
+        // (mech + copper (4 + 9) / 3^2) / 0.9, positive so all of it counts.
+        assert!(
+            close(c.electrical, (13.0 / 9.0 - 1.0) / 0.9 / 50.0),
+            "{c:?}"
+        );
+        assert!(cost_of_transport(&samples, 0.0, 10.0, 10.0, &pm).is_none());
+    }
+}
