@@ -33,7 +33,7 @@ fn demo_runs_the_pipeline_and_writes_its_results() {
             .find(|s| s.name == n)
             .unwrap()
             .status
-            .clone()
+            .label()
     };
     assert_eq!(status("stand_balance"), "completed");
     assert_eq!(status("push"), "completed");

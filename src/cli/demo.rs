@@ -142,7 +142,7 @@ fn print_foundations(r: &DemoSummary, out: &Path) {
             "          {:16} {:11} {:10} {:8.1} mm  {:6.2} mm  {:8.1} J  {:8.0}",
             sc.name,
             sc.controller,
-            sc.status,
+            sc.status.label(),
             1e3 * sc.max_com_excursion_m,
             1e3 * sc.max_foot_slip_m,
             sc.motor_work_j,

@@ -22,7 +22,7 @@ use crate::control::report::{stiffness_report, StiffnessReport};
 use crate::model::{stamp, Model, ModelError, Posture};
 use crate::sim::output::write_outputs;
 use crate::sim::scene::Scene;
-use crate::sim::simulation::{Recording, Simulation};
+use crate::sim::simulation::{Recording, RunStatus, Simulation};
 use crate::sqp::{generated_problems, matches_optimum, solve_generated, SqpSettings};
 use crate::util::out_dir::OutDir;
 use crate::util::write_atomic;
@@ -142,8 +142,10 @@ pub struct SceneResult {
     pub name: String,
     /// Controller kind.
     pub controller: String,
-    /// `completed`, `fell` or `diverged`.
-    pub status: String,
+    /// How the run ended; written as its label (`completed`, `fell` or
+    /// `diverged`), with the detail in `reason`.
+    #[serde(serialize_with = "serialize_status_label")]
+    pub status: RunStatus,
     /// Why it ended early, if it did.
     pub reason: String,
     /// Simulated time [s].
@@ -321,7 +323,7 @@ pub fn run_scene(
     Ok(SceneResult {
         name: name.into(),
         controller: out.controller.clone(),
-        status: out.status.label().to_string(),
+        status: out.status.clone(),
         reason: out.status.reason(),
         duration_s: out.duration_s,
         max_com_excursion_m: out.max_com_excursion_m,
@@ -330,6 +332,15 @@ pub fn run_scene(
         realtime_factor: out.duration_s / wall.max(1e-9),
         dir: name.to_string(),
     })
+}
+
+/// Writes a run status as its one-word label: the detail is the `reason`
+/// field beside it.
+fn serialize_status_label<S: serde::Serializer>(
+    status: &RunStatus,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.serialize_str(status.label())
 }
 
 /// A scene's name and TOML text.
