@@ -461,11 +461,11 @@ impl HessianWork {
             return false;
         }
         let sy = dense::dot(s, y);
-        if !self.bfgs_scaled && sy > 1e-12 * ss.sqrt() * dense::dot(y, y).sqrt() {
-            // Nocedal-Wright (6.20): scale the initial matrix to y's curvature.
-            let gamma = dense::dot(y, y) / sy;
-            for i in 0..n {
-                self.b[i + i * n] = gamma;
+        if !self.bfgs_scaled {
+            if let Some(gamma) = initial_bfgs_scale(ss, sy, y) {
+                for i in 0..n {
+                    self.b[i + i * n] = gamma;
+                }
             }
         }
         self.bfgs_scaled = true;
@@ -474,11 +474,7 @@ impl HessianWork {
         if !(sbs > 0.0) || !sbs.is_finite() {
             return false;
         }
-        let theta = if sy >= 0.2 * sbs {
-            1.0
-        } else {
-            0.8 * sbs / (sbs - sy)
-        };
+        let theta = powell_theta(sy, sbs);
         for i in 0..n {
             self.r[i] = theta * y[i] + (1.0 - theta) * self.bs[i];
         }
@@ -599,6 +595,27 @@ impl HessianWork {
             delta *= grow;
         }
         false
+    }
+}
+
+/// Nocedal-Wright (6.20): the initial BFGS matrix `gamma I` scaled to the
+/// first pair's curvature, `gamma = y^T y / s^T y`; `None` when `s^T y` is
+/// not clearly positive (`ss = s^T s`, `sy = s^T y`). Shared by the dense
+/// and the limited-memory BFGS.
+pub(super) fn initial_bfgs_scale(ss: f64, sy: f64, y: &[f64]) -> Option<f64> {
+    let yy = dense::dot(y, y);
+    (sy > 1e-12 * ss.sqrt() * yy.sqrt()).then(|| yy / sy)
+}
+
+/// Powell's damping factor: `r = theta y + (1 - theta) B s` with this
+/// `theta` keeps `s^T r >= 0.2 s^T B s`, so the update stays positive
+/// definite (`sy = s^T y`, `sbs = s^T B s > 0`). Shared by the dense and
+/// the limited-memory BFGS.
+pub(super) fn powell_theta(sy: f64, sbs: f64) -> f64 {
+    if sy >= 0.2 * sbs {
+        1.0
+    } else {
+        0.8 * sbs / (sbs - sy)
     }
 }
 

@@ -26,6 +26,7 @@
 //! Everything is sized in [`Lbfgs::new`] (O(n mem) plus O(mem^2));
 //! updates and factorisations allocate nothing.
 use super::dense;
+use super::hessian::{initial_bfgs_scale, powell_theta};
 
 /// Columns whose remaining norm after orthogonalisation falls below this
 /// fraction of their original norm are dependent and dropped.
@@ -159,8 +160,10 @@ impl Lbfgs {
             return false;
         }
         let sy = dense::dot(s, y);
-        if !self.scaled && sy > 1e-12 * ss.sqrt() * dense::dot(y, y).sqrt() {
-            self.sigma = dense::dot(y, y) / sy;
+        if !self.scaled {
+            if let Some(gamma) = initial_bfgs_scale(ss, sy, y) {
+                self.sigma = gamma;
+            }
         }
         self.scaled = true;
         let mut bs = std::mem::take(&mut self.bs);
@@ -178,11 +181,7 @@ impl Lbfgs {
     /// `s^T r` is not positive (only from rounding).
     fn push(&mut self, s: &[f64], y: &[f64], bs: &[f64], sy: f64, sbs: f64) -> bool {
         let n = self.n;
-        let theta = if sy >= 0.2 * sbs {
-            1.0
-        } else {
-            0.8 * sbs / (sbs - sy)
-        };
+        let theta = powell_theta(sy, sbs);
         let sr = theta * sy + (1.0 - theta) * sbs;
         if !(sr > 0.0) || !sr.is_finite() {
             return false;
