@@ -21,6 +21,7 @@ use super::point::{self, motor_torque_terms, JAC_NNZ, N_OUT, TAU};
 use super::{Actuation, GaitError, GaitSettings, HessianModel};
 use crate::model::Model;
 use crate::sqp::{CscPattern, Problem};
+use std::ops::Range;
 
 mod export;
 mod hessian;
@@ -39,11 +40,20 @@ struct GridPoint {
     h: [f64; N_U],
     /// Sorted global columns the point depends on.
     local: Vec<usize>,
+    /// Input i's entries cover the local columns `runs[i]..` in order
+    /// (`NO_RUN`: they do not, or it has none).
+    runs: [usize; N_U],
     /// This point's rows: constraint rows `rows.0`, residual rows `rows.1`.
     rows: (usize, usize),
-    /// This point's segments in `jac_segs` and `res_segs`.
-    segs: (std::ops::Range<usize>, std::ops::Range<usize>),
+    /// One past this point's last constraint and residual row.
+    row_end: (usize, usize),
+    /// This point's entries in the point-major constraint and residual
+    /// values (`GaitOcp::jac_pm`, `res_pm`).
+    ent: (Range<usize>, Range<usize>),
 }
+
+/// `GridPoint::runs` of an input whose local columns are not one run.
+const NO_RUN: usize = usize::MAX;
 
 /// A row (constraint or residual) with its fixed Jacobian pattern: at most
 /// two terms over the extended outputs (kernel outputs, then the derived
@@ -53,8 +63,9 @@ struct Row {
     point: usize,
     terms: [(usize, f64); 2],
     n_terms: usize,
-    /// Entries `(global column, local column)` in `pat`.
-    pat: std::ops::Range<usize>,
+    /// Entries `(global column, local column)` in `pat` during construction;
+    /// after it, the row's entries in the point-major values.
+    pat: Range<usize>,
     group: Option<Group>,
     lo: f64,
     hi: f64,
@@ -72,8 +83,9 @@ impl Row {
 /// outputs (rows with more than two terms: tau_m (3)-(4), thetad) are formed
 /// once from them, and every row reads one or two of these extended outputs.
 /// The Jacobian likewise: per point the block `d ext / d z_local` (dense over
-/// the point's few columns) is the kernel Jacobian times the basis map, then
-/// every row's nonzeros are written straight into the CSC value arrays.
+/// the point's few columns, row-major) is the kernel Jacobian times the basis
+/// map, then every row's nonzeros are written point-major (each point's one
+/// contiguous range), and a fixed permutation gathers them in CSC order.
 /// Values and Jacobian are cached by x, so constraints, cost, gradient and
 /// both Jacobians at one iterate share one kernel sweep.
 #[derive(Debug, Clone)]
@@ -90,6 +102,7 @@ pub struct GaitOcp {
     // workspace
     /// Extended outputs of every point, `n_ext` each.
     ext: Vec<f64>,
+    /// One point's `d ext / d z_local`, row-major (`point_jacobian`).
     dext: Vec<f64>,
     /// Kernel Jacobian nonzeros of every point (`JAC_NNZ` each), kept for
     /// the curvature's secant pairs.
@@ -107,27 +120,21 @@ pub struct GaitOcp {
     /// CSC patterns of the constraint and residual Jacobians.
     jac_pat: CscPattern,
     res_pat: CscPattern,
-    /// Value arrays in those patterns.
-    jac_vals: Vec<f64>,
+    /// Jacobian values point-major: row after row, each row's entries by
+    /// local column, so each point's are one contiguous range.
+    jac_pm: Vec<f64>,
+    res_pm: Vec<f64>,
+    /// Local column of each point-major entry.
+    jac_l: Vec<u16>,
+    res_l: Vec<u16>,
+    /// CSC position k holds point-major entry `perm[k]`.
+    jac_perm: Vec<u32>,
+    res_perm: Vec<u32>,
+    /// The residual Jacobian in `res_pat` (the gradient reads it).
     res_vals: Vec<f64>,
-    /// Where the CSC entries of the constraint and residual Jacobians come from.
-    jac_segs: Vec<Segment>,
-    res_segs: Vec<Segment>,
-    seg_rows: Vec<u8>,
     /// The Lagrangian Hessian's model (`hessian` module); `None` only while
     /// it is being updated.
     curv: Option<hessian::Curvature>,
-}
-
-/// The entries of one grid point's rows in one Jacobian column: CSC
-/// positions `k0..k0 + rows.len()` (a point's rows are consecutive, so they
-/// are too), from local column `l` of the point's block; `rows` indexes
-/// `seg_rows`, which holds each entry's row relative to the point's first.
-#[derive(Debug, Clone)]
-struct Segment {
-    k0: usize,
-    l: usize,
-    rows: std::ops::Range<usize>,
 }
 
 impl GaitOcp {
@@ -185,11 +192,13 @@ impl GaitOcp {
             resid: Vec::new(),
             jac_pat: CscPattern::dense(0, 0),
             res_pat: CscPattern::dense(0, 0),
-            jac_vals: Vec::new(),
+            jac_pm: Vec::new(),
+            res_pm: Vec::new(),
+            jac_l: Vec::new(),
+            res_l: Vec::new(),
+            jac_perm: Vec::new(),
+            res_perm: Vec::new(),
             res_vals: Vec::new(),
-            jac_segs: Vec::new(),
-            res_segs: Vec::new(),
-            seg_rows: Vec::new(),
             curv: None,
             settings,
         };
@@ -203,9 +212,7 @@ impl GaitOcp {
         }
         ocp.jac_pat = ocp.pattern_of(&ocp.rows);
         ocp.res_pat = ocp.pattern_of(&ocp.res);
-        ocp.jac_vals = vec![0.0; ocp.jac_pat.nnz()];
-        ocp.res_vals = vec![0.0; ocp.res_pat.nnz()];
-        ocp.build_segments();
+        ocp.build_maps();
         ocp.pat = Vec::new();
         ocp.resid = vec![0.0; ocp.res.len()];
         ocp.curv = Some(hessian::Curvature::new(&ocp.points, nz));
@@ -213,32 +220,29 @@ impl GaitOcp {
         Ok(ocp)
     }
 
-    /// Segments grouped by grid point (doc of [`Segment`]), and each
-    /// point's first constraint and residual row.
-    fn build_segments(&mut self) {
-        let n = self.points.len();
-        let (mut first, mut first_res) = (vec![usize::MAX; n + 1], vec![usize::MAX; n + 1]);
-        for (i, r) in self.rows.iter().enumerate().rev() {
-            first[r.point] = i;
+    /// Each point's rows and entries, the point-major value arrays, their
+    /// local columns and the permutation to CSC order.
+    fn build_maps(&mut self) {
+        let nj = self.rows.iter().map(|r| r.pat.len()).sum::<usize>();
+        let (jl, jperm) = entry_maps(&self.rows, &self.jac_pat, &self.pat, 0);
+        let (rl, rperm) = entry_maps(&self.res, &self.res_pat, &self.pat, nj);
+        for r in &mut self.res {
+            r.pat = r.pat.start - nj..r.pat.end - nj;
         }
-        for (i, r) in self.res.iter().enumerate().rev() {
-            first_res[r.point] = i;
+        for (j, p) in self.points.iter_mut().enumerate() {
+            let (a, b) = (point_range(&self.rows, j), point_range(&self.res, j));
+            let ent = |rows: &[Row], r: &Range<usize>| match r.is_empty() {
+                true => 0..0,
+                false => rows[r.start].pat.start..rows[r.end - 1].pat.end,
+            };
+            p.ent = (ent(&self.rows, &a), ent(&self.res, &b));
+            p.rows = (a.start, b.start);
+            p.row_end = (a.end, b.end);
         }
-        let mut seg_rows = Vec::new();
-        for j in 0..n {
-            let p = &mut self.points[j];
-            // An extra point has no residual rows: an empty range at the end.
-            let (r0, r0_res) = (first[j], first_res[j].min(self.res.len()));
-            p.rows = (r0, r0_res);
-            let jac = (&self.rows, &self.jac_pat, &mut self.jac_segs, &mut p.segs.0);
-            let res = (&self.res, &self.res_pat, &mut self.res_segs, &mut p.segs.1);
-            for (r0, (rows, cp, out, segs)) in [(r0, jac), (r0_res, res)] {
-                let s0 = out.len();
-                push_segments(j, r0, (rows, cp, &self.pat), out, &mut seg_rows);
-                *segs = s0..out.len();
-            }
-        }
-        self.seg_rows = seg_rows;
+        self.jac_pm = vec![0.0; jl.len()];
+        self.res_pm = vec![0.0; rl.len()];
+        (self.jac_l, self.jac_perm, self.res_l, self.res_perm) = (jl, jperm, rl, rperm);
+        self.res_vals = vec![0.0; self.res_pat.nnz()];
     }
 
     /// The initial guess must be evaluable (an unreachable step shows here).
@@ -332,14 +336,7 @@ impl GaitOcp {
     }
 
     fn input(&self, j: usize, z: &[f64]) -> [f64; N_U] {
-        let p = &self.points[j];
-        let mut u = p.h;
-        for (i, ui) in u.iter_mut().enumerate() {
-            for e in p.ptr[i]..p.ptr[i + 1] {
-                *ui += p.vals[e] * z[p.cols[e]];
-            }
-        }
-        u
+        self.points[j].input(z)
     }
 
     fn ensure_values(&mut self, z: &[f64]) {
@@ -368,59 +365,27 @@ impl GaitOcp {
         if self.have_jac && self.x_jac == z {
             return;
         }
-        let ne = self.n_ext();
-        for j in 0..self.points.len() {
-            let u = self.input(j, z);
+        let cx = JacCx {
+            points: &self.points,
+            rows: &self.rows,
+            res: &self.res,
+            derived: &self.derived,
+            kcol: &self.kcol,
+            krow: &self.krow,
+            jac_l: &self.jac_l,
+            res_l: &self.res_l,
+        };
+        for (j, p) in self.points.iter().enumerate() {
             let kj = &mut self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
-            point::eval_jac(&u, kj.try_into().expect("JAC_NNZ entries"));
-            let kj = &self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
-            let p = &self.points[j];
-            let nl = p.local.len();
-            let blk = &mut self.dext[..ne * nl];
-            blk.fill(0.0);
-            // d out / d z_local = (d out / d u) G_j over the kernel's nonzeros;
-            // the block is column-major (one column of ne entries per local z).
-            for i in 0..N_U {
-                let kr = self.kcol[i]..self.kcol[i + 1];
-                for e in p.ptr[i]..p.ptr[i + 1] {
-                    let (g, col) = (p.vals[e], p.lcol[e] * ne);
-                    let col = &mut blk[col..col + N_OUT];
-                    for (&o, &v) in self.krow[kr.clone()].iter().zip(&kj[kr.clone()]) {
-                        col[o] += v * g;
-                    }
-                }
-            }
-            // Derived outputs: fixed combinations of the kernel's rows.
-            for col in blk.chunks_exact_mut(ne) {
-                let (base, der) = col.split_at_mut(N_OUT);
-                for (d, terms) in der.iter_mut().zip(&self.derived) {
-                    *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
-                }
-            }
-            // This point's CSC entries, column by column.
-            for (vals, segs, rows, r0) in [
-                (
-                    &mut self.jac_vals,
-                    &self.jac_segs[p.segs.0.clone()],
-                    &self.rows,
-                    p.rows.0,
-                ),
-                (
-                    &mut self.res_vals,
-                    &self.res_segs[p.segs.1.clone()],
-                    &self.res,
-                    p.rows.1,
-                ),
-            ] {
-                for sg in segs {
-                    let col = &blk[sg.l * ne..(sg.l + 1) * ne];
-                    let dst = &mut vals[sg.k0..sg.k0 + sg.rows.len()];
-                    for (v, &r) in dst.iter_mut().zip(&self.seg_rows[sg.rows.clone()]) {
-                        let t = &rows[r0 + r as usize].terms;
-                        *v = t[0].1 * col[t[0].0] + t[1].1 * col[t[1].0];
-                    }
-                }
-            }
+            point::eval_jac(&p.input(z), kj.try_into().expect("JAC_NNZ entries"));
+            let out = (
+                &mut self.jac_pm[p.ent.0.clone()],
+                &mut self.res_pm[p.ent.1.clone()],
+            );
+            cx.point_jacobian(j, kj, &mut self.dext, out);
+        }
+        for (v, &q) in self.res_vals.iter_mut().zip(&self.res_perm) {
+            *v = self.res_pm[q as usize];
         }
         self.x_jac.copy_from_slice(z);
         self.have_jac = true;
@@ -611,11 +576,12 @@ fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>
         let mut local = cols.clone();
         local.sort_unstable();
         local.dedup();
-        let lcol = cols
+        let lcol: Vec<usize> = cols
             .iter()
             .map(|c| local.binary_search(c).expect("own column"))
             .collect();
         blk_len = blk_len.max(n_ext * local.len());
+        let runs = std::array::from_fn(|i| run_start(&lcol[ptr[i]..ptr[i + 1]]));
         points.push(GridPoint {
             t,
             ptr,
@@ -624,49 +590,137 @@ fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>
             vals,
             h,
             local,
+            runs,
             rows: (0, 0),
-            segs: (0..0, 0..0),
+            row_end: (0, 0),
+            ent: (0..0, 0..0),
         });
     }
     (points, blk_len)
 }
 
-/// Appends to `out` the segments of grid point `j`'s rows (from `r0`) of
-/// one Jacobian (`rows`, its CSC pattern, the rows' entries `pat`), and their
-/// relative rows to `seg_rows`.
-fn push_segments(
-    j: usize,
-    r0: usize,
-    (rows, cp, pat): (&[Row], &CscPattern, &[(usize, usize)]),
-    out: &mut Vec<Segment>,
-    seg_rows: &mut Vec<u8>,
-) {
-    let r1 = rows[r0..]
-        .iter()
-        .position(|r| r.point != j)
-        .map_or(rows.len(), |e| r0 + e);
-    // (column, local column, row) of every entry of these rows, in CSC order.
-    let mut e: Vec<(usize, usize, usize)> = (r0..r1)
-        .flat_map(|i| {
-            pat[rows[i].pat.clone()]
-                .iter()
-                .map(move |&(c, l)| (c, l, i))
-        })
-        .collect();
-    e.sort_unstable();
-    for grp in e.chunk_by(|a, b| a.0 == b.0) {
-        let (c, l, i) = grp[0];
-        let k0 = cp.find(i, c).expect("entry in its own pattern");
-        let a = seg_rows.len();
-        for (q, &(_, _, i)) in grp.iter().enumerate() {
-            debug_assert_eq!(cp.find(i, c), Some(k0 + q));
-            seg_rows.push(u8::try_from(i - r0).expect("fewer than 256 rows per point"));
+/// The first local column if `lcol` is one increasing run, else `NO_RUN`.
+fn run_start(lcol: &[usize]) -> usize {
+    match lcol.first() {
+        Some(&l0) if lcol.iter().enumerate().all(|(q, &l)| l == l0 + q) => l0,
+        _ => NO_RUN,
+    }
+}
+
+/// The rows of grid point j (they are consecutive); an empty range at the
+/// end when it has none (a refinement point's residuals).
+fn point_range(rows: &[Row], j: usize) -> Range<usize> {
+    let a = rows.partition_point(|r| r.point < j);
+    a..rows.partition_point(|r| r.point <= j)
+}
+
+/// The local column of each of these rows' entries (in `pat` from
+/// `offset`, the rows' order), and the permutation from the rows' CSC
+/// pattern `cp` to those entries.
+fn entry_maps(
+    rows: &[Row],
+    cp: &CscPattern,
+    pat: &[(usize, usize)],
+    offset: usize,
+) -> (Vec<u16>, Vec<u32>) {
+    let nnz = cp.nnz();
+    let (mut ls, mut perm) = (Vec::with_capacity(nnz), vec![u32::MAX; nnz]);
+    for (i, r) in rows.iter().enumerate() {
+        for q in r.pat.clone() {
+            let (c, l) = pat[q];
+            let k = cp.find(i, c).expect("entry in its own pattern");
+            perm[k] = u32::try_from(q - offset).expect("fewer than 2^32 Jacobian nonzeros");
+            ls.push(u16::try_from(l).expect("fewer than 2^16 columns per point"));
         }
-        out.push(Segment {
-            k0,
-            l,
-            rows: a..seg_rows.len(),
-        });
+    }
+    debug_assert!(perm.iter().all(|&q| q != u32::MAX));
+    (ls, perm)
+}
+
+/// What one point's Jacobian needs, borrowed from the OCP so that the
+/// value arrays can be borrowed mutably beside it.
+struct JacCx<'a> {
+    points: &'a [GridPoint],
+    rows: &'a [Row],
+    res: &'a [Row],
+    derived: &'a [Vec<(usize, f64)>],
+    kcol: &'a [usize; N_U + 1],
+    krow: &'a [usize; JAC_NNZ],
+    jac_l: &'a [u16],
+    res_l: &'a [u16],
+}
+
+impl JacCx<'_> {
+    /// Point j's rows and residuals differentiated w.r.t. z: the kernel
+    /// Jacobian `kj` times the input map into `blk` (row-major: extended
+    /// output o's derivatives over the point's local columns at `o * nl`,
+    /// so an input's basis run is one short axpy and a derived output a
+    /// sum of whole rows), then every entry of the point's rows into
+    /// `out` (its ranges of the point-major constraint and residual values).
+    fn point_jacobian(&self, j: usize, kj: &[f64], blk: &mut [f64], out: (&mut [f64], &mut [f64])) {
+        let p = &self.points[j];
+        let nl = p.local.len();
+        let blk = &mut blk[..(N_OUT + self.derived.len()) * nl];
+        blk.fill(0.0);
+        for i in 0..N_U {
+            let (es, kr) = (p.ptr[i]..p.ptr[i + 1], self.kcol[i]..self.kcol[i + 1]);
+            let g = &p.vals[es.clone()];
+            if g.is_empty() {
+                continue;
+            }
+            for (&o, &v) in self.krow[kr.clone()].iter().zip(&kj[kr.clone()]) {
+                let row = &mut blk[o * nl..(o + 1) * nl];
+                if p.runs[i] != NO_RUN {
+                    let dst = &mut row[p.runs[i]..p.runs[i] + g.len()];
+                    for (d, &gv) in dst.iter_mut().zip(g) {
+                        *d += v * gv;
+                    }
+                } else {
+                    for (&l, &gv) in p.lcol[es.clone()].iter().zip(g) {
+                        row[l] += v * gv;
+                    }
+                }
+            }
+        }
+        let (base, der) = blk.split_at_mut(N_OUT * nl);
+        for (d, terms) in der.chunks_exact_mut(nl).zip(self.derived) {
+            for &(o, c) in terms {
+                for (x, &b) in d.iter_mut().zip(&base[o * nl..(o + 1) * nl]) {
+                    *x += c * b;
+                }
+            }
+        }
+        let blk = &*blk;
+        let (a, b) = (p.rows.0..p.row_end.0, p.rows.1..p.row_end.1);
+        write_entries(&self.rows[a], (self.jac_l, p.ent.0.start), blk, nl, out.0);
+        write_entries(&self.res[b], (self.res_l, p.ent.1.start), blk, nl, out.1);
+    }
+}
+
+/// The entries of `rows` (one point's) from its block `blk` (row-major,
+/// `nl` local columns) into `dst`, which starts at point-major entry `q0`;
+/// `ls` holds each entry's local column.
+fn write_entries(rows: &[Row], (ls, q0): (&[u16], usize), blk: &[f64], nl: usize, dst: &mut [f64]) {
+    for row in rows {
+        let [(o0, c0), (o1, c1)] = row.terms;
+        let (b0, b1) = (&blk[o0 * nl..(o0 + 1) * nl], &blk[o1 * nl..(o1 + 1) * nl]);
+        for q in row.pat.clone() {
+            let l = ls[q] as usize;
+            dst[q - q0] = c0 * b0[l] + c1 * b1[l];
+        }
+    }
+}
+
+impl GridPoint {
+    /// The kernel input `u = G z + h` at this point.
+    fn input(&self, z: &[f64]) -> [f64; N_U] {
+        let mut u = self.h;
+        for (i, ui) in u.iter_mut().enumerate() {
+            for e in self.ptr[i]..self.ptr[i + 1] {
+                *ui += self.vals[e] * z[self.cols[e]];
+            }
+        }
+        u
     }
 }
 
@@ -729,7 +783,9 @@ impl Problem for GaitOcp {
     }
     fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) {
         self.ensure_jac(x);
-        jac.copy_from_slice(&self.jac_vals);
+        for (v, &q) in jac.iter_mut().zip(&self.jac_perm) {
+            *v = self.jac_pm[q as usize];
+        }
     }
     fn n_residuals(&self) -> usize {
         self.res.len()
