@@ -13,6 +13,7 @@ use super::external::BaselineError;
 use crate::gait::{optimize, verify, Curves, GaitError, GaitOcp, GaitSettings};
 use crate::model::Model;
 use crate::sqp::Problem;
+use crate::util::cpu_clock::CpuClock;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -55,8 +56,16 @@ pub struct GaitBench {
     /// Every Ipopt run, or why none ran.
     pub ipopt: Result<IpoptRuns, String>,
     /// One evaluation of values, cost, gradient and both Jacobians of the
-    /// default NLP at a fresh iterate (median of 20) [ms].
+    /// default NLP at a fresh iterate, on one thread (median of 20) [ms].
     pub eval_ms: f64,
+    /// Its thread CPU time (median of 20): the work, whatever the load [ms].
+    pub eval_cpu_ms: f64,
+    /// The same evaluation on rayon's pool, the grid split over its
+    /// threads as in a solve: wall time (median of 20) [ms].
+    pub eval_par_ms: f64,
+    /// Process CPU time of one parallel evaluation, every thread (median
+    /// of 20) [ms].
+    pub eval_par_cpu_ms: f64,
     /// Peak resident set size of this process [MB].
     pub peak_rss_mb: f64,
 }
@@ -200,22 +209,24 @@ impl OcpEval {
     }
 }
 
-/// Median time of one full evaluation (values, cost, gradient, both
-/// Jacobians) at fresh iterates [ms].
-pub fn eval_ms(ocp: &mut GaitOcp) -> f64 {
+/// Median wall and `clock` CPU time of one full evaluation (values, cost,
+/// gradient, both Jacobians) at fresh iterates [ms].
+pub fn eval_ms(ocp: &mut GaitOcp, clock: CpuClock) -> (f64, f64) {
     let mut e = OcpEval::new(ocp);
     let n = e.z.len();
-    let mut times = Vec::with_capacity(20);
+    let (mut wall, mut cpu) = (Vec::with_capacity(20), Vec::with_capacity(20));
     for k in 0..21 {
         e.z[k % n] += 1e-7;
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), clock.now_s());
         let f = e.eval(ocp);
         std::hint::black_box((f, &e));
         if k > 0 {
-            times.push(t.elapsed().as_secs_f64() * 1e3);
+            cpu.push((clock.now_s() - c) * 1e3);
+            wall.push(t.elapsed().as_secs_f64() * 1e3);
         }
     }
-    super::stats::Stats::of(&mut times).map_or(f64::NAN, |s| s.median)
+    let median = |v: &mut Vec<f64>| super::stats::Stats::of(v).map_or(f64::NAN, |s| s.median);
+    (median(&mut wall), median(&mut cpu))
 }
 
 /// Peak resident set size of this process [MB] (Linux `VmHWM`; 0 elsewhere).
@@ -250,7 +261,9 @@ pub fn run(
     progress("0.14 m warm");
     let (warm, _) = optimize(model, &at(0.14), Some(z), false)?;
     let mut ocp = GaitOcp::new(model, at(0.14), None)?;
-    let eval = eval_ms(&mut ocp);
+    let (eval, eval_cpu) = eval_ms(&mut ocp, CpuClock::Thread);
+    // On a worker of rayon's global pool, as `optimize` runs the SQP.
+    let (eval_par, eval_par_cpu) = rayon::scope(|_| eval_ms(&mut ocp, CpuClock::Process));
     let ipopt_runs = if with_ipopt {
         progress("0.14 m with Ipopt on the identical NLP (exact Hessian)");
         ipopt(&mut ocp, &[("exact", IPOPT_MAX_WALL_S)], 3000).and_then(|mut r| {
@@ -299,6 +312,9 @@ pub fn run(
         cost_rel_diff,
         ipopt: ipopt_runs.map_err(|e| e.to_string()),
         eval_ms: eval,
+        eval_cpu_ms: eval_cpu,
+        eval_par_ms: eval_par,
+        eval_par_cpu_ms: eval_par_cpu,
         peak_rss_mb: peak_rss_mb(),
     })
 }

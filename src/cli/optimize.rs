@@ -161,8 +161,14 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
         crate::bench::gait::GOAL_WARM_S
     );
     println!(
-        "cost cold {:.6e}, warm {:.6e} Nm^2 s; one NLP evaluation (values + Jacobians) {:.2} ms; peak RSS {:.1} MB",
-        b.cost_ours, b.cost_ours_warm, b.eval_ms, b.peak_rss_mb
+        "cost cold {:.6e}, warm {:.6e} Nm^2 s; one NLP evaluation (values + Jacobians) {:.2} ms ({:.2} ms CPU) on one thread, {:.2} ms ({:.2} ms CPU) on the pool; peak RSS {:.1} MB",
+        b.cost_ours,
+        b.cost_ours_warm,
+        b.eval_ms,
+        b.eval_cpu_ms,
+        b.eval_par_ms,
+        b.eval_par_cpu_ms,
+        b.peak_rss_mb
     );
     match &b.ipopt {
         Ok(r) => {

@@ -102,8 +102,9 @@ pub struct GaitOcp {
     // workspace
     /// Extended outputs of every point, `n_ext` each.
     ext: Vec<f64>,
-    /// One point's `d ext / d z_local`, row-major (`point_jacobian`).
-    dext: Vec<f64>,
+    /// One point's `d ext / d z_local`, row-major (`point_jacobian`): one
+    /// buffer per part of a parallel sweep.
+    dext: Vec<Vec<f64>>,
     /// Kernel Jacobian nonzeros of every point (`JAC_NNZ` each), kept for
     /// the curvature's secant pairs.
     kjac: Vec<f64>,
@@ -180,7 +181,7 @@ impl GaitOcp {
             pat: Vec::new(),
             z0,
             ext: vec![0.0; n * n_ext],
-            dext: vec![0.0; blk_len],
+            dext: vec![vec![0.0; blk_len]; max_parts()],
             kjac: vec![0.0; n * JAC_NNZ],
             kcol,
             krow,
@@ -231,11 +232,15 @@ impl GaitOcp {
         }
         for (j, p) in self.points.iter_mut().enumerate() {
             let (a, b) = (point_range(&self.rows, j), point_range(&self.res, j));
-            let ent = |rows: &[Row], r: &Range<usize>| match r.is_empty() {
-                true => 0..0,
+            // An empty range sits where the point's entries would be.
+            let ent = |rows: &[Row], r: &Range<usize>, total: usize| match r.is_empty() {
+                true => {
+                    let q = rows.get(r.start).map_or(total, |x| x.pat.start);
+                    q..q
+                }
                 false => rows[r.start].pat.start..rows[r.end - 1].pat.end,
             };
-            p.ent = (ent(&self.rows, &a), ent(&self.res, &b));
+            p.ent = (ent(&self.rows, &a, jl.len()), ent(&self.res, &b, rl.len()));
             p.rows = (a.start, b.start);
             p.row_end = (a.end, b.end);
         }
@@ -344,15 +349,8 @@ impl GaitOcp {
             return;
         }
         let ne = self.n_ext();
-        for j in 0..self.points.len() {
-            let u = self.input(j, z);
-            let e = &mut self.ext[j * ne..(j + 1) * ne];
-            let (base, der) = e.split_at_mut(N_OUT);
-            point::eval_into(&u, base.try_into().expect("N_OUT outputs"));
-            for (d, terms) in der.iter_mut().zip(&self.derived) {
-                *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
-            }
-        }
+        let parts = sweep_parts(self.dext.len());
+        values_sweep(&self.points, &self.derived, z, &mut self.ext, parts);
         for (r, row) in self.resid.iter_mut().zip(&self.res) {
             let e = &self.ext[row.point * ne..(row.point + 1) * ne];
             *r = row.terms().iter().map(|(o, c)| c * e[*o]).sum();
@@ -375,15 +373,13 @@ impl GaitOcp {
             jac_l: &self.jac_l,
             res_l: &self.res_l,
         };
-        for (j, p) in self.points.iter().enumerate() {
-            let kj = &mut self.kjac[j * JAC_NNZ..(j + 1) * JAC_NNZ];
-            point::eval_jac(&p.input(z), kj.try_into().expect("JAC_NNZ entries"));
-            let out = (
-                &mut self.jac_pm[p.ent.0.clone()],
-                &mut self.res_pm[p.ent.1.clone()],
-            );
-            cx.point_jacobian(j, kj, &mut self.dext, out);
-        }
+        let parts = sweep_parts(self.dext.len());
+        let out = (
+            &mut self.kjac[..],
+            &mut self.jac_pm[..],
+            &mut self.res_pm[..],
+        );
+        cx.sweep(0..self.points.len(), z, out, &mut self.dext[..parts]);
         for (v, &q) in self.res_vals.iter_mut().zip(&self.res_perm) {
             *v = self.res_pm[q as usize];
         }
@@ -599,6 +595,56 @@ fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>
     (points, blk_len)
 }
 
+/// A sweep over fewer grid points than this per part runs on one thread:
+/// below it, waking the other thread costs about what it saves.
+const PAR_MIN_POINTS: usize = 16;
+
+/// Most parts a sweep is split into: the threads of the rayon pool the OCP
+/// is built on (at most 8).
+fn max_parts() -> usize {
+    rayon::current_num_threads().clamp(1, 8)
+}
+
+/// Parts for a sweep now: on a rayon worker thread (`optimize` runs the SQP
+/// on rayon's pool) the pool's threads, at most `max`; elsewhere 1, so that
+/// a caller outside any pool never hands work to one (which would allocate).
+fn sweep_parts(max: usize) -> usize {
+    match rayon::current_thread_index() {
+        Some(_) => rayon::current_num_threads().clamp(1, max),
+        None => 1,
+    }
+}
+
+/// Kernel values and derived outputs of `points` into `ext` (`n_ext` per
+/// point), split over `parts` threads with `rayon::join`: each part owns
+/// its points' slice, so the split needs no synchronisation and allocates
+/// nothing.
+fn values_sweep(
+    points: &[GridPoint],
+    derived: &[Vec<(usize, f64)>],
+    z: &[f64],
+    ext: &mut [f64],
+    parts: usize,
+) {
+    let (n, ne) = (points.len(), N_OUT + derived.len());
+    if parts > 1 && n >= 2 * PAR_MIN_POINTS {
+        let (h, mid) = (parts / 2, n * (parts / 2) / parts);
+        let (ea, eb) = ext.split_at_mut(mid * ne);
+        rayon::join(
+            || values_sweep(&points[..mid], derived, z, ea, h),
+            || values_sweep(&points[mid..], derived, z, eb, parts - h),
+        );
+        return;
+    }
+    for (p, e) in points.iter().zip(ext.chunks_exact_mut(ne)) {
+        let (base, der) = e.split_at_mut(N_OUT);
+        point::eval_into(&p.input(z), base.try_into().expect("N_OUT outputs"));
+        for (d, terms) in der.iter_mut().zip(derived) {
+            *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
+        }
+    }
+}
+
 /// The first local column if `lcol` is one increasing run, else `NO_RUN`.
 fn run_start(lcol: &[usize]) -> usize {
     match lcol.first() {
@@ -651,6 +697,45 @@ struct JacCx<'a> {
 }
 
 impl JacCx<'_> {
+    /// Kernel Jacobians and entries of the points `js` (`point_jacobian`)
+    /// into their parts of `kjac`, `jac_pm` and `res_pm`, split over
+    /// `scratch.len()` threads (`values_sweep`).
+    fn sweep(
+        &self,
+        js: Range<usize>,
+        z: &[f64],
+        (kjac, jpm, rpm): (&mut [f64], &mut [f64], &mut [f64]),
+        scratch: &mut [Vec<f64>],
+    ) {
+        let parts = scratch.len();
+        if parts > 1 && js.len() >= 2 * PAR_MIN_POINTS {
+            let mid = js.start + js.len() * (parts / 2) / parts;
+            let (p0, pm) = (&self.points[js.start], &self.points[mid]);
+            let (ka, kb) = kjac.split_at_mut((mid - js.start) * JAC_NNZ);
+            let (ja, jb) = jpm.split_at_mut(pm.ent.0.start - p0.ent.0.start);
+            let (ra, rb) = rpm.split_at_mut(pm.ent.1.start - p0.ent.1.start);
+            let (sa, sb) = scratch.split_at_mut(parts / 2);
+            rayon::join(
+                || self.sweep(js.start..mid, z, (ka, ja, ra), sa),
+                || self.sweep(mid..js.end, z, (kb, jb, rb), sb),
+            );
+            return;
+        }
+        let (q0, q1) = (
+            self.points[js.start].ent.0.start,
+            self.points[js.start].ent.1.start,
+        );
+        for (j, kj) in js.zip(kjac.chunks_exact_mut(JAC_NNZ)) {
+            let p = &self.points[j];
+            point::eval_jac(&p.input(z), kj.try_into().expect("JAC_NNZ entries"));
+            let out = (
+                &mut jpm[p.ent.0.start - q0..p.ent.0.end - q0],
+                &mut rpm[p.ent.1.start - q1..p.ent.1.end - q1],
+            );
+            self.point_jacobian(j, kj, &mut scratch[0], out);
+        }
+    }
+
     /// Point j's rows and residuals differentiated w.r.t. z: the kernel
     /// Jacobian `kj` times the input map into `blk` (row-major: extended
     /// output o's derivatives over the point's local columns at `o * nl`,

@@ -165,6 +165,21 @@ pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
         .verbose(verbose)
 }
 
+/// The SQP's wall-time split, per iteration (`--verbose`).
+fn print_timings(t: &crate::sqp::Timings, iterations: usize) {
+    let per = |s: f64| 1e3 * s / iterations.max(1) as f64;
+    let other = t.total_s - t.eval_s - t.hessian_s - t.qp_s;
+    println!(
+        "sqp time per iteration: {:.2} ms = callbacks {:.2} + Hessian {:.2} + QP {:.2} ({:.1} solves) + other {:.2}",
+        per(t.total_s),
+        per(t.eval_s),
+        per(t.hessian_s),
+        per(t.qp_s),
+        t.qp_solves as f64 / iterations.max(1) as f64,
+        per(other)
+    );
+}
+
 /// Rounds of grid refinement ([`optimize`]) before a primitive that still
 /// dips between grid points is reported `grid_violation`.
 pub const MAX_REFINEMENTS: usize = 4;
@@ -217,8 +232,14 @@ fn solve_refined(
             solver.warm_start(z, lambda.as_deref(), None)?;
         }
         let t0 = Instant::now();
-        let r = solver.solve().clone();
+        // On a rayon worker the OCP splits its grid sweeps over the pool's
+        // threads (`GaitOcp`); on one already (a library build) this runs
+        // in place.
+        let r = rayon::scope(|_| solver.solve().clone());
         solve_time_s += t0.elapsed().as_secs_f64();
+        if verbose {
+            print_timings(&r.timings, r.iterations);
+        }
         iterations += r.iterations;
         let curves = solver.problem().curves().clone();
         let v = verify(model, settings, &curves, &curves.expand(&r.x));
