@@ -392,3 +392,108 @@ fn nan_during_the_search_is_backtracked_not_returned() {
     assert_eq!(r.status, SqpStatus::Solved, "{r:?}");
     assert!((r.x[0] - 1.0).abs() < 1e-8 && r.f.is_finite());
 }
+
+/// `min 0.5 (u - 2)^2 - 0.5 eps v^2 - v  s.t.  v + cosh u - 1 <= 1`: the
+/// Lagrangian Hessian `diag(1 + lam cosh u, -eps)` is indefinite
+/// everywhere, positive on the active constraint's null space at the
+/// solution. The gradient closure records every point it is called at
+/// (the start and each accepted iterate).
+fn indefinite_on_a_curved_face(
+    eps: f64,
+    seen: std::rc::Rc<std::cell::RefCell<Vec<[f64; 2]>>>,
+) -> FnProblem {
+    FnProblem::new(2, 1)
+        .name("indefinite_on_a_curved_face")
+        .objective(move |x| 0.5 * (x[0] - 2.0).powi(2) - 0.5 * eps * x[1] * x[1] - x[1])
+        .gradient(move |x, g| {
+            seen.borrow_mut().push([x[0], x[1]]);
+            g[0] = x[0] - 2.0;
+            g[1] = -eps * x[1] - 1.0;
+        })
+        .constraints(|x, g| g[0] = x[1] + x[0].cosh() - 1.0)
+        .jacobian(|x, j| {
+            j[0] = x[0].sinh();
+            j[1] = 1.0;
+        })
+        .hessian(move |x, s, l, h| {
+            h[0] = s + l[0] * x[0].cosh();
+            h[1] = 0.0;
+            h[2] = 0.0;
+            h[3] = -s * eps;
+        })
+        .constraint_bounds(vec![-INF], vec![1.0])
+}
+
+/// The solution of [`indefinite_on_a_curved_face`] without the SQP: on the
+/// face `v = 2 - cosh u`, stationarity `u - 2 + lam sinh u = 0` with
+/// `lam = 1 + eps v`, by bisection on u in [0, 2].
+fn curved_face_solution(eps: f64) -> [f64; 2] {
+    let r = |u: f64| u - 2.0 + (1.0 + eps * (2.0 - u.cosh())) * u.sinh();
+    let (mut lo, mut hi) = (0.0f64, 2.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if r(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let u = 0.5 * (lo + hi);
+    [u, 2.0 - u.cosh()]
+}
+
+/// An exact Hessian that is indefinite but positive on the active
+/// constraint's null space must give Newton's local behaviour: full steps
+/// and a quadratic rate, every QP answered by the method asked for. With
+/// `eps = 1e-9` the negative eigenvalue lies below the semidefinite slack
+/// of the convexification: before the active set's need for a definite
+/// `P` was honoured, that `P` passed as semidefinite, the Goldfarb-Idnani
+/// QP refused it and clarabel answered every QP (the gait's stall).
+#[test]
+fn indefinite_exact_hessian_gives_full_steps_and_a_quadratic_rate() {
+    use seawalk::sqp::QpMethod;
+    for (eps, method) in [
+        (1e-9, QpMethod::DenseActiveSet),
+        (1.0, QpMethod::DenseActiveSet),
+        (1.0, QpMethod::Clarabel),
+    ] {
+        let seen = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let p = indefinite_on_a_curved_face(eps, seen.clone());
+        let set = SqpSettings::default()
+            .qp_method(method)
+            .record_history(true)
+            .tol(1e-10);
+        let r = solve(p, set);
+        let case = format!("eps {eps:e}, {method:?}");
+        assert_eq!(r.status, SqpStatus::Solved, "{case}: {r:?}");
+        assert_eq!(r.qp.fallbacks, 0, "{case}: clarabel answered instead");
+        assert!(
+            r.history.iter().all(|h| h.alpha == 1.0),
+            "{case}: {:?}",
+            r.history
+        );
+        let xs = curved_face_solution(eps);
+        let err: Vec<f64> = seen
+            .borrow()
+            .iter()
+            .map(|x| (x[0] - xs[0]).abs().max((x[1] - xs[1]).abs()))
+            .collect();
+        assert!(*err.last().unwrap() < 1e-10, "{case}: errors {err:?}");
+        // Quadratic: e_{k+1} <= C e_k^2 once e_k is small (and above the
+        // QPs' accuracy: clarabel's interior point gives ~1e-12).
+        for w in err.windows(2) {
+            if w[0] < 1e-1 && w[1] > 1e-11 {
+                assert!(
+                    w[1] <= 5.0 * w[0] * w[0],
+                    "{case}: not quadratic, errors {err:?}"
+                );
+            }
+        }
+        println!("{case}: {} iterations, errors {err:?}", r.iterations);
+        assert!(
+            r.iterations <= 10,
+            "{case}: {} iterations, errors {err:?}",
+            r.iterations
+        );
+    }
+}

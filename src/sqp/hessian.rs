@@ -214,6 +214,14 @@ pub struct HessianWork {
     /// Require `P` positive definite rather than semidefinite (set for a
     /// retry after an unbounded QP).
     pub strict: bool,
+    /// The QP method factors `P` itself and needs it positive definite
+    /// (the dense active set): `PSD_SLACK` is then off. An exact gait
+    /// Hessian indefinite by less than the slack passed as semidefinite,
+    /// the active set refused it, and clarabel's inexact answers on that
+    /// nearly singular `P` stalled the SQP at inf_du 2.5e-4 with ascent
+    /// steps; definite through the augmentation, it converged in 10
+    /// iterations.
+    pub definite: bool,
     delta_last: f64,
     bfgs_scaled: bool,
     /// Extra diagonal shift imposed after a failed line search (a
@@ -321,6 +329,7 @@ impl HessianWork {
             rho: 0.0,
             delta: 0.0,
             strict: false,
+            definite: false,
             delta_last: 0.0,
             bfgs_scaled: false,
             extra: 0.0,
@@ -493,7 +502,7 @@ impl HessianWork {
 
     /// Whether `p` is numerically positive semidefinite (see `PSD_SLACK`).
     fn try_factor(&mut self) -> bool {
-        let eps = if self.strict {
+        let eps = if self.strict || self.definite {
             0.0
         } else {
             PSD_SLACK * (1.0 + self.max_diag())

@@ -356,6 +356,13 @@ impl Qp {
         })
     }
 
+    /// Whether the active-set method (if any) needs `P` positive definite.
+    pub fn needs_definite_p(&self) -> bool {
+        self.natural
+            .as_ref()
+            .is_some_and(|n| n.backend.needs_definite_p())
+    }
+
     /// Warm start of the active-set method from multipliers (SQP
     /// convention; all zero for a cold start).
     pub fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]) {

@@ -155,6 +155,13 @@ pub trait ActiveSetQp: std::fmt::Debug + Send {
     /// SQP convention): a method may take its active set as the next warm
     /// start. Default: nothing.
     fn fallback_solution(&mut self, _lam_g: &[f64], _lam_x: &[f64]) {}
+
+    /// Whether the method needs `P` positive definite (it factors `P` on
+    /// its own); the SQP's convexification then accepts no semidefinite
+    /// `P`. Default: no.
+    fn needs_definite_p(&self) -> bool {
+        false
+    }
 }
 
 /// The method `Auto` stands for at n variables and `nnz_j` Jacobian

@@ -202,6 +202,7 @@ fn qp_buffers(
         ));
     }
     let qp = Qp::new(n, bd, false, settings, jp, &hess.pu, &signs).map_err(SqpError::QpSetup)?;
+    hess.definite = qp.needs_definite_p();
     Ok((hess, qp))
 }
 

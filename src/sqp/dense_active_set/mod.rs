@@ -266,6 +266,11 @@ impl ActiveSetQp for DenseActiveSet {
         rep
     }
 
+    /// Goldfarb-Idnani starts from a Cholesky factor of `P`.
+    fn needs_definite_p(&self) -> bool {
+        true
+    }
+
     fn seed(&mut self, lam_g: &[f64], lam_x: &[f64]) {
         self.warm.clear();
         for (i, &l) in lam_g.iter().enumerate() {
