@@ -102,6 +102,9 @@ pub struct GaitOcp {
     // workspace
     /// Extended outputs of every point, `n_ext` each.
     ext: Vec<f64>,
+    /// Kernel inputs of every point (`N_U` each) at `x_val`, which the
+    /// Jacobian sweep reuses.
+    us: Vec<f64>,
     /// One point's `d ext / d z_local`, row-major (`point_jacobian`): one
     /// buffer per part of a parallel sweep.
     dext: Vec<Vec<f64>>,
@@ -181,6 +184,7 @@ impl GaitOcp {
             pat: Vec::new(),
             z0,
             ext: vec![0.0; n * n_ext],
+            us: vec![0.0; n * N_U],
             dext: vec![vec![0.0; blk_len]; max_parts()],
             kjac: vec![0.0; n * JAC_NNZ],
             kcol,
@@ -350,7 +354,8 @@ impl GaitOcp {
         }
         let ne = self.n_ext();
         let parts = sweep_parts(self.dext.len());
-        values_sweep(&self.points, &self.derived, z, &mut self.ext, parts);
+        let out = (&mut self.ext[..], &mut self.us[..]);
+        values_sweep(&self.points, &self.derived, z, out, parts);
         for (r, row) in self.resid.iter_mut().zip(&self.res) {
             let e = &self.ext[row.point * ne..(row.point + 1) * ne];
             *r = row.terms().iter().map(|(o, c)| c * e[*o]).sum();
@@ -363,6 +368,9 @@ impl GaitOcp {
         if self.have_jac && self.x_jac == z {
             return;
         }
+        // The kernel inputs at z (the SQP asks for the Jacobian where it
+        // has the values already: then this is free).
+        self.ensure_values(z);
         let cx = JacCx {
             points: &self.points,
             rows: &self.rows,
@@ -379,7 +387,7 @@ impl GaitOcp {
             &mut self.jac_pm[..],
             &mut self.res_pm[..],
         );
-        cx.sweep(0..self.points.len(), z, out, &mut self.dext[..parts]);
+        cx.sweep(0..self.points.len(), &self.us, out, &mut self.dext[..parts]);
         for (v, &q) in self.res_vals.iter_mut().zip(&self.res_perm) {
             *v = self.res_pm[q as usize];
         }
@@ -615,30 +623,37 @@ fn sweep_parts(max: usize) -> usize {
     }
 }
 
-/// Kernel values and derived outputs of `points` into `ext` (`n_ext` per
-/// point), split over `parts` threads with `rayon::join`: each part owns
-/// its points' slice, so the split needs no synchronisation and allocates
-/// nothing.
+/// Kernel inputs (into `us`, `N_U` per point), values and derived outputs
+/// (into `ext`, `n_ext` per point) of `points`, split over `parts` threads
+/// with `rayon::join`: each part owns its points' slices, so the split
+/// needs no synchronisation and allocates nothing.
 fn values_sweep(
     points: &[GridPoint],
     derived: &[Vec<(usize, f64)>],
     z: &[f64],
-    ext: &mut [f64],
+    (ext, us): (&mut [f64], &mut [f64]),
     parts: usize,
 ) {
     let (n, ne) = (points.len(), N_OUT + derived.len());
     if parts > 1 && n >= 2 * PAR_MIN_POINTS {
         let (h, mid) = (parts / 2, n * (parts / 2) / parts);
         let (ea, eb) = ext.split_at_mut(mid * ne);
+        let (ua, ub) = us.split_at_mut(mid * N_U);
         rayon::join(
-            || values_sweep(&points[..mid], derived, z, ea, h),
-            || values_sweep(&points[mid..], derived, z, eb, parts - h),
+            || values_sweep(&points[..mid], derived, z, (ea, ua), h),
+            || values_sweep(&points[mid..], derived, z, (eb, ub), parts - h),
         );
         return;
     }
-    for (p, e) in points.iter().zip(ext.chunks_exact_mut(ne)) {
+    for ((p, e), u) in points
+        .iter()
+        .zip(ext.chunks_exact_mut(ne))
+        .zip(us.chunks_exact_mut(N_U))
+    {
+        let u: &mut [f64; N_U] = u.try_into().expect("N_U inputs");
+        *u = p.input(z);
         let (base, der) = e.split_at_mut(N_OUT);
-        point::eval_into(&p.input(z), base.try_into().expect("N_OUT outputs"));
+        point::eval_into(u, base.try_into().expect("N_OUT outputs"));
         for (d, terms) in der.iter_mut().zip(derived) {
             *d = terms.iter().map(|(o, c)| c * base[*o]).sum();
         }
@@ -697,13 +712,14 @@ struct JacCx<'a> {
 }
 
 impl JacCx<'_> {
-    /// Kernel Jacobians and entries of the points `js` (`point_jacobian`)
-    /// into their parts of `kjac`, `jac_pm` and `res_pm`, split over
-    /// `scratch.len()` threads (`values_sweep`).
+    /// Kernel Jacobians at the inputs `us` (every point's) and entries of
+    /// the points `js` (`point_jacobian`) into their parts of `kjac`,
+    /// `jac_pm` and `res_pm`, split over `scratch.len()` threads
+    /// (`values_sweep`).
     fn sweep(
         &self,
         js: Range<usize>,
-        z: &[f64],
+        us: &[f64],
         (kjac, jpm, rpm): (&mut [f64], &mut [f64], &mut [f64]),
         scratch: &mut [Vec<f64>],
     ) {
@@ -716,8 +732,8 @@ impl JacCx<'_> {
             let (ra, rb) = rpm.split_at_mut(pm.ent.1.start - p0.ent.1.start);
             let (sa, sb) = scratch.split_at_mut(parts / 2);
             rayon::join(
-                || self.sweep(js.start..mid, z, (ka, ja, ra), sa),
-                || self.sweep(mid..js.end, z, (kb, jb, rb), sb),
+                || self.sweep(js.start..mid, us, (ka, ja, ra), sa),
+                || self.sweep(mid..js.end, us, (kb, jb, rb), sb),
             );
             return;
         }
@@ -727,7 +743,8 @@ impl JacCx<'_> {
         );
         for (j, kj) in js.zip(kjac.chunks_exact_mut(JAC_NNZ)) {
             let p = &self.points[j];
-            point::eval_jac(&p.input(z), kj.try_into().expect("JAC_NNZ entries"));
+            let u = us[j * N_U..(j + 1) * N_U].try_into().expect("N_U inputs");
+            point::eval_jac(u, kj.try_into().expect("JAC_NNZ entries"));
             let out = (
                 &mut jpm[p.ent.0.start - q0..p.ent.0.end - q0],
                 &mut rpm[p.ent.1.start - q1..p.ent.1.end - q1],
