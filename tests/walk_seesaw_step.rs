@@ -2,7 +2,9 @@
 //! step onto ground nobody modelled. The pressure-sensing soles report the
 //! part of a foot that touches (a foot overhanging an edge touches only in
 //! part), and the measured-support option of the walking controller, which
-//! limits the CoP to it, leaves a flat walk unchanged in outcome.
+//! limits the CoP to it, leaves a flat walk unchanged in outcome; and an
+//! early contact held until the planned touchdown walks over a 50 mm step
+//! where switching the foot to balancing at the contact falls.
 use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::{Recording, Simulation};
@@ -48,13 +50,14 @@ fn a_sole_overhanging_an_edge_senses_only_the_part_on_the_block() {
 }
 
 #[test]
-fn a_flat_walk_with_measured_support_and_the_swing_lift_completes() {
+fn a_flat_walk_with_the_seesaw_touchdown_options_completes() {
     let model = Model::bundled();
     let p = walk_common::coarse_primitive(&model);
     let mut spec = WalkSpec::flat("flat-measured-support", 8);
     spec.walk.measured_support = true;
     spec.pattern.swing_lift_m = 0.07;
     spec.pattern.touchdown_window_m = 0.03;
+    spec.pattern.hold_early_contact = true;
     let r = run_walk(&model, &p, &spec, Recording::Off, &mut |_| {}).unwrap();
     let m = &r.metrics;
     eprintln!(
@@ -68,4 +71,45 @@ fn a_flat_walk_with_measured_support_and_the_swing_lift_completes() {
         "{} m",
         m.distance_m
     );
+}
+
+/// The walk of `steps` steps from `start_x` over a 50 mm step at x = 0.5 m
+/// (block to the end), with the see-saw's touchdown options and the early
+/// contact held or not; the largest CoM x reached and whether it completed.
+fn over_a_step(p: &seawalk::gait::Primitive, start_x: f64, hold: bool) -> (bool, f64) {
+    let model = Model::bundled();
+    let mut spec = WalkSpec::flat("step-50mm", 8);
+    spec.scene_toml =
+        "[terrain]\npoints = [[-5.0, 0.0], [0.5, 0.0], [0.5, 0.05], [8.0, 0.05]]\n".to_string();
+    spec.start_x = start_x;
+    spec.walk.measured_support = true;
+    spec.pattern.swing_lift_m = 0.07;
+    spec.pattern.touchdown_window_m = 0.03;
+    spec.pattern.hold_early_contact = hold;
+    let r = run_walk(&model, p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let m = &r.metrics;
+    eprintln!(
+        "start {start_x:+.2} hold {hold}: {:?} {:.3} m, {} touchdowns ({})",
+        m.status, m.distance_m, m.touchdowns, m.reason
+    );
+    (m.status == WalkStatus::Completed, m.distance_m)
+}
+
+#[test]
+fn holding_an_early_contact_walks_over_a_step_nobody_modelled() {
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let starts = [-0.1, -0.04, 0.02, 0.08];
+    let held: Vec<(bool, f64)> = starts.iter().map(|&x| over_a_step(&p, x, true)).collect();
+    let free: Vec<(bool, f64)> = starts.iter().map(|&x| over_a_step(&p, x, false)).collect();
+    eprintln!("held {held:?}\nswitched at contact {free:?}");
+    let done = |v: &[(bool, f64)]| v.iter().filter(|r| r.0).count();
+    // Measured: 3 of 4 held, 1 of 4 switched at the contact.
+    assert!(
+        done(&held) >= 3 && done(&held) > done(&free),
+        "held {held:?}, switched {free:?}"
+    );
+    for r in held.iter().filter(|r| r.0) {
+        assert!(r.1 > 0.9, "a completed walk ends on the block: {r:?}");
+    }
 }

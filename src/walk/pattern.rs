@@ -38,6 +38,10 @@ use crate::sim::controller::static_balance;
 use nalgebra::Vector3;
 use serde::Serialize;
 
+/// A sole held at an early contact is pressed this far into the ground
+/// it met \[m\], so that it stays in contact until the planned touchdown.
+const PRESS_M: f64 = 0.005;
+
 /// Where the walk is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -86,6 +90,14 @@ pub struct PatternSettings {
     pub swing_fall: f64,
     /// Rise of the clearance shape as a fraction of the SSP (default 0.5).
     pub swing_rise: f64,
+    /// An early contact near the target is held until the planned
+    /// touchdown instead of switching the foot to balancing there (default
+    /// false). With a swing lift the sole is held where it met the ground,
+    /// pressed `PRESS_M` into it. Switched at the contact, a foot landing
+    /// early on ground nobody modelled gets the primitive's load share of a
+    /// swing foot, about none, until `t_ssp`: it floats in balancing mode,
+    /// bounces off and drifts back.
+    pub hold_early_contact: bool,
     /// On an early touchdown, start the load transfer to the landed foot
     /// there instead of at `t_ssp` (default false; the push experiment's
     /// step adaptation switches it on,
@@ -106,6 +118,7 @@ impl Default for PatternSettings {
             swing_lift_m: 0.0,
             swing_fall: 0.0,
             swing_rise: 0.5,
+            hold_early_contact: false,
             early_load_transfer: false,
         }
     }
@@ -147,6 +160,8 @@ struct StepState {
     /// Real time the step began \[s\].
     t0: f64,
     touched: bool,
+    /// An early contact is held until the planned touchdown.
+    held: bool,
     /// Time of touchdown in primitive time \[s\].
     t_touch: f64,
 }
@@ -197,6 +212,7 @@ impl PatternGenerator {
                 frame,
                 t0: settings.hold_s,
                 touched: true,
+                held: false,
                 t_touch: reference.t_ssp(),
             },
             reference,
@@ -438,7 +454,9 @@ impl PatternGenerator {
         let rs = self.reachable_sample(warp);
         let (contact, touchdown) = self.contacts(phase, sigma, input);
         if touchdown {
-            self.land_swing(model, input, sigma, &rs);
+            self.land_swing(model, input, sigma, &rs, 0.0);
+        } else if self.step.held {
+            self.land_swing(model, input, sigma, &rs, -PRESS_M);
         }
         let wrench = self.blended_wrench(phase, blend, &rs);
         if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
@@ -461,12 +479,20 @@ impl PatternGenerator {
         }
     }
 
-    /// A touchdown with a swing lift: the lift holds the landed sole where
-    /// it touched (`rs`, this tick's sample, says where the reference had it).
-    fn land_swing(&mut self, model: &Model, input: &PatternInput, sigma: f64, rs: &RefSample) {
+    /// A touchdown (or a held early contact) with a swing lift: the lift
+    /// holds the landed sole where it touched, `press` higher (`rs`, this
+    /// tick's sample, says where the reference had it); the first call counts.
+    fn land_swing(
+        &mut self,
+        model: &Model,
+        input: &PatternInput,
+        sigma: f64,
+        rs: &RefSample,
+        press: f64,
+    ) {
         if self.step.frame.swing_lift.height > 0.0 {
             let foot = self.step.frame.stance.other();
-            let dz = input.soles[foot.index()].y - model.sole_pose(foot, &rs.y).y;
+            let dz = input.soles[foot.index()].y - model.sole_pose(foot, &rs.y).y + press;
             let t_ssp = self.reference.t_ssp();
             self.step.frame.swing_lift.land(sigma, t_ssp, dz);
         }
@@ -591,7 +617,9 @@ impl PatternGenerator {
                 let early = sigma >= self.settings.early_touchdown_fraction * t_ssp
                     && input.contact_fz[sw] > self.settings.touchdown_force_n
                     && self.near_target(input.soles[sw].x);
-                if sigma >= t_ssp || early {
+                if early && self.settings.hold_early_contact && sigma < t_ssp {
+                    self.step.held = true;
+                } else if sigma >= t_ssp || early {
                     self.step.touched = true;
                     self.step.t_touch = sigma;
                     if self.settings.early_load_transfer {
@@ -697,6 +725,7 @@ impl PatternGenerator {
             },
             t0,
             touched: false,
+            held: false,
             t_touch: t_ssp,
         };
     }

@@ -14,6 +14,7 @@
 //! swing_rise = 0.5    # its rise, fraction of the SSP (with swing_fall > 0)
 //! touchdown_window_m = 0.05  # early contact farther from the target is a stub (default: none)
 //! measured_support = false   # CoP limited to the sole's measured contact
+//! hold_early_contact = false # an early contact is held until the planned touchdown
 //! ```
 //!
 //! The robot starts at rest in the primitive's touchdown posture with its
@@ -69,6 +70,10 @@ pub struct WalkSceneSpec {
     /// CoP limited to the part of each sole that touches (default false).
     #[serde(default)]
     pub measured_support: bool,
+    /// An early contact near the target is held until the planned
+    /// touchdown (default false).
+    #[serde(default)]
+    pub hold_early_contact: bool,
 }
 
 fn half() -> f64 {
@@ -187,6 +192,7 @@ pub fn walk_controller(
         swing_fall: spec.swing_fall,
         swing_rise: spec.swing_rise,
         touchdown_window_m: spec.touchdown_window_m.unwrap_or(f64::INFINITY),
+        hold_early_contact: spec.hold_early_contact,
         ..PatternSettings::default()
     };
     let per_step = reference.duration();

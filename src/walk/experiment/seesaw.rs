@@ -66,6 +66,7 @@ pub fn seesaw(
     spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
     spec.pattern.touchdown_window_m = SEESAW_TOUCHDOWN_WINDOW_M;
     spec.walk.measured_support = true;
+    spec.pattern.hold_early_contact = true;
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
     let com_end = model.com(&y_end)[0];
