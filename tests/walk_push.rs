@@ -125,19 +125,7 @@ fn push_table_of_adaptation_variants() {
         ("planner + heuristic", true, true, false),
         ("both + early load", true, true, true),
     ];
-    let rows = [
-        (PushPhase::MidSsp, 1.0),
-        (PushPhase::MidSsp, -1.0),
-        (PushPhase::Dsp, 1.0),
-        (PushPhase::Dsp, -1.0),
-    ];
-    let only: Option<usize> = std::env::var("SEAWALK_PUSH_ROW")
-        .ok()
-        .map(|v| v.parse().unwrap());
-    for (i, (phase, sign)) in rows.into_iter().enumerate() {
-        if only.is_some_and(|o| o != i) {
-            continue;
-        }
+    for (phase, sign) in push_rows() {
         for (name, h, r, early) in variants {
             let j = scan_impulse(&model, &p, 48.0, 0.5, &|j| {
                 let mut s = push_spec(&p, phase, sign * j);
@@ -176,6 +164,24 @@ fn push_survival_scan() {
     }
 }
 
+/// The four push rows (phase, direction), or only row `SEAWALK_PUSH_ROW` (0-3).
+fn push_rows() -> Vec<(PushPhase, f64)> {
+    let rows = [
+        (PushPhase::MidSsp, 1.0),
+        (PushPhase::MidSsp, -1.0),
+        (PushPhase::Dsp, 1.0),
+        (PushPhase::Dsp, -1.0),
+    ];
+    let only: Option<usize> = std::env::var("SEAWALK_PUSH_ROW")
+        .ok()
+        .map(|v| v.parse().unwrap());
+    rows.into_iter()
+        .enumerate()
+        .filter(|(i, _)| only.map_or(true, |o| o == *i))
+        .map(|(_, r)| r)
+        .collect()
+}
+
 /// The primitive in `SEAWALK_PUSH_PRIMITIVE` (a `primitive.json`), or the coarse one.
 fn primitive(model: &Model) -> seawalk::gait::Primitive {
     match std::env::var("SEAWALK_PUSH_PRIMITIVE") {
@@ -185,4 +191,173 @@ fn primitive(model: &Model) -> seawalk::gait::Primitive {
         }
         Err(_) => walk_common::coarse_primitive(model),
     }
+}
+
+/// Prints one push run's touchdowns and its trace every 50 ms: the run in
+/// `SEAWALK_PUSH_TRACE` = `phase,impulse,adaptation` (`ssp` or `dsp`, N s
+/// signed forward positive, 0 or 1), primitive as above. Ignored: a
+/// diagnosis aid, it asserts nothing but that the run returns.
+#[test]
+#[ignore]
+fn push_trace() {
+    let model = Model::bundled();
+    let p = primitive(&model);
+    let arg = std::env::var("SEAWALK_PUSH_TRACE").unwrap_or_else(|_| "dsp,-13,1".into());
+    let f: Vec<&str> = arg.split(',').collect();
+    let phase = if f[0] == "ssp" {
+        PushPhase::MidSsp
+    } else {
+        PushPhase::Dsp
+    };
+    let j: f64 = f[1].parse().unwrap();
+    let r = push_run(&model, &p, phase, j, f[2] == "1").unwrap();
+    eprintln!(
+        "{:?} {} planner {:?}",
+        r.metrics.status, r.metrics.reason, r.metrics.planner
+    );
+    for t in &r.record.touchdowns {
+        eprintln!(
+            "touchdown t {:.3} step {} {:?} planned {:.3} target {:.3} measured {:.3} com {:.3} {:.3}",
+            t.t, t.step, t.foot, t.planned_x, t.target_x, t.measured_x, t.com[0], t.com[1]
+        );
+    }
+    let every: usize = std::env::var("SEAWALK_PUSH_TRACE_EVERY").map_or(5, |v| v.parse().unwrap());
+    for row in r.record.trace.iter().step_by(every) {
+        eprintln!(
+            "t {:.2} {:?} {} com_d {:.3} {:.3} com_m {:.3} {:.3} vx {:.3} pitch {:.3} {:.3} adj {:.3} reach {:.2} {:.2}",
+            row.t,
+            row.phase,
+            row.step,
+            row.com_desired[0],
+            row.com_desired[1],
+            row.com_measured[0],
+            row.com_measured[1],
+            row.com_vx,
+            row.pitch[0],
+            row.pitch[1],
+            row.adjust_x,
+            row.reach[0],
+            row.reach[1]
+        );
+    }
+}
+
+/// The push table for variants of the planner coupling (plans on a
+/// detected push in the DSP, the touchdown's plan at the primitive's
+/// `t_ssp`, an out-of-reach sample cut toward the primitive), with step
+/// adaptation (`SEAWALK_PUSH_ADAPTATION=0`: without) on a 0.5 N s grid;
+/// primitive as above, rows as `SEAWALK_PUSH_ROW` (0-3) or all.
+/// Ignored: ~500 walks.
+#[test]
+#[ignore]
+fn push_table_of_replan_variants() {
+    use seawalk::walk::experiment::{push_spec, scan_impulse, set_push_adaptation};
+    let model = Model::bundled();
+    let p = primitive(&model);
+    // (name, plan on a DSP push, plan at t_ssp, cut toward the primitive)
+    let variants = [
+        ("plans at the contact, hold", false, false, false),
+        ("plans at t_ssp", false, true, false),
+        ("cut toward the primitive", false, false, true),
+        ("plans at t_ssp + cut", false, true, true),
+        ("plans at t_ssp + cut + DSP push plans", true, true, true),
+    ];
+    let adaptation = std::env::var("SEAWALK_PUSH_ADAPTATION").map_or(true, |v| v == "1");
+    for (phase, sign) in push_rows() {
+        for (name, dsp, at_t_ssp, cut) in variants {
+            let scan = scan_impulse(&model, &p, 64.0, 0.5, &|j| {
+                let mut s = push_spec(&p, phase, sign * j);
+                set_push_adaptation(&mut s, adaptation);
+                let rs = &mut s.walk.replan_settings;
+                (rs.dsp_push, rs.plan_at_t_ssp) = (dsp, at_t_ssp);
+                s.pattern.reach_base_cut = cut;
+                s
+            })
+            .unwrap();
+            eprintln!(
+                "| {phase:?} | {sign:+} | {adaptation} | {name} | {:.1} |",
+                scan.survived_to
+            );
+        }
+    }
+}
+
+/// A sample out of reach even without the plan's trunk offset (here the
+/// step's own trunk ramp pushes the hip past the rear leg at lift-off) is
+/// cut toward the primitive by the largest reached fraction; the bare
+/// primitive is reached as it is.
+#[test]
+fn a_step_offset_beyond_reach_is_cut_toward_the_primitive() {
+    use seawalk::model::Foot;
+    use seawalk::walk::{Ramp, StepFrame, StepReference};
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let r = StepReference::new(&p).unwrap();
+    let warp = [0.01, 1.0, 0.0];
+    let bare = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+    let (s, b) = r
+        .toward_primitive(&bare, warp)
+        .expect("the primitive is reached");
+    assert_eq!((s, b), (r.sample(&bare, warp), 1.0));
+    let mut f = bare;
+    let mut off = 0.02;
+    loop {
+        f.trunk[0] = Ramp::constant(off);
+        if !r.sample(&f, warp).is_finite() {
+            break;
+        }
+        off *= 1.5;
+        assert!(off < 3.0, "every trunk ramp up to 3 m is reached");
+    }
+    f.trunk_extra = [0.05, 0.0, 0.0, 0.0, 0.0];
+    let (s, b) = r.toward_primitive(&f, warp).expect("cut");
+    assert!(s.is_finite() && b > 0.0 && b < 1.0, "{b}");
+    let mut g = bare;
+    g.trunk[0] = Ramp::constant(off * b);
+    assert_eq!(r.sample(&g, warp), s, "the plan offset is left out");
+    g.trunk[0] = Ramp::constant(off * (b + 1.0 / 256.0));
+    assert!(!r.sample(&g, warp).is_finite());
+}
+
+/// With `dsp_push` a push in the double support is planned for at once
+/// (not only at the next touchdown); with the touchdown's plan moved to
+/// the primitive's `t_ssp` every touchdown still gets its plan.
+#[test]
+fn a_push_in_the_dsp_is_planned_for_at_once_with_dsp_push() {
+    use seawalk::walk::experiment::{push_spec, set_push_adaptation};
+    use seawalk::walk::run_walk;
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let run = |dsp_push: bool, at_t_ssp: bool| {
+        let mut s = push_spec(&p, PushPhase::Dsp, -8.0);
+        set_push_adaptation(&mut s, true);
+        s.walk.replan_settings.dsp_push = dsp_push;
+        s.walk.replan_settings.plan_at_t_ssp = at_t_ssp;
+        let r = run_walk(
+            &model,
+            &p,
+            &s,
+            seawalk::sim::simulation::Recording::Off,
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(
+            r.metrics.status,
+            WalkStatus::Completed,
+            "{}",
+            r.metrics.reason
+        );
+        r.metrics.planner.expect("planner stats")
+    };
+    let off = run(false, false);
+    assert_eq!(off.push_plans, 0, "{off:?}");
+    let on = run(true, false);
+    assert!(on.push_plans >= 1, "{on:?}");
+    let late = run(false, true);
+    assert_eq!(late.push_plans, 0, "{late:?}");
+    assert_eq!(
+        (late.plans, late.failed),
+        (off.plans, 0),
+        "{late:?} vs {off:?}"
+    );
 }

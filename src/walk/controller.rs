@@ -82,6 +82,10 @@ pub struct WalkSettings {
     /// which at -10 % straightens the knees into motor saturation and a
     /// fall).
     pub weight_estimate_s: f64,
+    /// Hold the heuristic's adjustment while the reference is held
+    /// (default true): the error against a stale sample measures how far
+    /// the reference froze, not a disturbance.
+    pub heuristic_on_valid_reference: bool,
     /// Limit each loaded foot's CoP to the part of its sole the
     /// pressure-sensing sole has seen touching since the foot was loaded
     /// (the union: it only grows while the contact lasts), widened by
@@ -112,6 +116,7 @@ impl Default for WalkSettings {
             com_stiffness: [1000.0, 10000.0, 400.0],
             swing_stiffness: [3000.0, 3000.0, 150.0],
             weight_estimate_s: 4.0,
+            heuristic_on_valid_reference: true,
             measured_support: false,
         }
     }
@@ -173,6 +178,8 @@ pub struct WalkController {
     weight_ratio: f64,
     /// Sole range seen touching since each foot was loaded \[m\].
     support: [Option<[f64; 2]>; 2],
+    /// This tick's reference was out of reach and the last one held.
+    held: bool,
 }
 
 impl WalkController {
@@ -217,6 +224,7 @@ impl WalkController {
             omega,
             weight_ratio: 1.0,
             support: [None; 2],
+            held: false,
             model: model.clone(),
             ctl,
             pattern,
@@ -360,7 +368,8 @@ impl WalkController {
             contact_fz: s.contact_fz,
         };
         let mut out = self.pattern.update(&self.model, &input);
-        if out.desired.check().is_err() {
+        self.held = out.desired.check().is_err();
+        if self.held {
             self.reference_failures += 1;
             if let Some(l) = &self.last_tick {
                 out.desired = l.pattern.desired;
@@ -380,12 +389,13 @@ impl WalkController {
         let cp = com.err[0] + com.err[1] / self.omega;
         let push = self.pattern.replanner().is_some_and(|r| {
             let rs = r.settings();
-            rs.mid_step && cp.abs() > rs.push_threshold_m
+            let armed = rs.mid_step || (rs.dsp_push && out.phase == WalkPhase::Dsp);
+            armed && cp.abs() > rs.push_threshold_m
         });
-        if out.touchdown || push {
+        if out.plan_due || push {
             let state = [com.measured[0], com.vx, xdd];
             self.pattern
-                .replan(&self.model, state, soles, !out.touchdown);
+                .replan(&self.model, state, soles, !out.plan_due);
             if let Some(r) = self.pattern.replanner() {
                 self.planner_stats.set(Some(r.stats()));
             }
@@ -397,7 +407,9 @@ impl WalkController {
     /// adjustment in force otherwise.
     fn heuristic_adjust(&mut self, out: &PatternOutput, err: [f64; 2]) -> f64 {
         let t_ssp = self.pattern.reference().t_ssp();
+        let stale = self.held && self.settings.heuristic_on_valid_reference;
         if self.settings.heuristic
+            && !stale
             && out.phase == WalkPhase::Ssp
             && out.sigma < t_ssp - self.settings.heuristic_freeze_s
         {
@@ -481,6 +493,11 @@ impl WalkController {
                 com_vx: com.vx,
                 pitch: [out.desired.y[2], s.y[2]],
                 adjust_x: adjust,
+                reach: if self.held {
+                    [-1.0; 2]
+                } else {
+                    self.pattern.reach_scale()
+                },
             };
             WalkRecord::push_bounded(&mut rec.trace, row);
         }

@@ -103,6 +103,15 @@ pub struct PatternSettings {
     /// step adaptation switches it on,
     /// [`set_push_adaptation`](super::experiment::set_push_adaptation)).
     pub early_load_transfer: bool,
+    /// A sample out of the legs' reach even without the plan's trunk
+    /// offset is taken with the step's other offsets cut toward the
+    /// primitive ([`StepReference::toward_primitive`]) instead of holding
+    /// the last sample (default false). Traced after a 12 N s backward push
+    /// in the DSP: held for 0.2 s from the lift-off of the sixth step, the
+    /// stance leg folded and the hip fell; with the cut the reference is
+    /// no longer held but the stance leg folds all the same, and the push
+    /// table did not change beyond ±1 N s (docs/walking.md).
+    pub reach_base_cut: bool,
 }
 
 impl Default for PatternSettings {
@@ -120,6 +129,7 @@ impl Default for PatternSettings {
             swing_rise: 0.5,
             hold_early_contact: false,
             early_load_transfer: false,
+            reach_base_cut: false,
         }
     }
 }
@@ -150,6 +160,10 @@ pub struct PatternOutput {
     pub touchdown: bool,
     /// A new step began in this tick (its frame is [`PatternGenerator::frame`]).
     pub new_step: bool,
+    /// The touchdown's plan is due in this tick: at the touchdown, or with
+    /// [`ReplanSettings::plan_at_t_ssp`] at the primitive's `t_ssp` after
+    /// an early one.
+    pub plan_due: bool,
 }
 
 /// State of the current step.
@@ -164,6 +178,8 @@ struct StepState {
     held: bool,
     /// Time of touchdown in primitive time \[s\].
     t_touch: f64,
+    /// The touchdown's plan was made.
+    planned: bool,
 }
 
 /// Builds the reference of a walk from one primitive (module doc).
@@ -194,6 +210,9 @@ pub struct PatternGenerator {
     reach_deficit: f64,
     /// Samples whose trunk offset was cut to the legs' reach.
     reach_bounded: usize,
+    /// Fractions the last sample reached of the plan's trunk offset and
+    /// of the step's other offsets \[-\].
+    reach_scale: [f64; 2],
 }
 
 impl PatternGenerator {
@@ -214,6 +233,7 @@ impl PatternGenerator {
                 touched: true,
                 held: false,
                 t_touch: reference.t_ssp(),
+                planned: true,
             },
             reference,
             settings,
@@ -229,6 +249,7 @@ impl PatternGenerator {
             last_sigma: 0.0,
             reach_deficit: 0.0,
             reach_bounded: 0,
+            reach_scale: [1.0; 2],
         };
         let y0 = g.initial_posture();
         g.static_wrench[0] = static_balance(model, &y0).1;
@@ -458,6 +479,7 @@ impl PatternGenerator {
         } else if self.step.held {
             self.land_swing(model, input, sigma, &rs, -PRESS_M);
         }
+        let plan_due = self.plan_due(touchdown, sigma);
         let wrench = self.blended_wrench(phase, blend, &rs);
         if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
             self.freeze_rest_wrench(model);
@@ -476,7 +498,27 @@ impl PatternGenerator {
             sigma,
             touchdown,
             new_step,
+            plan_due,
         }
+    }
+
+    /// Whether the touchdown's plan is due at primitive time `sigma`
+    /// (once per step; `touchdown`: the swing foot landed in this tick).
+    fn plan_due(&mut self, touchdown: bool, sigma: f64) -> bool {
+        let at_t_ssp = self
+            .replan
+            .as_ref()
+            .is_some_and(|r| r.settings().plan_at_t_ssp);
+        let now = if at_t_ssp {
+            sigma >= self.reference.t_ssp()
+        } else {
+            touchdown
+        };
+        let due = self.step.touched && !self.step.planned && now;
+        if due {
+            self.step.planned = true;
+        }
+        due
     }
 
     /// A touchdown (or a held early contact) with a swing lift: the lift
@@ -502,6 +544,11 @@ impl PatternGenerator {
     pub fn reach_bounded(&self) -> usize {
         self.reach_bounded
     }
+    /// Fractions the last sample reached of the plan's trunk offset and of
+    /// the step's other offsets \[-\] (both 1 when nothing was cut).
+    pub fn reach_scale(&self) -> [f64; 2] {
+        self.reach_scale
+    }
 
     /// The sample at `warp` with the plan's trunk offset cut to the legs'
     /// reach ([`StepReference::reachable_sample`]): late in a DSP after a
@@ -511,8 +558,15 @@ impl PatternGenerator {
     /// step's continuity offset.
     fn reachable_sample(&mut self, warp: Warp) -> RefSample {
         let full = self.step.frame.trunk_extra[0];
-        let (rs, scale) = self.reference.reachable_sample(&mut self.step.frame, warp);
+        let (mut rs, mut scale) = self.reference.reachable_sample(&mut self.step.frame, warp);
+        let mut base = 1.0;
+        if !rs.is_finite() && self.settings.reach_base_cut {
+            if let Some((s, b)) = self.reference.toward_primitive(&self.step.frame, warp) {
+                (rs, scale, base) = (s, 0.0, b);
+            }
+        }
         self.reach_deficit = full * (1.0 - scale);
+        self.reach_scale = [scale, base];
         if scale < 1.0 {
             self.reach_bounded += 1;
         }
@@ -727,6 +781,7 @@ impl PatternGenerator {
             touched: false,
             held: false,
             t_touch: t_ssp,
+            planned: false,
         };
     }
 }

@@ -28,6 +28,9 @@ pub struct TraceRow {
     pub pitch: [f64; 2],
     /// Heuristic adjustment of the touchdown target \[m\].
     pub adjust_x: f64,
+    /// Fractions the legs reached of the plan's trunk offset and of the
+    /// step's other offsets (1: all; -1: out of reach, the last sample held).
+    pub reach: [f64; 2],
 }
 
 /// The record of one walk.

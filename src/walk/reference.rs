@@ -235,24 +235,62 @@ impl StepReference {
             frame.trunk_extra = full.map(|v| v * scale);
             self.sample(frame, warp)
         };
-        let mut best = at(0.0);
+        let best = at(0.0);
         if !best.is_finite() {
             frame.trunk_extra = full;
             return (rs, 1.0);
         }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..8 {
-            let mid = 0.5 * (lo + hi);
-            let s = at(mid);
-            if s.is_finite() {
-                (lo, best) = (mid, s);
-            } else {
-                hi = mid;
-            }
-        }
+        let (best, lo) = largest_reached(at, best);
         frame.trunk_extra = full.map(|v| v * lo);
         (best, lo)
     }
+}
+
+impl StepReference {
+    /// When not even the primitive with the step's own offsets (trunk and
+    /// swing ramps, the planned swing-sole offset) is reached, without the
+    /// plan's trunk offset: the sample with those offsets scaled toward the
+    /// primitive itself (which its legs reach) by the largest fraction (to
+    /// 1/256) whose sample is finite, and that fraction. `None` when even
+    /// the bare primitive at this origin is not reached. `frame` is not
+    /// changed: its ramps go on from where they are on the next tick.
+    pub fn toward_primitive(&self, frame: &StepFrame, warp: Warp) -> Option<(RefSample, f64)> {
+        let at = |scale: f64| {
+            let mut f = *frame;
+            f.trunk_extra = [0.0; N_END];
+            f.swing_extra = frame.swing_extra.map(|v| v * scale);
+            for r in f.trunk.iter_mut().chain(f.swing.iter_mut()) {
+                r.from *= scale;
+                r.to *= scale;
+            }
+            self.sample(&f, warp)
+        };
+        let full = at(1.0);
+        if full.is_finite() {
+            return Some((full, 1.0));
+        }
+        let best = at(0.0);
+        if !best.is_finite() {
+            return None;
+        }
+        Some(largest_reached(at, best))
+    }
+}
+
+/// The largest fraction in `[0, 1)` (to 1/256, by bisection) at which
+/// `at` gives a finite sample, and that sample; `best` is `at(0)`, finite.
+fn largest_reached(mut at: impl FnMut(f64) -> RefSample, mut best: RefSample) -> (RefSample, f64) {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..8 {
+        let mid = 0.5 * (lo + hi);
+        let s = at(mid);
+        if s.is_finite() {
+            (lo, best) = (mid, s);
+        } else {
+            hi = mid;
+        }
+    }
+    (best, lo)
 }
 
 /// Swaps the left and right joint angles of `y` (the map `S` of the
