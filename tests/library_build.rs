@@ -54,6 +54,16 @@ fn every_task_solves_warm_started_with_index_and_cost_of_transport() {
     ] {
         assert!(idx["tasks"][0].get(key).is_some(), "index.json lacks {key}");
     }
+    // The counts say how many reached the KKT tolerance and how many only
+    // the acceptable level, each matching the task statuses.
+    let tasks = idx["tasks"].as_array().unwrap();
+    for (key, status) in [
+        ("solved", "solved"),
+        ("solved_acceptable", "solved_acceptable"),
+    ] {
+        let n = tasks.iter().filter(|t| t["status"] == status).count();
+        assert_eq!(idx["counts"][key].as_u64(), Some(n as u64), "counts.{key}");
+    }
     for f in ["generalisation.json", "cost.svg", "cot.svg", "sea.toml"] {
         assert!(dir.join(f).is_file(), "{f}");
     }
@@ -152,8 +162,16 @@ fn two_shards_merged_give_the_same_library_as_one_run() {
     assert_eq!(a.entries().len(), b.entries().len());
     for (x, y) in a.entries().iter().zip(b.entries()) {
         assert!(x.task().same(&y.task()));
-        assert_eq!(x.status, y.status);
-        // Warm starts differ between the runs: the same optimum to the KKT tolerance.
+        // Warm starts differ between the runs: both solved (one may stop at
+        // the acceptable level where the other reaches the tolerance), the
+        // same optimum to the KKT tolerance.
+        assert_eq!(
+            x.is_solved(),
+            y.is_solved(),
+            "{:?} vs {:?}",
+            x.status,
+            y.status
+        );
         assert!(
             (x.cost - y.cost).abs() < 1e-3 * x.cost,
             "{} vs {}",

@@ -9,13 +9,21 @@
 use seawalk::gait::{optimize, Actuation, GaitSettings, PrimitiveStatus};
 use seawalk::model::{Model, SeaParams};
 
-/// Solves `s` from the default guess and checks that it converged within
-/// `max_iterations` (all refinement rounds) and holds on the fine grid.
-fn assert_solves(model: &Model, s: &GaitSettings, max_iterations: usize) {
+/// Solves `s` from the default guess and checks that it ended with
+/// `status` (`solved`, or `solved_acceptable` where the SQP stops at its
+/// acceptable level) within `max_iterations` (all refinement rounds) and
+/// holds on the fine grid.
+fn assert_solves(model: &Model, s: &GaitSettings, status: PrimitiveStatus, max_iterations: usize) {
     let (p, v) = optimize(model, s, None, false).unwrap();
     let what = format!("{} m ({:?})", s.step_length, s.actuation);
-    assert_eq!(p.status, PrimitiveStatus::Solved, "{what}: {p:?}");
+    assert_eq!(p.status, status, "{what}: {p:?}");
     assert!(p.sqp_status.is_solved(), "{what}: {:?}", p.sqp_status);
+    assert_eq!(
+        p.status.is_converged(),
+        p.kkt <= s.tol,
+        "{what}: kkt {}",
+        p.kkt
+    );
     assert!(
         p.iterations <= max_iterations,
         "{what}: {} iterations",
@@ -31,14 +39,18 @@ fn assert_solves(model: &Model, s: &GaitSettings, max_iterations: usize) {
 fn rigid_tasks_that_stalled_solve() {
     let model = Model::bundled();
     // Measured (release, all refinement rounds): 0.12 m 31 iterations,
-    // 0.18 m 139, 0.22 m 312 (not run here: 12 s).
-    for (l, max_it) in [(0.12, 60), (0.18, 170)] {
+    // 0.18 m 139 (stopped at the acceptable level, KKT 1.6e-6 against the
+    // tolerance 1e-6), 0.22 m 312 (not run here: 12 s).
+    for (l, status, max_it) in [
+        (0.12, PrimitiveStatus::Solved, 60),
+        (0.18, PrimitiveStatus::SolvedAcceptable, 170),
+    ] {
         let s = GaitSettings {
             step_length: l,
             actuation: Actuation::Rigid,
             ..GaitSettings::default()
         };
-        assert_solves(&model, &s, max_it);
+        assert_solves(&model, &s, status, max_it);
     }
 }
 
@@ -64,5 +76,5 @@ fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
         step_length: 0.16,
         ..GaitSettings::default()
     };
-    assert_solves(&model, &s, 80);
+    assert_solves(&model, &s, PrimitiveStatus::Solved, 80);
 }

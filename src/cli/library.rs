@@ -189,11 +189,12 @@ fn run_build(a: BuildArgs) -> Result<(), CliError> {
     let r = build(&out, &spec, &progress)?;
     pb.finish_and_clear();
     println!(
-        "library {}: {} tasks ({} resumed, {} solved now, {} failed) in {:.1} s; wrote {}",
+        "library {}: {} tasks ({} resumed, {} solved now ({} only to the acceptable level), {} failed) in {:.1} s; wrote {}",
         out.display(),
         r.total,
         r.resumed,
         r.solved,
+        r.solved_acceptable,
         r.failed.len(),
         r.wall_s,
         out.join("index.json").display()

@@ -15,6 +15,12 @@ pub enum PrimitiveStatus {
     /// The SQP converged and every constraint holds on the 1 ms grid (to
     /// the SQP's tolerance relative to the limit, `Verification::tol`).
     Solved,
+    /// Every constraint holds on the 1 ms grid, but the SQP stopped at its
+    /// acceptable level (KKT error <= 10 tol for 15 iterations) instead of
+    /// reaching `tol`. Feasible and near-optimal: the library, the demo
+    /// and the experiments use it like `Solved` ([`Self::is_solved`]), and
+    /// count it apart ([`Self::is_converged`]).
+    SolvedAcceptable,
     /// The SQP converged on its grid, but a constraint is still violated
     /// between grid points after the refinement (see `violations_fine_grid`).
     GridViolation,
@@ -28,9 +34,40 @@ pub enum PrimitiveStatus {
 }
 
 impl PrimitiveStatus {
-    /// Solved, with every constraint verified.
+    /// Usable: every constraint verified on the 1 ms grid and the SQP
+    /// converged to `tol` or stopped at its acceptable level.
     pub fn is_solved(&self) -> bool {
+        matches!(
+            self,
+            PrimitiveStatus::Solved | PrimitiveStatus::SolvedAcceptable
+        )
+    }
+    /// Solved to the KKT tolerance itself (not only the acceptable level).
+    pub fn is_converged(&self) -> bool {
         *self == PrimitiveStatus::Solved
+    }
+    /// snake_case name, as in `primitive.json`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PrimitiveStatus::Solved => "solved",
+            PrimitiveStatus::SolvedAcceptable => "solved_acceptable",
+            PrimitiveStatus::GridViolation => "grid_violation",
+            PrimitiveStatus::LocallyInfeasible => "locally_infeasible",
+            PrimitiveStatus::MaxIterations => "max_iterations",
+            PrimitiveStatus::Failed => "failed",
+        }
+    }
+}
+
+/// The primitive's status from the SQP's and the 1 ms check's verdicts.
+fn primitive_status(sqp: SqpStatus, fine_grid_holds: bool) -> PrimitiveStatus {
+    match sqp {
+        SqpStatus::Solved if fine_grid_holds => PrimitiveStatus::Solved,
+        SqpStatus::SolvedAcceptable if fine_grid_holds => PrimitiveStatus::SolvedAcceptable,
+        s if s.is_solved() => PrimitiveStatus::GridViolation,
+        SqpStatus::LocallyInfeasible => PrimitiveStatus::LocallyInfeasible,
+        SqpStatus::MaxIterations => PrimitiveStatus::MaxIterations,
+        _ => PrimitiveStatus::Failed,
     }
 }
 
@@ -283,13 +320,7 @@ pub fn optimize(
     } = solve_refined(model, settings, init, verbose)?;
     let c = curves.expand(&r.x);
     let worst = v.worst_group().map(|g| g.group.name().to_string());
-    let status = match r.status {
-        s if s.is_solved() && v.worst_group().is_none() => PrimitiveStatus::Solved,
-        s if s.is_solved() => PrimitiveStatus::GridViolation,
-        SqpStatus::LocallyInfeasible => PrimitiveStatus::LocallyInfeasible,
-        SqpStatus::MaxIterations => PrimitiveStatus::MaxIterations,
-        _ => PrimitiveStatus::Failed,
-    };
+    let status = primitive_status(r.status, v.worst_group().is_none());
     let p = Primitive {
         status,
         sqp_status: r.status,
@@ -320,4 +351,47 @@ pub fn optimize(
         },
     };
     Ok((p, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An SQP that stopped at its acceptable level is said so, not `solved`.
+    #[test]
+    fn an_acceptable_end_is_reported_as_such() {
+        use PrimitiveStatus as P;
+        assert_eq!(primitive_status(SqpStatus::Solved, true), P::Solved);
+        let acc = primitive_status(SqpStatus::SolvedAcceptable, true);
+        assert_eq!(acc, P::SolvedAcceptable);
+        assert!(acc.is_solved() && !acc.is_converged());
+        assert!(P::Solved.is_converged());
+        for s in [SqpStatus::Solved, SqpStatus::SolvedAcceptable] {
+            assert_eq!(primitive_status(s, false), P::GridViolation);
+        }
+        assert_eq!(
+            primitive_status(SqpStatus::LocallyInfeasible, true),
+            P::LocallyInfeasible
+        );
+        assert_eq!(
+            primitive_status(SqpStatus::MaxIterations, true),
+            P::MaxIterations
+        );
+        assert_eq!(
+            primitive_status(SqpStatus::LineSearchFailure, true),
+            P::Failed
+        );
+        for s in [
+            P::Solved,
+            P::SolvedAcceptable,
+            P::GridViolation,
+            P::LocallyInfeasible,
+            P::MaxIterations,
+            P::Failed,
+        ] {
+            let j = serde_json::to_string(&s).unwrap();
+            assert_eq!(j, format!("\"{}\"", s.as_str()));
+            assert_eq!(serde_json::from_str::<P>(&j).unwrap(), s);
+        }
+    }
 }

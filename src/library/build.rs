@@ -106,6 +106,8 @@ pub struct BuildReport {
     pub resumed: usize,
     /// Solved in this run.
     pub solved: usize,
+    /// Of those, solved to the SQP's acceptable level only.
+    pub solved_acceptable: usize,
     /// Finished unsolved in this run (after every retry).
     pub failed: Vec<Task>,
     /// Wall time [s].
@@ -195,6 +197,7 @@ fn prepare(dir: &Path, spec: &BuildSpec, model: &Model) -> Result<Index, Library
         },
         power_model: spec.power,
         tasks: Vec::new(),
+        counts: Default::default(),
     };
     let idx_path = dir.join(super::index::INDEX_FILE);
     let mut index = if idx_path.exists() {
@@ -275,6 +278,7 @@ pub fn build(
             total,
             resumed,
             solved: 0,
+            solved_acceptable: 0,
             failed: Vec::new(),
             wall_s: 0.0,
             task_s: Vec::new(),
@@ -398,6 +402,7 @@ fn worker(
                 st.done += 1;
                 if entry.is_solved() {
                     st.report.solved += 1;
+                    st.report.solved_acceptable += usize::from(!entry.status.is_converged());
                 } else {
                     st.failures += 1;
                     st.report.failed.push(task);

@@ -109,6 +109,38 @@ pub struct Index {
     pub power_model: PowerModel,
     /// Every finished task, sorted by (height, length).
     pub tasks: Vec<Entry>,
+    /// How many of them ended how (derived from `tasks` on every write).
+    #[serde(default)]
+    pub counts: Counts,
+}
+
+/// Task counts of `index.json`: `solved` reached the KKT tolerance,
+/// `solved_acceptable` stopped at the SQP's acceptable level (both hold
+/// every constraint on the 1 ms grid, and the library serves both), the
+/// rest did not solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Counts {
+    /// Solved to the KKT tolerance.
+    pub solved: usize,
+    /// Solved to the acceptable level only.
+    pub solved_acceptable: usize,
+    /// Not solved (`max_iterations`, `locally_infeasible`, ...).
+    pub unsolved: usize,
+}
+
+impl Counts {
+    /// The counts of `tasks`.
+    pub fn of(tasks: &[Entry]) -> Counts {
+        let mut c = Counts::default();
+        for e in tasks {
+            match e.status {
+                PrimitiveStatus::Solved => c.solved += 1,
+                PrimitiveStatus::SolvedAcceptable => c.solved_acceptable += 1,
+                _ => c.unsolved += 1,
+            }
+        }
+        c
+    }
 }
 
 impl Index {
@@ -165,10 +197,13 @@ impl Index {
         None
     }
 
-    /// Writes `DIR/index.json` atomically.
+    /// Writes `DIR/index.json` atomically, with `counts` of the tasks.
     pub fn write(&self, dir: &Path) -> Result<(), LibraryError> {
         let p = dir.join(INDEX_FILE);
-        let text = serde_json::to_string_pretty(self).map_err(|e| LibraryError::io(&p, e))?;
+        let mut v = serde_json::to_value(self).map_err(|e| LibraryError::io(&p, e))?;
+        let counts = serde_json::to_value(Counts::of(&self.tasks));
+        v["counts"] = counts.map_err(|e| LibraryError::io(&p, e))?;
+        let text = serde_json::to_string_pretty(&v).map_err(|e| LibraryError::io(&p, e))?;
         write_atomic(&p, text.as_bytes()).map_err(|e| LibraryError::io(&p, e))
     }
 
@@ -261,4 +296,47 @@ pub fn scan_tasks(dir: &Path) -> Result<Vec<Entry>, LibraryError> {
         out.push(e);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(l: f64, status: PrimitiveStatus) -> Entry {
+        Entry {
+            step_length: l,
+            step_height: 0.0,
+            status,
+            cost: 1.0,
+            max_violation_fine_grid: 0.0,
+            dir: String::new(),
+            iterations: 1,
+            kkt: 0.0,
+            solve_time_s: 0.0,
+            attempts: Vec::new(),
+            cot: None,
+        }
+    }
+
+    /// `solved_acceptable` is served but counted apart from `solved`.
+    #[test]
+    fn counts_keep_the_acceptable_level_apart() {
+        use PrimitiveStatus as P;
+        let tasks = [
+            entry(0.0, P::Solved),
+            entry(0.02, P::SolvedAcceptable),
+            entry(0.04, P::MaxIterations),
+            entry(0.06, P::Solved),
+        ];
+        let c = Counts::of(&tasks);
+        assert_eq!(
+            c,
+            Counts {
+                solved: 2,
+                solved_acceptable: 1,
+                unsolved: 1
+            }
+        );
+        assert!(tasks[1].is_solved());
+    }
 }

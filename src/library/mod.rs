@@ -26,7 +26,9 @@ pub use compare::{compare_actuation, comparison_csv, comparison_svg, CompareRow,
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;
 pub use eval::{holdout_eval, EvalReport, EvalRow};
-pub use index::{scan_tasks, Attempt, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR};
+pub use index::{
+    scan_tasks, Attempt, Counts, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR,
+};
 pub use merge::merge;
 pub use open::{Library, GENERALISATION_FILE};
 pub use plot::line_chart;

@@ -72,10 +72,16 @@ pub fn speed_over(
     let mut best: Option<(f64, Primitive)> = None;
     for (k, &l) in lengths.iter().enumerate() {
         for (a, lib) in [(Actuation::Sea, sea), (Actuation::Rigid, rigid)] {
-            let solved = lib.entry(Task::new(l, 0.0)).is_some_and(|e| e.is_solved());
+            let entry = lib.entry(Task::new(l, 0.0));
+            let solved = entry.is_some_and(|e| e.is_solved());
             let mut row = json!({"actuation": a.as_str(), "step_length_m": l});
+            // How the library's task ended (`solved_acceptable` is walked
+            // like `solved`); for a missing primitive, which group bound.
+            row["primitive_status"] = json!(entry.map(|e| e.status.as_str()));
             if !solved {
                 row["status"] = json!("no_primitive");
+                let stored = entry.and_then(|_| lib.primitive(Task::new(l, 0.0)).ok());
+                row["binding_group"] = json!(stored.and_then(|p| p.binding_group));
                 row["fell"] = json!(true);
                 row["speed_m_s"] = json!(l / sea.settings_for(Task::new(l, 0.0)).duration());
             } else {
