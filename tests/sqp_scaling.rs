@@ -35,11 +35,13 @@ fn every_family_instance_up_to_300_converges_to_its_optimum() {
             d.f_opt
         );
         assert!(r.timings.qp_solves > 0 && r.timings.qp_mean_s() > 0.0);
+        assert_eq!(r.qp.fallbacks, 0, "{}: clarabel fallbacks", d.name);
     }
 }
 
 /// N = 1000 of both families: the exact mode converges without the
-/// iteration limit, and the hanging chain's equality QPs (rows of norm
+/// iteration limit, every QP answered by the sparse active set or its
+/// repair (no clarabel fallback), and the hanging chain's equality QPs (rows of norm
 /// ~4e-3 against a Hessian of ~1e5) are all answered by the sparse active
 /// set (row equilibration of its KKT matrix; without it every QP went to
 /// clarabel's iteration limit and the SQP did not converge in 300
@@ -53,10 +55,12 @@ fn both_families_converge_at_n1000() {
         assert!(r.status.is_solved(), "{name}: {}", r.status);
         assert!(r.iterations < 30, "{name}: {} iterations", r.iterations);
         assert!(matches_optimum(r.f, d.f_opt), "{name}: f = {}", r.f);
-        if name.starts_with("hanging_chain") {
-            assert_eq!(r.qp.fallbacks, 0, "{name}: clarabel fallbacks");
-            assert_eq!(r.qp.active_set_solves, r.qp.solves);
-        }
+        // Every QP answered by the sparse method: the double integrator's
+        // vertex QPs (no curvature on the states) that the active-set
+        // iteration cannot finish go to its augmented Lagrangian repair
+        // (3 of 15 went to clarabel before it).
+        assert_eq!(r.qp.fallbacks, 0, "{name}: clarabel fallbacks");
+        assert_eq!(r.qp.active_set_solves, r.qp.solves);
     }
 }
 

@@ -270,6 +270,37 @@ fn agrees_with_clarabel_on_random_sparse_qps() {
     );
 }
 
+/// The augmented Lagrangian repair on the same 60 random QPs, the
+/// active-set iteration cut to one working set so that it fails on nearly
+/// every one (no fallback): every QP ends solved, at clarabel's solution
+/// and multipliers.
+#[test]
+fn the_repair_solves_what_the_active_set_cannot() {
+    let mut repaired = 0;
+    for seed in 0..60u64 {
+        let n = 4 + (seed as usize * 37) % 76;
+        let qp = random_qp(seed, n);
+        let (_, xc, yc) = clarabel_solve(&qp);
+        let set = SparseQpSettings::default().fallback(false).max_iter(1);
+        let mut s = sparse(&qp, set);
+        let status = s.solve();
+        assert_eq!(
+            status,
+            SparseQpStatus::Solved,
+            "seed {seed}: {:?}",
+            s.info()
+        );
+        repaired += usize::from(s.info().repaired);
+        let (dx, dy) = (rel_diff(s.x(), &xc), rel_diff(s.y(), &yc));
+        assert!(
+            dx < 1e-6 && dy < 1e-6,
+            "seed {seed} n {n}: x {dx:.1e} y {dy:.1e}"
+        );
+    }
+    eprintln!("repaired: {repaired}/60");
+    assert!(repaired >= 50, "only {repaired}/60 went to the repair");
+}
+
 #[test]
 fn warm_start_from_the_exact_active_set_takes_one_step() {
     let qp = random_qp(7, 60);

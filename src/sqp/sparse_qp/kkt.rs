@@ -52,6 +52,8 @@ pub(super) struct Kkt {
     vals: Vec<f64>,
     /// The factorised values.
     fvals: Vec<f64>,
+    /// Refinement solves the factorised (regularised) system.
+    ref_regularised: bool,
     all: Vec<usize>,
     ldl: QDLDLFactorisation<f64>,
     res: Vec<f64>,
@@ -128,6 +130,7 @@ impl Kkt {
             slot_pos,
             fvals: vals.clone(),
             vals,
+            ref_regularised: false,
             all: (0..nnz).collect(),
             ldl,
             res: vec![0.0; nk],
@@ -170,6 +173,21 @@ impl Kkt {
     /// Numeric factorisation of the assembled values plus the static
     /// regularisation: `+reg` on the variables, `-dual_reg` on active rows.
     pub fn factor(&mut self, reg: f64, dual_reg: f64) -> Result<(), String> {
+        self.ref_regularised = false;
+        self.factor_values(reg, dual_reg)
+    }
+
+    /// As [`Kkt::factor`], but the regularisation is part of the system
+    /// that [`Kkt::solve`] solves (refinement removes only QDLDL's dynamic
+    /// one): the Newton matrix of the augmented Lagrangian method, where
+    /// `reg` is the primal proximal weight and `dual_reg` the inverse
+    /// penalty.
+    pub fn factor_regularised(&mut self, reg: f64, dual_reg: f64) -> Result<(), String> {
+        self.ref_regularised = true;
+        self.factor_values(reg, dual_reg)
+    }
+
+    fn factor_values(&mut self, reg: f64, dual_reg: f64) -> Result<(), String> {
         let n = self.n;
         self.fvals.copy_from_slice(&self.vals);
         for (k, &d) in self.diag.iter().enumerate() {
@@ -183,10 +201,16 @@ impl Kkt {
         self.ldl.refactor().map_err(|e| e.to_string())
     }
 
-    /// `y = K x` with the unregularised values.
+    /// `y = K x` with the refinement's reference values: unregularised,
+    /// or as factorised after [`Kkt::factor_regularised`].
     fn mul(&self, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
-        let (cp, rv, v) = (self.pattern.colptr(), self.pattern.rowval(), &self.vals);
+        let v = if self.ref_regularised {
+            &self.fvals
+        } else {
+            &self.vals
+        };
+        let (cp, rv) = (self.pattern.colptr(), self.pattern.rowval());
         for j in 0..self.diag.len() {
             let xj = x[j];
             let mut s = 0.0;

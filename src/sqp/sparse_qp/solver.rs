@@ -8,6 +8,8 @@ use super::settings::SparseQpSettings;
 use super::status::{SparseQpError, SparseQpInfo, SparseQpStatus};
 use crate::sqp::CscPattern;
 
+mod alm;
+
 /// Activity of a row in the working set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
@@ -36,8 +38,11 @@ enum Side {
 /// unchanged. The last solve's active set is kept, so the next solve (the
 /// next SQP iteration, or a re-solve with new bounds) starts from it. The
 /// result is accepted only if the QP's KKT conditions hold to `tol`;
-/// otherwise, or at `max_iter`, clarabel solves the same QP and its active
-/// set seeds a final active-set pass.
+/// otherwise, or at `max_iter`, a proximal augmented Lagrangian method with
+/// semismooth Newton steps and an exact line search (`solver/alm.rs`,
+/// globally convergent, on the same KKT pattern) solves it from the last
+/// iterate, and only if that fails too does clarabel solve the same QP,
+/// its active set seeding a final active-set pass.
 ///
 /// ## Memory allocation
 /// Everything (the KKT pattern and its symbolic factorisation, the clarabel
@@ -80,6 +85,8 @@ pub struct SparseQp {
     x_fb: Vec<f64>,
     y_fb: Vec<f64>,
     fallback: Option<Fallback>,
+    /// The augmented Lagrangian repair's workspace.
+    alm: alm::AlmWork,
     info: SparseQpInfo,
     /// Low-rank columns of `P` (n per slot) and their signs.
     lr: Vec<f64>,
@@ -222,6 +229,7 @@ impl SparseQp {
             x_fb: vec![0.0; n],
             y_fb: vec![0.0; r],
             fallback,
+            alm: alm::AlmWork::new(n, r),
             info: SparseQpInfo::default(),
             settings,
             p_pat: p,
@@ -345,6 +353,14 @@ impl SparseQp {
         self.start.copy_from_slice(&self.side);
         self.info = SparseQpInfo::default();
         let mut status = self.active_set(self.settings.max_iter);
+        if status != SparseQpStatus::Solved {
+            self.info.repaired = true;
+            if !self.x.iter().chain(&self.y).all(|v| v.is_finite()) {
+                self.x.fill(0.0);
+                self.y.fill(0.0);
+            }
+            status = self.alm();
+        }
         if status != SparseQpStatus::Solved && self.fallback.is_some() {
             status = self.run_fallback();
         }
@@ -544,20 +560,11 @@ impl SparseQp {
         self.ax.fill(0.0);
         self.a_pat.mul_add(&self.a, &self.x, &mut self.ax);
         // grad = P x (symmetric from the upper triangle) + q + A^T y.
-        self.grad.copy_from_slice(&self.q);
-        let mut scale = 1.0f64.max(inf_norm(&self.q));
-        for (i, j, k) in self.p_pat.entries() {
-            self.grad[i] += self.p[k] * self.x[j];
-            if i != j {
-                self.grad[j] += self.p[k] * self.x[i];
-            }
-        }
-        let n = self.n;
-        for (l, &sg) in self.lr.chunks_exact(n).zip(&self.lr_sign) {
-            let t = sg * l.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>();
-            self.grad.iter_mut().zip(l).for_each(|(g, v)| *g += t * v);
-        }
-        scale = scale.max(inf_norm(&self.grad));
+        let mut grad = std::mem::take(&mut self.grad);
+        self.hess_mul(&self.x, &mut grad);
+        grad.iter_mut().zip(&self.q).for_each(|(g, q)| *g += q);
+        self.grad = grad;
+        let mut scale = 1.0f64.max(inf_norm(&self.q)).max(inf_norm(&self.grad));
         let mut aty_max = 0.0f64;
         for j in 0..self.n {
             let mut s = 0.0;

@@ -47,6 +47,10 @@ pub struct SparseQpInfo {
     /// Numeric KKT factorisations (an unchanged matrix and active set, as in
     /// a second-order correction, reuses the last one).
     pub factorisations: u32,
+    /// The active-set iteration failed and the augmented Lagrangian
+    /// repair ran (its Newton steps count in `iterations` and
+    /// `factorisations`).
+    pub repaired: bool,
     /// The clarabel fallback ran.
     pub fallback: bool,
     /// Interior-point iterations of the fallback.
