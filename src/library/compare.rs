@@ -83,7 +83,10 @@ fn peaks(v: &Verification) -> (f64, f64, f64, f64) {
 }
 
 /// Solves one actuation over all step lengths, each warm-started from the
-/// previous one's solution.
+/// last solved one carried to the new length by the library's shift
+/// (`warm::shift`: the neighbour with exactly the new task's ends; its free
+/// vector as it is keeps the old ends, and the swing sole jumps within a
+/// knot interval).
 fn sweep(
     model: &Model,
     base: &GaitSettings,
@@ -99,11 +102,18 @@ fn sweep(
             ..base.clone()
         };
         let curves = Curves::new(&s)?;
-        let warm = out
-            .iter()
-            .rev()
-            .find(|(p, _)| p.status.is_solved())
-            .and_then(|(p, _)| p.free_vector(&curves).ok());
+        let warm = match out.iter().rev().find(|(p, _)| p.status.is_solved()) {
+            Some((p, _)) => match p.free_vector(&curves) {
+                Ok(z) => Some(super::warm::shift(
+                    base,
+                    &Task::new(p.step_length, 0.0),
+                    &z,
+                    &Task::new(l, 0.0),
+                )?),
+                Err(_) => None,
+            },
+            None => None,
+        };
         let mut r = optimize(model, &s, warm.clone(), false);
         // A warm start that fails (or cannot start) is retried from the default guess.
         let retry = match &r {
