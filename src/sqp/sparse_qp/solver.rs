@@ -138,46 +138,8 @@ impl SparseQp {
                 "a low-rank term of P needs the clarabel fallback off".into(),
             ));
         }
-        let bad = |matrix, row, col, reason| {
-            Err(SparseQpError::Pattern {
-                matrix,
-                row,
-                col,
-                reason,
-            })
-        };
-        let n = p.ncols();
-        if p.nrows() != n {
-            return bad("P", p.nrows(), n, "is the size: P must be square");
-        }
-        if let Some((i, j)) = (0..n).find_map(|j| {
-            p.col(j)
-                .map(|k| p.rowval()[k])
-                .find(|&i| i > j)
-                .map(|i| (i, j))
-        }) {
-            return bad(
-                "P",
-                i,
-                j,
-                "lies below the diagonal: give the upper triangle",
-            );
-        }
-        if a.ncols() != n {
-            return bad("A", a.nrows(), a.ncols(), "is the size: A needs n columns");
-        }
-        let r = a.nrows();
-        if l.len() != r || u.len() != r {
-            return bad(
-                "A",
-                l.len(),
-                u.len(),
-                "are the bound lengths: need one per row",
-            );
-        }
-        if let Some(k) = (0..r).find(|&k| l[k].is_nan() || u[k].is_nan() || l[k] > u[k]) {
-            return bad("A", k, 0, "has inconsistent bounds (l > u or NaN)");
-        }
+        check_data(&p, &a, l, u)?;
+        let (n, r) = (p.ncols(), a.nrows());
         let side: Vec<Side> = (0..r)
             .map(|k| if l[k] == u[k] { Side::Equal } else { Side::Off })
             .collect();
@@ -648,6 +610,52 @@ const STALL: u32 = 3;
 /// A KKT solve whose refined residual stays above this (relative to the
 /// right-hand side) had an inconsistent working set.
 const INCONSISTENT: f64 = 1e-6;
+
+/// The sizes and shapes `SparseQp::new` requires: `P` square and upper
+/// triangular, `A` with n columns, one consistent bound pair per row.
+fn check_data(p: &CscPattern, a: &CscPattern, l: &[f64], u: &[f64]) -> Result<(), SparseQpError> {
+    let bad = |matrix, row, col, reason| {
+        Err(SparseQpError::Pattern {
+            matrix,
+            row,
+            col,
+            reason,
+        })
+    };
+    let n = p.ncols();
+    if p.nrows() != n {
+        return bad("P", p.nrows(), n, "is the size: P must be square");
+    }
+    if let Some((i, j)) = (0..n).find_map(|j| {
+        p.col(j)
+            .map(|k| p.rowval()[k])
+            .find(|&i| i > j)
+            .map(|i| (i, j))
+    }) {
+        return bad(
+            "P",
+            i,
+            j,
+            "lies below the diagonal: give the upper triangle",
+        );
+    }
+    if a.ncols() != n {
+        return bad("A", a.nrows(), a.ncols(), "is the size: A needs n columns");
+    }
+    let r = a.nrows();
+    if l.len() != r || u.len() != r {
+        return bad(
+            "A",
+            l.len(),
+            u.len(),
+            "are the bound lengths: need one per row",
+        );
+    }
+    if let Some(k) = (0..r).find(|&k| l[k].is_nan() || u[k].is_nan() || l[k] > u[k]) {
+        return bad("A", k, 0, "has inconsistent bounds (l > u or NaN)");
+    }
+    Ok(())
+}
 
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
