@@ -71,13 +71,13 @@ fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
         }
     }
     let model = Model::with_sea(sea).unwrap();
-    // Measured (release): 44 iterations to the tolerance until main 92af94e
-    // (the Jacobian sweep reusing the values sweep's inputs) / 6a1d18f (no
-    // semidefinite P for the dense active set); since then 82 iterations,
-    // stopped at the acceptable level (KKT 6.9e-6 against the tolerance 1e-6).
+    // Measured (release): 44 iterations to the tolerance. Main 6a1d18f (no
+    // semidefinite P for the dense active set, also on Gauss-Newton) made it
+    // 82, stopped at the acceptable level (KKT 6.9e-6); the definite P is
+    // now kept to the exact mode, and Gauss-Newton solves it in 44 again.
     let s = GaitSettings {
         step_length: 0.16,
         ..GaitSettings::default()
     };
-    assert_solves(&model, &s, PrimitiveStatus::SolvedAcceptable, 100);
+    assert_solves(&model, &s, PrimitiveStatus::Solved, 80);
 }

@@ -32,13 +32,16 @@ pub enum HessianModel {
     #[default]
     GaussNewton,
     /// Gauss-Newton plus a per-grid-point SR1 block learnt from the steps
-    /// (the Lagrangian's second-order terms). Experimental: on the 0.14 m
-    /// step the blocks make the QP Hessian so indefinite that the SQP
-    /// stalls behind a 1e4 diagonal shift (docs/gait.md, "Not done yet").
+    /// (the Lagrangian's second-order terms). Experimental: from the start
+    /// the blocks make the QP Hessian so indefinite that the SQP stalls
+    /// behind a 1e4 diagonal shift; with `curvature_after_step = 1e-2` the
+    /// warm 0.14 m step solves in 57 iterations, more than Gauss-Newton's 39
+    /// (docs/gait.md, "Not done yet").
     PartitionedSr1,
     /// Gauss-Newton plus the exact per-point curvature `sum_o w_o d^2 out_o / du^2`
     /// by central differences of the compiled kernel Jacobian (two Jacobian
-    /// sweeps per z-dependent input per point: slow, for measuring Newton's rate).
+    /// sweeps per z-dependent input per point: slow, for measuring Newton's
+    /// rate: warm 0.14 m in 10 iterations with `curvature_after_step = 1e-2`).
     FiniteDifference,
 }
 

@@ -215,12 +215,13 @@ pub struct HessianWork {
     /// retry after an unbounded QP).
     pub strict: bool,
     /// The QP method factors `P` itself and needs it positive definite
-    /// (the dense active set): `PSD_SLACK` is then off. An exact gait
-    /// Hessian indefinite by less than the slack passed as semidefinite,
-    /// the active set refused it, and clarabel's inexact answers on that
-    /// nearly singular `P` stalled the SQP at inf_du 2.5e-4 with ascent
-    /// steps; definite through the augmentation, it converged in 10
-    /// iterations.
+    /// (the dense active set): a definite `P` without shift (`H`, else the
+    /// augmentation) is tried first, before the semidefinite one that only
+    /// clarabel takes. An exact gait Hessian indefinite by less than the
+    /// slack had passed as semidefinite, the active set refused it, and
+    /// clarabel's inexact answers on that nearly singular `P` stalled the
+    /// SQP at inf_du 2.5e-4 with ascent steps; definite through the
+    /// augmentation, it converged in 10 iterations.
     pub definite: bool,
     delta_last: f64,
     bfgs_scaled: bool,
@@ -502,7 +503,7 @@ impl HessianWork {
 
     /// Whether `p` is numerically positive semidefinite (see `PSD_SLACK`).
     fn try_factor(&mut self) -> bool {
-        let eps = if self.strict || self.definite {
+        let eps = if self.strict {
             0.0
         } else {
             PSD_SLACK * (1.0 + self.max_diag())
@@ -549,14 +550,10 @@ impl HessianWork {
         }
     }
 
-    /// Fill `p` from `h` as described in the module doc. `jac` holds the
-    /// Jacobian values; `wg` (length m) and `wx` (length n) are 1 for
-    /// constraints/bounds predicted active (always 1 for equalities) and 0
-    /// otherwise. Sets `rho` and `delta`; returns false if no shift up to
-    /// 1e20 gives a positive definite `p`. With `allow_shift` false it
-    /// stops before step 3 (the caller then falls back to the BFGS matrix
-    /// rather than a shifted exact Hessian).
-    pub fn convexify(&mut self, jac: &[f64], wg: &[f64], wx: &[f64], allow_shift: bool) -> bool {
+    /// Steps 1 and 2 of the module doc: `P = H`, else the augmentation on
+    /// the predicted active rows. Sets `rho` and `delta` (0) and returns
+    /// whether `p` passed; on failure `rho` is the largest weight tried.
+    fn unshifted(&mut self, jac: &[f64], wg: &[f64], wx: &[f64]) -> bool {
         self.rho = 0.0;
         self.delta = 0.0;
         self.fill_p(0.0, 0.0, jac, wg, wx);
@@ -573,17 +570,44 @@ impl HessianWork {
         if wx.iter().any(|&w| w != 0.0) {
             jn = jn.max(1.0);
         }
-        let mut rho = 0.0;
         if jn > 0.0 {
             for k in [1.0, 1e2, 1e4] {
-                rho = k * scale / jn;
-                self.fill_p(rho, 0.0, jac, wg, wx);
+                self.rho = k * scale / jn;
+                self.fill_p(self.rho, 0.0, jac, wg, wx);
                 if self.try_factor() {
-                    self.rho = rho;
                     return true;
                 }
             }
         }
+        false
+    }
+
+    /// Fill `p` from `h` as described in the module doc. `jac` holds the
+    /// Jacobian values; `wg` (length m) and `wx` (length n) are 1 for
+    /// constraints/bounds predicted active (always 1 for equalities) and 0
+    /// otherwise. Sets `rho` and `delta`; returns false if no shift up to
+    /// 1e20 gives a positive definite `p`. With `allow_shift` false it
+    /// stops before step 3 (the caller then falls back to the BFGS matrix
+    /// rather than a shifted exact Hessian).
+    pub fn convexify(&mut self, jac: &[f64], wg: &[f64], wx: &[f64], allow_shift: bool) -> bool {
+        if self.definite && !self.strict {
+            self.strict = true;
+            let pd = self.unshifted(jac, wg, wx);
+            self.strict = false;
+            if pd {
+                return true;
+            }
+            if !allow_shift {
+                // The caller's fallback (the BFGS matrix) is definite.
+                self.rho = 0.0;
+                return false;
+            }
+        }
+        if self.unshifted(jac, wg, wx) {
+            return true;
+        }
+        let rho = self.rho;
+        self.rho = 0.0;
         if !allow_shift {
             return false;
         }

@@ -202,7 +202,10 @@ fn qp_buffers(
         ));
     }
     let qp = Qp::new(n, bd, false, settings, jp, &hess.pu, &signs).map_err(SqpError::QpSetup)?;
-    hess.definite = qp.needs_definite_p();
+    // Only the exact mode: on Gauss-Newton (singular J_r^T J_r) it was
+    // measured mixed (gait rigid 0.18 m 139 -> 72 iterations, SEA with
+    // K_opt 0.16 m 44 -> 82), so that path keeps clarabel's answers.
+    hess.definite = settings.hessian == HessianMode::Exact && qp.needs_definite_p();
     Ok((hess, qp))
 }
 
