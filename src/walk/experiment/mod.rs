@@ -137,6 +137,15 @@ pub fn null_paths(v: &Value) -> Vec<String> {
     out
 }
 
+/// Sets `key` in a metrics object only when `value` is known. A null in
+/// metrics marks a non-finite number ([`mark_non_finite`]), so an unknown
+/// value is an absent key, never a null.
+pub fn set_known<T: serde::Serialize>(m: &mut Value, key: &str, value: Option<T>) {
+    if let Some(v) = value {
+        m[key] = json!(v);
+    }
+}
+
 /// A metrics object with non-finite numbers says so: `"non_finite"` lists
 /// their paths and a `completed` status becomes `diverged` (the run is a
 /// result, never a panic or a missing file).
@@ -151,5 +160,24 @@ pub fn mark_non_finite(m: &mut Value) {
             o.insert("fell".into(), json!(true));
         }
         o.insert("non_finite".into(), json!(bad));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_value_is_absent_and_does_not_mark_the_run_diverged() {
+        let mut m = json!({"status": "completed", "fell": false});
+        set_known(&mut m, "binding_group", None::<String>);
+        set_known(&mut m, "primitive_status", Some("max_iterations"));
+        mark_non_finite(&mut m);
+        assert_eq!(m["status"], "completed");
+        assert!(m.get("binding_group").is_none());
+        assert_eq!(m["primitive_status"], "max_iterations");
+        m["x"] = json!(f64::NAN);
+        mark_non_finite(&mut m);
+        assert_eq!(m["status"], "diverged");
     }
 }

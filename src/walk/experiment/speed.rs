@@ -4,7 +4,7 @@
 //! SEA robot and walking controller. The paper: the rigid-optimal
 //! trajectories fail on the SEA robot above 0.1 m/s.
 use super::runs::{walk_into, walk_into_sub, write_svg};
-use super::{base_metrics, ExperimentOptions};
+use super::{base_metrics, set_known, ExperimentOptions};
 use crate::gait::{Actuation, Primitive};
 use crate::library::{Library, Task};
 use crate::model::Model;
@@ -77,11 +77,22 @@ pub fn speed_over(
             let mut row = json!({"actuation": a.as_str(), "step_length_m": l});
             // How the library's task ended (`solved_acceptable` is walked
             // like `solved`); for a missing primitive, which group bound.
-            row["primitive_status"] = json!(entry.map(|e| e.status.as_str()));
+            set_known(
+                &mut row,
+                "primitive_status",
+                entry.map(|e| e.status.as_str()),
+            );
             if !solved {
                 row["status"] = json!("no_primitive");
+                if entry.is_none() {
+                    row["reason"] = json!("the library has no task at this step length");
+                }
                 let stored = entry.and_then(|_| lib.primitive(Task::new(l, 0.0)).ok());
-                row["binding_group"] = json!(stored.and_then(|p| p.binding_group));
+                set_known(
+                    &mut row,
+                    "binding_group",
+                    stored.and_then(|p| p.binding_group),
+                );
                 row["fell"] = json!(true);
                 row["speed_m_s"] = json!(l / sea.settings_for(Task::new(l, 0.0)).duration());
             } else {
