@@ -501,9 +501,10 @@ impl HessianWork {
         true
     }
 
-    /// Whether `p` is numerically positive semidefinite (see `PSD_SLACK`).
-    fn try_factor(&mut self) -> bool {
-        let eps = if self.strict {
+    /// Whether `p` is numerically positive semidefinite (see `PSD_SLACK`),
+    /// or with `strict` positive definite.
+    fn try_factor(&mut self, strict: bool) -> bool {
+        let eps = if strict {
             0.0
         } else {
             PSD_SLACK * (1.0 + self.max_diag())
@@ -552,12 +553,13 @@ impl HessianWork {
 
     /// Steps 1 and 2 of the module doc: `P = H`, else the augmentation on
     /// the predicted active rows. Sets `rho` and `delta` (0) and returns
-    /// whether `p` passed; on failure `rho` is the largest weight tried.
-    fn unshifted(&mut self, jac: &[f64], wg: &[f64], wx: &[f64]) -> bool {
+    /// whether `p` passed (`strict`: positive definite, not semidefinite);
+    /// on failure `rho` is the largest weight tried.
+    fn unshifted(&mut self, jac: &[f64], wg: &[f64], wx: &[f64], strict: bool) -> bool {
         self.rho = 0.0;
         self.delta = 0.0;
         self.fill_p(0.0, 0.0, jac, wg, wx);
-        if self.try_factor() {
+        if self.try_factor(strict) {
             return true;
         }
         let scale = self.max_diag().max(1.0);
@@ -574,7 +576,7 @@ impl HessianWork {
             for k in [1.0, 1e2, 1e4] {
                 self.rho = k * scale / jn;
                 self.fill_p(self.rho, 0.0, jac, wg, wx);
-                if self.try_factor() {
+                if self.try_factor(strict) {
                     return true;
                 }
             }
@@ -591,10 +593,7 @@ impl HessianWork {
     /// rather than a shifted exact Hessian).
     pub fn convexify(&mut self, jac: &[f64], wg: &[f64], wx: &[f64], allow_shift: bool) -> bool {
         if self.definite && !self.strict {
-            self.strict = true;
-            let pd = self.unshifted(jac, wg, wx);
-            self.strict = false;
-            if pd {
+            if self.unshifted(jac, wg, wx, true) {
                 return true;
             }
             if !allow_shift {
@@ -603,7 +602,7 @@ impl HessianWork {
                 return false;
             }
         }
-        if self.unshifted(jac, wg, wx) {
+        if self.unshifted(jac, wg, wx, self.strict) {
             return true;
         }
         let rho = self.rho;
@@ -619,7 +618,7 @@ impl HessianWork {
         let grow = if self.delta_last > 0.0 { 8.0 } else { 100.0 };
         while delta <= MAX_SHIFT {
             self.fill_p(rho, delta, jac, wg, wx);
-            if self.try_factor() {
+            if self.try_factor(self.strict) {
                 self.rho = rho;
                 self.delta = delta;
                 self.delta_last = delta;
@@ -688,7 +687,7 @@ mod tests {
             w.bfgs_update(&s, &y);
             w.load_bfgs();
             w.p.copy_from_slice(&w.h);
-            assert!(w.try_factor(), "BFGS matrix lost definiteness");
+            assert!(w.try_factor(w.strict), "BFGS matrix lost definiteness");
         }
         assert!(negative > 10, "test must exercise s^T y < 0");
     }
