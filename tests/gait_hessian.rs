@@ -3,7 +3,7 @@
 //! Gauss-Newton, after a step every block satisfies its secant equation, so
 //! that the assembled correction maps the step to the change of the
 //! Lagrangian gradient's second-order part.
-use seawalk::gait::{GaitOcp, GaitSettings};
+use seawalk::gait::{GaitOcp, GaitSettings, HessianModel};
 use seawalk::model::Model;
 use seawalk::sqp::{CscPattern, Problem};
 
@@ -58,6 +58,17 @@ fn at(ocp: &mut GaitOcp, z: &[f64], sigma: f64, lambda: &[f64]) -> At {
     }
 }
 
+/// The default OCP with the Hessian model `hessian` and, if given, the
+/// step below which the curvature starts.
+fn ocp_with(model: &Model, hessian: HessianModel, curvature_after_step: Option<f64>) -> GaitOcp {
+    let settings = GaitSettings {
+        hessian,
+        curvature_after_step,
+        ..GaitSettings::default()
+    };
+    GaitOcp::new(model, settings, None).unwrap()
+}
+
 fn rel(a: &[f64], b: &[f64]) -> f64 {
     let d = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>();
     let s = b.iter().map(|y| y * y).sum::<f64>();
@@ -67,11 +78,7 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn first_hessian_is_gauss_newton_and_every_block_then_satisfies_its_secant() {
     let model = Model::bundled();
-    let settings = GaitSettings {
-        hessian: seawalk::gait::HessianModel::PartitionedSr1,
-        ..GaitSettings::default()
-    };
-    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let mut ocp = ocp_with(&model, HessianModel::PartitionedSr1, None);
     let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
     assert!(!ocp.hessian_needs_initial_multipliers());
     let z0 = gait_common::perturbed_guess(&ocp);
@@ -145,11 +152,7 @@ fn lagrangian_gradient(ocp: &mut GaitOcp, z: &[f64], sigma: f64, lambda: &[f64])
 #[test]
 fn finite_difference_curvature_is_the_lagrangian_hessian() {
     let model = Model::bundled();
-    let settings = GaitSettings {
-        hessian: seawalk::gait::HessianModel::FiniteDifference,
-        ..GaitSettings::default()
-    };
-    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let mut ocp = ocp_with(&model, HessianModel::FiniteDifference, None);
     let (n, m) = (ocp.n(), ocp.m());
     let z = gait_common::perturbed_guess(&ocp);
     let lambda: Vec<f64> = (0..m)
@@ -188,12 +191,7 @@ fn finite_difference_curvature_is_the_lagrangian_hessian() {
 #[test]
 fn curvature_after_step_keeps_gauss_newton_until_the_step_is_small() {
     let model = Model::bundled();
-    let settings = GaitSettings {
-        hessian: seawalk::gait::HessianModel::FiniteDifference,
-        curvature_after_step: Some(1e-4),
-        ..GaitSettings::default()
-    };
-    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let mut ocp = ocp_with(&model, HessianModel::FiniteDifference, Some(1e-4));
     let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
     let z0 = gait_common::perturbed_guess(&ocp);
     let lambda: Vec<f64> = (0..m).map(|i| 0.1 * ((i % 5) as f64 - 2.0)).collect();
@@ -218,15 +216,7 @@ fn curvature_after_step_keeps_gauss_newton_until_the_step_is_small() {
     // A step of 5e-5: the curvature is on, exactly as without the switch.
     let z2: Vec<f64> = z1.iter().map(|v| v + 5e-5).collect();
     let a = at(&mut ocp, &z2, sigma, &lambda);
-    let mut always = GaitOcp::new(
-        &model,
-        GaitSettings {
-            hessian: seawalk::gait::HessianModel::FiniteDifference,
-            ..GaitSettings::default()
-        },
-        None,
-    )
-    .unwrap();
+    let mut always = ocp_with(&model, HessianModel::FiniteDifference, None);
     let b = at(&mut always, &z2, sigma, &lambda);
     let e = rel(&a.h, &b.h);
     assert!(e < 1e-12, "the curvature after a small step: {e}");

@@ -48,14 +48,7 @@ fn mismatch_runs_every_case_deterministically_by_seed() {
     let walk = |seed: u64| {
         let mut s = seawalk::walk::WalkSpec::flat("noise", 4);
         s.scene_toml = experiment::noise_toml(seed);
-        let r = seawalk::walk::run_walk(
-            &model,
-            &p,
-            &s,
-            seawalk::sim::simulation::Recording::Off,
-            &mut |_| {},
-        )
-        .unwrap();
+        let r = walk_common::walk_unrecorded(&model, &p, &s);
         r.outcome.final_y
     };
     let (a, b, c) = (walk(3), walk(3), walk(4));
@@ -102,14 +95,7 @@ fn a_lighter_plant_is_carried_by_the_weight_estimate_without_a_height_error() {
         let mut s = seawalk::walk::WalkSpec::flat("mass_minus10", 12);
         s.mass_scale = Some(vec![1.0 - experiment::MASS_ERROR]);
         s.walk.weight_estimate_s = estimate_s;
-        seawalk::walk::run_walk(
-            &model,
-            &p,
-            &s,
-            seawalk::sim::simulation::Recording::Off,
-            &mut |_| {},
-        )
-        .unwrap()
+        walk_common::walk_unrecorded(&model, &p, &s)
     };
     // Proportional CoM feedback alone leaves the plant high by about
     // 0.1 m g / K_z (K_z = 1e4 N/m).

@@ -3,8 +3,7 @@
 //! transport figures are finite and positive, the CoM tracks the plan, and
 //! the walk starts from and stops at rest.
 use seawalk::model::Model;
-use seawalk::sim::simulation::Recording;
-use seawalk::walk::{run_walk, WalkPhase, WalkSpec, WalkStatus};
+use seawalk::walk::{WalkPhase, WalkSpec, WalkStatus};
 
 mod walk_common;
 
@@ -14,7 +13,7 @@ fn flat_walk_covers_three_metres_and_stops_at_rest() {
     let p = walk_common::coarse_primitive(&model);
     let steps = (3.05 / p.step_length).ceil() as usize;
     let spec = WalkSpec::flat("flat-test", steps);
-    let r = run_walk(&model, &p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let r = walk_common::walk_unrecorded(&model, &p, &spec);
     let m = &r.metrics;
     eprintln!(
         "flat: {:?} {:.3} m in {:.2} s, {} touchdowns, CoM rms {:.2e} m, max {:?}, cot {:?}, wall {:.2} s",

@@ -325,7 +325,6 @@ fn a_step_offset_beyond_reach_is_cut_toward_the_primitive() {
 #[test]
 fn a_push_in_the_dsp_is_planned_for_at_once_with_dsp_push() {
     use seawalk::walk::experiment::{push_spec, set_push_adaptation};
-    use seawalk::walk::run_walk;
     let model = Model::bundled();
     let p = walk_common::coarse_primitive(&model);
     let run = |dsp_push: bool, at_t_ssp: bool| {
@@ -333,14 +332,7 @@ fn a_push_in_the_dsp_is_planned_for_at_once_with_dsp_push() {
         set_push_adaptation(&mut s, true);
         s.walk.replan_settings.dsp_push = dsp_push;
         s.walk.replan_settings.plan_at_t_ssp = at_t_ssp;
-        let r = run_walk(
-            &model,
-            &p,
-            &s,
-            seawalk::sim::simulation::Recording::Off,
-            &mut |_| {},
-        )
-        .unwrap();
+        let r = walk_common::walk_unrecorded(&model, &p, &s);
         assert_eq!(
             r.metrics.status,
             WalkStatus::Completed,

@@ -8,7 +8,7 @@
 use seawalk::model::Model;
 use seawalk::sim::scene::Scene;
 use seawalk::sim::simulation::{Recording, Simulation};
-use seawalk::walk::{run_walk, WalkSpec, WalkStatus};
+use seawalk::walk::{WalkSpec, WalkStatus};
 
 mod walk_common;
 
@@ -58,7 +58,7 @@ fn a_flat_walk_with_the_seesaw_touchdown_options_completes() {
     spec.pattern.swing_lift_m = 0.07;
     spec.pattern.touchdown_window_m = 0.03;
     spec.pattern.hold_early_contact = true;
-    let r = run_walk(&model, &p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let r = walk_common::walk_unrecorded(&model, &p, &spec);
     let m = &r.metrics;
     eprintln!(
         "flat with measured support: {:?} {:.3} m, {} touchdowns, CoM max {:?}",
@@ -86,7 +86,7 @@ fn over_a_step(p: &seawalk::gait::Primitive, start_x: f64, hold: bool) -> (bool,
     spec.pattern.swing_lift_m = 0.07;
     spec.pattern.touchdown_window_m = 0.03;
     spec.pattern.hold_early_contact = hold;
-    let r = run_walk(&model, p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let r = walk_common::walk_unrecorded(&model, p, &spec);
     let m = &r.metrics;
     eprintln!(
         "start {start_x:+.2} hold {hold}: {:?} {:.3} m, {} touchdowns ({})",

@@ -3,6 +3,8 @@
 #![allow(dead_code)]
 use seawalk::gait::{optimize, Actuation, GaitSettings, Primitive, PrimitiveStatus};
 use seawalk::model::Model;
+use seawalk::sim::simulation::Recording;
+use seawalk::walk::{run_walk, WalkResult, WalkSpec};
 
 pub fn coarse_settings(step_length: f64, actuation: Actuation) -> GaitSettings {
     GaitSettings {
@@ -25,4 +27,10 @@ pub fn coarse_primitive(model: &Model) -> Primitive {
         p.violations_fine_grid
     );
     p
+}
+
+/// A walk with no recording and no progress output (the tests read its
+/// metrics and outcome only).
+pub fn walk_unrecorded(model: &Model, p: &Primitive, spec: &WalkSpec) -> WalkResult {
+    run_walk(model, p, spec, Recording::Off, &mut |_| {}).unwrap()
 }
