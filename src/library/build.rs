@@ -18,11 +18,11 @@ use super::index::{
 };
 use super::open::GENERALISATION_FILE;
 use super::regression::Regression;
-use super::warm::{carry, shift, Carry};
+use super::warm::{carry, optimize_carried, shift, Carry};
 use super::{plot, LibraryError, Task};
 use crate::gait::{
-    fig5_svg, fig6_svg, optimize, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel,
-    Primitive, Verification,
+    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel, Primitive,
+    Verification,
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
@@ -491,8 +491,10 @@ fn solve_task(
     let mut last_err = None;
     let mut tried: Vec<Option<Task>> = Vec::new();
     let mut resume: Option<Vec<f64>> = None;
-    // Warm starts that cannot be evaluated (a neighbour shifted out of the
-    // legs' reach) give no primitive: then the default guess gets a last try.
+    // A warm start that cannot be evaluated (a neighbour carried out of
+    // the legs' reach) is pulled toward the default guess until it can
+    // (`warm::optimize_carried`); when no pull evaluates either it gives no
+    // primitive, and the default guess gets a last try.
     while tried.len() < spec.max_attempts || (best.is_none() && !tried.contains(&None)) {
         let cold_now = best.is_none() && !tried.is_empty() && tried.len() + 1 >= spec.max_attempts;
         // An attempt that ran out of iterations with a clean fine grid is
@@ -515,7 +517,8 @@ fn solve_task(
         };
         tried.push(from.map(|c| c.from));
         let t0 = Instant::now();
-        let (status, iterations) = match optimize(model, &s, init, false) {
+        let (solved, carried_share) = optimize_carried(model, &s, init)?;
+        let (status, iterations) = match solved {
             Ok((p, v)) => {
                 let r = (p.status, p.iterations);
                 if p.status == crate::gait::PrimitiveStatus::MaxIterations
@@ -545,6 +548,7 @@ fn solve_task(
         attempts.push(Attempt {
             warm_start_from: from.map(|c| c.from),
             secant_with: from.and_then(|c| c.with),
+            carried_share,
             status,
             iterations,
             solve_time_s: t0.elapsed().as_secs_f64(),

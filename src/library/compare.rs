@@ -114,7 +114,8 @@ fn sweep(
             },
             None => None,
         };
-        let mut r = optimize(model, &s, warm.clone(), false);
+        // A carry out of the legs' reach is pulled toward the default guess.
+        let mut r = super::warm::optimize_carried(model, &s, warm.clone())?.0;
         // A warm start that fails (or cannot start) is retried from the default guess.
         let retry = match &r {
             Ok((p, _)) => !p.status.is_solved() && warm.is_some(),

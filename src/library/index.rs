@@ -39,6 +39,11 @@ pub struct Attempt {
     /// primitive shifted to this task; see `library::warm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub secant_with: Option<Task>,
+    /// The share `s` of the carried start kept when it had to be pulled
+    /// toward the default guess to evaluate (`z_0 + s (z - z_0)`,
+    /// `library::warm::pull_to_default`); absent: used as carried.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub carried_share: Option<f64>,
     /// How it ended.
     pub status: PrimitiveStatus,
     /// SQP iterations.

@@ -35,4 +35,4 @@ pub use plot::line_chart;
 pub use regression::Regression;
 pub use task::{parse_range, task_grid, Shard, Task, TASK_RESOLUTION};
 pub use trajectory::{StepTrajectory, Trajectory, TrajectoryPoint};
-pub use warm::{carry, secant, secant_weight, shift, Carry};
+pub use warm::{carry, optimize_carried, pull_to_default, secant, secant_weight, shift, Carry};

@@ -21,9 +21,23 @@
 //! Measured (default settings, 0.08 m from 0.10 m): shift 23 SQP
 //! iterations, secant with 0.12 m 20, the raw neighbour 42 of which 18
 //! elastic.
+//!
+//! A carry can still ask the legs for more than they reach: the rigid
+//! optima stand on nearly straight knees (`knee_min` plus the margin), so
+//! 2 cm longer ends leave the leg IK without a solution and the objective
+//! is not finite at the start. Such a start is **pulled** toward the new
+//! task's default guess `z_0`: `z_0 + s (z - z_0)`, halving `s` until the
+//! OCP evaluates it ([`pull_to_default`]). Both `z` and `z_0` have the new
+//! task's ends, and the coefficients are affine in `z`, so every pulled
+//! start is a convex combination of two curve sets with exactly those
+//! ends.
 use super::build::task_settings as settings_of;
 use super::{LibraryError, Task};
-use crate::gait::{initial_guess, Curves, GaitSettings};
+use crate::gait::{
+    initial_guess, optimize, Curves, GaitError, GaitOcp, GaitSettings, Primitive, Verification,
+};
+use crate::model::Model;
+use crate::sqp::Problem;
 
 /// Largest |extrapolation weight| of a secant (beyond it: the shift).
 const MAX_SECANT_WEIGHT: f64 = 2.0;
@@ -126,6 +140,68 @@ pub fn carry(
         with: None,
     };
     Ok(Some((c, shift(base, &n, &zn, to)?)))
+}
+
+/// Halvings of the pull before a carried start is dropped (at s = 1/64
+/// it is all but the default guess, which the caller tries anyway).
+const MAX_PULLS: u32 = 6;
+
+/// Whether the OCP's objective and constraints are finite at `z`.
+fn evaluates(ocp: &mut GaitOcp, z: &[f64], g: &mut [f64]) -> bool {
+    if !ocp.objective(z).is_finite() {
+        return false;
+    }
+    ocp.constraints(z, g);
+    g.iter().all(|v| v.is_finite())
+}
+
+/// The start `z0 + s (z - z0)` of task settings `s_task`, with `z0` its
+/// default guess, for the largest `s` of 1, 1/2, .., 1/64 at which the OCP
+/// evaluates; with that `s` (1: `z` as it is). None when none evaluates.
+pub fn pull_to_default(
+    model: &Model,
+    s_task: &GaitSettings,
+    z: &[f64],
+) -> Result<Option<(Vec<f64>, f64)>, LibraryError> {
+    let mut ocp = GaitOcp::new(model, s_task.clone(), None)?;
+    let z0 = initial_guess(ocp.curves(), s_task);
+    if z.len() != z0.len() {
+        return Ok(None);
+    }
+    let mut g = vec![0.0; ocp.m()];
+    for k in 0..=MAX_PULLS {
+        let share = 0.5f64.powi(k as i32);
+        let zs: Vec<f64> = z0.iter().zip(z).map(|(a, b)| a + share * (b - a)).collect();
+        if evaluates(&mut ocp, &zs, &mut g) {
+            return Ok(Some((zs, share)));
+        }
+    }
+    Ok(None)
+}
+
+/// `optimize` from the carried start `init`; a start it cannot begin from
+/// (not evaluable, see [`pull_to_default`]) is pulled toward the default
+/// guess and solved again. Returns the share `s` of the carry kept when it
+/// was pulled (None: as carried, or no start).
+#[allow(clippy::type_complexity)]
+pub fn optimize_carried(
+    model: &Model,
+    s_task: &GaitSettings,
+    init: Option<Vec<f64>>,
+) -> Result<(Result<(Primitive, Verification), GaitError>, Option<f64>), LibraryError> {
+    let Some(z) = init else {
+        return Ok((optimize(model, s_task, None, false), None));
+    };
+    let r = optimize(model, s_task, Some(z.clone()), false);
+    if r.is_ok() {
+        return Ok((r, None));
+    }
+    Ok(match pull_to_default(model, s_task, &z)? {
+        // Evaluable as it is: the failure has another cause.
+        Some((_, 1.0)) => (r, None),
+        Some((zp, share)) => (optimize(model, s_task, Some(zp), false), Some(share)),
+        None => (r, None),
+    })
 }
 
 #[cfg(test)]
