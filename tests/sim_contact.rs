@@ -328,3 +328,71 @@ fn box_sliding_into_a_step_riser_is_stopped_not_lifted() {
     assert!(e.q()[1] < 0.05, "not lifted onto the step");
     assert!(e.v()[0] <= 1e-3, "stopped or bounced back");
 }
+
+/// The see-saw of the Fig. 1 obstacle (`scenes/seesaw_obstacle.toml`) on its
+/// block, released 0.05 rad front-down with no pivot friction.
+fn obstacle_plank() -> (Seesaw, Terrain) {
+    let plank = Seesaw::new(
+        SeesawSpec {
+            pivot: [1.45, 0.075],
+            back: 0.55,
+            front: 0.45,
+            thickness: 0.05,
+            top: 0.025,
+            mass: 8.0,
+            angle: 0.0,
+            damping: 0.0,
+        },
+        G,
+    );
+    let block = [
+        [-5.0, 0.0],
+        [0.5, 0.0],
+        [0.5, 0.05],
+        [1.0, 0.05],
+        [1.0, 0.0],
+        [8.0, 0.0],
+    ];
+    (plank, Terrain::Profile(Profile::new(&block).unwrap()))
+}
+
+#[test]
+fn obstacle_plank_alone_only_loses_energy_and_comes_to_rest_on_its_block() {
+    // Its centre of mass is 50 mm behind the pivot: it swings back, strikes
+    // the block with its rear end and rests there (bottom face on the
+    // block top at psi = 0). The penalty contact may only dissipate: the
+    // mechanical energy never rises above its start, the rebounds die out.
+    let (p, terrain) = obstacle_plank();
+    let bodies: [&dyn Multibody; 1] = [&p];
+    let mut e = Engine::new(
+        &bodies,
+        &[0.05],
+        &[0.0],
+        terrain,
+        ContactParams::default(),
+        EngineSettings::default(),
+    )
+    .unwrap();
+    let e0 = e.energy(&bodies).total();
+    let (mut worst, mut strikes, mut was_in_contact) = (f64::NEG_INFINITY, 0, false);
+    for _ in 0..(2.0 / e.settings().dt).round() as usize {
+        assert_eq!(e.step(&bodies), StepStatus::Ok);
+        worst = worst.max(e.energy(&bodies).total() - e0);
+        let touching = e.q()[0] < 1e-4;
+        if touching && !was_in_contact {
+            strikes += 1;
+        }
+        was_in_contact = touching;
+    }
+    let drop = e0 - e.energy(&bodies).total();
+    eprintln!(
+        "plank: start {e0:.4} J, largest rise {worst:.2e} J, lost {drop:.4} J, \
+         {strikes} strikes, end psi {:.2e} rad, rate {:.2e} rad/s",
+        e.q()[0],
+        e.v()[0]
+    );
+    assert!(worst < 1e-6, "energy rose by {worst} J");
+    // Released 0.05 rad up, it had m g (0.05 m)(sin 0.05) ~ 0.2 J to lose.
+    assert!(drop > 0.15, "the impacts dissipate: lost {drop} J");
+    assert!(e.q()[0].abs() < 1e-3 && e.v()[0].abs() < 1e-3);
+}

@@ -74,7 +74,7 @@ fn a_trunk_offset_beyond_reach_is_cut_to_the_largest_reached_fraction() {
         0.0,
         0.0,
     ];
-    assert!(!r.sample(&f, warp).is_finite());
+    assert!(!r.sample(&f, warp).is_reached());
     // Within reach nothing changes.
     let mut g = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
     g.trunk_extra = [0.01, 0.0, 0.0, 0.0, 0.0];
@@ -316,7 +316,7 @@ fn a_step_offset_beyond_reach_is_cut_toward_the_primitive() {
     g.trunk[0] = Ramp::constant(off * b);
     assert_eq!(r.sample(&g, warp), s, "the plan offset is left out");
     g.trunk[0] = Ramp::constant(off * (b + 1.0 / 256.0));
-    assert!(!r.sample(&g, warp).is_finite());
+    assert!(!r.sample(&g, warp).is_reached());
 }
 
 /// With `dsp_push` a push in the double support is planned for at once

@@ -113,3 +113,53 @@ fn holding_an_early_contact_walks_over_a_step_nobody_modelled() {
         assert!(r.1 > 0.9, "a completed walk ends on the block: {r:?}");
     }
 }
+
+/// A trunk raised until the stance knee is nearly straight gives a finite
+/// sample whose rates run away (the see-saw's fall: a 9 mm height offset
+/// asked for 2e9 rad/s² at the knee): such a sample is not reached, and the
+/// cut toward the primitive gives one with the knees bent and bounded
+/// rates.
+#[test]
+fn a_nearly_straight_knee_is_out_of_reach_and_cut_toward_the_primitive() {
+    use seawalk::model::Foot;
+    use seawalk::walk::MIN_KNEE_RAD;
+    use seawalk::walk::{Ramp, StepFrame, StepReference};
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let r = StepReference::new(&p).unwrap();
+    let warp = [0.5 * r.t_ssp(), 1.0, 0.0];
+    let bare = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+    let nominal = r.sample(&bare, warp);
+    assert!(nominal.is_reached(), "stance knee {}", nominal.y[4]);
+    // Raise the trunk in 0.1 mm steps until the stance knee is below the
+    // bound while the sample is still finite.
+    let mut f = bare;
+    let mut dz = 0.0;
+    let straight = loop {
+        dz += 1e-4;
+        assert!(dz < 0.2, "the stance leg straightens within 0.2 m");
+        f.trunk[1] = Ramp::constant(dz);
+        let s = r.sample(&f, warp);
+        if s.y[4] < MIN_KNEE_RAD {
+            break s;
+        }
+    };
+    assert!(straight.is_finite(), "finite at knee {}", straight.y[4]);
+    assert!(!straight.is_reached());
+    let (cut, b) = r
+        .toward_primitive(&f, warp)
+        .expect("the primitive is reached");
+    assert!(cut.is_reached() && b > 0.0 && b < 1.0, "fraction {b}");
+    let rate = |s: &seawalk::walk::RefSample| s.ydd.amax();
+    eprintln!(
+        "trunk +{:.1} mm: knee {:.3} rad, |ydd| {:.0}; cut to {b:.3}: knee {:.3}, |ydd| {:.0}; primitive knee {:.3}, |ydd| {:.0}",
+        dz * 1e3,
+        straight.y[4],
+        rate(&straight),
+        cut.y[4],
+        rate(&cut),
+        nominal.y[4],
+        rate(&nominal)
+    );
+    assert!(rate(&cut) < rate(&straight));
+}

@@ -368,7 +368,7 @@ impl WalkController {
             contact_fz: s.contact_fz,
         };
         let mut out = self.pattern.update(&self.model, &input);
-        self.held = out.desired.check().is_err();
+        self.held = out.desired.check().is_err() || !out.reached;
         if self.held {
             self.reference_failures += 1;
             if let Some(l) = &self.last_tick {

@@ -30,7 +30,7 @@ pub use pattern::{
 };
 pub use ramp::{bump, smooth_step, Ramp};
 pub use record::{TraceRow, WalkRecord};
-pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp};
+pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp, MIN_KNEE_RAD};
 pub use replan::{ReplanInput, ReplanSettings, ReplanStats, StepReplanner, SwingRetarget};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
 pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};

@@ -164,6 +164,9 @@ pub struct PatternOutput {
     /// [`ReplanSettings::plan_at_t_ssp`] at the primitive's `t_ssp` after
     /// an early one.
     pub plan_due: bool,
+    /// The sample is reached ([`RefSample::is_reached`](super::reference::RefSample::is_reached)):
+    /// finite, knees not straight. Otherwise the caller holds the last one.
+    pub reached: bool,
 }
 
 /// State of the current step.
@@ -499,6 +502,7 @@ impl PatternGenerator {
             touchdown,
             new_step,
             plan_due,
+            reached: rs.is_reached(),
         }
     }
 
@@ -560,7 +564,7 @@ impl PatternGenerator {
         let full = self.step.frame.trunk_extra[0];
         let (mut rs, mut scale) = self.reference.reachable_sample(&mut self.step.frame, warp);
         let mut base = 1.0;
-        if !rs.is_finite() && self.settings.reach_base_cut {
+        if !rs.is_reached() && self.settings.reach_base_cut {
             if let Some((s, b)) = self.reference.toward_primitive(&self.step.frame, warp) {
                 (rs, scale, base) = (s, 0.0, b);
             }

@@ -208,7 +208,22 @@ impl StepReference {
     }
 }
 
+/// Smallest knee angle of a sample the legs are taken to reach \[rad\].
+/// Near a straight knee the leg IK's rates grow without bound before its
+/// angle becomes non-finite: traced on the see-saw, a stance knee driven
+/// straight by a 9 mm trunk-height offset asked for ÿ = -102 / -190 /
+/// -849 rad/s² at 0.10 / 0.077 / 0.046 rad and 2e9 at 0, and the planned
+/// wrench followed (f_x -2e9 N). The primitives' own knees stay above
+/// 0.2 rad on flat ground, so this never cuts a flat walk.
+pub const MIN_KNEE_RAD: f64 = 0.1;
+
 impl RefSample {
+    /// Finite, with both knees bent at least [`MIN_KNEE_RAD`]: a sample
+    /// the legs reach with bounded rates.
+    pub fn is_reached(&self) -> bool {
+        self.is_finite() && self.y[4] >= MIN_KNEE_RAD && self.y[7] >= MIN_KNEE_RAD
+    }
+
     /// Every number is finite (the kernel's leg IK reached its targets).
     pub fn is_finite(&self) -> bool {
         let v = |m: &Vec9| m.iter().all(|x| x.is_finite());
@@ -221,14 +236,15 @@ impl RefSample {
 
 impl StepReference {
     /// The sample at `warp` with the frame's extra trunk offset scaled to
-    /// the largest fraction (to 1/256, by bisection) whose sample is finite,
+    /// the largest fraction (to 1/256, by bisection) whose sample is reached
+    /// ([`RefSample::is_reached`]),
     /// and that fraction; `frame.trunk_extra` is left scaled. Fraction 1
     /// when the full offset is reached, or when even none is (then the
-    /// non-finite sample is returned for the caller to refuse).
+    /// unreached sample is returned for the caller to refuse).
     pub fn reachable_sample(&self, frame: &mut StepFrame, warp: Warp) -> (RefSample, f64) {
         let full = frame.trunk_extra;
         let rs = self.sample(frame, warp);
-        if rs.is_finite() || full == [0.0; N_END] {
+        if rs.is_reached() || full == [0.0; N_END] {
             return (rs, 1.0);
         }
         let mut at = |scale: f64| {
@@ -236,7 +252,7 @@ impl StepReference {
             self.sample(frame, warp)
         };
         let best = at(0.0);
-        if !best.is_finite() {
+        if !best.is_reached() {
             frame.trunk_extra = full;
             return (rs, 1.0);
         }
@@ -266,11 +282,11 @@ impl StepReference {
             self.sample(&f, warp)
         };
         let full = at(1.0);
-        if full.is_finite() {
+        if full.is_reached() {
             return Some((full, 1.0));
         }
         let best = at(0.0);
-        if !best.is_finite() {
+        if !best.is_reached() {
             return None;
         }
         Some(largest_reached(at, best))
@@ -284,7 +300,7 @@ fn largest_reached(mut at: impl FnMut(f64) -> RefSample, mut best: RefSample) ->
     for _ in 0..8 {
         let mid = 0.5 * (lo + hi);
         let s = at(mid);
-        if s.is_finite() {
+        if s.is_reached() {
             (lo, best) = (mid, s);
         } else {
             hi = mid;
