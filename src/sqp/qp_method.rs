@@ -34,10 +34,10 @@ use super::sparse_qp::SparseActiveSet;
 /// variables (the gait: 130 560 nonzeros, n = 165), where clarabel's KKT
 /// factorisation fills in and the active set only passes over the rows.
 /// Sparse transcriptions with many equalities (double integrator, hanging
-/// chain: a few nonzeros per row, working sets of m) stay with clarabel.
-/// Beyond `AUTO_DENSE_MAX_N`, such sparse problems go to the sparse
-/// active set (fixed-pattern KKT; measured 1.8-7x faster than clarabel on
-/// the scaling families at n = 598-3003).
+/// chain: a few nonzeros per row, working sets of m) go to the sparse
+/// active set above `DENSE_MAX_N` (fixed-pattern KKT; measured 1.8-7x
+/// faster than clarabel on the scaling families at n = 598-3003, and on the
+/// double integrator at n = 93 1.25 against 23 ms).
 /// Measured in `docs/sqp.md`.
 pub const AUTO_DENSE_MAX_N: usize = 400;
 /// See [`AUTO_DENSE_MAX_N`].
@@ -174,7 +174,7 @@ pub fn resolve(method: QpMethod, n: usize, nnz_j: usize, low_rank: bool) -> QpMe
         QpMethod::Auto if n > DENSE_MAX_N && n <= AUTO_DENSE_MAX_N && dense_rows => {
             QpMethod::DenseActiveSet
         }
-        QpMethod::Auto if n > AUTO_DENSE_MAX_N && !dense_rows => QpMethod::SparseActiveSet,
+        QpMethod::Auto if n > DENSE_MAX_N && !dense_rows => QpMethod::SparseActiveSet,
         QpMethod::Auto => QpMethod::Clarabel,
         m => m,
     }

@@ -58,6 +58,9 @@ pub(super) struct Kkt {
     ldl: QDLDLFactorisation<f64>,
     res: Vec<f64>,
     dx: Vec<f64>,
+    /// Triangular solves since the counter was last taken (refinement's
+    /// included).
+    solves: u32,
 }
 
 impl std::fmt::Debug for Kkt {
@@ -135,6 +138,7 @@ impl Kkt {
             ldl,
             res: vec![0.0; nk],
             dx: vec![0.0; nk],
+            solves: 0,
             pattern,
         })
     }
@@ -142,6 +146,11 @@ impl Kkt {
     /// Nonzeros of the factor `L` (fill-in included).
     pub fn nnz_l(&self) -> usize {
         self.ldl.nnzL()
+    }
+
+    /// Triangular solves since the last call (and reset the count).
+    pub fn take_solves(&mut self) -> u32 {
+        std::mem::take(&mut self.solves)
     }
 
     /// Values for `P` (`p`, on its pattern), `A` (`a`), the rows marked
@@ -230,6 +239,7 @@ impl Kkt {
     pub fn solve(&mut self, rhs: &[f64], sol: &mut [f64], steps: u32) -> f64 {
         sol.copy_from_slice(rhs);
         self.ldl.solve(sol);
+        self.solves += 1;
         let scale = 1.0 + rhs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut res = self.residual(rhs, sol);
         for _ in 0..steps {
@@ -238,6 +248,7 @@ impl Kkt {
             }
             self.dx.copy_from_slice(&self.res);
             self.ldl.solve(&mut self.dx);
+            self.solves += 1;
             for (s, d) in sol.iter_mut().zip(&self.dx) {
                 *s += d;
             }

@@ -314,6 +314,7 @@ impl SparseQp {
         }
         self.start.copy_from_slice(&self.side);
         self.info = SparseQpInfo::default();
+        self.kkt.take_solves();
         let mut status = self.active_set(self.settings.max_iter);
         if status != SparseQpStatus::Solved {
             self.info.repaired = true;
@@ -327,6 +328,7 @@ impl SparseQp {
             status = self.run_fallback();
         }
         self.info.status = status;
+        self.info.solves = self.kkt.take_solves();
         self.info.active = self.side.iter().filter(|&&s| s != Side::Off).count();
         self.info.changes = self
             .side
@@ -408,6 +410,13 @@ impl SparseQp {
                 .solve(&self.rhs, &mut self.sol, self.settings.refine_steps);
             let scale = 1.0 + inf_norm(&self.rhs);
             let bad = !(res <= INCONSISTENT * scale);
+            if bad && !have_good && cold_tried {
+                // The equalities alone are inconsistent too (singular: a
+                // vertex QP whose Hessian has no curvature on the states).
+                // Accepting that solution as the last consistent one led
+                // 40 iterations astray; the repair starts from the kept x.
+                return SparseQpStatus::MaxIterations;
+            }
             if bad && !have_good && !cold_tried {
                 // The warm start itself is inconsistent (dependent rows with
                 // conflicting sides, e.g. a seed from an interior-point

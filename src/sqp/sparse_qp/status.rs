@@ -47,6 +47,8 @@ pub struct SparseQpInfo {
     /// Numeric KKT factorisations (an unchanged matrix and active set, as in
     /// a second-order correction, reuses the last one).
     pub factorisations: u32,
+    /// Triangular solves with the factor (iterative refinement's included).
+    pub solves: u32,
     /// The active-set iteration failed and the augmented Lagrangian
     /// repair ran (its Newton steps count in `iterations` and
     /// `factorisations`).
