@@ -84,7 +84,8 @@ pub struct DemoSettings {
     /// walk's 0.175 m/s, 0.248 m Fig. 7's 0.31 m/s).
     pub sea_lengths: Vec<f64>,
     /// Step lengths of the rigid-optimal library \[m\] (empty: no rigid
-    /// library and no speed experiment).
+    /// library and no speed experiment); the SEA library's, so every speed
+    /// row has a rigid task.
     pub rigid_lengths: Vec<f64>,
     /// The walking experiments to run, of `flat`, `seesaw`, `push`,
     /// `speed`, `mismatch` (default all; `push` is skipped when quick).
@@ -102,7 +103,7 @@ impl Default for DemoSettings {
             cache: PathBuf::from("out/cache"),
             library_gait: crate::gait::GaitSettings::default(),
             sea_lengths: vec![0.06, 0.10, 0.14, 0.18, 0.22, 0.248],
-            rigid_lengths: vec![0.06, 0.10, 0.14, 0.18, 0.22],
+            rigid_lengths: vec![0.06, 0.10, 0.14, 0.18, 0.22, 0.248],
             walk_experiments: ["flat", "seesaw", "push", "speed", "mismatch"]
                 .map(String::from)
                 .to_vec(),

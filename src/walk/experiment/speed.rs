@@ -5,7 +5,7 @@
 //! trajectories fail on the SEA robot above 0.1 m/s.
 use super::runs::{walk_into, walk_into_sub, write_svg};
 use super::{base_metrics, set_known, ExperimentOptions};
-use crate::gait::{Actuation, Primitive};
+use crate::gait::{Actuation, Primitive, PrimitiveStatus};
 use crate::library::{Library, Task};
 use crate::model::Model;
 use crate::sim::simulation::Progress;
@@ -72,41 +72,11 @@ pub fn speed_over(
     let mut best: Option<(f64, Primitive)> = None;
     for (k, &l) in lengths.iter().enumerate() {
         for (a, lib) in [(Actuation::Sea, sea), (Actuation::Rigid, rigid)] {
-            let entry = lib.entry(Task::new(l, 0.0));
-            let solved = entry.is_some_and(|e| e.is_solved());
-            let mut row = json!({"actuation": a.as_str(), "step_length_m": l});
-            // How the library's task ended (`solved_acceptable` is walked
-            // like `solved`); for a missing primitive, which group bound.
-            set_known(
-                &mut row,
-                "primitive_status",
-                entry.map(|e| e.status.as_str()),
-            );
-            if !solved {
-                row["status"] = json!("no_primitive");
-                if entry.is_none() {
-                    row["reason"] = json!("the library has no task at this step length");
-                }
-                let stored = entry.and_then(|_| lib.primitive(Task::new(l, 0.0)).ok());
-                set_known(
-                    &mut row,
-                    "binding_group",
-                    stored.and_then(|p| p.binding_group),
-                );
-                row["fell"] = json!(true);
-                row["speed_m_s"] = json!(l / sea.settings_for(Task::new(l, 0.0)).duration());
-            } else {
-                let p = lib.primitive(Task::new(l, 0.0)).map_err(lib_err)?;
-                let v = primitive_speed(&p);
-                let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
-                let spec = WalkSpec::flat("speed", steps);
-                let sub = format!("{}_L{l:.3}", a.as_str());
-                let (r, sub_row) = walk_into_sub(model, &p, spec, o.adaptation, dir, &sub)?;
-                row = merge(row, sub_row);
-                row["speed_m_s"] = json!(v);
-                row["dir"] = json!(sub);
-                let ok = r.metrics.status == WalkStatus::Completed;
-                if a == Actuation::Sea && ok && best.as_ref().map_or(true, |b| v > b.0) {
+            // The SEA library's timing gives a missing task's speed.
+            let timing = sea.settings_for(Task::new(l, 0.0)).duration();
+            let (row, walked) = speed_row(model, lib, a, l, timing, o, run_s, dir)?;
+            if let Some((v, p)) = walked {
+                if a == Actuation::Sea && best.as_ref().map_or(true, |b| v > b.0) {
                     best = Some((v, p));
                 }
             }
@@ -117,35 +87,16 @@ pub fn speed_over(
             });
         }
     }
-    let fastest = |a: &str| {
-        rows.iter()
-            .filter(|r| r["actuation"] == a && r["status"] == "completed")
-            .filter_map(|r| r["speed_m_s"].as_f64())
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
-    };
-    let (fastest_sea, fastest_rigid) = (fastest("sea"), fastest("rigid"));
     write_svg(dir, "speed.svg", speed_svg(&rows, run_s))?;
     write_csv(dir, &rows)?;
-    // The main run: the fastest SEA walk, with full-rate logs.
-    let mut m = match best {
-        Some((_, p)) => {
-            let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
-            let spec = WalkSpec::flat("speed", steps);
-            base_metrics(&walk_into(model, &p, spec, o.adaptation, dir, progress)?)
-        }
-        None => json!({"status": "fell", "fell": true, "reason": "no SEA primitive walked",
-                       "distance_m": 0.0, "duration_s": 0.0}),
-    };
+    let mut m = main_run(model, best.map(|b| b.1), o, run_s, dir, progress)?;
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("speed"));
     v.insert("run_s".into(), json!(run_s));
     // No run of an actuation walked: the field is absent, not a null (a
     // null marks a non-finite number, `mark_non_finite`).
-    for (key, fastest) in [
-        ("fastest_sea_m_s", fastest_sea),
-        ("fastest_rigid_m_s", fastest_rigid),
-    ] {
-        if let Some(x) = fastest {
+    for (key, a) in [("fastest_sea_m_s", "sea"), ("fastest_rigid_m_s", "rigid")] {
+        if let Some(x) = fastest(&rows, a) {
             v.insert(key.into(), json!(x));
         }
     }
@@ -157,6 +108,99 @@ pub fn speed_over(
     );
     v.insert("rows".into(), json!(rows));
     Ok(m)
+}
+
+/// One row of the table: actuation `a` at step length `l` from `lib`
+/// (`duration` the step time for a row without a primitive). The speed
+/// and primitive of a run that completed, if it did.
+#[allow(clippy::too_many_arguments)]
+fn speed_row(
+    model: &Model,
+    lib: &Library,
+    a: Actuation,
+    l: f64,
+    duration: f64,
+    o: &ExperimentOptions,
+    run_s: f64,
+    dir: &Path,
+) -> Result<(Value, Option<(f64, Primitive)>), WalkError> {
+    let entry = lib.entry(Task::new(l, 0.0));
+    let mut row = json!({"actuation": a.as_str(), "step_length_m": l});
+    // How the library's task ended (`solved_acceptable` is walked like
+    // `solved`); for a missing primitive, which group bound.
+    set_known(
+        &mut row,
+        "primitive_status",
+        entry.map(|e| e.status.as_str()),
+    );
+    if !entry.is_some_and(|e| e.is_solved()) {
+        row["status"] = json!("no_primitive");
+        let stored = entry.and_then(|_| lib.primitive(Task::new(l, 0.0)).ok());
+        let group = stored.and_then(|p| p.binding_group);
+        row["reason"] = json!(no_primitive_reason(
+            entry.map(|e| e.status),
+            group.as_deref()
+        ));
+        set_known(&mut row, "binding_group", group);
+        row["fell"] = json!(true);
+        row["speed_m_s"] = json!(l / duration);
+        return Ok((row, None));
+    }
+    let p = lib.primitive(Task::new(l, 0.0)).map_err(lib_err)?;
+    let v = primitive_speed(&p);
+    let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
+    let spec = WalkSpec::flat("speed", steps);
+    let sub = format!("{}_L{l:.3}", a.as_str());
+    let (r, sub_row) = walk_into_sub(model, &p, spec, o.adaptation, dir, &sub)?;
+    let mut row = merge(row, sub_row);
+    row["speed_m_s"] = json!(v);
+    row["dir"] = json!(sub);
+    let walked = (r.metrics.status == WalkStatus::Completed).then_some((v, p));
+    Ok((row, walked))
+}
+
+/// Why a row has no primitive: no task, or how its task ended.
+fn no_primitive_reason(status: Option<PrimitiveStatus>, group: Option<&str>) -> String {
+    match (status, group) {
+        (None, _) => "the library has no task at this step length".into(),
+        (Some(s), Some(g)) => format!(
+            "the library's task ended {}, binding constraint group {g}",
+            s.as_str()
+        ),
+        // E.g. `max_iterations` at a point that holds on the fine grid.
+        (Some(s), None) => format!(
+            "the library's task ended {} with every constraint holding on the 1 ms grid (not certified optimal)",
+            s.as_str()
+        ),
+    }
+}
+
+/// The fastest completed speed of actuation `a` in the rows.
+fn fastest(rows: &[Value], a: &str) -> Option<f64> {
+    rows.iter()
+        .filter(|r| r["actuation"] == a && r["status"] == "completed")
+        .filter_map(|r| r["speed_m_s"].as_f64())
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+}
+
+/// The main run: the fastest SEA walk, with full-rate logs.
+fn main_run(
+    model: &Model,
+    best: Option<Primitive>,
+    o: &ExperimentOptions,
+    run_s: f64,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    Ok(match best {
+        Some(p) => {
+            let steps = (run_s / (p.timing.t_ssp + p.timing.t_dsp)).ceil() as usize;
+            let spec = WalkSpec::flat("speed", steps);
+            base_metrics(&walk_into(model, &p, spec, o.adaptation, dir, progress)?)
+        }
+        None => json!({"status": "fell", "fell": true, "reason": "no SEA primitive walked",
+                       "distance_m": 0.0, "duration_s": 0.0}),
+    })
 }
 
 fn merge(mut a: Value, b: Value) -> Value {
@@ -213,4 +257,26 @@ pub fn speed_svg(rows: &[Value], run_s: f64) -> Result<String, String> {
             (PAPER_RIGID_LIMIT_M_S, 0.0),
         )],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row without a primitive says why: no task, the binding group, or
+    /// an unsolved task that holds on the fine grid.
+    #[test]
+    fn a_row_without_a_primitive_says_why() {
+        assert!(no_primitive_reason(None, None).contains("no task"));
+        let g = no_primitive_reason(Some(PrimitiveStatus::MaxIterations), Some("clearance"));
+        assert!(
+            g.contains("max_iterations") && g.contains("clearance"),
+            "{g}"
+        );
+        let n = no_primitive_reason(Some(PrimitiveStatus::MaxIterations), None);
+        assert!(
+            n.contains("max_iterations") && n.contains("not certified"),
+            "{n}"
+        );
+    }
 }
