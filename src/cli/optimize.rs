@@ -170,6 +170,28 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
         b.eval_par_cpu_ms,
         b.peak_rss_mb
     );
+    let w = &b.warm_online;
+    println!(
+        "online warm path (NLP + solver built once: {:.1} + {:.1} ms; re-target + reload {:.2} + {:.2} ms):",
+        1e3 * w.construction_s[0],
+        1e3 * w.construction_s[1],
+        1e3 * w.retarget_s[0],
+        1e3 * w.retarget_s[1]
+    );
+    for r in &w.runs {
+        println!(
+            "  {:<17} {:>7.1} ms (predictor {:>5.1})  {:>3} it.  {}  start inf_pr {:.1e} inf_du {:.1e} |z - z*| {:.1e}  cost (1 ms) rel. diff {:.1e}",
+            r.start,
+            1e3 * r.total_s,
+            1e3 * r.predictor_s,
+            r.iterations,
+            r.status,
+            r.start_inf_pr,
+            r.start_inf_du,
+            r.start_error,
+            r.cost_rel_diff
+        );
+    }
     match &b.ipopt {
         Ok(r) => {
             println!(

@@ -129,6 +129,15 @@ impl Curves {
         3 * self.trunk_free() + c * self.swing_free()
     }
 
+    /// The same curves for step length `step` (only the constants of the
+    /// affine map change: the swing-sole ends and the trunk's cyclic shift).
+    pub fn with_step_length(&self, step: f64) -> Curves {
+        Curves {
+            step,
+            ..self.clone()
+        }
+    }
+
     /// Step height h [m].
     pub fn step_height(&self) -> f64 {
         self.rise

@@ -22,6 +22,7 @@ mod point;
 mod primitive;
 mod settings;
 mod verify;
+mod warm;
 
 pub use constraints::{Group, Limits, RowSpec};
 pub use curves::{Coefficients, Curves, N_END, N_U};
@@ -35,3 +36,4 @@ pub use point::{
 pub use primitive::{optimize, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing};
 pub use settings::{Actuation, GaitSettings, HessianModel};
 pub use verify::{limit_scale, verify, GroupViolation, Sample, Verification, FINE_DT};
+pub use warm::{tangent, StepSolver, StepTangent, WarmSolve};

@@ -25,6 +25,7 @@ use std::ops::Range;
 
 mod export;
 mod hessian;
+mod sensitivity;
 pub use export::{CheckPoint, NlpExport, PointMap, RowExport};
 
 /// One grid point's input map.
@@ -38,6 +39,10 @@ struct GridPoint {
     lcol: Vec<usize>,
     vals: Vec<f64>,
     h: [f64; N_U],
+    /// `d h / d L`: the constants are affine in the step length L (the
+    /// swing-sole ends and the trunk's cyclic shift), `h = h0 + L dh`.
+    dh: [f64; N_U],
+    h0: [f64; N_U],
     /// Sorted global columns the point depends on.
     local: Vec<usize>,
     /// Input i's entries cover the local columns `runs[i]..` in order
@@ -574,9 +579,19 @@ fn ext_inputs_of(kpat: &[(usize, usize)], derived: &[Vec<(usize, f64)>]) -> Vec<
 fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>, usize) {
     let mut points = Vec::with_capacity(at.len());
     let mut blk_len = 0;
+    let step = curves.step_length();
+    let plus_one = curves.with_step_length(step + 1.0);
+    let (mut p1, mut c1, mut v1) = (Vec::new(), Vec::new(), Vec::new());
     for &PointAt { t, .. } in at {
         let (mut ptr, mut cols, mut vals, mut h) = (Vec::new(), Vec::new(), Vec::new(), [0.0; N_U]);
         curves.input_map(t, &mut ptr, &mut cols, &mut vals, &mut h);
+        let mut h1 = [0.0; N_U];
+        p1.clear();
+        c1.clear();
+        v1.clear();
+        plus_one.input_map(t, &mut p1, &mut c1, &mut v1, &mut h1);
+        let dh: [f64; N_U] = std::array::from_fn(|i| h1[i] - h[i]);
+        let h0 = std::array::from_fn(|i| h[i] - step * dh[i]);
         let mut local = cols.clone();
         local.sort_unstable();
         local.dedup();
@@ -593,6 +608,8 @@ fn grid_points(curves: &Curves, at: &[PointAt], n_ext: usize) -> (Vec<GridPoint>
             lcol,
             vals,
             h,
+            dh,
+            h0,
             local,
             runs,
             rows: (0, 0),

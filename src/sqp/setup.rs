@@ -268,6 +268,77 @@ impl<P: Problem> Solver<P> {
         &self.problem
     }
 
+    /// The problem, to change its data (not its sizes, patterns or which
+    /// bounds are finite); call [`Solver::reload`] after.
+    pub fn problem_mut(&mut self) -> &mut P {
+        &mut self.problem
+    }
+
+    /// After the problem's data changed ([`Solver::problem_mut`], e.g. a
+    /// re-targeted parameter): re-reads its bounds and initial point and
+    /// re-scales there, as `new` does, keeping the patterns and the QP, so
+    /// the next solve pays no construction. Errors when the size, the
+    /// Jacobian's nonzero count or the finiteness of a bound changed.
+    pub fn reload(&mut self) -> Result<(), SqpError> {
+        let name = self.problem.name().to_string();
+        let dim = |what, expected, got| SqpError::DimensionMismatch {
+            problem: name.clone(),
+            what,
+            expected,
+            got,
+        };
+        let p = &mut self.problem;
+        for (what, expected, got) in [
+            ("n", self.n, p.n()),
+            ("m", self.m, p.m()),
+            ("n_residuals", self.nr, p.n_residuals()),
+            (
+                "jacobian nonzeros",
+                self.jp.nnz(),
+                p.jacobian_pattern().nnz(),
+            ),
+        ] {
+            if expected != got {
+                return Err(dim(what, expected, got));
+            }
+        }
+        let mut bd = read_bounds(p, &self.settings, &name)?;
+        // The QP's rows were laid out for these kinds of bounds.
+        let kind = |b: &Bounds, i: usize| (b.gl[i].is_finite(), b.gu[i].is_finite(), b.is_eq(i));
+        let xkind = |b: &Bounds, j: usize| (b.xl[j].is_finite(), b.xu[j].is_finite());
+        let changed = (0..self.m)
+            .find(|&i| kind(&bd, i) != kind(&self.bd, i))
+            .map(|i| (i, 0));
+        let changed = changed.or_else(|| {
+            (0..self.n)
+                .find(|&j| xkind(&bd, j) != xkind(&self.bd, j))
+                .map(|j| (j, 1))
+        });
+        if let Some((row, col)) = changed {
+            return Err(SqpError::QpSetup(format!(
+                "problem `{name}`: the kind of {} bound {row} (finite sides, equality) changed since Solver::new",
+                ["constraint", "variable"][col]
+            )));
+        }
+        p.initial_point(&mut self.x0);
+        check_finite(&name, Callback::InitialPoint, &self.x0)?;
+        self.scale = start_scaling(p, &self.settings, &name, &self.x0, &bd, &self.jp)?;
+        for i in 0..self.m {
+            bd.gl[i] *= self.scale.g[i];
+            bd.gu[i] *= self.scale.g[i];
+        }
+        self.bd = bd;
+        self.lam_g0.fill(0.0);
+        self.lam_x0.fill(0.0);
+        self.evaluate_start()
+    }
+
+    /// The KKT error at the start of the next solve (the warm start, or the
+    /// initial point), before any iteration.
+    pub fn start_kkt(&mut self) -> super::info::Kkt {
+        self.compute_kkt()
+    }
+
     /// The settings in use.
     pub fn settings(&self) -> &SqpSettings {
         &self.settings
