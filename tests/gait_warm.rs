@@ -129,3 +129,41 @@ fn the_tangent_predictor_is_second_order_and_reaches_the_same_optimum() {
     eprintln!("start KKT dual ratio for dL 0.01 / 0.005: {ratio:.2}");
     assert!((3.0..=6.0).contains(&ratio), "ratio {ratio}");
 }
+
+/// `Solver::reload` (the online path's): new bound values are solved
+/// without rebuilding, a changed kind of bound is a typed error.
+#[test]
+fn a_reloaded_solver_takes_new_bounds_and_refuses_a_new_kind() {
+    use seawalk::sqp::{FnProblem, Solver, SqpError, SqpSettings};
+    // min x0^2 + x1^2 s.t. x0 + x1 >= lo: x = (lo/2, lo/2).
+    let problem = |lo: f64, hi: f64| {
+        FnProblem::new(2, 1)
+            .objective(|x| x[0] * x[0] + x[1] * x[1])
+            .gradient(|x, g| {
+                g[0] = 2.0 * x[0];
+                g[1] = 2.0 * x[1];
+            })
+            .constraints(|x, g| g[0] = x[0] + x[1])
+            .jacobian(|_, j| j.fill(1.0))
+            .hessian(|_, sigma, _, h| {
+                h.fill(0.0);
+                h[0] = 2.0 * sigma;
+                h[3] = 2.0 * sigma;
+            })
+            .constraint_bounds(vec![lo], vec![hi])
+            .start(vec![3.0, -1.0])
+    };
+    let mut s = Solver::new(problem(1.0, f64::INFINITY), SqpSettings::default()).unwrap();
+    let x = s.solve().x.clone();
+    assert!(max_abs_diff(&x, &[0.5, 0.5]) <= 1e-8, "{x:?}");
+    *s.problem_mut() = problem(2.0, f64::INFINITY);
+    s.reload().unwrap();
+    let r = s.solve();
+    assert!(r.status.is_solved(), "{:?}", r.status);
+    assert!(max_abs_diff(&r.x, &[1.0, 1.0]) <= 1e-8, "{:?}", r.x);
+    *s.problem_mut() = problem(2.0, 3.0);
+    match s.reload() {
+        Err(SqpError::QpSetup(m)) => assert!(m.contains("constraint bound 0"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+}
