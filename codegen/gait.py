@@ -121,3 +121,21 @@ def build_gait_point(robot, heel_toe_r):
     out = ca.vertcat(yv, ydv, yddv, tau, taud, taudd, W, zh, zt)
     assert out.shape[0] == N_OUT
     return u, out
+
+
+# Inputs the curvature kernels differentiate in each phase: in the SSP
+# alpha = 1 (alphad = alphadd = 0) and the trunk and swing sole move; in the
+# DSP the swing sole stands (its derivatives are 0) and only the trunk moves.
+CURVATURE_PHASES = {"ssp": (range(30, 33), [1.0, 0.0, 0.0], 30), "dsp": (range(18, 30), [0.0] * 12, 15)}
+
+
+def build_gait_curvature(u, out, phase):
+    """(weights w, lower triangle of C = sum_o w_o d^2 out_o / du^2) of one
+    phase (CURVATURE_PHASES): the exact second-order term of the Lagrangian
+    Hessian at a grid point, w.r.t. the inputs the decision curves move."""
+    fixed, values, n_free = CURVATURE_PHASES[phase]
+    w = ca.SX.sym("w", N_OUT)
+    idx = list(fixed)
+    outp = ca.substitute(out, u[idx[0] : idx[-1] + 1], ca.DM(values))
+    hess, _ = ca.hessian(ca.dot(w, outp), u[:n_free])
+    return w, ca.tril(hess)

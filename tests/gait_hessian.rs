@@ -223,3 +223,114 @@ fn curvature_after_step_keeps_gauss_newton_until_the_step_is_small() {
     let e = rel(&b.h, &gn(&b));
     assert!(e > 1e-9, "the curvature is not Gauss-Newton: {e}");
 }
+
+/// The compiled curvature kernels (emitted in parts) give CasADi's own
+/// values at the generator's check point.
+#[test]
+fn compiled_curvature_kernels_give_casadis_values() {
+    use seawalk_generated::gait as k;
+    let (u, w) = (&k::CURV_CHECK_U, &k::CURV_CHECK_W);
+    let mut s = vec![0.0; k::GAIT_CURV_SSP_SCRATCH.max(k::GAIT_CURV_DSP_SCRATCH)];
+    let mut hs = [0.0; k::CURV_SSP_NNZ];
+    let ss = &mut s[..k::GAIT_CURV_SSP_SCRATCH];
+    k::gait_curv_ssp(u, w, &mut hs, ss.try_into().unwrap());
+    let mut hd = [0.0; k::CURV_DSP_NNZ];
+    let sd = &mut s[..k::GAIT_CURV_DSP_SCRATCH];
+    k::gait_curv_dsp(u, w, &mut hd, sd.try_into().unwrap());
+    for (name, got, want) in [
+        ("ssp", &hs[..], &k::CURV_SSP_CHECK[..]),
+        ("dsp", &hd[..], &k::CURV_DSP_CHECK[..]),
+    ] {
+        let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for (e, (g, c)) in got.iter().zip(want).enumerate() {
+            assert!(
+                (g - c).abs() <= 1e-12 * scale,
+                "{name} nonzero {e}: compiled {g}, CasADi {c}"
+            );
+        }
+    }
+}
+
+/// The exact mode's Hessian equals the finite-difference curvature's (which
+/// the test above checks against differences of the Lagrangian gradient).
+#[test]
+fn exact_curvature_is_the_finite_difference_curvature() {
+    let model = Model::bundled();
+    let mut fd = ocp_with(&model, HessianModel::FiniteDifference, None);
+    let mut ex = ocp_with(&model, HessianModel::Exact, None);
+    let (n, m) = (fd.n(), fd.m());
+    let z = gait_common::perturbed_guess(&fd);
+    let lambda: Vec<f64> = (0..m)
+        .map(|i| 0.1 * ((i * 7919 % 13) as f64 - 6.0))
+        .collect();
+    let sigma = 0.7;
+    let (a, b) = (
+        at(&mut ex, &z, sigma, &lambda),
+        at(&mut fd, &z, sigma, &lambda),
+    );
+    let mut worst = 0.0f64;
+    for c in 0..n {
+        let (x, y) = (&a.h[c * n..(c + 1) * n], &b.h[c * n..(c + 1) * n]);
+        let scale = y.iter().fold(1e-300f64, |s, v| s.max(v.abs()));
+        for (r, (p, q)) in x.iter().zip(y).enumerate() {
+            let e = (p - q).abs() / scale;
+            assert!(
+                e < 1e-5,
+                "H[{r}, {c}]: exact {p}, differences {q} (scale {scale})"
+            );
+            worst = worst.max(e);
+        }
+    }
+    let e = rel(&a.h, &b.h);
+    eprintln!(
+        "exact vs finite-difference curvature: worst {worst:.2e} of its column, {e:.2e} overall"
+    );
+    assert!(e < 1e-6, "relative difference {e}");
+}
+
+/// `sigma J_r^T J_r`, dense column-major.
+fn gauss_newton(a: &At, n: usize, nr: usize, sigma: f64) -> Vec<f64> {
+    let mut g = vec![0.0; n * n];
+    for b in 0..n {
+        let cb = &a.jr[b * nr..(b + 1) * nr];
+        for c in 0..n {
+            let cc = &a.jr[c * nr..(c + 1) * nr];
+            g[c + b * n] = sigma * cb.iter().zip(cc).map(|(p, q)| p * q).sum::<f64>();
+        }
+    }
+    g
+}
+
+/// With `curvature_every = 2` the second Hessian reuses the first one's
+/// curvature (Gauss-Newton at the new point), the third evaluates it anew.
+#[test]
+fn curvature_every_reuses_the_last_curvature_in_between() {
+    let model = Model::bundled();
+    let settings = GaitSettings {
+        hessian: HessianModel::Exact,
+        curvature_every: 2,
+        ..GaitSettings::default()
+    };
+    let mut ocp = GaitOcp::new(&model, settings, None).unwrap();
+    let mut every = ocp_with(&model, HessianModel::Exact, None);
+    let (n, m, nr) = (ocp.n(), ocp.m(), ocp.n_residuals());
+    let z0 = gait_common::perturbed_guess(&ocp);
+    let z1: Vec<f64> = z0.iter().map(|v| v + 1e-3).collect();
+    let lambda: Vec<f64> = (0..m).map(|i| 0.1 * ((i % 5) as f64 - 2.0)).collect();
+    let sigma = 0.7;
+    let curv = |a: &At| -> Vec<f64> {
+        let g = gauss_newton(a, n, nr, sigma);
+        a.h.iter().zip(&g).map(|(h, g)| h - g).collect()
+    };
+    let c0 = curv(&at(&mut ocp, &z0, sigma, &lambda));
+    let c1 = curv(&at(&mut ocp, &z1, sigma, &lambda));
+    assert!(rel(&c1, &c0) < 1e-10, "reused: {}", rel(&c1, &c0));
+    let fresh = curv(&at(&mut every, &z1, sigma, &lambda));
+    assert!(rel(&fresh, &c0) > 1e-6, "the curvature moved with z");
+    let c2 = curv(&at(&mut ocp, &z1, sigma, &lambda));
+    assert!(
+        rel(&c2, &fresh) < 1e-12,
+        "evaluated anew: {}",
+        rel(&c2, &fresh)
+    );
+}

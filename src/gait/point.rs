@@ -47,6 +47,73 @@ pub fn eval_jac(u: &[f64; N_U], jac: &mut [f64; JAC_NNZ]) {
     k::gait_point_jac(u, jac);
 }
 
+/// Nonzeros of the single-support curvature kernel (lower triangle).
+pub const CURV_SSP_NNZ: usize = k::CURV_SSP_NNZ;
+/// Nonzeros of the double-support curvature kernel (lower triangle).
+pub const CURV_DSP_NNZ: usize = k::CURV_DSP_NNZ;
+/// Scratch values either curvature kernel needs.
+pub const CURV_SCRATCH: usize = if k::GAIT_CURV_SSP_SCRATCH > k::GAIT_CURV_DSP_SCRATCH {
+    k::GAIT_CURV_SSP_SCRATCH
+} else {
+    k::GAIT_CURV_DSP_SCRATCH
+};
+
+/// The phase a curvature kernel is generated for: which inputs it
+/// differentiates (u[0..30] with alpha = 1, or the trunk u[0..15] with the
+/// swing sole standing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CurvaturePhase {
+    /// Single support: alpha = (1, 0, 0), trunk and swing sole move.
+    Single,
+    /// Double support: the swing sole's derivatives are 0, the trunk moves.
+    Double,
+}
+
+/// Lower triangle of `sum_o w_o d^2 out_o / du^2` at u, as (row, column,
+/// value) through `f`; `h` holds at least the phase's nonzeros and
+/// `scratch` [`CURV_SCRATCH`] values.
+pub fn eval_curvature(
+    phase: CurvaturePhase,
+    u: &[f64; N_U],
+    w: &[f64; N_OUT],
+    h: &mut [f64],
+    scratch: &mut [f64],
+    mut f: impl FnMut(usize, usize, f64),
+) {
+    match phase {
+        CurvaturePhase::Single => {
+            let (hh, s) = (
+                &mut h[..CURV_SSP_NNZ],
+                &mut scratch[..k::GAIT_CURV_SSP_SCRATCH],
+            );
+            k::gait_curv_ssp(
+                u,
+                w,
+                hh.try_into().expect("nnz"),
+                s.try_into().expect("scratch"),
+            );
+            for (e, &v) in hh.iter().enumerate() {
+                f(k::GAIT_CURV_SSP_ROWS[e], k::GAIT_CURV_SSP_COLS[e], v);
+            }
+        }
+        CurvaturePhase::Double => {
+            let (hh, s) = (
+                &mut h[..CURV_DSP_NNZ],
+                &mut scratch[..k::GAIT_CURV_DSP_SCRATCH],
+            );
+            k::gait_curv_dsp(
+                u,
+                w,
+                hh.try_into().expect("nnz"),
+                s.try_into().expect("scratch"),
+            );
+            for (e, &v) in hh.iter().enumerate() {
+                f(k::GAIT_CURV_DSP_ROWS[e], k::GAIT_CURV_DSP_COLS[e], v);
+            }
+        }
+    }
+}
+
 /// (output row, input column) of each Jacobian nonzero.
 pub fn jac_pattern() -> impl Iterator<Item = (usize, usize)> {
     k::GAIT_POINT_JAC_JAC_ROWS

@@ -191,7 +191,9 @@ impl Primitive {
 pub fn sqp_settings(s: &GaitSettings, verbose: bool) -> SqpSettings {
     let hessian = match s.hessian {
         HessianModel::GaussNewton => HessianMode::GaussNewton,
-        HessianModel::PartitionedSr1 | HessianModel::FiniteDifference => HessianMode::Exact,
+        HessianModel::PartitionedSr1 | HessianModel::FiniteDifference | HessianModel::Exact => {
+            HessianMode::Exact
+        }
     };
     SqpSettings::default()
         .hessian(hessian)

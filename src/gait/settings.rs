@@ -43,6 +43,9 @@ pub enum HessianModel {
     /// sweeps per z-dependent input per point: slow, for measuring Newton's
     /// rate: warm 0.14 m in 10 iterations with `curvature_after_step = 1e-2`).
     FiniteDifference,
+    /// Gauss-Newton plus the same curvature from the compiled second-order
+    /// kernels (`gait_curv_ssp`, `gait_curv_dsp`): Newton's Hessian.
+    Exact,
 }
 
 /// Settings of the step-primitive OCP (Sec. IV). Plain fields with
@@ -104,6 +107,12 @@ pub struct GaitSettings {
     /// (far from the optimum the exact Lagrangian Hessian is so indefinite
     /// that the SQP shifts it by 1e10). Absent: the curvature from the start.
     pub curvature_after_step: Option<f64>,
+    /// With `exact` or `finite_difference`: the curvature is evaluated at
+    /// every k-th Hessian after the switch and reused in between (Gauss-Newton
+    /// is always current; default 1: every time). Measured on the warm 0.14 m
+    /// step: reusing the first curvature to the end (100) took 92 iterations
+    /// where evaluating it every time takes 10.
+    pub curvature_every: usize,
 }
 
 impl Default for GaitSettings {
@@ -130,6 +139,7 @@ impl Default for GaitSettings {
             tol: 1e-6,
             hessian: HessianModel::GaussNewton,
             curvature_after_step: None,
+            curvature_every: 1,
         }
     }
 }
@@ -269,6 +279,9 @@ impl GaitSettings {
         }
         if !pos(self.tol) {
             return bad("tol", self.tol, "must be positive");
+        }
+        if self.curvature_every == 0 {
+            return bad("curvature_every", 0.0, "must be at least 1");
         }
         if let Some(v) = self
             .curvature_after_step

@@ -21,13 +21,17 @@
 //! `HessianModel::FiniteDifference` computes `C_j` itself, by central
 //! differences of the compiled kernel Jacobian along every z-dependent
 //! input (about 60 Jacobian sweeps per point: slow, it measures what
-//! Newton's rate would be). `curvature_after_step` keeps either model at
-//! Gauss-Newton until the step is small (docs/gait.md, "Not done yet").
+//! Newton's rate would be). `HessianModel::Exact` takes the same `C_j` from
+//! the compiled second-order kernels, one per phase (`gait_curv_ssp`: the 30
+//! trunk and swing inputs with alpha = 1; `gait_curv_dsp`: the 15 trunk
+//! inputs with the swing sole standing), generated in parts so that rustc
+//! compiles them (codegen/emit_chunked.py). `curvature_after_step` keeps
+//! any model at Gauss-Newton until the step is small (docs/gait.md).
 //!
 //! ## Memory allocation
 //! Sized in [`Curvature::new`]; [`GaitOcp::lagrangian_hessian`] allocates nothing.
 use super::{point, GaitOcp, GridPoint, HessianModel, Row, N_U};
-use crate::gait::point::{JAC_NNZ, N_OUT};
+use crate::gait::point::{CurvaturePhase, CURV_SCRATCH, CURV_SSP_NNZ, JAC_NNZ, N_OUT};
 use crate::sqp::CscPattern;
 
 /// SR1 skips an update when `|v^T s| <= SR1_SKIP |v| |s|` (`v = y - C s`),
@@ -54,6 +58,8 @@ pub(super) struct Curvature {
     have_prev: bool,
     /// The step has fallen to `curvature_after_step` (the curvature is on).
     near: bool,
+    /// Curvature evaluations since it came on (`curvature_every`).
+    evals: usize,
     /// SR1 updates made and skipped so far.
     pub updates: usize,
     /// See `updates`.
@@ -66,6 +72,24 @@ pub(super) struct Curvature {
     /// Kernel Jacobians at u +- h e_i (finite-difference curvature).
     kp: Vec<f64>,
     km: Vec<f64>,
+    /// The compiled curvature kernel of each point (`None`: its inputs fit
+    /// neither phase, the finite differences stand in).
+    phase: Vec<Option<CurvaturePhase>>,
+    /// Nonzeros and scratch of the compiled curvature kernels.
+    hc: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+/// Which compiled curvature kernel covers a point: the swing sole moves
+/// only in the single support (alpha = 1 there), and in the double support
+/// it stands with zero derivatives.
+fn curvature_phase(p: &GridPoint) -> Option<CurvaturePhase> {
+    let moves = |i: usize| p.ptr[i] != p.ptr[i + 1];
+    if (15..30).any(moves) {
+        (p.h[30..] == [1.0, 0.0, 0.0]).then_some(CurvaturePhase::Single)
+    } else {
+        (p.h[18..30].iter().all(|&v| v == 0.0)).then_some(CurvaturePhase::Double)
+    }
 }
 
 impl Curvature {
@@ -102,6 +126,7 @@ impl Curvature {
             k_prev: vec![0.0; np * JAC_NNZ],
             have_prev: false,
             near: false,
+            evals: 0,
             updates: 0,
             skipped: 0,
             a: vec![0.0; N_U * N_U],
@@ -110,6 +135,9 @@ impl Curvature {
             w: vec![0.0; N_OUT],
             kp: vec![0.0; JAC_NNZ],
             km: vec![0.0; JAC_NNZ],
+            phase: points.iter().map(curvature_phase).collect(),
+            hc: vec![0.0; CURV_SSP_NNZ.max(crate::gait::point::CURV_DSP_NNZ)],
+            scratch: vec![0.0; CURV_SCRATCH],
         }
     }
 }
@@ -194,6 +222,11 @@ impl GaitOcp {
                 kind = HessianModel::GaussNewton;
             }
         }
+        // Evaluate the curvature now, or reuse the blocks of the last time.
+        let fresh = cv.evals % self.settings.curvature_every == 0;
+        if matches!(kind, HessianModel::Exact | HessianModel::FiniteDifference) {
+            cv.evals += 1;
+        }
         h.fill(0.0);
         for j in 0..self.points.len() {
             let u = self.input(j, x);
@@ -214,7 +247,20 @@ impl GaitOcp {
                     }
                     cv.a.copy_from_slice(&cv.c[j * N_U * N_U..(j + 1) * N_U * N_U]);
                 }
-                HessianModel::FiniteDifference => self.fd_curvature(j, &u, &mut cv),
+                HessianModel::FiniteDifference | HessianModel::Exact => {
+                    let block = j * N_U * N_U..(j + 1) * N_U * N_U;
+                    if fresh {
+                        match (kind, cv.phase[j]) {
+                            (HessianModel::Exact, Some(phase)) => {
+                                exact_curvature(phase, &u, &mut cv)
+                            }
+                            _ => self.fd_curvature(j, &u, &mut cv),
+                        }
+                        cv.c[block].copy_from_slice(&cv.a);
+                    } else {
+                        cv.a.copy_from_slice(&cv.c[block]);
+                    }
+                }
             }
             self.add_gauss_newton(j, sigma, &mut cv);
             self.scatter_block(j, &mut cv, h);
@@ -352,4 +398,16 @@ impl GaitOcp {
             }
         }
     }
+}
+
+/// `cv.a = sum_o w_o d^2 out_o / du^2` of one point from the compiled
+/// kernel of its phase (weights in `cv.w`), both triangles.
+fn exact_curvature(phase: CurvaturePhase, u: &[f64; N_U], cv: &mut Curvature) {
+    cv.a.fill(0.0);
+    let w: &[f64; N_OUT] = (&cv.w[..]).try_into().expect("N_OUT weights");
+    let a = &mut cv.a;
+    crate::gait::point::eval_curvature(phase, u, w, &mut cv.hc, &mut cv.scratch, |r, c, v| {
+        a[c * N_U + r] = v;
+        a[r * N_U + c] = v;
+    });
 }
