@@ -378,36 +378,9 @@ impl SparseQp {
         // inconsistent set halves it; a consistent step doubles it again.
         let (mut limit, mut made) = (usize::MAX, 0usize);
         for _ in 0..max_iter {
-            if !self.factored {
-                let side = &self.side;
-                self.kkt
-                    .assemble(&self.p, &self.a_s, &self.lr, |k| side[k] != Side::Off);
-                if self
-                    .kkt
-                    .factor(self.settings.static_reg, self.settings.dual_reg)
-                    .is_err()
-                {
-                    return SparseQpStatus::NumericalError;
-                }
-                self.info.factorisations += 1;
-                self.factored = true;
-            }
-            self.info.iterations += 1;
-            let n = self.n;
-            for j in 0..n {
-                self.rhs[j] = -self.q[j];
-            }
-            for k in 0..self.r {
-                self.rhs[n + k] = self.rs[k]
-                    * match self.side[k] {
-                        Side::Off => 0.0,
-                        Side::Upper => self.u[k],
-                        Side::Lower | Side::Equal => self.l[k],
-                    };
-            }
-            let res = self
-                .kkt
-                .solve(&self.rhs, &mut self.sol, self.settings.refine_steps);
+            let Ok(res) = self.solve_working_set() else {
+                return SparseQpStatus::NumericalError;
+            };
             let scale = 1.0 + inf_norm(&self.rhs);
             let bad = !(res <= INCONSISTENT * scale);
             if bad && !have_good && cold_tried {
@@ -433,24 +406,13 @@ impl SparseQp {
                 // The working set is inconsistent (dependent rows with
                 // conflicting sides): back to the last consistent one, and
                 // from now on one change per iteration.
-                if made == 1 {
-                    // That one change alone breaks the set: not again in
-                    // this solve.
-                    if let Some(k) = (0..self.r).find(|&k| self.side[k] != self.good_side[k]) {
-                        self.tabu[k] = true;
-                    }
-                }
-                self.side.copy_from_slice(&self.good_side);
+                self.revert_to_good(made);
                 limit = (made / 2).max(1);
             } else {
                 if limit != usize::MAX {
                     limit = limit.saturating_mul(2);
                 }
-                self.x.copy_from_slice(&self.sol[..n]);
-                for k in 0..self.r {
-                    self.y[k] = self.rs[k] * self.sol[n + k];
-                }
-                self.good_side.copy_from_slice(&self.side);
+                self.accept_solution();
                 have_good = true;
             }
             if stall >= STALL {
@@ -474,6 +436,59 @@ impl SparseQp {
             self.factored = false;
         }
         SparseQpStatus::MaxIterations
+    }
+
+    /// One KKT solve for the current working set (refactorising first if
+    /// the matrix or the set changed); returns the refined residual.
+    fn solve_working_set(&mut self) -> Result<f64, ()> {
+        if !self.factored {
+            let side = &self.side;
+            self.kkt
+                .assemble(&self.p, &self.a_s, &self.lr, |k| side[k] != Side::Off);
+            self.kkt
+                .factor(self.settings.static_reg, self.settings.dual_reg)
+                .map_err(|_| ())?;
+            self.info.factorisations += 1;
+            self.factored = true;
+        }
+        self.info.iterations += 1;
+        let n = self.n;
+        for j in 0..n {
+            self.rhs[j] = -self.q[j];
+        }
+        for k in 0..self.r {
+            self.rhs[n + k] = self.rs[k]
+                * match self.side[k] {
+                    Side::Off => 0.0,
+                    Side::Upper => self.u[k],
+                    Side::Lower | Side::Equal => self.l[k],
+                };
+        }
+        Ok(self
+            .kkt
+            .solve(&self.rhs, &mut self.sol, self.settings.refine_steps))
+    }
+
+    /// Back to the last consistent working set; a single change (`made`
+    /// = 1) that alone broke the set is not tried again in this solve.
+    fn revert_to_good(&mut self, made: usize) {
+        if made == 1 {
+            if let Some(k) = (0..self.r).find(|&k| self.side[k] != self.good_side[k]) {
+                self.tabu[k] = true;
+            }
+        }
+        self.side.copy_from_slice(&self.good_side);
+    }
+
+    /// The last solve's `(x, y)` (multipliers unscaled) become the
+    /// iterate, and its working set the last consistent one.
+    fn accept_solution(&mut self) {
+        let n = self.n;
+        self.x.copy_from_slice(&self.sol[..n]);
+        for k in 0..self.r {
+            self.y[k] = self.rs[k] * self.sol[n + k];
+        }
+        self.good_side.copy_from_slice(&self.side);
     }
 
     /// The primal-dual active-set rule: release active rows whose
