@@ -353,3 +353,168 @@ fn a_push_in_the_dsp_is_planned_for_at_once_with_dsp_push() {
         "{late:?} vs {off:?}"
     );
 }
+
+/// Prints, tick by tick, what the balancing controller asked for in one
+/// push run (`SEAWALK_PUSH_TRACE` as in [`push_trace`]; window
+/// `SEAWALK_TORQUE_WINDOW` = `t0,t1` s, every `SEAWALK_TORQUE_EVERY`
+/// ticks): contact weights, the distribution's status and wrenches, the
+/// requested link torque `tau_d`, the motor command, motor and link
+/// speeds and the saturation flags. Ignored: a diagnosis aid.
+#[test]
+#[ignore]
+fn push_torque_trace() {
+    use seawalk::sim::controller::{Controller, Sensed};
+    use seawalk::sim::simulation::{Recording, Simulation};
+    use seawalk::walk::experiment::{push_spec, set_push_adaptation};
+    use seawalk::walk::{walk_scene, StepReference, WalkController};
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    struct Tap {
+        inner: WalkController,
+        rows: Rc<RefCell<Vec<String>>>,
+        window: [f64; 2],
+        every: usize,
+        n: usize,
+    }
+    impl Controller for Tap {
+        fn name(&self) -> &str {
+            "walk"
+        }
+        fn tick(&mut self, s: &Sensed) -> seawalk::model::Vec6 {
+            let tau_m = self.inner.step(s);
+            self.n += 1;
+            let inside = s.t >= self.window[0] && s.t <= self.window[1];
+            if let (true, 0, Some(o), Some(w)) = (
+                inside,
+                self.n % self.every,
+                self.inner.last_control(),
+                self.inner.last_tick(),
+            ) {
+                let v = |x: &[f64]| {
+                    x.iter()
+                        .map(|a| format!("{a:7.1}"))
+                        .collect::<Vec<_>>()
+                        .join("")
+                };
+                self.rows.borrow_mut().push(format!(
+                    "t {:.3} {:?} s{} w {:.2} {:.2} fz {:5.0} {:5.0} {:?} res {:.0} lim {} clamp {} sat {:06b}\n  W_l {} W_r {} W_x {}\n  tau_d {}\n  tau_m {}\n  tau   {}\n  thd   {}\n  qd    {}\n  ydd_d {}\n  yd_d  {}\n  base z {:.3} pitch {:.3} com_d {:.3} {:.3} com_m {:.3} {:.3}",
+                    s.t,
+                    w.pattern.phase,
+                    w.pattern.step,
+                    o.contact_weight[0],
+                    o.contact_weight[1],
+                    s.contact_fz[0],
+                    s.contact_fz[1],
+                    o.distribution,
+                    o.residual_21.norm(),
+                    o.flags.torque_limited as u8,
+                    o.flags.torque_clamped as u8,
+                    o.flags.sea_saturated,
+                    v(o.w_bal[0].as_slice()),
+                    v(o.w_bal[1].as_slice()),
+                    v(o.w_x.as_slice()),
+                    v(o.tau_d.as_slice()),
+                    v(o.tau_m.as_slice()),
+                    v(s.tau.as_slice()),
+                    v(s.thetad.as_slice()),
+                    v(&s.yd.as_slice()[3..]),
+                    v(w.pattern.desired.ydd.as_slice()),
+                    v(w.pattern.desired.yd.as_slice()),
+                    s.y[1],
+                    s.y[2],
+                    w.com_desired[0],
+                    w.com_desired[1],
+                    w.com_measured[0],
+                    w.com_measured[1],
+                ));
+            }
+            tau_m
+        }
+    }
+    let model = Model::bundled();
+    let p = primitive(&model);
+    let arg = std::env::var("SEAWALK_PUSH_TRACE").unwrap_or_else(|_| "dsp,-12,1".into());
+    let f: Vec<&str> = arg.split(',').collect();
+    let phase = if f[0] == "ssp" {
+        PushPhase::MidSsp
+    } else {
+        PushPhase::Dsp
+    };
+    let mut spec = push_spec(&p, phase, f[1].parse().unwrap());
+    set_push_adaptation(&mut spec, f[2] == "1");
+    let window: Vec<f64> = std::env::var("SEAWALK_TORQUE_WINDOW")
+        .unwrap_or_else(|_| "0,100".into())
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let every = std::env::var("SEAWALK_TORQUE_EVERY").map_or(5, |v| v.parse().unwrap());
+    let r = StepReference::new(&p).unwrap();
+    let (scene, pattern) = walk_scene(&model, r, &spec).unwrap();
+    let inner = WalkController::new(&model, pattern, spec.walk).unwrap();
+    let rows = Rc::new(RefCell::new(Vec::new()));
+    let record = inner.record();
+    let tap = Tap {
+        inner,
+        rows: Rc::clone(&rows),
+        window: [window[0], window[1]],
+        every,
+        n: 0,
+    };
+    let mut sim = Simulation::with_controller(&scene, model.clone(), Box::new(tap)).unwrap();
+    sim.set_recording(Recording::Off).unwrap();
+    let out = sim.run();
+    eprintln!("{:?} {}", out.status.label(), out.status.reason());
+    for t in &record.borrow().touchdowns {
+        eprintln!(
+            "touchdown t {:.3} step {} {:?} planned {:.3} target {:.3} measured {:.3} com {:.3} {:.3}",
+            t.t, t.step, t.foot, t.planned_x, t.target_x, t.measured_x, t.com[0], t.com[1]
+        );
+    }
+    for row in rows.borrow().iter() {
+        eprintln!("{row}");
+    }
+}
+
+/// At the edge of the legs' reach the kernel's IK is finite but singular:
+/// raising the trunk until the stance leg is almost straight gives a
+/// sample that is finite yet asks for joint speeds or accelerations beyond
+/// the bounds, which `reached` refuses; the same sample with the trunk
+/// lowered again (`trunk_drop`) is reached.
+#[test]
+fn a_singular_sample_is_not_reached_and_a_lowered_trunk_reaches_it() {
+    use seawalk::model::Foot;
+    use seawalk::walk::{Ramp, StepFrame, StepReference};
+    let model = Model::bundled();
+    let p = walk_common::coarse_primitive(&model);
+    let free = StepReference::new(&p).unwrap();
+    let r = StepReference::new(&p)
+        .unwrap()
+        .with_joint_bounds(5.2, 123.0);
+    let warp = [0.5 * r.t_ssp(), 1.0, 0.0];
+    let mut f = StepFrame::nominal(Foot::Left, [0.0, 0.0]);
+    assert!(r.reached(&r.sample(&f, warp)), "the primitive is reached");
+    // Raise the trunk in 0.5 mm steps (a ramp that moves during the SSP,
+    // so the legs move too) until the sample is no longer reached.
+    let mut dz = 0.0;
+    let s = loop {
+        dz += 0.0005;
+        assert!(dz < 0.3, "every raise up to 0.3 m is reached");
+        f.trunk[1] = Ramp {
+            from: 0.0,
+            to: dz,
+            t0: 0.0,
+            duration: r.t_ssp(),
+        };
+        let s = r.sample(&f, warp);
+        if !r.reached(&s) {
+            break s;
+        }
+    };
+    assert!(
+        s.is_finite(),
+        "refused while still finite (singular), dz {dz}"
+    );
+    assert!(free.reached(&s), "without bounds finite is enough");
+    f.trunk_drop = [0.02, 0.0];
+    assert!(r.reached(&r.sample(&f, warp)), "lowered 2 cm it is reached");
+}

@@ -7,7 +7,7 @@ use super::pattern::{PatternGenerator, PatternInput, PatternOutput, WalkPhase};
 use super::record::{TraceRow, WalkRecord};
 use super::replan::{ReplanSettings, ReplanStats};
 use crate::control::balance::{
-    BalanceController, BalanceSettings, DesiredSample, SensedState, TaskStiffness,
+    BalanceController, BalanceSettings, ControlOutput, DesiredSample, SensedState, TaskStiffness,
 };
 use crate::control::ControlError;
 use crate::model::{Foot, Model, Vec6};
@@ -180,6 +180,9 @@ pub struct WalkController {
     support: [Option<[f64; 2]>; 2],
     /// This tick's reference was out of reach and the last one held.
     held: bool,
+    /// The balancing controller's last output (diagnosis: requested
+    /// torques, wrenches, saturation flags).
+    last_control: Option<ControlOutput>,
 }
 
 impl WalkController {
@@ -225,6 +228,7 @@ impl WalkController {
             weight_ratio: 1.0,
             support: [None; 2],
             held: false,
+            last_control: None,
             model: model.clone(),
             ctl,
             pattern,
@@ -269,6 +273,10 @@ impl WalkController {
     /// The fall detector.
     pub fn fall(&self) -> &FallDetector {
         &self.fall
+    }
+    /// The balancing controller's output of the last tick it accepted.
+    pub fn last_control(&self) -> Option<&ControlOutput> {
+        self.last_control.as_ref()
     }
     /// Estimated plant weight over the model's (1 until measured).
     pub fn weight_ratio(&self) -> f64 {
@@ -354,7 +362,8 @@ impl WalkController {
     }
 
     /// The measured soles and the pattern's sample at this tick. A reference
-    /// the leg IK cannot reach (a target beyond the leg) is non-finite: the
+    /// the legs cannot reach (non-finite IK, or joint speeds or
+    /// accelerations beyond the motors', [`PatternOutput::reached`]): the
     /// last valid sample is held rather than the torque.
     fn pattern_sample(&mut self, s: &Sensed) -> ([Vector3<f64>; 2], PatternOutput) {
         let t0 = *self.t0.get_or_insert(s.t);
@@ -368,7 +377,7 @@ impl WalkController {
             contact_fz: s.contact_fz,
         };
         let mut out = self.pattern.update(&self.model, &input);
-        self.held = out.desired.check().is_err() || !out.reached;
+        self.held = !out.reached || out.desired.check().is_err();
         if self.held {
             self.reference_failures += 1;
             if let Some(l) = &self.last_tick {
@@ -439,7 +448,10 @@ impl WalkController {
             self.apply_measured_support(s);
         }
         match self.ctl.tick(&sensed, desired) {
-            Ok(o) => self.last = o.tau_m,
+            Ok(o) => {
+                self.last = o.tau_m;
+                self.last_control = Some(o);
+            }
             Err(_) => self.failures += 1,
         }
     }

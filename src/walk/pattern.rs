@@ -42,6 +42,20 @@ use serde::Serialize;
 /// it met \[m\], so that it stays in contact until the planned touchdown.
 const PRESS_M: f64 = 0.005;
 
+/// Largest reach drop of the trunk \[m\] (the primitive's CoM walks at
+/// about 0.975 m).
+const DROP_MAX_M: f64 = 0.05;
+
+/// Added to the least drop that reaches \[m\]: the least one leaves the
+/// knee at the edge of the joint bounds (traced: stance-leg accelerations
+/// pinned at the bound tick after tick, motor torques chattering at
+/// ±400 N m).
+const DROP_MARGIN_M: f64 = 0.01;
+
+/// Rate at which a reach drop recovers when no longer needed \[m/s\]:
+/// slow against a step, so the trunk rises back gently.
+const DROP_RECOVERY_M_S: f64 = 0.05;
+
 /// Where the walk is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -164,8 +178,9 @@ pub struct PatternOutput {
     /// [`ReplanSettings::plan_at_t_ssp`] at the primitive's `t_ssp` after
     /// an early one.
     pub plan_due: bool,
-    /// The sample is reached ([`RefSample::is_reached`](super::reference::RefSample::is_reached)):
-    /// finite, knees not straight. Otherwise the caller holds the last one.
+    /// The sample is within the legs' reach and the joint bounds
+    /// ([`StepReference::reached`]); otherwise the controller holds the
+    /// last one.
     pub reached: bool,
 }
 
@@ -216,6 +231,10 @@ pub struct PatternGenerator {
     /// Fractions the last sample reached of the plan's trunk offset and
     /// of the step's other offsets \[-\].
     reach_scale: [f64; 2],
+    /// The last sample is reached ([`StepReference::reached`]).
+    reached: bool,
+    /// Reach drop of the trunk \[m\] and the time it was set \[s\].
+    drop: [f64; 2],
 }
 
 impl PatternGenerator {
@@ -226,6 +245,13 @@ impl PatternGenerator {
         settings: PatternSettings,
         origin: [f64; 2],
     ) -> PatternGenerator {
+        // The motors' speed limit, and the acceleration the lightest motor
+        // still has torque for while its link carries the largest torque:
+        // a reference beyond either is not reached.
+        let sea = model.sea();
+        let b_min = (0..6).map(|j| sea.B[(j, j)]).fold(f64::INFINITY, f64::min);
+        let spare = (sea.tau_m_max - sea.tau_max).max(0.25 * sea.tau_m_max);
+        let reference = reference.with_joint_bounds(sea.thetad_max, spare / b_min);
         let frame = StepFrame::nominal(Foot::Left, origin);
         let t_ssp0 = reference.t_ssp();
         let mut g = PatternGenerator {
@@ -253,6 +279,8 @@ impl PatternGenerator {
             reach_deficit: 0.0,
             reach_bounded: 0,
             reach_scale: [1.0; 2],
+            reached: true,
+            drop: [0.0; 2],
         };
         let y0 = g.initial_posture();
         g.static_wrench[0] = static_balance(model, &y0).1;
@@ -475,7 +503,7 @@ impl PatternGenerator {
         self.step.frame.trunk_extra = trunk_extra;
         self.step.frame.swing_extra = swing_extra;
         self.last_sigma = sigma;
-        let rs = self.reachable_sample(warp);
+        let rs = self.reachable_sample(warp, input.t);
         let (contact, touchdown) = self.contacts(phase, sigma, input);
         if touchdown {
             self.land_swing(model, input, sigma, &rs, 0.0);
@@ -502,7 +530,7 @@ impl PatternGenerator {
             touchdown,
             new_step,
             plan_due,
-            reached: rs.is_reached(),
+            reached: self.reached,
         }
     }
 
@@ -560,21 +588,74 @@ impl PatternGenerator {
     /// flat, and holding the last valid sample froze the reference and made
     /// it jump at the next step. The cut part is carried into the next
     /// step's continuity offset.
-    fn reachable_sample(&mut self, warp: Warp) -> RefSample {
+    fn reachable_sample(&mut self, warp: Warp, t: f64) -> RefSample {
         let full = self.step.frame.trunk_extra[0];
+        let d0 = (self.drop[0] - DROP_RECOVERY_M_S * (t - self.drop[1]).max(0.0)).max(0.0);
+        let rate = if d0 > 0.0 { -DROP_RECOVERY_M_S } else { 0.0 };
+        self.step.frame.trunk_drop = [d0, rate];
+        self.drop = [d0, t];
         let (mut rs, mut scale) = self.reference.reachable_sample(&mut self.step.frame, warp);
+        if !self.reference.reached(&rs) {
+            if let Some(s) = self.lowered_sample(warp, d0, t) {
+                (rs, scale) = (s, 1.0);
+            }
+        }
         let mut base = 1.0;
-        if !rs.is_reached() && self.settings.reach_base_cut {
+        if !self.reference.reached(&rs) && self.settings.reach_base_cut {
             if let Some((s, b)) = self.reference.toward_primitive(&self.step.frame, warp) {
                 (rs, scale, base) = (s, 0.0, b);
             }
         }
         self.reach_deficit = full * (1.0 - scale);
         self.reach_scale = [scale, base];
+        self.reached = self.reference.reached(&rs);
         if scale < 1.0 {
             self.reach_bounded += 1;
         }
         rs
+    }
+
+    /// The sample with the trunk lowered by the least drop in `(d0,
+    /// DROP_MAX_M]` (to 1/256 of the interval, by bisection) that brings it
+    /// within reach, keeping the plan's full trunk x offset (the frame's
+    /// `trunk_extra`); `None` (frame unchanged) when even `DROP_MAX_M` does
+    /// not. The primitive walks on nearly straight knees, so the leg that
+    /// leaves its reach is an over-stretched one: traced after a 12 N s
+    /// backward push, the new step's reference was out of reach from its
+    /// first tick and held for 0.23 s while the robot tipped backward.
+    fn lowered_sample(&mut self, warp: Warp, d0: f64, t: f64) -> Option<RefSample> {
+        let frame = self.step.frame;
+        let at = |d: f64| {
+            let mut f = frame;
+            f.trunk_drop = [d, 0.0];
+            self.reference.sample(&f, warp)
+        };
+        let mut best = at(DROP_MAX_M);
+        if !self.reference.reached(&best) {
+            return None;
+        }
+        let (mut lo, mut hi) = (d0, DROP_MAX_M);
+        for _ in 0..8 {
+            let mid = 0.5 * (lo + hi);
+            let s = at(mid);
+            if self.reference.reached(&s) {
+                (hi, best) = (mid, s);
+            } else {
+                lo = mid;
+            }
+        }
+        // The least drop puts the knee at the edge of the bounds; a margin
+        // keeps it off the edge.
+        let d = (hi + DROP_MARGIN_M).min(DROP_MAX_M);
+        let s = at(d);
+        let (d, best) = if self.reference.reached(&s) {
+            (d, s)
+        } else {
+            (hi, best)
+        };
+        self.step.frame.trunk_drop = [d, 0.0];
+        self.drop = [d, t];
+        Some(best)
     }
 
     /// Step transitions: the start ends after `2 t_dsp`, a step after the
@@ -751,7 +832,10 @@ impl PatternGenerator {
         }
         self.swing_plan.reset(self.next_plan);
         self.next_plan = 0.0;
-        let dz = old.origin[1] + end_trunk[1] - origin[1];
+        // The reach drop at the old step's end is taken over by the
+        // continuity offset, which ramps it out over the SSP.
+        let dz = old.origin[1] + end_trunk[1] - old.trunk_drop[0] - origin[1];
+        self.drop = [0.0, t0];
         let t_ssp = self.reference.t_ssp();
         let ramp = |from: f64| Ramp {
             from,
@@ -780,6 +864,7 @@ impl PatternGenerator {
                 trunk_extra: [0.0; N_END],
                 swing_extra: [0.0; N_END],
                 touch: f64::INFINITY,
+                trunk_drop: [0.0; 2],
             },
             t0,
             touched: false,

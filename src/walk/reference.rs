@@ -43,6 +43,10 @@ pub struct StepFrame {
     /// what is left of the step, so a foot that has landed is loaded
     /// rather than held off the ground until `t_ssp`.
     pub touch: f64,
+    /// Trunk lowered by this `[value, rate]` \[m, m/s\]: what takes a leg
+    /// at the edge of its reach back inside it (the pattern generator's
+    /// reach drop), ramped out by the next step's continuity offset.
+    pub trunk_drop: [f64; 2],
 }
 
 impl StepFrame {
@@ -57,6 +61,7 @@ impl StepFrame {
             trunk_extra: [0.0; N_END],
             swing_extra: [0.0; N_END],
             touch: f64::INFINITY,
+            trunk_drop: [0.0; 2],
         }
     }
 }
@@ -88,6 +93,9 @@ pub struct StepReference {
     step_length: f64,
     t_ssp: f64,
     t_dsp: f64,
+    /// Largest joint speed and acceleration a reached sample may ask for
+    /// \[rad/s, rad/s²\] ([`StepReference::with_joint_bounds`]).
+    joint_bounds: [f64; 2],
 }
 
 impl StepReference {
@@ -110,7 +118,28 @@ impl StepReference {
             step_length: p.step_length,
             t_ssp: p.timing.t_ssp,
             t_dsp: p.timing.t_dsp,
+            joint_bounds: [f64::INFINITY; 2],
         })
+    }
+
+    /// A sample counts as reached only while every joint speed is at most
+    /// `qd_max` and every joint acceleration at most `qdd_max` (default:
+    /// [`RefSample::is_reached`] is enough). At the edge of the legs' reach the kernel's IK
+    /// is still finite but singular (straight knee): traced after a 12 N s
+    /// backward push, the first finite sample after a held one asked the
+    /// stance leg for 15 rad/s and 1.8e4 rad/s² (the primitive's own peaks
+    /// are 2.2 rad/s and 39 rad/s²), `M ÿ_d` became 1e4-1e7 and the force
+    /// distribution failed for 0.3 s.
+    pub fn with_joint_bounds(mut self, qd_max: f64, qdd_max: f64) -> StepReference {
+        self.joint_bounds = [qd_max, qdd_max];
+        self
+    }
+
+    /// `s` is reached as a sample ([`RefSample::is_reached`]: finite, knees
+    /// bent) and within the joint bounds.
+    pub fn reached(&self, s: &RefSample) -> bool {
+        let [v, a] = self.joint_bounds;
+        s.is_reached() && (3..9).all(|j| s.yd[j].abs() <= v && s.ydd[j].abs() <= a)
     }
 
     /// Step length L \[m\] (the stance-to-touchdown distance).
@@ -148,6 +177,8 @@ impl StepReference {
                 }
             }
         }
+        u[1] -= frame.trunk_drop[0];
+        u[4] -= frame.trunk_drop[1];
         for k in 0..N_END {
             u[3 * k] += frame.trunk_extra[k];
             if t < self.t_ssp || k == 0 {
@@ -237,14 +268,14 @@ impl RefSample {
 impl StepReference {
     /// The sample at `warp` with the frame's extra trunk offset scaled to
     /// the largest fraction (to 1/256, by bisection) whose sample is reached
-    /// ([`RefSample::is_reached`]),
+    /// ([`Self::reached`]),
     /// and that fraction; `frame.trunk_extra` is left scaled. Fraction 1
     /// when the full offset is reached, or when even none is (then the
     /// unreached sample is returned for the caller to refuse).
     pub fn reachable_sample(&self, frame: &mut StepFrame, warp: Warp) -> (RefSample, f64) {
         let full = frame.trunk_extra;
         let rs = self.sample(frame, warp);
-        if rs.is_reached() || full == [0.0; N_END] {
+        if self.reached(&rs) || full == [0.0; N_END] {
             return (rs, 1.0);
         }
         let mut at = |scale: f64| {
@@ -252,11 +283,11 @@ impl StepReference {
             self.sample(frame, warp)
         };
         let best = at(0.0);
-        if !best.is_reached() {
+        if !self.reached(&best) {
             frame.trunk_extra = full;
             return (rs, 1.0);
         }
-        let (best, lo) = largest_reached(at, best);
+        let (best, lo) = largest_reached(at, |s| self.reached(s), best);
         frame.trunk_extra = full.map(|v| v * lo);
         (best, lo)
     }
@@ -267,7 +298,7 @@ impl StepReference {
     /// swing ramps, the planned swing-sole offset) is reached, without the
     /// plan's trunk offset: the sample with those offsets scaled toward the
     /// primitive itself (which its legs reach) by the largest fraction (to
-    /// 1/256) whose sample is finite, and that fraction. `None` when even
+    /// 1/256) whose sample is reached, and that fraction. `None` when even
     /// the bare primitive at this origin is not reached. `frame` is not
     /// changed: its ramps go on from where they are on the next tick.
     pub fn toward_primitive(&self, frame: &StepFrame, warp: Warp) -> Option<(RefSample, f64)> {
@@ -282,25 +313,29 @@ impl StepReference {
             self.sample(&f, warp)
         };
         let full = at(1.0);
-        if full.is_reached() {
+        if self.reached(&full) {
             return Some((full, 1.0));
         }
         let best = at(0.0);
-        if !best.is_reached() {
+        if !self.reached(&best) {
             return None;
         }
-        Some(largest_reached(at, best))
+        Some(largest_reached(at, |s| self.reached(s), best))
     }
 }
 
 /// The largest fraction in `[0, 1)` (to 1/256, by bisection) at which
-/// `at` gives a finite sample, and that sample; `best` is `at(0)`, finite.
-fn largest_reached(mut at: impl FnMut(f64) -> RefSample, mut best: RefSample) -> (RefSample, f64) {
+/// `at` gives a `reached` sample, and that sample; `best` is `at(0)`, reached.
+fn largest_reached(
+    mut at: impl FnMut(f64) -> RefSample,
+    reached: impl Fn(&RefSample) -> bool,
+    mut best: RefSample,
+) -> (RefSample, f64) {
     let (mut lo, mut hi) = (0.0, 1.0);
     for _ in 0..8 {
         let mid = 0.5 * (lo + hi);
         let s = at(mid);
-        if s.is_reached() {
+        if reached(&s) {
             (lo, best) = (mid, s);
         } else {
             hi = mid;
