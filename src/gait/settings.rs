@@ -44,7 +44,9 @@ pub enum HessianModel {
     /// rate: warm 0.14 m in 10 iterations with `curvature_after_step = 1e-2`).
     FiniteDifference,
     /// Gauss-Newton plus the same curvature from the compiled second-order
-    /// kernels (`gait_curv_ssp`, `gait_curv_dsp`): Newton's Hessian.
+    /// kernels (`gait_curv_ssp`, `gait_curv_dsp`): Newton's Hessian. With
+    /// `curvature_after_step = 1e-2` warm 0.14 m in 10 iterations, but cold
+    /// 0.12 m (rigid and SEA) did not finish in 120 s (docs/gait.md).
     Exact,
 }
 

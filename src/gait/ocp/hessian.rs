@@ -8,9 +8,8 @@
 //! `sum_j G_j^T (sigma K_rj^T K_rj + C_j) G_j`:
 //! Gauss-Newton (K_rj: the residuals' Jacobian w.r.t. `u_j`) plus
 //! `C_j = sum_o w_jo d^2 out_o / du^2`, with base-output weights `w_j`
-//! gathered from `sigma r` and the multipliers of the point's rows. An exact
-//! `C_j` kernel is 263k CasADi instructions and does not compile in
-//! reasonable time, so `C_j` is a dense `N_U x N_U` block per point updated
+//! gathered from `sigma r` and the multipliers of the point's rows.
+//! `HessianModel::PartitionedSr1` keeps `C_j` as a dense `N_U x N_U` block per point updated
 //! by SR1 (Griewank-Toint partitioned updating) from
 //! `s_j = u_j(z+) - u_j(z)` and `y_j = (K_j(z+) - K_j(z))^T w_j(z+)`.
 //! Each block learns the curvature of its own few inputs from every step,
