@@ -154,7 +154,14 @@ pub fn compare_actuation(
         });
     }
     base.validate()?;
-    let lengths: Vec<f64> = speeds.iter().map(|v| v * base.duration()).collect();
+    // The task each speed asks for, to the library's resolution: 0.10 m/s
+    // x 0.8 s is 0.08000000000000002 m, a task that `optimize
+    // --step-length 0.08` and a library do not solve (and whose rounding
+    // floor measured above the acceptable level where 0.08 m's did not).
+    let lengths: Vec<f64> = speeds
+        .iter()
+        .map(|v| super::task::round_task(v * base.duration()))
+        .collect();
     let (sea, rigid) = rayon::join(
         || sweep(model, base, Actuation::Sea, &lengths, progress),
         || sweep(model, base, Actuation::Rigid, &lengths, progress),
