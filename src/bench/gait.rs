@@ -86,7 +86,9 @@ pub struct WarmBench {
     pub retarget_s: [f64; 2],
     /// One run per start: `x` (the 0.12 m solution), `x_lambda` (with its
     /// multipliers), `tangent_x`, `tangent_x_lambda` (the first-order
-    /// predictor, without and with the predicted multipliers).
+    /// predictor, without and with the predicted multipliers), and
+    /// `tangent_x_lambda_exact_curvature` (that start, solved with the
+    /// finite-difference curvature after the first small step).
     pub runs: Vec<WarmRun>,
 }
 
@@ -377,18 +379,35 @@ pub fn run(
 
 /// [`WarmBench`]: the 0.12 m source solved by a [`StepSolver`], then 0.14 m
 /// from each start, every result checked on the 1 ms grid against `cold`.
+/// The last run solves from the tangent prediction with the
+/// finite-difference curvature after the first small step
+/// (`curvature_after_step` 1e-2, at most 40 iterations): what Newton's
+/// rate does with the predicted start.
 fn warm_online(model: &Model, cold: &crate::gait::Primitive) -> Result<WarmBench, GaitError> {
     let at = |l: f64| GaitSettings {
         step_length: l,
         ..GaitSettings::default()
     };
     let mut ss = StepSolver::new(model, &at(0.12), false)?;
+    let exact = GaitSettings {
+        hessian: crate::gait::HessianModel::FiniteDifference,
+        curvature_after_step: Some(1e-2),
+        max_iter: 40,
+        ..at(0.14)
+    };
+    let mut se = StepSolver::new(model, &exact, false)?;
     let src = ss.solve(None)?.result;
     let curves = Curves::new(&at(0.14))?;
     let z_cold = cold.free_vector(&curves)?;
     let mut runs = Vec::new();
     let mut retarget_s = [0.0; 2];
-    for start in ["x", "x_lambda", "tangent_x", "tangent_x_lambda"] {
+    for start in [
+        "x",
+        "x_lambda",
+        "tangent_x",
+        "tangent_x_lambda",
+        "tangent_x_lambda_exact_curvature",
+    ] {
         let t = Instant::now();
         let (mut hessian_s, mut active_rows) = (0.0, 0);
         let (z, l) = if start.starts_with("tangent") {
@@ -404,9 +423,14 @@ fn warm_online(model: &Model, cold: &crate::gait::Primitive) -> Result<WarmBench
         } else {
             0.0
         };
-        retarget_s = ss.retarget(0.14)?;
-        let with_l = start.ends_with("lambda").then_some(&l[..]);
-        let w = ss.solve(Some((&z, with_l)))?;
+        let exact = start.ends_with("exact_curvature");
+        let solver = if exact { &mut se } else { &mut ss };
+        let r = solver.retarget(0.14)?;
+        if !exact {
+            retarget_s = r;
+        }
+        let with_l = start.contains("lambda").then_some(&l[..]);
+        let w = solver.solve(Some((&z, with_l)))?;
         let v = verify(model, &at(0.14), &curves, &curves.expand(&w.result.x));
         let start_error = z
             .iter()
