@@ -88,7 +88,7 @@ pub struct WarmBench {
     /// multipliers), `tangent_x`, `tangent_x_lambda` (the first-order
     /// predictor, without and with the predicted multipliers), and
     /// `tangent_x_lambda_exact_curvature` (that start, solved with the
-    /// finite-difference curvature after the first small step).
+    /// compiled exact curvature after the first small step).
     pub runs: Vec<WarmRun>,
 }
 
@@ -380,7 +380,7 @@ pub fn run(
 /// [`WarmBench`]: the 0.12 m source solved by a [`StepSolver`], then 0.14 m
 /// from each start, every result checked on the 1 ms grid against `cold`.
 /// The last run solves from the tangent prediction with the
-/// finite-difference curvature after the first small step
+/// compiled exact curvature after the first small step
 /// (`curvature_after_step` 1e-2, at most 40 iterations): what Newton's
 /// rate does with the predicted start.
 fn warm_online(model: &Model, cold: &crate::gait::Primitive) -> Result<WarmBench, GaitError> {
@@ -390,7 +390,7 @@ fn warm_online(model: &Model, cold: &crate::gait::Primitive) -> Result<WarmBench
     };
     let mut ss = StepSolver::new(model, &at(0.12), false)?;
     let exact = GaitSettings {
-        hessian: crate::gait::HessianModel::FiniteDifference,
+        hessian: crate::gait::HessianModel::Exact,
         curvature_after_step: Some(1e-2),
         max_iter: 40,
         ..at(0.14)

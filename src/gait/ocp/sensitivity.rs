@@ -96,16 +96,17 @@ impl GaitOcp {
 
     /// Lower triangle of the exact Hessian of `f + lambda^T g` at z in
     /// [`Problem::hessian_pattern`]: Gauss-Newton plus the per-point
-    /// curvature by central differences of the kernel Jacobian
-    /// (`HessianModel::FiniteDifference`, whatever model the solves use;
-    /// the curvature state of that model is left as it was).
+    /// curvature of the compiled second-order kernels
+    /// (`HessianModel::Exact`, whatever model the solves use), from a fresh
+    /// curvature state; the solves' state is left as it was.
     pub fn exact_hessian(&mut self, z: &[f64], lambda: &[f64], h: &mut [f64]) {
+        let fresh = hessian::Curvature::new(&self.points, self.n());
         let saved = (
             self.settings.hessian,
             self.settings.curvature_after_step,
-            self.curv.clone(),
+            self.curv.replace(fresh),
         );
-        self.settings.hessian = HessianModel::FiniteDifference;
+        self.settings.hessian = HessianModel::Exact;
         self.settings.curvature_after_step = None;
         self.lagrangian_hessian(z, 1.0, lambda, h);
         (
