@@ -242,34 +242,24 @@ fn push_trace() {
     }
 }
 
-/// The push table for variants of the planner coupling (plans on a
-/// detected push in the DSP, the touchdown's plan at the primitive's
-/// `t_ssp`, an out-of-reach sample cut toward the primitive), with step
+/// The push table with an out-of-reach sample held or cut toward the
+/// primitive (`reach_base_cut`, the see-saw's setting), with step
 /// adaptation (`SEAWALK_PUSH_ADAPTATION=0`: without) on a 0.5 N s grid;
 /// primitive as above, rows as `SEAWALK_PUSH_ROW` (0-3) or all.
-/// Ignored: ~500 walks.
+/// Ignored: ~200 walks.
 #[test]
 #[ignore]
-fn push_table_of_replan_variants() {
+fn push_table_of_reach_variants() {
     use seawalk::walk::experiment::{push_spec, scan_impulse, set_push_adaptation};
     let model = Model::bundled();
     let p = primitive(&model);
-    // (name, plan on a DSP push, plan at t_ssp, cut toward the primitive)
-    let variants = [
-        ("plans at the contact, hold", false, false, false),
-        ("plans at t_ssp", false, true, false),
-        ("cut toward the primitive", false, false, true),
-        ("plans at t_ssp + cut", false, true, true),
-        ("plans at t_ssp + cut + DSP push plans", true, true, true),
-    ];
+    let variants = [("held", false), ("cut toward the primitive", true)];
     let adaptation = std::env::var("SEAWALK_PUSH_ADAPTATION").map_or(true, |v| v == "1");
     for (phase, sign) in push_rows() {
-        for (name, dsp, at_t_ssp, cut) in variants {
+        for (name, cut) in variants {
             let scan = scan_impulse(&model, &p, 64.0, 0.5, &|j| {
                 let mut s = push_spec(&p, phase, sign * j);
                 set_push_adaptation(&mut s, adaptation);
-                let rs = &mut s.walk.replan_settings;
-                (rs.dsp_push, rs.plan_at_t_ssp) = (dsp, at_t_ssp);
                 s.pattern.reach_base_cut = cut;
                 s
             })
@@ -317,41 +307,6 @@ fn a_step_offset_beyond_reach_is_cut_toward_the_primitive() {
     assert_eq!(r.sample(&g, warp), s, "the plan offset is left out");
     g.trunk[0] = Ramp::constant(off * (b + 1.0 / 256.0));
     assert!(!r.sample(&g, warp).is_reached());
-}
-
-/// With `dsp_push` a push in the double support is planned for at once
-/// (not only at the next touchdown); with the touchdown's plan moved to
-/// the primitive's `t_ssp` every touchdown still gets its plan.
-#[test]
-fn a_push_in_the_dsp_is_planned_for_at_once_with_dsp_push() {
-    use seawalk::walk::experiment::{push_spec, set_push_adaptation};
-    let model = Model::bundled();
-    let p = walk_common::coarse_primitive(&model);
-    let run = |dsp_push: bool, at_t_ssp: bool| {
-        let mut s = push_spec(&p, PushPhase::Dsp, -8.0);
-        set_push_adaptation(&mut s, true);
-        s.walk.replan_settings.dsp_push = dsp_push;
-        s.walk.replan_settings.plan_at_t_ssp = at_t_ssp;
-        let r = walk_common::walk_unrecorded(&model, &p, &s);
-        assert_eq!(
-            r.metrics.status,
-            WalkStatus::Completed,
-            "{}",
-            r.metrics.reason
-        );
-        r.metrics.planner.expect("planner stats")
-    };
-    let off = run(false, false);
-    assert_eq!(off.push_plans, 0, "{off:?}");
-    let on = run(true, false);
-    assert!(on.push_plans >= 1, "{on:?}");
-    let late = run(false, true);
-    assert_eq!(late.push_plans, 0, "{late:?}");
-    assert_eq!(
-        (late.plans, late.failed),
-        (off.plans, 0),
-        "{late:?} vs {off:?}"
-    );
 }
 
 /// Prints, tick by tick, what the balancing controller asked for in one

@@ -398,8 +398,7 @@ impl WalkController {
         let cp = com.err[0] + com.err[1] / self.omega;
         let push = self.pattern.replanner().is_some_and(|r| {
             let rs = r.settings();
-            let armed = rs.mid_step || (rs.dsp_push && out.phase == WalkPhase::Dsp);
-            armed && cp.abs() > rs.push_threshold_m
+            rs.mid_step && cp.abs() > rs.push_threshold_m
         });
         if out.plan_due || push {
             let state = [com.measured[0], com.vx, xdd];

@@ -174,9 +174,7 @@ pub struct PatternOutput {
     pub touchdown: bool,
     /// A new step began in this tick (its frame is [`PatternGenerator::frame`]).
     pub new_step: bool,
-    /// The touchdown's plan is due in this tick: at the touchdown, or with
-    /// [`ReplanSettings::plan_at_t_ssp`] at the primitive's `t_ssp` after
-    /// an early one.
+    /// The touchdown's plan is due in this tick (at the touchdown).
     pub plan_due: bool,
     /// The sample is within the legs' reach and the joint bounds
     /// ([`StepReference::reached`]); otherwise the controller holds the
@@ -510,7 +508,7 @@ impl PatternGenerator {
         } else if self.step.held {
             self.land_swing(model, input, sigma, &rs, -PRESS_M);
         }
-        let plan_due = self.plan_due(touchdown, sigma);
+        let plan_due = self.plan_due(touchdown);
         let wrench = self.blended_wrench(phase, blend, &rs);
         if self.phase != WalkPhase::Stop && phase == WalkPhase::Stop {
             self.freeze_rest_wrench(model);
@@ -534,19 +532,10 @@ impl PatternGenerator {
         }
     }
 
-    /// Whether the touchdown's plan is due at primitive time `sigma`
-    /// (once per step; `touchdown`: the swing foot landed in this tick).
-    fn plan_due(&mut self, touchdown: bool, sigma: f64) -> bool {
-        let at_t_ssp = self
-            .replan
-            .as_ref()
-            .is_some_and(|r| r.settings().plan_at_t_ssp);
-        let now = if at_t_ssp {
-            sigma >= self.reference.t_ssp()
-        } else {
-            touchdown
-        };
-        let due = self.step.touched && !self.step.planned && now;
+    /// Whether the touchdown's plan is due (once per step; `touchdown`: the
+    /// swing foot landed in this tick).
+    fn plan_due(&mut self, touchdown: bool) -> bool {
+        let due = self.step.touched && !self.step.planned && touchdown;
         if due {
             self.step.planned = true;
         }

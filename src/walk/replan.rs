@@ -37,21 +37,6 @@ pub struct ReplanSettings {
     /// worse than planning at touchdowns only in three of the four rows of
     /// the push table; see docs/walking.md).
     pub mid_step: bool,
-    /// Plan on a detected push during a double support (default false;
-    /// implied by `mid_step`). Without it the first plan after a push in
-    /// the DSP comes only at the next touchdown, a whole SSP later, and
-    /// until then the reference pulls the CoM back to the nominal gait
-    /// (traced at 12 N s backward and 19 N s forward: the CoM overshoots
-    /// the reference by 4-5 cm and 0.2-0.3 m/s one step later and falls).
-    /// Off because measured worse on the whole push table (docs/walking.md).
-    pub dsp_push: bool,
-    /// After an early touchdown, make the touchdown's plan when the
-    /// primitive's own SSP ends, not at the contact (default false). The
-    /// planner's double support starts when it is asked, so a plan at a
-    /// contact 0.1 s early has its lift-off 0.1 s before the pattern's.
-    /// Off because the push table did not change beyond ±1 N s with it
-    /// (docs/walking.md).
-    pub plan_at_t_ssp: bool,
     /// Capture-point error `|e_x + ė_x / ω|` \[m\] beyond which a push is
     /// detected and the planner runs mid-step (default 0.015; the flat
     /// walk's tracking error stays below 3 mm).
@@ -70,8 +55,6 @@ impl Default for ReplanSettings {
     fn default() -> Self {
         ReplanSettings {
             mid_step: false,
-            dsp_push: false,
-            plan_at_t_ssp: false,
             push_threshold_m: 0.015,
             min_interval_s: 0.1,
             blend_s: 0.1,
