@@ -120,11 +120,15 @@ pub struct PatternSettings {
     /// A sample out of the legs' reach even without the plan's trunk
     /// offset is taken with the step's other offsets cut toward the
     /// primitive ([`StepReference::toward_primitive`]) instead of holding
-    /// the last sample (default false). Traced after a 12 N s backward push
+    /// the last sample (default true). Traced after a 12 N s backward push
     /// in the DSP: held for 0.2 s from the lift-off of the sixth step, the
     /// stance leg folded and the hip fell; with the cut the reference is
-    /// no longer held but the stance leg folds all the same, and the push
-    /// table did not change beyond ±1 N s (docs/walking.md).
+    /// no longer held but the stance leg folds all the same. Since a
+    /// nearly straight knee is out of reach too
+    /// ([`RefSample::is_reached`](super::reference::RefSample::is_reached)),
+    /// the cut helps or is neutral in every experiment measured: quick push
+    /// scan mid-SSP forward and DSP backward with adaptation +2 N s, flat
+    /// and quick mismatch unchanged, see-saw mean largest CoM x 0.86 -> 0.96 m.
     pub reach_base_cut: bool,
 }
 
@@ -143,7 +147,7 @@ impl Default for PatternSettings {
             swing_rise: 0.5,
             hold_early_contact: false,
             early_load_transfer: false,
-            reach_base_cut: false,
+            reach_base_cut: true,
         }
     }
 }

@@ -15,7 +15,6 @@
 //! touchdown_window_m = 0.05  # early contact farther from the target is a stub (default: none)
 //! measured_support = false   # CoP limited to the sole's measured contact
 //! hold_early_contact = false # an early contact is held until the planned touchdown
-//! reach_base_cut = false     # a sample out of reach is cut toward the primitive, not held
 //! ```
 //!
 //! The robot starts at rest in the primitive's touchdown posture with its
@@ -75,10 +74,6 @@ pub struct WalkSceneSpec {
     /// touchdown (default false).
     #[serde(default)]
     pub hold_early_contact: bool,
-    /// A sample out of reach is cut toward the primitive instead of held
-    /// (default false; [`PatternSettings::reach_base_cut`]).
-    #[serde(default)]
-    pub reach_base_cut: bool,
 }
 
 fn half() -> f64 {
@@ -198,7 +193,6 @@ pub fn walk_controller(
         swing_rise: spec.swing_rise,
         touchdown_window_m: spec.touchdown_window_m.unwrap_or(f64::INFINITY),
         hold_early_contact: spec.hold_early_contact,
-        reach_base_cut: spec.reach_base_cut,
         ..PatternSettings::default()
     };
     let per_step = reference.duration();

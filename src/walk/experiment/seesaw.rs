@@ -67,9 +67,6 @@ pub fn seesaw(
     spec.pattern.touchdown_window_m = SEESAW_TOUCHDOWN_WINDOW_M;
     spec.walk.measured_support = true;
     spec.pattern.hold_early_contact = true;
-    // A stance knee driven straight by the height offset of a foot anchored
-    // on the plank is cut toward the primitive, not held (docs/walking.md).
-    spec.pattern.reach_base_cut = true;
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
     let com_end = model.com(&y_end)[0];
