@@ -243,7 +243,7 @@ fn push_trace() {
 }
 
 /// The push table with an out-of-reach sample held or cut toward the
-/// primitive (`reach_base_cut`, the see-saw's setting), with step
+/// primitive (`reach_base_cut`, the default for every walk), with step
 /// adaptation (`SEAWALK_PUSH_ADAPTATION=0`: without) on a 0.5 N s grid;
 /// primitive as above, rows as `SEAWALK_PUSH_ROW` (0-3) or all.
 /// Ignored: ~200 walks.
