@@ -80,38 +80,40 @@ pub fn eval_curvature(
     scratch: &mut [f64],
     mut f: impl FnMut(usize, usize, f64),
 ) {
-    match phase {
+    let (rows, cols): (&[usize], &[usize]) = match phase {
         CurvaturePhase::Single => {
-            let (hh, s) = (
-                &mut h[..CURV_SSP_NNZ],
-                &mut scratch[..k::GAIT_CURV_SSP_SCRATCH],
-            );
-            k::gait_curv_ssp(
-                u,
-                w,
-                hh.try_into().expect("nnz"),
-                s.try_into().expect("scratch"),
-            );
-            for (e, &v) in hh.iter().enumerate() {
-                f(k::GAIT_CURV_SSP_ROWS[e], k::GAIT_CURV_SSP_COLS[e], v);
-            }
+            run_curvature(k::gait_curv_ssp, u, w, h, scratch);
+            (&k::GAIT_CURV_SSP_ROWS, &k::GAIT_CURV_SSP_COLS)
         }
         CurvaturePhase::Double => {
-            let (hh, s) = (
-                &mut h[..CURV_DSP_NNZ],
-                &mut scratch[..k::GAIT_CURV_DSP_SCRATCH],
-            );
-            k::gait_curv_dsp(
-                u,
-                w,
-                hh.try_into().expect("nnz"),
-                s.try_into().expect("scratch"),
-            );
-            for (e, &v) in hh.iter().enumerate() {
-                f(k::GAIT_CURV_DSP_ROWS[e], k::GAIT_CURV_DSP_COLS[e], v);
-            }
+            run_curvature(k::gait_curv_dsp, u, w, h, scratch);
+            (&k::GAIT_CURV_DSP_ROWS, &k::GAIT_CURV_DSP_COLS)
         }
+    };
+    for (e, (&r, &c)) in rows.iter().zip(cols).enumerate() {
+        f(r, c, h[e]);
     }
+}
+
+/// A generated curvature kernel: `(u, w, h, scratch)`.
+type CurvatureKernel<const NNZ: usize, const S: usize> =
+    fn(&[f64; N_U], &[f64; N_OUT], &mut [f64; NNZ], &mut [f64; S]);
+
+/// One phase's compiled kernel on the leading `NNZ` / `S` values of `h` /
+/// `scratch`.
+fn run_curvature<const NNZ: usize, const S: usize>(
+    kernel: CurvatureKernel<NNZ, S>,
+    u: &[f64; N_U],
+    w: &[f64; N_OUT],
+    h: &mut [f64],
+    scratch: &mut [f64],
+) {
+    kernel(
+        u,
+        w,
+        (&mut h[..NNZ]).try_into().expect("nnz"),
+        (&mut scratch[..S]).try_into().expect("scratch"),
+    );
 }
 
 /// (output row, input column) of each Jacobian nonzero.
