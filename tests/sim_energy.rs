@@ -47,22 +47,22 @@ fn engine(body: &RobotBody, dt: f64, integrator: Integrator) -> Engine {
     .unwrap()
 }
 
-fn frictionless(model: &Model) -> ActuatorParams {
-    ActuatorParams {
-        viscous: 0.0,
-        coulomb: 0.0,
-        saturate: false,
-        ..ActuatorParams::from_sea(model.sea())
-    }
-}
-
 /// Largest |E(t) - E(0)| over 2 s relative to the initial internal energy
 /// (kinetic + elastic with the CoM at rest: the fall adds kinetic energy
 /// that every scheme here integrates almost exactly, so dividing by the
 /// total would flatter the result).
 fn drift(dt: f64, integrator: Integrator) -> (f64, f64) {
     let model = Model::bundled();
-    let body = RobotBody::new(model.clone(), frictionless(&model), None, 4);
+    let mut body = RobotBody::new(
+        model.clone(),
+        ActuatorParams::frictionless(model.sea()),
+        None,
+        4,
+    );
+    // The swing drives joints past their limits; the stops dissipate (their
+    // energy balance is `tests/sim_joint_stops.rs`), so conservation is
+    // checked on the joints without them.
+    body.set_joint_stops(None);
     let mut e = engine(&body, dt, integrator);
     let bodies: [&dyn Multibody; 1] = [&body];
     let e0 = e.energy(&bodies);
@@ -117,13 +117,13 @@ fn motor_friction_makes_energy_decrease_monotonically() {
     let e0 = e.energy(&bodies).total();
     let mut prev = e0;
     let mut dissipated = 0.0;
-    let mut p_prev = body.dissipation(e.v());
+    let mut p_prev = body.dissipation(e.q(), e.v());
     for _ in 0..10_000 {
         assert_eq!(e.step(&bodies), StepStatus::Ok);
         let en = e.energy(&bodies).total();
         assert!(en <= prev + 1e-9 * e0.abs(), "energy rose: {prev} -> {en}");
         prev = en;
-        let p = body.dissipation(e.v());
+        let p = body.dissipation(e.q(), e.v());
         dissipated += 0.5 * (p + p_prev) * e.settings().dt;
         p_prev = p;
     }
@@ -139,20 +139,20 @@ fn parallel_link_damper_dissipates_exactly_its_power() {
     let model = Model::bundled();
     let act = ActuatorParams {
         damper: seawalk::model::Mat6::identity() * 5.0,
-        ..frictionless(&model)
+        ..ActuatorParams::frictionless(model.sea())
     };
     let body = RobotBody::new(model.clone(), act, None, 4);
     let mut e = engine(&body, 1e-4, Integrator::Rk4);
     let bodies: [&dyn Multibody; 1] = [&body];
     let e0 = e.energy(&bodies).total();
     let (mut prev, mut dissipated) = (e0, 0.0);
-    let mut p_prev = body.dissipation(e.v());
+    let mut p_prev = body.dissipation(e.q(), e.v());
     for _ in 0..5_000 {
         assert_eq!(e.step(&bodies), StepStatus::Ok);
         let en = e.energy(&bodies).total();
         assert!(en <= prev + 1e-9 * e0.abs(), "energy rose: {prev} -> {en}");
         prev = en;
-        let p = body.dissipation(e.v());
+        let p = body.dissipation(e.q(), e.v());
         dissipated += 0.5 * (p + p_prev) * e.settings().dt;
         p_prev = p;
     }

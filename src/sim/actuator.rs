@@ -53,6 +53,17 @@ impl ActuatorParams {
         }
     }
 
+    /// The model's actuators with no motor friction and no saturation: an
+    /// ideal drive, for the plant's energy checks.
+    pub fn frictionless(sea: &SeaParams) -> ActuatorParams {
+        ActuatorParams {
+            viscous: 0.0,
+            coulomb: 0.0,
+            saturate: false,
+            ..ActuatorParams::from_sea(sea)
+        }
+    }
+
     /// Checks the numbers: the offending field and reason.
     pub fn validate(&self) -> Result<(), (&'static str, &'static str)> {
         let nonneg = |x: f64| x >= 0.0 && x.is_finite();

@@ -7,7 +7,7 @@
 //! [`engine`] (the stiff-stable fixed-step integrator over any set of
 //! bodies, with its force evaluation in a private `assembly` module),
 //! concrete bodies ([`rigid_box`], [`seesaw`], [`robot`] with
-//! [`actuator`]); then the closed loop: [`controller`] (the trait the
+//! [`actuator`] and [`joint_stop`]); then the closed loop: [`controller`] (the trait the
 //! simulator calls at 1 kHz, `passive`, `stand`), [`balance_stand`] (the
 //! balancing controller behind that trait), [`sensor`] noise, [`scene`]
 //! files, [`simulation`] (the run), [`record`], [`output`], [`anim`],
@@ -20,6 +20,7 @@ pub mod body;
 pub mod contact;
 pub mod controller;
 pub mod engine;
+pub mod joint_stop;
 pub mod output;
 pub mod plot;
 pub mod record;

@@ -8,10 +8,14 @@
 //! ```
 //!
 //! `M` and `h` may come from mass-scaled links (model mismatch: the plant
-//! differs from the controller's model). The SEA spring, the parallel damper
-//! and the motor friction are handed to the integrator as stiff terms.
+//! differs from the controller's model). The joints have mechanical hard
+//! stops at the URDF limits ([`JointStops`], on by default: a joint driven
+//! past its limit meets a stiff one-sided spring-damper). The SEA spring,
+//! the parallel damper, the stops and the motor friction are handed to the
+//! integrator as stiff terms.
 use super::actuator::ActuatorParams;
 use super::body::{Energy, Multibody, Segment};
+use super::joint_stop::JointStops;
 use crate::model::{Foot, Mat3x9, Mat9, Model, Vec6, Vec9, N_LINKS};
 use nalgebra::{Vector2, Vector3};
 use std::cell::Cell;
@@ -26,6 +30,7 @@ pub struct RobotBody {
     act: ActuatorParams,
     has_damper: bool,
     scale: Option<[f64; N_LINKS]>,
+    stops: Option<JointStops>,
     segs: [Segment; 2],
     tau_m_cmd: Vec6,
     push: Vector2<f64>,
@@ -67,7 +72,9 @@ impl RobotBody {
             }
         };
         let segs = [seg(0, Foot::Left), seg(1, Foot::Right)];
+        let (lo, hi) = model.joint_limits();
         RobotBody {
+            stops: Some(JointStops::at_limits(lo, hi)),
             model,
             has_damper: act.damper.iter().any(|x| *x != 0.0),
             act,
@@ -88,6 +95,15 @@ impl RobotBody {
     /// Actuator data.
     pub fn actuator(&self) -> &ActuatorParams {
         &self.act
+    }
+    /// Replaces the joint stops (`None`: joints free past their limits, as
+    /// the energy checks of the free-floating robot need).
+    pub fn set_joint_stops(&mut self, stops: Option<JointStops>) {
+        self.stops = stops;
+    }
+    /// The joint stops, if any.
+    pub fn joint_stops(&self) -> Option<&JointStops> {
+        self.stops.as_ref()
     }
     /// Sets the commanded motor torques (held until the next call).
     pub fn set_motor_command(&mut self, tau_m: Vec6) {
@@ -115,13 +131,18 @@ impl RobotBody {
     pub fn applied_motor_torque(&self, v: &[f64]) -> Vec6 {
         Vec6::from_fn(|i, _| self.act.saturate(self.tau_m_cmd[i], v[9 + i]).0)
     }
-    /// Power dissipated by motor friction and the parallel damper \[W\].
-    pub fn dissipation(&self, v: &[f64]) -> f64 {
+    /// Power dissipated by motor friction, the parallel damper and the
+    /// joint stops \[W\].
+    pub fn dissipation(&self, q: &[f64], v: &[f64]) -> f64 {
         let (yd, thd) = split(v);
         let rel = thd - yd.fixed_rows::<6>(3);
         let damper = rel.dot(&(self.act.damper * rel));
         let fric: f64 = (0..6).map(|i| thd[i] * self.act.friction(thd[i]).0).sum();
-        damper + fric
+        let stops = self
+            .stops
+            .as_ref()
+            .map_or(0.0, |s| s.dissipation(&q[3..9], &v[3..9]));
+        damper + fric + stops
     }
 
     fn mh(&self, y: &Vec9, yd: &Vec9) -> (Mat9, Vec9) {
@@ -176,7 +197,8 @@ impl RobotBody {
         Energy {
             kinetic: 0.5 * yd.dot(&(mm * yd)) + 0.5 * thd.dot(&(sea.B * thd)),
             gravity: s * self.model.total_mass() * g * com_z,
-            elastic: 0.5 * stretch.dot(&(sea.K * stretch)),
+            elastic: 0.5 * stretch.dot(&(sea.K * stretch))
+                + self.stops.as_ref().map_or(0.0, |s| s.energy(&q[3..9])),
         }
     }
 }
@@ -213,6 +235,11 @@ impl Multibody for RobotBody {
             let tm = self.act.saturate(self.tau_m_cmd[i], thd[i]).0;
             f[9 + i] = tm - tau[i] - self.act.friction(thd[i]).0;
         }
+        if let Some(s) = &self.stops {
+            for i in 0..6 {
+                f[3 + i] += s.torque(i, q[3 + i], v[3 + i]).torque;
+            }
+        }
         // Push at a point `offset` up the trunk axis: p = (x + d sin φ, z + d cos φ).
         if self.push != Vector2::zeros() {
             let (s, c) = y[2].sin_cos();
@@ -222,7 +249,7 @@ impl Multibody for RobotBody {
             f[2] += d * (self.push.x * c - self.push.y * s);
         }
     }
-    fn add_stiff_terms(&self, _q: &[f64], v: &[f64], dt: f64, a: &mut [f64], kv: &mut [f64]) {
+    fn add_stiff_terms(&self, q: &[f64], v: &[f64], dt: f64, a: &mut [f64], kv: &mut [f64]) {
         let kk = &self.model.sea().K;
         let dd = &self.act.damper;
         let (dt2, damped) = (dt * dt, self.has_damper);
@@ -248,6 +275,14 @@ impl Multibody for RobotBody {
             let thd = v[ti];
             let slope = self.act.friction(thd).1 + self.act.saturate(self.tau_m_cmd[i], thd).1;
             a[ti * NDOF + ti] += dt * slope;
+        }
+        if let Some(s) = &self.stops {
+            for i in 0..6 {
+                let qi = 3 + i;
+                let t = s.torque(i, q[qi], v[qi]);
+                a[qi * NDOF + qi] += dt * t.damping + dt2 * t.stiffness;
+                kv[qi] += t.stiffness * v[qi];
+            }
         }
     }
     fn frame(&self, id: usize, q: &[f64], pose: &mut Vector3<f64>, jac: &mut [f64]) {

@@ -5,7 +5,7 @@
 //! [sim]        # duration_s, dt_s (0.5 ms), control_dt_s (1 ms), integrator, max_penetration
 //! [robot]      # posture ("nominal" | "crouched" | "extended") or q [6], feet_x: placed by its
 //!              # feet on the surface below them; or y [9] explicit. yd [9], theta [6],
-//!              # thetad [6], mass_scale [1 or 7], points_per_foot
+//!              # thetad [6], mass_scale [1 or 7], points_per_foot, joint_stops
 //! [actuator]   # motor_viscous, motor_coulomb, coulomb_speed, damping [1 or 6], saturate
 //! [controller] # kind = "passive" | "stand" | "balance" | "walk"; kp, kd, motor_kp, motor_kd (stand);
 //!              # torque_derivative_cutoff_hz, torque_second_derivative (balance); primitive, steps, heuristic (walk, see walk::WalkSceneSpec)
@@ -168,6 +168,7 @@ struct RawRobot {
     thetad: Option<[f64; 6]>,
     mass_scale: Option<Vec<f64>>,
     points_per_foot: Option<usize>,
+    joint_stops: Option<bool>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -362,6 +363,10 @@ pub struct Scene {
     pub mass_scale: Option<[f64; N_LINKS]>,
     /// Contact points per foot.
     pub points_per_foot: usize,
+    /// Mechanical hard stops at the URDF joint limits (`[robot]
+    /// joint_stops`, default true; false only to compare with a plant whose
+    /// joints pass their limits freely).
+    pub joint_stops: bool,
     /// Actuator data of the plant.
     pub actuator: ActuatorParams,
     /// The controller.
@@ -821,6 +826,7 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, FieldError> 
             .map(|s| (Seesaw::new(*s, model.gravity_accel()), s.angle))
             .collect(),
     };
+    let joint_stops = raw.robot.joint_stops.unwrap_or(true);
     let robot = robot_start(raw.robot, model, &ground)?;
     let hip = model.link_poses(&robot.y)[0];
     if hip.y - ground.height(hip.x) < fall.min_trunk_height {
@@ -843,6 +849,7 @@ fn build(raw: RawScene, file: &str, model: &Model) -> Result<Scene, FieldError> 
         thetad: robot.thetad,
         mass_scale: robot.mass_scale,
         points_per_foot: robot.points_per_foot,
+        joint_stops,
         actuator,
         controller,
         contact,

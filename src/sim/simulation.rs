@@ -5,6 +5,7 @@ use super::balance_stand::BalanceStand;
 use super::body::Multibody;
 use super::controller::{Controller, Passive, Sensed, Stand};
 use super::engine::{Engine, EngineError, EngineSettings, StepStatus};
+use super::joint_stop::largest_excess;
 use super::record::{
     log_columns, CsvStream, Digits, Extra, LogBlock, Preview, Table, EXTRA_COLUMNS,
 };
@@ -225,6 +226,9 @@ pub struct Outcome {
     pub controller: String,
     /// Deepest contact penetration seen \[m\].
     pub max_penetration_m: f64,
+    /// Largest excess of a joint past its URDF limit seen \[rad\] (how far
+    /// the stops were pressed in; without stops, how far the joints went).
+    pub max_joint_limit_excess_rad: f64,
     /// Lowest hip height above the ground seen \[m\].
     pub min_hip_height_m: f64,
     /// Hip displacement from the start to the end `(x, z)` \[m\].
@@ -300,6 +304,7 @@ struct Streams {
 /// Accumulators of one run.
 struct Stats {
     max_pen: f64,
+    max_excess: f64,
     min_hip: f64,
     slip: f64,
     com_x0: Option<f64>,
@@ -385,12 +390,15 @@ impl Simulation {
             });
         }
         let g = model.gravity_accel();
-        let robot = RobotBody::new(
+        let mut robot = RobotBody::new(
             model.clone(),
             scene.actuator.clone(),
             scene.mass_scale,
             scene.points_per_foot,
         );
+        if !scene.joint_stops {
+            robot.set_joint_stops(None);
+        }
         let seesaws: Vec<Seesaw> = scene.seesaws.iter().map(|s| Seesaw::new(*s, g)).collect();
         let engine = build_engine(scene, &robot, &seesaws)?;
         let dt = scene.sim.dt_s;
@@ -493,6 +501,12 @@ impl Simulation {
         &self.model
     }
 
+    /// Largest excess of a joint past its URDF limit now \[rad\].
+    fn limit_excess(&self) -> f64 {
+        let (lo, hi) = self.model.joint_limits();
+        largest_excess(&lo, &hi, &self.engine.body_q(0)[3..9])
+    }
+
     /// Ground height under `x`: terrain or a see-saw's top face.
     pub fn ground_height(&self, x: f64) -> f64 {
         let mut h = self.engine.terrain().height(x);
@@ -583,6 +597,7 @@ impl Simulation {
         let e0 = self.energy();
         let mut stats = Stats {
             max_pen: 0.0,
+            max_excess: 0.0,
             min_hip: hip0.y - self.ground_height(hip0.x),
             slip: 0.0,
             com_x0: None,
@@ -635,6 +650,7 @@ impl Simulation {
             ticks,
             controller: self.controller.name().to_string(),
             max_penetration_m: stats.max_pen,
+            max_joint_limit_excess_rad: stats.max_excess,
             min_hip_height_m: stats.min_hip,
             hip_displacement_m: [hip.x - hip0.x, hip.y - hip0.y],
             max_foot_slip_m: stats.slip,
@@ -714,6 +730,7 @@ impl Simulation {
         step_failure(status)?;
         let stats = self.engine.contact_stats();
         st.max_pen = st.max_pen.max(stats.max_depth);
+        st.max_excess = st.max_excess.max(self.limit_excess());
         if stats.max_depth > self.scene.sim.max_penetration {
             return Err(DivergeReason::Tunnelling {
                 penetration_m: stats.max_depth,
