@@ -27,6 +27,16 @@ fn every_family_instance_up_to_300_converges_to_its_optimum() {
             r.iterations
         );
         assert!(r.iterations < 50, "{}: {} iterations", d.name, r.iterations);
+        if d.name.starts_with("double_integrator") {
+            // 7/8/8 now; 16 at N = 300 while a wrong-signed folded
+            // multiplier sent one QP across the speed range (docs/sqp.md).
+            assert!(
+                r.iterations <= 10,
+                "{}: {} iterations",
+                d.name,
+                r.iterations
+            );
+        }
         assert!(
             matches_optimum(r.f, d.f_opt),
             "{}: f = {} vs {:?}",

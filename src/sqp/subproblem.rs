@@ -105,6 +105,16 @@ impl<P: Problem> Solver<P> {
     /// integrator) with the primal iterate optimal and full steps. Folding
     /// `rho r_a` into those rows' multipliers makes the identity exact; rows
     /// that are off their face (a wrong prediction) keep the QP's value.
+    ///
+    /// An inequality's fold must keep its multiplier's sign: a row the QP
+    /// left just inside its face (an active-set answer is exact, so `r_a`
+    /// of 3.4e-7 is a genuinely inactive row, not a slack) would otherwise
+    /// get `rho r_a` of the wrong sign, be predicted active at the
+    /// *opposite* bound next iteration and pull the step across the whole
+    /// range: on the N = 300 double integrator `v_60` sat 3.4e-7 below its
+    /// speed limit, got -1.7e-3, and the next QP's linear term of
+    /// `rho * 1 = 5e3` gave a step of 2 with multipliers of 4.4e3 that
+    /// raised the penalty to 1e8 (8 wasted iterations).
     pub(super) fn unaugment_multipliers(&mut self, soc: bool) {
         let rho = self.hess.rho;
         if rho == 0.0 {
@@ -123,21 +133,24 @@ impl<P: Problem> Solver<P> {
             if ws.wg[i] == 0.0 {
                 continue;
             }
-            let target = face(bd.is_eq(i) || ws.lam_g[i] > 0.0, bd.gu[i], bd.gl[i]);
+            let eq = bd.is_eq(i);
+            let upper = eq || ws.lam_g[i] > 0.0;
+            let target = face(upper, bd.gu[i], bd.gl[i]);
             let jd: f64 = rv.row(i).map(|e| ws.jac[rv.pos[e]] * d[rv.col[e]]).sum();
             let r = c[i] + jd - target;
             if r.abs() <= ON_FACE * (1.0 + target.abs()) {
-                lg[i] += rho * r;
+                lg[i] = folded(lg[i], rho * r, eq, upper);
             }
         }
         for j in 0..n {
             if ws.wx[j] == 0.0 {
                 continue;
             }
-            let b = face(ws.lam_x[j] > 0.0, bd.xu[j], bd.xl[j]);
+            let upper = ws.lam_x[j] > 0.0;
+            let b = face(upper, bd.xu[j], bd.xl[j]);
             let r = ws.x[j] + d[j] - b;
             if r.abs() <= ON_FACE * (1.0 + b.abs()) {
-                lx[j] += rho * r;
+                lx[j] = folded(lx[j], rho * r, false, upper);
             }
         }
     }
@@ -204,6 +217,18 @@ impl<P: Problem> Solver<P> {
     }
 }
 
+/// A multiplier with the augmentation's force `add` folded in; an
+/// inequality held at its `upper` (else lower) face keeps the QP's value
+/// when the fold would give it the wrong sign (the row is inactive).
+fn folded(lam: f64, add: f64, eq: bool, upper: bool) -> f64 {
+    let v = lam + add;
+    if eq || (upper && v >= 0.0) || (!upper && v <= 0.0) {
+        v
+    } else {
+        lam
+    }
+}
+
 /// The bound a predicted-active row is held at: the upper one when its
 /// multiplier pushes up (or for an equality, where both are equal).
 fn face(upper: bool, hi: f64, lo: f64) -> f64 {
@@ -211,5 +236,24 @@ fn face(upper: bool, hi: f64, lo: f64) -> f64 {
         hi
     } else {
         lo
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::folded;
+
+    #[test]
+    fn a_fold_never_gives_an_inequality_the_wrong_sign() {
+        // Upper face: a push towards the face is folded in, one away from
+        // it (the row is inside, inactive) leaves the QP's value.
+        assert_eq!(folded(0.5, 0.25, false, true), 0.75);
+        assert_eq!(folded(0.0, -1.7e-3, false, true), 0.0);
+        assert_eq!(folded(1e-3, -0.5e-3, false, true), 0.5e-3);
+        // Lower face, mirrored.
+        assert_eq!(folded(-0.5, -0.25, false, false), -0.75);
+        assert_eq!(folded(0.0, 1.7e-3, false, false), 0.0);
+        // An equality takes any sign.
+        assert_eq!(folded(0.0, -1.7e-3, true, true), -1.7e-3);
     }
 }
