@@ -54,9 +54,9 @@ fn rigid_tasks_that_stalled_solve() {
     }
 }
 
-#[test]
-fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
-    // K_opt of (36) per leg as `seawalk stiffness` prints it (hip, knee, ankle).
+/// The bundled robot with K_opt of (36) per leg as `seawalk stiffness`
+/// prints it (hip, knee, ankle).
+fn k_opt_model() -> Model {
     let leg = [
         [200.0, 53.0, 0.0],
         [53.0, 200.0, 149.0],
@@ -70,7 +70,12 @@ fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
             }
         }
     }
-    let model = Model::with_sea(sea).unwrap();
+    Model::with_sea(sea).unwrap()
+}
+
+#[test]
+fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
+    let model = k_opt_model();
     // Measured (release): 44 iterations to the tolerance. Main 6a1d18f (no
     // semidefinite P for the dense active set, also on Gauss-Newton) made it
     // 82, stopped at the acceptable level (KKT 6.9e-6); the definite P is
@@ -80,4 +85,20 @@ fn sea_task_with_the_designed_stiffness_that_stalled_solves() {
         ..GaitSettings::default()
     };
     assert_solves(&model, &s, PrimitiveStatus::Solved, 80);
+}
+
+/// K_opt 0.08 m stalled at KKT 7.6e-6 (line-search steps of 1e-8): the
+/// objective's measured noise (6.0e-15 scaled, 1.9e-11 relative) is far
+/// above the line search's rounding model, while the dual residual is 80
+/// times its own noise, so the point is not stationary to the noise. The
+/// continuation with the measured noise in the Armijo test reaches the
+/// tolerance (measured: 37 + 3 iterations, KKT 9.6e-7).
+#[test]
+fn a_stall_below_the_objective_noise_is_continued_to_the_tolerance() {
+    let model = k_opt_model();
+    let s = GaitSettings {
+        step_length: 0.08,
+        ..GaitSettings::default()
+    };
+    assert_solves(&model, &s, PrimitiveStatus::Solved, 60);
 }

@@ -181,20 +181,23 @@ fn run_build(a: BuildArgs) -> Result<(), CliError> {
         } => {
             pb.set_position(*done as u64);
             pb.set_message(format!(
-                "{failures} failures, last L = {:.3} m {:?}",
-                entry.step_length, entry.status
+                "{failures} failures, last L = {:.3} m {} (KKT {:.1e})",
+                entry.step_length,
+                entry.status.as_str(),
+                entry.kkt
             ));
         }
     };
     let r = build(&out, &spec, &progress)?;
     pb.finish_and_clear();
     println!(
-        "library {}: {} tasks ({} resumed, {} solved now ({} only to the acceptable level), {} failed) in {:.1} s; wrote {}",
+        "library {}: {} tasks ({} resumed, {} solved now ({} only to the acceptable level, {} to the noise floor), {} failed) in {:.1} s; wrote {}",
         out.display(),
         r.total,
         r.resumed,
         r.solved,
         r.solved_acceptable,
+        r.solved_to_noise_floor,
         r.failed.len(),
         r.wall_s,
         out.join("index.json").display()

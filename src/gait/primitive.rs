@@ -4,7 +4,7 @@ use super::curves::{Coefficients, Curves};
 use super::verify::{verify, GroupViolation, Verification};
 use super::{GaitError, GaitOcp, GaitSettings, HessianModel};
 use crate::model::Model;
-use crate::sqp::{HessianMode, Solver, SqpSettings, SqpStatus};
+use crate::sqp::{HessianMode, NoiseFloor, NoiseSettings, Solver, SqpSettings, SqpStatus};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -21,6 +21,13 @@ pub enum PrimitiveStatus {
     /// and the experiments use it like `Solved` ([`Self::is_solved`]), and
     /// count it apart ([`Self::is_converged`]).
     SolvedAcceptable,
+    /// Every constraint holds on the 1 ms grid and the SQP did not reach
+    /// `tol`, but the point is stationary to the accuracy of the functions:
+    /// the scaled KKT error with each dual residual component reduced by
+    /// `kappa` times its measured noise is <= `tol` (`noise_floor` in
+    /// `primitive.json`, `sqp::Solver::noise_floor`). Served like `Solved`,
+    /// counted apart.
+    SolvedToNoiseFloor,
     /// The SQP converged on its grid, but a constraint is still violated
     /// between grid points after the refinement (see `violations_fine_grid`).
     GridViolation,
@@ -39,7 +46,9 @@ impl PrimitiveStatus {
     pub fn is_solved(&self) -> bool {
         matches!(
             self,
-            PrimitiveStatus::Solved | PrimitiveStatus::SolvedAcceptable
+            PrimitiveStatus::Solved
+                | PrimitiveStatus::SolvedAcceptable
+                | PrimitiveStatus::SolvedToNoiseFloor
         )
     }
     /// Solved to the KKT tolerance itself (not only the acceptable level).
@@ -51,6 +60,7 @@ impl PrimitiveStatus {
         match self {
             PrimitiveStatus::Solved => "solved",
             PrimitiveStatus::SolvedAcceptable => "solved_acceptable",
+            PrimitiveStatus::SolvedToNoiseFloor => "solved_to_noise_floor",
             PrimitiveStatus::GridViolation => "grid_violation",
             PrimitiveStatus::LocallyInfeasible => "locally_infeasible",
             PrimitiveStatus::MaxIterations => "max_iterations",
@@ -59,10 +69,12 @@ impl PrimitiveStatus {
     }
 }
 
-/// The primitive's status from the SQP's and the 1 ms check's verdicts.
-fn primitive_status(sqp: SqpStatus, fine_grid_holds: bool) -> PrimitiveStatus {
+/// The primitive's status from the SQP's and the 1 ms check's verdicts and
+/// whether the end point is stationary to its functions' noise.
+fn primitive_status(sqp: SqpStatus, fine_grid_holds: bool, to_noise: bool) -> PrimitiveStatus {
     match sqp {
         SqpStatus::Solved if fine_grid_holds => PrimitiveStatus::Solved,
+        _ if fine_grid_holds && to_noise => PrimitiveStatus::SolvedToNoiseFloor,
         SqpStatus::SolvedAcceptable if fine_grid_holds => PrimitiveStatus::SolvedAcceptable,
         s if s.is_solved() => PrimitiveStatus::GridViolation,
         SqpStatus::LocallyInfeasible => PrimitiveStatus::LocallyInfeasible,
@@ -130,6 +142,12 @@ pub struct Primitive {
     pub refinement_points: Vec<f64>,
     /// Scaled KKT error at the end.
     pub kkt: f64,
+    /// The functions' measured noise and the KKT error beyond it where the
+    /// SQP stopped short of `tol` with the 1 ms grid clean: at the end, or
+    /// at the stall a continuation started from (absent otherwise and in
+    /// older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_floor: Option<NoiseFloor>,
     /// Wall time of the SQP solve [s].
     pub solve_time_s: f64,
     /// Step timing.
@@ -231,6 +249,7 @@ struct Refined {
     extra: Vec<f64>,
     iterations: usize,
     solve_time_s: f64,
+    noise: Option<NoiseFloor>,
 }
 
 /// Solves the OCP, and while the SQP converges but the 1 ms check finds a
@@ -251,6 +270,9 @@ fn solve_refined(
     let on_grid = |t: f64| ((t / dt).round() * dt - t).abs() < 1e-9;
     let (mut extra, mut start, mut lambda) = (Vec::<f64>::new(), init, None::<Vec<f64>>);
     let (mut iterations, mut solve_time_s) = (0, 0.0);
+    // The Armijo test's floor of the objective noise: 0 (its rounding
+    // model), then the measured noise for one continuation (below).
+    let (mut armijo_noise, mut stalled) = (None::<f64>, None::<NoiseFloor>);
     for round in 0.. {
         // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
         // always at the default guess, and the warm start comes after. Scaled at
@@ -262,7 +284,8 @@ fn solve_refined(
         // needed 35 (docs/library.md).
         let ocp = GaitOcp::with_extra_points(model, settings.clone(), None, &extra)?;
         let m = ocp.m();
-        let mut solver = Solver::new(ocp, sqp_settings(settings, verbose))?;
+        let sqp = sqp_settings(settings, verbose).objective_noise(armijo_noise.unwrap_or(0.0));
+        let mut solver = Solver::new(ocp, sqp)?;
         if let Some(z) = &start {
             if let Some(l) = &mut lambda {
                 l.resize(m, 0.0);
@@ -285,7 +308,22 @@ fn solve_refined(
         let new: Vec<f64> = (v.violated_at.iter().copied())
             .filter(|&t| !on_grid(t) && !extra.contains(&t))
             .collect();
-        if !r.status.is_solved() || new.is_empty() || round == MAX_REFINEMENTS {
+        // Short of `tol` but feasible on the 1 ms grid: is it the functions'
+        // noise that stops it (docs/library.md)?
+        let noise = (r.status != SqpStatus::Solved && v.worst_group().is_none())
+            .then(|| solver.noise_floor(&NoiseSettings::default()));
+        if let Some(nf) = noise.filter(|n| armijo_noise.is_none() && continue_at_noise(n)) {
+            // The line search could not resolve the decrease the step offers:
+            // continue once from the iterate, the test tolerating the noise
+            // measured (a `solved` still means KKT <= tol).
+            armijo_noise = Some(nf.objective);
+            stalled = Some(nf);
+            start = Some(r.x.clone());
+            lambda = Some(r.lambda_g.clone());
+            continue;
+        }
+        let refinements = round - usize::from(armijo_noise.is_some());
+        if !r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
             return Ok(Refined {
                 r,
                 curves,
@@ -293,6 +331,7 @@ fn solve_refined(
                 extra,
                 iterations,
                 solve_time_s,
+                noise: noise.or(stalled),
             });
         }
         extra.extend(new);
@@ -300,6 +339,15 @@ fn solve_refined(
         lambda = Some(r.lambda_g.clone());
     }
     unreachable!("the loop returns")
+}
+
+/// Whether a stalled end is worth one continuation with the measured
+/// objective noise in the Armijo test: its KKT error is not within the
+/// functions' noise, and the objective's measured noise exceeds the line
+/// search's rounding model (so that model, not the step, may be what
+/// stopped it).
+fn continue_at_noise(n: &NoiseFloor) -> bool {
+    n.kkt_beyond_noise > 0.0 && n.objective > n.objective_model
 }
 
 /// Solves one primitive from `init` (a free vector, or the default guess),
@@ -319,10 +367,12 @@ pub fn optimize(
         extra,
         iterations,
         solve_time_s,
+        noise,
     } = solve_refined(model, settings, init, verbose)?;
     let c = curves.expand(&r.x);
     let worst = v.worst_group().map(|g| g.group.name().to_string());
-    let status = primitive_status(r.status, v.worst_group().is_none());
+    let to_noise = noise.is_some_and(|n| n.kkt_beyond_noise <= settings.tol);
+    let status = primitive_status(r.status, v.worst_group().is_none(), to_noise);
     let p = Primitive {
         status,
         sqp_status: r.status,
@@ -340,6 +390,7 @@ pub fn optimize(
         iterations,
         refinement_points: extra,
         kkt: r.kkt.scaled,
+        noise_floor: noise,
         solve_time_s,
         timing: Timing {
             t_ssp: settings.t_ssp,
@@ -363,29 +414,39 @@ mod tests {
     #[test]
     fn an_acceptable_end_is_reported_as_such() {
         use PrimitiveStatus as P;
-        assert_eq!(primitive_status(SqpStatus::Solved, true), P::Solved);
-        let acc = primitive_status(SqpStatus::SolvedAcceptable, true);
+        assert_eq!(primitive_status(SqpStatus::Solved, true, false), P::Solved);
+        let acc = primitive_status(SqpStatus::SolvedAcceptable, true, false);
         assert_eq!(acc, P::SolvedAcceptable);
         assert!(acc.is_solved() && !acc.is_converged());
         assert!(P::Solved.is_converged());
         for s in [SqpStatus::Solved, SqpStatus::SolvedAcceptable] {
-            assert_eq!(primitive_status(s, false), P::GridViolation);
+            assert_eq!(primitive_status(s, false, false), P::GridViolation);
+            assert_eq!(primitive_status(s, false, true), P::GridViolation);
         }
         assert_eq!(
-            primitive_status(SqpStatus::LocallyInfeasible, true),
+            primitive_status(SqpStatus::LocallyInfeasible, true, false),
             P::LocallyInfeasible
         );
         assert_eq!(
-            primitive_status(SqpStatus::MaxIterations, true),
+            primitive_status(SqpStatus::MaxIterations, true, false),
             P::MaxIterations
         );
         assert_eq!(
-            primitive_status(SqpStatus::LineSearchFailure, true),
+            primitive_status(SqpStatus::LineSearchFailure, true, false),
             P::Failed
         );
+        // Stationary to the noise: served, counted apart, never over a
+        // dirty fine grid and never in place of `tol` itself.
+        for s in [SqpStatus::MaxIterations, SqpStatus::SolvedAcceptable] {
+            let n = primitive_status(s, true, true);
+            assert_eq!(n, P::SolvedToNoiseFloor);
+            assert!(n.is_solved() && !n.is_converged());
+        }
+        assert_eq!(primitive_status(SqpStatus::Solved, true, true), P::Solved);
         for s in [
             P::Solved,
             P::SolvedAcceptable,
+            P::SolvedToNoiseFloor,
             P::GridViolation,
             P::LocallyInfeasible,
             P::MaxIterations,

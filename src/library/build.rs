@@ -22,7 +22,7 @@ use super::warm::{carry, optimize_carried, shift, Carry};
 use super::{plot, LibraryError, Task};
 use crate::gait::{
     fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel, Primitive,
-    Verification,
+    PrimitiveStatus, Verification,
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
@@ -108,6 +108,8 @@ pub struct BuildReport {
     pub solved: usize,
     /// Of those, solved to the SQP's acceptable level only.
     pub solved_acceptable: usize,
+    /// Of those, stationary to the functions' noise only.
+    pub solved_to_noise_floor: usize,
     /// Finished unsolved in this run (after every retry).
     pub failed: Vec<Task>,
     /// Wall time [s].
@@ -279,6 +281,7 @@ pub fn build(
             resumed,
             solved: 0,
             solved_acceptable: 0,
+            solved_to_noise_floor: 0,
             failed: Vec::new(),
             wall_s: 0.0,
             task_s: Vec::new(),
@@ -402,7 +405,11 @@ fn worker(
                 st.done += 1;
                 if entry.is_solved() {
                     st.report.solved += 1;
-                    st.report.solved_acceptable += usize::from(!entry.status.is_converged());
+                    let s = entry.status;
+                    st.report.solved_acceptable +=
+                        usize::from(s == PrimitiveStatus::SolvedAcceptable);
+                    st.report.solved_to_noise_floor +=
+                        usize::from(s == PrimitiveStatus::SolvedToNoiseFloor);
                 } else {
                     st.failures += 1;
                     st.report.failed.push(task);
@@ -521,7 +528,7 @@ fn solve_task(
         let (status, iterations) = match solved {
             Ok((p, v)) => {
                 let r = (p.status, p.iterations);
-                if p.status == crate::gait::PrimitiveStatus::MaxIterations
+                if p.status == PrimitiveStatus::MaxIterations
                     && p.max_violation_fine_grid <= s.tol
                     && !tried.contains(&Some(task))
                 {
@@ -542,7 +549,7 @@ fn solve_task(
             }
             Err(e) => {
                 last_err = Some(e.to_string());
-                (crate::gait::PrimitiveStatus::Failed, 0)
+                (PrimitiveStatus::Failed, 0)
             }
         };
         attempts.push(Attempt {
@@ -595,6 +602,7 @@ fn write_task(
         dir: rel,
         iterations: prim.iterations,
         kkt: prim.kkt,
+        noise_floor: prim.noise_floor,
         solve_time_s: attempts.iter().map(|a| a.solve_time_s).sum(),
         attempts,
         cot,

@@ -71,6 +71,11 @@ pub struct Entry {
     pub iterations: usize,
     /// KKT error at the end (scaled).
     pub kkt: f64,
+    /// The functions' measured noise and the KKT error beyond it, when the
+    /// SQP stopped short of its tolerance on a clean 1 ms grid (the status
+    /// `solved_to_noise_floor` when that error is within the tolerance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_floor: Option<crate::sqp::NoiseFloor>,
     /// Wall time of every attempt together [s].
     pub solve_time_s: f64,
     /// Every attempt, in order.
@@ -120,15 +125,19 @@ pub struct Index {
 }
 
 /// Task counts of `index.json`: `solved` reached the KKT tolerance,
-/// `solved_acceptable` stopped at the SQP's acceptable level (both hold
-/// every constraint on the 1 ms grid, and the library serves both), the
-/// rest did not solve.
+/// `solved_acceptable` stopped at the SQP's acceptable level,
+/// `solved_to_noise_floor` is stationary to its functions' measured noise
+/// (all three hold every constraint on the 1 ms grid, and the library
+/// serves them), the rest did not solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counts {
     /// Solved to the KKT tolerance.
     pub solved: usize,
     /// Solved to the acceptable level only.
     pub solved_acceptable: usize,
+    /// Stationary to the functions' noise, not to the tolerance.
+    #[serde(default)]
+    pub solved_to_noise_floor: usize,
     /// Not solved (`max_iterations`, `locally_infeasible`, ...).
     pub unsolved: usize,
 }
@@ -141,6 +150,7 @@ impl Counts {
             match e.status {
                 PrimitiveStatus::Solved => c.solved += 1,
                 PrimitiveStatus::SolvedAcceptable => c.solved_acceptable += 1,
+                PrimitiveStatus::SolvedToNoiseFloor => c.solved_to_noise_floor += 1,
                 _ => c.unsolved += 1,
             }
         }
@@ -317,6 +327,7 @@ mod tests {
             dir: String::new(),
             iterations: 1,
             kkt: 0.0,
+            noise_floor: None,
             solve_time_s: 0.0,
             attempts: Vec::new(),
             cot: None,
@@ -332,6 +343,7 @@ mod tests {
             entry(0.02, P::SolvedAcceptable),
             entry(0.04, P::MaxIterations),
             entry(0.06, P::Solved),
+            entry(0.08, P::SolvedToNoiseFloor),
         ];
         let c = Counts::of(&tasks);
         assert_eq!(
@@ -339,9 +351,10 @@ mod tests {
             Counts {
                 solved: 2,
                 solved_acceptable: 1,
+                solved_to_noise_floor: 1,
                 unsolved: 1
             }
         );
-        assert!(tasks[1].is_solved());
+        assert!(tasks[1].is_solved() && tasks[4].is_solved());
     }
 }

@@ -30,9 +30,6 @@ pub fn kkt(
     let dual = super::dense::norm_inf(r);
     let mut primal = 0.0f64;
     let mut compl = 0.0f64;
-    let mut l1 = 0.0;
-    let mut l1_ineq = 0.0;
-    let mut n_ineq = 0usize;
     let side = |l: f64, v: f64, lo: f64, hi: f64| {
         // |lambda| times the distance to the side it pushes on.
         if l > 0.0 {
@@ -45,26 +42,40 @@ pub fn kkt(
     };
     for i in 0..m {
         primal = primal.max(bd.viol(i, g[i]));
-        l1 += lam_g[i].abs();
         if !bd.is_eq(i) {
             compl = compl.max(side(lam_g[i], g[i], bd.gl[i], bd.gu[i]));
-            l1_ineq += lam_g[i].abs();
-            n_ineq += 1;
         }
     }
     for j in 0..n {
         primal = primal.max(bd.xl[j] - x[j]).max(x[j] - bd.xu[j]);
-        l1 += lam_x[j].abs();
-        l1_ineq += lam_x[j].abs();
-        n_ineq += 1;
         compl = compl.max(side(lam_x[j], x[j], bd.xl[j], bd.xu[j]));
     }
-    let sd = (l1 / (n + m) as f64).max(S_MAX) / S_MAX;
-    let sc = (l1_ineq / n_ineq.max(1) as f64).max(S_MAX) / S_MAX;
+    let (sd, sc) = multiplier_scales(lam_g, lam_x, bd);
     Kkt {
         primal,
         dual,
         compl,
         scaled: primal.max(dual / sd).max(compl / sc),
     }
+}
+
+/// Ipopt's `(s_d, s_c)`: the mean multiplier size (all multipliers, and
+/// those of inequalities and bounds) over `s_max`, at least 1.
+pub fn multiplier_scales(lam_g: &[f64], lam_x: &[f64], bd: &Bounds) -> (f64, f64) {
+    let (mut l1, mut l1_ineq, mut n_ineq) = (0.0, 0.0, 0usize);
+    for (i, l) in lam_g.iter().enumerate() {
+        l1 += l.abs();
+        if !bd.is_eq(i) {
+            l1_ineq += l.abs();
+            n_ineq += 1;
+        }
+    }
+    for l in lam_x {
+        l1 += l.abs();
+        l1_ineq += l.abs();
+    }
+    n_ineq += lam_x.len();
+    let sd = (l1 / (lam_g.len() + lam_x.len()).max(1) as f64).max(S_MAX) / S_MAX;
+    let sc = (l1_ineq / n_ineq.max(1) as f64).max(S_MAX) / S_MAX;
+    (sd, sc)
 }

@@ -35,6 +35,7 @@ mod info;
 mod kkt;
 mod lbfgs;
 mod line_search;
+mod noise;
 mod pattern;
 mod problem;
 mod qp;
@@ -56,6 +57,7 @@ pub use generated::{
     find_generated, generated_problems, matches_optimum, solve_generated, GeneratedProblem,
 };
 pub use info::{IterRecord, Kkt, QpInfo, SqpResult, Timings};
+pub use noise::{ecnoise, NoiseFloor, NoiseLevel, NoiseSettings};
 pub use pattern::RowView;
 pub use pattern::{CscPattern, PatternError};
 pub use problem::Problem;

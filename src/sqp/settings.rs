@@ -106,6 +106,12 @@ pub struct SqpSettings {
     /// Largest gradient entry after scaling (default 100, Ipopt's
     /// `nlp_scaling_max_gradient`).
     pub scaling_max_gradient: f64,
+    /// Floor of the objective's noise in the Armijo test, in scaled units
+    /// (default 0: the first-order rounding model alone). A caller that
+    /// measured the noise (`Solver::noise_floor`) sets it, so the line
+    /// search does not reject steps whose decrease the objective cannot
+    /// resolve.
+    pub objective_noise: f64,
     /// Print an Ipopt-like iteration log (default false).
     pub verbose: bool,
     /// Record every accepted step in `SqpResult::history` (default false;
@@ -134,6 +140,7 @@ impl Default for SqpSettings {
             qp_method: QpMethod::Auto,
             scaling: true,
             scaling_max_gradient: 100.0,
+            objective_noise: 0.0,
             verbose: false,
             record_history: false,
         }
@@ -169,6 +176,7 @@ impl SqpSettings {
     setter!(qp_method, QpMethod);
     setter!(scaling, bool);
     setter!(scaling_max_gradient, f64);
+    setter!(objective_noise, f64);
     setter!(verbose, bool);
     setter!(record_history, bool);
 
@@ -218,6 +226,13 @@ impl SqpSettings {
                 "scaling_max_gradient",
                 self.scaling_max_gradient,
                 "must be finite and positive",
+            );
+        }
+        if !(self.objective_noise >= 0.0 && self.objective_noise.is_finite()) {
+            return bad(
+                "objective_noise",
+                self.objective_noise,
+                "must be finite and non-negative",
             );
         }
         if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {

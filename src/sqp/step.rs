@@ -242,7 +242,7 @@ impl<P: Problem> Solver<P> {
             dd: gd - it.nu * red,
             phi0: ws.f + it.nu * beyond_noise(viol, noise),
             noise,
-            noise_f: objective_noise(ws.f, &ws.grad, &ws.x),
+            noise_f: objective_noise(ws.f, &ws.grad, &ws.x).max(self.settings.objective_noise),
             dnorm: dense::norm_inf(&ws.d),
             elastic,
         }
