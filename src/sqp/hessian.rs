@@ -14,7 +14,12 @@
 //!    exactly those of the indefinite QP (Debreu's lemma makes `P` positive
 //!    definite for large enough `rho`);
 //! 3. `P = H + delta I`, with Ipopt's rule for `delta` (start from a third
-//!    of the last shift, grow by 8, first by 100).
+//!    of the last shift, grow by 8, first by 100). When the QP method needs
+//!    a definite `P` (exact mode, dense active set) this is Ipopt's inertia
+//!    correction on top of the augmentation (`H + rho A + delta I`
+//!    definite), never the semidefinite test of 1-2, whose slack is
+//!    relative to the largest diagonal entry and hides negative curvature
+//!    of the smaller ones.
 //!
 //! The pattern of `P` is the union of the model's pattern, the diagonal and
 //! `J_i^T J_i` of every constraint row that can be active, so every step
@@ -551,6 +556,26 @@ impl HessianWork {
         }
     }
 
+    /// The first augmentation weight: the Hessian's scale over the largest
+    /// `|J_a|^2` of a predicted active row (1 for a bound); 0 when nothing
+    /// is predicted active.
+    fn augmentation_weight(&self, jac: &[f64], wg: &[f64], wx: &[f64]) -> f64 {
+        let mut jn = 0.0f64;
+        for (i, &w) in wg.iter().enumerate() {
+            if w != 0.0 {
+                jn = jn.max(self.jac_pairs.row_norm2(i, jac));
+            }
+        }
+        if wx.iter().any(|&w| w != 0.0) {
+            jn = jn.max(1.0);
+        }
+        if jn > 0.0 {
+            self.max_diag().max(1.0) / jn
+        } else {
+            0.0
+        }
+    }
+
     /// Steps 1 and 2 of the module doc: `P = H`, else the augmentation on
     /// the predicted active rows. Sets `rho` and `delta` (0) and returns
     /// whether `p` passed (`strict`: positive definite, not semidefinite);
@@ -562,19 +587,10 @@ impl HessianWork {
         if self.try_factor(strict) {
             return true;
         }
-        let scale = self.max_diag().max(1.0);
-        let mut jn = 0.0f64;
-        for (i, &w) in wg.iter().enumerate() {
-            if w != 0.0 {
-                jn = jn.max(self.jac_pairs.row_norm2(i, jac));
-            }
-        }
-        if wx.iter().any(|&w| w != 0.0) {
-            jn = jn.max(1.0);
-        }
-        if jn > 0.0 {
+        let rho1 = self.augmentation_weight(jac, wg, wx);
+        if rho1 > 0.0 {
             for k in [1.0, 1e2, 1e4] {
-                self.rho = k * scale / jn;
+                self.rho = k * rho1;
                 self.fill_p(self.rho, 0.0, jac, wg, wx);
                 if self.try_factor(strict) {
                     return true;
@@ -596,11 +612,19 @@ impl HessianWork {
             if self.unshifted(jac, wg, wx, true) {
                 return true;
             }
+            self.rho = 0.0;
             if !allow_shift {
                 // The caller's fallback (the BFGS matrix) is definite.
-                self.rho = 0.0;
                 return false;
             }
+            // The reduced Hessian on the predicted active face has negative
+            // curvature (no rho makes P definite). Inertia correction, not
+            // the semidefinite test: its slack, relative to the largest
+            // diagonal entry (1e10 on the gait), passed pivots of -4 as
+            // semidefinite, the active set refused P, and clarabel's answer
+            // to that nonconvex QP was an ascent step (docs/gait.md).
+            let rho = self.augmentation_weight(jac, wg, wx);
+            return self.shifted(rho, jac, wg, wx, true);
         }
         if self.unshifted(jac, wg, wx, self.strict) {
             return true;
@@ -610,6 +634,13 @@ impl HessianWork {
         if !allow_shift {
             return false;
         }
+        self.shifted(rho, jac, wg, wx, self.strict)
+    }
+
+    /// Step 3 of the module doc: the smallest shift `delta` of Ipopt's
+    /// sequence (from a third of the last one by x8, else from 1e-4 by
+    /// x100) for which `H + rho A + delta I` passes (`strict`: definite).
+    fn shifted(&mut self, rho: f64, jac: &[f64], wg: &[f64], wx: &[f64], strict: bool) -> bool {
         let mut delta = if self.delta_last > 0.0 {
             (self.delta_last / 3.0).max(1e-20)
         } else {
@@ -618,7 +649,7 @@ impl HessianWork {
         let grow = if self.delta_last > 0.0 { 8.0 } else { 100.0 };
         while delta <= MAX_SHIFT {
             self.fill_p(rho, delta, jac, wg, wx);
-            if self.try_factor(self.strict) {
+            if self.try_factor(strict) {
                 self.rho = rho;
                 self.delta = delta;
                 self.delta_last = delta;
