@@ -258,3 +258,134 @@ fn torque_rows_bound_the_leg_torque_and_win_over_21() {
         }
     }
 }
+
+/// The feet and `b` of one tick of a walk (the 12 N s backward DSP push
+/// with adaptation, 0.695 s: the left foot lifting off at weight 0.0045),
+/// captured from the hard QP (torque rows with `tau0 = 0`, bounds shifted).
+fn captured_lift_off() -> ([FootInput; 2], Vector3<f64>) {
+    let m = |r: [[f64; 3]; 3]| Matrix3::from_row_slice(&r.concat());
+    let v = |r: [f64; 3]| Vector3::new(r[0], r[1], r[2]);
+    let foot = |w, g, w_des, a, lo, hi| FootInput {
+        weight: w,
+        g: m(g),
+        w_des: v(w_des),
+        heel: -0.09,
+        toe: 0.17,
+        fz_cap: 727.0488155872165,
+        torque: TorqueRows {
+            a: m(a),
+            tau0: Vector3::zeros(),
+            lo: v(lo),
+            hi: v(hi),
+        },
+    };
+    let left = foot(
+        0.004525260799999901,
+        [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [-0.9587811628282898, 0.1109217686216332, 1.0],
+        ],
+        [
+            -0.002576884656012057,
+            0.09590260046068771,
+            -0.002175679042065622,
+        ],
+        [
+            [0.9432141625752526, -0.09014045296529534, -1.0],
+            [0.504075361305953, -0.1176561433938957, -1.0],
+            [0.07999920967774318, -0.0003555994045022408, -1.0],
+        ],
+        [-6.73004947771148, -5.800491494608041, -1.1584770420479482],
+        [-2.977729477711481, -1.1412914946080406, 2.3608829579520516],
+    );
+    let right = foot(
+        1.0,
+        [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [-0.9646489487592081, -0.007251768819509549, 1.0],
+        ],
+        [-17.125359867798785, 637.2652717107857, -14.458590411810382],
+        [
+            [0.9490819485061709, 0.028033084475847403, -1.0],
+            [0.5167597319693958, -0.053805177289232606, -1.0],
+            [0.07999831964069606, -0.0005185119719178077, -1.0],
+        ],
+        [18.506804881218613, -14.710486319042882, 31.29383680115477],
+        [22.259124881218614, -10.051286319042882, 34.813196801154774],
+    );
+    let b = Vector3::new(-38.69630947848262, 581.6390524697732, -2.5769953551993847);
+    ([left, right], b)
+}
+
+/// At a lift-off the penalised problem with the torque rows is really
+/// infeasible (clarabel agrees): the lifting leg's rate-bounded torque
+/// excludes every wrench its 3.3 N normal-force bound admits. The torque
+/// rows are dropped and the penalised problem without them solves with
+/// (21) met. Before, the status stayed `Failed(PrimalInfeasible)` from the
+/// first attempt although the wrenches were that solution (which read as
+/// the solver failing at zero residual).
+#[test]
+fn a_lifting_legs_conflicting_torque_rows_give_a_soft_status_not_a_failure() {
+    use seawalk::control::contact::CONTACT_ROWS;
+    use seawalk::control::qp::solve_clarabel;
+    let s = DistributionSettings::default();
+    let mut fd = ForceDistribution::new(s).unwrap();
+    let (feet, b) = captured_lift_off();
+    let d = fd.solve(&feet, &b);
+    assert!(matches!(d.status, DistributionStatus::Soft { .. }), "{d:?}");
+    assert!(d.torque_rows_dropped);
+    assert!(d.residual.norm() < 1e-8, "{}", d.residual);
+    for (f, w) in feet.iter().zip(&d.w) {
+        assert!(violation(&s.limits, f.heel, f.toe, f.weight, &[w[0], w[1], w[2]]) < 1e-9);
+    }
+    assert!(
+        d.w[1][1] > 500.0,
+        "the stance foot carries the load: {:?}",
+        d.w
+    );
+    // The wrenches are clarabel's optimum of the problem solved last (the
+    // penalised one without torque rows).
+    let p = fd.last_soft_problem();
+    assert_eq!(
+        p.n_ineq(),
+        2 * CONTACT_ROWS + 6,
+        "contact and residual rows"
+    );
+    let r = solve_clarabel(p);
+    for k in 0..6 {
+        let (ours, theirs) = (d.w[k / 3][k % 3], r.x[k]);
+        assert!(
+            (ours - theirs).abs() < 1e-6 * (1.0 + theirs.abs()),
+            "{k}: {ours} {theirs}"
+        );
+    }
+    // Each foot's contact rows with its leg's torque rows: the lifting
+    // foot's exclude each other, the stance foot's do not.
+    use clarabel::solver::SolverStatus;
+    let alone = |f: &FootInput| solve_clarabel(&foot_and_torque_rows(&s, f)).status;
+    assert_eq!(alone(&feet[0]), SolverStatus::PrimalInfeasible);
+    assert_eq!(alone(&feet[1]), SolverStatus::Solved);
+}
+
+/// Foot `f`'s contact rows (6) and its leg's torque rows, on its wrench.
+fn foot_and_torque_rows(
+    s: &DistributionSettings,
+    f: &FootInput,
+) -> seawalk::control::qp::QpProblem<3, 12> {
+    use seawalk::control::contact::{foot_rows_capped, CONTACT_ROWS};
+    let mut q = seawalk::control::qp::QpProblem::<3, 12>::new(3, 0, 12).unwrap();
+    let (g, h) = foot_rows_capped(&s.limits, f.heel, f.toe, f.weight, f.fz_cap);
+    q.a[..CONTACT_ROWS].copy_from_slice(&g);
+    q.b[..CONTACT_ROWS].copy_from_slice(&h);
+    let t = &f.torque;
+    for k in 0..3 {
+        q.h[k][k] = 1.0;
+        let row = t.a.row(k).transpose();
+        let r = CONTACT_ROWS + 2 * k;
+        (q.a[r], q.b[r]) = (row.into(), t.lo[k] - t.tau0[k]);
+        (q.a[r + 1], q.b[r + 1]) = ((-row).into(), t.tau0[k] - t.hi[k]);
+    }
+    q
+}

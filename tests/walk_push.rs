@@ -338,6 +338,9 @@ fn push_torque_trace() {
         fn tick(&mut self, s: &Sensed) -> seawalk::model::Vec6 {
             let tau_m = self.inner.step(s);
             self.n += 1;
+            if std::env::var("SEAWALK_DUMP_QP").is_ok() {
+                dump_failed_qp(&self.inner, s.t);
+            }
             let inside = s.t >= self.window[0] && s.t <= self.window[1];
             if let (true, 0, Some(o), Some(w)) = (
                 inside,
@@ -427,6 +430,31 @@ fn push_torque_trace() {
     }
     for row in rows.borrow().iter() {
         eprintln!("{row}");
+    }
+}
+
+/// Prints the hard QP of the force distribution's last solve when its
+/// torque rows were dropped or every QP failed (`SEAWALK_DUMP_QP` set in [`push_torque_trace`]):
+/// the data of `control_distribution`'s captured lift-off.
+fn dump_failed_qp(w: &seawalk::walk::WalkController, t: f64) {
+    use seawalk::control::distribution::DistributionStatus;
+    let Some(o) = w.last_control() else { return };
+    if !matches!(o.distribution, DistributionStatus::Failed(_)) && !o.flags.torque_rows_dropped {
+        return;
+    }
+    let q = w.balance().distribution().last_problem();
+    let (n, m) = (q.n(), q.m());
+    eprintln!(
+        "HARDDUMP {:?} t {t:.3} n {n} n_eq {} n_ineq {}\nH {:?}\nc {:?}\nb {:?}",
+        o.distribution,
+        q.n_eq(),
+        q.n_ineq(),
+        (0..n).map(|i| q.h[i][..n].to_vec()).collect::<Vec<_>>(),
+        &q.c[..n],
+        &q.b[..m]
+    );
+    for a in &q.a[..m] {
+        eprintln!("A {:?}", &a[..n]);
     }
 }
 

@@ -278,6 +278,11 @@ impl WalkController {
     pub fn last_control(&self) -> Option<&ControlOutput> {
         self.last_control.as_ref()
     }
+    /// The balancing controller (diagnosis: its force distribution's last
+    /// QPs).
+    pub fn balance(&self) -> &BalanceController {
+        &self.ctl
+    }
     /// Estimated plant weight over the model's (1 until measured).
     pub fn weight_ratio(&self) -> f64 {
         self.weight_ratio

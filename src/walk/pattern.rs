@@ -27,7 +27,7 @@
 //! foot switches to interaction `ramp_time` before lift-off, so its weight
 //! reaches zero exactly at lift-off, and only if the other foot carries load.
 use super::ramp::{smooth_step, Ramp};
-use super::reference::{RefSample, StepFrame, StepReference, Warp};
+use super::reference::{largest_reached, RefSample, StepFrame, StepReference, Warp};
 use super::replan::{ReplanInput, ReplanSettings, StepReplanner, SwingRetarget};
 use super::swing::SwingLift;
 use crate::control::balance::DesiredSample;
@@ -623,20 +623,12 @@ impl PatternGenerator {
             f.trunk_drop = [d, 0.0];
             self.reference.sample(&f, warp)
         };
-        let mut best = at(DROP_MAX_M);
+        let best = at(DROP_MAX_M);
         if !self.reference.reached(&best) {
             return None;
         }
-        let (mut lo, mut hi) = (d0, DROP_MAX_M);
-        for _ in 0..8 {
-            let mid = 0.5 * (lo + hi);
-            let s = at(mid);
-            if self.reference.reached(&s) {
-                (hi, best) = (mid, s);
-            } else {
-                lo = mid;
-            }
-        }
+        let reached = |s: &RefSample| self.reference.reached(s);
+        let (best, hi) = largest_reached(&at, reached, best, [DROP_MAX_M, d0]);
         // The least drop puts the knee at the edge of the bounds; a margin
         // keeps it off the edge.
         let d = (hi + DROP_MARGIN_M).min(DROP_MAX_M);

@@ -287,7 +287,7 @@ impl StepReference {
             frame.trunk_extra = full;
             return (rs, 1.0);
         }
-        let (best, lo) = largest_reached(at, |s| self.reached(s), best);
+        let (best, lo) = largest_reached(at, |s| self.reached(s), best, [0.0, 1.0]);
         frame.trunk_extra = full.map(|v| v * lo);
         (best, lo)
     }
@@ -320,28 +320,30 @@ impl StepReference {
         if !self.reached(&best) {
             return None;
         }
-        Some(largest_reached(at, |s| self.reached(s), best))
+        Some(largest_reached(at, |s| self.reached(s), best, [0.0, 1.0]))
     }
 }
 
-/// The largest fraction in `[0, 1)` (to 1/256, by bisection) at which
-/// `at` gives a `reached` sample, and that sample; `best` is `at(0)`, reached.
-fn largest_reached(
+/// The parameter nearest `bad` (to 1/256 of the interval, by bisection)
+/// of `[good, bad]` at which `at` gives a `reached` sample, and that
+/// sample; `best` is `at(good)`, reached. `bad` may lie below `good` (the
+/// least trunk drop that reaches).
+pub(super) fn largest_reached(
     mut at: impl FnMut(f64) -> RefSample,
     reached: impl Fn(&RefSample) -> bool,
     mut best: RefSample,
+    [mut good, mut bad]: [f64; 2],
 ) -> (RefSample, f64) {
-    let (mut lo, mut hi) = (0.0, 1.0);
     for _ in 0..8 {
-        let mid = 0.5 * (lo + hi);
+        let mid = 0.5 * (good + bad);
         let s = at(mid);
         if reached(&s) {
-            (lo, best) = (mid, s);
+            (good, best) = (mid, s);
         } else {
-            hi = mid;
+            bad = mid;
         }
     }
-    (best, lo)
+    (best, good)
 }
 
 /// Swaps the left and right joint angles of `y` (the map `S` of the

@@ -171,6 +171,7 @@ impl BalanceController {
         let f = self.closed_loop_force(s, d, &k, &w_x, &w_int);
         let dist = self.distribute(s, d, &k, &w, &f);
         flags.torque_limited = dist.torque_limited;
+        flags.torque_rows_dropped = dist.torque_rows_dropped;
         let tau = self.joint_torque(&k, &f, &dist.w, &mut flags);
         self.filter_torque_derivatives(&tau);
         let sea_out = self.sea.step(&SeaInput {

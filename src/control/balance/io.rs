@@ -81,6 +81,9 @@ pub struct OutputFlags {
     /// were shaped so that `tau_d` stays within `tau_max` and the torque
     /// rate the motor speed allows.
     pub torque_limited: bool,
+    /// The torque rows conflicted with a foot's contact rows (a foot being
+    /// lifted or set down) and were dropped for this tick.
+    pub torque_rows_dropped: bool,
     /// Bit per joint: the SEA cascade hit a motor torque or speed limit.
     pub sea_saturated: u8,
 }

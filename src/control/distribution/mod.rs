@@ -30,9 +30,14 @@
 //! differ by micrometres (the loop that made the robot fall after a
 //! backward push, issue 15). The hard QP is solved first; the penalised one
 //! (residuals as six extra non-negative variables) only when the hard one
-//! is infeasible or a multiplier of (21) exceeds `rho`. If the torque rows
-//! conflict with the contact rows, they are dropped (the contact model
-//! wins). If even that fails numerically, every wrench is set to the
+//! is infeasible or a multiplier of (21) exceeds `rho`. With (21)
+//! penalised, the penalised problem is infeasible only when some leg's
+//! torque rows exclude every wrench its contact rows admit: a foot being
+//! lifted or set down carries almost no load, so its leg's torque is
+//! nearly `tau0`, which the rate bound may exclude. Then the torque rows
+//! are dropped (the contact model wins; status `Soft`,
+//! `torque_rows_dropped`). Dropping only the conflicting leg's rows was
+//! measured worse on the push table (`docs/walking.md`). If even that fails numerically, every wrench is set to the
 //! smallest admissible one and the status says so. No path returns NaN.
 // Index loops mirror the matrix formulas; iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
@@ -174,7 +179,8 @@ pub struct Distribution {
     /// Some torque row is active at the solution: the SEA limits shaped
     /// the wrenches.
     pub torque_limited: bool,
-    /// The torque rows conflicted with the contact rows and were dropped.
+    /// The torque rows conflicted with the contact rows and were dropped
+    /// (the status is then `Soft`).
     pub torque_rows_dropped: bool,
     /// Active-set changes used (all QPs of the solve).
     pub iterations: usize,
@@ -256,7 +262,6 @@ impl ForceDistribution {
             x.copy_from_slice(&self.qp.x()[..NV]);
             out.torque_limited = self.any_active(self.qp.active_set(), self.torque_span);
         } else {
-            status = DistributionStatus::Soft { residual: 0.0 };
             for with_torque in [true, false] {
                 let (st, span) = self.build_soft(feet, act, b, with_torque);
                 out.iterations += self.soft_qp.iterations();
@@ -264,6 +269,8 @@ impl ForceDistribution {
                     x.copy_from_slice(&self.soft_qp.x()[..NV]);
                     out.torque_limited = self.any_active(self.soft_qp.active_set(), span);
                     out.torque_rows_dropped = !with_torque;
+                    // Not the first attempt's failure: this one solved.
+                    status = DistributionStatus::Soft { residual: 0.0 };
                     solved = true;
                     break;
                 }
