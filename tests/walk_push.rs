@@ -11,11 +11,13 @@ mod walk_common;
 fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
     let model = Model::bundled();
     let p = walk_common::coarse_primitive(&model);
-    // Backward, centred on mid-DSP of the third step (0.1 s at the trunk).
-    // On this primitive balancing alone falls from 16 N s on, with
-    // adaptation the robot walks on up to at least 18 N s.
-    let impulse = -17.0;
-    let without = push_run(&model, &p, PushPhase::Dsp, impulse, false).unwrap();
+    // Forward, centred on mid-SSP of the third step (0.1 s at the trunk).
+    // On this primitive, with the plant's joint stops, balancing alone
+    // survives every impulse to 8.5 N s and falls at each from 9.0 to 20;
+    // with adaptation every one to 10.5 N s survives (`push_survival_scan`).
+    // (The DSP backward row no longer separates them: 14.5 / 15.0 N s.)
+    let impulse = 9.5;
+    let without = push_run(&model, &p, PushPhase::MidSsp, impulse, false).unwrap();
     assert_eq!(
         without.metrics.status,
         WalkStatus::Fell,
@@ -23,7 +25,7 @@ fn step_adaptation_survives_a_push_that_balancing_alone_does_not() {
         without.metrics.reason
     );
     assert!(without.metrics.planner.is_none());
-    let with = push_run(&model, &p, PushPhase::Dsp, impulse, true).unwrap();
+    let with = push_run(&model, &p, PushPhase::MidSsp, impulse, true).unwrap();
     assert_eq!(
         with.metrics.status,
         WalkStatus::Completed,
