@@ -130,6 +130,19 @@ pub struct PatternSettings {
     /// scan mid-SSP forward and DSP backward with adaptation +2 N s, flat
     /// and quick mismatch unchanged, see-saw mean largest CoM x 0.86 -> 0.96 m.
     pub reach_base_cut: bool,
+    /// Part of the SSP over which the continuity offset takes the trunk
+    /// down after a step down (default 1: the whole SSP, as every other
+    /// offset; the see-saw experiment's is 0.6). Traced on the tipped see-saw: a foot landing 15-20 mm
+    /// lower at the end of the DSP left the trunk that much above the
+    /// primitive into the SSP, and the new stance knee went straight onto
+    /// its stop (the primitive's stance knee has millimetres of reserve at
+    /// mid-stance). See-saw, 8 start positions, mean largest CoM x: 1.05 m
+    /// over the whole SSP; 0.8 / 0.7 / 0.6 / 0.5 / 0.4 / 0.3 of it: 1.17 /
+    /// 1.49 / 1.60 / 1.27 / 1.46 / 1.16 m. Not the default: at 0.6 for
+    /// every walk flat and mismatch are unchanged, but the quick push scan
+    /// moves (mid-SSP forward balancing / adapted 4 / 16 -> 8 / 12 N s, DSP
+    /// backward balancing 14 -> 10).
+    pub step_down_fraction: f64,
 }
 
 impl Default for PatternSettings {
@@ -148,6 +161,7 @@ impl Default for PatternSettings {
             hold_early_contact: false,
             early_load_transfer: false,
             reach_base_cut: true,
+            step_down_fraction: 1.0,
         }
     }
 }
@@ -828,6 +842,16 @@ impl PatternGenerator {
             t0: 0.0,
             duration: t_ssp,
         };
+        // A trunk above the primitive (the new stance sole landed lower)
+        // comes down early in the SSP, before the stance knee straightens.
+        let ramp_z = |from: f64| Ramp {
+            duration: if from > 0.0 {
+                t_ssp * self.settings.step_down_fraction
+            } else {
+                t_ssp
+            },
+            ..ramp(from)
+        };
         // The rear foot (old stance) relative to the new origin, against the
         // primitive's lift-off pose at -L.
         let rear = input.soles[old.stance.index()];
@@ -839,7 +863,7 @@ impl PatternGenerator {
             frame: StepFrame {
                 stance: new_stance,
                 origin,
-                trunk: [ramp(dx), ramp(dz)],
+                trunk: [ramp(dx), ramp_z(dz)],
                 swing: [ramp(sx), ramp(sz)],
                 swing_lift: SwingLift::new(
                     self.settings.swing_lift_m,

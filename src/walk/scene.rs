@@ -15,6 +15,7 @@
 //! touchdown_window_m = 0.05  # early contact farther from the target is a stub (default: none)
 //! measured_support = false   # CoP limited to the sole's measured contact
 //! hold_early_contact = false # an early contact is held until the planned touchdown
+//! step_down_fraction = 1.0   # part of the SSP the trunk takes to come down after a step down
 //! ```
 //!
 //! The robot starts at rest in the primitive's touchdown posture with its
@@ -74,6 +75,10 @@ pub struct WalkSceneSpec {
     /// touchdown (default false).
     #[serde(default)]
     pub hold_early_contact: bool,
+    /// Part of the SSP over which the trunk comes down after a step down
+    /// (default: `PatternSettings`').
+    #[serde(default)]
+    pub step_down_fraction: Option<f64>,
 }
 
 fn half() -> f64 {
@@ -124,6 +129,12 @@ impl WalkSceneSpec {
             .is_some_and(|w| !(w.is_finite() && w > 0.0))
         {
             return Err(("touchdown_window_m", "must be finite and > 0".into()));
+        }
+        if self
+            .step_down_fraction
+            .is_some_and(|f| !(f.is_finite() && (0.1..=1.0).contains(&f)))
+        {
+            return Err(("step_down_fraction", "must be in [0.1, 1]".into()));
         }
         Ok(())
     }
@@ -193,6 +204,9 @@ pub fn walk_controller(
         swing_rise: spec.swing_rise,
         touchdown_window_m: spec.touchdown_window_m.unwrap_or(f64::INFINITY),
         hold_early_contact: spec.hold_early_contact,
+        step_down_fraction: spec
+            .step_down_fraction
+            .unwrap_or(PatternSettings::default().step_down_fraction),
         ..PatternSettings::default()
     };
     let per_step = reference.duration();

@@ -16,7 +16,9 @@ pub use push::{
     set_push_adaptation, ImpulseScan, PushPhase, PUSH_DURATION_S, PUSH_RUN_STEPS, PUSH_STEP,
     SCAN_MAX_NS, SCAN_STEP_NS,
 };
-pub use seesaw::{seesaw, SEESAW_END_X, SEESAW_SCENE, SEESAW_SWING_LIFT_M};
+pub use seesaw::{
+    seesaw, seesaw_spec, SEESAW_END_X, SEESAW_SCENE, SEESAW_START_X, SEESAW_SWING_LIFT_M,
+};
 pub use speed::{
     primitive_speed, speed, speed_over, speed_svg, PAPER_RIGID_LIMIT_M_S, SPEED_RUN_S,
 };

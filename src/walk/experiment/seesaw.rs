@@ -50,6 +50,30 @@ pub const SEESAW_TOUCHDOWN_WINDOW_M: f64 = 0.03;
 /// x where the see-saw obstacle ends (the plank's front end) \[m\].
 pub const SEESAW_END_X: f64 = 1.9;
 
+/// Part of the SSP over which the trunk comes down after a step down on
+/// the see-saw walk (`PatternSettings::step_down_fraction`): over 8 start
+/// positions the mean largest CoM x is 1.60 m with it, 1.05 m over the
+/// whole SSP, and 4 of 8 runs get past the obstacle's end (1 of 8).
+pub const SEESAW_STEP_DOWN_FRACTION: f64 = 0.6;
+
+/// Start of the experiment's walk: the rear sole's x \[m\].
+pub const SEESAW_START_X: f64 = -0.1;
+
+/// The see-saw walk of `steps` steps from `start_x` with the experiment's
+/// settings (the obstacle, the swing lift, the touchdown window, measured
+/// support, the early contact held and the quick step down).
+pub fn seesaw_spec(start_x: f64, steps: usize) -> WalkSpec {
+    let mut spec = WalkSpec::flat("seesaw", steps);
+    spec.scene_toml = SEESAW_SCENE.to_string();
+    spec.start_x = start_x;
+    spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
+    spec.pattern.touchdown_window_m = SEESAW_TOUCHDOWN_WINDOW_M;
+    spec.walk.measured_support = true;
+    spec.pattern.hold_early_contact = true;
+    spec.pattern.step_down_fraction = SEESAW_STEP_DOWN_FRACTION;
+    spec
+}
+
 /// `seesaw`: walk from 0.6 m before the obstacle to 1 m past its end.
 pub fn seesaw(
     model: &Model,
@@ -58,15 +82,9 @@ pub fn seesaw(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Value, WalkError> {
-    let start_x = -0.1;
     let end = SEESAW_END_X + if o.quick { 0.3 } else { 1.0 };
-    let mut spec = WalkSpec::flat("seesaw", steps_for(end - start_x, p.step_length));
-    spec.scene_toml = SEESAW_SCENE.to_string();
-    spec.start_x = start_x;
-    spec.pattern.swing_lift_m = SEESAW_SWING_LIFT_M;
-    spec.pattern.touchdown_window_m = SEESAW_TOUCHDOWN_WINDOW_M;
-    spec.walk.measured_support = true;
-    spec.pattern.hold_early_contact = true;
+    let steps = steps_for(end - SEESAW_START_X, p.step_length);
+    let spec = seesaw_spec(SEESAW_START_X, steps);
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
     let y_end = crate::model::Vec9::from_column_slice(&r.outcome.final_y);
     let com_end = model.com(&y_end)[0];
