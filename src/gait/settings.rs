@@ -147,6 +147,19 @@ impl Default for GaitSettings {
 }
 
 impl GaitSettings {
+    /// These settings with the compiled exact curvature after the step has
+    /// fallen to 1e-2 (`hessian = "exact"`, `curvature_after_step = 1e-2`):
+    /// the retry for a task Gauss-Newton leaves at `max_iterations`. It
+    /// solves rigid 0.20 and 0.24 m from the default guess, which end
+    /// `max_iterations` with Gauss-Newton (docs/gait.md).
+    pub fn with_exact_curvature(&self) -> GaitSettings {
+        GaitSettings {
+            hessian: HessianModel::Exact,
+            curvature_after_step: Some(1e-2),
+            ..self.clone()
+        }
+    }
+
     /// Total step duration `t_ssp + t_dsp` [s].
     pub fn duration(&self) -> f64 {
         self.t_ssp + self.t_dsp

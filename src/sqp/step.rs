@@ -27,6 +27,12 @@ const NO_REDUCTION: f64 = 1e-9;
 const FIRST_EXTRA_SHIFT: f64 = 1e-2;
 /// Largest extra shift before giving up on shortening the step.
 const MAX_EXTRA_SHIFT: f64 = 1e6;
+/// Second-order corrections per rejected full step on the sparse exact
+/// path (Ipopt's `max_soc`); one elsewhere.
+const MAX_SOC: usize = 4;
+/// A further correction only while each cuts the violation to this
+/// fraction of the last one (Ipopt's `kappa_soc`).
+const SOC_PROGRESS: f64 = 0.99;
 
 /// State carried between iterations of one solve.
 #[derive(Debug, Clone, Copy)]
@@ -270,7 +276,7 @@ impl<P: Problem> Solver<P> {
                 }
                 if !soc_tried && it.alpha == 1.0 && self.m > 0 && vt > 0.0 {
                     soc_tried = true;
-                    if let Some(fs) = self.try_soc(md, it.nu) {
+                    if let Some(fs) = self.try_soc(md, it.nu, vt) {
                         return Some((fs, true));
                     }
                 }
@@ -339,8 +345,40 @@ impl<P: Problem> Solver<P> {
 
     /// Second-order correction: re-solve the QP with the constraints
     /// linearised through `g(x + d)`, i.e. constants `g(x + d) - J d`.
-    /// Returns the objective at the corrected point if it passes Armijo.
-    fn try_soc(&mut self, md: &Model, nu: f64) -> Option<f64> {
+    /// On the sparse exact path up to [`MAX_SOC`] corrections, each through
+    /// the last corrected point, while each cuts the violation by
+    /// [`SOC_PROGRESS`] (Ipopt's `max_soc`, `kappa_soc`): the exact step's
+    /// curved rows are broken quadratically, and one correction left too
+    /// much (docs/gait.md). `vt` is the violation at `x + d`. Returns the
+    /// objective at the corrected point if it passes Armijo.
+    fn try_soc(&mut self, md: &Model, nu: f64, vt: f64) -> Option<f64> {
+        let exact = self.settings.hessian == HessianMode::Exact && !self.hess.has_bfgs();
+        let rounds = if exact { MAX_SOC } else { 1 };
+        let mut v_prev = vt;
+        for k in 0..rounds {
+            if k > 0 {
+                // Linearise through the last corrected point: J d_soc.
+                let ws = &mut self.ws;
+                ws.jd.fill(0.0);
+                self.jp.mul_add(&ws.jac, &ws.d_soc, &mut ws.jd);
+            }
+            let (fs, vs) = self.soc_round(md)?;
+            let phi_s = fs + nu * beyond_noise(vs, md.noise);
+            if armijo(phi_s, md.phi0, self.settings.armijo, 1.0, md.dd, md.noise_f) {
+                return Some(fs);
+            }
+            if vs > SOC_PROGRESS * v_prev {
+                return None;
+            }
+            v_prev = vs;
+        }
+        None
+    }
+
+    /// One correction: constants `g_t - jd` (`g_t` = g at the last trial
+    /// point, `jd` = J times its step), the QP re-solved, and f and the
+    /// violation at the corrected point.
+    fn soc_round(&mut self, md: &Model) -> Option<(f64, f64)> {
         let (m, elastic) = (self.m, md.elastic);
         {
             let ws = &mut self.ws;
@@ -367,13 +405,7 @@ impl<P: Problem> Solver<P> {
             self.unaugment_multipliers(true);
         }
         self.set_trial(1.0, true);
-        let (fs, vs) = self.eval_trial()?;
-        let phi_s = fs + nu * beyond_noise(vs, md.noise);
-        if armijo(phi_s, md.phi0, self.settings.armijo, 1.0, md.dd, md.noise_f) {
-            Some(fs)
-        } else {
-            None
-        }
+        self.eval_trial()
     }
 
     /// Move to the trial point, update multipliers, derivatives and BFGS.
