@@ -44,15 +44,17 @@ pub fn run(a: CompareArgs) -> Result<(), CliError> {
     println!("  speed  L      SEA-opt feasible (peak thetad)   rigid-opt feasible on SEA (peak thetad, breaks)");
     for r in &c.rows {
         println!(
-            "  {:.3}  {:.3}  {:5} ({:5.2} rad/s, {:?})   {:5} ({:5.2} rad/s, {:?} {})",
+            "  {:.3}  {:.3}  {:5} ({:5.2} rad/s, {} KKT {:.1e})   {:5} ({:5.2} rad/s, {} KKT {:.1e} {})",
             r.speed,
             r.step_length,
             r.sea_feasible,
             r.sea_peak_motor_speed,
-            r.sea_status,
+            r.sea_status.as_str(),
+            r.sea_kkt,
             r.rigid_feasible,
             r.rigid_peak_motor_speed,
-            r.rigid_status,
+            r.rigid_status.as_str(),
+            r.rigid_kkt,
             r.rigid_breaks.join(" ")
         );
     }

@@ -271,8 +271,9 @@ fn solve_refined(
     let (mut extra, mut start, mut lambda) = (Vec::<f64>::new(), init, None::<Vec<f64>>);
     let (mut iterations, mut solve_time_s) = (0, 0.0);
     // The Armijo test's floor of the objective noise: 0 (its rounding
-    // model), then the measured noise for one continuation (below).
-    let (mut armijo_noise, mut stalled) = (None::<f64>, None::<NoiseFloor>);
+    // model), then the measured noise for one continuation (below), and the
+    // stall that continuation started from.
+    let (mut armijo_noise, mut stalled) = (None::<f64>, None::<Refined>);
     for round in 0.. {
         // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
         // always at the default guess, and the warm start comes after. Scaled at
@@ -284,7 +285,15 @@ fn solve_refined(
         // needed 35 (docs/library.md).
         let ocp = GaitOcp::with_extra_points(model, settings.clone(), None, &extra)?;
         let m = ocp.m();
-        let sqp = sqp_settings(settings, verbose).objective_noise(armijo_noise.unwrap_or(0.0));
+        let mut sqp = sqp_settings(settings, verbose);
+        if let Some(noise) = armijo_noise {
+            // A continuation starts near the acceptable level already: only
+            // `tol` or its budget ends it. A quarter of the limit: Gauss-Newton's
+            // ~x0.7 per iteration covers a KKT error 1e3 x tol in ~20 (K_opt
+            // 0.24 m: 21), and where it does not, the stall's end stands.
+            let budget = (settings.max_iter / 4).max(1);
+            sqp = (sqp.objective_noise(noise).max_iter(budget)).acceptable_iter(budget + 1);
+        }
         let mut solver = Solver::new(ocp, sqp)?;
         if let Some(z) = &start {
             if let Some(l) = &mut lambda {
@@ -317,21 +326,41 @@ fn solve_refined(
             // continue once from the iterate, the test tolerating the noise
             // measured (a `solved` still means KKT <= tol).
             armijo_noise = Some(nf.objective);
-            stalled = Some(nf);
             start = Some(r.x.clone());
             lambda = Some(r.lambda_g.clone());
-            continue;
-        }
-        let refinements = round - usize::from(armijo_noise.is_some());
-        if !r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
-            return Ok(Refined {
+            let extra = extra.clone();
+            stalled = Some(Refined {
                 r,
                 curves,
                 v,
                 extra,
                 iterations,
                 solve_time_s,
-                noise: noise.or(stalled),
+                noise,
+            });
+            continue;
+        }
+        let refinements = round - usize::from(armijo_noise.is_some());
+        if !r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
+            let noise = noise.or(stalled.as_ref().and_then(|s| s.noise));
+            let end = Refined {
+                r,
+                curves,
+                v,
+                extra,
+                iterations,
+                solve_time_s,
+                noise,
+            };
+            return Ok(match stalled {
+                // The continuation did not reach `tol` either: the stall's
+                // own end stands, with the work of both counted.
+                Some(s) if end.r.status != SqpStatus::Solved => Refined {
+                    iterations,
+                    solve_time_s,
+                    ..s
+                },
+                _ => end,
             });
         }
         extra.extend(new);

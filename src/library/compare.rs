@@ -30,6 +30,13 @@ pub struct CompareRow {
     pub sea_status: PrimitiveStatus,
     /// Status of the rigid-optimal solve (its own, rigid, constraints).
     pub rigid_status: PrimitiveStatus,
+    /// Scaled KKT error the SEA-optimal solve ended at (beside its status:
+    /// a marginal task's status can move with rounding-level changes).
+    #[serde(default)]
+    pub sea_kkt: f64,
+    /// Scaled KKT error the rigid-optimal solve ended at.
+    #[serde(default)]
+    pub rigid_kkt: f64,
     /// Peak |thetad| of the SEA-optimal primitive [rad/s].
     pub sea_peak_motor_speed: f64,
     /// Peak |thetad| the SEA robot needs for the rigid-optimal primitive [rad/s].
@@ -186,6 +193,8 @@ pub fn compare_actuation(
             rigid_feasible: pr.status.is_solved() && breaks.is_empty(),
             sea_status: ps.status,
             rigid_status: pr.status,
+            sea_kkt: ps.kkt,
+            rigid_kkt: pr.kkt,
             sea_peak_motor_speed: s_speed,
             rigid_peak_motor_speed: r_speed,
             sea_peak_motor_torque: s_torque,
