@@ -556,10 +556,13 @@ impl HessianWork {
         }
     }
 
-    /// The first augmentation weight: the Hessian's scale over the largest
-    /// `|J_a|^2` of a predicted active row (1 for a bound); 0 when nothing
-    /// is predicted active.
-    fn augmentation_weight(&self, jac: &[f64], wg: &[f64], wx: &[f64]) -> f64 {
+    /// The first augmentation weight `scale / jn`: the Hessian's scale over
+    /// the largest `|J_a|^2` of a predicted active row (1 for a bound);
+    /// `None` when nothing is predicted active. Weight `k` is `k * scale /
+    /// jn`, in that order: the N = 1000 double integrator's degenerate QPs
+    /// take a different active-set path (and one went to clarabel) when
+    /// `rho` moved by one ulp as `k * (scale / jn)`.
+    fn augmentation_scale(&self, jac: &[f64], wg: &[f64], wx: &[f64]) -> Option<(f64, f64)> {
         let mut jn = 0.0f64;
         for (i, &w) in wg.iter().enumerate() {
             if w != 0.0 {
@@ -569,11 +572,7 @@ impl HessianWork {
         if wx.iter().any(|&w| w != 0.0) {
             jn = jn.max(1.0);
         }
-        if jn > 0.0 {
-            self.max_diag().max(1.0) / jn
-        } else {
-            0.0
-        }
+        (jn > 0.0).then(|| (self.max_diag().max(1.0), jn))
     }
 
     /// Steps 1 and 2 of the module doc: `P = H`, else the augmentation on
@@ -587,10 +586,9 @@ impl HessianWork {
         if self.try_factor(strict) {
             return true;
         }
-        let rho1 = self.augmentation_weight(jac, wg, wx);
-        if rho1 > 0.0 {
+        if let Some((scale, jn)) = self.augmentation_scale(jac, wg, wx) {
             for k in [1.0, 1e2, 1e4] {
-                self.rho = k * rho1;
+                self.rho = k * scale / jn;
                 self.fill_p(self.rho, 0.0, jac, wg, wx);
                 if self.try_factor(strict) {
                     return true;
@@ -623,7 +621,9 @@ impl HessianWork {
             // diagonal entry (1e10 on the gait), passed pivots of -4 as
             // semidefinite, the active set refused P, and clarabel's answer
             // to that nonconvex QP was an ascent step (docs/gait.md).
-            let rho = self.augmentation_weight(jac, wg, wx);
+            let rho = self
+                .augmentation_scale(jac, wg, wx)
+                .map_or(0.0, |(scale, jn)| scale / jn);
             return self.shifted(rho, jac, wg, wx, true);
         }
         if self.unshifted(jac, wg, wx, self.strict) {
