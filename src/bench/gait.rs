@@ -10,7 +10,10 @@
 //! (it can only be the better one by finishing sooner), and the better
 //! successful run is reported.
 use super::external::BaselineError;
-use crate::gait::{optimize, verify, Curves, GaitError, GaitOcp, GaitSettings, StepSolver};
+pub use super::gait_warm::{SqpSplit, StoredBench, WarmBench, WarmRun};
+use crate::gait::{
+    optimize, optimize_with_tangent, verify, Curves, GaitError, GaitOcp, GaitSettings,
+};
 use crate::model::Model;
 use crate::sqp::Problem;
 use crate::util::cpu_clock::CpuClock;
@@ -27,8 +30,17 @@ pub const GOAL_WARM_S: f64 = 0.1;
 pub struct GaitBench {
     /// Cold solve of the 0.14 m step [s].
     pub ours_cold_s: f64,
-    /// Warm solve of the 0.14 m step from the 0.12 m solution [s].
+    /// Warm solve of the 0.14 m step from the 0.12 m solution's free
+    /// vector by `optimize` (Gauss-Newton, its construction outside) [s].
     pub ours_warm_s: f64,
+    /// The online warm solve: from the tangent stored with the 0.12 m
+    /// primitive, the built exact-curvature solver re-targeted to 0.14 m:
+    /// re-target, reload, prediction, start evaluation and iterations, not
+    /// the tangent's computation (done when the source was solved) [s].
+    pub ours_warm_online_s: f64,
+    /// The same plus computing that tangent (what it costs when nothing is
+    /// stored) [s].
+    pub ours_warm_online_with_tangent_s: f64,
     /// Cold solve of the 0.12 m step (the warm start's source) [s].
     pub ours_012_s: f64,
     /// Cost of the cold and the warm 0.14 m solutions on the 1 ms grid [Nm^2 s].
@@ -69,60 +81,8 @@ pub struct GaitBench {
     /// Peak resident set size of this process [MB].
     pub peak_rss_mb: f64,
     /// The warm solve on the online path: one NLP and solver re-targeted
-    /// from 0.12 to 0.14 m (no construction), from four starts.
+    /// from 0.12 to 0.14 m (no construction), from several starts.
     pub warm_online: WarmBench,
-}
-
-/// The online warm solves ([`StepSolver`]): construction once, then each
-/// start re-targeted from the same 0.12 m solution.
-#[derive(Debug, Clone, Serialize)]
-pub struct WarmBench {
-    /// Building the NLP, then the SQP solver (what `optimize` pays per
-    /// call, outside `solve_time_s`) [s].
-    pub construction_s: [f64; 2],
-    /// Re-targeting the built NLP to 0.14 m, then reloading the solver
-    /// (scaling at the default guess, first evaluation): what the online
-    /// path pays instead [s].
-    pub retarget_s: [f64; 2],
-    /// One run per start: `x` (the 0.12 m solution), `x_lambda` (with its
-    /// multipliers), `tangent_x`, `tangent_x_lambda` (the first-order
-    /// predictor, without and with the predicted multipliers), and
-    /// `tangent_x_lambda_exact_curvature` (that start, solved with the
-    /// compiled exact curvature after the first small step).
-    pub runs: Vec<WarmRun>,
-}
-
-/// One warm solve of 0.14 m.
-#[derive(Debug, Clone, Serialize)]
-pub struct WarmRun {
-    /// Which start (see [`WarmBench::runs`]).
-    pub start: &'static str,
-    /// Predictor (tangent and prediction, 0 without) plus SQP solve [s].
-    pub total_s: f64,
-    /// The predictor's part [s].
-    pub predictor_s: f64,
-    /// Of which the exact Hessian at the source solution [s].
-    pub predictor_hessian_s: f64,
-    /// Active rows at the source solution (the tangent's constraints).
-    pub active_rows: usize,
-    /// SQP status.
-    pub status: String,
-    /// SQP iterations.
-    pub iterations: usize,
-    /// Scaled KKT error at the end.
-    pub kkt: f64,
-    /// Primal and dual infeasibility at the start (the SQP's scaled measures).
-    pub start_inf_pr: f64,
-    /// See `start_inf_pr`.
-    pub start_inf_du: f64,
-    /// Largest distance of the start from the cold 0.14 m solution (free coefficients).
-    pub start_error: f64,
-    /// Cost on the 1 ms grid [Nm^2 s] and its relative difference to the cold solve's.
-    pub cost: f64,
-    /// See `cost`.
-    pub cost_rel_diff: f64,
-    /// Largest violation on the 1 ms grid, relative to each group's limit.
-    pub max_violation_fine_grid: f64,
 }
 
 /// Ipopt on the identical NLP: the agreement check and each run.
@@ -309,14 +269,16 @@ pub fn run(
     };
     progress("0.14 m cold");
     let (cold, _) = optimize(model, &at(0.14), None, false)?;
-    progress("0.12 m cold (warm-start source)");
-    let (p012, _) = optimize(model, &at(0.12), None, false)?;
+    progress("0.12 m cold (warm-start source) and its tangent");
+    let (p012, _, tan012) = optimize_with_tangent(model, &at(0.12), None, false)?;
     let curves = crate::gait::Curves::new(&at(0.14))?;
     let z = p012.free_vector(&curves)?;
     progress("0.14 m warm");
     let (warm, _) = optimize(model, &at(0.14), Some(z), false)?;
     progress("0.14 m warm on the online path (re-targeted solver, tangent predictor)");
-    let warm_online = warm_online(model, &cold)?;
+    let warm_online = super::gait_warm::warm_online(model, &cold, &p012, &tan012)?;
+    let online = warm_online.runs.last().map_or(f64::NAN, |r| r.online_s);
+    let tangent_s = tan012.as_ref().map_or(f64::NAN, |t| t.tangent_s);
     let mut ocp = GaitOcp::new(model, at(0.14), None)?;
     let (eval, eval_cpu) = eval_ms(&mut ocp, CpuClock::Thread);
     // On a worker of rayon's global pool, as `optimize` runs the SQP.
@@ -356,6 +318,8 @@ pub fn run(
     Ok(GaitBench {
         ours_cold_s: cold.solve_time_s,
         ours_warm_s: warm.solve_time_s,
+        ours_warm_online_s: online,
+        ours_warm_online_with_tangent_s: online + tangent_s,
         ours_012_s: p012.solve_time_s,
         cost_ours: cold.cost,
         cost_ours_warm: warm.cost,
@@ -374,88 +338,5 @@ pub fn run(
         eval_par_cpu_ms: eval_par_cpu,
         peak_rss_mb: peak_rss_mb(),
         warm_online,
-    })
-}
-
-/// [`WarmBench`]: the 0.12 m source solved by a [`StepSolver`], then 0.14 m
-/// from each start, every result checked on the 1 ms grid against `cold`.
-/// The last run solves from the tangent prediction with the
-/// compiled exact curvature after the first small step
-/// (`curvature_after_step` 1e-2, at most 40 iterations): what Newton's
-/// rate does with the predicted start.
-fn warm_online(model: &Model, cold: &crate::gait::Primitive) -> Result<WarmBench, GaitError> {
-    let at = |l: f64| GaitSettings {
-        step_length: l,
-        ..GaitSettings::default()
-    };
-    let mut ss = StepSolver::new(model, &at(0.12), false)?;
-    let exact = GaitSettings {
-        hessian: crate::gait::HessianModel::Exact,
-        curvature_after_step: Some(1e-2),
-        max_iter: 40,
-        ..at(0.14)
-    };
-    let mut se = StepSolver::new(model, &exact, false)?;
-    let src = ss.solve(None)?.result;
-    let curves = Curves::new(&at(0.14))?;
-    let z_cold = cold.free_vector(&curves)?;
-    let mut runs = Vec::new();
-    let mut retarget_s = [0.0; 2];
-    for start in [
-        "x",
-        "x_lambda",
-        "tangent_x",
-        "tangent_x_lambda",
-        "tangent_x_lambda_exact_curvature",
-    ] {
-        let t = Instant::now();
-        let (mut hessian_s, mut active_rows) = (0.0, 0);
-        let (z, l) = if start.starts_with("tangent") {
-            ss.retarget(0.12)?;
-            let tan = ss.tangent(&src.x, &src.lambda_g)?;
-            (hessian_s, active_rows) = (tan.hessian_s, tan.active);
-            tan.predict(&src.x, &src.lambda_g, 0.14)
-        } else {
-            (src.x.clone(), src.lambda_g.clone())
-        };
-        let predictor_s = if start.starts_with("tangent") {
-            t.elapsed().as_secs_f64()
-        } else {
-            0.0
-        };
-        let exact = start.ends_with("exact_curvature");
-        let solver = if exact { &mut se } else { &mut ss };
-        let r = solver.retarget(0.14)?;
-        if !exact {
-            retarget_s = r;
-        }
-        let with_l = start.contains("lambda").then_some(&l[..]);
-        let w = solver.solve(Some((&z, with_l)))?;
-        let v = verify(model, &at(0.14), &curves, &curves.expand(&w.result.x));
-        let start_error = z
-            .iter()
-            .zip(&z_cold)
-            .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
-        runs.push(WarmRun {
-            start,
-            total_s: predictor_s + w.solve_s,
-            predictor_s,
-            predictor_hessian_s: hessian_s,
-            active_rows,
-            status: format!("{:?}", w.result.status),
-            iterations: w.result.iterations,
-            kkt: w.result.kkt.scaled,
-            start_inf_pr: w.start.primal,
-            start_inf_du: w.start.dual,
-            start_error,
-            cost: v.cost,
-            cost_rel_diff: (v.cost - cold.cost).abs() / cold.cost.abs().max(1e-300),
-            max_violation_fine_grid: v.max_relative(),
-        });
-    }
-    Ok(WarmBench {
-        construction_s: ss.construction_s,
-        retarget_s,
-        runs,
     })
 }

@@ -7,6 +7,7 @@ pub mod alloc_counter;
 pub mod control;
 pub mod external;
 pub mod gait;
+pub mod gait_warm;
 pub mod library;
 pub mod model;
 pub mod nlp;

@@ -1,8 +1,8 @@
 //! `seawalk optimize`: one optimal cyclic step primitive (Sec. IV).
 use super::{CliError, NotSucceeded, SeaArg};
 use crate::gait::{
-    fig5_svg, fig6_svg, optimize, trajectory_csv, Actuation, GaitOcp, GaitSettings, PowerModel,
-    Primitive,
+    fig5_svg, fig6_svg, optimize_with_tangent, trajectory_csv, Actuation, GaitOcp, GaitSettings,
+    PowerModel, Primitive,
 };
 use crate::util::write_atomic;
 use clap::Args;
@@ -28,7 +28,8 @@ pub struct OptimizeArgs {
     /// A previous primitive.json as the initial guess (warm start).
     #[arg(long)]
     pub init: Option<PathBuf>,
-    /// Output directory (primitive.json, trajectory.csv, fig5.svg, fig6.svg).
+    /// Output directory (primitive.json, trajectory.csv, fig5.svg, fig6.svg,
+    /// and tangent.json: the solution's derivative in L for online warm starts).
     #[arg(long)]
     pub out: PathBuf,
     /// Print one line per SQP iteration.
@@ -85,15 +86,24 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             crate::sqp::Problem::n_residuals(&ocp)
         );
     }
-    let (prim, ver) = optimize(&model, &s, init, a.verbose)?;
+    let (prim, ver, tangent) = optimize_with_tangent(&model, &s, init, a.verbose)?;
     let power = PowerModel::default();
     let json = serde_json::to_string_pretty(&prim)?;
-    let files = [
+    let mut files = vec![
         ("primitive.json", json),
         ("trajectory.csv", trajectory_csv(&ver.samples, &power)),
         ("fig5.svg", fig5_svg(&ver.samples)?),
         ("fig6.svg", fig6_svg(&ver.samples, &power)?),
     ];
+    // The online warm start's predictor, stored with its source (docs/gait.md).
+    match &tangent {
+        Ok(t) => files.push((crate::gait::TANGENT_FILE, serde_json::to_string(t)?)),
+        Err(why) => {
+            // An older run's tangent would be stale (its check says so; removing it is clearer).
+            let _ = std::fs::remove_file(a.out.join(crate::gait::TANGENT_FILE));
+            println!("  no {}: {why}", crate::gait::TANGENT_FILE);
+        }
+    }
     for (name, text) in &files {
         let p = a.out.join(name);
         write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
@@ -180,10 +190,13 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
     );
     for r in &w.runs {
         println!(
-            "  {:<17} {:>7.1} ms (predictor {:>5.1})  {:>3} it.  {}  start inf_pr {:.1e} inf_du {:.1e} |z - z*| {:.1e}  cost (1 ms) rel. diff {:.1e}",
+            "  {:<32} {:>7.1} ms online ({:>7.1} predictor + solve; predictor {:>5.1}; callbacks {:>5.1}, QP {:>5.1})  {:>3} it.  {}  start inf_pr {:.1e} inf_du {:.1e} |z - z*| {:.1e}  cost (1 ms) rel. diff {:.1e}",
             r.start,
+            1e3 * r.online_s,
             1e3 * r.total_s,
             1e3 * r.predictor_s,
+            1e3 * r.sqp.eval_s,
+            1e3 * r.sqp.qp_s,
             r.iterations,
             r.status,
             r.start_inf_pr,
@@ -191,6 +204,19 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
             r.start_error,
             r.cost_rel_diff
         );
+    }
+    match &w.stored_tangent {
+        Ok(t) => println!(
+            "  stored tangent: computed with the 0.12 m primitive in {:.1} ms (Hessian {:.1}), {} bytes, reloaded exactly: {}, start {}; online warm {:.1} ms, with the tangent's computation {:.1} ms",
+            1e3 * t.tangent_s,
+            1e3 * t.hessian_s,
+            t.file_bytes,
+            t.reload_exact,
+            t.start,
+            1e3 * b.ours_warm_online_s,
+            1e3 * b.ours_warm_online_with_tangent_s
+        ),
+        Err(why) => println!("  no stored tangent: {why}"),
     }
     match &b.ipopt {
         Ok(r) => {

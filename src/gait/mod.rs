@@ -33,7 +33,12 @@ pub use output::{fig5_svg, fig6_svg, trajectory_csv, JointPowers, PowerModel};
 pub use point::{
     eval as eval_point, motor_side, FOOT_Z, JAC_NNZ, N_OUT, TAU, TAUD, TAUDD, W, Y, YD, YDD,
 };
-pub use primitive::{optimize, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing};
+pub use primitive::{
+    optimize, optimize_with_tangent, sqp_settings, Primitive, PrimitiveStatus, Splines, Timing,
+};
 pub use settings::{Actuation, GaitSettings, HessianModel};
 pub use verify::{limit_scale, verify, GroupViolation, Sample, Verification, FINE_DT};
-pub use warm::{tangent, StepSolver, StepTangent, WarmSolve};
+pub use warm::{
+    tangent, ActiveRow, OnlineSolve, StartKind, StepSolver, StepTangent, StoredTangent, WarmSolve,
+    TANGENT_FILE, TANGENT_FORMAT, TANGENT_VERSION,
+};

@@ -2,7 +2,7 @@
 //! solved ([`optimize`]) and reloaded ([`Primitive::from_json_str`]).
 use super::curves::{Coefficients, Curves};
 use super::verify::{verify, GroupViolation, Verification};
-use super::{GaitError, GaitOcp, GaitSettings, HessianModel};
+use super::{GaitError, GaitOcp, GaitSettings, HessianModel, StoredTangent};
 use crate::model::Model;
 use crate::sqp::{HessianMode, NoiseFloor, NoiseSettings, Solver, SqpSettings, SqpStatus};
 use serde::{Deserialize, Serialize};
@@ -243,6 +243,8 @@ pub const MAX_REFINEMENTS: usize = 4;
 
 /// The last solve of [`solve_refined`] and what the refinement added.
 struct Refined {
+    /// The solver of the round this is the end of, its NLP at the solution.
+    solver: Solver<GaitOcp>,
     r: crate::sqp::SqpResult,
     curves: Curves,
     v: Verification,
@@ -330,6 +332,7 @@ fn solve_refined(
             lambda = Some(r.lambda_g.clone());
             let extra = extra.clone();
             stalled = Some(Refined {
+                solver,
                 r,
                 curves,
                 v,
@@ -344,6 +347,7 @@ fn solve_refined(
         if !r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
             let noise = noise.or(stalled.as_ref().and_then(|s| s.noise));
             let end = Refined {
+                solver,
                 r,
                 curves,
                 v,
@@ -389,6 +393,45 @@ pub fn optimize(
     init: Option<Vec<f64>>,
     verbose: bool,
 ) -> Result<(Primitive, Verification), GaitError> {
+    let (refined, p) = solve_primitive(model, settings, init, verbose)?;
+    Ok((p, refined.v))
+}
+
+/// [`optimize`], and the solution's tangent in the step length to store
+/// beside the primitive (`tangent.json`, [`StoredTangent`]), or why there is
+/// none: the online warm solve's predictor, computed here once instead of
+/// in every online solve. Only for a solved primitive on the plain grid
+/// (the online NLP has no refinement points).
+pub fn optimize_with_tangent(
+    model: &Model,
+    settings: &GaitSettings,
+    init: Option<Vec<f64>>,
+    verbose: bool,
+) -> Result<(Primitive, Verification, Result<StoredTangent, String>), GaitError> {
+    let (mut refined, p) = solve_primitive(model, settings, init, verbose)?;
+    let tangent = if !p.status.is_solved() {
+        Err(format!("the primitive ended {}", p.status.as_str()))
+    } else if !p.refinement_points.is_empty() {
+        Err(format!(
+            "the primitive needed {} grid refinement points, the online NLP has none",
+            p.refinement_points.len()
+        ))
+    } else {
+        let r = &refined.r;
+        let ocp = refined.solver.problem_mut();
+        StoredTangent::compute(ocp, &r.x, &r.lambda_g).map_err(|e| e.to_string())
+    };
+    Ok((p, refined.v, tangent))
+}
+
+/// [`optimize`]'s solve and the primitive it gives.
+fn solve_primitive(
+    model: &Model,
+    settings: &GaitSettings,
+    init: Option<Vec<f64>>,
+    verbose: bool,
+) -> Result<(Refined, Primitive), GaitError> {
+    let refined = solve_refined(model, settings, init, verbose)?;
     let Refined {
         r,
         curves,
@@ -397,10 +440,13 @@ pub fn optimize(
         iterations,
         solve_time_s,
         noise,
-    } = solve_refined(model, settings, init, verbose)?;
+        ..
+    } = &refined;
     let c = curves.expand(&r.x);
     let worst = v.worst_group().map(|g| g.group.name().to_string());
-    let to_noise = noise.is_some_and(|n| n.kkt_beyond_noise <= settings.tol);
+    let to_noise = noise
+        .as_ref()
+        .is_some_and(|n| n.kkt_beyond_noise <= settings.tol);
     let status = primitive_status(r.status, v.worst_group().is_none(), to_noise);
     let p = Primitive {
         status,
@@ -416,11 +462,11 @@ pub fn optimize(
         binding_group: if status.is_solved() { None } else { worst },
         stance_error: v.stance_error,
         cyclic_error: v.cyclic_error,
-        iterations,
-        refinement_points: extra,
+        iterations: *iterations,
+        refinement_points: extra.clone(),
         kkt: r.kkt.scaled,
-        noise_floor: noise,
-        solve_time_s,
+        noise_floor: *noise,
+        solve_time_s: *solve_time_s,
         timing: Timing {
             t_ssp: settings.t_ssp,
             t_dsp: settings.t_dsp,
@@ -432,7 +478,7 @@ pub fn optimize(
             swing: c.swing,
         },
     };
-    Ok((p, v))
+    Ok((refined, p))
 }
 
 #[cfg(test)]

@@ -191,30 +191,37 @@ impl GaitSettings {
 
     /// Every field in range, the grid consistent with phases and knots.
     pub fn validate(&self) -> Result<(), GaitError> {
-        let bad = |field: &'static str, value: f64, reason: &str| {
-            Err(GaitError::InvalidSetting {
-                field,
-                value,
-                reason: reason.to_string(),
-            })
-        };
-        let pos = |v: f64| v.is_finite() && v > 0.0;
+        self.validate_step()?;
+        self.validate_splines()?;
+        self.validate_grid()?;
+        self.validate_limits()?;
+        self.validate_solver()
+    }
+
+    /// Step length and height finite, both phases positive.
+    fn validate_step(&self) -> Result<(), GaitError> {
         if !self.step_length.is_finite() {
             return bad("step_length", self.step_length, "must be finite");
         }
         if !self.step_height.is_finite() {
             return bad("step_height", self.step_height, "must be finite");
         }
-        if !pos(self.t_ssp) {
+        if !positive(self.t_ssp) {
             return bad("t_ssp", self.t_ssp, "must be positive");
         }
-        if !pos(self.t_dsp) {
+        if !positive(self.t_dsp) {
             return bad(
                 "t_dsp",
                 self.t_dsp,
                 "must be positive (the DSP splits the wrench smoothly)",
             );
         }
+        Ok(())
+    }
+
+    /// Degree and coefficient counts leave room for the cyclic and the
+    /// lift-off / touchdown conditions.
+    fn validate_splines(&self) -> Result<(), GaitError> {
         if self.degree < 5 || self.degree > crate::spline::MAX_DEGREE {
             return bad(
                 "degree",
@@ -236,7 +243,13 @@ impl GaitSettings {
                 "must be >= 11 (5 fixed at lift-off, 5 at touchdown) and > degree",
             );
         }
-        if !pos(self.grid_dt) {
+        Ok(())
+    }
+
+    /// The grid divides both phases and has at least 3 points per knot
+    /// interval (needs valid phases and splines).
+    fn validate_grid(&self) -> Result<(), GaitError> {
+        if !positive(self.grid_dt) {
             return bad("grid_dt", self.grid_dt, "must be positive");
         }
         for (f, t) in [("t_ssp", self.t_ssp), ("t_dsp", self.t_dsp)] {
@@ -261,7 +274,12 @@ impl GaitSettings {
                 ),
             );
         }
-        if !pos(self.friction) {
+        Ok(())
+    }
+
+    /// Contact, clearance, knee and margin limits in range.
+    fn validate_limits(&self) -> Result<(), GaitError> {
+        if !positive(self.friction) {
             return bad("friction", self.friction, "must be positive");
         }
         for (f, v) in [
@@ -289,10 +307,15 @@ impl GaitSettings {
         if !(self.margin >= 0.0 && self.margin < 0.5) {
             return bad("margin", self.margin, "must be in [0, 0.5)");
         }
+        Ok(())
+    }
+
+    /// The SQP's iteration limit, tolerance and curvature switches.
+    fn validate_solver(&self) -> Result<(), GaitError> {
         if self.max_iter == 0 {
             return bad("max_iter", 0.0, "must be at least 1");
         }
-        if !pos(self.tol) {
+        if !positive(self.tol) {
             return bad("tol", self.tol, "must be positive");
         }
         if self.curvature_every == 0 {
@@ -306,4 +329,18 @@ impl GaitSettings {
         }
         Ok(())
     }
+}
+
+/// Finite and > 0.
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+/// The error naming `field`, its value and why it is refused.
+fn bad(field: &'static str, value: f64, reason: &str) -> Result<(), GaitError> {
+    Err(GaitError::InvalidSetting {
+        field,
+        value,
+        reason: reason.to_string(),
+    })
 }

@@ -14,7 +14,16 @@
 //! (`tests/gait_warm.rs`). `d g / dL` is exact ([`GaitOcp::step_derivatives`]);
 //! the mixed derivative is a central difference in L of the Lagrangian's
 //! gradient (two Jacobian sweeps, error O(1e-10)).
-use super::{sqp_settings, GaitError, GaitOcp, GaitSettings};
+//!
+//! The tangent depends only on the source solution, so it is computed when
+//! that primitive is solved and stored beside it ([`StoredTangent`]); the
+//! online solve ([`StepSolver::solve_online`]) then pays the prediction
+//! and the iterations only.
+mod stored;
+
+pub use stored::{ActiveRow, StoredTangent, TANGENT_FILE, TANGENT_FORMAT, TANGENT_VERSION};
+
+use super::{sqp_settings, GaitError, GaitOcp, GaitSettings, Primitive};
 use crate::model::Model;
 use crate::sqp::{Kkt, Problem, Solver, SqpResult};
 use nalgebra::{DMatrix, DVector};
@@ -37,6 +46,8 @@ pub struct StepTangent {
     pub dlambda: Vec<f64>,
     /// Number of active rows.
     pub active: usize,
+    /// The active rows (the tangent's constraints).
+    pub active_rows: Vec<usize>,
     /// Wall time of the exact Hessian (most of the tangent's) [s].
     pub hessian_s: f64,
 }
@@ -107,6 +118,7 @@ pub fn tangent(ocp: &mut GaitOcp, z: &[f64], lambda: &[f64]) -> Result<StepTange
         dz: sol.rows(0, n).iter().copied().collect(),
         dlambda,
         active: na,
+        active_rows: active,
         hessian_s,
     })
 }
@@ -177,6 +189,32 @@ pub struct WarmSolve {
     pub solve_s: f64,
 }
 
+/// How an online warm solve started.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StartKind {
+    /// From the stored tangent's prediction (free vector and multipliers).
+    Predicted,
+    /// From the source primitive's free vector without multipliers, with
+    /// the reason the stored tangent was not used.
+    Plain(String),
+}
+
+/// One online warm solve ([`StepSolver::solve_online`]) and what it paid.
+#[derive(Debug, Clone)]
+pub struct OnlineSolve {
+    /// The solve itself.
+    pub solve: WarmSolve,
+    /// How it started.
+    pub start_kind: StartKind,
+    /// Re-target of the NLP, then reload of the solver [s].
+    pub retarget_s: [f64; 2],
+    /// Checking the tangent and predicting (or taking the plain start) [s].
+    pub predict_s: f64,
+    /// Everything from the call: re-target, prediction, the start's
+    /// evaluation and the solve [s].
+    pub total_s: f64,
+}
+
 /// The gait NLP and its SQP solver, built once per settings and
 /// re-targeted to each step length: patterns, maps and the QP's structure
 /// are kept, so a solve after [`StepSolver::retarget`] pays no construction.
@@ -226,6 +264,41 @@ impl StepSolver {
         // The solver's first-order data are of the step lengths tangent visited.
         self.solver.reload()?;
         t
+    }
+
+    /// The online warm solve for `step_length` from the solved primitive
+    /// `source`: from the prediction of its stored tangent when that is
+    /// usable ([`StoredTangent::check`]; `tangent` is the tangent, or why
+    /// there is none), from the source's free vector otherwise.
+    pub fn solve_online(
+        &mut self,
+        source: &Primitive,
+        tangent: Result<&StoredTangent, String>,
+        step_length: f64,
+    ) -> Result<OnlineSolve, GaitError> {
+        let t = Instant::now();
+        let retarget_s = self.retarget(step_length)?;
+        let tp = Instant::now();
+        let usable = tangent.and_then(|s| s.check(source, self.ocp()).map(|()| s));
+        let (z, lambda, start_kind) = match usable {
+            Ok(s) => {
+                let (z, l) = s.predict(step_length);
+                (z, Some(l), StartKind::Predicted)
+            }
+            Err(why) => {
+                let z = source.free_vector(self.ocp().curves())?;
+                (z, None, StartKind::Plain(why))
+            }
+        };
+        let predict_s = tp.elapsed().as_secs_f64();
+        let solve = self.solve(Some((&z, lambda.as_deref())))?;
+        Ok(OnlineSolve {
+            solve,
+            start_kind,
+            retarget_s,
+            predict_s,
+            total_s: t.elapsed().as_secs_f64(),
+        })
     }
 
     /// Solves from `(z, lambda)` (multipliers optional: they also seed the
