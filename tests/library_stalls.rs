@@ -102,3 +102,39 @@ fn a_stall_below_the_objective_noise_is_continued_to_the_tolerance() {
     };
     assert_solves(&model, &s, PrimitiveStatus::Solved, 60);
 }
+
+/// Rigid 0.20 m ends `max_iterations` under Gauss-Newton from the default
+/// guess (the clearance stall, docs/library.md); the build's exact-curvature
+/// retry solves it to the tolerance (measured: 20 iterations).
+#[test]
+fn the_build_retries_a_gauss_newton_stall_with_the_exact_curvature() {
+    use seawalk::library::{build, BuildSpec, Library, Task};
+    let tmp = tempfile::tempdir().unwrap();
+    let s = GaitSettings {
+        actuation: Actuation::Rigid,
+        ..GaitSettings::default()
+    };
+    let mut spec = BuildSpec::new(
+        s,
+        vec![Task::new(0.20, 0.0)],
+        seawalk::model::BUNDLED_SEA_TOML.to_string(),
+        "<bundled>".into(),
+    );
+    spec.max_attempts = 1;
+    let dir = tmp.path().join("lib");
+    build(&dir, &spec, &|_| {}).unwrap();
+    let lib = Library::open(&dir).unwrap();
+    let e = &lib.entries()[0];
+    let kinds: Vec<_> = e.attempts.iter().map(|a| (a.status, a.exact_curvature)).collect();
+    assert_eq!(
+        kinds,
+        [
+            (PrimitiveStatus::MaxIterations, false),
+            (PrimitiveStatus::Solved, true)
+        ],
+        "{:?}",
+        e.attempts
+    );
+    assert_eq!(e.status, PrimitiveStatus::Solved);
+    assert!(e.kkt <= 1e-6, "{}", e.kkt);
+}

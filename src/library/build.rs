@@ -21,8 +21,8 @@ use super::regression::Regression;
 use super::warm::{carry, optimize_carried, shift, Carry};
 use super::{plot, LibraryError, Task};
 use crate::gait::{
-    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel, Primitive,
-    PrimitiveStatus, Verification,
+    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, HessianModel, PowerModel,
+    Primitive, PrimitiveStatus, Verification,
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
@@ -534,15 +534,7 @@ fn solve_task(
                 {
                     resume = p.free_vector(&curves).ok();
                 }
-                let better = match &best {
-                    None => true,
-                    Some((b, _)) => {
-                        (p.status.is_solved() && !b.status.is_solved())
-                            || (!b.status.is_solved()
-                                && p.max_violation_fine_grid < b.max_violation_fine_grid)
-                    }
-                };
-                if better {
+                if is_better(&p, &best) {
                     best = Some((p, v));
                 }
                 r
@@ -556,6 +548,7 @@ fn solve_task(
             warm_start_from: from.map(|c| c.from),
             secant_with: from.and_then(|c| c.with),
             carried_share,
+            exact_curvature: false,
             status,
             iterations,
             solve_time_s: t0.elapsed().as_secs_f64(),
@@ -564,6 +557,7 @@ fn solve_task(
             break;
         }
     }
+    exact_retry(model, &s, &mut best, &mut attempts, &mut last_err)?;
     let Some((prim, ver)) = best else {
         return Err(LibraryError::Task {
             task: task.label(),
@@ -571,6 +565,62 @@ fn solve_task(
         });
     };
     write_task(dir, spec, model, task, prim, ver, attempts)
+}
+
+/// Whether `p` beats the best attempt so far: solved over unsolved, to the
+/// tolerance over short of it, else the smaller fine-grid violation.
+fn is_better(p: &Primitive, best: &Option<(Primitive, Verification)>) -> bool {
+    match best {
+        None => true,
+        Some((b, _)) => {
+            (p.status.is_solved() && !b.status.is_solved())
+                || (p.status.is_converged() && !b.status.is_converged())
+                || (!b.status.is_solved() && p.max_violation_fine_grid < b.max_violation_fine_grid)
+        }
+    }
+}
+
+/// Gauss-Newton left the task short of the tolerance (stalled, or only
+/// `solved_acceptable`): one more attempt from the default guess with the
+/// exact curvature (`GaitSettings::with_exact_curvature`), kept if better.
+/// Measured from the default guess: rigid 0.20, 0.24, 0.26 m solved in 20,
+/// 31, 38 iterations where every Gauss-Newton start ended `max_iterations`.
+fn exact_retry(
+    model: &Model,
+    s: &GaitSettings,
+    best: &mut Option<(Primitive, Verification)>,
+    attempts: &mut Vec<Attempt>,
+    last_err: &mut Option<String>,
+) -> Result<(), LibraryError> {
+    let converged = best.as_ref().is_some_and(|(p, _)| p.status.is_converged());
+    if s.hessian != HessianModel::GaussNewton || converged {
+        return Ok(());
+    }
+    let t0 = Instant::now();
+    let (solved, carried_share) = optimize_carried(model, &s.with_exact_curvature(), None)?;
+    let (status, iterations) = match solved {
+        Ok((p, v)) => {
+            let r = (p.status, p.iterations);
+            if is_better(&p, best) {
+                *best = Some((p, v));
+            }
+            r
+        }
+        Err(e) => {
+            *last_err = Some(e.to_string());
+            (PrimitiveStatus::Failed, 0)
+        }
+    };
+    attempts.push(Attempt {
+        warm_start_from: None,
+        secant_with: None,
+        carried_share,
+        exact_curvature: true,
+        status,
+        iterations,
+        solve_time_s: t0.elapsed().as_secs_f64(),
+    });
+    Ok(())
 }
 
 fn write_task(

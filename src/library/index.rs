@@ -44,6 +44,11 @@ pub struct Attempt {
     /// `library::warm::pull_to_default`); absent: used as carried.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub carried_share: Option<f64>,
+    /// Solved with the exact curvature (`GaitSettings::with_exact_curvature`)
+    /// instead of the library's Gauss-Newton: the retry of a task Gauss-Newton
+    /// left short of the tolerance.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub exact_curvature: bool,
     /// How it ended.
     pub status: PrimitiveStatus,
     /// SQP iterations.
