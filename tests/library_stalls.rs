@@ -125,7 +125,11 @@ fn the_build_retries_a_gauss_newton_stall_with_the_exact_curvature() {
     build(&dir, &spec, &|_| {}).unwrap();
     let lib = Library::open(&dir).unwrap();
     let e = &lib.entries()[0];
-    let kinds: Vec<_> = e.attempts.iter().map(|a| (a.status, a.exact_curvature)).collect();
+    let kinds: Vec<_> = e
+        .attempts
+        .iter()
+        .map(|a| (a.status, a.exact_curvature))
+        .collect();
     assert_eq!(
         kinds,
         [
