@@ -12,7 +12,7 @@ mod speed;
 pub use flat::{fast, flat, FAST_RUN_S, FAST_SPEED_M_S};
 pub use mismatch::{mismatch, mismatch_over, noise_toml, CASES, MAIN_CASE, MASS_ERROR};
 pub use push::{
-    max_impulse, push, push_run, push_spec, push_start, push_svg, scan_impulse,
+    max_impulse, push, push_run, push_spec, push_start, push_svg, push_table_spec, scan_impulse,
     set_push_adaptation, ImpulseScan, PushPhase, PUSH_DURATION_S, PUSH_RUN_STEPS, PUSH_STEP,
     SCAN_MAX_NS, SCAN_STEP_NS,
 };

@@ -68,6 +68,20 @@ pub fn set_push_adaptation(spec: &mut WalkSpec, on: bool) {
     spec.pattern.early_load_transfer = on;
 }
 
+/// The walk of one run of the push table: [`push_spec`] with
+/// [`set_push_adaptation`]. The scan, single runs and the logged main run
+/// all build it here, so they are the same walk.
+pub fn push_table_spec(
+    p: &Primitive,
+    phase: PushPhase,
+    impulse: f64,
+    adaptation: bool,
+) -> WalkSpec {
+    let mut spec = push_spec(p, phase, impulse);
+    set_push_adaptation(&mut spec, adaptation);
+    spec
+}
+
 /// One push run: does the robot survive `impulse` \[N s\] (signed, forward positive)?
 pub fn push_run(
     model: &Model,
@@ -76,8 +90,7 @@ pub fn push_run(
     impulse: f64,
     adaptation: bool,
 ) -> Result<WalkResult, WalkError> {
-    let mut spec = push_spec(p, phase, impulse);
-    set_push_adaptation(&mut spec, adaptation);
+    let spec = push_table_spec(p, phase, impulse, adaptation);
     run_walk(model, p, &spec, Recording::Off, &mut |_| {})
 }
 
@@ -106,9 +119,7 @@ pub fn max_impulse(
     step: f64,
 ) -> Result<ImpulseScan, WalkError> {
     scan_impulse(model, p, max, step, &|j| {
-        let mut spec = push_spec(p, phase, direction * j);
-        set_push_adaptation(&mut spec, adaptation);
-        spec
+        push_table_spec(p, phase, direction * j, adaptation)
     })
 }
 
@@ -203,7 +214,9 @@ pub fn push(
         })
         .and_then(|r| r["max_impulse_ns"].as_f64())
         .unwrap_or(0.0);
-    let spec = push_spec(p, PushPhase::MidSsp, best);
+    // The very run the scan judged (its adaptation includes the early load
+    // transfer), so the logged run replays the table's figure.
+    let spec = push_table_spec(p, PushPhase::MidSsp, best, true);
     let main = walk_into(model, p, spec, true, dir, &mut |_| {})?;
     super::runs::write_svg(dir, "push.svg", push_svg(&rows))?;
     let mut m = base_metrics(&main);
