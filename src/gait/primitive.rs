@@ -267,7 +267,6 @@ fn solve_refined(
     init: Option<Vec<f64>>,
     verbose: bool,
 ) -> Result<Refined, GaitError> {
-    use crate::sqp::Problem;
     let dt = settings.grid_dt;
     let on_grid = |t: f64| ((t / dt).round() * dt - t).abs() < 1e-9;
     let (mut extra, mut start, mut lambda) = (Vec::<f64>::new(), init, None::<Vec<f64>>);
@@ -277,33 +276,15 @@ fn solve_refined(
     // stall that continuation started from.
     let (mut armijo_noise, mut stalled) = (None::<f64>, None::<Refined>);
     for round in 0.. {
-        // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
-        // always at the default guess, and the warm start comes after. Scaled at
-        // the warm start itself, the KKT tolerance meant something else for
-        // every start (an infeasible neighbour's huge gradient put the objective
-        // factor at its 1e-8 floor, a near-optimal prediction at 4e-5, against
-        // 4e-7 cold), and the near-optimal starts were the ones held to the
-        // strictest test: 192 iterations at one optimum where the cold start
-        // needed 35 (docs/library.md).
-        let ocp = GaitOcp::with_extra_points(model, settings.clone(), None, &extra)?;
-        let m = ocp.m();
-        let mut sqp = sqp_settings(settings, verbose);
-        if let Some(noise) = armijo_noise {
-            // A continuation starts near the acceptable level already: only
-            // `tol` or its budget ends it. A quarter of the limit: Gauss-Newton's
-            // ~x0.7 per iteration covers a KKT error 1e3 x tol in ~20 (K_opt
-            // 0.24 m: 21), and where it does not, the stall's end stands.
-            let budget = (settings.max_iter / 4).max(1);
-            sqp = (sqp.objective_noise(noise).max_iter(budget)).acceptable_iter(budget + 1);
-        }
-        let mut solver = Solver::new(ocp, sqp)?;
-        if let Some(z) = &start {
-            if let Some(l) = &mut lambda {
-                l.resize(m, 0.0);
-            }
-            // A wrong length is the SQP's DimensionMismatch (x, expected n).
-            solver.warm_start(z, lambda.as_deref(), None)?;
-        }
+        let mut solver = round_solver(
+            model,
+            settings,
+            &extra,
+            &start,
+            &mut lambda,
+            armijo_noise,
+            verbose,
+        )?;
         let t0 = Instant::now();
         // On a rayon worker the OCP splits its grid sweeps over the pool's
         // threads (`GaitOcp`); on one already (a library build) this runs
@@ -372,6 +353,50 @@ fn solve_refined(
         lambda = Some(r.lambda_g.clone());
     }
     unreachable!("the loop returns")
+}
+
+/// The solver of one round of [`solve_refined`]: the OCP with the `extra`
+/// points, warm-started at `start` (the multipliers `lambda` extended by
+/// zeros to the round's rows) and, in a noise continuation, with the
+/// measured objective noise in the Armijo test on a quarter of the budget.
+fn round_solver(
+    model: &Model,
+    settings: &GaitSettings,
+    extra: &[f64],
+    start: &Option<Vec<f64>>,
+    lambda: &mut Option<Vec<f64>>,
+    armijo_noise: Option<f64>,
+    verbose: bool,
+) -> Result<Solver<GaitOcp>, GaitError> {
+    use crate::sqp::Problem;
+    // The SQP's gradient-based scaling is fixed where `Solver::new` starts:
+    // always at the default guess, and the warm start comes after. Scaled at
+    // the warm start itself, the KKT tolerance meant something else for
+    // every start (an infeasible neighbour's huge gradient put the objective
+    // factor at its 1e-8 floor, a near-optimal prediction at 4e-5, against
+    // 4e-7 cold), and the near-optimal starts were the ones held to the
+    // strictest test: 192 iterations at one optimum where the cold start
+    // needed 35 (docs/library.md).
+    let ocp = GaitOcp::with_extra_points(model, settings.clone(), None, extra)?;
+    let m = ocp.m();
+    let mut sqp = sqp_settings(settings, verbose);
+    if let Some(noise) = armijo_noise {
+        // A continuation starts near the acceptable level already: only
+        // `tol` or its budget ends it. A quarter of the limit: Gauss-Newton's
+        // ~x0.7 per iteration covers a KKT error 1e3 x tol in ~20 (K_opt
+        // 0.24 m: 21), and where it does not, the stall's end stands.
+        let budget = (settings.max_iter / 4).max(1);
+        sqp = (sqp.objective_noise(noise).max_iter(budget)).acceptable_iter(budget + 1);
+    }
+    let mut solver = Solver::new(ocp, sqp)?;
+    if let Some(z) = start {
+        if let Some(l) = lambda {
+            l.resize(m, 0.0);
+        }
+        // A wrong length is the SQP's DimensionMismatch (x, expected n).
+        solver.warm_start(z, lambda.as_deref(), None)?;
+    }
+    Ok(solver)
 }
 
 /// Whether a stalled end is worth one continuation with the measured
