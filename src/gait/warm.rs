@@ -62,16 +62,20 @@ impl StepTangent {
         let l1 = lambda
             .iter()
             .zip(&self.dlambda)
-            .map(|(&v, d)| {
-                let w = v + dl * d;
-                if w * v < 0.0 {
-                    0.0
-                } else {
-                    w
-                }
-            })
+            .map(|(&v, &d)| predicted_multiplier(v, d, dl))
             .collect();
         (z1, l1)
+    }
+}
+
+/// A multiplier `lambda` carried `dl` along its derivative `dlambda`; one
+/// that would change sign (its row leaving the active set) is cut to 0.
+fn predicted_multiplier(lambda: f64, dlambda: f64, dl: f64) -> f64 {
+    let w = lambda + dl * dlambda;
+    if w * lambda < 0.0 {
+        0.0
+    } else {
+        w
     }
 }
 

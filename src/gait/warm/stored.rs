@@ -215,8 +215,7 @@ impl StoredTangent {
             .collect();
         let mut lambda = vec![0.0; self.m];
         for a in &self.active {
-            let w = a.lambda + dl * a.dlambda;
-            lambda[a.row] = if w * a.lambda < 0.0 { 0.0 } else { w };
+            lambda[a.row] = super::predicted_multiplier(a.lambda, a.dlambda, dl);
         }
         (z, lambda)
     }
