@@ -21,8 +21,8 @@ use super::regression::Regression;
 use super::warm::{carry, optimize_carried, shift, Carry};
 use super::{plot, LibraryError, Task};
 use crate::gait::{
-    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, HessianModel, PowerModel,
-    Primitive, PrimitiveStatus, Verification,
+    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitError, GaitOcp, GaitSettings, HessianModel,
+    PowerModel, Primitive, PrimitiveStatus, Verification,
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
@@ -525,25 +525,15 @@ fn solve_task(
         tried.push(from.map(|c| c.from));
         let t0 = Instant::now();
         let (solved, carried_share) = optimize_carried(model, &s, init)?;
-        let (status, iterations) = match solved {
-            Ok((p, v)) => {
-                let r = (p.status, p.iterations);
-                if p.status == PrimitiveStatus::MaxIterations
-                    && p.max_violation_fine_grid <= s.tol
-                    && !tried.contains(&Some(task))
-                {
-                    resume = p.free_vector(&curves).ok();
-                }
-                if is_better(&p, &best) {
-                    best = Some((p, v));
-                }
-                r
+        if let Ok((p, _)) = &solved {
+            if p.status == PrimitiveStatus::MaxIterations
+                && p.max_violation_fine_grid <= s.tol
+                && !tried.contains(&Some(task))
+            {
+                resume = p.free_vector(&curves).ok();
             }
-            Err(e) => {
-                last_err = Some(e.to_string());
-                (PrimitiveStatus::Failed, 0)
-            }
-        };
+        }
+        let (status, iterations) = keep_better(solved, &mut best, &mut last_err);
         attempts.push(Attempt {
             warm_start_from: from.map(|c| c.from),
             secant_with: from.and_then(|c| c.with),
@@ -580,6 +570,28 @@ fn is_better(p: &Primitive, best: &Option<(Primitive, Verification)>) -> bool {
     }
 }
 
+/// One attempt's outcome: kept in `best` if [`is_better`], its error in
+/// `last_err`; its status and iterations for the attempt's record.
+fn keep_better(
+    solved: Result<(Primitive, Verification), GaitError>,
+    best: &mut Option<(Primitive, Verification)>,
+    last_err: &mut Option<String>,
+) -> (PrimitiveStatus, usize) {
+    match solved {
+        Ok((p, v)) => {
+            let r = (p.status, p.iterations);
+            if is_better(&p, best) {
+                *best = Some((p, v));
+            }
+            r
+        }
+        Err(e) => {
+            *last_err = Some(e.to_string());
+            (PrimitiveStatus::Failed, 0)
+        }
+    }
+}
+
 /// Gauss-Newton left the task short of the tolerance (stalled, or only
 /// `solved_acceptable`): one more attempt from the default guess with the
 /// exact curvature (`GaitSettings::with_exact_curvature`), kept if better.
@@ -598,19 +610,7 @@ fn exact_retry(
     }
     let t0 = Instant::now();
     let (solved, carried_share) = optimize_carried(model, &s.with_exact_curvature(), None)?;
-    let (status, iterations) = match solved {
-        Ok((p, v)) => {
-            let r = (p.status, p.iterations);
-            if is_better(&p, best) {
-                *best = Some((p, v));
-            }
-            r
-        }
-        Err(e) => {
-            *last_err = Some(e.to_string());
-            (PrimitiveStatus::Failed, 0)
-        }
-    };
+    let (status, iterations) = keep_better(solved, best, last_err);
     attempts.push(Attempt {
         warm_start_from: None,
         secant_with: None,
