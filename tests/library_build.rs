@@ -292,3 +292,44 @@ fn a_task_space_with_a_backward_step_solves() {
     assert!((c.speed - 0.06 / 0.8).abs() < 1e-9);
     assert_eq!(lib.primitive(e.task()).unwrap().step_length, -0.06);
 }
+
+/// Every solved task on the plain grid stores its tangent (`tangent.json`):
+/// it reloads, is taken at exactly the stored primitive's solution, and the
+/// online warm solve to a neighbouring length starts from its prediction.
+#[test]
+fn every_task_stores_a_tangent_that_seeds_the_online_warm_start() {
+    use seawalk::gait::{StartKind, StepSolver};
+    let (dir, _) = shared();
+    let lib = Library::open(dir).unwrap();
+    let mut with_tangent = 0;
+    for e in lib.entries() {
+        let t = e.task();
+        let p = lib.primitive(t).unwrap();
+        match lib.tangent(t) {
+            Ok(tan) => {
+                with_tangent += 1;
+                assert_eq!(tan.step_length, t.step_length);
+                let se = StepSolver::new(lib.model(), &lib.settings_for(t), false).unwrap();
+                tan.check(&p, se.ocp()).unwrap();
+            }
+            // The online NLP has no refinement points: such a primitive has none.
+            Err(why) => assert!(!p.refinement_points.is_empty(), "{}: {why}", e.dir),
+        }
+    }
+    assert!(with_tangent >= 2, "{with_tangent} tangents");
+    let t = lib
+        .entries()
+        .iter()
+        .map(|e| e.task())
+        .find(|t| lib.tangent(*t).is_ok())
+        .unwrap();
+    let (p, tan) = (lib.primitive(t).unwrap(), lib.tangent(t).unwrap());
+    let mut se = StepSolver::new(lib.model(), &lib.settings_for(t), false).unwrap();
+    let o = se.solve_online(&p, Ok(&tan), t.step_length + 0.01).unwrap();
+    assert_eq!(o.start_kind, StartKind::Predicted);
+    assert!(
+        o.solve.result.status.is_solved(),
+        "{:?}",
+        o.solve.result.status
+    );
+}

@@ -55,9 +55,9 @@ fn a_rigid_neighbour_out_of_reach_is_pulled_toward_the_default_guess() {
         assert!((sw[0] - s0).abs() < 1e-12 && (sw[sw.len() - 1] - s1).abs() < 1e-12);
     }
     // The solve from the pulled start (measured 90 iterations, solved).
-    let (r, kept) = optimize_carried(&model, &s, Some(z)).unwrap();
+    let (r, kept) = optimize_carried(&model, &s, Some(z), false).unwrap();
     assert_eq!(kept, Some(share));
-    let (q, _) = r.unwrap();
+    let q = r.unwrap().prim;
     assert!(
         q.status.is_solved(),
         "{:?} after {}",

@@ -5,24 +5,27 @@
 //! its warm start is as close as possible); while nothing is solved yet it
 //! takes the task nearest the centre of the task space, then those farthest
 //! from the tasks in flight. A task that does not solve is retried from the
-//! next-nearest solved neighbour, then from the default initial guess, and
-//! only then reported failed (its best attempt is kept).
+//! next-nearest solved neighbour, then from the default initial guess, with
+//! the exact curvature, and after a phase-1 feasibility solve, and only then
+//! reported failed (its best attempt is kept; `attempt::solve_attempts`).
 //!
 //! Crash safety: each task's files are written atomically into its own
 //! directory, `result.json` last; `index.json` is rewritten atomically after
 //! every task. A killed run loses at most the tasks in flight; a restart
 //! skips every task with a `result.json`.
+use super::attempt::{solve_attempts, Neighbours};
 use super::cot::cost_of_transport;
+use super::feasibility::Feasibility;
 use super::index::{
     scan_tasks, Attempt, Entry, Index, SeaRecord, FORMAT, RESULT_FILE, SEA_FILE, TASKS_DIR,
 };
 use super::open::GENERALISATION_FILE;
 use super::regression::Regression;
-use super::warm::{carry, optimize_carried, shift, Carry};
+use super::warm::Solved;
 use super::{plot, LibraryError, Task};
 use crate::gait::{
-    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitError, GaitOcp, GaitSettings, HessianModel,
-    PowerModel, Primitive, PrimitiveStatus, Verification,
+    fig5_svg, fig6_svg, trajectory_csv, Curves, GaitOcp, GaitSettings, PowerModel, Primitive,
+    PrimitiveStatus, TANGENT_FILE,
 };
 use crate::model::{Model, SeaParams};
 use crate::util::write_atomic;
@@ -442,48 +445,8 @@ fn stored_free(dir: &Path, n: &Task, curves: &Curves) -> Option<Vec<f64>> {
     prim.free_vector(curves).ok()
 }
 
-/// The warm start of the next attempt: from the nearest solved task not
-/// tried yet (the first attempt by the secant with a second task in line
-/// when there is one, a retry by the shift: a start as different from the
-/// first as possible), else the default guess once; None when every start
-/// was tried.
-#[allow(clippy::type_complexity)]
-fn next_start(
-    dir: &Path,
-    spec: &BuildSpec,
-    task: &Task,
-    curves: &Curves,
-    solved: &[Task],
-    tried: &[Option<Task>],
-) -> Result<Option<(Option<Carry>, Option<Vec<f64>>)>, LibraryError> {
-    let untried: Vec<Task> = solved
-        .iter()
-        .filter(|n| !tried.contains(&Some(**n)))
-        .copied()
-        .collect();
-    let mut load = |n: &Task| stored_free(dir, n, curves);
-    let found = if tried.is_empty() {
-        carry(&spec.settings, &untried, &mut load, task)?
-    } else {
-        match untried.iter().find_map(|n| load(n).map(|z| (*n, z))) {
-            Some((n, z)) => {
-                let c = Carry {
-                    from: n,
-                    with: None,
-                };
-                Some((c, shift(&spec.settings, &n, &z, task)?))
-            }
-            None => None,
-        }
-    };
-    Ok(match found {
-        Some((c, z)) => Some((Some(c), Some(z))),
-        None if tried.contains(&None) => None,
-        None => Some((None, None)),
-    })
-}
-
-/// Solves one task (with retries) and writes its directory; `result.json` last.
+/// Solves one task (`attempt::solve_attempts`, warm-started from the
+/// library's finished tasks) and writes its directory; `result.json` last.
 fn solve_task(
     dir: &Path,
     spec: &BuildSpec,
@@ -492,146 +455,35 @@ fn solve_task(
     solved: &dyn Fn() -> Vec<Task>,
 ) -> Result<Entry, LibraryError> {
     let s = task_settings(&spec.settings, &task);
-    let curves = Curves::new(&s)?;
-    let mut attempts: Vec<Attempt> = Vec::new();
-    let mut best: Option<(Primitive, Verification)> = None;
-    let mut last_err = None;
-    let mut tried: Vec<Option<Task>> = Vec::new();
-    let mut resume: Option<Vec<f64>> = None;
-    // A warm start that cannot be evaluated (a neighbour carried out of
-    // the legs' reach) is pulled toward the default guess until it can
-    // (`warm::optimize_carried`); when no pull evaluates either it gives no
-    // primitive, and the default guess gets a last try.
-    while tried.len() < spec.max_attempts || (best.is_none() && !tried.contains(&None)) {
-        let cold_now = best.is_none() && !tried.is_empty() && tried.len() + 1 >= spec.max_attempts;
-        // An attempt that ran out of iterations with a clean fine grid is
-        // at the optimum but not yet certified (the Gauss-Newton SQP
-        // converges linearly: 0.20 m needs ~200 iterations from any start):
-        // the next attempt continues from its iterate.
-        let (from, init) = match resume.take() {
-            Some(z) => (
-                Some(Carry {
-                    from: task,
-                    with: None,
-                }),
-                Some(z),
-            ),
-            None if cold_now && !tried.contains(&None) => (None, None),
-            None => match next_start(dir, spec, &task, &curves, &solved(), &tried)? {
-                Some(x) => x,
-                None => break,
-            },
-        };
-        tried.push(from.map(|c| c.from));
-        let t0 = Instant::now();
-        let (solved, carried_share) = optimize_carried(model, &s, init)?;
-        if let Ok((p, _)) = &solved {
-            if p.status == PrimitiveStatus::MaxIterations
-                && p.max_violation_fine_grid <= s.tol
-                && !tried.contains(&Some(task))
-            {
-                resume = p.free_vector(&curves).ok();
-            }
-        }
-        let (status, iterations) = keep_better(solved, &mut best, &mut last_err);
-        attempts.push(Attempt {
-            warm_start_from: from.map(|c| c.from),
-            secant_with: from.and_then(|c| c.with),
-            carried_share,
-            exact_curvature: false,
-            status,
-            iterations,
-            solve_time_s: t0.elapsed().as_secs_f64(),
-        });
-        if status.is_solved() {
-            break;
-        }
-    }
-    exact_retry(model, &s, &mut best, &mut attempts, &mut last_err)?;
-    let Some((prim, ver)) = best else {
+    let load = |n: &Task, curves: &Curves| stored_free(dir, n, curves);
+    let nb = Neighbours {
+        solved,
+        load: &load,
+    };
+    let o = solve_attempts(model, &s, task, spec.max_attempts, &nb, true)?;
+    let Some(best) = o.best else {
         return Err(LibraryError::Task {
             task: task.label(),
-            reason: last_err.unwrap_or_else(|| "no attempt could start".into()),
+            reason: o
+                .last_err
+                .unwrap_or_else(|| "no attempt could start".into()),
         });
     };
-    write_task(dir, spec, model, task, prim, ver, attempts)
+    write_task(dir, spec, model, task, best, o.attempts, o.feasibility)
 }
 
-/// Whether `p` beats the best attempt so far: solved over unsolved, to the
-/// tolerance over short of it, else the smaller fine-grid violation.
-fn is_better(p: &Primitive, best: &Option<(Primitive, Verification)>) -> bool {
-    match best {
-        None => true,
-        Some((b, _)) => {
-            (p.status.is_solved() && !b.status.is_solved())
-                || (p.status.is_converged() && !b.status.is_converged())
-                || (!b.status.is_solved() && p.max_violation_fine_grid < b.max_violation_fine_grid)
-        }
-    }
-}
-
-/// One attempt's outcome: kept in `best` if [`is_better`], its error in
-/// `last_err`; its status and iterations for the attempt's record.
-fn keep_better(
-    solved: Result<(Primitive, Verification), GaitError>,
-    best: &mut Option<(Primitive, Verification)>,
-    last_err: &mut Option<String>,
-) -> (PrimitiveStatus, usize) {
-    match solved {
-        Ok((p, v)) => {
-            let r = (p.status, p.iterations);
-            if is_better(&p, best) {
-                *best = Some((p, v));
-            }
-            r
-        }
-        Err(e) => {
-            *last_err = Some(e.to_string());
-            (PrimitiveStatus::Failed, 0)
-        }
-    }
-}
-
-/// Gauss-Newton left the task short of the tolerance (stalled, or only
-/// `solved_acceptable`): one more attempt from the default guess with the
-/// exact curvature (`GaitSettings::with_exact_curvature`), kept if better.
-/// Measured from the default guess: rigid 0.20, 0.24, 0.26 m solved in 20,
-/// 31, 38 iterations where every Gauss-Newton start ended `max_iterations`.
-fn exact_retry(
-    model: &Model,
-    s: &GaitSettings,
-    best: &mut Option<(Primitive, Verification)>,
-    attempts: &mut Vec<Attempt>,
-    last_err: &mut Option<String>,
-) -> Result<(), LibraryError> {
-    let converged = best.as_ref().is_some_and(|(p, _)| p.status.is_converged());
-    if s.hessian != HessianModel::GaussNewton || converged {
-        return Ok(());
-    }
-    let t0 = Instant::now();
-    let (solved, carried_share) = optimize_carried(model, &s.with_exact_curvature(), None)?;
-    let (status, iterations) = keep_better(solved, best, last_err);
-    attempts.push(Attempt {
-        warm_start_from: None,
-        secant_with: None,
-        carried_share,
-        exact_curvature: true,
-        status,
-        iterations,
-        solve_time_s: t0.elapsed().as_secs_f64(),
-    });
-    Ok(())
-}
-
+/// Writes a finished task's directory: primitive, trajectory, plots, its
+/// stored tangent when it has one, and `result.json` last.
 fn write_task(
     dir: &Path,
     spec: &BuildSpec,
     model: &Model,
     task: Task,
-    prim: Primitive,
-    ver: Verification,
+    best: Solved,
     attempts: Vec<Attempt>,
+    feasibility: Option<Feasibility>,
 ) -> Result<Entry, LibraryError> {
+    let Solved { prim, ver, tangent } = best;
     let rel = format!("{TASKS_DIR}/{}", task.dir_name());
     let tdir = dir.join(&rel);
     std::fs::create_dir_all(&tdir).map_err(|e| LibraryError::io(&tdir, e))?;
@@ -643,6 +495,7 @@ fn write_task(
         model.gravity_accel(),
         &spec.power,
     );
+    let phase1_s = feasibility.as_ref().map_or(0.0, |f| f.solve_time_s);
     let entry = Entry {
         step_length: task.step_length,
         step_height: task.step_height,
@@ -653,11 +506,19 @@ fn write_task(
         iterations: prim.iterations,
         kkt: prim.kkt,
         noise_floor: prim.noise_floor,
-        solve_time_s: attempts.iter().map(|a| a.solve_time_s).sum(),
+        solve_time_s: attempts.iter().map(|a| a.solve_time_s).sum::<f64>() + phase1_s,
         attempts,
         cot,
+        binding_group: prim.binding_group.clone(),
+        feasibility,
+        no_tangent: tangent.as_ref().err().cloned(),
     };
-    let files: [(&str, Result<String, String>); 5] = [
+    // A tangent left by an earlier run of this task would be stale.
+    let tangent_path = tdir.join(TANGENT_FILE);
+    if tangent.is_err() && tangent_path.exists() {
+        std::fs::remove_file(&tangent_path).map_err(|e| io(&tangent_path, &e))?;
+    }
+    let mut files: Vec<(&str, Result<String, String>)> = vec![
         (
             "primitive.json",
             serde_json::to_string_pretty(&prim).map_err(|e| e.to_string()),
@@ -668,11 +529,17 @@ fn write_task(
         ),
         ("fig5.svg", fig5_svg(&ver.samples)),
         ("fig6.svg", fig6_svg(&ver.samples, &spec.power)),
-        (
-            RESULT_FILE,
-            serde_json::to_string_pretty(&entry).map_err(|e| e.to_string()),
-        ),
     ];
+    if let Ok(t) = &tangent {
+        files.push((
+            TANGENT_FILE,
+            serde_json::to_string(t).map_err(|e| e.to_string()),
+        ));
+    }
+    files.push((
+        RESULT_FILE,
+        serde_json::to_string_pretty(&entry).map_err(|e| e.to_string()),
+    ));
     for (name, text) in files {
         let p = tdir.join(name);
         let text = text.map_err(|e| io(&p, &e))?;

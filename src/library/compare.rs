@@ -2,17 +2,20 @@
 //! finding, Sec. VIII): can the SEA robot track each? `seawalk compare-actuation`.
 //!
 //! At each speed v the step length is `L = v (t_ssp + t_dsp)` at the nominal
-//! timing. Both primitives are solved (each warm-started from its own
-//! solution at the previous speed); the rigid one is then run through the
+//! timing. Both primitives are solved as a library build solves a task
+//! (warm-started from the speeds solved before, with the build's retries);
+//! the rigid one is then run through the
 //! SEA model (3)-(4) on the 1 ms grid: it is feasible for the SEA robot when
 //! it solved and its motor torque and speed stay within the same limits the
 //! SEA OCP has (`speed_fraction` of the motor speed limit).
+use super::attempt::{solve_attempts, Neighbours};
 use super::{LibraryError, Task};
-use crate::gait::{
-    optimize, Actuation, Curves, GaitSettings, Primitive, PrimitiveStatus, Verification, TAU,
-};
+use crate::gait::{Actuation, Curves, GaitSettings, Primitive, PrimitiveStatus, Verification, TAU};
 use crate::model::Model;
 use serde::{Deserialize, Serialize};
+
+/// Attempts per speed, as a library build's default (`BuildSpec::max_attempts`).
+const MAX_ATTEMPTS: usize = 3;
 
 /// One speed of the comparison.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,11 +92,11 @@ fn peaks(v: &Verification) -> (f64, f64, f64, f64) {
     (s, t, c, l)
 }
 
-/// Solves one actuation over all step lengths, each warm-started from the
-/// last solved one carried to the new length by the library's shift
-/// (`warm::shift`: the neighbour with exactly the new task's ends; its free
-/// vector as it is keeps the old ends, and the swing sole jumps within a
-/// knot interval).
+/// Solves one actuation over all step lengths in order, each by the
+/// library build's attempts (`attempt::solve_attempts`: warm starts from
+/// the lengths solved so far, nearest first, carried to the new length by
+/// the library's secant or shift; the default guess; the exact-curvature
+/// retry; phase 1), so a task here ends as it would in a library.
 fn sweep(
     model: &Model,
     base: &GaitSettings,
@@ -101,46 +104,40 @@ fn sweep(
     lengths: &[f64],
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<(Primitive, Verification)>, LibraryError> {
+    let base = GaitSettings {
+        actuation: a,
+        ..base.clone()
+    };
     let mut out: Vec<(Primitive, Verification)> = Vec::new();
     for &l in lengths {
-        let s = GaitSettings {
-            step_length: l,
-            actuation: a,
-            ..base.clone()
+        let task = Task::new(l, 0.0);
+        let s = super::build::task_settings(&base, &task);
+        let solved = || {
+            let mut v: Vec<Task> = (out.iter())
+                .filter(|(p, _)| p.status.is_solved())
+                .map(|(p, _)| Task::new(p.step_length, p.step_height))
+                .collect();
+            v.sort_by(|a, b| task.distance(a).total_cmp(&task.distance(b)));
+            v
         };
-        let curves = Curves::new(&s)?;
-        let warm = match out.iter().rev().find(|(p, _)| p.status.is_solved()) {
-            Some((p, _)) => match p.free_vector(&curves) {
-                Ok(z) => Some(super::warm::shift(
-                    base,
-                    &Task::new(p.step_length, 0.0),
-                    &z,
-                    &Task::new(l, 0.0),
-                )?),
-                Err(_) => None,
-            },
-            None => None,
+        let load = |n: &Task, curves: &Curves| {
+            let (p, _) = out
+                .iter()
+                .find(|(p, _)| n.same(&Task::new(p.step_length, 0.0)))?;
+            p.free_vector(curves).ok()
         };
-        // A carry out of the legs' reach is pulled toward the default guess.
-        let mut r = super::warm::optimize_carried(model, &s, warm.clone())?.0;
-        // A warm start that fails (or cannot start) is retried from the default guess.
-        let retry = match &r {
-            Ok((p, _)) => !p.status.is_solved() && warm.is_some(),
-            Err(_) => warm.is_some(),
+        let nb = Neighbours {
+            solved: &solved,
+            load: &load,
         };
-        if retry {
-            let cold = optimize(model, &s, None, false);
-            if let Ok((p, _)) = &cold {
-                if p.status.is_solved() || r.is_err() {
-                    r = cold;
-                }
-            }
-        }
-        let r = r.map_err(|e| LibraryError::Task {
-            task: Task::new(l, 0.0).label(),
-            reason: e.to_string(),
+        let o = solve_attempts(model, &s, task, MAX_ATTEMPTS, &nb, false)?;
+        let best = o.best.ok_or_else(|| LibraryError::Task {
+            task: task.label(),
+            reason: o
+                .last_err
+                .unwrap_or_else(|| "no attempt could start".into()),
         })?;
-        out.push(r);
+        out.push((best.prim, best.ver));
         progress();
     }
     Ok(out)

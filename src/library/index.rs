@@ -12,6 +12,7 @@
 //! atomically, so a killed run loses at most the tasks in flight, and the
 //! task directories (not `index.json`) are the authority on resume.
 use super::cot::CostOfTransport;
+use super::feasibility::Feasibility;
 use super::{LibraryError, Task};
 use crate::gait::{Actuation, GaitSettings, PowerModel, PrimitiveStatus};
 use crate::util::write_atomic;
@@ -87,6 +88,16 @@ pub struct Entry {
     pub attempts: Vec<Attempt>,
     /// Cost of transport (`None` for a step in place).
     pub cot: Option<CostOfTransport>,
+    /// The constraint group violated most of an unsolved task (for
+    /// `locally_infeasible`: the one phase 1 could not satisfy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub binding_group: Option<String>,
+    /// The phase-1 feasibility solve of a task no attempt solved.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feasibility: Option<Feasibility>,
+    /// Why the task has no `tangent.json` (absent: it has one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_tangent: Option<String>,
 }
 
 impl Entry {
@@ -336,6 +347,9 @@ mod tests {
             solve_time_s: 0.0,
             attempts: Vec::new(),
             cot: None,
+            binding_group: None,
+            feasibility: None,
+            no_tangent: None,
         }
     }
 

@@ -3,6 +3,7 @@
 //! ([`build`], [`merge`]); querying it ([`Library`]: stored primitives,
 //! the generalisation [`Regression`], blending (14) [`Blend`]); the cost of
 //! transport of every primitive ([`cost_of_transport`]). See `docs/library.md`.
+mod attempt;
 mod blend;
 mod blend_report;
 mod build;
@@ -10,6 +11,7 @@ mod compare;
 mod cot;
 mod error;
 mod eval;
+mod feasibility;
 mod index;
 mod merge;
 mod open;
@@ -26,6 +28,7 @@ pub use compare::{compare_actuation, comparison_csv, comparison_svg, CompareRow,
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;
 pub use eval::{holdout_eval, EvalReport, EvalRow};
+pub use feasibility::{phase1, Feasibility};
 pub use index::{
     scan_tasks, Attempt, Counts, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR,
 };
@@ -35,4 +38,6 @@ pub use plot::line_chart;
 pub use regression::Regression;
 pub use task::{parse_range, task_grid, Shard, Task, TASK_RESOLUTION};
 pub use trajectory::{StepTrajectory, Trajectory, TrajectoryPoint};
-pub use warm::{carry, optimize_carried, pull_to_default, secant, secant_weight, shift, Carry};
+pub use warm::{
+    carry, optimize_carried, pull_to_default, secant, secant_weight, shift, Carry, Solved,
+};

@@ -5,7 +5,7 @@ use super::index::{parse_json, Entry, Index, SEA_FILE};
 use super::regression::Regression;
 use super::trajectory::StepTrajectory;
 use super::{LibraryError, Task};
-use crate::gait::{GaitSettings, Primitive};
+use crate::gait::{GaitSettings, Primitive, StoredTangent, TANGENT_FILE};
 use crate::model::{Model, SeaParams};
 use std::path::{Path, PathBuf};
 
@@ -118,6 +118,19 @@ impl Library {
                 reason: err.to_string(),
             }
         })
+    }
+
+    /// The stored tangent of `task` (`tangent.json` beside its primitive,
+    /// the online warm start's predictor: `gait::StepSolver::solve_online`),
+    /// or why there is none (not in the library, not written, unreadable).
+    pub fn tangent(&self, task: Task) -> Result<StoredTangent, String> {
+        let e = self
+            .entry(task)
+            .ok_or_else(|| format!("{} is not a task of {}", task.label(), self.dir.display()))?;
+        if let Some(why) = &e.no_tangent {
+            return Err(format!("{}: no tangent stored: {why}", task.label()));
+        }
+        StoredTangent::read(&self.dir.join(&e.dir).join(TANGENT_FILE))
     }
 
     /// The stored primitive of `task` as an evaluable trajectory.

@@ -34,7 +34,8 @@
 use super::build::task_settings as settings_of;
 use super::{LibraryError, Task};
 use crate::gait::{
-    initial_guess, optimize, Curves, GaitError, GaitOcp, GaitSettings, Primitive, Verification,
+    initial_guess, optimize, optimize_with_tangent, Curves, GaitError, GaitOcp, GaitSettings,
+    Primitive, StoredTangent, Verification,
 };
 use crate::model::Model;
 use crate::sqp::Problem;
@@ -179,27 +180,60 @@ pub fn pull_to_default(
     Ok(None)
 }
 
+/// A solved attempt: the primitive, its 1 ms verification and its stored
+/// tangent (or why there is none).
+#[derive(Debug, Clone)]
+pub struct Solved {
+    /// The primitive.
+    pub prim: Primitive,
+    /// Its verification on the 1 ms grid.
+    pub ver: Verification,
+    /// Its tangent in the step length (`tangent.json`), or why there is none.
+    pub tangent: Result<StoredTangent, String>,
+}
+
+/// One solve from `init`; the tangent of a solved primitive when asked for.
+fn solve(
+    model: &Model,
+    s: &GaitSettings,
+    init: Option<Vec<f64>>,
+    with_tangent: bool,
+) -> Result<Solved, GaitError> {
+    if with_tangent {
+        let (prim, ver, tangent) = optimize_with_tangent(model, s, init, false)?;
+        return Ok(Solved { prim, ver, tangent });
+    }
+    let (prim, ver) = optimize(model, s, init, false)?;
+    Ok(Solved {
+        prim,
+        ver,
+        tangent: Err("not computed".into()),
+    })
+}
+
 /// `optimize` from the carried start `init`; a start it cannot begin from
 /// (not evaluable, see [`pull_to_default`]) is pulled toward the default
 /// guess and solved again. Returns the share `s` of the carry kept when it
-/// was pulled (None: as carried, or no start).
+/// was pulled (None: as carried, or no start). `with_tangent`: also the
+/// stored tangent of a solved primitive (`optimize_with_tangent`).
 #[allow(clippy::type_complexity)]
 pub fn optimize_carried(
     model: &Model,
     s_task: &GaitSettings,
     init: Option<Vec<f64>>,
-) -> Result<(Result<(Primitive, Verification), GaitError>, Option<f64>), LibraryError> {
+    with_tangent: bool,
+) -> Result<(Result<Solved, GaitError>, Option<f64>), LibraryError> {
     let Some(z) = init else {
-        return Ok((optimize(model, s_task, None, false), None));
+        return Ok((solve(model, s_task, None, with_tangent), None));
     };
-    let r = optimize(model, s_task, Some(z.clone()), false);
+    let r = solve(model, s_task, Some(z.clone()), with_tangent);
     if r.is_ok() {
         return Ok((r, None));
     }
     Ok(match pull_to_default(model, s_task, &z)? {
         // Evaluable as it is: the failure has another cause.
         Some((_, 1.0)) => (r, None),
-        Some((zp, share)) => (optimize(model, s_task, Some(zp), false), Some(share)),
+        Some((zp, share)) => (solve(model, s_task, Some(zp), with_tangent), Some(share)),
         None => (r, None),
     })
 }
