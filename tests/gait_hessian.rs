@@ -251,6 +251,38 @@ fn compiled_curvature_kernels_give_casadis_values() {
     }
 }
 
+/// The exact Hessian with its curvature sweep split over rayon's pool is,
+/// bit for bit, the one computed on one thread.
+#[test]
+fn exact_hessian_on_the_pool_is_the_one_thread_hessian() {
+    let model = Model::bundled();
+    // Two threads whatever the machine: the sweep is split in two there.
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut ex = two.install(|| ocp_with(&model, HessianModel::Exact, None));
+    let z = gait_common::perturbed_guess(&ex);
+    let lambda: Vec<f64> = (0..ex.m())
+        .map(|i| 0.1 * ((i * 7919 % 13) as f64 - 6.0))
+        .collect();
+    let nnz = ex.hessian_pattern().nnz();
+    let (mut one, mut pool) = (vec![0.0; nnz], vec![0.0; nnz]);
+    // Outside any pool the sweep runs on this thread.
+    ex.hessian(&z, 0.7, &lambda, &mut one);
+    two.install(|| ex.hessian(&z, 0.7, &lambda, &mut pool));
+    let differ = one
+        .iter()
+        .zip(&pool)
+        .filter(|(p, q)| p.to_bits() != q.to_bits());
+    assert_eq!(
+        differ.count(),
+        0,
+        "entries differ between one thread and the pool"
+    );
+    assert!(one.iter().any(|v| *v != 0.0));
+}
+
 /// The exact mode's Hessian equals the finite-difference curvature's (which
 /// the test above checks against differences of the Lagrangian gradient).
 #[test]

@@ -30,7 +30,9 @@
 //! ## Memory allocation
 //! Sized in [`Curvature::new`]; [`GaitOcp::lagrangian_hessian`] allocates nothing.
 use super::{point, GaitOcp, GridPoint, HessianModel, Row, N_U};
-use crate::gait::point::{CurvaturePhase, CURV_SCRATCH, CURV_SSP_NNZ, JAC_NNZ, N_OUT};
+use crate::gait::point::{
+    CurvaturePhase, CURV_DSP_NNZ, CURV_SCRATCH, CURV_SSP_NNZ, JAC_NNZ, N_OUT,
+};
 use crate::sqp::CscPattern;
 
 /// SR1 skips an update when `|v^T s| <= SR1_SKIP |v| |s|` (`v = y - C s`),
@@ -74,7 +76,15 @@ pub(super) struct Curvature {
     /// The compiled curvature kernel of each point (`None`: its inputs fit
     /// neither phase, the finite differences stand in).
     phase: Vec<Option<CurvaturePhase>>,
-    /// Nonzeros and scratch of the compiled curvature kernels.
+    /// Weights, nonzeros and scratch of the compiled curvature kernels,
+    /// one set per part of the parallel sweep ([`GaitOcp::exact_sweep`]).
+    work: Vec<KernelWork>,
+}
+
+/// What one thread of the compiled-curvature sweep writes besides its blocks.
+#[derive(Debug, Clone)]
+struct KernelWork {
+    w: Vec<f64>,
     hc: Vec<f64>,
     scratch: Vec<f64>,
 }
@@ -135,9 +145,22 @@ impl Curvature {
             kp: vec![0.0; JAC_NNZ],
             km: vec![0.0; JAC_NNZ],
             phase: points.iter().map(curvature_phase).collect(),
-            hc: vec![0.0; CURV_SSP_NNZ.max(crate::gait::point::CURV_DSP_NNZ)],
-            scratch: vec![0.0; CURV_SCRATCH],
+            work: (0..super::max_parts())
+                .map(|_| KernelWork {
+                    w: vec![0.0; N_OUT],
+                    hc: vec![0.0; CURV_SSP_NNZ.max(CURV_DSP_NNZ)],
+                    scratch: vec![0.0; CURV_SCRATCH],
+                })
+                .collect(),
         }
+    }
+
+    /// Back to the state of [`Curvature::new`] without reallocating: no
+    /// secant pairs, the switch off, the blocks 0.
+    pub(super) fn reset(&mut self) {
+        (self.have_prev, self.near, self.evals) = (false, false, 0);
+        (self.updates, self.skipped) = (0, 0);
+        self.c.fill(0.0);
     }
 }
 
@@ -226,6 +249,13 @@ impl GaitOcp {
         if matches!(kind, HessianModel::Exact | HessianModel::FiniteDifference) {
             cv.evals += 1;
         }
+        if fresh && kind == HessianModel::Exact {
+            // The compiled kernels are most of a Hessian: over the pool.
+            let parts = super::sweep_parts(cv.work.len());
+            let (c, phase) = (&mut cv.c[..], &cv.phase[..]);
+            let cx = (x, sigma, lambda, phase);
+            self.exact_sweep(0..self.points.len(), cx, c, &mut cv.work[..parts]);
+        }
         h.fill(0.0);
         for j in 0..self.points.len() {
             let u = self.input(j, x);
@@ -248,13 +278,9 @@ impl GaitOcp {
                 }
                 HessianModel::FiniteDifference | HessianModel::Exact => {
                     let block = j * N_U * N_U..(j + 1) * N_U * N_U;
-                    if fresh {
-                        match (kind, cv.phase[j]) {
-                            (HessianModel::Exact, Some(phase)) => {
-                                exact_curvature(phase, &u, &mut cv)
-                            }
-                            _ => self.fd_curvature(j, &u, &mut cv),
-                        }
+                    let swept = kind == HessianModel::Exact && cv.phase[j].is_some();
+                    if fresh && !swept {
+                        self.fd_curvature(j, &u, &mut cv);
                         cv.c[block].copy_from_slice(&cv.a);
                     } else {
                         cv.a.copy_from_slice(&cv.c[block]);
@@ -269,6 +295,39 @@ impl GaitOcp {
         cv.x_prev.copy_from_slice(x);
         cv.have_prev = true;
         self.curv = Some(cv);
+    }
+
+    /// The compiled curvature blocks of the points `js` that have a phase
+    /// (`cx`: iterate, sigma, multipliers, phases) into `c` (their blocks,
+    /// from `js.start`), split over `work.len()` threads with `rayon::join`
+    /// as the Jacobian sweep is: each part owns its blocks and kernel
+    /// workspace, so the split allocates nothing.
+    fn exact_sweep(
+        &self,
+        js: std::ops::Range<usize>,
+        cx: (&[f64], f64, &[f64], &[Option<CurvaturePhase>]),
+        c: &mut [f64],
+        work: &mut [KernelWork],
+    ) {
+        let parts = work.len();
+        if parts > 1 && js.len() >= 2 * super::PAR_MIN_POINTS {
+            let mid = js.start + js.len() * (parts / 2) / parts;
+            let (ca, cb) = c.split_at_mut((mid - js.start) * N_U * N_U);
+            let (wa, wb) = work.split_at_mut(parts / 2);
+            rayon::join(
+                || self.exact_sweep(js.start..mid, cx, ca, wa),
+                || self.exact_sweep(mid..js.end, cx, cb, wb),
+            );
+            return;
+        }
+        let (x, sigma, lambda, phase) = cx;
+        let k = &mut work[0];
+        for (j, a) in js.zip(c.chunks_exact_mut(N_U * N_U)) {
+            if let Some(ph) = phase[j] {
+                self.point_weights(j, sigma, lambda, &mut k.w);
+                exact_curvature(ph, &self.input(j, x), k, a);
+            }
+        }
     }
 
     /// The secant image of point j in u: `(K_j(z+) - K_j(z))^T w_j(z+)`;
@@ -399,13 +458,13 @@ impl GaitOcp {
     }
 }
 
-/// `cv.a = sum_o w_o d^2 out_o / du^2` of one point from the compiled
-/// kernel of its phase (weights in `cv.w`), both triangles.
-fn exact_curvature(phase: CurvaturePhase, u: &[f64; N_U], cv: &mut Curvature) {
-    cv.a.fill(0.0);
-    let w: &[f64; N_OUT] = (&cv.w[..]).try_into().expect("N_OUT weights");
-    let a = &mut cv.a;
-    crate::gait::point::eval_curvature(phase, u, w, &mut cv.hc, &mut cv.scratch, |r, c, v| {
+/// `a = sum_o w_o d^2 out_o / du^2` (column-major `N_U x N_U`, both
+/// triangles) of one point from the compiled kernel of its phase, the
+/// weights in `k.w`.
+fn exact_curvature(phase: CurvaturePhase, u: &[f64; N_U], k: &mut KernelWork, a: &mut [f64]) {
+    a.fill(0.0);
+    let w: &[f64; N_OUT] = (&k.w[..]).try_into().expect("N_OUT weights");
+    point::eval_curvature(phase, u, w, &mut k.hc, &mut k.scratch, |r, c, v| {
         a[c * N_U + r] = v;
         a[r * N_U + c] = v;
     });

@@ -9,7 +9,7 @@
 //! product with the kernel Jacobian the SQP has already evaluated.
 use super::{hessian, GaitOcp, HessianModel, N_OUT, N_U};
 use crate::gait::point::JAC_NNZ;
-use crate::gait::GaitError;
+use crate::gait::{GaitError, GaitSettings};
 use crate::sqp::Problem;
 
 impl GaitOcp {
@@ -43,8 +43,22 @@ impl GaitOcp {
     /// in 10).
     pub fn reset_curvature(&mut self) {
         if self.settings.hessian != HessianModel::GaussNewton {
-            self.curv = Some(hessian::Curvature::new(&self.points, self.n()));
+            // In place: the pattern and buffers are this NLP's already.
+            self.curv.as_mut().expect("curvature present").reset();
         }
+    }
+
+    /// Evaluate the curvature at every `k`-th Hessian from the next solve
+    /// on (`curvature_every`), the NLP otherwise unchanged; an error for 0.
+    pub fn set_curvature_every(&mut self, k: usize) -> Result<(), GaitError> {
+        let settings = GaitSettings {
+            curvature_every: k,
+            ..self.settings.clone()
+        };
+        settings.validate()?;
+        self.settings = settings;
+        self.reset_curvature();
+        Ok(())
     }
 
     /// Exact `d g / d L` (`dg`, one per constraint row) and `d r / d L`
