@@ -42,12 +42,11 @@ fn a_stored_tangent_reloads_exactly_and_starts_the_online_solve() {
     assert_eq!(bits(&back.dz), bits(&t.dz));
     assert_eq!(back.predict(0.14), t.predict(0.14));
 
-    // The online solve: exact curvature after the first small step.
+    // The online solve: exact curvature after the first small step, at
+    // every second Hessian (the online settings).
     let exact = GaitSettings {
-        hessian: HessianModel::Exact,
-        curvature_after_step: Some(1e-2),
         max_iter: 40,
-        ..at(0.14)
+        ..at(0.14).for_online_warm()
     };
     let mut se = StepSolver::new(&model, &exact, false).unwrap();
     let o = se.solve_online(&p012, Ok(&back), 0.14).unwrap();
@@ -68,6 +67,9 @@ fn a_stored_tangent_reloads_exactly_and_starts_the_online_solve() {
     let (cold, _, _) = optimize_with_tangent(&model, &at(0.14), None, false).unwrap();
     let rel = (r.f - cold.cost_grid).abs() / cold.cost_grid;
     assert!(rel <= 1e-6, "cost {} vs cold {}", r.f, cold.cost_grid);
+
+    let e = se.set_curvature_every(0).unwrap_err().to_string();
+    assert!(e.contains("curvature_every"), "{e}");
 
     // The plain start, from the primitive itself, when the tangent is unusable.
     let absent = StoredTangent::read(&dir.join("absent.json"));

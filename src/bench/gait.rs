@@ -34,9 +34,11 @@ pub struct GaitBench {
     /// vector by `optimize` (Gauss-Newton, its construction outside) [s].
     pub ours_warm_s: f64,
     /// The online warm solve: from the tangent stored with the 0.12 m
-    /// primitive, the built exact-curvature solver re-targeted to 0.14 m:
-    /// re-target, reload, prediction, start evaluation and iterations, not
-    /// the tangent's computation (done when the source was solved) [s].
+    /// primitive, the built solver with the online settings (exact
+    /// curvature at every second Hessian, `GaitSettings::for_online_warm`)
+    /// re-targeted to 0.14 m: re-target, reload, prediction, start
+    /// evaluation and iterations; not the construction (once per settings)
+    /// nor the tangent's computation (done when the source was solved) [s].
     pub ours_warm_online_s: f64,
     /// The same plus computing that tangent (what it costs when nothing is
     /// stored) [s].
@@ -78,6 +80,12 @@ pub struct GaitBench {
     /// Process CPU time of one parallel evaluation, every thread (median
     /// of 20) [ms].
     pub eval_par_cpu_ms: f64,
+    /// One exact Lagrangian Hessian (compiled curvature, Gauss-Newton,
+    /// assembly) of the default NLP on one thread (median of 20) [ms].
+    pub curvature_ms: f64,
+    /// The same with the curvature sweep on rayon's pool, alternated with
+    /// the one-thread runs (median of 20) [ms].
+    pub curvature_par_ms: f64,
     /// Peak resident set size of this process [MB].
     pub peak_rss_mb: f64,
     /// The warm solve on the online path: one NLP and solver re-targeted
@@ -244,6 +252,41 @@ pub fn eval_ms(ocp: &mut GaitOcp, clock: CpuClock) -> (f64, f64) {
     (median(&mut wall), median(&mut cpu))
 }
 
+/// Median wall time of one exact Lagrangian Hessian (the compiled
+/// curvature of every grid point, Gauss-Newton and assembly; values and
+/// Jacobians cached) of the default NLP at its initial point, on this
+/// thread and on rayon's pool (the curvature sweep split over its
+/// threads), the two alternated 20 times each [ms].
+pub fn curvature_ms(model: &Model) -> Result<(f64, f64), GaitError> {
+    let s = GaitSettings {
+        step_length: 0.14,
+        hessian: crate::gait::HessianModel::Exact,
+        ..GaitSettings::default()
+    };
+    let mut ocp = GaitOcp::new(model, s, None)?;
+    let mut z = vec![0.0; ocp.n()];
+    ocp.initial_point(&mut z);
+    // Every row weighted, as at an iterate with all rows active.
+    let lambda = vec![1e-3; ocp.m()];
+    let mut h = vec![0.0; ocp.hessian_pattern().nnz()];
+    let (mut one, mut pool) = (Vec::with_capacity(20), Vec::with_capacity(20));
+    for k in 0..21 {
+        let t = Instant::now();
+        ocp.hessian(&z, 1.0, &lambda, &mut h);
+        let t1 = t.elapsed().as_secs_f64() * 1e3;
+        let t = Instant::now();
+        rayon::scope(|_| ocp.hessian(&z, 1.0, &lambda, &mut h));
+        let t2 = t.elapsed().as_secs_f64() * 1e3;
+        std::hint::black_box(&h);
+        if k > 0 {
+            one.push(t1);
+            pool.push(t2);
+        }
+    }
+    let median = |v: &mut Vec<f64>| super::stats::Stats::of(v).map_or(f64::NAN, |s| s.median);
+    Ok((median(&mut one), median(&mut pool)))
+}
+
 /// Peak resident set size of this process [MB] (Linux `VmHWM`; 0 elsewhere).
 pub fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -283,6 +326,7 @@ pub fn run(
     let (eval, eval_cpu) = eval_ms(&mut ocp, CpuClock::Thread);
     // On a worker of rayon's global pool, as `optimize` runs the SQP.
     let (eval_par, eval_par_cpu) = rayon::scope(|_| eval_ms(&mut ocp, CpuClock::Process));
+    let (curvature, curvature_par) = curvature_ms(model)?;
     let ipopt_runs = if with_ipopt {
         progress("0.14 m with Ipopt on the identical NLP (exact Hessian)");
         ipopt(&mut ocp, &[("exact", IPOPT_MAX_WALL_S)], 3000).and_then(|mut r| {
@@ -336,6 +380,8 @@ pub fn run(
         eval_cpu_ms: eval_cpu,
         eval_par_ms: eval_par,
         eval_par_cpu_ms: eval_par_cpu,
+        curvature_ms: curvature,
+        curvature_par_ms: curvature_par,
         peak_rss_mb: peak_rss_mb(),
         warm_online,
     })

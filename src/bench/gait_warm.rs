@@ -3,10 +3,12 @@
 //! starts, each checked on the 1 ms grid against the cold 0.14 m solve.
 //! The online path proper is the last run: the tangent computed when the
 //! 0.12 m primitive was solved and stored with it (`tangent.json`, here a
-//! JSON round trip), so online only the prediction and the iterations.
+//! JSON round trip), so online only the prediction and the iterations,
+//! with the online settings ([`GaitSettings::for_online_warm`]); the run
+//! before it is the same with the curvature evaluated every time.
 use crate::gait::{
-    verify, Curves, GaitError, GaitSettings, HessianModel, Primitive, StartKind, StepSolver,
-    StoredTangent, WarmSolve,
+    verify, Curves, GaitError, GaitSettings, Primitive, StartKind, StepSolver, StoredTangent,
+    WarmSolve,
 };
 use crate::model::Model;
 use serde::Serialize;
@@ -27,9 +29,11 @@ pub struct WarmBench {
     /// multipliers), `tangent_x`, `tangent_x_lambda` (the first-order
     /// predictor computed in the run, without and with the predicted
     /// multipliers), `tangent_x_lambda_exact_curvature` (that start, solved
-    /// with the compiled exact curvature after the first small step), and
+    /// with the compiled exact curvature after the first small step),
     /// `stored_tangent_exact_curvature` (the same, from the tangent stored
-    /// with the 0.12 m primitive: the online path).
+    /// with the 0.12 m primitive), and `stored_tangent_online` (that, with
+    /// the online settings [`GaitSettings::for_online_warm`]: the curvature
+    /// at every second Hessian; the online path).
     pub runs: Vec<WarmRun>,
     /// The stored tangent of the last run, or why there is none.
     pub stored_tangent: Result<StoredBench, String>,
@@ -166,7 +170,8 @@ impl Reference<'_> {
 /// from each start, every result checked on the 1 ms grid against `cold`.
 /// The exact-curvature runs use `curvature_after_step` 1e-2, at most 40
 /// iterations: what Newton's rate does with the predicted start. The last
-/// run starts from `p012`'s stored tangent `tan012`.
+/// two runs start from `p012`'s stored tangent `tan012`, the curvature
+/// evaluated every time, then every second time (the online settings).
 pub fn warm_online(
     model: &Model,
     cold: &Primitive,
@@ -174,13 +179,13 @@ pub fn warm_online(
     tan012: &Result<StoredTangent, String>,
 ) -> Result<WarmBench, GaitError> {
     let mut ss = StepSolver::new(model, &at(0.12), false)?;
-    let exact = GaitSettings {
-        hessian: HessianModel::Exact,
-        curvature_after_step: Some(1e-2),
+    let online = GaitSettings {
         max_iter: 40,
-        ..at(0.14)
+        ..at(0.14).for_online_warm()
     };
-    let mut se = StepSolver::new(model, &exact, false)?;
+    let mut se = StepSolver::new(model, &online, false)?;
+    // The runs before the online one evaluate the curvature every time.
+    se.set_curvature_every(1)?;
     let src = ss.solve(None)?.result;
     let curves = Curves::new(&at(0.14))?;
     let z_cold = cold.free_vector(&curves)?;
@@ -231,7 +236,10 @@ pub fn warm_online(
         ];
         runs.push(rf.run(start, &z, &w, times, active_rows));
     }
-    let stored = stored_run(&mut se, &rf, p012, tan012)?;
+    let every_1 = stored_run(&mut se, &rf, p012, tan012, "stored_tangent_exact_curvature")?;
+    runs.push(every_1.0);
+    se.set_curvature_every(online.curvature_every)?;
+    let stored = stored_run(&mut se, &rf, p012, tan012, "stored_tangent_online")?;
     runs.push(stored.0);
     Ok(WarmBench {
         construction_s: ss.construction_s,
@@ -248,6 +256,7 @@ fn stored_run(
     rf: &Reference,
     p012: &Primitive,
     tan012: &Result<StoredTangent, String>,
+    name: &'static str,
 ) -> Result<(WarmRun, Result<StoredBench, String>), GaitError> {
     let file = tan012.as_ref().map_err(Clone::clone).and_then(|t| {
         let text = serde_json::to_string(t).map_err(|e| e.to_string())?;
@@ -270,13 +279,7 @@ fn stored_run(
     };
     let active = file.as_ref().map_or(0, |f| f.1.active.len());
     let times = [o.predict_s + o.solve.solve_s, o.total_s, o.predict_s, 0.0];
-    let run = rf.run(
-        "stored_tangent_exact_curvature",
-        &z,
-        &o.solve,
-        times,
-        active,
-    );
+    let run = rf.run(name, &z, &o.solve, times, active);
     let info = file.map(|(bytes, back)| {
         let t = tan012.as_ref().expect("the file came from it");
         StoredBench {

@@ -207,7 +207,7 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
     }
     match &w.stored_tangent {
         Ok(t) => println!(
-            "  stored tangent: computed with the 0.12 m primitive in {:.1} ms (Hessian {:.1}), {} bytes, reloaded exactly: {}, start {}; online warm {:.1} ms, with the tangent's computation {:.1} ms",
+            "  stored tangent: computed with the 0.12 m primitive in {:.1} ms (Hessian {:.1}), {} bytes, reloaded exactly: {}, start {}; online warm (re-target, reload, prediction, iterations; curvature every 2nd Hessian) {:.1} ms, with the tangent's computation {:.1} ms",
             1e3 * t.tangent_s,
             1e3 * t.hessian_s,
             t.file_bytes,

@@ -160,6 +160,20 @@ impl GaitSettings {
         }
     }
 
+    /// These settings for the online warm solve from a stored tangent's
+    /// prediction ([`crate::gait::StepSolver::solve_online`]): the exact
+    /// curvature after the step has fallen to 1e-2, evaluated at every
+    /// second Hessian and reused in between (`curvature_every = 2`). On the
+    /// warm 0.14 m step from 0.12 m it keeps the 5 iterations of evaluating
+    /// it every time (KKT 6.1e-7 against 2.1e-7, the 1 ms cost the same to
+    /// 4.4e-9) with 2 curvatures instead of 4 (docs/gait.md).
+    pub fn for_online_warm(&self) -> GaitSettings {
+        GaitSettings {
+            curvature_every: 2,
+            ..self.with_exact_curvature()
+        }
+    }
+
     /// Total step duration `t_ssp + t_dsp` [s].
     pub fn duration(&self) -> f64 {
         self.t_ssp + self.t_dsp

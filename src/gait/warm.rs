@@ -257,8 +257,17 @@ impl StepSolver {
         let t = Instant::now();
         self.solver.problem_mut().retarget(step_length)?;
         let t_ocp = t.elapsed().as_secs_f64();
-        self.solver.reload()?;
+        // On rayon's pool, as the solve: the scaling's evaluation at the
+        // default guess sweeps the grid in parallel there.
+        let solver = &mut self.solver;
+        rayon::scope(|_| solver.reload())?;
         Ok([t_ocp, t.elapsed().as_secs_f64() - t_ocp])
+    }
+
+    /// Evaluate the curvature at every `k`-th Hessian from the next solve
+    /// on ([`GaitSettings::curvature_every`]); an error for 0.
+    pub fn set_curvature_every(&mut self, k: usize) -> Result<(), GaitError> {
+        self.solver.problem_mut().set_curvature_every(k)
     }
 
     /// The tangent at the solution `(z, lambda)` of the current step length.
