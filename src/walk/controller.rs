@@ -380,6 +380,7 @@ impl WalkController {
             t: s.t - t0,
             soles,
             contact_fz: s.contact_fz,
+            contact_extent: s.contact_extent,
         };
         let mut out = self.pattern.update(&self.model, &input);
         self.held = !out.reached || out.desired.check().is_err();

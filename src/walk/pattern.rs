@@ -42,6 +42,12 @@ use serde::Serialize;
 /// it met \[m\], so that it stays in contact until the planned touchdown.
 const PRESS_M: f64 = 0.005;
 
+/// Deepest reach below the planned touchdown \[m\]
+/// (`PatternSettings::reach_down_speed`): the see-saw's step down off the
+/// tipped plank is its 50 mm thickness; a foot that has found nothing by
+/// then touches down where it is.
+const REACH_DEPTH_MAX_M: f64 = 0.1;
+
 /// Largest reach drop of the trunk \[m\] (the primitive's CoM walks at
 /// about 0.975 m).
 const DROP_MAX_M: f64 = 0.05;
@@ -143,6 +149,12 @@ pub struct PatternSettings {
     /// moves (mid-SSP forward balancing / adapted 4 / 16 -> 8 / 12 N s, DSP
     /// backward balancing 14 -> 10).
     pub step_down_fraction: f64,
+    /// A swing foot that carries no load at the planned touchdown reaches
+    /// on down for the ground at this speed \[m/s\], the trunk with it,
+    /// and touches down when loaded (or `REACH_DEPTH_MAX_M` down, or at
+    /// the step's last `ramp_time`) (default 0: it touches down at `t_ssp`
+    /// wherever it is; [`SwingLift`]).
+    pub reach_down_speed: f64,
 }
 
 impl Default for PatternSettings {
@@ -162,6 +174,7 @@ impl Default for PatternSettings {
             early_load_transfer: false,
             reach_base_cut: true,
             step_down_fraction: 1.0,
+            reach_down_speed: 0.0,
         }
     }
 }
@@ -175,6 +188,8 @@ pub struct PatternInput {
     pub soles: [Vector3<f64>; 2],
     /// Measured normal force per foot \[N\] (left, right).
     pub contact_fz: [f64; 2],
+    /// The part of each sole that touches (`Sensed::contact_extent`).
+    pub contact_extent: [Option<[f64; 2]>; 2],
 }
 
 /// One tick's result.
@@ -571,7 +586,8 @@ impl PatternGenerator {
         rs: &RefSample,
         press: f64,
     ) {
-        if self.step.frame.swing_lift.height > 0.0 {
+        let lift = &self.step.frame.swing_lift;
+        if lift.height > 0.0 || lift.reach_speed > 0.0 {
             let foot = self.step.frame.stance.other();
             let dz = input.soles[foot.index()].y - model.sole_pose(foot, &rs.y).y + press;
             let t_ssp = self.reference.t_ssp();
@@ -753,11 +769,11 @@ impl PatternGenerator {
         if matches!(phase, WalkPhase::Ssp | WalkPhase::Dsp) {
             if !self.step.touched {
                 let early = sigma >= self.settings.early_touchdown_fraction * t_ssp
-                    && input.contact_fz[sw] > self.settings.touchdown_force_n
+                    && self.loaded(input, sw)
                     && self.near_target(input.soles[sw].x);
                 if early && self.settings.hold_early_contact && sigma < t_ssp {
                     self.step.held = true;
-                } else if sigma >= t_ssp || early {
+                } else if (sigma >= t_ssp && !self.reaching(sigma, input, sw)) || early {
                     self.step.touched = true;
                     self.step.t_touch = sigma;
                     if self.settings.early_load_transfer {
@@ -778,6 +794,29 @@ impl PatternGenerator {
             contact[st] = !(releasing && self.settings.steps > 0);
         }
         (contact, touchdown)
+    }
+
+    /// Whether foot `sw` carries load (its normal force above
+    /// `touchdown_force_n`); when reaching for the ground
+    /// (`PatternSettings::reach_down_speed`) also touching on a part of its
+    /// sole that reaches under the ankle: a toe on an edge with the heel
+    /// over lower ground is a stub, not a landing.
+    fn loaded(&self, input: &PatternInput, sw: usize) -> bool {
+        let under_ankle = || input.contact_extent[sw].is_some_and(|e| e[0] <= 0.0 && e[1] >= 0.0);
+        input.contact_fz[sw] > self.settings.touchdown_force_n
+            && (self.settings.reach_down_speed <= 0.0 || under_ankle())
+    }
+
+    /// Whether swing foot `sw`, not [`Self::loaded`], goes on reaching for
+    /// the ground at primitive time `sigma` past the planned touchdown
+    /// (`PatternSettings::reach_down_speed`).
+    fn reaching(&self, sigma: f64, input: &PatternInput, sw: usize) -> bool {
+        let s = &self.settings;
+        let t_ssp = self.reference.t_ssp();
+        s.reach_down_speed > 0.0
+            && !self.loaded(input, sw)
+            && sigma < self.reference.duration() - s.ramp_time
+            && self.step.frame.swing_lift.reach_depth(sigma, t_ssp) < REACH_DEPTH_MAX_M
     }
 
     /// The planned wrenches blended with the static split (the initial one,
@@ -808,6 +847,8 @@ impl PatternGenerator {
     /// the measured sole of the foot that touched down.
     fn next_step(&mut self, _model: &Model, input: &PatternInput, t0: f64) {
         let old = self.step.frame;
+        let old_t0 = self.step.t0;
+        let t_ssp = self.reference.t_ssp();
         let l = self.reference.step_length();
         let new_stance = old.stance.other();
         let m = input.soles[new_stance.index()];
@@ -833,9 +874,9 @@ impl PatternGenerator {
         self.next_plan = 0.0;
         // The reach drop at the old step's end is taken over by the
         // continuity offset, which ramps it out over the SSP.
-        let dz = old.origin[1] + end_trunk[1] - old.trunk_drop[0] - origin[1];
+        let reach = old.swing_lift.trunk_derivs(t0 - old_t0, t_ssp)[0];
+        let dz = old.origin[1] + end_trunk[1] - old.trunk_drop[0] + reach - origin[1];
         self.drop = [0.0, t0];
-        let t_ssp = self.reference.t_ssp();
         let ramp = |from: f64| Ramp {
             from,
             to: 0.0,
@@ -865,11 +906,14 @@ impl PatternGenerator {
                 origin,
                 trunk: [ramp(dx), ramp_z(dz)],
                 swing: [ramp(sx), ramp(sz)],
-                swing_lift: SwingLift::new(
-                    self.settings.swing_lift_m,
-                    self.settings.swing_rise,
-                    self.settings.swing_fall,
-                ),
+                swing_lift: SwingLift {
+                    reach_speed: self.settings.reach_down_speed,
+                    ..SwingLift::new(
+                        self.settings.swing_lift_m,
+                        self.settings.swing_rise,
+                        self.settings.swing_fall,
+                    )
+                },
                 trunk_extra: [0.0; N_END],
                 swing_extra: [0.0; N_END],
                 touch: f64::INFINITY,

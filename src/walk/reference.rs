@@ -164,8 +164,10 @@ impl StepReference {
         let t = t.clamp(0.0, self.duration());
         let mut u: [f64; N_U] = self.curves.input(&self.coeffs, t);
         let lift = frame.swing_lift.derivs(t, self.t_ssp);
-        for (k, v) in lift.iter().enumerate() {
-            u[15 + 3 * k + 1] += v;
+        let reach = frame.swing_lift.trunk_derivs(t, self.t_ssp);
+        for k in 0..N_END {
+            u[15 + 3 * k + 1] += lift[k];
+            u[3 * k + 1] += reach[k];
         }
         for a in 0..2 {
             let tr = frame.trunk[a].derivs(t);
