@@ -389,3 +389,40 @@ fn foot_and_torque_rows(
     }
     q
 }
+
+/// `slack_scale` decides which row of (21) gives way when it cannot be
+/// met: a CoP asked 0.5 m beyond the toe is cheapest (uniform weights) by
+/// giving up the moment row; with the moment row weighted 10 times, by
+/// giving up the normal force instead (more load, the CoP at the toe).
+#[test]
+fn the_slack_scale_chooses_which_row_of_21_gives_way() {
+    let g = Matrix3::identity();
+    let b = Vector3::new(0.0, 600.0, -300.0);
+    let mut rows = Vec::new();
+    for scale in [1.0, 10.0] {
+        let mut s = DistributionSettings::default();
+        s.slack_scale[2] = scale;
+        let mut fd = ForceDistribution::new(s).unwrap();
+        let d = fd.solve(
+            &[
+                foot(g, Vector3::zeros(), 1.0),
+                foot(g, Vector3::zeros(), 0.0),
+            ],
+            &b,
+        );
+        assert!(
+            matches!(d.status, DistributionStatus::Soft { .. }),
+            "{:?}",
+            d.status
+        );
+        let w = d.w[0];
+        assert!(violation(&s.limits, HEEL, TOE, 1.0, &[w[0], w[1], w[2]]) < 1e-9);
+        rows.push(d.residual);
+    }
+    let (uniform, trunk) = (rows[0], rows[1]);
+    assert!(uniform[2].abs() > 10.0 * uniform[1].abs(), "{uniform}");
+    assert!(trunk[1].abs() > 10.0 * trunk[2].abs(), "{trunk}");
+    let mut bad = DistributionSettings::default();
+    bad.slack_scale[0] = 0.0;
+    assert!(ForceDistribution::new(bad).is_err());
+}

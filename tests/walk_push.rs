@@ -503,3 +503,67 @@ fn a_singular_sample_is_not_reached_and_a_lowered_trunk_reaches_it() {
     f.trunk_drop = [0.02, 0.0];
     assert!(r.reached(&r.sample(&f, warp)), "lowered 2 cm it is reached");
 }
+
+/// A named change of a push run's walk for [`push_table_over_offsets`]:
+/// `base`; `window<mm>` (touchdown only within that distance of the target);
+/// `xi<ratio>` (the balancing controller's damping ratio); `trunk<scale>`
+/// (the distribution's trunk-residual weight); `a+b` both.
+fn apply_variant(name: &str, s: &mut seawalk::walk::WalkSpec) {
+    if let Some((a, b)) = name.split_once('+') {
+        apply_variant(a, s);
+        apply_variant(b, s);
+    } else if let Some(v) = name.strip_prefix("window") {
+        s.pattern.touchdown_window_m = v.parse::<f64>().unwrap() * 1e-3;
+    } else if let Some(v) = name.strip_prefix("xi") {
+        s.walk.damping_ratio = v.parse().unwrap();
+    } else if let Some(v) = name.strip_prefix("trunk") {
+        s.walk.trunk_priority = v.parse().unwrap();
+    } else {
+        assert_eq!(name, "base", "unknown variant {name}");
+    }
+}
+
+/// The whole push table (both modes, every row, 0.5 N s scan to 40 N s)
+/// for each variant in `SEAWALK_PUSH_VARIANTS` (comma list, see
+/// [`apply_variant`]; default `base`) and each push start offset in
+/// `SEAWALK_PUSH_OFFSETS` (s, comma list; default `0,0.03`): a row moves
+/// by 1-5 N s between neighbouring settings, so a change is judged over
+/// several offsets. Primitive and rows as above. Ignored: a measurement.
+#[test]
+#[ignore]
+fn push_table_over_offsets() {
+    use seawalk::walk::experiment::{push_table_spec, scan_impulse};
+    let model = Model::bundled();
+    let p = primitive(&model);
+    let list = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.into());
+    let variants = list("SEAWALK_PUSH_VARIANTS", "base");
+    let offsets: Vec<f64> = list("SEAWALK_PUSH_OFFSETS", "0,0.03")
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    for v in variants.split(',') {
+        for &off in &offsets {
+            let mut line = format!("| {v} | {off:+.3} |");
+            for (phase, sign) in push_rows() {
+                let mut figs = [0.0; 2];
+                for (k, adaptation) in [false, true].into_iter().enumerate() {
+                    figs[k] = scan_impulse(&model, &p, 40.0, 0.5, &|j| {
+                        let mut s = push_table_spec(&p, phase, sign * j, adaptation);
+                        s.pushes[0].start_s += off;
+                        apply_variant(v, &mut s);
+                        s
+                    })
+                    .unwrap()
+                    .survived_to;
+                }
+                line += &format!(
+                    " {:.1} / {:.1} ({:.2}) |",
+                    figs[0],
+                    figs[1],
+                    figs[1] / figs[0].max(0.5)
+                );
+            }
+            eprintln!("{line}");
+        }
+    }
+}

@@ -94,6 +94,12 @@ pub struct WalkSettings {
     /// it about the edge. Only growing: a flat foot whose heel lifts
     /// because its CoP moved to the toe keeps its heel in the range.
     pub measured_support: bool,
+    /// Damping ratio of the balancing controller's modes (default
+    /// [`XI_DEFAULT`](crate::control::damping::XI_DEFAULT), 0.3).
+    pub damping_ratio: f64,
+    /// Scale of the force distribution's penalty on the trunk residual of
+    /// (21) against the CoM's (default 1; `DistributionSettings::slack_scale`).
+    pub trunk_priority: f64,
 }
 
 impl WalkSettings {
@@ -118,6 +124,8 @@ impl Default for WalkSettings {
             weight_estimate_s: 4.0,
             heuristic_on_valid_reference: true,
             measured_support: false,
+            damping_ratio: crate::control::damping::XI_DEFAULT,
+            trunk_priority: 1.0,
         }
     }
 }
@@ -209,8 +217,11 @@ impl WalkController {
             ramp_time: pattern.settings().ramp_time,
             com_stiffness: diag(settings.com_stiffness),
             swing_stiffness: diag(settings.swing_stiffness),
+            xi: settings.damping_ratio,
             ..BalanceSettings::default()
         };
+        let mut bs = bs;
+        bs.distribution.slack_scale[2] = settings.trunk_priority;
         let r = pattern.reference();
         let p = pattern.settings();
         let duration =

@@ -74,6 +74,11 @@ pub struct DistributionSettings {
     /// residual reduction pays up to `rho / (2 Q)` N of internal force per
     /// metre of lever difference between the feet.
     pub slack_weight: f64,
+    /// Scale of `rho` per residual of (21), `[F_x, F_z, M_phi]` (default
+    /// `[1, 1, 1]`). A larger trunk scale makes the CoM task give way
+    /// first when (21) cannot be met (a CoP at the toe): the trunk keeps
+    /// its posture and the CoM drifts, which a step can catch.
+    pub slack_scale: Vector3<f64>,
     /// QP solver settings.
     pub qp: QpSettings,
 }
@@ -84,6 +89,7 @@ impl Default for DistributionSettings {
             q_diag: Vector3::new(1.0, 1.0, 100.0),
             limits: ContactLimits::control(),
             slack_weight: 1e5,
+            slack_scale: Vector3::new(1.0, 1.0, 1.0),
             qp: QpSettings::default(),
         }
     }
@@ -96,6 +102,9 @@ impl DistributionSettings {
             check_range("q_diag", *v, 1e-9, 1e9, "weights in [1e-9, 1e9]")?;
         }
         check_range("slack_weight", self.slack_weight, 1.0, 1e12, "in [1, 1e12]")?;
+        for v in self.slack_scale.iter() {
+            check_range("slack_scale", *v, 1e-3, 1e3, "scales in [1e-3, 1e3]")?;
+        }
         self.limits.validate()?;
         self.qp.validate()?;
         Ok(())
@@ -250,11 +259,14 @@ impl ForceDistribution {
             return out;
         }
         let act = &idx[..nf];
-        let rho = self.settings.slack_weight;
+        let rho = self.settings.slack_weight * self.settings.slack_scale;
         let st = self.build_hard(feet, act, b);
         out.iterations = self.qp.iterations();
-        let hard_ok =
-            st == QpStatus::Solved && self.qp.lambda()[..3].iter().all(|l| l.abs() <= rho);
+        let hard_ok = st == QpStatus::Solved
+            && self.qp.lambda()[..3]
+                .iter()
+                .zip(rho.iter())
+                .all(|(l, r)| l.abs() <= *r);
         let mut status = DistributionStatus::Optimal;
         let mut x = [0.0; NV];
         let mut solved = hard_ok;

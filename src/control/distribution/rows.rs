@@ -126,8 +126,8 @@ fn fill<const N: usize, const M: usize>(
         }
     }
     if soft {
-        let rho = s.slack_weight;
         for r in 0..6 {
+            let rho = s.slack_weight * s.slack_scale[r % 3];
             let v = nw + r;
             p.h[v][v] = 2.0 * EPS_REL * rho;
             p.c[v] = rho;
