@@ -669,32 +669,7 @@ fn robot_start(r: RawRobot, model: &Model, ground: &Ground) -> Result<RobotStart
                     "places the robot by its feet: drop robot.y",
                 ));
             }
-            finite("robot.y", &y)?;
-            let y = Vec9::from(y);
-            check_joint_limits("robot.y", &y, model, 3)?;
-            let (gap, foot, x) = ground.sole_gap(model, &y, points_per_foot);
-            if gap < -MAX_START_PENETRATION_M {
-                return Err(bad(
-                    "robot.y",
-                    format!(
-                        "the {} sole is {:.3} m below the surface at x = {x:.3} m (the robot would \
-                         start inside the ground); use robot.posture and robot.feet_x to stand it \
-                         on its feet",
-                        foot_name(foot),
-                        -gap
-                    ),
-                ));
-            }
-            if gap.abs() > SOLE_GAP_WARNING_M {
-                warnings.push(format!(
-                    "robot.y leaves the soles {:.1} mm {} the surface (lowest point: {} foot at \
-                     x = {x:.3} m); robot.posture and robot.feet_x place the robot by its feet",
-                    1e3 * gap.abs(),
-                    if gap > 0.0 { "above" } else { "inside" },
-                    foot_name(foot)
-                ));
-            }
-            y
+            explicit_start(y, model, ground, points_per_foot, &mut warnings)?
         }
         (None, posture, q) => {
             let q = match q {
@@ -724,10 +699,62 @@ fn robot_start(r: RawRobot, model: &Model, ground: &Ground) -> Result<RobotStart
         .unwrap_or_else(|| yd.fixed_rows::<6>(3).into());
     finite("robot.theta", theta.as_slice())?;
     finite("robot.thetad", thetad.as_slice())?;
-    let mass_scale = match r.mass_scale.as_deref() {
-        None => None,
-        Some([s]) => Some([*s; N_LINKS]),
-        Some(v) if v.len() == N_LINKS => Some(std::array::from_fn(|i| v[i])),
+    Ok(RobotStart {
+        y,
+        yd,
+        theta,
+        thetad,
+        mass_scale: mass_scale(r.mass_scale.as_deref())?,
+        points_per_foot,
+        warnings,
+    })
+}
+
+/// An explicit start configuration `robot.y`: finite, inside the joint
+/// limits and not inside the ground; a sole gap beyond
+/// `SOLE_GAP_WARNING_M` is a warning.
+fn explicit_start(
+    y: [f64; 9],
+    model: &Model,
+    ground: &Ground,
+    points_per_foot: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Vec9, FieldError> {
+    finite("robot.y", &y)?;
+    let y = Vec9::from(y);
+    check_joint_limits("robot.y", &y, model, 3)?;
+    let (gap, foot, x) = ground.sole_gap(model, &y, points_per_foot);
+    if gap < -MAX_START_PENETRATION_M {
+        return Err(bad(
+            "robot.y",
+            format!(
+                "the {} sole is {:.3} m below the surface at x = {x:.3} m (the robot would \
+                 start inside the ground); use robot.posture and robot.feet_x to stand it \
+                 on its feet",
+                foot_name(foot),
+                -gap
+            ),
+        ));
+    }
+    if gap.abs() > SOLE_GAP_WARNING_M {
+        warnings.push(format!(
+            "robot.y leaves the soles {:.1} mm {} the surface (lowest point: {} foot at \
+             x = {x:.3} m); robot.posture and robot.feet_x place the robot by its feet",
+            1e3 * gap.abs(),
+            if gap > 0.0 { "above" } else { "inside" },
+            foot_name(foot)
+        ));
+    }
+    Ok(y)
+}
+
+/// `robot.mass_scale`: one factor for every link or one per link, each
+/// positive and finite.
+fn mass_scale(v: Option<&[f64]>) -> Result<Option<[f64; N_LINKS]>, FieldError> {
+    let s = match v {
+        None => return Ok(None),
+        Some([s]) => [*s; N_LINKS],
+        Some(v) if v.len() == N_LINKS => std::array::from_fn(|i| v[i]),
         Some(v) => {
             return Err(bad(
                 "robot.mass_scale",
@@ -735,23 +762,13 @@ fn robot_start(r: RawRobot, model: &Model, ground: &Ground) -> Result<RobotStart
             ))
         }
     };
-    if let Some(s) = &mass_scale {
-        if !s.iter().all(|x| *x > 0.0 && x.is_finite()) {
-            return Err(bad(
-                "robot.mass_scale",
-                "every entry must be > 0 and finite",
-            ));
-        }
+    if !s.iter().all(|x| *x > 0.0 && x.is_finite()) {
+        return Err(bad(
+            "robot.mass_scale",
+            "every entry must be > 0 and finite",
+        ));
     }
-    Ok(RobotStart {
-        y,
-        yd,
-        theta,
-        thetad,
-        mass_scale,
-        points_per_foot,
-        warnings,
-    })
+    Ok(Some(s))
 }
 
 /// A joint angle of `y` outside its URDF limits is an error naming the joint;
