@@ -142,3 +142,40 @@ fn the_build_retries_a_gauss_newton_stall_with_the_exact_curvature() {
     assert_eq!(e.status, PrimitiveStatus::Solved);
     assert!(e.kkt <= 1e-6, "{}", e.kkt);
 }
+
+/// Rigid 0.30 m: the exact retry from the default guess stopped at the
+/// acceptable level (KKT 1.6e-6) while the cost still fell, every step
+/// needing an inertia shift; the build continues it from its end, which
+/// reaches the tolerance (measured: KKT 8.6e-7, cost 6e-5 lower, 54
+/// iterations with two grid refinements).
+#[test]
+fn the_exact_retry_is_continued_from_an_acceptable_end_to_the_tolerance() {
+    use seawalk::library::{build, BuildSpec, Library, Task};
+    let tmp = tempfile::tempdir().unwrap();
+    let s = GaitSettings {
+        actuation: Actuation::Rigid,
+        ..GaitSettings::default()
+    };
+    let mut spec = BuildSpec::new(
+        s,
+        vec![Task::new(0.30, 0.0)],
+        seawalk::model::BUNDLED_SEA_TOML.to_string(),
+        "<bundled>".into(),
+    );
+    spec.max_attempts = 1;
+    let dir = tmp.path().join("lib");
+    build(&dir, &spec, &|_| {}).unwrap();
+    let lib = Library::open(&dir).unwrap();
+    let e = &lib.entries()[0];
+    assert_eq!(e.status, PrimitiveStatus::Solved, "{:?}", e.attempts);
+    assert!(e.kkt <= 1e-6, "{}", e.kkt);
+    let exact: Vec<_> = e.attempts.iter().filter(|a| a.exact_curvature).collect();
+    // The first exact attempt from the default guess; a continuation of the
+    // task's own iterate exactly when that one ended short of the tolerance.
+    assert_eq!(exact[0].warm_start_from, None);
+    if exact[0].status != PrimitiveStatus::Solved {
+        assert_eq!(exact.len(), 2, "{:?}", e.attempts);
+        assert_eq!(exact[1].warm_start_from, Some(Task::new(0.30, 0.0)));
+        assert_eq!(exact[1].status, PrimitiveStatus::Solved);
+    }
+}

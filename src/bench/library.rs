@@ -24,8 +24,12 @@ pub struct LibraryBench {
     pub speedup: f64,
     /// Worker threads.
     pub jobs: usize,
-    /// Every task solved.
+    /// Every task solved (served: to the tolerance, the acceptable level or
+    /// the noise floor).
     pub all_solved: bool,
+    /// Tasks solved to the KKT tolerance itself (the requirement
+    /// for every step length of the default task space).
+    pub to_tolerance: usize,
     /// The goal [s].
     pub goal_s: f64,
 }
@@ -61,6 +65,7 @@ pub fn run(progress: &(dyn Fn(usize, usize) + Sync)) -> Result<LibraryBench, Lib
         speedup: sum / r.wall_s.max(1e-9),
         jobs: spec.jobs,
         all_solved: r.failed.is_empty(),
+        to_tolerance: r.solved - r.solved_acceptable - r.solved_to_noise_floor,
         goal_s: GOAL_S,
     })
 }

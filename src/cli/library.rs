@@ -274,8 +274,8 @@ pub fn bench(o: super::bench::BenchOpts) -> Result<(), CliError> {
         return Ok(());
     }
     println!(
-        "library (default task space, {} tasks, {} jobs): {:.1} s wall (goal {} s), median task {:.2} s, parallel speed-up {:.2}, all solved: {}",
-        b.tasks, b.jobs, b.wall_s, b.goal_s, b.median_task_s, b.speedup, b.all_solved
+        "library (default task space, {} tasks, {} jobs): {:.1} s wall (goal {} s), median task {:.2} s, parallel speed-up {:.2}, all solved: {}, {} to the KKT tolerance",
+        b.tasks, b.jobs, b.wall_s, b.goal_s, b.median_task_s, b.speedup, b.all_solved, b.to_tolerance
     );
     Ok(())
 }

@@ -74,9 +74,10 @@ pub fn solve_attempts(
             },
         };
         tried.push(from.map(|c| c.from));
-        let (status, clean_stall) = attempt(model, s, init, from, false, with_tangent, &mut o)?;
+        let (status, short) = attempt(model, s, init, from, false, with_tangent, &mut o)?;
+        let stalled = short.filter(|p| p.status == PrimitiveStatus::MaxIterations);
         if !tried.contains(&Some(task)) {
-            resume = clean_stall.and_then(|p| p.free_vector(&curves).ok());
+            resume = stalled.and_then(|p| p.free_vector(&curves).ok());
         }
         if status.is_solved() {
             break;
@@ -87,23 +88,47 @@ pub fn solve_attempts(
         .as_ref()
         .is_some_and(|b| b.prim.status.is_converged());
     if s.hessian == HessianModel::GaussNewton && !converged {
-        // Measured from the default guess: rigid 0.20, 0.24, 0.26 m solved
-        // in 20, 31, 38 iterations where every Gauss-Newton start ended
-        // `max_iterations`.
-        attempt(
-            model,
-            &s.with_exact_curvature(),
-            None,
-            None,
-            true,
-            with_tangent,
-            &mut o,
-        )?;
+        exact_retry(model, s, task, &curves, with_tangent, &mut o)?;
     }
     if !o.best.as_ref().is_some_and(|b| b.prim.status.is_solved()) {
         feasibility_stage(model, s, task, &curves, with_tangent, &mut o)?;
     }
     Ok(o)
+}
+
+/// Gauss-Newton left the task short of the tolerance: an attempt from the
+/// default guess with the exact curvature (measured: rigid 0.20, 0.24,
+/// 0.26 m solved in 20, 31, 38 iterations where every Gauss-Newton start
+/// ended `max_iterations`), and when that ends short of the tolerance on a
+/// clean 1 ms grid, one continuation from its end. The acceptable stop
+/// (KKT <= 10 tol for 15 iterations) can end the exact solve while the cost
+/// still falls: rigid 0.30 m stopped at KKT 1.6e-6 with every step needing
+/// an inertia shift of 3e-3 to 4e-2 (negative curvature on the predicted
+/// active face, not the active set: the QP's working set no longer changed,
+/// nor the objective noise: the cost kept falling); continued from there
+/// it solved to KKT 8.6e-7 at a cost 6e-5 lower (54 iterations).
+fn exact_retry(
+    model: &Model,
+    s: &GaitSettings,
+    task: Task,
+    curves: &Curves,
+    with_tangent: bool,
+    o: &mut Outcome,
+) -> Result<(), LibraryError> {
+    let sx = s.with_exact_curvature();
+    let (_, short) = attempt(model, &sx, None, None, true, with_tangent, o)?;
+    if let Some(z) = short.and_then(|p| p.free_vector(curves).ok()) {
+        attempt(
+            model,
+            &sx,
+            Some(z),
+            Some(itself(task)),
+            true,
+            with_tangent,
+            o,
+        )?;
+    }
+    Ok(())
 }
 
 /// The carry marking a continuation of the task's own iterate.
@@ -115,8 +140,9 @@ fn itself(task: Task) -> Carry {
 }
 
 /// One attempt from `init` (None: the default guess), recorded in `o`; its
-/// status, and its primitive when it ran out of iterations with every
-/// constraint holding on the 1 ms grid (worth continuing).
+/// status, and its primitive when it ended short of the tolerance
+/// (`max_iterations`, `solved_acceptable`, `solved_to_noise_floor`) with
+/// every constraint holding on the 1 ms grid (worth continuing).
 fn attempt(
     model: &Model,
     s: &GaitSettings,
@@ -128,10 +154,16 @@ fn attempt(
 ) -> Result<(PrimitiveStatus, Option<Primitive>), LibraryError> {
     let t0 = Instant::now();
     let (solved, carried_share) = optimize_carried(model, s, init, with_tangent)?;
-    let clean_stall = solved.as_ref().ok().map(|x| &x.prim).filter(|p| {
-        p.status == PrimitiveStatus::MaxIterations && p.max_violation_fine_grid <= s.tol
+    let short = solved.as_ref().ok().map(|x| &x.prim).filter(|p| {
+        let stopped = matches!(
+            p.status,
+            PrimitiveStatus::MaxIterations
+                | PrimitiveStatus::SolvedAcceptable
+                | PrimitiveStatus::SolvedToNoiseFloor
+        );
+        stopped && p.max_violation_fine_grid <= s.tol
     });
-    let clean_stall = clean_stall.cloned();
+    let short = short.cloned();
     let (status, iterations) = keep_better(solved, &mut o.best, &mut o.last_err);
     o.attempts.push(Attempt {
         warm_start_from: from.map(|c| c.from),
@@ -142,7 +174,7 @@ fn attempt(
         iterations,
         solve_time_s: t0.elapsed().as_secs_f64(),
     });
-    Ok((status, clean_stall))
+    Ok((status, short))
 }
 
 /// Phase 1 for a task no attempt solved: a locally infeasible verdict
