@@ -47,6 +47,15 @@ const PIVOT_FLOOR: f64 = 1e-14;
 const PSD_SLACK: f64 = 1e-9;
 /// Largest diagonal shift tried before the convexification gives up.
 const MAX_SHIFT: f64 = 1e20;
+/// Ipopt's `delta_w` schedule (`first_hessian_perturbation`,
+/// `perturb_dec_fact`, `perturb_inc_fact`, `perturb_inc_fact_first`,
+/// `min_hessian_perturbation`): the inertia correction's shifts and the
+/// extra shift after a failed line search both follow it.
+const DELTA_FIRST: f64 = 1e-4;
+const DELTA_DEC: f64 = 1.0 / 3.0;
+const DELTA_INC: f64 = 8.0;
+const DELTA_INC_FIRST: f64 = 100.0;
+const DELTA_MIN: f64 = 1e-20;
 
 /// For each row of a sparse matrix `A`, the products `A_ia A_ib`
 /// (`col_a <= col_b`) that `A^T A` adds to the upper pattern of `P`.
@@ -231,8 +240,11 @@ pub struct HessianWork {
     delta_last: f64,
     bfgs_scaled: bool,
     /// Extra diagonal shift imposed after a failed line search (a
-    /// trust-region-like shortening of the next step); 0 normally.
+    /// trust-region-like turn of the next step toward the gradient), set by
+    /// [`HessianWork::raise_extra`]; 0 normally.
     pub extra: f64,
+    /// The last nonzero `extra`, where the next failed search's starts.
+    extra_last: f64,
     /// Limited-memory BFGS (`HessianMode::Lbfgs`): on the dense path its
     /// matrix is written into `b`, on the sparse path `h = sigma I` and the
     /// low-rank part goes to the QP ([`HessianWork::low_rank`]).
@@ -339,6 +351,7 @@ impl HessianWork {
             delta_last: 0.0,
             bfgs_scaled: false,
             extra: 0.0,
+            extra_last: 0.0,
             lbfgs: None,
         };
         w.bfgs_reset();
@@ -548,7 +561,7 @@ impl HessianWork {
                 self.p[self.diag[j]] += rho * w;
             }
         }
-        let shift = delta + self.extra * (1.0 + self.max_diag());
+        let shift = delta + self.extra;
         if shift != 0.0 {
             for &k in &self.diag {
                 self.p[k] += shift;
@@ -641,12 +654,7 @@ impl HessianWork {
     /// sequence (from a third of the last one by x8, else from 1e-4 by
     /// x100) for which `H + rho A + delta I` passes (`strict`: definite).
     fn shifted(&mut self, rho: f64, jac: &[f64], wg: &[f64], wx: &[f64], strict: bool) -> bool {
-        let mut delta = if self.delta_last > 0.0 {
-            (self.delta_last / 3.0).max(1e-20)
-        } else {
-            1e-4
-        };
-        let grow = if self.delta_last > 0.0 { 8.0 } else { 100.0 };
+        let (mut delta, grow) = first_delta(self.delta_last);
         while delta <= MAX_SHIFT {
             self.fill_p(rho, delta, jac, wg, wx);
             if self.try_factor(strict) {
@@ -658,6 +666,50 @@ impl HessianWork {
             delta *= grow;
         }
         false
+    }
+}
+
+/// Ipopt's first shift after `last` (0: none yet) and its growth factor.
+fn first_delta(last: f64) -> (f64, f64) {
+    if last > 0.0 {
+        ((DELTA_DEC * last).max(DELTA_MIN), DELTA_INC)
+    } else {
+        (DELTA_FIRST, DELTA_INC_FIRST)
+    }
+}
+
+impl HessianWork {
+    /// The next extra shift after a failed line search, by Ipopt's
+    /// `delta_w` schedule: the first failure at a point starts from a third
+    /// of the last shift that let a step through (else 1e-4), and at least
+    /// from 8x this iteration's inertia correction `delta`; each further
+    /// failure multiplies it by 8 (by 100 while no extra shift has let a
+    /// step through yet). It used to start at 1e-2 of the largest diagonal
+    /// entry (1.3e8 on the gait), whose step of 1e-9 changed nothing.
+    /// Returns false once the shift would pass the largest diagonal entry:
+    /// beyond it the direction is the (scaled) gradient's, and only its
+    /// length would still change, which the line search did already.
+    pub fn raise_extra(&mut self) -> bool {
+        let (first, grow) = first_delta(self.extra_last);
+        let next = if self.extra > 0.0 {
+            grow * self.extra
+        } else {
+            first.max(DELTA_INC * self.delta)
+        };
+        if next > self.max_diag().max(1.0) {
+            return false;
+        }
+        self.extra = next;
+        true
+    }
+
+    /// A step was accepted: the extra shift (if any) is remembered as the
+    /// next failure's start and removed.
+    pub fn clear_extra(&mut self) {
+        if self.extra > 0.0 {
+            self.extra_last = self.extra;
+        }
+        self.extra = 0.0;
     }
 }
 
@@ -745,6 +797,38 @@ mod tests {
         w.strict = true;
         assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
         assert!(w.delta > 1.0);
+    }
+
+    /// After failed line searches the extra shift rises by Ipopt's
+    /// schedule (1e-4 by x100 the first time, from a third of the last
+    /// successful one by x8 later, at least 8x the inertia correction's),
+    /// stops at the largest diagonal entry, and enters `P`.
+    #[test]
+    fn the_extra_shift_follows_ipopts_schedule() {
+        let j = CscPattern::dense(1, 2);
+        let mut w = dense_work(2, &j);
+        w.h.copy_from_slice(&[1e7, 0.0, 1.0]);
+        let mut seen = Vec::new();
+        while w.raise_extra() {
+            seen.push(w.extra);
+        }
+        let first = [1e-4, 1e-2, 1.0, 1e2, 1e4, 1e6];
+        assert_eq!(seen.len(), first.len(), "{seen:?}");
+        for (a, b) in seen.iter().zip(first) {
+            assert!((a / b - 1.0).abs() < 1e-12, "{seen:?}");
+        }
+        assert!(w.convexify(&[0.0, 1.0], &[0.0], &[0.0, 0.0], true));
+        assert!((w.p[2] - (1.0 + 1e6)).abs() < 1e-6, "{}", w.p[2]);
+        // A step got through at 1e6: the next failure starts at a third.
+        w.clear_extra();
+        assert_eq!(w.extra, 0.0);
+        assert!(w.raise_extra() && (w.extra - 1e6 / 3.0).abs() < 1e-6);
+        assert!(!w.raise_extra() || w.extra <= 1e7);
+        w.clear_extra();
+        // An inertia correction of 1e3 in use: at least 8x that.
+        w.delta = 1e3;
+        w.extra_last = 0.0;
+        assert!(w.raise_extra() && w.extra == 8e3);
     }
 
     /// The upper pattern by brute force: every pair of every kept row.

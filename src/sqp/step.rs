@@ -21,12 +21,6 @@ const NEGLIGIBLE_STEP: f64 = 1e-7;
 /// A predicted violation reduction below this relative to `max(viol, 1)`
 /// is none: the point is stationary for the violation.
 const NO_REDUCTION: f64 = 1e-9;
-/// First extra diagonal shift (relative to the Hessian's largest diagonal
-/// entry) after a failed line search; it grows x10 per failure up to
-/// `MAX_EXTRA_SHIFT`, then the elastic QP takes over.
-const FIRST_EXTRA_SHIFT: f64 = 1e-2;
-/// Largest extra shift before giving up on shortening the step.
-const MAX_EXTRA_SHIFT: f64 = 1e6;
 /// Second-order corrections per rejected full step on the sparse exact
 /// path (Ipopt's `max_soc`); one elsewhere.
 const MAX_SOC: usize = 4;
@@ -113,7 +107,7 @@ impl<P: Problem> Solver<P> {
         let Some((f_new, soc)) = self.line_search(&md, it) else {
             return self.after_failed_search(k, &md, it);
         };
-        self.hess.extra = 0.0;
+        self.hess.clear_extra();
         if soc {
             self.result.soc_accepted += 1;
             it.alpha = 1.0;
@@ -302,12 +296,16 @@ impl<P: Problem> Solver<P> {
             // Restoration with the largest penalty made no progress.
             return Step::Stop(SqpStatus::LocallyInfeasible);
         }
-        if self.hess.extra < MAX_EXTRA_SHIFT && md.dnorm > 0.0 {
-            self.hess.extra = if self.hess.extra == 0.0 {
-                FIRST_EXTRA_SHIFT
-            } else {
-                10.0 * self.hess.extra
-            };
+        // A more gradient-like step from the same point (Ipopt's schedule,
+        // `HessianWork::raise_extra`), until the shift passes the largest
+        // curvature; then the elastic QP takes over.
+        if md.dnorm > 0.0 && self.hess.raise_extra() {
+            if self.settings.verbose {
+                println!(
+                    "     line search failed: extra shift {:.1e}",
+                    self.hess.extra
+                );
+            }
             return Step::Retry;
         }
         if !md.elastic && elastic_mode && md.dnorm > 0.0 {
