@@ -75,3 +75,68 @@ fn parallel_sweeps_match_one_thread_and_allocate_nothing() {
         assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 }
+
+/// The exact-curvature Hessian (the compiled per-phase second-order
+/// kernels, `HessianModel::Exact`) allocates nothing after its first call,
+/// and it is the curvature, not Gauss-Newton, that was evaluated.
+#[test]
+fn the_exact_curvature_hessian_allocates_nothing() {
+    use seawalk::gait::HessianModel;
+    use seawalk::sqp::Problem;
+    let model = Model::bundled();
+    let at = |hessian| {
+        let ocp = GaitOcp::new(&model, GaitSettings { hessian, ..small() }, None).unwrap();
+        let mut z = vec![0.0; ocp.n()];
+        ocp.initial_point(&mut z);
+        let lambda: Vec<f64> = (0..ocp.m()).map(|i| 1e-3 * (i % 7) as f64).collect();
+        let h = vec![0.0; ocp.hessian_pattern().nnz()];
+        (ocp, z, lambda, h)
+    };
+    let (mut ocp, mut z, lambda, mut h) = at(HessianModel::Exact);
+    ocp.hessian(&z, 1.0, &lambda, &mut h);
+    z[0] += 1e-6;
+    let before = thread_allocations();
+    ocp.hessian(&z, 1.0, &lambda, &mut h);
+    assert_eq!(thread_allocations() - before, 0);
+    let (mut gn, _, _, mut h_gn) = at(HessianModel::GaussNewton);
+    gn.hessian(&z, 1.0, &lambda, &mut h_gn);
+    let diff = h
+        .iter()
+        .zip(&h_gn)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    assert!(diff > 0.0 && h.iter().all(|v| v.is_finite()), "{diff}");
+}
+
+/// A whole exact-curvature solve of the SQP allocates nothing the second
+/// time: the iterations after setup, on the calling thread. The default
+/// OCP, not the small one: with n = 165 it takes the SQP's sparse path
+/// (inertia correction, repeated second-order corrections) and the dense
+/// active-set QP, as `seawalk optimize` does; the small OCP has fewer than
+/// the sparse path's 40 variables, and on the dense path its QPs go to
+/// clarabel (whose timer map allocates once per QP, `tests/sqp_alloc.rs`).
+#[test]
+fn an_exact_curvature_solve_allocates_nothing_after_setup() {
+    use seawalk::gait::sqp_settings;
+    use seawalk::sqp::{QpMethod, Solver};
+    let model = Model::bundled();
+    let s = GaitSettings::default().with_exact_curvature();
+    let ocp = GaitOcp::new(&model, s.clone(), None).unwrap();
+    let mut solver = Solver::new(ocp, sqp_settings(&s, false)).unwrap();
+    let first = solver.solve().clone();
+    assert!(first.status.is_solved(), "{:?}", first.status);
+    // Gauss-Newton again until the step is small, as in the first solve
+    // (what `StepSolver` does before each solve).
+    solver.problem_mut().reset_curvature();
+    let before = thread_allocations();
+    let r = solver.solve();
+    let allocations = thread_allocations() - before;
+    assert!(
+        r.status.is_solved(),
+        "{:?}, {allocations} allocations",
+        r.status
+    );
+    // The curvature came on (the step fell to 1e-2), so exact iterations ran.
+    assert!(r.iterations > 3, "{} iterations", r.iterations);
+    assert_eq!(r.qp.method, QpMethod::DenseActiveSet);
+    assert_eq!(allocations, 0, "over {} iterations", r.iterations);
+}
