@@ -2,7 +2,9 @@
 //! rests its swing heel on the ground at grid points before touchdown and
 //! dipped below it between them (`grid_violation` on the 1 ms grid); the
 //! refinement adds those times as constraint points until the fine grid holds.
-use seawalk::gait::{optimize, Actuation, GaitOcp, GaitSettings, PrimitiveStatus};
+use seawalk::gait::{
+    optimize_with_tangent, Actuation, GaitOcp, GaitSettings, PrimitiveStatus, StartKind, StepSolver,
+};
 use seawalk::model::Model;
 use seawalk::sqp::Problem;
 
@@ -13,7 +15,7 @@ fn rigid_primitive_at_0_14_m_is_solved_and_holds_on_the_fine_grid() {
         actuation: Actuation::Rigid,
         ..GaitSettings::default()
     };
-    let (p, v) = optimize(&model, &s, None, false).unwrap();
+    let (p, v, tangent) = optimize_with_tangent(&model, &s, None, false).unwrap();
     assert_eq!(
         p.status,
         PrimitiveStatus::Solved,
@@ -35,6 +37,20 @@ fn rigid_primitive_at_0_14_m_is_solved_and_holds_on_the_fine_grid() {
     }
     assert!(v.violated_at.is_empty(), "{:?}", v.violated_at);
     assert!(p.cyclic_error < 1e-8);
+    // The stated fallback for a refined primitive: no tangent (the online
+    // NLP has no refinement points, so the KKT system it would be the
+    // derivative of is not this one's), and the online solve starts from
+    // the primitive's free vector, saying why.
+    let why = tangent.unwrap_err();
+    assert!(why.contains("grid refinement"), "{why}");
+    let mut online = StepSolver::new(&model, &s, false).unwrap();
+    let o = online.solve_online(&p, Err(why.clone()), 0.14).unwrap();
+    assert_eq!(o.start_kind, StartKind::Plain(why));
+    assert!(
+        o.solve.result.status.is_solved(),
+        "{:?}",
+        o.solve.result.status
+    );
 }
 
 #[test]

@@ -304,39 +304,32 @@ fn solve_refined(
         // noise that stops it (docs/library.md)?
         let noise = (r.status != SqpStatus::Solved && v.worst_group().is_none())
             .then(|| solver.noise_floor(&NoiseSettings::default()));
-        if let Some(nf) = noise.filter(|n| armijo_noise.is_none() && continue_at_noise(n)) {
+        let mut end = Refined {
+            solver,
+            r,
+            curves,
+            v,
+            extra: extra.clone(),
+            iterations,
+            solve_time_s,
+            noise,
+        };
+        if end
+            .noise
+            .is_some_and(|n| armijo_noise.is_none() && continue_at_noise(&n))
+        {
             // The line search could not resolve the decrease the step offers:
             // continue once from the iterate, the test tolerating the noise
             // measured (a `solved` still means KKT <= tol).
-            armijo_noise = Some(nf.objective);
-            start = Some(r.x.clone());
-            lambda = Some(r.lambda_g.clone());
-            let extra = extra.clone();
-            stalled = Some(Refined {
-                solver,
-                r,
-                curves,
-                v,
-                extra,
-                iterations,
-                solve_time_s,
-                noise,
-            });
+            armijo_noise = end.noise.map(|n| n.objective);
+            start = Some(end.r.x.clone());
+            lambda = Some(end.r.lambda_g.clone());
+            stalled = Some(end);
             continue;
         }
         let refinements = round - usize::from(armijo_noise.is_some());
-        if !r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
-            let noise = noise.or(stalled.as_ref().and_then(|s| s.noise));
-            let end = Refined {
-                solver,
-                r,
-                curves,
-                v,
-                extra,
-                iterations,
-                solve_time_s,
-                noise,
-            };
+        if !end.r.status.is_solved() || new.is_empty() || refinements == MAX_REFINEMENTS {
+            end.noise = end.noise.or(stalled.as_ref().and_then(|s| s.noise));
             return Ok(match stalled {
                 // The continuation did not reach `tol` either: the stall's
                 // own end stands, with the work of both counted.
@@ -349,8 +342,8 @@ fn solve_refined(
             });
         }
         extra.extend(new);
-        start = Some(r.x.clone());
-        lambda = Some(r.lambda_g.clone());
+        start = Some(end.r.x.clone());
+        lambda = Some(end.r.lambda_g.clone());
     }
     unreachable!("the loop returns")
 }
