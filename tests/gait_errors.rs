@@ -73,3 +73,21 @@ fn an_unreachable_step_is_an_error_naming_the_time() {
     assert!(matches!(e, GaitError::Unreachable { .. }), "{e}");
     assert!(e.to_string().contains("cannot reach"), "{e}");
 }
+
+#[test]
+fn a_knee_minimum_above_the_urdf_limit_names_the_setting() {
+    let model = Model::bundled();
+    let s = GaitSettings {
+        knee_min: 3.0,
+        ..Default::default()
+    };
+    // Valid on its own (positive); it contradicts the URDF's knee limit.
+    assert!(s.validate().is_ok());
+    match GaitOcp::new(&model, s, None).unwrap_err() {
+        GaitError::InvalidSetting { field, reason, .. } => {
+            assert_eq!(field, "knee_min");
+            assert!(reason.contains("URDF"), "{reason}");
+        }
+        e => panic!("{e}"),
+    }
+}

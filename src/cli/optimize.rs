@@ -1,12 +1,13 @@
 //! `seawalk optimize`: one optimal cyclic step primitive (Sec. IV).
 use super::{CliError, NotSucceeded, SeaArg};
+use crate::bench::gait::GaitBench;
 use crate::gait::{
-    fig5_svg, fig6_svg, optimize_with_tangent, trajectory_csv, Actuation, GaitOcp, GaitSettings,
-    PowerModel, Primitive,
+    fig5_svg, fig6_svg, optimize_with_tangent, trajectory_csv, Actuation, GaitError, GaitOcp,
+    GaitSettings, PowerModel, Primitive, StoredTangent, Verification,
 };
 use crate::util::write_atomic;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `seawalk optimize`.
 #[derive(Debug, Args)]
@@ -53,11 +54,17 @@ fn read(path: &PathBuf) -> Result<String, CliError> {
     std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()).into())
 }
 
-/// Run `seawalk optimize`.
-pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
-    let model = super::load_model(&a.sea)?;
+/// The gait settings of `a`: the `--config` file's overrides on the
+/// defaults, then the command line's step and actuation, validated.
+fn settings(a: &OptimizeArgs) -> Result<GaitSettings, CliError> {
     let mut s = match &a.config {
-        Some(p) => GaitSettings::from_toml_str(&read(p)?, &p.display().to_string())?,
+        // The file's values are validated as read: name the file in those errors too.
+        Some(p) => GaitSettings::from_toml_str(&read(p)?, &p.display().to_string()).map_err(
+            |e| match e {
+                GaitError::InvalidSetting { .. } => format!("{}: {e}", p.display()).into(),
+                e => CliError::from(e),
+            },
+        )?,
         None => GaitSettings::default(),
     };
     s.step_length = a.step_length;
@@ -67,47 +74,51 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
         ActuationArg::Rigid => Actuation::Rigid,
     };
     s.validate()?;
-    let init = match &a.init {
-        Some(p) => {
-            let prim = Primitive::from_json_str(&read(p)?, &p.display().to_string())?;
-            let curves = crate::gait::Curves::new(&s)?;
-            Some(prim.free_vector(&curves)?)
-        }
-        None => None,
+    Ok(s)
+}
+
+/// The free vector of the `--init` primitive, if one is given.
+fn initial(a: &OptimizeArgs, s: &GaitSettings) -> Result<Option<Vec<f64>>, CliError> {
+    let Some(p) = &a.init else {
+        return Ok(None);
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-    if a.verbose {
-        let ocp = GaitOcp::new(&model, s.clone(), init.clone())?;
-        eprintln!(
-            "gait OCP: {} free coefficients, {} constraints ({} Jacobian nonzeros), {} residuals",
-            crate::sqp::Problem::n(&ocp),
-            crate::sqp::Problem::m(&ocp),
-            ocp.jacobian_nnz(),
-            crate::sqp::Problem::n_residuals(&ocp)
-        );
-    }
-    let (prim, ver, tangent) = optimize_with_tangent(&model, &s, init, a.verbose)?;
+    let prim = Primitive::from_json_str(&read(p)?, &p.display().to_string())?;
+    let curves = crate::gait::Curves::new(s)?;
+    Ok(Some(prim.free_vector(&curves)?))
+}
+
+/// Writes every output file atomically; returns their names.
+fn write_outputs(
+    out: &Path,
+    prim: &Primitive,
+    ver: &Verification,
+    tangent: &Result<StoredTangent, String>,
+) -> Result<Vec<&'static str>, CliError> {
     let power = PowerModel::default();
-    let json = serde_json::to_string_pretty(&prim)?;
     let mut files = vec![
-        ("primitive.json", json),
+        ("primitive.json", serde_json::to_string_pretty(prim)?),
         ("trajectory.csv", trajectory_csv(&ver.samples, &power)),
         ("fig5.svg", fig5_svg(&ver.samples)?),
         ("fig6.svg", fig6_svg(&ver.samples, &power)?),
     ];
     // The online warm start's predictor, stored with its source (docs/gait.md).
-    match &tangent {
+    match tangent {
         Ok(t) => files.push((crate::gait::TANGENT_FILE, serde_json::to_string(t)?)),
         Err(why) => {
             // An older run's tangent would be stale (its check says so; removing it is clearer).
-            let _ = std::fs::remove_file(a.out.join(crate::gait::TANGENT_FILE));
+            let _ = std::fs::remove_file(out.join(crate::gait::TANGENT_FILE));
             println!("  no {}: {why}", crate::gait::TANGENT_FILE);
         }
     }
     for (name, text) in &files {
-        let p = a.out.join(name);
+        let p = out.join(name);
         write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
     }
+    Ok(files.into_iter().map(|(name, _)| name).collect())
+}
+
+/// The summary line, and the SEA limits a rigid trajectory breaks.
+fn print_summary(s: &GaitSettings, prim: &Primitive) {
     println!(
         "optimize L = {} m, h = {} m ({}): {:?} (sqp {}), cost {:.6e} Nm^2 s on the 1 ms grid ({:.6e} on the optimiser's), max relative violation {:.2e}, cyclic error {:.1e}, {} iterations, {:.2} s",
         s.step_length,
@@ -131,7 +142,41 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             g.t
         );
     }
-    for (name, _) in &files {
+}
+
+/// Run `seawalk optimize`.
+pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
+    let model = super::load_model(&a.sea)?;
+    let s = settings(&a)?;
+    let init = initial(&a, &s)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    // Built once before the solve, so that limits contradicting the URDF
+    // and an `--init` the legs cannot reach are errors naming their source.
+    let ocp = GaitOcp::new(&model, s.clone(), init.clone()).map_err(|e| {
+        let from = match (&e, &a.init, &a.config) {
+            (GaitError::Unreachable { .. }, Some(p), _) => Some(p),
+            (GaitError::InvalidSetting { .. }, _, Some(p)) => Some(p),
+            _ => None,
+        };
+        match from {
+            Some(p) => CliError::from(format!("{}: {e}", p.display())),
+            None => e.into(),
+        }
+    })?;
+    if a.verbose {
+        eprintln!(
+            "gait OCP: {} free coefficients, {} constraints ({} Jacobian nonzeros), {} residuals",
+            crate::sqp::Problem::n(&ocp),
+            crate::sqp::Problem::m(&ocp),
+            ocp.jacobian_nnz(),
+            crate::sqp::Problem::n_residuals(&ocp)
+        );
+    }
+    drop(ocp);
+    let (prim, ver, tangent) = optimize_with_tangent(&model, &s, init, a.verbose)?;
+    let files = write_outputs(&a.out, &prim, &ver, &tangent)?;
+    print_summary(&s, &prim);
+    for name in files {
         println!("  wrote {}", a.out.join(name).display());
     }
     if !prim.status.is_solved() {
@@ -180,6 +225,13 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
         b.eval_par_cpu_ms,
         b.peak_rss_mb
     );
+    print_online(&b);
+    print_ipopt(&b);
+    Ok(())
+}
+
+/// `bench gait`'s online warm-path rows and the stored tangent.
+fn print_online(b: &GaitBench) {
     let w = &b.warm_online;
     println!(
         "online warm path (NLP + solver built once: {:.1} + {:.1} ms; re-target + reload {:.2} + {:.2} ms):",
@@ -218,6 +270,10 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
         ),
         Err(why) => println!("  no stored tangent: {why}"),
     }
+}
+
+/// `bench gait`'s Ipopt rows on the identical NLP.
+fn print_ipopt(b: &GaitBench) {
     match &b.ipopt {
         Ok(r) => {
             println!(
@@ -241,5 +297,4 @@ pub fn bench(o: super::bench::GaitBenchArgs) -> Result<(), CliError> {
         }
         Err(e) => println!("Ipopt on the identical NLP: not run ({e})"),
     }
-    Ok(())
 }

@@ -1,6 +1,6 @@
 //! Constraint rows of one grid point, as linear combinations of kernel outputs.
 use super::point::{motor_speed_terms, motor_torque_terms, FOOT_Z, TAU, W, Y};
-use super::{Actuation, GaitSettings};
+use super::{Actuation, GaitError, GaitSettings};
 use crate::model::Model;
 use serde::{Deserialize, Serialize};
 
@@ -139,6 +139,25 @@ impl Limits {
             clearance: (s.clearance, 0.5 * s.t_ssp - w, 0.5 * s.t_ssp + w),
             step_height: s.step_height,
         }
+    }
+
+    /// The settings' limits against the URDF's: `knee_min` at or above a
+    /// knee's upper limit leaves no knee angle (the SQP would only report
+    /// an inconsistent row bound, naming neither the setting nor the URDF).
+    pub fn check(&self, s: &GaitSettings) -> Result<(), GaitError> {
+        for knee in [1, 4] {
+            if self.q_lo[knee] >= self.q_hi[knee] {
+                return Err(GaitError::InvalidSetting {
+                    field: "knee_min",
+                    value: s.knee_min,
+                    reason: format!(
+                        "must be below the URDF's upper knee limit {} rad",
+                        self.q_hi[knee]
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Rows at time t, with bounds tightened by `margin` (relative to each

@@ -169,6 +169,7 @@ impl GaitOcp {
         extra: &[f64],
     ) -> Result<Self, GaitError> {
         settings.validate()?;
+        Limits::new(model, &settings).check(&settings)?;
         let curves = Curves::new(&settings)?;
         let nz = curves.n_free();
         let z0 = checked_guess(&curves, &settings, z0)?;
