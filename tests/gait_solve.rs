@@ -4,7 +4,7 @@
 //! the inverse dynamics.
 use nalgebra::Vector3;
 use seawalk::gait::{
-    optimize, Actuation, GaitOcp, GaitSettings, PrimitiveStatus, TAU, W, Y, YD, YDD,
+    motor_side, optimize, Actuation, GaitOcp, GaitSettings, PrimitiveStatus, TAU, W, Y, YD, YDD,
 };
 use seawalk::model::{Foot, Model, Vec9};
 
@@ -67,7 +67,8 @@ fn sea_primitive_holds_every_constraint_on_the_fine_grid_and_is_cyclic() {
 #[test]
 fn rigid_primitive_torques_satisfy_the_inverse_dynamics() {
     let model = Model::bundled();
-    let (p, v) = optimize(&model, &coarse(Actuation::Rigid), None, false).unwrap();
+    let s = coarse(Actuation::Rigid);
+    let (p, v) = optimize(&model, &s, None, false).unwrap();
     assert_eq!(
         p.status,
         PrimitiveStatus::Solved,
@@ -76,21 +77,43 @@ fn rigid_primitive_torques_satisfy_the_inverse_dynamics() {
     );
     assert!(p.cyclic_error < 1e-8);
     // O(y, yd, ydd) = [0; tau] + J_l^T W_l + J_r^T W_r with the model's own kernels.
-    for s in v.samples.iter().step_by(7) {
-        let g = |o: usize| Vec9::from_fn(|i, _| s.out[o + i]);
+    for smp in v.samples.iter().step_by(7) {
+        let g = |o: usize| Vec9::from_fn(|i, _| smp.out[o + i]);
         let (y, yd, ydd) = (g(Y), g(YD), g(YDD));
         let lhs = model.inverse_dynamics(&y, &yd, &ydd);
-        let [wl, wr] = s.wrenches();
+        let [wl, wr] = smp.wrenches();
         let mut rhs = model.sole_jacobian(Foot::Left, &y).transpose() * Vector3::from(wl)
             + model.sole_jacobian(Foot::Right, &y).transpose() * Vector3::from(wr);
         for i in 0..6 {
-            rhs[3 + i] += s.out[TAU + i];
+            rhs[3 + i] += smp.out[TAU + i];
         }
-        assert!((lhs - rhs).norm() < 1e-8 * (1.0 + lhs.norm()), "t {}", s.t);
-        assert!(s.out[W + 1] > 0.0);
+        assert!(
+            (lhs - rhs).norm() < 1e-8 * (1.0 + lhs.norm()),
+            "t {}",
+            smp.t
+        );
+        assert!(smp.out[W + 1] > 0.0);
     }
-    // The SEA groups are reported for the rigid trajectory.
+    // The SEA groups are reported for the rigid trajectory, and it breaks
+    // the motor-speed limit by what its own samples give (thetad = qd +
+    // K^-1 taud against 60 % of the motor's maximum speed).
     assert_eq!(p.sea_limits_broken.len(), 2);
+    let speed = (p.sea_limits_broken.iter())
+        .find(|g| g.group.name() == "motor_speed")
+        .unwrap();
+    let limit = s.speed_fraction * model.sea().thetad_max;
+    let excess = v.samples.iter().fold(0.0f64, |a, smp| {
+        let (_, thetad, _) = motor_side(&model, &smp.out);
+        a.max(thetad.amax() - limit)
+    });
+    assert!(
+        excess > 0.0,
+        "the rigid optimum needs no faster motor: {excess}"
+    );
+    assert!(
+        (speed.worst - excess).abs() <= 1e-9 * limit,
+        "{speed:?} vs {excess}"
+    );
     // Rigid and SEA optima differ: the SEA cost is motor torque, not link torque.
     let (ps, _) = optimize(&model, &coarse(Actuation::Sea), None, false).unwrap();
     assert!(ps.cost > 0.0 && (ps.cost - p.cost).abs() > 1e-3 * p.cost);
