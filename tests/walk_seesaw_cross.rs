@@ -8,10 +8,11 @@
 //! Results per start position are chaotic (a last-digit change moves a
 //! run by tenths of a metre), so the test asks for a count of crossings,
 //! not for given starts. Measured from -0.16 to 0.04 m every 0.04 m: with
-//! the foot reaching for the ground below the planned touchdown 5 of 6
-//! cross (-0.04 m falls at the first rise, CoM 0.59 m); without the reach 2
-//! of 6 (-0.16 and -0.12 m fell stepping off the plank's front edge, CoM
-//! 2.04 / 2.01 m).
+//! the foot reaching for the ground below the planned touchdown and the
+//! 40 mm touchdown window 4 of 6 cross (-0.04 m falls at the first rise,
+//! CoM 0.59 m; 0.04 m past the end, CoM 2.20 m), 5 of 6 with a 30 mm
+//! window; without the reach 2 of 6 (-0.16 and -0.12 m fell stepping off
+//! the plank's front edge, CoM 2.04 / 2.01 m).
 use seawalk::gait::{optimize, GaitSettings};
 use seawalk::model::{Model, Vec9};
 use seawalk::walk::experiment::{seesaw_spec, SEESAW_END_X};
@@ -43,7 +44,7 @@ fn the_seesaw_is_crossed_from_most_of_six_starts() {
         // The plant's joint stops hold every joint near its limit.
         assert!(r.outcome.max_joint_limit_excess_rad < 0.02);
     }
-    // Measured 5 of 6; without the reach below the touchdown 2 of 6.
+    // Measured 4 of 6; without the reach below the touchdown 2 of 6.
     assert!(crossed.len() >= 3, "crossed from {crossed:?} only");
 }
 

@@ -42,10 +42,13 @@ damping = 0.5
 pub const SEESAW_SWING_LIFT_M: f64 = 0.07;
 
 /// On the see-saw walk an early contact counts as a touchdown only this
-/// close to the target \[m\]: the toe meeting the block top 36 mm short
-/// is a stub (with it accepted the foot, loaded on its front 58 mm, fell
-/// off the edge at 0.49 m; rejected, the CoM reaches 0.85 m).
-pub const SEESAW_TOUCHDOWN_WINDOW_M: f64 = 0.03;
+/// close to the target \[m\]: the toe meeting the block top 58 mm short
+/// is a stub (with a 60 mm window the foot, loaded on its front 58 mm, fell
+/// off the edge at 0.49 m). With the reach below the touchdown, over 24
+/// start positions 13 / 15 / 14 / 14 cross at 35 / 40 / 50 / 60 mm and
+/// 12 at 30 mm (a stub under the ankle is now refused by the contact
+/// extent, so the window only has to reject contacts far short).
+pub const SEESAW_TOUCHDOWN_WINDOW_M: f64 = 0.04;
 
 /// x where the see-saw obstacle ends (the plank's front end) \[m\].
 pub const SEESAW_END_X: f64 = 1.9;
@@ -61,11 +64,11 @@ pub const SEESAW_STEP_DOWN_FRACTION: f64 = 0.6;
 /// \[m/s\]. Held at the planned touchdown, the foot stepping off the
 /// tipped plank hung 7-9 cm above the ground through the double support
 /// and the robot fell stepping off its front edge. Over 24 start
-/// positions (-0.16 to 0.07 m every 0.01 m) 12 cross at 0.4, 9 at 0.5, 4
-/// at 0.3 and 5 without the reach.
+/// positions (-0.16 to 0.07 m every 0.01 m, 30 mm touchdown window) 12
+/// cross at 0.4, 9 at 0.5, 4 at 0.3 and 5 without the reach.
 pub const SEESAW_REACH_DOWN_SPEED: f64 = 0.4;
 
-/// Start of the experiment's walk: the rear sole's x \[m\]. One of the 12
+/// Start of the experiment's walk: the rear sole's x \[m\]. One of the 15
 /// of 24 start positions that cross (the result per start is chaotic; -0.10 m,
 /// the start before the reach, falls on the plank at 1.46 m).
 pub const SEESAW_START_X: f64 = -0.08;
