@@ -199,3 +199,24 @@ fn holdout_prediction_error_cost_increase_and_warm_start_are_bounded() {
         row.sqp_iterations_from_neighbour
     );
 }
+
+/// The worst group of a limit check is the one nearest its limit relative
+/// to the limit's size, not the smallest margin in its own unit (a 0 m
+/// clearance at touchdown, where the sole is on the ground by construction,
+/// was reported as the worst margin of every blend).
+#[test]
+fn the_worst_margin_is_relative_to_the_limit() {
+    let lib = lib();
+    let bl = lib
+        .blend(t(LENGTHS[0]), t(LENGTHS[1]), BlendSettings::default())
+        .unwrap();
+    let c = check_limits(
+        bl.model(),
+        &lib.settings_for(t(LENGTHS[1])),
+        &bl.samples(0.001),
+    );
+    let w = c.worst().unwrap();
+    assert!(w.relative.is_finite(), "{w:?}");
+    assert_eq!(w.relative, c.min_relative_margin);
+    assert!(c.groups.iter().all(|g| g.relative >= w.relative));
+}

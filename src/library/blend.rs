@@ -300,11 +300,13 @@ pub struct LimitCheck {
 }
 
 impl LimitCheck {
-    /// The group with the smallest margin.
+    /// The group with the smallest margin relative to its limit (the
+    /// margins themselves are in each group's unit, N against m; a
+    /// clearance only touched at lift-off and touchdown is never it).
     pub fn worst(&self) -> Option<&GroupMargin> {
         self.groups
             .iter()
-            .min_by(|a, b| a.margin.total_cmp(&b.margin))
+            .min_by(|a, b| a.relative.total_cmp(&b.relative))
     }
 }
 
