@@ -108,23 +108,7 @@ fn a_stall_below_the_objective_noise_is_continued_to_the_tolerance() {
 /// retry solves it to the tolerance (measured: 20 iterations).
 #[test]
 fn the_build_retries_a_gauss_newton_stall_with_the_exact_curvature() {
-    use seawalk::library::{build, BuildSpec, Library, Task};
-    let tmp = tempfile::tempdir().unwrap();
-    let s = GaitSettings {
-        actuation: Actuation::Rigid,
-        ..GaitSettings::default()
-    };
-    let mut spec = BuildSpec::new(
-        s,
-        vec![Task::new(0.20, 0.0)],
-        seawalk::model::BUNDLED_SEA_TOML.to_string(),
-        "<bundled>".into(),
-    );
-    spec.max_attempts = 1;
-    let dir = tmp.path().join("lib");
-    build(&dir, &spec, &|_| {}).unwrap();
-    let lib = Library::open(&dir).unwrap();
-    let e = &lib.entries()[0];
+    let e = rigid_one_task_library(0.20);
     let kinds: Vec<_> = e
         .attempts
         .iter()
@@ -150,23 +134,8 @@ fn the_build_retries_a_gauss_newton_stall_with_the_exact_curvature() {
 /// iterations with two grid refinements).
 #[test]
 fn the_exact_retry_is_continued_from_an_acceptable_end_to_the_tolerance() {
-    use seawalk::library::{build, BuildSpec, Library, Task};
-    let tmp = tempfile::tempdir().unwrap();
-    let s = GaitSettings {
-        actuation: Actuation::Rigid,
-        ..GaitSettings::default()
-    };
-    let mut spec = BuildSpec::new(
-        s,
-        vec![Task::new(0.30, 0.0)],
-        seawalk::model::BUNDLED_SEA_TOML.to_string(),
-        "<bundled>".into(),
-    );
-    spec.max_attempts = 1;
-    let dir = tmp.path().join("lib");
-    build(&dir, &spec, &|_| {}).unwrap();
-    let lib = Library::open(&dir).unwrap();
-    let e = &lib.entries()[0];
+    use seawalk::library::Task;
+    let e = rigid_one_task_library(0.30);
     assert_eq!(e.status, PrimitiveStatus::Solved, "{:?}", e.attempts);
     assert!(e.kkt <= 1e-6, "{}", e.kkt);
     let exact: Vec<_> = e.attempts.iter().filter(|a| a.exact_curvature).collect();
@@ -178,4 +147,25 @@ fn the_exact_retry_is_continued_from_an_acceptable_end_to_the_tolerance() {
         assert_eq!(exact[1].warm_start_from, Some(Task::new(0.30, 0.0)));
         assert_eq!(exact[1].status, PrimitiveStatus::Solved);
     }
+}
+
+/// The build's entry for one rigid task of `step_length` (one Gauss-Newton
+/// attempt, then the build's retries), in a scratch library.
+fn rigid_one_task_library(step_length: f64) -> seawalk::library::Entry {
+    use seawalk::library::{build, BuildSpec, Library, Task};
+    let tmp = tempfile::tempdir().unwrap();
+    let s = GaitSettings {
+        actuation: Actuation::Rigid,
+        ..GaitSettings::default()
+    };
+    let mut spec = BuildSpec::new(
+        s,
+        vec![Task::new(step_length, 0.0)],
+        seawalk::model::BUNDLED_SEA_TOML.to_string(),
+        "<bundled>".into(),
+    );
+    spec.max_attempts = 1;
+    let dir = tmp.path().join("lib");
+    build(&dir, &spec, &|_| {}).unwrap();
+    Library::open(&dir).unwrap().entries()[0].clone()
 }
