@@ -144,26 +144,29 @@ fn print_summary(s: &GaitSettings, prim: &Primitive) {
     }
 }
 
+/// A gait error naming its source: limits contradicting the URDF name the
+/// `--config` file, an initial guess the legs cannot reach names the
+/// `--init` file (both arise where the solve builds its OCP).
+fn named(e: GaitError, a: &OptimizeArgs) -> CliError {
+    let from = match (&e, &a.init, &a.config) {
+        (GaitError::Unreachable { .. }, Some(p), _) => Some(p),
+        (GaitError::InvalidSetting { .. }, _, Some(p)) => Some(p),
+        _ => None,
+    };
+    match from {
+        Some(p) => CliError::from(format!("{}: {e}", p.display())),
+        None => e.into(),
+    }
+}
+
 /// Run `seawalk optimize`.
 pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
     let model = super::load_model(&a.sea)?;
     let s = settings(&a)?;
     let init = initial(&a, &s)?;
     std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-    // Built once before the solve, so that limits contradicting the URDF
-    // and an `--init` the legs cannot reach are errors naming their source.
-    let ocp = GaitOcp::new(&model, s.clone(), init.clone()).map_err(|e| {
-        let from = match (&e, &a.init, &a.config) {
-            (GaitError::Unreachable { .. }, Some(p), _) => Some(p),
-            (GaitError::InvalidSetting { .. }, _, Some(p)) => Some(p),
-            _ => None,
-        };
-        match from {
-            Some(p) => CliError::from(format!("{}: {e}", p.display())),
-            None => e.into(),
-        }
-    })?;
     if a.verbose {
+        let ocp = GaitOcp::new(&model, s.clone(), init.clone()).map_err(|e| named(e, &a))?;
         eprintln!(
             "gait OCP: {} free coefficients, {} constraints ({} Jacobian nonzeros), {} residuals",
             crate::sqp::Problem::n(&ocp),
@@ -172,8 +175,8 @@ pub fn run(a: OptimizeArgs) -> Result<(), CliError> {
             crate::sqp::Problem::n_residuals(&ocp)
         );
     }
-    drop(ocp);
-    let (prim, ver, tangent) = optimize_with_tangent(&model, &s, init, a.verbose)?;
+    let (prim, ver, tangent) =
+        optimize_with_tangent(&model, &s, init, a.verbose).map_err(|e| named(e, &a))?;
     let files = write_outputs(&a.out, &prim, &ver, &tangent)?;
     print_summary(&s, &prim);
     for name in files {
