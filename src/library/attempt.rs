@@ -192,7 +192,15 @@ fn feasibility_stage(
         .best
         .as_ref()
         .and_then(|b| b.prim.free_vector(curves).ok());
-    let f = phase1(model, s, start)?;
+    let f = match phase1(model, s, start) {
+        Ok(f) => f,
+        // No start to measure from (none evaluable: beyond the legs' reach).
+        Err(LibraryError::Gait(e @ GaitError::Unreachable { .. })) => {
+            o.last_err = Some(e.to_string());
+            return Ok(());
+        }
+        Err(e) => return Err(e),
+    };
     let feasible_start = f.feasible.then(|| f.z.clone());
     let infeasible = f.sqp_status.is_infeasible();
     let group = f.binding_group.clone();

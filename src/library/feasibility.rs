@@ -151,13 +151,12 @@ pub fn phase1(
     start: Option<Vec<f64>>,
 ) -> Result<Feasibility, LibraryError> {
     let t0 = Instant::now();
-    let ocp = GaitOcp::new(model, s.clone(), None)?;
+    // Set up at the start itself: a start can be evaluable where the
+    // default guess is not (the legs' reach).
+    let ocp = GaitOcp::new(model, s.clone(), start)?;
     let groups: Vec<Group> = ocp.row_groups();
-    let z_r = start.unwrap_or_else(|| {
-        let mut z = vec![0.0; ocp.n()];
-        ocp.initial_point(&mut z);
-        z
-    });
+    let mut z_r = vec![0.0; ocp.n()];
+    ocp.initial_point(&mut z_r);
     let sqp = sqp_settings(s, false).hessian(HessianMode::GaussNewton);
     let mut solver = Solver::new(Phase1::new(ocp, z_r), sqp).map_err(GaitError::from)?;
     let r = rayon::scope(|_| solver.solve().clone());

@@ -11,6 +11,7 @@ mod compare;
 mod cot;
 mod error;
 mod eval;
+mod fastest;
 mod feasibility;
 mod index;
 mod merge;
@@ -24,10 +25,14 @@ mod warm;
 pub use blend::{check_limits, Beta, Blend, BlendSettings, GroupMargin, LimitCheck};
 pub use blend_report::{blend_report, largest_changes, BlendReport, ChangeRow};
 pub use build::{build, finish, spec_model, task_settings, BuildEvent, BuildReport, BuildSpec};
-pub use compare::{compare_actuation, comparison_csv, comparison_svg, CompareRow, Comparison};
+pub use compare::{
+    compare_actuation, compare_actuation_with, comparison_csv, comparison_svg, CompareRow,
+    Comparison, FastestBoth,
+};
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;
 pub use eval::{holdout_eval, EvalReport, EvalRow};
+pub use fastest::{fastest_feasible, Fastest, SpeedProbe, MAX_SPEED};
 pub use feasibility::{phase1, Feasibility};
 pub use index::{
     scan_tasks, Attempt, Counts, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR,
