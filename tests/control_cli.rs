@@ -107,3 +107,62 @@ fn a_changed_k_in_a_copied_sea_file_changes_the_stiffness_output() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.toml"));
 }
+
+/// Issue 10: the designed stiffness is directly usable as `--sea`:
+/// `stiffness --out FILE` writes the SEA file with K_opt on each leg, and
+/// `stiffness --sea FILE` runs with exactly that K (and the rest unchanged).
+#[test]
+fn the_designed_stiffness_file_round_trips_to_the_same_k() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("k_opt.toml");
+    let run = |args: &[&str]| {
+        let out = seawalk(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let design = run(&["stiffness", "--json", "--out", p.to_str().unwrap()]);
+    assert_eq!(design["sea_file_written"], p.to_str().unwrap());
+    let k_opt = mat(&design["K_opt"], 3);
+    let used = run(&["stiffness", "--json", "--sea", p.to_str().unwrap()]);
+    let k = mat(&used["K_joint"], 6);
+    for i in 0..6 {
+        for j in 0..6 {
+            let want = if i / 3 == j / 3 {
+                k_opt[i % 3][j % 3]
+            } else {
+                0.0
+            };
+            assert_eq!(k[i][j], want, "K[{i}][{j}]");
+        }
+    }
+    assert_ne!(k[0][0], 451.0, "K_opt differs from the bundled K");
+    // Every other datum is the source's.
+    let text = std::fs::read_to_string(&p).unwrap();
+    let (a, b) = (
+        seawalk::model::SeaParams::from_toml_str(&text, "k_opt.toml").unwrap(),
+        seawalk::model::SeaParams::bundled(),
+    );
+    assert_eq!(a.B, b.B);
+    assert_eq!(
+        (a.tau_m_max, a.thetad_max, a.tau_max, a.kp, a.kvi, a.kvp),
+        (b.tau_m_max, b.thetad_max, b.tau_max, b.kp, b.kvi, b.kvp)
+    );
+    assert_eq!(
+        (a.motor_viscous, a.motor_coulomb),
+        (b.motor_viscous, b.motor_coulomb)
+    );
+    // An unwritable --out (under a regular file) is bad input naming the path.
+    let bad = p.join("k.toml");
+    let out = seawalk(&["stiffness", "--out", bad.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains(bad.to_str().unwrap()));
+}

@@ -4,7 +4,10 @@ use super::{load_model, CliError, SeaArg};
 use crate::bench::control as bench;
 use crate::control::report::{stiffness_report, StiffnessReport};
 use crate::model::Posture;
+use crate::model::{Mat6, Model};
+use crate::util::write_atomic;
 use clap::Args;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `seawalk stiffness`.
 #[derive(Debug, Args)]
@@ -18,15 +21,25 @@ pub struct StiffnessArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Write the designed stiffness as a SEA file for `--sea`: the SEA data
+    /// given (or the default) with K replaced by K_opt (36) on each leg.
+    #[arg(long, value_name = "FILE.toml")]
+    pub out: Option<PathBuf>,
 }
 
 /// Run `seawalk stiffness`.
 pub fn run(a: StiffnessArgs) -> Result<(), CliError> {
     let model = load_model(&a.sea)?;
     let r = stiffness_report(&model, a.posture).map_err(|e| format!("stiffness: {e}"))?;
+    if let Some(p) = &a.out {
+        write_design(&model, &r.k_opt, p)?;
+    }
     if a.json {
         let mut v = serde_json::to_value(&r)?;
         v["provenance"] = serde_json::to_value(model.provenance())?;
+        if let Some(p) = &a.out {
+            v["sea_file_written"] = p.display().to_string().into();
+        }
         // K_x_opt_numeric is undefined (null) when no sole length remains ahead.
         super::check_json_finite(&v, "stiffness", &["K_x_opt_numeric"])?;
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -34,7 +47,36 @@ pub fn run(a: StiffnessArgs) -> Result<(), CliError> {
         let s = &model.sea().source;
         println!("SEA data: {} (sha256 {})", s.file, &s.sha256[..12]);
         print_report(&r);
+        if let Some(p) = &a.out {
+            println!("wrote {} (K_opt on each leg; use it as --sea)", p.display());
+        }
     }
+    Ok(())
+}
+
+/// Writes the SEA data of `model` with K = K_opt (`leg`, hip/knee/ankle)
+/// on each leg's block and no coupling between the legs.
+fn write_design(model: &Model, leg: &[Vec<f64>], p: &Path) -> Result<(), CliError> {
+    let mut sea = model.sea().clone();
+    sea.K = Mat6::zeros();
+    for b in [0, 3] {
+        for (i, row) in leg.iter().enumerate() {
+            for (j, &k) in row.iter().enumerate() {
+                sea.K[(b + i, b + j)] = k;
+            }
+        }
+    }
+    let src = &model.sea().source;
+    let header = format!(
+        "# Designed stiffness K_opt of (36) on each leg (`seawalk stiffness --out`),\n\
+         # the other data from {} (sha256 {}).\n",
+        src.file,
+        &src.sha256[..12.min(src.sha256.len())]
+    );
+    let text = sea.to_toml(&header);
+    // Refuse to write what `--sea` would not read (K_opt not positive definite).
+    crate::model::SeaParams::from_toml_str(&text, &p.display().to_string())?;
+    write_atomic(p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
     Ok(())
 }
 

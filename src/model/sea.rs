@@ -197,6 +197,37 @@ impl SeaParams {
         p
     }
 
+    /// These data as a SEA TOML file that [`Self::from_toml_str`] reads
+    /// back to the same numbers (each in Rust's shortest round-trip form):
+    /// `seawalk stiffness --out` writes a designed stiffness this way, for
+    /// `--sea`. `header` (comment lines) goes first.
+    pub fn to_toml(&self, header: &str) -> String {
+        let matrix = |name: &str, m: &Mat6| {
+            let rows: Vec<String> = (0..6)
+                .map(|i| {
+                    let r: Vec<String> = (0..6).map(|j| format!("{:?}", m[(i, j)])).collect();
+                    format!("  [{}],\n", r.join(", "))
+                })
+                .collect();
+            format!("{name} = [\n{}]\n", rows.concat())
+        };
+        format!(
+            "{header}{}\n{}\n[limits]\ntau_m_max = {:?}\nthetad_max = {:?}\ntau_max = {:?}\n\n\
+             [motor_control]\nkp = {:?}\nkvi = {:?}\nkvp = {:?}\n\n\
+             [friction]\nviscous = {:?}\ncoulomb = {:?}\n",
+            matrix("K", &self.K),
+            matrix("B", &self.B),
+            self.tau_m_max,
+            self.thetad_max,
+            self.tau_max,
+            self.kp,
+            self.kvi,
+            self.kvp,
+            self.motor_viscous,
+            self.motor_coulomb,
+        )
+    }
+
     /// The SEA data a command runs with: `explicit` (`--sea FILE`) if
     /// given, else [`DEFAULT_SEA_FILE`] if it exists, else the compiled-in
     /// copy. The second value is a note for the user when the compiled-in
