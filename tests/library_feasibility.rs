@@ -15,14 +15,17 @@ use library_common::coarse;
 
 /// A coarser discretisation than the other library tests' (a 20 ms grid,
 /// fewer knots: the elastic QPs of an infeasible task go to clarabel) with
-/// f_z >= 2 m g on every stance sole.
+/// f_z >= 2 m g on every stance sole. 10 iterations: the two attempts before
+/// phase 1 only have to fail (they end `max_iterations` either way), and
+/// phase 1 reaches its verdict in 4 (measured: 31.9 s for the test at load
+/// 5, against 77.9 s with 30).
 fn impossible(model: &Model) -> GaitSettings {
     GaitSettings {
         fz_min: 2.0 * model.total_mass() * model.gravity_accel(),
         trunk_coeffs: 14,
         swing_coeffs: 12,
         grid_dt: 0.02,
-        max_iter: 30,
+        max_iter: 10,
         ..coarse()
     }
 }
