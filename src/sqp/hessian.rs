@@ -823,7 +823,16 @@ mod tests {
         w.clear_extra();
         assert_eq!(w.extra, 0.0);
         assert!(w.raise_extra() && (w.extra - 1e6 / 3.0).abs() < 1e-6);
-        assert!(!w.raise_extra() || w.extra <= 1e7);
+        // ... and grows by 8 (not 100) from there: 2.7e6, then 2.1e7 would
+        // pass the largest diagonal entry (1e7), so the schedule stops and
+        // keeps the last shift.
+        assert!(
+            w.raise_extra() && (w.extra - 8e6 / 3.0).abs() < 1e-6,
+            "{}",
+            w.extra
+        );
+        assert!(!w.raise_extra());
+        assert!((w.extra - 8e6 / 3.0).abs() < 1e-6, "{}", w.extra);
         w.clear_extra();
         // An inertia correction of 1e3 in use: at least 8x that.
         w.delta = 1e3;
