@@ -91,3 +91,46 @@ fn a_knee_minimum_above_the_urdf_limit_names_the_setting() {
         e => panic!("{e}"),
     }
 }
+
+/// Every command that reads a gait `--config` names the file (and the
+/// field) when a value in it is out of range, before any solve starts.
+#[test]
+fn every_config_reading_command_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad_gait.toml");
+    std::fs::write(&cfg, "t_ssp = -0.5\n").unwrap();
+    let (c, out) = (cfg.to_str().unwrap(), dir.path().join("out"));
+    let out = out.to_str().unwrap();
+    let commands: [&[&str]; 3] = [
+        &[
+            "optimize",
+            "--step-length",
+            "0.1",
+            "--config",
+            c,
+            "--out",
+            out,
+        ],
+        &["compare-actuation", "--config", c, "--out", out, "--quiet"],
+        &[
+            "library",
+            "--step-lengths",
+            "0.1",
+            "--config",
+            c,
+            "--out",
+            out,
+            "--quiet",
+        ],
+    ];
+    for args in commands {
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_seawalk"))
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(c) && err.contains("t_ssp"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

@@ -58,13 +58,8 @@ fn read(path: &PathBuf) -> Result<String, CliError> {
 /// defaults, then the command line's step and actuation, validated.
 fn settings(a: &OptimizeArgs) -> Result<GaitSettings, CliError> {
     let mut s = match &a.config {
-        // The file's values are validated as read: name the file in those errors too.
-        Some(p) => GaitSettings::from_toml_str(&read(p)?, &p.display().to_string()).map_err(
-            |e| match e {
-                GaitError::InvalidSetting { .. } => format!("{}: {e}", p.display()).into(),
-                e => CliError::from(e),
-            },
-        )?,
+        // Its errors name the file, values out of range too.
+        Some(p) => GaitSettings::from_toml_str(&read(p)?, &p.display().to_string())?,
         None => GaitSettings::default(),
     };
     s.step_length = a.step_length;

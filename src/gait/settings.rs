@@ -189,7 +189,9 @@ impl GaitSettings {
         (self.t_ssp / self.grid_dt).round() as usize
     }
 
-    /// Reads a TOML file of overrides (unknown fields are errors).
+    /// Reads a TOML file of overrides (unknown fields are errors). Every
+    /// error names `file`, a value out of range too (as `File`, with the
+    /// field), so each command that reads a `--config` says which file.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, GaitError> {
         let s: GaitSettings = toml::from_str(text).map_err(|e| GaitError::File {
             file: file.to_string(),
@@ -199,7 +201,18 @@ impl GaitSettings {
                 .unwrap_or_else(|| "-".into()),
             reason: e.message().to_string(),
         })?;
-        s.validate()?;
+        s.validate().map_err(|e| match e {
+            GaitError::InvalidSetting {
+                field,
+                value,
+                reason,
+            } => GaitError::File {
+                file: file.to_string(),
+                field: field.to_string(),
+                reason: format!("{value}: {reason}"),
+            },
+            e => e,
+        })?;
         Ok(s)
     }
 
