@@ -87,6 +87,8 @@ pub struct WarmRun {
     pub status: String,
     /// SQP iterations.
     pub iterations: usize,
+    /// Sweeps of the compiled curvature kernels.
+    pub curvature_sweeps: usize,
     /// Where the solve's time went.
     pub sqp: SqpSplit,
     /// Scaled KKT error at the end.
@@ -149,6 +151,7 @@ impl Reference<'_> {
             active_rows: active,
             status: format!("{:?}", w.result.status),
             iterations: w.result.iterations,
+            curvature_sweeps: w.curvature_sweeps,
             sqp: SqpSplit {
                 eval_s: t.eval_s,
                 hessian_s: t.hessian_s,

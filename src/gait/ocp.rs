@@ -416,6 +416,12 @@ impl GaitOcp {
         &self.resid
     }
 
+    /// Sweeps of the compiled curvature kernels since the last
+    /// [`GaitOcp::reset_curvature`].
+    pub fn curvature_sweeps(&self) -> usize {
+        self.curv.as_ref().map_or(0, |c| c.sweeps)
+    }
+
     /// SR1 updates of the curvature blocks made and skipped so far.
     pub fn curvature_updates(&self) -> (usize, usize) {
         let c = self.curv.as_ref().expect("curvature present");

@@ -187,6 +187,9 @@ fn kkt_matrix(ocp: &mut GaitOcp, z: &[f64], lambda: &[f64], active: &[usize]) ->
 pub struct WarmSolve {
     /// The SQP's result.
     pub result: SqpResult,
+    /// Sweeps of the compiled curvature kernels in the solve (the
+    /// load-independent part of its cost that the online settings cut).
+    pub curvature_sweeps: usize,
     /// The KKT error at the start, before the first iteration.
     pub start: Kkt,
     /// Wall time of the SQP solve [s].
@@ -336,6 +339,7 @@ impl StepSolver {
         let result = rayon::scope(|_| solver.solve().clone());
         Ok(WarmSolve {
             result,
+            curvature_sweeps: self.solver.problem_mut().curvature_sweeps(),
             start,
             solve_s: t0.elapsed().as_secs_f64(),
         })

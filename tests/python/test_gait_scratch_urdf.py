@@ -9,9 +9,9 @@ What it covers: the codegen's gait graph (`build_gait_point`, the graph that
 tuned on -- the closed-form leg IK (sole poses, velocities and accelerations
 from Pinocchio's kinematics), the inverse dynamics and the DSP wrench split
 (Pinocchio's RNEA and frame Jacobians), taud and taudd (central differences
-along a polynomial trajectory), the swing heel and toe heights. What it does
-not cover: compiling the regenerated Rust and solving the OCP for that robot
-(too slow for CI; the bundled robot's solve is tests/gait_solve.rs).
+along a polynomial trajectory), the swing heel and toe heights. Compiling
+the regenerated Rust and solving the OCP for another robot is
+scripts/checks/regen_urdf.sh.
 """
 
 import math

@@ -61,6 +61,8 @@ pub(super) struct Curvature {
     near: bool,
     /// Curvature evaluations since it came on (`curvature_every`).
     evals: usize,
+    /// Sweeps of the compiled curvature kernels since the last reset.
+    pub sweeps: usize,
     /// SR1 updates made and skipped so far.
     pub updates: usize,
     /// See `updates`.
@@ -136,6 +138,7 @@ impl Curvature {
             have_prev: false,
             near: false,
             evals: 0,
+            sweeps: 0,
             updates: 0,
             skipped: 0,
             a: vec![0.0; N_U * N_U],
@@ -158,7 +161,7 @@ impl Curvature {
     /// Back to the state of [`Curvature::new`] without reallocating: no
     /// secant pairs, the switch off, the blocks 0.
     pub(super) fn reset(&mut self) {
-        (self.have_prev, self.near, self.evals) = (false, false, 0);
+        (self.have_prev, self.near, self.evals, self.sweeps) = (false, false, 0, 0);
         (self.updates, self.skipped) = (0, 0);
         self.c.fill(0.0);
     }
@@ -250,6 +253,7 @@ impl GaitOcp {
             cv.evals += 1;
         }
         if fresh && kind == HessianModel::Exact {
+            cv.sweeps += 1;
             // The compiled kernels are most of a Hessian: over the pool.
             let parts = super::sweep_parts(cv.work.len());
             let (c, phase) = (&mut cv.c[..], &cv.phase[..]);
