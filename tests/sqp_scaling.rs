@@ -71,6 +71,16 @@ fn both_families_converge_at_n1000() {
         // (3 of 15 went to clarabel before it).
         assert_eq!(r.qp.fallbacks, 0, "{name}: clarabel fallbacks");
         assert_eq!(r.qp.active_set_solves, r.qp.solves);
+        if name.starts_with("double_integrator") {
+            // The speed-limited arcs moving one stage per active-set
+            // iteration took 235 QP iterations; with the interior-point
+            // stage after a stall or 10 iterations, 73.
+            assert!(
+                r.qp_iterations <= 110,
+                "{name}: {} QP iterations",
+                r.qp_iterations
+            );
+        }
     }
 }
 

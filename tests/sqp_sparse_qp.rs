@@ -270,19 +270,14 @@ fn agrees_with_clarabel_on_random_sparse_qps() {
     );
 }
 
-/// The augmented Lagrangian repair on the same 60 random QPs, the
-/// active-set iteration cut to one working set so that it fails on nearly
-/// every one (no fallback): every QP ends solved, at clarabel's solution
-/// and multipliers.
-#[test]
-fn the_repair_solves_what_the_active_set_cannot() {
-    let mut repaired = 0;
+/// Solve the 60 random QPs with `set`: each must end solved at clarabel's
+/// solution and multipliers; then `check(seed, solver)`.
+fn for_random_qps(set: SparseQpSettings, mut check: impl FnMut(u64, &mut SparseQp)) {
     for seed in 0..60u64 {
         let n = 4 + (seed as usize * 37) % 76;
         let qp = random_qp(seed, n);
         let (_, xc, yc) = clarabel_solve(&qp);
-        let set = SparseQpSettings::default().fallback(false).max_iter(1);
-        let mut s = sparse(&qp, set);
+        let mut s = sparse(&qp, set.clone());
         let status = s.solve();
         assert_eq!(
             status,
@@ -290,15 +285,58 @@ fn the_repair_solves_what_the_active_set_cannot() {
             "seed {seed}: {:?}",
             s.info()
         );
-        repaired += usize::from(s.info().repaired);
         let (dx, dy) = (rel_diff(s.x(), &xc), rel_diff(s.y(), &yc));
         assert!(
             dx < 1e-6 && dy < 1e-6,
             "seed {seed} n {n}: x {dx:.1e} y {dy:.1e}"
         );
+        check(seed, &mut s);
     }
+}
+
+/// The augmented Lagrangian repair on the same 60 random QPs, the
+/// active-set iteration cut to one working set so that it fails on nearly
+/// every one (no fallback): every QP ends solved, at clarabel's solution
+/// and multipliers.
+#[test]
+fn the_repair_solves_what_the_active_set_cannot() {
+    let mut repaired = 0;
+    let set = SparseQpSettings::default()
+        .fallback(false)
+        .max_iter(1)
+        .interior_after(0);
+    for_random_qps(set, |_, s| repaired += usize::from(s.info().repaired));
     eprintln!("repaired: {repaired}/60");
     assert!(repaired >= 50, "only {repaired}/60 went to the repair");
+}
+
+/// The interior-point stage on the same 60 random QPs, the active-set
+/// iteration cut to one working set before it: every QP ends solved at
+/// clarabel's solution and multipliers, without the augmented Lagrangian
+/// repair, most through the interior point (certified as it stands or
+/// polished by the active set on the face it identifies).
+#[test]
+fn the_interior_point_stage_solves_what_the_active_set_cannot() {
+    let (mut interior, mut polished) = (0, 0);
+    let set = SparseQpSettings::default()
+        .fallback(false)
+        .max_iter(40)
+        .interior_after(1);
+    for_random_qps(set, |seed, s| {
+        let info = *s.info();
+        assert!(!info.repaired, "seed {seed}: went to the repair: {info:?}");
+        interior += usize::from(info.interior);
+        polished += usize::from(info.polished);
+        // Solved again from its own answer: the warm start it leaves is
+        // the solution's active set (one factorisation).
+        assert_eq!(s.solve(), SparseQpStatus::Solved, "seed {seed}: re-solve");
+        assert!(s.info().iterations <= 2, "seed {seed}: {:?}", s.info());
+    });
+    eprintln!("interior point: {interior}/60, polished {polished}");
+    assert!(
+        interior >= 50,
+        "only {interior}/60 reached the interior point"
+    );
 }
 
 #[test]
@@ -309,7 +347,14 @@ fn warm_start_from_the_exact_active_set_takes_one_step() {
     let cold = *s.info();
     assert!(cold.iterations > 1, "cold start: {cold:?}");
     let x1 = s.x().to_vec();
-    // Same data: one linear solve, the factorisation kept.
+    // Same data: one linear solve, on the kept factorisation if the cold
+    // answer came from a working set (the interior point's, unpolished,
+    // leaves its own factorisation: one more), then on that one.
+    assert_eq!(s.solve(), SparseQpStatus::Solved);
+    let fresh = u32::from(cold.interior && !cold.polished);
+    assert_eq!((s.info().iterations, s.info().factorisations), (1, fresh));
+    assert!(rel_diff(s.x(), &x1) < 1e-8);
+    let x1 = s.x().to_vec();
     assert_eq!(s.solve(), SparseQpStatus::Solved);
     assert_eq!((s.info().iterations, s.info().factorisations), (1, 0));
     assert!(!s.info().fallback);

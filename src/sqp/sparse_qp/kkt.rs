@@ -179,6 +179,19 @@ impl Kkt {
         }
     }
 
+    /// Values for the interior-point Newton matrix: every row of `A`
+    /// present with diagonal `-d[k]`, except rows with `d[k]` infinite
+    /// (no finite side), which are switched off as an inactive row.
+    pub fn assemble_diag(&mut self, p: &[f64], a: &[f64], lr: &[f64], d: &[f64]) {
+        self.assemble(p, a, lr, |k| d[k].is_finite());
+        let n = self.n;
+        for (k, &dk) in d.iter().enumerate() {
+            if dk.is_finite() {
+                self.vals[self.diag[n + k]] = -dk;
+            }
+        }
+    }
+
     /// Numeric factorisation of the assembled values plus the static
     /// regularisation: `+reg` on the variables, `-dual_reg` on active rows.
     pub fn factor(&mut self, reg: f64, dual_reg: f64) -> Result<(), String> {

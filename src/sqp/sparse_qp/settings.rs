@@ -10,6 +10,12 @@ pub struct SparseQpSettings {
     /// on the active-set method (default 40). A warm start from the right
     /// active set needs 1; a cold start on an OCP transcription 3-15.
     pub max_iter: u32,
+    /// Active-set iterations after which an unfinished solve switches to
+    /// the interior-point stage (default 10; 0: never), or earlier when the
+    /// candidate count stalls. The active set
+    /// moves a constrained arc by one stage per iteration, the interior
+    /// point's count does not grow with the horizon.
+    pub interior_after: u32,
     /// Relative tolerance of the KKT certificate (default 1e-9):
     /// stationarity relative to the largest of `|q|, |P x|, |A^T y|, 1`,
     /// feasibility and complementarity relative to `1 + |bound|`.
@@ -41,6 +47,7 @@ impl Default for SparseQpSettings {
     fn default() -> Self {
         SparseQpSettings {
             max_iter: 40,
+            interior_after: 10,
             tol: 1e-9,
             static_reg: 1e-10,
             dual_reg: 1e-7,
@@ -64,6 +71,7 @@ macro_rules! setter {
 
 impl SparseQpSettings {
     setter!(max_iter, u32);
+    setter!(interior_after, u32);
     setter!(tol, f64);
     setter!(static_reg, f64);
     setter!(dual_reg, f64);

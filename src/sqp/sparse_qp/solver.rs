@@ -9,6 +9,7 @@ use super::status::{SparseQpError, SparseQpInfo, SparseQpStatus};
 use crate::sqp::CscPattern;
 
 mod alm;
+mod ipm;
 
 /// Activity of a row in the working set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,6 +77,8 @@ pub struct SparseQp {
     kkt: Kkt,
     /// The factorisation matches `p`, `a` and `side`.
     factored: bool,
+    /// `x`, `y` come from a consistent working set of this solve.
+    fresh: bool,
     rhs: Vec<f64>,
     sol: Vec<f64>,
     x: Vec<f64>,
@@ -87,6 +90,8 @@ pub struct SparseQp {
     fallback: Option<Fallback>,
     /// The augmented Lagrangian repair's workspace.
     alm: alm::AlmWork,
+    /// The interior-point stage's workspace.
+    ipm_work: ipm::IpmWork,
     info: SparseQpInfo,
     /// Low-rank columns of `P` (n per slot) and their signs.
     lr: Vec<f64>,
@@ -180,6 +185,7 @@ impl SparseQp {
             side,
             kkt,
             factored: false,
+            fresh: false,
             rhs: vec![0.0; n + r + k],
             sol: vec![0.0; n + r + k],
             lr: vec![0.0; n * k],
@@ -192,6 +198,7 @@ impl SparseQp {
             y_fb: vec![0.0; r],
             fallback,
             alm: alm::AlmWork::new(n, r),
+            ipm_work: ipm::IpmWork::new(n, r),
             info: SparseQpInfo::default(),
             settings,
             p_pat: p,
@@ -314,8 +321,19 @@ impl SparseQp {
         }
         self.start.copy_from_slice(&self.side);
         self.info = SparseQpInfo::default();
+        self.fresh = false;
         self.kkt.take_solves();
-        let mut status = self.active_set(self.settings.max_iter);
+        let ia = self.settings.interior_after;
+        let first = if ia > 0 {
+            ia.min(self.settings.max_iter)
+        } else {
+            self.settings.max_iter
+        };
+        let mut status = self.active_set(first, ia > 0);
+        if status != SparseQpStatus::Solved && ia > 0 {
+            self.info.interior = true;
+            status = self.ipm();
+        }
         if status != SparseQpStatus::Solved {
             self.info.repaired = true;
             if !self.x.iter().chain(&self.y).all(|v| v.is_finite()) {
@@ -366,8 +384,10 @@ impl SparseQp {
         self.factored = false;
     }
 
-    /// The active-set iterations, at most `max_iter`.
-    fn active_set(&mut self, max_iter: u32) -> SparseQpStatus {
+    /// The active-set iterations, at most `max_iter`; with `stall_exit`,
+    /// a stall of the candidate count (a crawl) ends them instead of
+    /// throttling the changes.
+    fn active_set(&mut self, max_iter: u32, stall_exit: bool) -> SparseQpStatus {
         // Fewest candidate changes so far and iterations without a new low:
         // after `STALL` such iterations, one change per iteration.
         let (mut best, mut stall) = (usize::MAX, 0);
@@ -414,6 +434,9 @@ impl SparseQp {
                 }
                 self.accept_solution();
                 have_good = true;
+            }
+            if stall >= STALL && stall_exit {
+                return SparseQpStatus::MaxIterations;
             }
             if stall >= STALL {
                 limit = (made / 2).max(1);
@@ -489,6 +512,7 @@ impl SparseQp {
             self.y[k] = self.rs[k] * self.sol[n + k];
         }
         self.good_side.copy_from_slice(&self.side);
+        self.fresh = true;
     }
 
     /// The primal-dual active-set rule: release active rows whose
@@ -614,7 +638,7 @@ impl SparseQp {
         let y_fb = std::mem::take(&mut self.y_fb);
         self.warm_start_multipliers(&y_fb, thr);
         self.y_fb = y_fb;
-        if self.active_set(self.settings.max_iter) == SparseQpStatus::Solved {
+        if self.active_set(self.settings.max_iter, false) == SparseQpStatus::Solved {
             return SparseQpStatus::Solved;
         }
         self.x.copy_from_slice(&self.x_fb);

@@ -53,6 +53,14 @@ pub struct SparseQpInfo {
     /// repair ran (its Newton steps count in `iterations` and
     /// `factorisations`).
     pub repaired: bool,
+    /// The active-set iteration stopped at `interior_after` iterations and
+    /// the interior-point stage ran (its iterations count in `iterations`
+    /// and `factorisations` too).
+    pub interior: bool,
+    /// Interior-point iterations.
+    pub interior_iterations: u32,
+    /// The interior point's answer was polished by the active set.
+    pub polished: bool,
     /// The clarabel fallback ran.
     pub fallback: bool,
     /// Interior-point iterations of the fallback.
