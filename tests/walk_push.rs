@@ -212,7 +212,23 @@ fn push_trace() {
         PushPhase::Dsp
     };
     let j: f64 = f[1].parse().unwrap();
-    let r = push_run(&model, &p, phase, j, f[2] == "1").unwrap();
+    // `SEAWALK_PUSH_VARIANT` (see [`apply_variant`]) and
+    // `SEAWALK_PUSH_OFFSET` (s): the run as `push_table_over_offsets` has it.
+    let mut spec = seawalk::walk::experiment::push_table_spec(&p, phase, j, f[2] == "1");
+    spec.pushes[0].start_s +=
+        std::env::var("SEAWALK_PUSH_OFFSET").map_or(0.0, |v| v.parse().unwrap());
+    apply_variant(
+        &std::env::var("SEAWALK_PUSH_VARIANT").unwrap_or_else(|_| "base".into()),
+        &mut spec,
+    );
+    let r = seawalk::walk::run_walk(
+        &model,
+        &p,
+        &spec,
+        seawalk::sim::simulation::Recording::Off,
+        &mut |_| {},
+    )
+    .unwrap();
     eprintln!(
         "{:?} {} planner {:?}",
         r.metrics.status, r.metrics.reason, r.metrics.planner
@@ -507,7 +523,10 @@ fn a_singular_sample_is_not_reached_and_a_lowered_trunk_reaches_it() {
 /// A named change of a push run's walk for [`push_table_over_offsets`]:
 /// `base`; `window<mm>` (touchdown only within that distance of the target);
 /// `xi<ratio>` (the balancing controller's damping ratio); `trunk<scale>`
-/// (the distribution's trunk-residual weight); `a+b` both.
+/// (the distribution's trunk-residual weight); `mom<h|p|hp>` (the
+/// heuristic's, the planner's or both CoM velocity without the angular
+/// momentum's share); `mid[dsp][<mm>]` (mid-step plans on a detected push,
+/// only in the DSP with `dsp`, capture-point threshold in mm); `a+b` both.
 fn apply_variant(name: &str, s: &mut seawalk::walk::WalkSpec) {
     if let Some((a, b)) = name.split_once('+') {
         apply_variant(a, s);
@@ -518,6 +537,21 @@ fn apply_variant(name: &str, s: &mut seawalk::walk::WalkSpec) {
         s.walk.damping_ratio = v.parse().unwrap();
     } else if let Some(v) = name.strip_prefix("trunk") {
         s.walk.trunk_priority = v.parse().unwrap();
+    } else if let Some(v) = name.strip_prefix("mid") {
+        let r = &mut s.walk.replan_settings;
+        r.mid_step = true;
+        let v = match v.strip_prefix("dsp") {
+            Some(rest) => {
+                r.mid_step_dsp_only = true;
+                rest
+            }
+            None => v,
+        };
+        if !v.is_empty() {
+            r.push_threshold_m = v.parse::<f64>().unwrap() * 1e-3;
+        }
+    } else if let Some(v) = name.strip_prefix("mom") {
+        s.walk.momentum_velocity = [v.contains('h'), v.contains('p')];
     } else {
         assert_eq!(name, "base", "unknown variant {name}");
     }
@@ -541,13 +575,19 @@ fn push_table_over_offsets() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
+    // `SEAWALK_PUSH_MODES`: `0` balancing alone, `1` with adaptation (a
+    // change to step adaptation alone leaves balancing alone as it was).
+    let modes: Vec<bool> = list("SEAWALK_PUSH_MODES", "0,1")
+        .split(',')
+        .map(|v| v == "1")
+        .collect();
     for v in variants.split(',') {
         for &off in &offsets {
             let mut line = format!("| {v} | {off:+.3} |");
             for (phase, sign) in push_rows() {
-                let mut figs = [0.0; 2];
-                for (k, adaptation) in [false, true].into_iter().enumerate() {
-                    figs[k] = scan_impulse(&model, &p, 40.0, 0.5, &|j| {
+                let mut figs = [f64::NAN; 2];
+                for adaptation in modes.iter().copied() {
+                    figs[usize::from(adaptation)] = scan_impulse(&model, &p, 40.0, 0.5, &|j| {
                         let mut s = push_table_spec(&p, phase, sign * j, adaptation);
                         s.pushes[0].start_s += off;
                         apply_variant(v, &mut s);
@@ -566,4 +606,61 @@ fn push_table_over_offsets() {
             eprintln!("{line}");
         }
     }
+}
+
+/// Newton-Euler about the CoM: the nominal momentum table's `dL/dσ` is the
+/// moment of the primitive's planned wrenches about the CoM (gravity has
+/// none), and the mirrored step has the same `L`.
+#[test]
+fn the_table_is_the_primitives_momentum_and_its_rate_is_the_wrench_moment() {
+    let model = Model::bundled();
+    let r = seawalk::walk::StepReference::new(&primitive(&model)).expect("reference");
+    let table = seawalk::walk::NominalMomentum::new(&model, &r, 1e-3);
+    let f = seawalk::walk::StepFrame::nominal(seawalk::model::Foot::Left, [0.0, 0.0]);
+    let mut right = f;
+    right.stance = seawalk::model::Foot::Right;
+    let (h, mut largest) = (1e-4, 0.0_f64);
+    for k in 1..20 {
+        let t = k as f64 * r.duration() / 20.0;
+        let l = |t: f64| {
+            let s = r.sample(&f, [t, 1.0, 0.0]);
+            let m = model.mass_matrix(&s.y);
+            seawalk::control::capture::momentum_about_com(
+                &(m.fixed_rows::<3>(0) * s.yd),
+                &s.y,
+                &model.com(&s.y),
+            )
+        };
+        let rate = (l(t + h) - l(t - h)) / (2.0 * h);
+        let s = r.sample(&f, [t, 1.0, 0.0]);
+        let c = model.com(&s.y);
+        let mut moment = 0.0;
+        for foot in seawalk::model::Foot::ALL {
+            let w = s.wrench[foot.index()];
+            let p = model.sole_pose(foot, &s.y);
+            moment += (p[1] - c[1]) * w[0] - (p[0] - c[0]) * w[1] + w[2];
+        }
+        assert!(
+            (rate - moment).abs() < 1e-3 * (1.0 + moment.abs()),
+            "t {t}: dL/dt {rate} vs wrench moment {moment}"
+        );
+        assert!(
+            (table.at(t) - l(t)).abs() < 1e-3 * (1.0 + l(t).abs()),
+            "t {t}"
+        );
+        let sr = r.sample(&right, [t, 1.0, 0.0]);
+        let lr = seawalk::control::capture::centroidal_angular_momentum(
+            &model.mass_matrix(&sr.y),
+            &sr.y,
+            &sr.yd,
+            &model.com(&sr.y),
+        );
+        assert!(
+            (lr - l(t)).abs() < 1e-9 * (1.0 + l(t).abs()),
+            "mirrored at {t}"
+        );
+        largest = largest.max(l(t).abs());
+    }
+    // Not a vacuous check: the primitive does swing its legs.
+    assert!(largest > 0.5, "largest |L| {largest}");
 }

@@ -18,7 +18,7 @@
 //! `docs/control.md`.
 use super::contact::ContactLimits;
 use crate::model::{Foot, Mat9, Model, Vec9};
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 /// The bound for both directions at one posture.
@@ -85,7 +85,13 @@ pub fn support(model: &Model, y: &Vec9, limits: &ContactLimits) -> (f64, f64, f6
 /// `M(y) yd`: they are the linear momentum and the angular momentum about
 /// the base origin `(y_0, y_1)`.
 pub fn centroidal_angular_momentum(m: &Mat9, y: &Vec9, yd: &Vec9, com: &Vector2<f64>) -> f64 {
-    let p = m.fixed_rows::<3>(0) * yd;
+    momentum_about_com(&(m.fixed_rows::<3>(0) * yd), y, com)
+}
+
+/// The angular momentum about the CoM `com` [N m s] from the base rows `p`
+/// of `M(y) ẏ` (linear momentum `x, z`, angular momentum about the base
+/// origin `(y_0, y_1)`): the base's moment moved to the CoM.
+pub fn momentum_about_com(p: &Vector3<f64>, y: &Vec9, com: &Vector2<f64>) -> f64 {
     p[2] - (com[1] - y[1]) * p[0] + (com[0] - y[0]) * p[1]
 }
 

@@ -100,6 +100,11 @@ pub struct WalkSettings {
     /// Scale of the force distribution's penalty on the trunk residual of
     /// (21) against the CoM's (default 1; `DistributionSettings::slack_scale`).
     pub trunk_priority: f64,
+    /// Step adaptation reads the CoM velocity without the angular
+    /// momentum's share, `ẋ + L / (m h)` against the nominal primitive's
+    /// ([`NominalMomentum`](super::NominalMomentum)): `[heuristic (17),
+    /// planner]` (default both false: `ẋ`).
+    pub momentum_velocity: [bool; 2],
 }
 
 impl WalkSettings {
@@ -126,6 +131,7 @@ impl Default for WalkSettings {
             measured_support: false,
             damping_ratio: crate::control::damping::XI_DEFAULT,
             trunk_priority: 1.0,
+            momentum_velocity: [false; 2],
         }
     }
 }
@@ -191,6 +197,10 @@ pub struct WalkController {
     /// The balancing controller's last output (diagnosis: requested
     /// torques, wrenches, saturation flags).
     last_control: Option<ControlOutput>,
+    /// The nominal primitive's `L(σ)` (when [`WalkSettings::momentum_velocity`] asks).
+    momentum: Option<super::NominalMomentum>,
+    /// `L / (m h)` of the last sensed state \[m/s\].
+    momentum_vx: f64,
 }
 
 impl WalkController {
@@ -232,7 +242,13 @@ impl WalkController {
         let ctl = BalanceController::new(model, bs)?;
         let heuristic = FootPlacement::new(&crate::planner::PlannerSettings::default());
         let omega = 1.0 / heuristic.b1;
+        let momentum = settings
+            .momentum_velocity
+            .contains(&true)
+            .then(|| super::NominalMomentum::new(model, pattern.reference(), 1e-3));
         Ok(WalkController {
+            momentum,
+            momentum_vx: 0.0,
             planner_stats: Rc::new(Cell::new(None)),
             mass: model.total_mass(),
             omega,
@@ -325,6 +341,32 @@ impl WalkController {
         }
     }
 
+    /// `(L - L_nominal(σ)) / (m h)` \[m/s\]: the CoM velocity error's
+    /// share that is only angular momentum (0 without the table).
+    fn momentum_error(&self, sigma: f64) -> f64 {
+        match &self.momentum {
+            Some(table) => {
+                self.momentum_vx
+                    - super::momentum_velocity(table.at(sigma), self.mass, self.com_h())
+            }
+            None => 0.0,
+        }
+    }
+
+    /// The planner's CoM height `g / ω²` \[m\].
+    fn com_h(&self) -> f64 {
+        self.model.gravity_accel() / (self.omega * self.omega)
+    }
+
+    /// `L / (m h)` at the sensed state, from the momentum the balancing
+    /// tick computed (used by the next tick).
+    fn note_momentum(&mut self, s: &Sensed, com: &Vector2<f64>) {
+        if let (Some(_), Some(o)) = (&self.momentum, &self.last_control) {
+            let l = crate::control::capture::momentum_about_com(&o.base_momentum, &s.y, com);
+            self.momentum_vx = super::momentum_velocity(l, self.mass, self.com_h());
+        }
+    }
+
     /// Narrows each loaded foot's CoP range to its measured contact.
     fn apply_measured_support(&mut self, s: &Sensed) {
         for i in 0..2 {
@@ -360,11 +402,17 @@ impl WalkController {
             vx: jm[0],
             err: [com_m[0] - com_d[0] - lag[0], jm[0] - jd[0] - lag[1]],
         };
+        let dv = self.momentum_error(out.sigma);
+        let [dv_heuristic, dv_plan] = self
+            .settings
+            .momentum_velocity
+            .map(|on| on as u8 as f64 * dv);
         if self.settings.replan {
-            self.replan_if_due(&out, &com, &soles);
+            self.replan_if_due(&out, &com, &soles, dv_plan);
         }
-        let adjust = self.heuristic_adjust(&out, com.err);
+        let adjust = self.heuristic_adjust(&out, [com.err[0], com.err[1] + dv_heuristic]);
         self.balance_tick(s, &desired);
+        self.note_momentum(s, &com_m);
         let fall = self.fall.update(&s.y, &soles, com_m, com_d);
         self.record_tick(s, &out, &soles, &com, adjust, fall);
         self.last_tick = Some(WalkTick {
@@ -407,18 +455,26 @@ impl WalkController {
     /// Step planner: at a touchdown, or when the capture-point error
     /// against the plan says the robot was pushed, plan from the measured
     /// CoM state (the new plan applies from the next tick).
-    fn replan_if_due(&mut self, out: &PatternOutput, com: &TickCom, soles: &[Vector3<f64>; 2]) {
+    /// `dv`: added to the measured CoM velocity (the angular momentum's share).
+    fn replan_if_due(
+        &mut self,
+        out: &PatternOutput,
+        com: &TickCom,
+        soles: &[Vector3<f64>; 2],
+        dv: f64,
+    ) {
         // The reference's CoM acceleration (sum of the planned f_x over m),
         // bounded by what friction allows.
         let xdd = ((out.desired.wrench[0][0] + out.desired.wrench[1][0]) / self.mass)
             .clamp(-REPLAN_XDD_BOUND, REPLAN_XDD_BOUND);
-        let cp = com.err[0] + com.err[1] / self.omega;
+        let cp = com.err[0] + (com.err[1] + dv) / self.omega;
         let push = self.pattern.replanner().is_some_and(|r| {
             let rs = r.settings();
-            rs.mid_step && cp.abs() > rs.push_threshold_m
+            let phase_ok = !rs.mid_step_dsp_only || out.phase == WalkPhase::Dsp;
+            rs.mid_step && phase_ok && cp.abs() > rs.push_threshold_m
         });
         if out.plan_due || push {
-            let state = [com.measured[0], com.vx, xdd];
+            let state = [com.measured[0], com.vx + dv, xdd];
             self.pattern
                 .replan(&self.model, state, soles, !out.plan_due);
             if let Some(r) = self.pattern.replanner() {

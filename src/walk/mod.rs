@@ -10,6 +10,7 @@ mod cot;
 mod error;
 pub mod experiment;
 mod fall;
+mod momentum;
 mod output;
 mod pattern;
 mod ramp;
@@ -24,6 +25,7 @@ pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
 pub use cot::{Cot, CotAccumulator};
 pub use error::WalkError;
 pub use fall::{FallDetector, FallLimits, FallState};
+pub use momentum::{momentum_velocity, NominalMomentum};
 pub use output::{com_svg, fig8_svg, footholds_svg, write_walk};
 pub use pattern::{
     integral_smooth_step, PatternGenerator, PatternInput, PatternOutput, PatternSettings, WalkPhase,

@@ -37,6 +37,13 @@ pub struct ReplanSettings {
     /// worse than planning at touchdowns only in three of the four rows of
     /// the push table; see docs/walking.md).
     pub mid_step: bool,
+    /// Mid-step plans only in the double support (default false: in both
+    /// phases); `mid_step` must be on too. The push experiment's step
+    /// adaptation uses both: over the table at push offsets 0 and +0.03 s
+    /// the mid-SSP backward row fell from 23.0 / 29.0 N s to 11.0 / 10.5
+    /// with plans in both phases, and rose to 23.5 / 29.5 with DSP plans
+    /// only (docs/walking.md).
+    pub mid_step_dsp_only: bool,
     /// Capture-point error `|e_x + ė_x / ω|` \[m\] beyond which a push is
     /// detected and the planner runs mid-step (default 0.015; the flat
     /// walk's tracking error stays below 3 mm).
@@ -55,6 +62,7 @@ impl Default for ReplanSettings {
     fn default() -> Self {
         ReplanSettings {
             mid_step: false,
+            mid_step_dsp_only: false,
             push_threshold_m: 0.015,
             min_interval_s: 0.1,
             blend_s: 0.1,

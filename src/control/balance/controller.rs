@@ -161,6 +161,7 @@ impl BalanceController {
 
         // Kinematics and dynamics at the sensed state.
         let (m, h, js) = self.model.mass_bias_sole_jacobians(&s.y, &s.yd);
+        let base_momentum = m.fixed_rows::<3>(0) * s.yd;
         let k = Sensed {
             jx: task_jacobian(&self.model, &s.y),
             m,
@@ -209,6 +210,7 @@ impl BalanceController {
             },
             residual_21: dist.residual,
             flags,
+            base_momentum,
         })
     }
 

@@ -115,6 +115,11 @@ pub struct ControlOutput {
     pub residual_21: Vector3<f64>,
     /// Exceptional events.
     pub flags: OutputFlags,
+    /// Base rows of the generalized momentum `M(y) ẏ` at the sensed state:
+    /// the linear momentum `(x, z)` [kg m/s] and the angular momentum about
+    /// the base origin [N m s] (from the mass matrix the tick computes
+    /// anyway; `capture::centroidal_angular_momentum` takes it to the CoM).
+    pub base_momentum: Vector3<f64>,
 }
 
 fn sized<'a>(field: &'static str, v: &'a [f64], n: usize) -> Result<&'a [f64], ControlError> {

@@ -57,15 +57,24 @@ pub fn push_spec(p: &Primitive, phase: PushPhase, impulse: f64) -> WalkSpec {
 }
 
 /// Step adaptation of a push run on or off: the heuristic (17), the MPC
-/// re-plan and the load transfer from the measured touchdown (an adapted
+/// re-plan, the load transfer from the measured touchdown (an adapted
 /// step often lands early, and the primitive would keep the load on the
 /// rear foot until `t_ssp`; measured with the planner and the heuristic:
-/// mid-SSP forward 8.5 -> 11.5 N s, DSP backward 9.5 -> 11.5). The other
-/// experiments leave the load transfer at the primitive's (the see-saw
-/// with it fell earlier, CoM x 0.63 m instead of 0.76).
+/// mid-SSP forward 8.5 -> 11.5 N s, DSP backward 9.5 -> 11.5), and a plan
+/// from the measured CoM state as soon as a push is detected in the double
+/// support (capture-point error against the plan above 15 mm,
+/// `ReplanSettings::mid_step_dsp_only`): a DSP push comes after that
+/// touchdown's plan, and without it nothing re-plans until the next
+/// touchdown (lowest ratio to balancing alone over the table 1.00 -> 1.18
+/// at push offsets 0 and +0.03 s; docs/walking.md). The other experiments
+/// leave both off (the see-saw with the load transfer fell earlier, CoM x
+/// 0.63 m instead of 0.76; the DSP plans were not measured there).
 pub fn set_push_adaptation(spec: &mut WalkSpec, on: bool) {
     spec.walk.set_adaptation(on);
     spec.pattern.early_load_transfer = on;
+    let r = &mut spec.walk.replan_settings;
+    r.mid_step = on;
+    r.mid_step_dsp_only = on;
 }
 
 /// The walk of one run of the push table: [`push_spec`] with
