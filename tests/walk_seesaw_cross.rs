@@ -67,7 +67,8 @@ fn sweep_primitive(model: &Model) -> seawalk::gait::Primitive {
 }
 
 /// The experiment's see-saw spec with the overrides in `SEAWALK_SEESAW_SET`
-/// (`key=value,...` of the touchdown options), so that one build compares
+/// (`key=value,...` of the touchdown options; `flat=1` first walks flat
+/// ground with the default settings instead), so that one build compares
 /// settings.
 fn swept_spec(start: f64, steps: usize) -> seawalk::walk::WalkSpec {
     let mut spec = seesaw_spec(start, steps);
@@ -76,6 +77,14 @@ fn swept_spec(start: f64, steps: usize) -> seawalk::walk::WalkSpec {
         let (k, v) = kv.split_once('=').expect("key=value");
         let x: f64 = v.parse().expect("a number");
         match k {
+            // Flat ground with the default settings (the keys after it
+            // change them): what a touchdown rule does where nothing is.
+            "flat" => {
+                if x != 0.0 {
+                    spec = seawalk::walk::WalkSpec::flat("flat", steps);
+                    spec.start_x = start;
+                }
+            }
             "step_down_fraction" => spec.pattern.step_down_fraction = x,
             "reach_down_speed" => spec.pattern.reach_down_speed = x,
             "touchdown_window_m" => spec.pattern.touchdown_window_m = x,
@@ -119,10 +128,13 @@ fn seesaw_over_start_positions() {
         crossed += usize::from(done);
         past += usize::from(most > SEESAW_END_X);
         sum += most;
+        let cot = m
+            .cot
+            .map_or([f64::NAN; 3], |c| [c.cot_link, c.cot_mech, c.cot_elec]);
         eprintln!(
             "start {start:+.2}: {:?} at {:.2} s, largest CoM x {most:.3} m, final {com_x:.3} m, \
-             {} touchdowns ({})",
-            m.status, m.duration_s, m.touchdowns, m.reason
+             {} touchdowns, CoT {:.3} / {:.3} / {:.2} ({})",
+            m.status, m.duration_s, m.touchdowns, cot[0], cot[1], cot[2], m.reason
         );
     }
     eprintln!(
@@ -195,8 +207,13 @@ fn seesaw_trace() {
                     line += &format!("| {:?} tau_m {:.0}", c.distribution, c.tau_m.amax());
                 }
                 let rs = self.inner.pattern().reach_scale();
+                let pg = self.inner.pattern();
+                let depth = pg
+                    .frame()
+                    .swing_lift
+                    .reach_depth(w.pattern.sigma, pg.reference().t_ssp());
                 line += &format!(
-                    " reach {} {:.2}/{:.2} knees {:+.2}/{:+.2}",
+                    " reach {} {:.2}/{:.2} depth {depth:.4} knees {:+.2}/{:+.2}",
                     u8::from(w.pattern.reached),
                     rs[0],
                     rs[1],
