@@ -46,19 +46,25 @@ pub fn python_json<T: serde::de::DeserializeOwned>(
         what: format!("Ipopt baseline: `{py} {}`", script.display()),
         reason,
     };
-    let mut child = Command::new(&py)
+    // The request goes through a file, not a pipe: an interpreter that
+    // exits before reading it (no casadi, say) would otherwise end this
+    // process by SIGPIPE (its default action is restored in main) instead
+    // of reporting the interpreter's own error.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!(
+        "seawalk-request-{}-{call}-{name}.json",
+        std::process::id()
+    ));
+    let stdin = std::fs::File::create(&path)
+        .and_then(|mut f| f.write_all(request.to_string().as_bytes()))
+        .and_then(|()| std::fs::File::open(&path));
+    let _ = std::fs::remove_file(&path);
+    let out = Command::new(&py)
         .arg(&script)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
+        .stdin(stdin.map_err(|e| err(format!("{}: {e}", path.display())))?)
+        .output()
         .map_err(|e| err(e.to_string()))?;
-    if let Some(mut stdin) = child.stdin.take() {
-        stdin
-            .write_all(request.to_string().as_bytes())
-            .map_err(|e| err(e.to_string()))?;
-    }
-    let out = child.wait_with_output().map_err(|e| err(e.to_string()))?;
     if !out.status.success() {
         let msg = String::from_utf8_lossy(&out.stderr);
         return Err(err(msg.lines().last().unwrap_or("failed").trim().into()));
