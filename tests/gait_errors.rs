@@ -1,5 +1,6 @@
 //! Bad gait settings and unreachable steps give clear errors, never a panic.
-use seawalk::gait::{GaitError, GaitOcp, GaitSettings};
+use seawalk::gait::{initial_guess, Curves, GaitError, GaitOcp, GaitSettings};
+use seawalk::model::Foot;
 use seawalk::model::Model;
 
 #[test]
@@ -72,6 +73,37 @@ fn an_unreachable_step_is_an_error_naming_the_time() {
     let e = GaitOcp::new(&model, s, None).unwrap_err();
     assert!(matches!(e, GaitError::Unreachable { .. }), "{e}");
     assert!(e.to_string().contains("cannot reach"), "{e}");
+}
+
+/// Trunk height of the default guess at mid-SSP, above the stance sole.
+fn guess_height(l: f64) -> f64 {
+    let s = GaitSettings {
+        step_length: l,
+        ..Default::default()
+    };
+    let curves = Curves::new(&s).unwrap();
+    let c = curves.expand(&initial_guess(&curves, &s));
+    curves.trunk().eval(&c.trunk[1], 0.5 * s.t_ssp, 0)
+}
+
+/// Steps the nominal-height guess reaches keep it exactly (2 cm below the
+/// nominal standing height); 0.48 m, out of its reach, gets a lower trunk
+/// that the OCP accepts.
+#[test]
+fn only_an_out_of_reach_step_gets_a_lowered_guess() {
+    let model = Model::bundled();
+    let ny = model.nominal_posture();
+    let nominal = ny[1] - model.sole_pose(Foot::Left, &ny)[1] - 0.02;
+    for k in 0..=22 {
+        let l = 0.02 * k as f64;
+        assert!((guess_height(l) - nominal).abs() < 1e-12, "L {l}");
+    }
+    assert!(guess_height(0.48) < nominal - 0.01);
+    let s = GaitSettings {
+        step_length: 0.48,
+        ..Default::default()
+    };
+    assert!(GaitOcp::new(&model, s, None).is_ok());
 }
 
 #[test]

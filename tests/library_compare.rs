@@ -49,17 +49,14 @@ fn an_unreachable_last_speed_is_an_infeasible_row_with_its_reason() {
     let model = Model::bundled();
     let s = library_common::coarse();
     let alone = compare_actuation(&model, &s, &[0.1], &|| {}).unwrap();
-    let c = compare_actuation(&model, &s, &[0.1, 0.8], &|| {}).unwrap();
+    let c = compare_actuation(&model, &s, &[0.1, 1.5], &|| {}).unwrap();
     assert_eq!(c.rows.len(), 2);
     assert_eq!(c.rows[0], alone.rows[0]);
     let r = &c.rows[1];
     assert!(!r.sea_feasible && !r.rigid_feasible, "{r:?}");
     for why in [&r.sea_reason, &r.rigid_reason] {
         let why = why.as_deref().unwrap_or_default();
-        assert!(
-            why.contains("cannot reach") && why.contains("0.64"),
-            "{why}"
-        );
+        assert!(why.contains("cannot reach") && why.contains("1.2"), "{why}");
     }
     assert_eq!((r.sea_status, r.sea_peak_motor_speed), (None, None));
     assert_eq!(c.fastest_sea_feasible, Some(0.1));
