@@ -25,7 +25,7 @@ const LOWERINGS: [f64; 16] = [
 /// (rising h per step), upright; the swing sole moves from (-L, -h) to (L, h) and
 /// rises 5 cm + |h| on a smooth arc on top of that. When the kernel cannot
 /// evaluate that guess (the legs do not reach the soles), the trunk is
-/// lowered by the first of [`LOWERINGS`] whose guess evaluates everywhere;
+/// lowered by the first of `LOWERINGS` whose guess evaluates everywhere;
 /// if none does, the nominal guess is returned and the OCP reports the step
 /// unreachable.
 pub fn initial_guess(curves: &Curves, s: &GaitSettings) -> Vec<f64> {

@@ -269,7 +269,7 @@ pub fn compare_actuation(
 
 /// [`compare_actuation`], and with `fastest = Some(resolution)` the
 /// bisection for the fastest feasible speed of each actuation
-/// ([`super::fastest`]) after its sweep.
+/// (`library::fastest`) after its sweep.
 pub fn compare_actuation_with(
     model: &Model,
     base: &GaitSettings,
