@@ -19,6 +19,7 @@ mod reference;
 mod replan;
 mod run;
 mod scene;
+mod sequence;
 mod swing;
 
 pub use controller::{Touchdown, WalkController, WalkSettings, WalkTick};
@@ -32,8 +33,11 @@ pub use pattern::{
 };
 pub use ramp::{bump, smooth_step, Ramp};
 pub use record::{TraceRow, WalkRecord};
-pub use reference::{mirror, RefSample, StepFrame, StepReference, Warp, MIN_KNEE_RAD};
+pub use reference::{
+    mirror, RefSample, StepFrame, StepReference, Warp, BLEND_DEGREE, MIN_KNEE_RAD,
+};
 pub use replan::{ReplanInput, ReplanSettings, ReplanStats, StepReplanner, SwingRetarget};
 pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
 pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};
+pub use sequence::{library_reference, Selection, SequenceRecord, SequenceStats, StepSequence};
 pub use swing::SwingLift;

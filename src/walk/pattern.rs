@@ -29,6 +29,7 @@
 use super::ramp::{smooth_step, Ramp};
 use super::reference::{largest_reached, RefSample, StepFrame, StepReference, Warp};
 use super::replan::{ReplanInput, ReplanSettings, StepReplanner, SwingRetarget};
+use super::sequence::StepSequence;
 use super::swing::SwingLift;
 use crate::control::balance::DesiredSample;
 use crate::gait::N_END;
@@ -266,6 +267,11 @@ pub struct PatternGenerator {
     reached: bool,
     /// Reach drop of the trunk \[m\] and the time it was set \[s\].
     drop: [f64; 2],
+    /// The step tasks and the primitive per step (None: primitive 0 alone).
+    sequence: Option<StepSequence>,
+    /// Commanded step length of the current step minus its primitive's
+    /// \[m\]: a swing-sole offset under the planner's foothold difference.
+    choice_offset: f64,
 }
 
 impl PatternGenerator {
@@ -312,6 +318,8 @@ impl PatternGenerator {
             reach_scale: [1.0; 2],
             reached: true,
             drop: [0.0; 2],
+            sequence: None,
+            choice_offset: 0.0,
         };
         let y0 = g.initial_posture();
         g.static_wrench[0] = static_balance(model, &y0).1;
@@ -348,6 +356,18 @@ impl PatternGenerator {
         let v_des = r.step_length() / r.duration();
         self.replan = Some(StepReplanner::new(ps, settings, v_des)?);
         Ok(())
+    }
+
+    /// Walks the step tasks of `sequence` (a primitive of the reference
+    /// chosen per step and blended into inside the SSP) instead of
+    /// primitive 0 alone; set before the walk starts.
+    pub fn set_sequence(&mut self, sequence: StepSequence) {
+        self.sequence = Some(sequence);
+    }
+
+    /// The step tasks, when walking a sequence.
+    pub fn sequence(&self) -> Option<&StepSequence> {
+        self.sequence.as_ref()
     }
 
     /// The planner coupling, when enabled.
@@ -405,25 +425,32 @@ impl PatternGenerator {
             return false;
         };
         let r = &self.reference;
-        let (t_ssp, t_dsp, l) = (r.t_ssp(), r.t_dsp(), r.step_length());
+        let f = self.step.frame;
+        let (t_ssp, t_dsp) = (r.t_ssp(), r.t_dsp());
+        let (l_off, l_on) = (r.lift_off_length(&f), r.landing_length(&f));
         let sigma = self.last_sigma;
         let t = self.step.t0 + sigma;
         if push && !rp.may_plan(t) {
             return false;
         }
-        let f = self.step.frame;
         let st = f.stance.index();
         let o = f.origin[0];
         let (phase, t_in, measured, nominal) = if self.step.touched {
             let t_in = (sigma - t_ssp).clamp(0.0, t_dsp - 1e-6);
-            (Phase::Dsp, t_in, [soles[1 - st].x, soles[st].x], [o + l, o])
+            (
+                Phase::Dsp,
+                t_in,
+                [soles[1 - st].x, soles[st].x],
+                [o + l_on, o],
+            )
         } else {
             if sigma > t_ssp - rp.settings().freeze_s {
                 return false;
             }
-            (Phase::Ssp, sigma, [soles[st].x, o - l], [o, o - l])
+            (Phase::Ssp, sigma, [soles[st].x, o - l_off], [o, o - l_off])
         };
-        let nf = StepFrame::nominal(f.stance, f.origin);
+        let [p_off, p_on] = f.primitives;
+        let nf = StepFrame::nominal(f.stance, f.origin).blending(p_off, p_on);
         let ns = r.sample(&nf, [sigma, 1.0, 0.0]);
         let m = model.total_mass();
         let com_n = [
@@ -445,7 +472,8 @@ impl PatternGenerator {
             return false;
         };
         if phase == Phase::Ssp {
-            self.swing_plan.retarget(sigma, foothold);
+            self.swing_plan
+                .retarget(sigma, self.choice_offset + foothold);
         } else {
             // The next step is anchored at the measured front sole, so its
             // target moves by the difference of the planned steps, not of
@@ -500,9 +528,10 @@ impl PatternGenerator {
     pub fn stance(&self) -> Foot {
         self.step.frame.stance
     }
-    /// Nominal touchdown x of the current swing foot \[m\] (without adjustment).
+    /// Nominal touchdown x of the current swing foot \[m\] (its landing
+    /// primitive's, without adjustment).
     pub fn nominal_touchdown_x(&self) -> f64 {
-        self.step.frame.origin[0] + self.reference.step_length()
+        self.step.frame.origin[0] + self.reference.landing_length(&self.step.frame)
     }
 
     /// Whether a swing sole at `x` is within the touchdown window of its
@@ -849,7 +878,7 @@ impl PatternGenerator {
         let old = self.step.frame;
         let old_t0 = self.step.t0;
         let t_ssp = self.reference.t_ssp();
-        let l = self.reference.step_length();
+        let l = self.reference.landing_length(&old);
         let new_stance = old.stance.other();
         let m = input.soles[new_stance.index()];
         let origin = [m.x, m.y];
@@ -870,7 +899,16 @@ impl PatternGenerator {
                 dx += shift / self.com_per_trunk;
             }
         }
-        self.swing_plan.reset(self.next_plan);
+        // The step task: the commanded length plus the plan's foothold
+        // difference picks the landing primitive; what its own length
+        // leaves stays a swing-sole offset.
+        let from = old.primitives[1];
+        let (to, offset) = match self.sequence.as_mut() {
+            Some(seq) => seq.choose(self.step.index + 1, self.next_plan, from),
+            None => (from, 0.0),
+        };
+        self.choice_offset = offset;
+        self.swing_plan.reset(offset + self.next_plan);
         self.next_plan = 0.0;
         // The reach drop at the old step's end is taken over by the
         // continuity offset, which ramps it out over the SSP.
@@ -918,6 +956,7 @@ impl PatternGenerator {
                 swing_extra: [0.0; N_END],
                 touch: f64::INFINITY,
                 trunk_drop: [0.0; 2],
+                primitives: [from, to],
             },
             t0,
             touched: false,

@@ -1,8 +1,16 @@
-//! One step primitive as a reference generator: the whole-body trajectory
+//! Step primitives as a reference generator: the whole-body trajectory
 //! `y, ẏ, ÿ` and the planned foot wrenches at any time of the step, placed
 //! in the world at the stance sole, mirrored for a right-foot stance, with
 //! smooth offsets of the trunk and of the swing sole and an optional time
 //! warp (start and stop).
+//!
+//! The reference holds every primitive of the walk (loaded before it
+//! starts, so sampling allocates nothing). A step lifts off with one and
+//! lands with another: inside the SSP the decision curves blend (14),
+//! `f = β f_from + (1 - β) f_to` with the library's C⁴ `β` and its
+//! derivatives by the Leibniz rule, as [`crate::library::Blend`] does, so
+//! the legs, the planned wrenches and `α` stay one consistent whole-body
+//! motion. With `from == to` the sample is the single primitive's.
 //!
 //! The offsets go into the generated chain kernel's input (the trunk and
 //! swing-sole curves and their derivatives 1..4), so the legs follow from
@@ -11,7 +19,10 @@
 //! whole-body motion, not a patched joint trajectory.
 use super::ramp::Ramp;
 use super::swing::SwingLift;
-use crate::gait::{Coefficients, Curves, GaitError, Primitive, N_END, N_U, W, Y, YD, YDD};
+use crate::gait::{
+    Coefficients, Curves, GaitError, GaitSettings, Primitive, N_END, N_U, W, Y, YD, YDD,
+};
+use crate::library::Beta;
 use crate::model::{Foot, Vec9};
 use nalgebra::Vector3;
 
@@ -47,6 +58,9 @@ pub struct StepFrame {
     /// at the edge of its reach back inside it (the pattern generator's
     /// reach drop), ramped out by the next step's continuity offset.
     pub trunk_drop: [f64; 2],
+    /// The primitive (slot of the [`StepReference`]) the step lifts off
+    /// with, and the one it lands with; the SSP blends between them (14).
+    pub primitives: [usize; 2],
 }
 
 impl StepFrame {
@@ -62,6 +76,15 @@ impl StepFrame {
             swing_extra: [0.0; N_END],
             touch: f64::INFINITY,
             trunk_drop: [0.0; 2],
+            primitives: [0, 0],
+        }
+    }
+
+    /// The same frame blending from primitive `from` into `to`.
+    pub fn blending(self, from: usize, to: usize) -> StepFrame {
+        StepFrame {
+            primitives: [from, to],
+            ..self
         }
     }
 }
@@ -85,12 +108,24 @@ pub struct RefSample {
     pub alpha: f64,
 }
 
-/// A primitive ready to be sampled (no allocation per sample).
+/// One primitive of the reference: its curves (the swing-sole ends and
+/// the trunk's cyclic shift depend on its step length) and coefficients.
 #[derive(Debug, Clone)]
-pub struct StepReference {
+struct Slot {
     curves: Curves,
     coeffs: Coefficients,
-    step_length: f64,
+}
+
+/// Degree of the blending weight `β` (the library's default: `τ_m`
+/// continuous across the blend's seams).
+pub const BLEND_DEGREE: usize = 5;
+
+/// Primitives ready to be sampled (no allocation per sample).
+#[derive(Debug, Clone)]
+pub struct StepReference {
+    slots: Vec<Slot>,
+    /// The blending weight over its window inside the SSP.
+    beta: Beta,
     t_ssp: f64,
     t_dsp: f64,
     /// Largest joint speed and acceleration a reached sample may ask for
@@ -99,27 +134,78 @@ pub struct StepReference {
 }
 
 impl StepReference {
-    /// From a loaded primitive (its settings rebuild the splines).
+    /// From a loaded primitive (its settings rebuild the splines); it is
+    /// primitive 0, and the blend window is the whole SSP.
     pub fn new(p: &Primitive) -> Result<StepReference, GaitError> {
-        let curves = Curves::new(&p.settings)?;
-        let c = p.coefficients();
-        let ok = c.trunk.iter().all(|v| v.len() == curves.trunk().n_coeffs())
-            && c.swing.iter().all(|v| v.len() == curves.swing().n_coeffs());
-        if !ok {
-            return Err(GaitError::InvalidSetting {
-                field: "splines",
-                value: c.trunk[0].len() as f64,
-                reason: "the primitive's coefficient counts do not match its settings".into(),
-            });
-        }
+        Self::from_coefficients(&p.settings, p.coefficients())
+    }
+
+    /// From `settings` and full spline `coeffs` (e.g. a library's
+    /// prediction): primitive 0, blend window the whole SSP.
+    pub fn from_coefficients(
+        settings: &GaitSettings,
+        coeffs: Coefficients,
+    ) -> Result<StepReference, GaitError> {
+        let slot = slot(settings, coeffs)?;
+        let (t_ssp, t_dsp) = (settings.t_ssp, settings.t_dsp);
         Ok(StepReference {
-            curves,
-            coeffs: c,
-            step_length: p.step_length,
-            t_ssp: p.timing.t_ssp,
-            t_dsp: p.timing.t_dsp,
+            slots: vec![slot],
+            beta: blend_weight(t_ssp, [0.0, 1.0])?,
+            t_ssp,
+            t_dsp,
             joint_bounds: [f64::INFINITY; 2],
         })
+    }
+
+    /// Adds a primitive of the same timing (`settings` and full spline
+    /// `coeffs`, e.g. a library's prediction); returns its slot.
+    pub fn add(
+        &mut self,
+        settings: &GaitSettings,
+        coeffs: Coefficients,
+    ) -> Result<usize, GaitError> {
+        let first = &self.slots[0].curves;
+        let same = (settings.t_ssp, settings.t_dsp) == (self.t_ssp, self.t_dsp)
+            && settings.trunk_coeffs == first.trunk().n_coeffs()
+            && settings.swing_coeffs == first.swing().n_coeffs()
+            && settings.degree == first.trunk().degree();
+        if !same {
+            return Err(GaitError::InvalidSetting {
+                field: "t_ssp",
+                value: settings.t_ssp,
+                reason: "a primitive of the walk differs in timing or splines from the first"
+                    .into(),
+            });
+        }
+        self.slots.push(slot(settings, coeffs)?);
+        Ok(self.slots.len() - 1)
+    }
+
+    /// Adds a loaded primitive ([`Self::add`]).
+    pub fn add_primitive(&mut self, p: &Primitive) -> Result<usize, GaitError> {
+        self.add(&p.settings, p.coefficients())
+    }
+
+    /// The blend (14) runs over `[start, end]` (fractions of the SSP,
+    /// `0 <= start < end <= 1`; default the whole SSP).
+    pub fn with_blend_window(mut self, window: [f64; 2]) -> Result<StepReference, GaitError> {
+        self.beta = blend_weight(self.t_ssp, window)?;
+        Ok(self)
+    }
+
+    /// The blending weight `β`.
+    pub fn beta(&self) -> &Beta {
+        &self.beta
+    }
+
+    /// Number of primitives held.
+    pub fn n_primitives(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Step length of primitive `i` \[m\].
+    pub fn step_length_of(&self, i: usize) -> f64 {
+        self.slots[i].curves.step_length()
     }
 
     /// A sample counts as reached only while every joint speed is at most
@@ -142,9 +228,21 @@ impl StepReference {
         s.is_reached() && (3..9).all(|j| s.yd[j].abs() <= v && s.ydd[j].abs() <= a)
     }
 
-    /// Step length L \[m\] (the stance-to-touchdown distance).
+    /// Step length L \[m\] (the stance-to-touchdown distance) of
+    /// primitive 0, the walk's first.
     pub fn step_length(&self) -> f64 {
-        self.step_length
+        self.step_length_of(0)
+    }
+
+    /// Step length at which `frame`'s swing sole lands \[m\].
+    pub fn landing_length(&self, frame: &StepFrame) -> f64 {
+        self.step_length_of(frame.primitives[1])
+    }
+
+    /// Step length at which `frame`'s swing sole lifts off (it starts at
+    /// `-L`) \[m\].
+    pub fn lift_off_length(&self, frame: &StepFrame) -> f64 {
+        self.step_length_of(frame.primitives[0])
     }
     /// Single-support duration \[s\].
     pub fn t_ssp(&self) -> f64 {
@@ -162,7 +260,7 @@ impl StepReference {
     /// The raw kernel outputs at primitive time `t` with the frame's offsets.
     pub fn outputs(&self, frame: &StepFrame, t: f64) -> [f64; crate::gait::N_OUT] {
         let t = t.clamp(0.0, self.duration());
-        let mut u: [f64; N_U] = self.curves.input(&self.coeffs, t);
+        let mut u = self.curves_input(frame.primitives, t);
         let lift = frame.swing_lift.derivs(t, self.t_ssp);
         let reach = frame.swing_lift.trunk_derivs(t, self.t_ssp);
         for k in 0..N_END {
@@ -193,6 +291,33 @@ impl StepReference {
         out
     }
 
+    /// The decision curves' kernel input at primitive time `t`, blended
+    /// (14) from primitive `from` into `to`: `f = f_to + β (f_from - f_to)`,
+    /// its `k`-th derivative by the Leibniz rule. Outside the window (β
+    /// 0 or 1 with every derivative zero) it is one primitive's exactly.
+    fn curves_input(&self, [from, to]: [usize; 2], t: f64) -> [f64; N_U] {
+        let one = |i: usize| self.slots[i].curves.input(&self.slots[i].coeffs, t);
+        let b = self.beta.eval(t);
+        if from == to || b == [0.0; N_END] {
+            return one(to);
+        }
+        if b == [1.0, 0.0, 0.0, 0.0, 0.0] {
+            return one(from);
+        }
+        let (u1, mut u) = (one(from), one(to));
+        for base in [0, 15] {
+            for a in 0..3 {
+                let d: [f64; N_END] =
+                    std::array::from_fn(|k| u1[base + 3 * k + a] - u[base + 3 * k + a]);
+                for k in 0..N_END {
+                    let s: f64 = (0..=k).map(|j| BINOM[k][j] * b[j] * d[k - j]).sum();
+                    u[base + 3 * k + a] += s;
+                }
+            }
+        }
+        u
+    }
+
     /// The stance foot's load share `[α, α̇, α̈]` at primitive time `t`:
     /// the primitive's, or after an early touchdown (`frame.touch <
     /// t_ssp`) the same profile moved to start at the touchdown and
@@ -201,14 +326,14 @@ impl StepReference {
         let a = frame.touch;
         let t_end = self.duration();
         if !(a < self.t_ssp && a < t_end) {
-            return self.curves.alpha(t.clamp(0.0, t_end));
+            return self.slots[0].curves.alpha(t.clamp(0.0, t_end));
         }
         if t <= a {
             return [1.0, 0.0, 0.0];
         }
         let c = self.t_dsp / (t_end - a);
         let tau = (self.t_ssp + (t.min(t_end) - a) * c).min(t_end);
-        let al = self.curves.alpha(tau);
+        let al = self.slots[0].curves.alpha(tau);
         [al[0], al[1] * c, al[2] * c * c]
     }
 
@@ -239,6 +364,52 @@ impl StepReference {
             alpha,
         }
     }
+}
+
+/// Binomial coefficients `C(k, j)`, `k <= 4` (Leibniz rule of the blend).
+const BINOM: [[f64; N_END]; N_END] = [
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0, 0.0, 0.0],
+    [1.0, 2.0, 1.0, 0.0, 0.0],
+    [1.0, 3.0, 3.0, 1.0, 0.0],
+    [1.0, 4.0, 6.0, 4.0, 1.0],
+];
+
+/// One primitive's slot, its coefficient counts checked against `settings`.
+fn slot(settings: &GaitSettings, coeffs: Coefficients) -> Result<Slot, GaitError> {
+    let curves = Curves::new(settings)?;
+    let ok = coeffs
+        .trunk
+        .iter()
+        .all(|v| v.len() == curves.trunk().n_coeffs())
+        && coeffs
+            .swing
+            .iter()
+            .all(|v| v.len() == curves.swing().n_coeffs());
+    if !ok {
+        return Err(GaitError::InvalidSetting {
+            field: "splines",
+            value: coeffs.trunk[0].len() as f64,
+            reason: "the primitive's coefficient counts do not match its settings".into(),
+        });
+    }
+    Ok(Slot { curves, coeffs })
+}
+
+/// `β` of [`BLEND_DEGREE`] over `window` (fractions of an SSP of `t_ssp`).
+fn blend_weight(t_ssp: f64, [a, b]: [f64; 2]) -> Result<Beta, GaitError> {
+    if !((0.0..1.0).contains(&a) && b > a && b <= 1.0) {
+        return Err(GaitError::InvalidSetting {
+            field: "blend_window",
+            value: a,
+            reason: format!("[{a}, {b}]: need 0 <= start < end <= 1 (fractions of the SSP)"),
+        });
+    }
+    Beta::new(BLEND_DEGREE, a * t_ssp, b * t_ssp).map_err(|e| GaitError::InvalidSetting {
+        field: "blend_window",
+        value: a,
+        reason: e.to_string(),
+    })
 }
 
 /// Smallest knee angle of a sample the legs are taken to reach \[rad\].
