@@ -80,3 +80,30 @@ fn negative_curvature_below_the_slack_is_shifted_not_passed_as_semidefinite() {
     );
     assert!(r.iterations <= 30, "{} iterations", r.iterations);
 }
+
+/// The inertia correction's memory (Ipopt's next shift starts from a third
+/// of the last one) is per solve: a second solve of the same problem on the
+/// same solver repeats the first bit for bit, shifts included. Before the
+/// reset it started its shifts from the first solve's last one.
+#[test]
+fn a_reused_solver_repeats_a_solve_that_needs_an_inertia_correction() {
+    let set = SqpSettings::default()
+        .qp_method(QpMethod::DenseActiveSet)
+        .record_history(true);
+    let mut solver = Solver::new(hidden_negative_curvature(), set).expect("valid problem");
+    let first = solver.solve().clone();
+    assert_eq!(first.status, SqpStatus::Solved, "{first:?}");
+    let shifts = |r: &seawalk::sqp::SqpResult| -> Vec<u64> {
+        r.history.iter().map(|h| h.delta.to_bits()).collect()
+    };
+    assert!(
+        shifts(&first).iter().any(|&d| f64::from_bits(d) > 0.0),
+        "the test needs a solve with an inertia correction"
+    );
+    let second = solver.solve().clone();
+    assert_eq!(shifts(&second), shifts(&first), "the shifts differ");
+    assert_eq!(second.iterations, first.iterations);
+    let bits = |v: &[f64]| -> Vec<u64> { v.iter().map(|x| x.to_bits()).collect() };
+    assert_eq!(bits(&second.x), bits(&first.x), "the solutions differ");
+    assert_eq!(bits(&second.lambda_g), bits(&first.lambda_g));
+}

@@ -703,6 +703,15 @@ impl HessianWork {
         true
     }
 
+    /// Forget the shifts of earlier solves (the inertia correction's and
+    /// the failed-search schedule's last values, where their next sequences
+    /// start): a solve of a reused solver then depends only on its start,
+    /// not on what the solver solved before.
+    pub fn reset_shifts(&mut self) {
+        (self.rho, self.delta, self.delta_last) = (0.0, 0.0, 0.0);
+        (self.extra, self.extra_last) = (0.0, 0.0);
+    }
+
     /// A step was accepted: the extra shift (if any) is remembered as the
     /// next failure's start and removed.
     pub fn clear_extra(&mut self) {

@@ -114,7 +114,7 @@ impl<P: Problem> Solver<P> {
             return self.finish(st, 0, 1.0, t0);
         }
         self.hess.bfgs_reset();
-        self.hess.extra = 0.0;
+        self.hess.reset_shifts();
         self.qp.seed(&self.lam_g0, &self.lam_x0);
         self.initial_multipliers();
         if self.settings.verbose {
