@@ -1,10 +1,17 @@
 //! Walking from the primitive library: the reference blends (14) from the
 //! current primitive into the next inside the SSP and is C² across the
 //! blend's seams and across the step boundary; with equal primitives it is
-//! the single primitive's reference bit for bit.
+//! the single primitive's reference bit for bit. A walk from the library at
+//! one entry is the single primitive's walk; a walk whose commanded step
+//! changes blends through the library without a fall.
 use seawalk::library::{Library, Task};
 use seawalk::model::Foot;
-use seawalk::walk::{library_reference, RefSample, Selection, StepFrame, StepReference};
+use seawalk::sim::simulation::Recording;
+use seawalk::walk::experiment::change_schedule;
+use seawalk::walk::{
+    blend_margins, library_reference, run_sequence_walk, run_walk, RefSample, Selection, StepFrame,
+    StepReference, StepSequence, WalkSpec, WalkStatus,
+};
 
 mod library_common;
 use library_common::shared;
@@ -128,4 +135,97 @@ fn equal_primitives_give_the_single_primitive_reference_bit_for_bit() {
             assert_eq!(s, at(&twice, &f.blending(0, second), t), "t {t}");
         }
     }
+}
+
+/// A short flat walk from the library (`commanded` per step) with step
+/// adaptation, unrecorded.
+fn library_walk(lib: &Library, commanded: Vec<f64>, steps: usize) -> seawalk::walk::WalkResult {
+    let model = lib.model().clone();
+    let r = library_reference(lib, Selection::Predict { grid: 0.01 }, commanded[0]).unwrap();
+    let seq = StepSequence::new(&r, commanded).unwrap();
+    let spec = WalkSpec::flat("library-walk", steps);
+    run_sequence_walk(&model, r, seq, &spec, Recording::Off, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn a_library_walk_at_one_entry_is_the_single_primitive_walk() {
+    let lib = lib();
+    let steps = 8;
+    let from_lib = library_walk(&lib, vec![0.14], steps);
+    let p = lib.primitive(Task::new(0.14, 0.0)).unwrap();
+    let spec = WalkSpec::flat("library-walk", steps);
+    let single = run_walk(lib.model(), &p, &spec, Recording::Off, &mut |_| {}).unwrap();
+    let (a, b) = (&from_lib.metrics, &single.metrics);
+    let rep = a.library.as_ref().unwrap();
+    eprintln!(
+        "library {:?} {:.4} m, single {:?} {:.4} m; {:?}",
+        a.status, a.distance_m, b.status, b.distance_m, rep.stats
+    );
+    assert_eq!(b.status, WalkStatus::Completed, "{}", b.reason);
+    assert_eq!(rep.stats.choices, steps);
+    assert_eq!(
+        rep.stats.blended_steps, 0,
+        "the planner's differences stay under 5 mm"
+    );
+    assert_eq!(rep.stats.clamped, 0);
+    assert_eq!(a.status, b.status);
+    assert_eq!(a.distance_m, b.distance_m);
+    assert_eq!(a.cot.map(|c| c.cot_elec), b.cot.map(|c| c.cot_elec));
+    assert_eq!(from_lib.outcome.final_y, single.outcome.final_y);
+}
+
+#[test]
+fn a_library_walk_changes_speed_through_blends_without_a_fall() {
+    let lib = lib();
+    // To 0.15 m, a prediction inside the library's range (0.12-0.16 m), so
+    // no step is clamped.
+    let commanded = change_schedule(0.12, 0.15, 2, 4);
+    let steps = commanded.len();
+    let r = library_walk(&lib, commanded, steps);
+    let m = &r.metrics;
+    let rep = m.library.as_ref().unwrap();
+    eprintln!(
+        "change: {:?} {:.3} m, {} touchdowns, CoM err max {:?}, {:?}",
+        m.status, m.distance_m, m.touchdowns, m.com_error_max_m, rep.stats
+    );
+    assert_eq!(m.status, WalkStatus::Completed, "{}", m.reason);
+    assert_eq!(rep.stats.choices, steps);
+    assert!(rep.stats.blended_steps >= 2, "{:?}", rep.stats);
+    assert_eq!(rep.stats.clamped, 0);
+    assert!(rep.stats.max_residual_m <= 0.0051 + 0.01, "{:?}", rep.stats);
+    // The walk got faster: the last steps are 0.15 m long.
+    let td = &r.record.touchdowns;
+    let last = td[td.len() - 1].measured_x - td[td.len() - 2].measured_x;
+    assert!((last - 0.15).abs() < 0.01, "last step {last} m");
+    let rec = r.sequence.as_ref().unwrap();
+    let blends = rec.blends();
+    assert!(!blends.is_empty());
+    let margins = blend_margins(&lib, rec, [0.0, 1.0]).unwrap();
+    for b in &margins {
+        eprintln!(
+            "blend {} -> {}: within {} (min rel {:.3}, {:?}), peak tau_m {:.1} Nm, thetad {:.2} rad/s",
+            b.from_m, b.to_m, b.within_limits, b.min_relative_margin, b.worst_group, b.peak_motor[0], b.peak_motor[1]
+        );
+        assert!(b.peak_motor.iter().all(|v| v.is_finite() && *v > 0.0));
+        assert!(!b.groups.is_empty());
+    }
+}
+
+#[test]
+fn a_step_asked_beyond_the_library_is_clamped_and_counted() {
+    let lib = lib();
+    let r = library_reference(&lib, Selection::Nearest, 0.14).unwrap();
+    let mut seq = StepSequence::new(&r, vec![0.14, 0.30]).unwrap();
+    let longest = (0..3)
+        .find(|&i| (r.step_length_of(i) - 0.16).abs() < 1e-12)
+        .unwrap();
+    assert_eq!(seq.choose(1, 0.004, 0), (0, 0.0));
+    let (i, offset) = seq.choose(2, -0.01, 0);
+    assert_eq!(i, longest);
+    assert!((offset - 0.14).abs() < 1e-12, "{offset}");
+    let s = seq.record().borrow().stats;
+    assert_eq!((s.choices, s.clamped, s.blended_steps), (2, 1, 1));
+    assert!((s.max_residual_m - 0.13).abs() < 1e-12);
+    assert!(StepSequence::new(&r, vec![]).is_err());
+    assert!(StepSequence::new(&r, vec![f64::NAN]).is_err());
 }

@@ -27,6 +27,10 @@ pub enum ExperimentName {
     Speed,
     /// The flat walk with the plant's masses +-10 % and sensor noise.
     Mismatch,
+    /// A flat walk from --library whose commanded step changes from
+    /// --step-length to --change-to, each step's primitive chosen from the
+    /// library and blended (14) into inside the SSP.
+    SpeedChange,
 }
 
 /// Arguments of `seawalk experiment`.
@@ -42,9 +46,18 @@ pub struct ExperimentArgs {
     /// but `speed`.
     #[arg(long)]
     pub primitive: Option<PathBuf>,
-    /// `speed`: the SEA-optimal library (`seawalk library`).
+    /// `speed`: the SEA-optimal library (`seawalk library`); `flat`: walk
+    /// from it instead of `--primitive` (a primitive per step, blended);
+    /// `speed-change`: the library walked.
     #[arg(long)]
     pub library: Option<PathBuf>,
+    /// `flat --library`, `speed-change`: the commanded step length \[m\]
+    /// (a solved entry for `flat`).
+    #[arg(long, default_value_t = 0.14)]
+    pub step_length: f64,
+    /// `speed-change`: the commanded step length changed to \[m\].
+    #[arg(long, default_value_t = 0.248)]
+    pub change_to: f64,
     /// `speed`: the rigid-optimal library (`seawalk library --actuation rigid`).
     #[arg(long)]
     pub rigid_library: Option<PathBuf>,
@@ -81,7 +94,7 @@ pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
     let open = |f: &Option<PathBuf>, opt: &str| -> Result<Library, CliError> {
         let f = f
             .as_ref()
-            .ok_or_else(|| format!("experiment speed: {opt} DIR is required"))?;
+            .ok_or_else(|| format!("experiment {:?}: {opt} DIR is required", a.name))?;
         Ok(Library::open(f)?)
     };
     let primitive = || -> Result<Primitive, CliError> {
@@ -97,6 +110,15 @@ pub fn run(a: ExperimentArgs) -> Result<(), CliError> {
             let sea = open(&a.library, "--library")?;
             let rigid = open(&a.rigid_library, "--rigid-library")?;
             experiment::speed(&model, &sea, &rigid, &o, d, &mut progress)?
+        }
+        ExperimentName::Flat if a.library.is_some() && a.primitive.is_none() => {
+            let lib = open(&a.library, "--library")?;
+            experiment::flat_library(&model, &lib, a.step_length, &o, d, &mut progress)?
+        }
+        ExperimentName::SpeedChange => {
+            let lib = open(&a.library, "--library")?;
+            let ls = [a.step_length, a.change_to];
+            experiment::speed_change(&model, &lib, ls, &o, d, &mut progress)?
         }
         ExperimentName::Flat => experiment::flat(&model, &primitive()?, &o, d, &mut progress)?,
         ExperimentName::Push => experiment::push(&model, &primitive()?, &o, d, &mut progress)?,

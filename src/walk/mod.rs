@@ -37,7 +37,12 @@ pub use reference::{
     mirror, RefSample, StepFrame, StepReference, Warp, BLEND_DEGREE, MIN_KNEE_RAD,
 };
 pub use replan::{ReplanInput, ReplanSettings, ReplanStats, StepReplanner, SwingRetarget};
-pub use run::{run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus};
+pub use run::{
+    run_sequence_walk, run_walk, walk_scene, WalkMetrics, WalkResult, WalkSpec, WalkStatus,
+};
 pub use scene::{place_for_walk, walk_controller, walk_duration, WalkFieldError, WalkSceneSpec};
-pub use sequence::{library_reference, Selection, SequenceRecord, SequenceStats, StepSequence};
+pub use sequence::{
+    blend_margins, library_reference, BlendMargin, LibraryWalkReport, Selection, SequenceRecord,
+    SequenceStats, StepSequence,
+};
 pub use swing::SwingLift;

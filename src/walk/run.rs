@@ -8,6 +8,7 @@ use super::pattern::{PatternGenerator, PatternSettings};
 use super::record::WalkRecord;
 use super::reference::StepReference;
 use super::scene::{place_for_walk, walk_duration};
+use super::sequence::{LibraryWalkReport, SequenceRecord, StepSequence};
 use crate::gait::Primitive;
 use crate::model::Model;
 use crate::sim::scene::{Push, Scene};
@@ -97,6 +98,10 @@ pub struct WalkMetrics {
     pub planner: Option<super::replan::ReplanStats>,
     /// Wall time \[s\].
     pub wall_s: f64,
+    /// A walk over several primitives: the step tasks' choices and the
+    /// blends walked with their limit margins.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub library: Option<LibraryWalkReport>,
 }
 
 /// A finished walk: the simulation (for its logs and outputs), the
@@ -110,6 +115,8 @@ pub struct WalkResult {
     pub record: WalkRecord,
     /// Figures.
     pub metrics: WalkMetrics,
+    /// A walk over several primitives: what its step tasks chose.
+    pub sequence: Option<SequenceRecord>,
 }
 
 /// The scene of a walk and its pattern generator: the spec's TOML, the
@@ -155,6 +162,26 @@ pub fn run_walk(
     })?;
     let (scene, pattern) = walk_scene(model, reference, spec)?;
     run_scene(model, scene, pattern, spec, recording, progress)
+}
+
+/// Runs one walk over the primitives of `reference` (primitive 0 first),
+/// each step's chosen by `sequence` and blended into inside the SSP.
+pub fn run_sequence_walk(
+    model: &Model,
+    reference: StepReference,
+    sequence: StepSequence,
+    spec: &WalkSpec,
+    recording: Recording,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<WalkResult, WalkError> {
+    let record = sequence.record();
+    let (scene, mut pattern) = walk_scene(model, reference, spec)?;
+    pattern.set_sequence(sequence);
+    let mut r = run_scene(model, scene, pattern, spec, recording, progress)?;
+    let rec = record.borrow().clone();
+    r.metrics.library = Some(LibraryWalkReport::new(&rec));
+    r.sequence = Some(rec);
+    Ok(r)
 }
 
 fn run_scene(
@@ -212,11 +239,13 @@ fn run_scene(
         detector: record.detector,
         planner: planner.get(),
         wall_s,
+        library: None,
     };
     Ok(WalkResult {
         sim,
         outcome,
         record,
         metrics,
+        sequence: None,
     })
 }

@@ -5,7 +5,9 @@
 //! [controller]
 //! kind = "walk"
 //! primitive = "step014/primitive.json"   # relative to the scene file; or
-//! # library = "lib" and step_length = 0.14 (a library of `seawalk library`)
+//! # library = "lib" and step_length = 0.14 (a library of `seawalk library`:
+//! # a primitive per step, entries or predictions, blended inside the SSP)
+//! # step_lengths = [0.14, 0.16, 0.18]     # commanded per step with `library`
 //! steps = 10          # default: as many as fit in [sim] duration_s
 //! heuristic = true    # foot-placement heuristic (17); default true
 //! start_x = 0.0       # x of the first stance (rear) sole [m]
@@ -24,6 +26,7 @@
 use super::controller::{WalkController, WalkSettings};
 use super::pattern::{PatternGenerator, PatternSettings};
 use super::reference::StepReference;
+use super::sequence::{library_reference, Selection, StepSequence};
 use crate::gait::Primitive;
 use crate::model::{Model, Vec6, Vec9};
 use crate::sim::controller::static_balance;
@@ -42,9 +45,16 @@ pub struct WalkSceneSpec {
     /// file), with `step_length`.
     #[serde(default)]
     pub library: Option<String>,
-    /// Step length taken from `library` \[m\] (its stored primitive).
+    /// Commanded step length with `library` \[m\]: every step's task,
+    /// whose primitive (the nearest of the library's entries and its
+    /// predictions every [`PREDICT_GRID_M`](super::experiment::PREDICT_GRID_M))
+    /// is blended into inside the SSP.
     #[serde(default)]
     pub step_length: Option<f64>,
+    /// Commanded step length of each step with `library` \[m\] (the last
+    /// one holds; default: `step_length` for every step).
+    #[serde(default)]
+    pub step_lengths: Option<Vec<f64>>,
     /// Steps after the start transition (default: as many as fit).
     #[serde(default)]
     pub steps: Option<usize>,
@@ -109,6 +119,17 @@ impl WalkSceneSpec {
                 ))
             }
         }
+        if let Some(ls) = &self.step_lengths {
+            if self.library.is_none() {
+                return Err(("step_lengths", "needs `library`".into()));
+            }
+            if ls.is_empty() || ls.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
+                return Err((
+                    "step_lengths",
+                    "need at least one, each finite and >= 0".into(),
+                ));
+            }
+        }
         if self.steps == Some(0) {
             return Err(("steps", "must be >= 1".into()));
         }
@@ -139,8 +160,12 @@ impl WalkSceneSpec {
         Ok(())
     }
 
-    /// The primitive this table names, paths relative to `scene_file`'s directory.
-    pub fn load_primitive(&self, scene_file: &str) -> Result<Primitive, WalkFieldError> {
+    /// The reference this table names (paths relative to `scene_file`'s
+    /// directory), and with `library` the step tasks of the walk.
+    pub fn load_reference(
+        &self,
+        scene_file: &str,
+    ) -> Result<(StepReference, Option<StepSequence>), WalkFieldError> {
         let base = Path::new(scene_file)
             .parent()
             .map(Path::to_path_buf)
@@ -150,15 +175,21 @@ impl WalkSceneSpec {
             let path = at(p);
             let text = std::fs::read_to_string(&path)
                 .map_err(|e| ("primitive", format!("{}: cannot read: {e}", path.display())))?;
-            return Primitive::from_json_str(&text, &path.display().to_string())
-                .map_err(|e| ("primitive", e.to_string()));
+            let p = Primitive::from_json_str(&text, &path.display().to_string())
+                .map_err(|e| ("primitive", e.to_string()))?;
+            let r = StepReference::new(&p).map_err(|e| ("primitive", e.to_string()))?;
+            return Ok((r, None));
         }
         let (Some(dir), Some(l)) = (&self.library, self.step_length) else {
             return Err(("primitive", "no primitive given".into()));
         };
         let lib = crate::library::Library::open(at(dir)).map_err(|e| ("library", e.to_string()))?;
-        lib.primitive(crate::library::Task::new(l, 0.0))
-            .map_err(|e| ("step_length", e.to_string()))
+        let commanded = self.step_lengths.clone().unwrap_or_else(|| vec![l]);
+        let grid = super::experiment::PREDICT_GRID_M;
+        let r = library_reference(&lib, Selection::Predict { grid }, commanded[0])
+            .map_err(|e| ("library", e.to_string()))?;
+        let seq = StepSequence::new(&r, commanded).map_err(|e| ("step_lengths", e))?;
+        Ok((r, Some(seq)))
     }
 }
 
@@ -196,8 +227,7 @@ pub fn walk_controller(
     scene: &Scene,
     spec: &WalkSceneSpec,
 ) -> Result<(Scene, WalkController), WalkFieldError> {
-    let p = spec.load_primitive(&scene.file)?;
-    let reference = StepReference::new(&p).map_err(|e| ("primitive", e.to_string()))?;
+    let (reference, sequence) = spec.load_reference(&scene.file)?;
     let mut ps = PatternSettings {
         swing_lift_m: spec.swing_lift_m,
         swing_fall: spec.swing_fall,
@@ -238,7 +268,10 @@ pub fn walk_controller(
         }
     };
     let mut placed = scene.clone();
-    let pattern = place_for_walk(model, &mut placed, reference, ps, spec.start_x);
+    let mut pattern = place_for_walk(model, &mut placed, reference, ps, spec.start_x);
+    if let Some(seq) = sequence {
+        pattern.set_sequence(seq);
+    }
     let settings = WalkSettings {
         heuristic: spec.heuristic,
         measured_support: spec.measured_support,

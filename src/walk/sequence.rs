@@ -9,7 +9,7 @@
 //! [`library_reference`] and [`StepSequence::new`] allocate; choosing does not.
 use super::reference::StepReference;
 use crate::gait::GaitError;
-use crate::library::{Library, LibraryError, Trajectory};
+use crate::library::{check_limits, BlendSettings, Library, LibraryError, Task, Trajectory};
 use serde::Serialize;
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -52,7 +52,7 @@ pub fn library_reference(
         .copied()
         .min_by(|a, b| (a - first).abs().total_cmp(&(b - first).abs()))
         .ok_or_else(|| bad("no solved flat-ground step to walk with".into()))?;
-    let traj = |l: f64| lib.stored_or_predicted(crate::library::Task::new(l, 0.0));
+    let traj = |l: f64| lib.stored_or_predicted(Task::new(l, 0.0));
     let gait = |e: GaitError| bad(e.to_string());
     let t0 = traj(nearest)?;
     let mut r =
@@ -130,7 +130,7 @@ pub struct SequenceStats {
     /// clamped to it.
     pub clamped: usize,
     /// Steps that blended from one primitive into another.
-    pub blends: usize,
+    pub blended_steps: usize,
     /// Largest |asked - chosen primitive's length| \[m\] (the swing offset
     /// the choice left).
     pub max_residual_m: f64,
@@ -189,7 +189,7 @@ impl StepSequence {
         let s = &mut r.stats;
         s.choices += 1;
         s.clamped += usize::from(target != asked);
-        s.blends += usize::from(i != from);
+        s.blended_steps += usize::from(i != from);
         s.max_residual_m = s.max_residual_m.max((offset + plan).abs());
         (i, offset)
     }
@@ -198,6 +198,86 @@ impl StepSequence {
     pub fn record(&self) -> Rc<RefCell<SequenceRecord>> {
         Rc::clone(&self.record)
     }
+}
+
+/// The report of a walk over several primitives (`walk_metrics.json`'s
+/// `library`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LibraryWalkReport {
+    /// The counts of the step tasks' choices.
+    #[serde(flatten)]
+    pub stats: SequenceStats,
+    /// Step lengths of the primitives the walk could choose from \[m\].
+    pub primitives_m: Vec<f64>,
+    /// Every blend walked (from, to) with its limit margins on the SEA
+    /// robot ([`blend_margins`]; empty until they are computed).
+    pub blends: Vec<BlendMargin>,
+}
+
+impl LibraryWalkReport {
+    /// The counts of `record`, no margins yet.
+    pub fn new(record: &SequenceRecord) -> LibraryWalkReport {
+        LibraryWalkReport {
+            stats: record.stats,
+            primitives_m: record.lengths.clone(),
+            blends: Vec::new(),
+        }
+    }
+}
+
+/// The limit margins of one blend (14) as walked (the library's check of
+/// the blended step in the stance frame, without the walk's offsets, on
+/// a 1 ms grid).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BlendMargin {
+    /// Step length blended from \[m\].
+    pub from_m: f64,
+    /// Step length blended into \[m\].
+    pub to_m: f64,
+    /// Every margin >= 0.
+    pub within_limits: bool,
+    /// Smallest margin relative to its group's limit.
+    pub min_relative_margin: f64,
+    /// The group of that margin.
+    pub worst_group: Option<crate::gait::Group>,
+    /// Peak |τ_m| \[N m\] and |θ̇| \[rad/s\].
+    pub peak_motor: [f64; 2],
+    /// Worst margin of every constraint group (motor torque and speed,
+    /// wrenches: normal force, friction, CoP; joints, clearance), but a
+    /// clearance only touched at lift-off and touchdown (its relative
+    /// margin is infinite, which JSON cannot hold).
+    pub groups: Vec<crate::library::GroupMargin>,
+}
+
+/// The limit margins of every blend `record` says was walked, from the
+/// library the primitives came from, over the blend `window` (fractions
+/// of the SSP).
+pub fn blend_margins(
+    lib: &Library,
+    record: &SequenceRecord,
+    window: [f64; 2],
+) -> Result<Vec<BlendMargin>, LibraryError> {
+    let mut out = Vec::new();
+    for (i, j) in record.blends() {
+        let (a, b) = (record.lengths[i], record.lengths[j]);
+        let settings = BlendSettings::fixed(super::reference::BLEND_DEGREE, window[0], window[1]);
+        let blend = lib.blend(Task::new(a, 0.0), Task::new(b, 0.0), settings)?;
+        let check = check_limits(lib.model(), blend.to().settings(), &blend.samples(1e-3));
+        out.push(BlendMargin {
+            from_m: a,
+            to_m: b,
+            within_limits: check.within_limits,
+            min_relative_margin: check.min_relative_margin,
+            worst_group: check.worst().map(|g| g.group),
+            peak_motor: [check.peak_motor_torque, check.peak_motor_speed],
+            groups: check
+                .groups
+                .into_iter()
+                .filter(|g| g.relative.is_finite())
+                .collect(),
+        });
+    }
+    Ok(out)
 }
 
 /// Index of the entry of `lengths` nearest `l` (the first on a tie).

@@ -2,10 +2,13 @@
 use super::runs::walk_into;
 use super::{base_metrics, primitive_cot, steps_for, ExperimentOptions, PAPER_COT};
 use crate::gait::Primitive;
+use crate::library::{Library, Task};
 use crate::model::Model;
-use crate::sim::simulation::Progress;
+use crate::sim::simulation::{Progress, Recording};
 use crate::walk::error::WalkError;
-use crate::walk::run::WalkSpec;
+use crate::walk::output::write_walk;
+use crate::walk::run::{run_sequence_walk, WalkResult, WalkSpec};
+use crate::walk::sequence::{blend_margins, library_reference, Selection, StepSequence};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -22,7 +25,98 @@ pub fn flat(
     let steps = steps_for(distance, p.step_length);
     let spec = WalkSpec::flat("flat", steps);
     let r = walk_into(model, p, spec, o.adaptation, dir, progress)?;
-    let mut m = base_metrics(&r);
+    flat_metrics(model, p, &r, steps)
+}
+
+/// The library's predictions between its entries every this far \[m\]
+/// (a step task picks the nearest of entries and predictions).
+pub const PREDICT_GRID_M: f64 = 0.01;
+
+fn lib_err(e: crate::library::LibraryError) -> WalkError {
+    WalkError::Primitive {
+        reason: e.to_string(),
+    }
+}
+
+/// `flat` walked from the library `lib`: the step task of every step (at
+/// `step_length`, an entry, plus the planner's foothold difference) picks
+/// its primitive, blended into inside the SSP.
+pub fn flat_library(
+    model: &Model,
+    lib: &Library,
+    step_length: f64,
+    o: &ExperimentOptions,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    let p = lib
+        .primitive(Task::new(step_length, 0.0))
+        .map_err(lib_err)?;
+    let steps = steps_for(o.walk_distance(), p.step_length);
+    let spec = WalkSpec::flat("flat", steps);
+    let r = library_walk_into(
+        model,
+        lib,
+        vec![step_length],
+        spec,
+        o.adaptation,
+        dir,
+        progress,
+    )?;
+    let mut m = flat_metrics(model, &p, &r, steps)?;
+    m["library"] = json!(r.metrics.library);
+    Ok(m)
+}
+
+/// A walk over the primitives of `lib` (entries and predictions every
+/// [`PREDICT_GRID_M`]) at the `commanded` step lengths (per step, the last
+/// one holding), step adaptation on or off, its files written to `dir`
+/// with the walked blends' limit margins in `walk_metrics.json`.
+pub fn library_walk_into(
+    model: &Model,
+    lib: &Library,
+    commanded: Vec<f64>,
+    mut spec: WalkSpec,
+    adaptation: bool,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<WalkResult, WalkError> {
+    spec.walk.set_adaptation(adaptation);
+    let selection = Selection::Predict {
+        grid: PREDICT_GRID_M,
+    };
+    let window = [0.0, 1.0];
+    let reference = library_reference(lib, selection, commanded[0])
+        .map_err(lib_err)?
+        .with_blend_window(window)
+        .map_err(|e| WalkError::Primitive {
+            reason: e.to_string(),
+        })?;
+    let sequence = StepSequence::new(&reference, commanded)
+        .map_err(|reason| WalkError::Primitive { reason })?;
+    let mut r = run_sequence_walk(
+        model,
+        reference,
+        sequence,
+        &spec,
+        Recording::Memory,
+        progress,
+    )?;
+    if let (Some(rec), Some(rep)) = (&r.sequence, r.metrics.library.as_mut()) {
+        rep.blends = blend_margins(lib, rec, window).map_err(lib_err)?;
+    }
+    write_walk(&mut r, dir)?;
+    Ok(r)
+}
+
+/// The flat experiment's figures of the walk `r` of `steps` steps of `p`.
+fn flat_metrics(
+    model: &Model,
+    p: &Primitive,
+    r: &WalkResult,
+    steps: usize,
+) -> Result<Value, WalkError> {
+    let mut m = base_metrics(r);
     let own = primitive_cot(model, p)?;
     let v = m.as_object_mut().expect("object");
     v.insert("experiment".into(), json!("flat"));

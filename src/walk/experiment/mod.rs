@@ -9,7 +9,9 @@ pub mod runs;
 mod seesaw;
 mod speed;
 
-pub use flat::{fast, flat, FAST_RUN_S, FAST_SPEED_M_S};
+pub use flat::{
+    fast, flat, flat_library, library_walk_into, FAST_RUN_S, FAST_SPEED_M_S, PREDICT_GRID_M,
+};
 pub use mismatch::{mismatch, mismatch_over, noise_toml, CASES, MAIN_CASE, MASS_ERROR};
 pub use push::{
     max_impulse, push, push_run, push_spec, push_start, push_svg, push_table_spec, scan_impulse,
@@ -20,7 +22,8 @@ pub use seesaw::{
     seesaw, seesaw_spec, SEESAW_END_X, SEESAW_SCENE, SEESAW_START_X, SEESAW_SWING_LIFT_M,
 };
 pub use speed::{
-    primitive_speed, speed, speed_over, speed_svg, PAPER_RIGID_LIMIT_M_S, SPEED_RUN_S,
+    change_schedule, primitive_speed, speed, speed_change, speed_over, speed_svg, CHANGE_STEP_M,
+    PAPER_RIGID_LIMIT_M_S, SPEED_RUN_S,
 };
 
 use super::error::WalkError;
@@ -45,6 +48,8 @@ pub enum Experiment {
     Speed,
     /// Plant masses ±10 % and sensor noise.
     Mismatch,
+    /// A walk from the library changing speed.
+    SpeedChange,
 }
 
 /// Options shared by the experiments.

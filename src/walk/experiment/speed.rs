@@ -159,6 +159,64 @@ fn speed_row(
     Ok((row, walked))
 }
 
+/// Largest change of the commanded step length from one step to the
+/// next in a speed change \[m\] (half the demo library's spacing).
+pub const CHANGE_STEP_M: f64 = 0.02;
+
+/// The commanded step lengths of a change from `from` to `to`: `hold`
+/// steps at `from`, equal increments of at most [`CHANGE_STEP_M`], then
+/// `after` steps at `to`.
+pub fn change_schedule(from: f64, to: f64, hold: usize, after: usize) -> Vec<f64> {
+    // Less a rounding margin: 0.04 / 0.02 is 2.0000000000000004.
+    let n = ((to - from).abs() / CHANGE_STEP_M - 1e-9).ceil().max(1.0) as usize;
+    let ramp = (1..=n).map(|k| from + (to - from) * k as f64 / n as f64);
+    std::iter::repeat(from)
+        .take(hold)
+        .chain(ramp)
+        .chain(std::iter::repeat(to).take(after))
+        .collect()
+}
+
+/// `seawalk experiment speed-change`: a flat walk from the SEA library
+/// `lib` whose commanded step changes from `from` to `to` \[m\] (3 steps
+/// at `from`, the ramp, then 10 s at `to`; 2.5 s quick), each step's
+/// primitive chosen from the library's entries and predictions and blended
+/// into inside the SSP; `walk_metrics.json`'s `library` lists the blends
+/// walked with their limit margins.
+pub fn speed_change(
+    model: &Model,
+    lib: &Library,
+    [from, to]: [f64; 2],
+    o: &ExperimentOptions,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Value, WalkError> {
+    let t_step = lib.settings_for(Task::new(to, 0.0)).duration();
+    let after = ((if o.quick { 2.5 } else { SPEED_RUN_S }) / t_step).ceil() as usize;
+    let commanded = change_schedule(from, to, 3, after);
+    let steps = commanded.len();
+    let spec = WalkSpec::flat("speed-change", steps);
+    let r = super::flat::library_walk_into(
+        model,
+        lib,
+        commanded.clone(),
+        spec,
+        o.adaptation,
+        dir,
+        progress,
+    )?;
+    let mut m = super::runs::run_row(&r);
+    let v = m.as_object_mut().expect("object");
+    v.insert("experiment".into(), json!("speed_change"));
+    v.insert("speed_from_m_s".into(), json!(from / t_step));
+    v.insert("speed_to_m_s".into(), json!(to / t_step));
+    v.insert("commanded_m".into(), json!(commanded));
+    v.insert("steps".into(), json!(steps));
+    v.insert("library".into(), json!(r.metrics.library));
+    v.insert("sea_library".into(), json!(lib.dir().display().to_string()));
+    Ok(m)
+}
+
 /// Why a row has no primitive: no task, or how its task ended.
 fn no_primitive_reason(status: Option<PrimitiveStatus>, group: Option<&str>) -> String {
     match (status, group) {
@@ -262,6 +320,18 @@ pub fn speed_svg(rows: &[Value], run_s: f64) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_change_ramps_in_equal_steps_no_larger_than_the_bound() {
+        let c = change_schedule(0.14, 0.248, 3, 2);
+        assert_eq!(&c[..3], &[0.14; 3]);
+        assert_eq!(&c[c.len() - 2..], &[0.248; 2]);
+        let ramp = &c[2..c.len() - 2];
+        assert_eq!(ramp.len(), 7, "{c:?}");
+        for w in ramp.windows(2) {
+            assert!(w[1] - w[0] <= CHANGE_STEP_M + 1e-12 && w[1] > w[0], "{c:?}");
+        }
+    }
 
     /// A row without a primitive says why: no task, the binding group, or
     /// an unsolved task that holds on the fine grid.
