@@ -9,7 +9,7 @@
 //! ([`SeaSource`]: file and SHA-256) for the result files.
 use super::{Mat6, ModelError};
 use nalgebra::Cholesky;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
 
@@ -67,7 +67,7 @@ pub struct SeaParams {
     pub source: SeaSource,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 struct SeaFile {
@@ -78,7 +78,7 @@ struct SeaFile {
     friction: Option<Friction>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Limits {
     tau_m_max: f64,
@@ -86,7 +86,7 @@ struct Limits {
     tau_max: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MotorControl {
     kp: f64,
@@ -94,7 +94,7 @@ struct MotorControl {
     kvp: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Friction {
     viscous: f64,
@@ -202,30 +202,32 @@ impl SeaParams {
     /// `seawalk stiffness --out` writes a designed stiffness this way, for
     /// `--sea`. `header` (comment lines) goes first.
     pub fn to_toml(&self, header: &str) -> String {
-        let matrix = |name: &str, m: &Mat6| {
-            let rows: Vec<String> = (0..6)
-                .map(|i| {
-                    let r: Vec<String> = (0..6).map(|j| format!("{:?}", m[(i, j)])).collect();
-                    format!("  [{}],\n", r.join(", "))
-                })
-                .collect();
-            format!("{name} = [\n{}]\n", rows.concat())
+        let rows = |m: &Mat6| {
+            (0..6)
+                .map(|i| (0..6).map(|j| m[(i, j)]).collect())
+                .collect()
         };
-        format!(
-            "{header}{}\n{}\n[limits]\ntau_m_max = {:?}\nthetad_max = {:?}\ntau_max = {:?}\n\n\
-             [motor_control]\nkp = {:?}\nkvi = {:?}\nkvp = {:?}\n\n\
-             [friction]\nviscous = {:?}\ncoulomb = {:?}\n",
-            matrix("K", &self.K),
-            matrix("B", &self.B),
-            self.tau_m_max,
-            self.thetad_max,
-            self.tau_max,
-            self.kp,
-            self.kvi,
-            self.kvp,
-            self.motor_viscous,
-            self.motor_coulomb,
-        )
+        let file = SeaFile {
+            K: rows(&self.K),
+            B: rows(&self.B),
+            limits: Limits {
+                tau_m_max: self.tau_m_max,
+                thetad_max: self.thetad_max,
+                tau_max: self.tau_max,
+            },
+            motor_control: MotorControl {
+                kp: self.kp,
+                kvi: self.kvi,
+                kvp: self.kvp,
+            },
+            friction: Some(Friction {
+                viscous: self.motor_viscous,
+                coulomb: self.motor_coulomb,
+            }),
+        };
+        // The schema is the reader's own structs: one definition of the file.
+        let body = toml::to_string(&file).expect("numbers and tables serialise to TOML");
+        format!("{header}{body}")
     }
 
     /// The SEA data a command runs with: `explicit` (`--sea FILE`) if
