@@ -2,6 +2,7 @@
 use seawalk::gait::{initial_guess, Curves, GaitError, GaitOcp, GaitSettings};
 use seawalk::model::Foot;
 use seawalk::model::Model;
+use seawalk::sqp::Problem;
 
 #[test]
 fn bad_settings_name_the_field_and_reason() {
@@ -99,11 +100,23 @@ fn only_an_out_of_reach_step_gets_a_lowered_guess() {
         assert!((guess_height(l) - nominal).abs() < 1e-12, "L {l}");
     }
     assert!(guess_height(0.48) < nominal - 0.01);
-    let s = GaitSettings {
-        step_length: 0.48,
-        ..Default::default()
-    };
-    assert!(GaitOcp::new(&model, s, None).is_ok());
+    // The OCP lowers its default guess only after finding the nominal one
+    // unreachable, and starts from exactly the guess `initial_guess` gives.
+    for l in [0.0, 0.2, 0.44, 0.48] {
+        let s = GaitSettings {
+            step_length: l,
+            ..Default::default()
+        };
+        let ocp = GaitOcp::new(&model, s.clone(), None).unwrap();
+        let mut z = vec![0.0; ocp.n()];
+        ocp.initial_point(&mut z);
+        let guess = initial_guess(ocp.curves(), &s);
+        let same = z
+            .iter()
+            .zip(&guess)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same && z.len() == guess.len(), "L {l}");
+    }
 }
 
 #[test]

@@ -27,17 +27,29 @@ const LOWERINGS: [f64; 16] = [
 /// evaluate that guess (the legs do not reach the soles), the trunk is
 /// lowered by the first of `LOWERINGS` whose guess evaluates everywhere;
 /// if none does, the nominal guess is returned and the OCP reports the step
-/// unreachable.
+/// unreachable. [`crate::gait::GaitOcp`] gets the same guess without
+/// evaluating the nominal one twice: it starts from `nominal_guess` and
+/// asks for `lowered_guess` only when its own check finds it unreachable.
 pub fn initial_guess(curves: &Curves, s: &GaitSettings) -> Vec<f64> {
-    let nominal = guess_lowered(curves, s, 0.0);
+    let nominal = nominal_guess(curves, s);
     if evaluable(curves, s, &nominal, false) {
         return nominal;
     }
+    lowered_guess(curves, s).unwrap_or(nominal)
+}
+
+/// The default guess at the nominal trunk height, not checked.
+pub(crate) fn nominal_guess(curves: &Curves, s: &GaitSettings) -> Vec<f64> {
+    guess_lowered(curves, s, 0.0)
+}
+
+/// The default guess with the trunk lowered by the first of the lowerings
+/// that evaluates on the grid and every millisecond (None: none does).
+pub(crate) fn lowered_guess(curves: &Curves, s: &GaitSettings) -> Option<Vec<f64>> {
     LOWERINGS[1..]
         .iter()
         .map(|&dz| guess_lowered(curves, s, dz))
         .find(|z| evaluable(curves, s, z, true))
-        .unwrap_or(nominal)
 }
 
 /// Whether the kernel's outputs are finite at every grid point of the

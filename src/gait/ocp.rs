@@ -172,6 +172,7 @@ impl GaitOcp {
         Limits::new(model, &settings).check(&settings)?;
         let curves = Curves::new(&settings)?;
         let nz = curves.n_free();
+        let defaulted = z0.is_none();
         let z0 = checked_guess(&curves, &settings, z0)?;
         let (kpat, kcol, krow) = kernel_csc();
         let at = constraint_points(&settings, extra)?;
@@ -227,7 +228,7 @@ impl GaitOcp {
         ocp.pat = Vec::new();
         ocp.resid = vec![0.0; ocp.res.len()];
         ocp.curv = Some(hessian::Curvature::new(&ocp.points, nz));
-        ocp.check_initial_guess()?;
+        ocp.settle_initial_guess(defaulted)?;
         Ok(ocp)
     }
 
@@ -258,6 +259,20 @@ impl GaitOcp {
         self.res_pm = vec![0.0; rl.len()];
         (self.jac_l, self.jac_perm, self.res_l, self.res_perm) = (jl, jperm, rl, rperm);
         self.res_vals = vec![0.0; self.res_pat.nnz()];
+    }
+
+    /// Checks the initial guess; a default guess out of the legs' reach (a
+    /// long step) is replaced by the lowered one, looked for only now that
+    /// it is needed (`gait::initial_guess` gives the same guess).
+    fn settle_initial_guess(&mut self, defaulted: bool) -> Result<(), GaitError> {
+        let Err(e) = self.check_initial_guess() else {
+            return Ok(());
+        };
+        if !defaulted {
+            return Err(e);
+        }
+        self.z0 = super::initial::lowered_guess(&self.curves, &self.settings).ok_or(e)?;
+        self.check_initial_guess()
     }
 
     /// The initial guess must be evaluable (an unreachable step shows here).
@@ -455,7 +470,8 @@ fn checked_guess(
             ),
         }),
         Some(z) => Ok(z),
-        None => Ok(super::initial::initial_guess(curves, settings)),
+        // Lowered by the caller only if the OCP finds it unreachable.
+        None => Ok(super::initial::nominal_guess(curves, settings)),
     }
 }
 

@@ -27,11 +27,11 @@ impl GaitOcp {
         for p in &mut self.points {
             p.h = std::array::from_fn(|i| p.h0[i] + step_length * p.dh[i]);
         }
-        self.z0 = crate::gait::initial_guess(&self.curves, &self.settings);
+        self.z0 = crate::gait::initial::nominal_guess(&self.curves, &self.settings);
         (self.have_val, self.have_jac) = (false, false);
         // The secant pairs of another problem are no curvature of this one.
         self.reset_curvature();
-        self.check_initial_guess()
+        self.settle_initial_guess(true)
     }
 
     /// Back to the curvature model's first state (Gauss-Newton until the
