@@ -4,7 +4,7 @@ use super::optimize::ActuationArg;
 use super::{load_model, CliError, SeaArg};
 use crate::library::{
     compare_actuation_with, comparison_csv, comparison_svg, parse_range, CompareRow, Comparison,
-    Fastest,
+    Fastest, Verdict,
 };
 use crate::util::write_atomic;
 use clap::Args;
@@ -130,12 +130,22 @@ fn print_fastest(who: &str, f: &Fastest) {
         v(f.first_infeasible_speed),
         f.reason.as_deref().unwrap_or("-")
     );
+    if !f.undecided_between.is_empty() {
+        println!(
+            "  undecided between them (neither solved to the tolerance nor certified infeasible): {:?} m/s",
+            f.undecided_between
+        );
+    }
     for p in f.probes.iter().filter(|p| !p.from_sweep) {
         println!(
             "  probe {:.4} m/s (L {:.4} m): {} {}",
             p.speed,
             p.step_length,
-            if p.feasible { "feasible" } else { "infeasible" },
+            match p.verdict {
+                Verdict::Feasible => "feasible",
+                Verdict::Infeasible => "infeasible",
+                Verdict::Undecided => "undecided",
+            },
             p.reason.as_deref().unwrap_or("")
         );
     }

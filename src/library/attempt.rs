@@ -4,7 +4,9 @@
 //! default guess, a continuation of a clean stall, the exact-curvature
 //! retry of a Gauss-Newton stall, and for a task still unsolved the phase-1
 //! feasibility solve ([`super::feasibility`]) that either certifies it
-//! locally infeasible or gives a feasible start for one last attempt.
+//! locally infeasible or gives a feasible start for one last attempt. On
+//! request (`compare-actuation --fastest`) a task still short of the
+//! tolerance is then pressed for a verdict ([`decide_stage`]).
 use super::feasibility::{phase1, Feasibility};
 use super::index::Attempt;
 use super::warm::{carry, optimize_carried, shift, Carry, Solved};
@@ -31,6 +33,9 @@ pub struct Outcome {
     pub feasibility: Option<Feasibility>,
     /// The error of the last attempt that gave no primitive.
     pub last_err: Option<String>,
+    /// The last attempt's primitive (a continuation's start: `best`
+    /// prefers the first of two clean ends, not the nearer optimal).
+    last: Option<Primitive>,
 }
 
 /// The attempts of `task` (settings `s`, the base settings with the task's
@@ -38,6 +43,7 @@ pub struct Outcome {
 /// default guess when no attempt gave a primitive) are spent; then the
 /// exact-curvature retry and the phase-1 solve where they apply.
 /// `with_tangent`: compute the stored tangent of a solved primitive.
+/// `decide`: then the deciding stage ([`decide_stage`]).
 pub fn solve_attempts(
     model: &Model,
     s: &GaitSettings,
@@ -45,6 +51,7 @@ pub fn solve_attempts(
     max_attempts: usize,
     nb: &Neighbours,
     with_tangent: bool,
+    decide: bool,
 ) -> Result<Outcome, LibraryError> {
     let curves = Curves::new(s)?;
     let mut o = Outcome {
@@ -52,6 +59,7 @@ pub fn solve_attempts(
         attempts: Vec::new(),
         feasibility: None,
         last_err: None,
+        last: None,
     };
     let mut tried: Vec<Option<Task>> = Vec::new();
     let mut resume: Option<Vec<f64>> = None;
@@ -74,8 +82,8 @@ pub fn solve_attempts(
             },
         };
         tried.push(from.map(|c| c.from));
-        let (status, short) = attempt(model, s, init, from, false, with_tangent, &mut o)?;
-        let stalled = short.filter(|p| p.status == PrimitiveStatus::MaxIterations);
+        let (status, end) = attempt(model, s, init, from, false, with_tangent, &mut o)?;
+        let stalled = end.filter(|p| p.status == PrimitiveStatus::MaxIterations && short(p, s));
         if !tried.contains(&Some(task)) {
             resume = stalled.and_then(|p| p.free_vector(&curves).ok());
         }
@@ -93,7 +101,90 @@ pub fn solve_attempts(
     if !o.best.as_ref().is_some_and(|b| b.prim.status.is_solved()) {
         feasibility_stage(model, s, task, &curves, with_tangent, &mut o)?;
     }
+    if decide {
+        decide_stage(model, s, task, &curves, with_tangent, &mut o)?;
+    }
     Ok(o)
+}
+
+/// Rounds of the deciding stage at most.
+const DECIDE_ROUNDS: usize = 3;
+
+/// Whether the attempts decided the task: solved to the tolerance,
+/// certified `locally_infeasible` by phase 1, or no primitive at all (no
+/// start within the legs' reach).
+fn decided(o: &Outcome) -> bool {
+    o.best.as_ref().map_or(true, |b| {
+        b.prim.status.is_converged() || b.prim.status == PrimitiveStatus::LocallyInfeasible
+    })
+}
+
+/// A task the attempts left neither solved to the tolerance nor certified
+/// infeasible (`max_iterations`, `solved_acceptable`, a stall) is pressed
+/// for a verdict: up to [`DECIDE_ROUNDS`] exact-curvature continuations
+/// (the exact retry's), each from the lowest-KKT clean end so far; after
+/// the first that gains less than a decade of KKT error, phase 1 once more
+/// from the best end (a verdict, or a feasible start for one more
+/// attempt). Still undecided after that, the task keeps its status and the
+/// caller reports it undecided, not infeasible.
+fn decide_stage(
+    model: &Model,
+    s: &GaitSettings,
+    task: Task,
+    curves: &Curves,
+    with_tangent: bool,
+    o: &mut Outcome,
+) -> Result<(), LibraryError> {
+    let sx = s.with_exact_curvature();
+    let mut phase1_again = true;
+    for _ in 0..DECIDE_ROUNDS {
+        if decided(o) {
+            break;
+        }
+        let Some((z, kkt0)) = continuation_start(o, s, curves) else {
+            break;
+        };
+        let (_, end) = attempt(
+            model,
+            &sx,
+            Some(z),
+            Some(itself(task)),
+            true,
+            with_tangent,
+            o,
+        )?;
+        let gained = end.as_ref().is_some_and(|e| e.kkt < 0.1 * kkt0);
+        if !decided(o) && !gained && phase1_again {
+            phase1_again = false;
+            feasibility_stage(model, s, task, curves, with_tangent, o)?;
+        }
+    }
+    Ok(())
+}
+
+/// The start of a continuation and its KKT error: of the best and the
+/// last attempt's ends, the lower-KKT one holding the 1 ms grid, else the best.
+fn continuation_start(o: &Outcome, s: &GaitSettings, curves: &Curves) -> Option<(Vec<f64>, f64)> {
+    let best = o.best.as_ref().map(|b| &b.prim);
+    let clean = [best, o.last.as_ref()]
+        .into_iter()
+        .flatten()
+        .filter(|p| short(p, s));
+    let p = clean.min_by(|a, b| a.kkt.total_cmp(&b.kkt)).or(best)?;
+    Some((p.free_vector(curves).ok()?, p.kkt))
+}
+
+/// Whether `p` stopped short of the tolerance (`max_iterations`,
+/// `solved_acceptable`, `solved_to_noise_floor`) with every constraint
+/// holding on the 1 ms grid: worth continuing.
+fn short(p: &Primitive, s: &GaitSettings) -> bool {
+    let stopped = matches!(
+        p.status,
+        PrimitiveStatus::MaxIterations
+            | PrimitiveStatus::SolvedAcceptable
+            | PrimitiveStatus::SolvedToNoiseFloor
+    );
+    stopped && p.max_violation_fine_grid <= s.tol
 }
 
 /// Gauss-Newton left the task short of the tolerance: an attempt from the
@@ -116,8 +207,9 @@ fn exact_retry(
     o: &mut Outcome,
 ) -> Result<(), LibraryError> {
     let sx = s.with_exact_curvature();
-    let (_, short) = attempt(model, &sx, None, None, true, with_tangent, o)?;
-    if let Some(z) = short.and_then(|p| p.free_vector(curves).ok()) {
+    let (_, end) = attempt(model, &sx, None, None, true, with_tangent, o)?;
+    let end = end.filter(|p| short(p, &sx));
+    if let Some(z) = end.and_then(|p| p.free_vector(curves).ok()) {
         attempt(
             model,
             &sx,
@@ -140,9 +232,7 @@ fn itself(task: Task) -> Carry {
 }
 
 /// One attempt from `init` (None: the default guess), recorded in `o`; its
-/// status, and its primitive when it ended short of the tolerance
-/// (`max_iterations`, `solved_acceptable`, `solved_to_noise_floor`) with
-/// every constraint holding on the 1 ms grid (worth continuing).
+/// status and its primitive (None: it gave none).
 fn attempt(
     model: &Model,
     s: &GaitSettings,
@@ -154,16 +244,7 @@ fn attempt(
 ) -> Result<(PrimitiveStatus, Option<Primitive>), LibraryError> {
     let t0 = Instant::now();
     let (solved, carried_share) = optimize_carried(model, s, init, with_tangent)?;
-    let short = solved.as_ref().ok().map(|x| &x.prim).filter(|p| {
-        let stopped = matches!(
-            p.status,
-            PrimitiveStatus::MaxIterations
-                | PrimitiveStatus::SolvedAcceptable
-                | PrimitiveStatus::SolvedToNoiseFloor
-        );
-        stopped && p.max_violation_fine_grid <= s.tol
-    });
-    let short = short.cloned();
+    let end = solved.as_ref().ok().map(|x| x.prim.clone());
     let (status, iterations) = keep_better(solved, &mut o.best, &mut o.last_err);
     o.attempts.push(Attempt {
         warm_start_from: from.map(|c| c.from),
@@ -174,7 +255,8 @@ fn attempt(
         iterations,
         solve_time_s: t0.elapsed().as_secs_f64(),
     });
-    Ok((status, short))
+    o.last = end.clone();
+    Ok((status, end))
 }
 
 /// Phase 1 for a task no attempt solved: a locally infeasible verdict

@@ -460,7 +460,7 @@ fn solve_task(
         solved,
         load: &load,
     };
-    let o = solve_attempts(model, &s, task, spec.max_attempts, &nb, true)?;
+    let o = solve_attempts(model, &s, task, spec.max_attempts, &nb, true, false)?;
     let Some(best) = o.best else {
         return Err(LibraryError::Task {
             task: task.label(),

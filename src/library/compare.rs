@@ -9,7 +9,7 @@
 //! it solved and its motor torque and speed stay within the same limits the
 //! SEA OCP has (`speed_fraction` of the motor speed limit).
 use super::attempt::{solve_attempts, Neighbours};
-use super::fastest::{fastest_feasible, Fastest, SpeedProbe};
+use super::fastest::{fastest_feasible, Fastest, SpeedProbe, Verdict};
 use super::{LibraryError, Task};
 use crate::gait::{
     Actuation, Curves, GaitError, GaitSettings, Primitive, PrimitiveStatus, Verification, TAU,
@@ -154,11 +154,14 @@ fn infeasible_because(sol: &Solve, strict: bool) -> Option<String> {
 /// default guess; the exact-curvature retry; phase 1), so a task here ends
 /// as it would in a library. A task no attempt can start (every start out
 /// of the legs' reach) is a solve without a primitive, not an error.
+/// `decide`: a task left short of the tolerance is retried until it is
+/// solved to it or certified infeasible (`attempt::solve_attempts`).
 fn solve_length(
     model: &Model,
     base: &GaitSettings,
     l: f64,
     done: &[Solve],
+    decide: bool,
 ) -> Result<Solve, LibraryError> {
     let task = Task::new(l, 0.0);
     let s = super::build::task_settings(base, &task);
@@ -179,7 +182,7 @@ fn solve_length(
         solved: &solved,
         load: &load,
     };
-    let o = match solve_attempts(model, &s, task, MAX_ATTEMPTS, &nb, false) {
+    let o = match solve_attempts(model, &s, task, MAX_ATTEMPTS, &nb, false, decide) {
         Ok(o) => o,
         Err(LibraryError::Gait(e @ GaitError::Unreachable { .. })) => {
             return Ok(Err(e.to_string()))
@@ -210,8 +213,10 @@ fn run_actuation(
         ..base.clone()
     };
     let mut done: Vec<Solve> = Vec::new();
+    // The search judges the sweep's speeds too: decide them as its probes.
+    let decide = resolution.is_some();
     for &v in speeds {
-        let sol = solve_length(model, &base, step_length(&base, v), &done)?;
+        let sol = solve_length(model, &base, step_length(&base, v), &done, decide)?;
         done.push(sol);
         progress();
     }
@@ -224,7 +229,7 @@ fn run_actuation(
     let mut probes: Vec<Solve> = Vec::new();
     let f = fastest_feasible(known, resolution, &mut |v| {
         let all: Vec<Solve> = done.iter().chain(&probes).cloned().collect();
-        let sol = solve_length(model, &base, step_length(&base, v), &all)?;
+        let sol = solve_length(model, &base, step_length(&base, v), &all, true)?;
         let p = probe_of(&base, v, &sol, false);
         probes.push(sol);
         progress();
@@ -242,14 +247,24 @@ fn step_length(base: &GaitSettings, v: f64) -> f64 {
 }
 
 /// A judged speed of the search: feasible when solved to the tolerance and
-/// trackable by the SEA robot.
+/// trackable by the SEA robot; certified infeasible when no start is within
+/// the legs' reach, phase 1 found it `locally_infeasible`, or solved to the
+/// tolerance it breaks a SEA limit; else undecided.
 fn probe_of(base: &GaitSettings, v: f64, sol: &Solve, from_sweep: bool) -> SpeedProbe {
     let reason = infeasible_because(sol, true);
     let p = sol.as_ref().ok().map(|(p, _)| p);
+    let verdict = match p {
+        _ if reason.is_none() => Verdict::Feasible,
+        None => Verdict::Infeasible,
+        Some(p) if p.status.is_converged() => Verdict::Infeasible,
+        Some(p) if p.status == PrimitiveStatus::LocallyInfeasible => Verdict::Infeasible,
+        Some(_) => Verdict::Undecided,
+    };
     SpeedProbe {
         speed: v,
         step_length: step_length(base, v),
-        feasible: reason.is_none(),
+        feasible: verdict == Verdict::Feasible,
+        verdict,
         status: p.map(|p| p.status),
         kkt: p.map(|p| p.kkt),
         reason,

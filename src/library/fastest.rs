@@ -1,14 +1,21 @@
 //! The fastest feasible walking speed at the nominal timing, by bisection
 //! (`seawalk compare-actuation --fastest`).
 //!
-//! The speeds already judged (the sweep's rows) give the bracket: the
-//! fastest feasible one below, the slowest infeasible one above it. With no
-//! infeasible speed above, the bracket is widened (`lo + 0.05 m/s x 2^k`)
-//! until a probe fails or [`MAX_SPEED`] is reached; with no feasible speed
-//! at all, 0 m/s is probed first. Then the bracket is halved until it is at
-//! most `resolution` wide. Bisection assumes one transition from feasible
-//! to infeasible above the fastest feasible speed it starts from; every
-//! probe is kept, so a reader can see where that does not hold.
+//! Every judged speed has a [`Verdict`]: feasible, certified infeasible, or
+//! undecided (the solver stopped short of the tolerance and phase 1 gave no
+//! verdict). The bracket is `lo`, the fastest feasible speed, and `hi`, the
+//! slowest infeasible one above it; undecided speeds are neither and never
+//! move either end. With no infeasible speed above `lo`, the bracket is
+//! widened (`lo + 0.05 m/s x 2^k`, `k` counting every widening probe, so an
+//! undecided probe is stepped over) until a probe fails or [`MAX_SPEED`] is
+//! reached; with no feasible speed at all, 0 m/s is probed first. Then the
+//! rule: of the gaps between the judged speeds in `[lo, hi]` (the undecided
+//! ones split the bracket), the highest one wider than `resolution` is
+//! halved, until none is. So the search probes above an undecided speed
+//! first, a feasible probe above it moves `lo` past it, and at the end
+//! every gap is within `resolution`: `hi - lo` is the resolution unless
+//! undecided speeds lie between them, which are then reported
+//! ([`Fastest::undecided_between`]) rather than counted as a transition.
 use super::LibraryError;
 use crate::gait::PrimitiveStatus;
 use serde::{Deserialize, Serialize};
@@ -22,6 +29,22 @@ const WIDEN: f64 = 0.05;
 /// Probes at most (a bracket of MAX_SPEED halves below 1e-4 m/s by then).
 const MAX_PROBES: usize = 30;
 
+/// What a judged speed decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Solved to the KKT tolerance, every limit held on the 1 ms grid, and
+    /// trackable by the SEA robot.
+    Feasible,
+    /// Certified: `locally_infeasible` with a binding group, no start within
+    /// the legs' reach, or solved to the tolerance and breaking a SEA limit.
+    Infeasible,
+    /// Neither: the solver stopped short of the tolerance (`max_iterations`,
+    /// `solved_acceptable`, a stall) after every retry, and phase 1 gave no
+    /// verdict.
+    Undecided,
+}
+
 /// One judged speed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SpeedProbe {
@@ -29,9 +52,10 @@ pub struct SpeedProbe {
     pub speed: f64,
     /// Step length [m].
     pub step_length: f64,
-    /// Solved to the KKT tolerance, every limit held on the 1 ms grid, and
-    /// trackable by the SEA robot (its motor torque and speed limits).
+    /// `verdict == Feasible`.
     pub feasible: bool,
+    /// Feasible, certified infeasible or undecided.
+    pub verdict: Verdict,
     /// Status of the primitive (None: no attempt could start).
     pub status: Option<PrimitiveStatus>,
     /// Its scaled KKT error.
@@ -48,10 +72,13 @@ pub struct Fastest {
     /// The fastest speed judged feasible [m/s] (None: none, not even 0).
     pub fastest_feasible_speed: Option<f64>,
     /// The slowest speed judged infeasible above it [m/s] (None: every
-    /// speed up to [`MAX_SPEED`] was feasible).
+    /// speed up to [`MAX_SPEED`] was feasible or undecided).
     pub first_infeasible_speed: Option<f64>,
     /// Why that speed is infeasible (legs' reach, motor speed, ...).
     pub reason: Option<String>,
+    /// Undecided speeds between the two [m/s], ascending (empty: the
+    /// transition is measured to `resolution`).
+    pub undecided_between: Vec<f64>,
     /// Width the bracket was halved to [m/s].
     pub resolution: f64,
     /// Every judged speed, in the order judged.
@@ -73,34 +100,29 @@ pub fn fastest_feasible(
         });
     }
     let mut s = Search { probes: known };
-    let mut lo = s.fastest_feasible();
-    if lo.is_none() && s.infeasible_above(None).map_or(true, |v| v > 0.0) {
-        lo = s.run(0.0, probe)?.then_some(0.0);
+    if s.lo().is_none() && s.hi().map_or(true, |v| v > 0.0) && !s.judged(0.0) {
+        s.run(0.0, probe)?;
     }
-    let Some(mut lo) = lo else {
-        return Ok(s.finish(None, resolution));
+    let Some(mut base) = s.lo() else {
+        return Ok(s.finish(resolution));
     };
-    let mut hi = s.infeasible_above(Some(lo));
     let mut k = 0;
-    while hi.is_none() && lo < MAX_SPEED && s.probes.len() < MAX_PROBES {
-        let v = round_speed((lo + WIDEN * 2f64.powi(k)).min(MAX_SPEED));
+    while s.hi().is_none() && base < MAX_SPEED && s.probes.len() < MAX_PROBES {
+        let v = round_speed((base + WIDEN * 2f64.powi(k)).min(MAX_SPEED));
         k += 1;
-        match s.run(v, probe)? {
-            true => lo = v,
-            false => hi = Some(v),
-        }
-    }
-    while let Some(h) = hi.filter(|h| h - lo > resolution * (1.0 + 1e-9)) {
-        if s.probes.len() >= MAX_PROBES {
+        if s.run(v, probe)? == Verdict::Feasible {
+            base = v;
+        } else if v >= MAX_SPEED {
             break;
         }
-        let v = round_speed(0.5 * (lo + h));
-        match s.run(v, probe)? {
-            true => lo = v,
-            false => hi = Some(v),
-        }
     }
-    Ok(s.finish(Some(lo), resolution))
+    while s.probes.len() < MAX_PROBES {
+        let Some((a, b)) = s.top_gap(resolution) else {
+            break;
+        };
+        s.run(round_speed(0.5 * (a + b)), probe)?;
+    }
+    Ok(s.finish(resolution))
 }
 
 /// A speed rounded to 1e-6 m/s (probes print as the speeds they are).
@@ -113,39 +135,77 @@ struct Search {
 }
 
 impl Search {
-    /// Judges `v` and keeps the probe; whether it is feasible.
+    /// Judges `v` and keeps the probe; its verdict.
     fn run(
         &mut self,
         v: f64,
         probe: &mut dyn FnMut(f64) -> Result<SpeedProbe, LibraryError>,
-    ) -> Result<bool, LibraryError> {
+    ) -> Result<Verdict, LibraryError> {
         let p = probe(v)?;
-        let ok = p.feasible;
+        let verdict = p.verdict;
         self.probes.push(p);
-        Ok(ok)
+        Ok(verdict)
     }
 
-    fn fastest_feasible(&self) -> Option<f64> {
-        let feasible = self.probes.iter().filter(|p| p.feasible);
-        feasible.map(|p| p.speed).reduce(f64::max)
+    fn judged(&self, v: f64) -> bool {
+        self.probes.iter().any(|p| p.speed == v)
     }
 
-    /// The slowest infeasible speed above `lo` (None: above every speed).
-    fn infeasible_above(&self, lo: Option<f64>) -> Option<f64> {
-        self.slowest_infeasible(lo).map(|p| p.speed)
+    fn with(&self, verdict: Verdict) -> impl Iterator<Item = &SpeedProbe> {
+        self.probes.iter().filter(move |p| p.verdict == verdict)
     }
 
-    fn slowest_infeasible(&self, lo: Option<f64>) -> Option<&SpeedProbe> {
-        let above = |p: &&SpeedProbe| !p.feasible && lo.map_or(true, |l| p.speed > l);
-        (self.probes.iter().filter(above)).min_by(|a, b| a.speed.total_cmp(&b.speed))
+    /// The fastest feasible speed.
+    fn lo(&self) -> Option<f64> {
+        self.with(Verdict::Feasible)
+            .map(|p| p.speed)
+            .reduce(f64::max)
     }
 
-    fn finish(self, lo: Option<f64>, resolution: f64) -> Fastest {
-        let bound = self.slowest_infeasible(lo);
+    /// The slowest infeasible speed above `lo` (above every speed without one).
+    fn hi(&self) -> Option<f64> {
+        self.hi_probe().map(|p| p.speed)
+    }
+
+    fn hi_probe(&self) -> Option<&SpeedProbe> {
+        let lo = self.lo();
+        (self.with(Verdict::Infeasible))
+            .filter(|p| lo.map_or(true, |l| p.speed > l))
+            .min_by(|a, b| a.speed.total_cmp(&b.speed))
+    }
+
+    /// The undecided speeds strictly between `lo` and `hi`, ascending.
+    fn undecided_between(&self) -> Vec<f64> {
+        let (Some(lo), Some(hi)) = (self.lo(), self.hi()) else {
+            return Vec::new();
+        };
+        let mut u: Vec<f64> = (self.with(Verdict::Undecided))
+            .map(|p| p.speed)
+            .filter(|v| *v > lo && *v < hi)
+            .collect();
+        u.sort_by(f64::total_cmp);
+        u
+    }
+
+    /// The highest gap between neighbouring judged speeds in `[lo, hi]`
+    /// wider than `resolution` (None: the bracket is measured).
+    fn top_gap(&self, resolution: f64) -> Option<(f64, f64)> {
+        let (lo, hi) = (self.lo()?, self.hi()?);
+        let mut points = vec![lo];
+        points.extend(self.undecided_between());
+        points.push(hi);
+        (points.windows(2).rev())
+            .find(|w| w[1] - w[0] > resolution * (1.0 + 1e-9))
+            .map(|w| (w[0], w[1]))
+    }
+
+    fn finish(self, resolution: f64) -> Fastest {
+        let bound = self.hi_probe();
         Fastest {
-            fastest_feasible_speed: lo,
+            fastest_feasible_speed: self.lo(),
             first_infeasible_speed: bound.map(|p| p.speed),
             reason: bound.and_then(|p| p.reason.clone()),
+            undecided_between: self.undecided_between(),
             resolution,
             probes: self.probes,
         }
@@ -157,31 +217,97 @@ mod tests {
     use super::*;
 
     fn judged(v: f64, limit: f64) -> SpeedProbe {
-        let feasible = v <= limit;
+        let verdict = match v <= limit {
+            true => Verdict::Feasible,
+            false => Verdict::Infeasible,
+        };
+        scripted(v, verdict)
+    }
+
+    fn scripted(v: f64, verdict: Verdict) -> SpeedProbe {
+        let feasible = verdict == Verdict::Feasible;
         SpeedProbe {
             speed: v,
             step_length: 0.8 * v,
             feasible,
-            status: Some(PrimitiveStatus::Solved),
+            verdict,
+            status: Some(match verdict {
+                Verdict::Undecided => PrimitiveStatus::MaxIterations,
+                _ => PrimitiveStatus::Solved,
+            }),
             kkt: Some(1e-7),
-            reason: (!feasible).then(|| format!("above {limit}")),
+            reason: (!feasible).then(|| format!("{verdict:?} at {v}")),
             from_sweep: false,
         }
     }
 
     fn search(known: &[f64], limit: f64) -> (Fastest, usize) {
+        search_with(known, &|v| judged(v, limit))
+    }
+
+    /// The search with `judge` giving each speed's probe; the result and
+    /// how many probes it asked for.
+    fn search_with(known: &[f64], judge: &dyn Fn(f64) -> SpeedProbe) -> (Fastest, usize) {
         let sweep = |v| SpeedProbe {
             from_sweep: true,
-            ..judged(v, limit)
+            ..judge(v)
         };
         let known = known.iter().map(|&v| sweep(v)).collect();
         let mut n = 0;
         let f = fastest_feasible(known, 0.01, &mut |v| {
             n += 1;
-            Ok(judged(v, limit))
+            Ok(judge(v))
         })
         .unwrap();
         (f, n)
+    }
+
+    #[test]
+    fn an_undecided_probe_is_stepped_over_not_taken_for_the_transition() {
+        // Feasible to 0.90 m/s but undecided on 0.82..0.86 (the solver's
+        // trouble, not a limit): the widening probe 0.85 is undecided, the
+        // next (0.90) feasible, so the threshold is found above it.
+        let judge = |v: f64| match v {
+            v if v > 0.82 && v < 0.86 => scripted(v, Verdict::Undecided),
+            v if v <= 0.90 => scripted(v, Verdict::Feasible),
+            v => scripted(v, Verdict::Infeasible),
+        };
+        let (f, _) = search_with(&[0.80], &judge);
+        let (lo, hi) = (
+            f.fastest_feasible_speed.unwrap(),
+            f.first_infeasible_speed.unwrap(),
+        );
+        assert!(
+            lo <= 0.90 && hi > 0.90 && hi - lo <= 0.01 + 1e-12,
+            "{lo} {hi}"
+        );
+        assert!(f.undecided_between.is_empty(), "{f:?}");
+        let first = &f.probes[1];
+        assert_eq!((first.speed, first.verdict), (0.85, Verdict::Undecided));
+        // Undecided right below the threshold (0.56..0.573): the gaps on
+        // both sides of the undecided speeds are halved, the undecided
+        // ones reported between the bounds, none counted as infeasible.
+        let judge = |v: f64| match v {
+            v if v > 0.56 && v <= 0.573 => scripted(v, Verdict::Undecided),
+            v if v <= 0.573 => scripted(v, Verdict::Feasible),
+            v => scripted(v, Verdict::Infeasible),
+        };
+        let (f, _) = search_with(&[0.35], &judge);
+        let (lo, hi) = (
+            f.fastest_feasible_speed.unwrap(),
+            f.first_infeasible_speed.unwrap(),
+        );
+        assert!(lo <= 0.56 && hi > 0.573, "{lo} {hi}");
+        assert!(!f.undecided_between.is_empty(), "{f:?}");
+        let mut points = vec![lo];
+        points.extend(&f.undecided_between);
+        points.push(hi);
+        assert!(
+            points.windows(2).all(|w| w[1] - w[0] <= 0.01 + 1e-12),
+            "{points:?}"
+        );
+        assert!(f.undecided_between.iter().all(|v| *v > 0.56 && *v <= 0.573));
+        assert_eq!(f.reason.as_deref(), Some(&*format!("Infeasible at {hi}")));
     }
 
     #[test]
@@ -197,7 +323,7 @@ mod tests {
             lo <= 0.573 && hi > 0.573 && hi - lo <= 0.01 + 1e-12,
             "{lo} {hi}"
         );
-        assert_eq!(f.reason.as_deref(), Some("above 0.573"));
+        assert_eq!(f.reason, Some(format!("Infeasible at {hi}")));
         assert!(n <= 10, "{n} probes");
         // A threshold inside the sweep: no widening.
         let (f, _) = search(&[0.05, 0.15, 0.25, 0.35], 0.2);

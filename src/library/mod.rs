@@ -32,7 +32,7 @@ pub use compare::{
 pub use cot::{cost_of_transport, CostOfTransport, PAPER_COT, PAPER_COT_SPEED};
 pub use error::LibraryError;
 pub use eval::{holdout_eval, EvalReport, EvalRow};
-pub use fastest::{fastest_feasible, Fastest, SpeedProbe, MAX_SPEED};
+pub use fastest::{fastest_feasible, Fastest, SpeedProbe, Verdict, MAX_SPEED};
 pub use feasibility::{phase1, Feasibility};
 pub use index::{
     scan_tasks, Attempt, Counts, Entry, Index, SeaRecord, INDEX_FILE, RESULT_FILE, TASKS_DIR,
