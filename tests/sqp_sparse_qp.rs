@@ -441,9 +441,20 @@ fn bad_input_is_a_typed_error() {
     let p = CscPattern::from_entries(2, 2, &[(0, 0)]).unwrap();
     let e = SparseQp::new(p.clone(), a.clone(), &[1.0], &[0.0], set.clone()).unwrap_err();
     assert!(e.to_string().contains("inconsistent bounds"), "{e}");
-    let e = SparseQp::new(p, a, &[0.0], &[1.0], set.tol(0.0)).unwrap_err();
+    let e = SparseQp::new(p.clone(), a.clone(), &[0.0], &[1.0], set.clone().tol(0.0)).unwrap_err();
     assert!(
         matches!(e, SparseQpError::InvalidSetting { field: "tol", .. }),
+        "{e}"
+    );
+    let e = SparseQp::new(p, a, &[0.0], &[1.0], set.refine_tol(1e-3)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SparseQpError::InvalidSetting {
+                field: "refine_tol",
+                ..
+            }
+        ),
         "{e}"
     );
 }

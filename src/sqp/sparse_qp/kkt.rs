@@ -248,15 +248,16 @@ impl Kkt {
     }
 
     /// Solve `K sol = rhs` with iterative refinement (at most `steps`
-    /// corrections); returns `|rhs - K sol|_inf`.
-    pub fn solve(&mut self, rhs: &[f64], sol: &mut [f64], steps: u32) -> f64 {
+    /// corrections, none once the residual is below `tol (1 + |rhs|)`);
+    /// returns `|rhs - K sol|_inf`.
+    pub fn solve(&mut self, rhs: &[f64], sol: &mut [f64], steps: u32, tol: f64) -> f64 {
         sol.copy_from_slice(rhs);
         self.ldl.solve(sol);
         self.solves += 1;
         let scale = 1.0 + rhs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut res = self.residual(rhs, sol);
         for _ in 0..steps {
-            if !(res > 1e-15 * scale) {
+            if !(res > tol * scale) {
                 break;
             }
             self.dx.copy_from_slice(&self.res);

@@ -31,8 +31,17 @@ pub struct SparseQpSettings {
     /// set is independent.
     pub dual_reg: f64,
     /// Iterative refinement steps per solve (default 10); refinement stops
-    /// early once the residual is at machine level.
+    /// early once the residual is below `refine_tol`.
     pub refine_steps: u32,
+    /// Refinement of an active-set or interior-point solve stops once the
+    /// residual is below this, relative to `1 + |rhs|` (default 1e-15).
+    /// The SQP's QPs use 1e-12 (`SparseActiveSet`): one solve and residual
+    /// fewer per active-set iteration, the same iterate counts on the
+    /// scaling families (1e-10 broke the double integrator at N = 1000:
+    /// 25 SQP iterations instead of 11). Not the default: on one of the 60
+    /// random QPs cut to one active-set iteration, the repair started from
+    /// that less refined iterate stalled at KKT 2e-7.
+    pub refine_tol: f64,
     /// Fall back to clarabel (interior point, same data) when the active-set
     /// method fails to certify a solution (default true). The fallback's
     /// active set seeds the next solve.
@@ -52,6 +61,7 @@ impl Default for SparseQpSettings {
             static_reg: 1e-10,
             dual_reg: 1e-7,
             refine_steps: 10,
+            refine_tol: 1e-15,
             fallback: true,
             fallback_max_iter: 200,
             fallback_tol: 1e-10,
@@ -76,6 +86,7 @@ impl SparseQpSettings {
     setter!(static_reg, f64);
     setter!(dual_reg, f64);
     setter!(refine_steps, u32);
+    setter!(refine_tol, f64);
     setter!(fallback, bool);
     setter!(fallback_max_iter, u32);
     setter!(fallback_tol, f64);
@@ -100,6 +111,9 @@ impl SparseQpSettings {
         }
         if !(self.dual_reg >= 0.0 && self.dual_reg < 1e-2) {
             return bad("dual_reg", self.dual_reg, "must lie in [0, 1e-2)");
+        }
+        if !(self.refine_tol > 0.0 && self.refine_tol < 1e-6) {
+            return bad("refine_tol", self.refine_tol, "must lie in (0, 1e-6)");
         }
         if self.fallback_max_iter == 0 {
             return bad("fallback_max_iter", 0.0, "must be at least 1");

@@ -487,9 +487,12 @@ impl SparseQp {
                     Side::Lower | Side::Equal => self.l[k],
                 };
         }
-        Ok(self
-            .kkt
-            .solve(&self.rhs, &mut self.sol, self.settings.refine_steps))
+        Ok(self.kkt.solve(
+            &self.rhs,
+            &mut self.sol,
+            self.settings.refine_steps,
+            self.settings.refine_tol,
+        ))
     }
 
     /// Back to the last consistent working set; a single change (`made`

@@ -89,11 +89,13 @@ impl SparseActiveSet {
         // SQP rows are mostly independent (an OCP's dynamics and bounds);
         // a small dual regularisation keeps refinement fast on the
         // ill-conditioned KKT systems of long chains (hanging chain N = 300:
-        // 1e-7 left a KKT residual of 1e-4 after 10 refinement steps).
+        // 1e-7 left a KKT residual of 1e-4 after 10 refinement steps);
+        // refinement to 1e-12, see `SparseQpSettings::refine_tol`.
         let mut settings = SparseQpSettings::default()
             .fallback(false)
             .dual_reg(1e-10)
-            .refine_steps(20);
+            .refine_steps(20)
+            .refine_tol(1e-12);
         if max_iter > 0 {
             settings.max_iter = max_iter;
         }

@@ -152,11 +152,20 @@ impl SparseQp {
     /// `out = (P + low-rank) v` (P symmetric from its upper triangle).
     pub(super) fn hess_mul(&self, v: &[f64], out: &mut [f64]) {
         out.fill(0.0);
-        for (i, j, k) in self.p_pat.entries() {
-            out[i] += self.p[k] * v[j];
-            if i != j {
-                out[j] += self.p[k] * v[i];
+        // Column by column, in the order `entries()` gives (the same sums
+        // bit for bit), without the flattened iterator.
+        let (rows, p) = (self.p_pat.rowval(), &self.p);
+        for j in 0..self.n {
+            let vj = v[j];
+            let mut s = 0.0;
+            for k in self.p_pat.col(j) {
+                let i = rows[k];
+                out[i] += p[k] * vj;
+                if i != j {
+                    s += p[k] * v[i];
+                }
             }
+            out[j] += s;
         }
         for (l, &sg) in self.lr.chunks_exact(self.n).zip(&self.lr_sign) {
             let t = sg * l.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
@@ -197,9 +206,12 @@ impl SparseQp {
             };
         }
         self.rhs[n + self.r..].fill(0.0);
-        let res = self
-            .kkt
-            .solve(&self.rhs, &mut self.sol, self.settings.refine_steps);
+        let res = self.kkt.solve(
+            &self.rhs,
+            &mut self.sol,
+            self.settings.refine_steps,
+            self.settings.refine_tol,
+        );
         if !res.is_finite() || self.sol[..n].iter().any(|v| !v.is_finite()) {
             return Err(());
         }

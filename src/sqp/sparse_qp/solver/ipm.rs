@@ -393,7 +393,9 @@ impl SparseQp {
             };
         }
         self.rhs[n + self.r..].fill(0.0);
-        let res = self.kkt.solve(&self.rhs, &mut self.sol, REFINE);
+        let res = self
+            .kkt
+            .solve(&self.rhs, &mut self.sol, REFINE, self.settings.refine_tol);
         if !res.is_finite() {
             return false;
         }
