@@ -525,12 +525,15 @@ fn a_singular_sample_is_not_reached_and_a_lowered_trunk_reaches_it() {
 /// `xi<ratio>` (the balancing controller's damping ratio); `trunk<scale>`
 /// (the distribution's trunk-residual weight); `mom<h|p|hp>` (the
 /// heuristic's, the planner's or both CoM velocity without the angular
-/// momentum's share); `mid[dsp][<mm>]` (mid-step plans on a detected push,
+/// momentum's share); `interval<s>` (the shortest time between two plans,
+/// `ReplanSettings::min_interval_s`); `mid[dsp][<mm>]` (mid-step plans on a detected push,
 /// only in the DSP with `dsp`, capture-point threshold in mm); `a+b` both.
 fn apply_variant(name: &str, s: &mut seawalk::walk::WalkSpec) {
     if let Some((a, b)) = name.split_once('+') {
         apply_variant(a, s);
         apply_variant(b, s);
+    } else if let Some(v) = name.strip_prefix("interval") {
+        s.walk.replan_settings.min_interval_s = v.parse().unwrap();
     } else if let Some(v) = name.strip_prefix("window") {
         s.pattern.touchdown_window_m = v.parse::<f64>().unwrap() * 1e-3;
     } else if let Some(v) = name.strip_prefix("xi") {
