@@ -56,7 +56,8 @@ fn mismatch_runs_every_case_deterministically_by_seed() {
     assert_ne!(a, c, "another seed must give other noise");
 
     // The tick benchmark's replay of a walk allocates nothing.
-    let b = seawalk::bench::walk::run(&model, &p, 2).unwrap();
+    let b = seawalk::bench::walk::run(&model, seawalk::bench::walk::WalkSource::Primitive(&p), 2)
+        .unwrap();
     eprintln!(
         "bench walk (dev profile): walk median {:.2} us, balance {:.2} us, ratio {:.2}",
         b.walk_us.median, b.balance_us.median, b.ratio

@@ -10,16 +10,25 @@
 //! ticks), timing each tick and keeping its desired sample; the baseline
 //! replays the same sensed states and desired samples into a balancing
 //! controller with the walking controller's settings.
+//!
+//! From a library (`--library`), the walk changes speed (0.14 -> 0.248 m
+//! steps through the entries and predictions between), so steps blend (14)
+//! from one primitive into the next; the ticks inside a blending SSP are
+//! also reported on their own.
 use super::alloc_counter;
 use super::stats::Stats;
 use crate::control::balance::{
     BalanceController, BalanceSettings, DesiredSample, SensedState, TaskStiffness,
 };
 use crate::gait::Primitive;
+use crate::library::Library;
 use crate::model::Model;
 use crate::sim::controller::{Controller, Sensed};
 use crate::sim::simulation::{Recording, Simulation};
-use crate::walk::{walk_scene, StepReference, WalkController, WalkSettings, WalkSpec};
+use crate::walk::{
+    library_reference, walk_scene, Selection, StepReference, StepSequence, WalkController,
+    WalkPhase, WalkSettings, WalkSpec,
+};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use std::cell::RefCell;
@@ -53,6 +62,21 @@ pub struct WalkBench {
     pub walk_allocations: Option<u64>,
     /// The goal \[us\].
     pub goal_us: f64,
+    /// Ticks inside the SSP of a step blending between two primitives.
+    pub blend_ticks: usize,
+    /// Those ticks \[us\] (`None` when no step blended).
+    pub blend_us: Option<Stats>,
+    /// The other SSP ticks (one primitive) \[us\], the blend's comparison.
+    pub ssp_us: Option<Stats>,
+}
+
+/// What the benchmark walks.
+#[derive(Debug, Clone, Copy)]
+pub enum WalkSource<'a> {
+    /// One primitive, every step.
+    Primitive(&'a Primitive),
+    /// A library's primitives at these commanded step lengths, blended.
+    Library(&'a Library, &'a [f64]),
 }
 
 /// Why the benchmark could not run.
@@ -87,11 +111,27 @@ impl Controller for Recorder {
 
 fn controller(
     model: &Model,
-    p: &Primitive,
+    source: WalkSource,
     spec: &WalkSpec,
 ) -> Result<(crate::sim::scene::Scene, WalkController), WalkBenchError> {
-    let r = StepReference::new(p).map_err(|e| WalkBenchError::Setup(e.to_string()))?;
-    let (scene, pattern) = walk_scene(model, r, spec)?;
+    let setup = |e: String| WalkBenchError::Setup(e);
+    let (r, seq) = match source {
+        WalkSource::Primitive(p) => (
+            StepReference::new(p).map_err(|e| setup(e.to_string()))?,
+            None,
+        ),
+        WalkSource::Library(lib, commanded) => {
+            let grid = crate::walk::experiment::PREDICT_GRID_M;
+            let r = library_reference(lib, Selection::Predict { grid }, commanded[0])
+                .map_err(|e| setup(e.to_string()))?;
+            let seq = StepSequence::new(&r, commanded.to_vec()).map_err(setup)?;
+            (r, Some(seq))
+        }
+    };
+    let (scene, mut pattern) = walk_scene(model, r, spec)?;
+    if let Some(seq) = seq {
+        pattern.set_sequence(seq);
+    }
     let c = WalkController::new(model, pattern, spec.walk)
         .map_err(|e| WalkBenchError::Setup(e.to_string()))?;
     Ok((scene, c))
@@ -118,12 +158,12 @@ fn stats(v: &mut [f64]) -> Result<(Stats, f64), WalkBenchError> {
         .ok_or(WalkBenchError::NoTicks)
 }
 
-/// Runs the benchmark on `p` for a flat walk of `steps` steps.
-pub fn run(model: &Model, p: &Primitive, steps: usize) -> Result<WalkBench, WalkBenchError> {
+/// Runs the benchmark on `source` for a flat walk of `steps` steps.
+pub fn run(model: &Model, source: WalkSource, steps: usize) -> Result<WalkBench, WalkBenchError> {
     let mut spec = WalkSpec::flat("bench-walk", steps);
     spec.walk = WalkSettings::default();
     // 1. The closed loop, recording the sensed states (untimed).
-    let (scene, ctl) = controller(model, p, &spec)?;
+    let (scene, ctl) = controller(model, source, &spec)?;
     let ticks_max = (scene.sim.duration_s / scene.sim.control_dt_s).ceil() as usize + 2;
     let sensed = Rc::new(RefCell::new(Vec::with_capacity(ticks_max)));
     let rec = Recorder {
@@ -143,9 +183,10 @@ pub fn run(model: &Model, p: &Primitive, steps: usize) -> Result<WalkBench, Walk
         return Err(WalkBenchError::NoTicks);
     }
     // 2. The walking controller replayed on them, each tick timed.
-    let (_, mut walk) = controller(model, p, &spec)?;
+    let (_, mut walk) = controller(model, source, &spec)?;
     let n = sensed.len();
     let mut t_walk = Vec::with_capacity(n);
+    let mut blending = Vec::with_capacity(n);
     let mut desired: Vec<DesiredSample> = Vec::with_capacity(n);
     let a0 = alloc_counter::thread_allocations();
     for s in &sensed {
@@ -156,8 +197,20 @@ pub fn run(model: &Model, p: &Primitive, steps: usize) -> Result<WalkBench, Walk
         if let Some(l) = walk.last_tick() {
             desired.push(l.pattern.desired);
         }
+        let [from, to] = walk.pattern().frame().primitives;
+        let ssp = walk.pattern().phase() == WalkPhase::Ssp;
+        blending.push(ssp.then_some(from != to));
     }
     let allocs = alloc_counter::thread_allocations() - a0;
+    let ssp_ticks = |blend: bool| -> Vec<f64> {
+        t_walk
+            .iter()
+            .zip(&blending)
+            .filter(|(_, b)| **b == Some(blend))
+            .map(|(t, _)| *t)
+            .collect()
+    };
+    let (mut t_blend, mut t_ssp) = (ssp_ticks(true), ssp_ticks(false));
     // 3. The baseline: the balancing controller alone, same states and samples.
     let mut bal = balance_like_walk(model, &spec)?;
     let mut t_bal = Vec::with_capacity(n);
@@ -186,5 +239,8 @@ pub fn run(model: &Model, p: &Primitive, steps: usize) -> Result<WalkBench, Walk
         balance_max_us,
         walk_allocations: alloc_counter::installed().then_some(allocs),
         goal_us: GOAL_US,
+        blend_ticks: t_blend.len(),
+        blend_us: Stats::of(&mut t_blend),
+        ssp_us: Stats::of(&mut t_ssp),
     })
 }

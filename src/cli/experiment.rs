@@ -151,6 +151,11 @@ pub struct WalkBenchArgs {
     /// Steps of the flat walk whose ticks are timed.
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
+    /// Walk from this library instead, changing speed (0.14 -> 0.248 m
+    /// steps, 3 before and 3 after the ramp): steps blend (14) between
+    /// primitives, and their ticks are reported on their own.
+    #[arg(long)]
+    pub library: Option<PathBuf>,
 }
 
 /// The primitive a walking benchmark runs on: the file `path` (a
@@ -173,16 +178,37 @@ pub(super) fn bench_primitive(
 
 /// `seawalk bench walk`.
 pub fn bench(a: WalkBenchArgs) -> Result<(), CliError> {
+    use crate::bench::walk::WalkSource;
     let model = crate::model::Model::bundled();
-    let p = bench_primitive(&model, a.primitive.as_deref())?;
-    let b = crate::bench::walk::run(&model, &p, a.steps.max(1)).map_err(|e| e.to_string())?;
+    let lib = a.library.as_ref().map(Library::open).transpose()?;
+    let commanded = experiment::change_schedule(0.14, 0.248, 3, 3);
+    let (source, steps, length) = match &lib {
+        Some(lib) => (WalkSource::Library(lib, &commanded), commanded.len(), 0.14),
+        None => {
+            let p = bench_primitive(&model, a.primitive.as_deref())?;
+            let l = p.step_length;
+            let b = crate::bench::walk::run(&model, WalkSource::Primitive(&p), a.steps.max(1))
+                .map_err(|e| e.to_string())?;
+            return print_bench(&a, &b, l);
+        }
+    };
+    let b = crate::bench::walk::run(&model, source, steps).map_err(|e| e.to_string())?;
+    print_bench(&a, &b, length)
+}
+
+/// Prints `seawalk bench walk`'s result (`l`: the first step length).
+fn print_bench(
+    a: &WalkBenchArgs,
+    b: &crate::bench::walk::WalkBench,
+    l: f64,
+) -> Result<(), CliError> {
     if a.json {
         println!("{}", serde_json::to_string(&b).map_err(|e| e.to_string())?);
         return Ok(());
     }
     println!(
         "bench walk: {} ticks of a {}-step flat walk ({}), step length {} m, replayed",
-        b.ticks, b.steps, b.walk_status, p.step_length
+        b.ticks, b.steps, b.walk_status, l
     );
     println!(
         "  {:<46} {:>9} {:>9} {:>9}",
@@ -202,6 +228,21 @@ pub fn bench(a: WalkBenchArgs) -> Result<(), CliError> {
         b.walk_us.p99,
         b.walk_max_us
     );
+    if let (Some(_), Some(o)) = (&b.blend_us, &b.ssp_us) {
+        println!(
+            "  {:<46} {:>9.2} {:>9.2} {:>9}",
+            "  SSP ticks on one primitive", o.median, o.p99, "-"
+        );
+    }
+    if let Some(s) = &b.blend_us {
+        println!(
+            "  {:<46} {:>9.2} {:>9.2} {:>9}",
+            format!("of which in a blending SSP ({} ticks)", b.blend_ticks),
+            s.median,
+            s.p99,
+            "-"
+        );
+    }
     println!(
         "  ratio {:.2}; allocations over all walking ticks: {}; goal median <= {:.0} us: {}",
         b.ratio,

@@ -25,6 +25,7 @@ use crate::gait::{
 use crate::library::Beta;
 use crate::model::{Foot, Vec9};
 use nalgebra::Vector3;
+use std::cell::Cell;
 
 /// Where one step is placed and how it is bent.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,6 +117,9 @@ struct Slot {
     coeffs: Coefficients,
 }
 
+/// A curves input with its key: primitives `[from, to]` and time.
+type CachedInput = ([usize; 2], f64, [f64; N_U]);
+
 /// Degree of the blending weight `β` (the library's default: `τ_m`
 /// continuous across the blend's seams).
 pub const BLEND_DEGREE: usize = 5;
@@ -131,6 +135,10 @@ pub struct StepReference {
     /// Largest joint speed and acceleration a reached sample may ask for
     /// \[rad/s, rad/s²\] ([`StepReference::with_joint_bounds`]).
     joint_bounds: [f64; 2],
+    /// The last curves input, keyed by primitives and time: a tick samples
+    /// the same instant several times (offsets cut to the legs' reach),
+    /// and the splines of a blend are evaluated once.
+    last_input: Cell<Option<CachedInput>>,
 }
 
 impl StepReference {
@@ -154,6 +162,7 @@ impl StepReference {
             t_ssp,
             t_dsp,
             joint_bounds: [f64::INFINITY; 2],
+            last_input: Cell::new(None),
         })
     }
 
@@ -190,6 +199,7 @@ impl StepReference {
     /// `0 <= start < end <= 1`; default the whole SSP).
     pub fn with_blend_window(mut self, window: [f64; 2]) -> Result<StepReference, GaitError> {
         self.beta = blend_weight(self.t_ssp, window)?;
+        self.last_input.set(None);
         Ok(self)
     }
 
@@ -295,7 +305,19 @@ impl StepReference {
     /// (14) from primitive `from` into `to`: `f = f_to + β (f_from - f_to)`,
     /// its `k`-th derivative by the Leibniz rule. Outside the window (β
     /// 0 or 1 with every derivative zero) it is one primitive's exactly.
-    fn curves_input(&self, [from, to]: [usize; 2], t: f64) -> [f64; N_U] {
+    fn curves_input(&self, primitives: [usize; 2], t: f64) -> [f64; N_U] {
+        if let Some((p, tc, u)) = self.last_input.get() {
+            if p == primitives && tc.to_bits() == t.to_bits() {
+                return u;
+            }
+        }
+        let u = self.blended_input(primitives, t);
+        self.last_input.set(Some((primitives, t, u)));
+        u
+    }
+
+    /// [`Self::curves_input`] evaluated.
+    fn blended_input(&self, [from, to]: [usize; 2], t: f64) -> [f64; N_U] {
         let one = |i: usize| self.slots[i].curves.input(&self.slots[i].coeffs, t);
         let b = self.beta.eval(t);
         if from == to || b == [0.0; N_END] {
